@@ -1,0 +1,193 @@
+//! What a backend can do, and what a scene needs.
+
+use alloc::format;
+use alloc::vec::Vec;
+use core::fmt;
+
+use crate::{Error, Filter, Resolution};
+
+/// Texel formats of the 2D texture layout (hardware path).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub enum TexelFormat {
+    /// 8-bit unsigned normalised: `[0, 1]` only, quantised to 1/255.
+    Rgba8Unorm,
+    /// IEEE half floats: HDR, 11 significant bits.
+    Rgba16Float,
+    /// IEEE single floats: HDR, 24 significant bits.
+    Rgba32Float,
+}
+
+impl TexelFormat {
+    /// All formats.
+    pub const ALL: [TexelFormat; 3] = [
+        TexelFormat::Rgba8Unorm,
+        TexelFormat::Rgba16Float,
+        TexelFormat::Rgba32Float,
+    ];
+
+    /// Bytes of one texel.
+    pub const fn bytes_per_texel(self) -> u32 {
+        match self {
+            TexelFormat::Rgba8Unorm => 4,
+            TexelFormat::Rgba16Float => 8,
+            TexelFormat::Rgba32Float => 16,
+        }
+    }
+
+    /// Whether values outside `[0, 1]` survive.
+    pub const fn holds_hdr(self) -> bool {
+        !matches!(self, TexelFormat::Rgba8Unorm)
+    }
+
+    /// The name, as wgpu spells it.
+    pub const fn name(self) -> &'static str {
+        match self {
+            TexelFormat::Rgba8Unorm => "Rgba8Unorm",
+            TexelFormat::Rgba16Float => "Rgba16Float",
+            TexelFormat::Rgba32Float => "Rgba32Float",
+        }
+    }
+}
+
+impl fmt::Display for TexelFormat {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+/// A set of [`Filter`]s.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Hash)]
+pub struct FilterSet(u8);
+
+impl FilterSet {
+    /// No filter.
+    pub const EMPTY: FilterSet = FilterSet(0);
+    /// Every filter.
+    pub const ALL: FilterSet = FilterSet(0b111);
+
+    const fn bit(f: Filter) -> u8 {
+        match f {
+            Filter::Nearest => 1,
+            Filter::Linear => 2,
+            Filter::Trilinear => 4,
+        }
+    }
+
+    /// The set holding `filters`.
+    pub const fn of(filters: &[Filter]) -> FilterSet {
+        let mut s = 0;
+        let mut n = 0;
+        while n < filters.len() {
+            s |= Self::bit(filters[n]);
+            n += 1;
+        }
+        FilterSet(s)
+    }
+
+    /// Whether `f` is in the set.
+    pub const fn contains(self, f: Filter) -> bool {
+        self.0 & Self::bit(f) != 0
+    }
+
+    /// Whether every filter of `other` is in the set.
+    pub const fn contains_all(self, other: FilterSet) -> bool {
+        self.0 & other.0 == other.0
+    }
+
+    /// The filters in the set, in the order nearest, linear, trilinear.
+    pub fn iter(self) -> impl Iterator<Item = Filter> {
+        Filter::ALL.into_iter().filter(move |&f| self.contains(f))
+    }
+}
+
+/// The precision of a texture unit's filtering, as Vulkan reports it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub struct FilterPrecision {
+    /// `subTexelPrecisionBits`: bits of the fractional texel position.
+    pub sub_texel_bits: u8,
+    /// `mipmapPrecisionBits`: bits of the blend between mip levels.
+    pub mipmap_bits: u8,
+}
+
+impl Default for FilterPrecision {
+    /// 8 and 8, what D3D requires and desktop GPUs report.
+    fn default() -> Self {
+        FilterPrecision {
+            sub_texel_bits: 8,
+            mipmap_bits: 8,
+        }
+    }
+}
+
+/// What a [`crate::Sampler`] can do, reported by the backend, never guessed.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Capabilities {
+    /// Filters it implements.
+    pub filters: FilterSet,
+    /// Texel formats it stores colors in; empty for a path that filters the shared storage
+    /// directly (the exact software path).
+    pub formats: Vec<TexelFormat>,
+    /// Largest per-face resolution.
+    pub max_resolution: Resolution,
+    /// Largest number of faces.
+    pub max_faces: u32,
+    /// Whether it reads coarser levels (mipmaps).
+    pub mips: bool,
+    /// Whether values outside `[0, 1]` come back unclamped.
+    pub hdr: bool,
+    /// Largest 2D texture dimension, for a path that builds textures; `None` otherwise.
+    pub max_texture_dimension: Option<u32>,
+    /// The texture unit's precision, for a path that uses one.
+    pub precision: Option<FilterPrecision>,
+}
+
+/// What a scene needs from a sampler. A scene declares it; a backend that cannot meet it is
+/// skipped with the reason [`Capabilities::check`] gives.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Requirements {
+    /// Filters the scene samples with.
+    pub filters: FilterSet,
+    /// Whether it reads coarser levels (minification, trilinear).
+    pub mips: bool,
+    /// Its largest per-face resolution.
+    pub max_resolution: Resolution,
+    /// Its number of faces.
+    pub faces: u32,
+    /// Whether it holds values outside `[0, 1]` that must survive.
+    pub hdr: bool,
+}
+
+impl Capabilities {
+    /// `Ok` when `req` can be met, else [`Error::Unsupported`] naming the first thing missing.
+    pub fn check(&self, req: &Requirements) -> Result<(), Error> {
+        if !self.filters.contains_all(req.filters) {
+            let missing: Vec<&str> = req
+                .filters
+                .iter()
+                .filter(|f| !self.filters.contains(*f))
+                .map(Filter::name)
+                .collect();
+            return Err(Error::Unsupported(format!("filters {missing:?}")));
+        }
+        if req.mips && !self.mips {
+            return Err(Error::Unsupported("mip levels".into()));
+        }
+        if req.max_resolution > self.max_resolution {
+            return Err(Error::Unsupported(format!(
+                "resolution {} (maximum {})",
+                req.max_resolution.get(),
+                self.max_resolution.get()
+            )));
+        }
+        if req.faces > self.max_faces {
+            return Err(Error::Unsupported(format!(
+                "{} faces (maximum {})",
+                req.faces, self.max_faces
+            )));
+        }
+        if req.hdr && !self.hdr {
+            return Err(Error::Unsupported("HDR values (outside [0, 1])".into()));
+        }
+        Ok(())
+    }
+}

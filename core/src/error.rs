@@ -1,0 +1,128 @@
+//! The one error type of the crate and of every backend.
+
+use alloc::string::String;
+
+/// Everything that can go wrong, in the data model and in a backend.
+///
+/// Variants name the offending item (face, vertex, query index) so that a caller with a large
+/// mesh can find it. Nothing in this workspace panics on bad input: it returns one of these.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[non_exhaustive]
+pub enum Error {
+    /// The index buffer has no triangles.
+    #[error("the mesh has no faces")]
+    EmptyMesh,
+    /// A face references a vertex index not below the vertex count.
+    #[error("face {face} references vertex {vertex}, but the mesh has {vertex_count} vertices")]
+    VertexOutOfRange {
+        /// The face.
+        face: u32,
+        /// The vertex index it references.
+        vertex: u32,
+        /// The number of vertices.
+        vertex_count: u32,
+    },
+    /// A face uses the same vertex twice.
+    #[error("face {face} repeats vertex {vertex}")]
+    RepeatedVertex {
+        /// The face.
+        face: u32,
+        /// The repeated vertex.
+        vertex: u32,
+    },
+    /// A resolution that is zero, not a power of two, or above [`crate::Resolution::MAX`].
+    #[error("invalid resolution {value}: {reason}")]
+    InvalidResolution {
+        /// The value given.
+        value: u32,
+        /// Why it is invalid.
+        reason: &'static str,
+    },
+    /// A slice has the wrong length (one entry per face, per vertex, ...).
+    #[error("{what}: expected {expected} entries, got {actual}")]
+    LengthMismatch {
+        /// What the slice holds.
+        what: &'static str,
+        /// The expected length.
+        expected: usize,
+        /// The length given.
+        actual: usize,
+    },
+    /// A face id not below the face count.
+    #[error("face {face} is out of range: the mesh has {faces} faces")]
+    FaceOutOfRange {
+        /// The face id.
+        face: u32,
+        /// The number of faces.
+        faces: u32,
+    },
+    /// A lattice index `(i, j)` outside the face at its resolution (`i + j > R`).
+    #[error("sample ({i}, {j}) is outside face {face} of resolution {resolution}")]
+    SampleOutOfRange {
+        /// The face.
+        face: u32,
+        /// First lattice index.
+        i: u32,
+        /// Second lattice index.
+        j: u32,
+        /// The face's resolution.
+        resolution: u32,
+    },
+    /// The lattice point lies on an edge stored at a coarser resolution than the face (the
+    /// edge rule), so its color is interpolated, not stored, and cannot be set.
+    #[error(
+        "sample ({i}, {j}) of face {face} lies on an edge of coarser resolution: it is derived, not stored"
+    )]
+    DerivedSample {
+        /// The face.
+        face: u32,
+        /// First lattice index.
+        i: u32,
+        /// Second lattice index.
+        j: u32,
+    },
+    /// A NaN or infinite value where a finite one is needed.
+    #[error("{what} {index} is not finite")]
+    NonFinite {
+        /// What holds the value (a color, a position, a query's barycentrics).
+        what: &'static str,
+        /// Its index.
+        index: usize,
+    },
+    /// A query that cannot be answered.
+    #[error("query {index}: {reason}")]
+    InvalidQuery {
+        /// The query's index in the batch.
+        index: usize,
+        /// Why.
+        reason: &'static str,
+    },
+    /// The output slice does not match the query batch.
+    #[error("output has {actual} colors for {expected} queries")]
+    OutputLength {
+        /// The number of queries.
+        expected: usize,
+        /// The output length.
+        actual: usize,
+    },
+    /// A size over a limit (a device limit, a texture dimension, an index range).
+    #[error("{what} is {size}, over the limit of {limit}")]
+    TooLarge {
+        /// What is too large.
+        what: &'static str,
+        /// The size requested.
+        size: u64,
+        /// The limit.
+        limit: u64,
+    },
+    /// The backend cannot do what was asked (a filter, a format, a feature); the message says
+    /// what is missing.
+    #[error("unsupported: {0}")]
+    Unsupported(String),
+    /// A malformed input file (OBJ, ...), with the reason.
+    #[error("malformed input: {0}")]
+    Malformed(String),
+    /// A backend failure a caller cannot foresee: no adapter, device lost, out of memory.
+    #[error("backend error: {0}")]
+    Backend(String),
+}

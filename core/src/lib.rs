@@ -1,0 +1,76 @@
+//! Mesh colors: colors stored on a triangle mesh's vertices, edges and faces, with no UV mapping,
+//! no seams, and mipmaps that are correct all the way down to vertex colors
+//! (Yuksel, Keyser, House 2010; Yuksel 2016 for the hardware-filtering layout).
+//!
+//! This crate is the data model and the exact filtering math shared by every backend:
+//!
+//! - [`Topology`]: unique edges and per-face edge ids and directions, from an index buffer.
+//! - [`MeshColors`]: the colors, stored once and shared (vertex, edge and face-interior arrays),
+//!   addressed by `(face, i, j)`, at a per-face [`Resolution`].
+//! - [`MipChain`]: every level from the finest down to vertex colors, seam-free.
+//! - [`filter`]: nearest, linear and trilinear filtering at a level of detail, and the level of
+//!   detail of a screen-space footprint.
+//! - [`Sampler`]: the batch interface every backend implements, with the [`Capabilities`] a
+//!   backend reports and the [`Requirements`] a scene declares.
+//!
+//! # Colors
+//! Colors are linear RGBA `f32` with *straight* (not premultiplied) alpha, as [`Color`]
+//! (`glam::Vec4`). Values outside `[0, 1]` (HDR) are kept as they are by the data model and by
+//! every float path; formats that cannot hold them say so in their capabilities.
+//!
+//! # Determinism
+//! All math here is plain IEEE-754 arithmetic in a fixed order; `floor`, `log2` and `exp2`
+//! come from `libm` even when `std` is enabled, so results are the same bits on every platform
+//! and for any thread count. We chose this over std's (possibly faster) intrinsics because
+//! the CPU backend is the reference that every other backend is diffed against.
+//!
+//! # Features
+//! - `std` (default): implements `std::error::Error` for [`Error`]. Without it the crate is
+//!   `no_std` + `alloc`.
+//!
+//! # Usage
+//! ```
+//! use meshcolors::{Topology, MeshColors, MipChain, Resolution, Filter, Query, filter};
+//! use glam::{Vec3, Vec4};
+//! let topo = Topology::from_triangles(&[[0, 1, 2]], 3)?;
+//! let colors = MeshColors::from_vertex_colors(
+//!     topo,
+//!     &[Resolution::new(8)?],
+//!     &[Vec4::new(1.0, 0.0, 0.0, 1.0), Vec4::new(0.0, 1.0, 0.0, 1.0), Vec4::new(0.0, 0.0, 1.0, 1.0)],
+//! )?;
+//! let chain = MipChain::build(&colors);
+//! let c = filter::sample(&chain, Filter::Linear, &Query::new(0, [0.5, 0.25, 0.25], 0.0))?;
+//! assert!((c - Vec4::new(0.5, 0.25, 0.25, 1.0)).abs().max_element() < 1e-6);
+//! # Ok::<(), meshcolors::Error>(())
+//! ```
+#![cfg_attr(not(feature = "std"), no_std)]
+
+extern crate alloc;
+
+mod capabilities;
+mod colors;
+mod error;
+pub mod filter;
+mod lattice;
+pub mod math;
+mod mip;
+mod query;
+mod resolution;
+mod sampler;
+mod topology;
+
+pub use capabilities::{Capabilities, FilterPrecision, FilterSet, Requirements, TexelFormat};
+pub use colors::{MeshColors, SampleSite};
+pub use error::Error;
+pub use filter::Filter;
+pub use lattice::LatticePoint;
+pub use mip::MipChain;
+pub use query::Query;
+pub use resolution::Resolution;
+pub use sampler::{Path, Sampler, SamplerInfo, validate_batch};
+pub use topology::{EdgeId, FaceEdge, Topology};
+
+/// A linear RGBA color with straight alpha.
+pub type Color = glam::Vec4;
+
+pub use glam;
