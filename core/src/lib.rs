@@ -57,6 +57,7 @@ mod mip;
 mod query;
 mod resolution;
 mod sampler;
+pub mod shaders;
 mod topology;
 
 pub use capabilities::{Capabilities, FilterPrecision, FilterSet, Requirements, TexelFormat};

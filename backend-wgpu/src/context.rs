@@ -1,0 +1,343 @@
+//! The device a backend runs on: the caller's, or one created headless.
+//!
+//! # Design
+//! wgpu reports most failures asynchronously (validation errors, out of memory, device loss).
+//! To turn every one of them into a typed [`Error`] instead of a panic, a [`GpuContext`]
+//! - installs a device-lost callback and an uncaptured-error handler that record the failure,
+//! - wraps every creation and submission in error scopes ([`GpuContext::scoped`]) and returns
+//!   what they caught as [`Error::Backend`],
+//! - checks buffer and texture sizes against [`wgpu::Device::limits`] *before* creating them
+//!   ([`Error::TooLarge`]), because an over-limit creation is a validation error that would
+//!   otherwise only show up later.
+
+use std::sync::{Arc, Mutex};
+
+use meshcolors::Error;
+
+/// Where failures reported by wgpu callbacks are kept until the next operation looks.
+#[derive(Debug, Default)]
+struct Health {
+    lost: Option<String>,
+    uncaptured: Vec<String>,
+}
+
+/// A wgpu device and queue with the error plumbing every object of this crate relies on.
+///
+/// Cheap to clone (wgpu handles are reference counted); clones share the device and its
+/// failure record.
+#[derive(Debug, Clone)]
+pub struct GpuContext {
+    device: wgpu::Device,
+    queue: wgpu::Queue,
+    info: wgpu::AdapterInfo,
+    limits: wgpu::Limits,
+    features: wgpu::Features,
+    adapter: wgpu::Adapter,
+    health: Arc<Mutex<Health>>,
+}
+
+/// How [`GpuContext::headless`] picks and opens an adapter.
+#[derive(Debug, Clone)]
+pub struct HeadlessOptions {
+    /// Backends to try (default: the `WGPU_BACKEND` environment variable, else all).
+    pub backends: wgpu::Backends,
+    /// Instance flags (default: none, so no validation layer: Debian's old layer logs a
+    /// harmless "Invalid source language operand" per WGSL shader). `WGPU_DEBUG=1` and
+    /// `WGPU_VALIDATION=1` still turn them on.
+    pub flags: wgpu::InstanceFlags,
+    /// Accept only a software adapter (lavapipe, WARP) when `true`.
+    pub force_fallback_adapter: bool,
+}
+
+impl Default for HeadlessOptions {
+    fn default() -> Self {
+        HeadlessOptions {
+            backends: wgpu::Backends::all().with_env(),
+            flags: wgpu::InstanceFlags::empty().with_env(),
+            force_fallback_adapter: false,
+        }
+    }
+}
+
+fn backend_err(what: &str, e: impl std::fmt::Display) -> Error {
+    Error::Backend(format!("{what}: {e}"))
+}
+
+impl GpuContext {
+    /// Opens the first adapter wgpu offers (no window) and a device with the adapter's own
+    /// limits and the optional features this crate uses (`FLOAT32_FILTERABLE`), blocking.
+    ///
+    /// No adapter is [`Error::Backend`] whose message says how to get a software one
+    /// (lavapipe: `apt-get install mesa-vulkan-drivers`).
+    pub fn headless(options: &HeadlessOptions) -> Result<GpuContext, Error> {
+        let mut desc = wgpu::InstanceDescriptor::new_without_display_handle();
+        desc.backends = options.backends;
+        desc.flags = options.flags;
+        let instance = wgpu::Instance::new(desc);
+        let adapter = pollster::block_on(instance.request_adapter(&wgpu::RequestAdapterOptions {
+            power_preference: wgpu::PowerPreference::HighPerformance,
+            force_fallback_adapter: options.force_fallback_adapter,
+            compatible_surface: None,
+            apply_limit_buckets: false,
+        }))
+        .map_err(|e| {
+            Error::Backend(format!(
+                "no GPU adapter ({e}); for a software Vulkan device install lavapipe: \
+                 `apt-get install mesa-vulkan-drivers`"
+            ))
+        })?;
+        let wanted = wgpu::Features::FLOAT32_FILTERABLE;
+        let features = adapter.features() & wanted;
+        let (device, queue) = pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor {
+            label: Some("meshcolors-wgpu"),
+            required_features: features,
+            required_limits: adapter.limits(),
+            experimental_features: wgpu::ExperimentalFeatures::disabled(),
+            memory_hints: wgpu::MemoryHints::Performance,
+            trace: wgpu::Trace::Off,
+        }))
+        .map_err(|e| backend_err("request_device", e))?;
+        Ok(Self::build(adapter, device, queue))
+    }
+
+    /// Wraps the caller's device and queue. `adapter` is the adapter they came from: it tells
+    /// which texture formats filter (a format the adapter cannot filter is refused with
+    /// [`Error::Unsupported`]). Installs this crate's device-lost callback and
+    /// uncaptured-error handler, replacing any the caller set.
+    pub fn from_device(adapter: &wgpu::Adapter, device: wgpu::Device, queue: wgpu::Queue) -> Self {
+        Self::build(adapter.clone(), device, queue)
+    }
+
+    fn build(adapter: wgpu::Adapter, device: wgpu::Device, queue: wgpu::Queue) -> Self {
+        let info = adapter.get_info();
+        let health = Arc::new(Mutex::new(Health::default()));
+        let h = health.clone();
+        device.set_device_lost_callback(move |reason, msg| {
+            if let Ok(mut h) = h.lock() {
+                h.lost = Some(format!("{reason:?}: {msg}"));
+            }
+        });
+        let h = health.clone();
+        device.on_uncaptured_error(Arc::new(move |e: wgpu::Error| {
+            if let Ok(mut h) = h.lock() {
+                // Keep the first few: one bad call can cascade into many follow-up errors.
+                if h.uncaptured.len() < 16 {
+                    h.uncaptured.push(e.to_string());
+                }
+            }
+        }));
+        GpuContext {
+            limits: device.limits(),
+            features: device.features(),
+            device,
+            queue,
+            info,
+            adapter,
+            health,
+        }
+    }
+
+    /// The device.
+    pub fn device(&self) -> &wgpu::Device {
+        &self.device
+    }
+
+    /// The queue.
+    pub fn queue(&self) -> &wgpu::Queue {
+        &self.queue
+    }
+
+    /// The adapter's description (name, driver, backend).
+    pub fn adapter_info(&self) -> &wgpu::AdapterInfo {
+        &self.info
+    }
+
+    /// The device's limits, as every size check of this crate reads them.
+    pub fn limits(&self) -> &wgpu::Limits {
+        &self.limits
+    }
+
+    /// The device's enabled features.
+    pub fn features(&self) -> wgpu::Features {
+        self.features
+    }
+
+    /// What the adapter can do with `format`.
+    pub fn format_features(&self, format: wgpu::TextureFormat) -> wgpu::TextureFormatFeatures {
+        self.adapter.get_texture_format_features(format)
+    }
+
+    /// `"<adapter name> (<driver>, <backend>)"`, for reports.
+    pub fn describe(&self) -> String {
+        format!(
+            "{} ({}, {:?})",
+            self.info.name, self.info.driver, self.info.backend
+        )
+    }
+
+    /// [`Error::Backend`] when the device was lost or an error escaped the error scopes.
+    pub fn check_health(&self) -> Result<(), Error> {
+        let mut h = self
+            .health
+            .lock()
+            .map_err(|_| Error::Backend("device state poisoned".into()))?;
+        if let Some(l) = &h.lost {
+            return Err(Error::Backend(format!("device lost: {l}")));
+        }
+        if !h.uncaptured.is_empty() {
+            let all = h.uncaptured.join("; ");
+            h.uncaptured.clear();
+            return Err(Error::Backend(format!("uncaptured GPU error: {all}")));
+        }
+        Ok(())
+    }
+
+    /// Runs `f` inside validation, out-of-memory and internal error scopes and returns what
+    /// they caught as [`Error::Backend`] naming `what`.
+    pub fn scoped<T>(&self, what: &str, f: impl FnOnce() -> T) -> Result<T, Error> {
+        self.check_health()?;
+        let internal = self.device.push_error_scope(wgpu::ErrorFilter::Internal);
+        let oom = self.device.push_error_scope(wgpu::ErrorFilter::OutOfMemory);
+        let validation = self.device.push_error_scope(wgpu::ErrorFilter::Validation);
+        let v = f();
+        // Pop in reverse order of the pushes.
+        let e1 = pollster::block_on(validation.pop());
+        let e2 = pollster::block_on(oom.pop());
+        let e3 = pollster::block_on(internal.pop());
+        if let Some(e) = e1.or(e2).or(e3) {
+            return Err(backend_err(what, e));
+        }
+        self.check_health()?;
+        Ok(v)
+    }
+
+    /// [`Error::TooLarge`] unless a buffer of `size` bytes fits `max_buffer_size` and, when
+    /// `binding` (bound whole as a storage buffer), `max_storage_buffer_binding_size`.
+    pub fn check_buffer(&self, what: &'static str, size: u64, storage: bool) -> Result<(), Error> {
+        check_buffer_size(&self.limits, what, size, storage)
+    }
+
+    /// [`Error::TooLarge`] unless a 2D texture `width x height` fits `max_texture_dimension_2d`.
+    pub fn check_texture(&self, what: &'static str, width: u32, height: u32) -> Result<(), Error> {
+        check_texture_size(&self.limits, what, width, height)
+    }
+
+    /// Submits `encoder`, waits for the GPU, and reports errors and device loss.
+    pub fn submit_and_wait(&self, what: &str, encoder: wgpu::CommandEncoder) -> Result<(), Error> {
+        let idx = self.scoped(what, || self.queue.submit([encoder.finish()]))?;
+        self.device
+            .poll(wgpu::PollType::Wait {
+                submission_index: Some(idx),
+                timeout: None,
+            })
+            .map_err(|e| backend_err(what, e))?;
+        self.check_health()
+    }
+
+    /// Maps `buffer` (MAP_READ, already filled and waited for), copies its first `len` bytes
+    /// out, and unmaps it.
+    pub fn read_buffer(&self, buffer: &wgpu::Buffer, len: u64) -> Result<Vec<u8>, Error> {
+        let slice = buffer.slice(..len);
+        let (tx, rx) = std::sync::mpsc::channel();
+        slice.map_async(wgpu::MapMode::Read, move |r| {
+            // The receiver outlives the poll below; a send error cannot happen.
+            let _ = tx.send(r);
+        });
+        self.device
+            .poll(wgpu::PollType::Wait {
+                submission_index: None,
+                timeout: None,
+            })
+            .map_err(|e| backend_err("map readback", e))?;
+        rx.recv()
+            .map_err(|e| backend_err("map readback", e))?
+            .map_err(|e| backend_err("map readback", e))?;
+        let bytes = slice
+            .get_mapped_range()
+            .map_err(|e| backend_err("map readback", e))?
+            .to_vec();
+        buffer.unmap();
+        self.check_health()?;
+        Ok(bytes)
+    }
+}
+
+/// [`GpuContext::check_buffer`] against explicit `limits`.
+pub fn check_buffer_size(
+    limits: &wgpu::Limits,
+    what: &'static str,
+    size: u64,
+    storage: bool,
+) -> Result<(), Error> {
+    if size > limits.max_buffer_size {
+        return Err(Error::TooLarge {
+            what,
+            size,
+            limit: limits.max_buffer_size,
+        });
+    }
+    let binding = u64::from(limits.max_storage_buffer_binding_size);
+    if storage && size > binding {
+        return Err(Error::TooLarge {
+            what,
+            size,
+            limit: binding,
+        });
+    }
+    Ok(())
+}
+
+/// [`GpuContext::check_texture`] against explicit `limits`.
+pub fn check_texture_size(
+    limits: &wgpu::Limits,
+    what: &'static str,
+    width: u32,
+    height: u32,
+) -> Result<(), Error> {
+    let max = limits.max_texture_dimension_2d;
+    let big = width.max(height);
+    if big > max {
+        return Err(Error::TooLarge {
+            what,
+            size: u64::from(big),
+            limit: u64::from(max),
+        });
+    }
+    if width == 0 || height == 0 {
+        return Err(Error::Unsupported(format!(
+            "{what}: empty ({width} x {height})"
+        )));
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn size_checks_follow_the_limits() {
+        let l = wgpu::Limits::downlevel_defaults();
+        let b = u64::from(l.max_storage_buffer_binding_size);
+        assert!(check_buffer_size(&l, "x", b, true).is_ok());
+        assert_eq!(
+            check_buffer_size(&l, "x", b + 1, true),
+            Err(Error::TooLarge {
+                what: "x",
+                size: b + 1,
+                limit: b
+            })
+        );
+        assert!(check_buffer_size(&l, "x", b + 1, false).is_ok());
+        let t = l.max_texture_dimension_2d;
+        assert!(check_texture_size(&l, "t", t, 1).is_ok());
+        assert!(matches!(
+            check_texture_size(&l, "t", 1, t + 1),
+            Err(Error::TooLarge { size, .. }) if size == u64::from(t) + 1
+        ));
+        assert!(matches!(
+            check_texture_size(&l, "t", 0, 4),
+            Err(Error::Unsupported(_))
+        ));
+    }
+}

@@ -1,0 +1,10 @@
+//! wgpu backend for mesh colors.
+#![doc = "tmp"]
+
+mod context;
+mod hardware;
+mod sampler;
+mod software;
+
+pub use context::{GpuContext, HeadlessOptions, check_buffer_size, check_texture_size};
+pub use sampler::{GpuPath, SamplerOptions, WgpuSampler};

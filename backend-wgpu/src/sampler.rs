@@ -1,0 +1,446 @@
+//! [`WgpuSampler`]: [`meshcolors::Sampler`] as a compute pass over a batch of queries.
+//!
+//! # Design
+//! A batch is validated on the host first (so a bad query is an error before any GPU work),
+//! then cut into chunks that respect `max_compute_workgroups_per_dimension` (65 535 workgroups
+//! of 64 queries) and the storage-binding and buffer size limits. Each chunk is uploaded as
+//! raw [`Query`] bytes (the type is `Pod`, 20 bytes, and so is the shader's struct), dispatched,
+//! copied to a mappable buffer and read back.
+
+use std::borrow::Cow;
+use std::sync::Arc;
+
+use meshcolors::{
+    Capabilities, Color, Error, Filter, FilterSet, MipChain, Path, Query, Resolution, Sampler,
+    SamplerInfo, TexelFormat, Topology, filter::select_levels, validate_batch,
+};
+
+use crate::GpuContext;
+use crate::hardware::HardwareKernel;
+use crate::software::{DenseBuffers, Params, buffer_entry, filter_code};
+
+/// Which path a sampler or renderer takes.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum GpuPath {
+    /// Exact filtering in WGSL `f32` from storage buffers (the dense lattice).
+    Software,
+    /// The core 2D texture layout in a texture of this format, filtered by the texture unit.
+    Hardware(TexelFormat),
+}
+
+impl GpuPath {
+    /// The core [`Path`].
+    pub fn path(self) -> Path {
+        match self {
+            GpuPath::Software => Path::Exact,
+            GpuPath::Hardware(_) => Path::Hardware,
+        }
+    }
+
+    /// The texel format of a hardware path.
+    pub fn format(self) -> Option<TexelFormat> {
+        match self {
+            GpuPath::Software => None,
+            GpuPath::Hardware(f) => Some(f),
+        }
+    }
+}
+
+/// How to build a [`WgpuSampler`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct SamplerOptions {
+    /// The path.
+    pub path: GpuPath,
+    /// Upload the coarser levels. Without them a query that would read one is refused
+    /// ([`Error::Unsupported`]) rather than answered from the finest level.
+    pub mips: bool,
+}
+
+impl Default for SamplerOptions {
+    fn default() -> Self {
+        SamplerOptions {
+            path: GpuPath::Software,
+            mips: true,
+        }
+    }
+}
+
+const WORKGROUP: u32 = 64;
+
+/// Largest number of queries one dispatch takes on `ctx`'s device.
+pub(crate) fn chunk_capacity(limits: &wgpu::Limits, query_bytes: u64) -> u64 {
+    let groups = u64::from(limits.max_compute_workgroups_per_dimension) * u64::from(WORKGROUP);
+    let binding = u64::from(limits.max_storage_buffer_binding_size).min(limits.max_buffer_size);
+    groups.min(binding / query_bytes).min(binding / 16).max(1)
+}
+
+/// Replaces infinite lods (allowed by [`Query`]) by finite ones that select the same levels:
+/// WGSL lets an implementation assume no infinities.
+fn finite_lods(queries: &[Query]) -> Cow<'_, [Query]> {
+    if queries.iter().all(|q| q.lod.is_finite()) {
+        return Cow::Borrowed(queries);
+    }
+    Cow::Owned(
+        queries
+            .iter()
+            .map(|q| Query {
+                lod: q.lod.clamp(-1.0e9, 1.0e9),
+                ..*q
+            })
+            .collect(),
+    )
+}
+
+/// A compute pipeline that answers [`Query`]s: the exact kernel or a hardware one.
+#[derive(Debug)]
+enum Kernel {
+    Exact(ExactKernel),
+    Hardware(HardwareKernel),
+}
+
+#[derive(Debug)]
+struct ExactKernel {
+    pipeline: wgpu::ComputePipeline,
+    layout: wgpu::BindGroupLayout,
+    dense: DenseBuffers,
+}
+
+impl ExactKernel {
+    fn new(ctx: &GpuContext, chain: &MipChain, mips: bool) -> Result<Self, Error> {
+        let dense = DenseBuffers::upload(ctx, chain, mips)?;
+        let (pipeline, layout) = ctx.scoped("exact compute pipeline", || {
+            let d = ctx.device();
+            let module = d.create_shader_module(wgpu::ShaderModuleDescriptor {
+                label: Some("meshcolors exact"),
+                source: wgpu::ShaderSource::Wgsl(meshcolors::shaders::EXACT.into()),
+            });
+            use wgpu::BufferBindingType as B;
+            let c = wgpu::ShaderStages::COMPUTE;
+            let layout = d.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+                label: Some("meshcolors exact compute"),
+                entries: &[
+                    buffer_entry(0, c, B::Storage { read_only: true }),
+                    buffer_entry(1, c, B::Storage { read_only: true }),
+                    buffer_entry(2, c, B::Uniform),
+                    buffer_entry(3, c, B::Storage { read_only: true }),
+                    buffer_entry(4, c, B::Storage { read_only: false }),
+                ],
+            });
+            let pl = d.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+                label: Some("meshcolors exact compute"),
+                bind_group_layouts: &[Some(&layout)],
+                immediate_size: 0,
+            });
+            let pipeline = d.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+                label: Some("meshcolors exact compute"),
+                layout: Some(&pl),
+                module: &module,
+                entry_point: Some("cs_sample_exact"),
+                compilation_options: Default::default(),
+                cache: None,
+            });
+            (pipeline, layout)
+        })?;
+        Ok(ExactKernel {
+            pipeline,
+            layout,
+            dense,
+        })
+    }
+}
+
+/// Per-batch buffers, sized for one chunk.
+#[derive(Debug)]
+pub(crate) struct BatchBuffers {
+    pub(crate) queries: wgpu::Buffer,
+    pub(crate) out: wgpu::Buffer,
+    pub(crate) readback: wgpu::Buffer,
+    pub(crate) params: wgpu::Buffer,
+    pub(crate) capacity: u64,
+}
+
+impl BatchBuffers {
+    pub(crate) fn new(ctx: &GpuContext, capacity: u64, query_bytes: u64) -> Result<Self, Error> {
+        ctx.check_buffer("query chunk (bytes)", capacity * query_bytes, true)?;
+        ctx.check_buffer("result chunk (bytes)", capacity * 16, true)?;
+        ctx.scoped("batch buffers", || {
+            let d = ctx.device();
+            let mk = |label, size, usage| {
+                d.create_buffer(&wgpu::BufferDescriptor {
+                    label: Some(label),
+                    size,
+                    usage,
+                    mapped_at_creation: false,
+                })
+            };
+            use wgpu::BufferUsages as U;
+            BatchBuffers {
+                queries: mk(
+                    "meshcolors queries",
+                    capacity * query_bytes,
+                    U::STORAGE | U::COPY_DST,
+                ),
+                out: mk(
+                    "meshcolors results",
+                    capacity * 16,
+                    U::STORAGE | U::COPY_SRC,
+                ),
+                readback: mk(
+                    "meshcolors readback",
+                    capacity * 16,
+                    U::MAP_READ | U::COPY_DST,
+                ),
+                params: mk("meshcolors params", 16, U::UNIFORM | U::COPY_DST),
+                capacity,
+            }
+        })
+    }
+}
+
+/// [`meshcolors::Sampler`] on a wgpu device.
+#[derive(Debug)]
+pub struct WgpuSampler {
+    ctx: GpuContext,
+    topo: Arc<Topology>,
+    face_levels: Vec<u8>,
+    options: SamplerOptions,
+    caps: Capabilities,
+    kernel: Kernel,
+    batch: Option<BatchBuffers>,
+    uploaded: u64,
+}
+
+impl WgpuSampler {
+    /// Uploads `chain` for `options.path` and compiles only that path's kernel.
+    ///
+    /// Errors: [`Error::TooLarge`] when the data exceeds the device's buffer or texture limits,
+    /// [`Error::Unsupported`] when the device cannot filter the hardware path's format,
+    /// [`Error::Backend`] for device failures.
+    pub fn new(ctx: &GpuContext, chain: &MipChain, options: SamplerOptions) -> Result<Self, Error> {
+        let topo = chain.shared_topology().clone();
+        let faces = topo.face_count();
+        let face_levels: Vec<u8> = (0..faces).map(|f| chain.face_level(f)).collect();
+        let (kernel, caps, uploaded) = match options.path {
+            GpuPath::Software => {
+                let k = ExactKernel::new(ctx, chain, options.mips)?;
+                let caps = Capabilities {
+                    filters: FilterSet::ALL,
+                    formats: Vec::new(),
+                    max_resolution: Resolution::MAX,
+                    max_faces: (u64::from(ctx.limits().max_storage_buffer_binding_size) / 16)
+                        .min(u64::from(u32::MAX)) as u32,
+                    mips: options.mips,
+                    hdr: true,
+                    max_texture_dimension: None,
+                    precision: None,
+                };
+                let bytes = k.dense.bytes;
+                (Kernel::Exact(k), caps, bytes)
+            }
+            GpuPath::Hardware(format) => {
+                let k = HardwareKernel::new(ctx, chain, format, options.mips)?;
+                let caps = k.capabilities(ctx);
+                let bytes = k.bytes();
+                (Kernel::Hardware(k), caps, bytes)
+            }
+        };
+        Ok(WgpuSampler {
+            ctx: ctx.clone(),
+            topo,
+            face_levels,
+            options,
+            caps,
+            kernel,
+            batch: None,
+            uploaded,
+        })
+    }
+
+    /// The options it was built with.
+    pub fn options(&self) -> SamplerOptions {
+        self.options
+    }
+
+    /// Bytes of mesh-color data uploaded (buffers or textures, with the face tables).
+    pub fn uploaded_bytes(&self) -> u64 {
+        self.uploaded
+    }
+
+    /// The device it runs on.
+    pub fn context(&self) -> &GpuContext {
+        &self.ctx
+    }
+
+    fn check_levels(&self, filter: Filter, queries: &[Query]) -> Result<(), Error> {
+        if self.options.mips {
+            return Ok(());
+        }
+        for (n, q) in queries.iter().enumerate() {
+            let kf = self.face_levels[q.face as usize];
+            let b = select_levels(filter, kf, q.lod);
+            if b.fine != kf || b.t != 0.0 {
+                return Err(Error::Unsupported(format!(
+                    "query {n} reads a coarser level (lod {}), but the sampler was built \
+                     without mips",
+                    q.lod
+                )));
+            }
+        }
+        Ok(())
+    }
+}
+
+impl Sampler for WgpuSampler {
+    fn info(&self) -> SamplerInfo {
+        let detail = match &self.kernel {
+            Kernel::Exact(_) => format!("f32 storage buffers on {}", self.ctx.describe()),
+            Kernel::Hardware(k) => format!("{} on {}", k.detail(), self.ctx.describe()),
+        };
+        SamplerInfo {
+            backend: "wgpu".into(),
+            path: self.options.path.path(),
+            format: self.options.path.format(),
+            detail,
+        }
+    }
+
+    fn capabilities(&self) -> &Capabilities {
+        &self.caps
+    }
+
+    fn sample(
+        &mut self,
+        filter: Filter,
+        queries: &[Query],
+        out: &mut [Color],
+    ) -> Result<(), Error> {
+        validate_batch(&self.topo, &self.caps, filter, queries, out)?;
+        self.check_levels(filter, queries)?;
+        if queries.is_empty() {
+            return Ok(());
+        }
+        let query_bytes = match &self.kernel {
+            Kernel::Exact(_) => 20,
+            Kernel::Hardware(k) => k.query_bytes(),
+        };
+        let cap = chunk_capacity(self.ctx.limits(), query_bytes);
+        let need = (queries.len() as u64).min(cap);
+        if self.batch.as_ref().is_none_or(|b| b.capacity < need) {
+            self.batch = Some(BatchBuffers::new(&self.ctx, need, query_bytes)?);
+        }
+        let Some(batch) = self.batch.as_ref() else {
+            return Err(Error::Backend("batch buffers missing".into()));
+        };
+        let faces = self.topo.face_count();
+        for (qs, os) in queries
+            .chunks(cap as usize)
+            .zip(out.chunks_mut(cap as usize))
+        {
+            let n = qs.len() as u32;
+            match &self.kernel {
+                Kernel::Exact(k) => {
+                    let qs = finite_lods(qs);
+                    run_exact(&self.ctx, k, batch, filter, &qs, faces, self.options.mips)?;
+                }
+                Kernel::Hardware(k) => k.run(&self.ctx, batch, filter, qs)?,
+            }
+            let bytes = self.ctx.read_buffer(&batch.readback, u64::from(n) * 16)?;
+            let colors: &[[f32; 4]] = bytemuck::cast_slice(&bytes);
+            for (o, c) in os.iter_mut().zip(colors) {
+                *o = Color::from_array(*c);
+            }
+        }
+        Ok(())
+    }
+}
+
+fn run_exact(
+    ctx: &GpuContext,
+    k: &ExactKernel,
+    batch: &BatchBuffers,
+    filter: Filter,
+    qs: &[Query],
+    faces: u32,
+    mips: bool,
+) -> Result<(), Error> {
+    let n = qs.len() as u32;
+    let params = Params {
+        count: n,
+        filter: filter_code(filter),
+        face_count: faces,
+        mips: u32::from(mips),
+    };
+    let encoder = ctx.scoped("exact dispatch", || {
+        let q = ctx.queue();
+        q.write_buffer(&batch.params, 0, bytemuck::bytes_of(&params));
+        q.write_buffer(&batch.queries, 0, bytemuck::cast_slice(qs));
+        let d = ctx.device();
+        let bind = d.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("meshcolors exact compute"),
+            layout: &k.layout,
+            entries: &[
+                bind(0, &k.dense.colors),
+                bind(1, &k.dense.faces),
+                bind(2, &batch.params),
+                bind(3, &batch.queries),
+                bind(4, &batch.out),
+            ],
+        });
+        let mut enc = d.create_command_encoder(&Default::default());
+        {
+            let mut pass = enc.begin_compute_pass(&Default::default());
+            pass.set_pipeline(&k.pipeline);
+            pass.set_bind_group(0, &bind, &[]);
+            pass.dispatch_workgroups(n.div_ceil(WORKGROUP), 1, 1);
+        }
+        enc.copy_buffer_to_buffer(&batch.out, 0, &batch.readback, 0, u64::from(n) * 16);
+        enc
+    })?;
+    ctx.submit_and_wait("exact sampling", encoder)
+}
+
+/// A whole-buffer binding.
+pub(crate) fn bind(binding: u32, buffer: &wgpu::Buffer) -> wgpu::BindGroupEntry<'_> {
+    wgpu::BindGroupEntry {
+        binding,
+        resource: buffer.as_entire_binding(),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn chunks_respect_workgroup_and_binding_limits() {
+        let mut l = wgpu::Limits::default();
+        l.max_compute_workgroups_per_dimension = 65_535;
+        l.max_storage_buffer_binding_size = 128 << 20;
+        l.max_buffer_size = 256 << 20;
+        assert_eq!(chunk_capacity(&l, 20), 65_535 * 64);
+        l.max_storage_buffer_binding_size = 1 << 20;
+        assert_eq!(chunk_capacity(&l, 20), (1 << 20) / 20);
+        l.max_buffer_size = 1000;
+        assert_eq!(chunk_capacity(&l, 20), 50);
+    }
+
+    #[test]
+    fn infinite_lods_become_finite_and_select_the_same_levels() {
+        let qs = [
+            Query::new(0, [1.0, 0.0, 0.0], f32::INFINITY),
+            Query::new(0, [1.0, 0.0, 0.0], f32::NEG_INFINITY),
+            Query::new(0, [1.0, 0.0, 0.0], 0.25),
+        ];
+        let f = finite_lods(&qs);
+        assert!(f.iter().all(|q| q.lod.is_finite()));
+        for (a, b) in qs.iter().zip(f.iter()) {
+            for filter in Filter::ALL {
+                assert_eq!(
+                    select_levels(filter, 5, a.lod),
+                    select_levels(filter, 5, b.lod)
+                );
+            }
+        }
+        assert!(matches!(finite_lods(&qs[2..]), Cow::Borrowed(_)));
+    }
+}

@@ -1,0 +1,147 @@
+//! Shared by the GPU test binaries: one device per test process behind a lock, the skip/fail
+//! rule, a deterministic generator and test meshes.
+#![allow(dead_code, reason = "each test binary uses a different subset")]
+
+use std::sync::{Mutex, MutexGuard, OnceLock};
+
+use glam::{Vec3, Vec4};
+use meshcolors::{MeshColors, MipChain, Query, Resolution, Topology};
+use meshcolors_wgpu::{GpuContext, HeadlessOptions};
+
+static GPU: OnceLock<Mutex<Result<GpuContext, String>>> = OnceLock::new();
+
+/// The process's one device, locked for the caller's test; `None` (after printing
+/// `skipped: <reason>`) when there is none and `MESHCOLORS_REQUIRE_GPU` is not `1`, a panic
+/// (a test failure) when it is.
+pub fn gpu(test: &str) -> Option<MutexGuard<'static, Result<GpuContext, String>>> {
+    let m = GPU.get_or_init(|| {
+        Mutex::new(GpuContext::headless(&HeadlessOptions::default()).map_err(|e| e.to_string()))
+    });
+    // A test that panicked while holding the lock leaves the device usable.
+    let g = m.lock().unwrap_or_else(|p| p.into_inner());
+    if let Err(reason) = &*g {
+        if std::env::var("MESHCOLORS_REQUIRE_GPU").as_deref() == Ok("1") {
+            panic!("{test}: MESHCOLORS_REQUIRE_GPU=1 but no GPU: {reason}");
+        }
+        eprintln!("skipped: {test}: {reason}");
+        return None;
+    }
+    eprintln!(
+        "{test}: running on {}",
+        g.as_ref().map(|c| c.describe()).unwrap_or_default()
+    );
+    Some(g)
+}
+
+/// Splitmix64: the same sequence everywhere.
+#[derive(Debug, Clone)]
+pub struct Rng(pub u64);
+
+impl Rng {
+    pub fn next_u64(&mut self) -> u64 {
+        self.0 = self.0.wrapping_add(0x9e37_79b9_7f4a_7c15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+        z ^ (z >> 31)
+    }
+    /// Uniform in [0, 1).
+    pub fn f32(&mut self) -> f32 {
+        (self.next_u64() >> 40) as f32 / (1u64 << 24) as f32
+    }
+    pub fn below(&mut self, n: u32) -> u32 {
+        (self.next_u64() % u64::from(n)) as u32
+    }
+}
+
+/// A smooth procedural color with some detail, in [0, 1].
+pub fn pattern(p: Vec3) -> Vec4 {
+    let s = |x: f32| 0.5 + 0.5 * x.sin();
+    Vec4::new(
+        s(7.0 * p.x + 1.0),
+        s(5.0 * p.y - 2.0 * p.z),
+        s(9.0 * p.z + 3.0 * p.x),
+        1.0,
+    )
+}
+
+/// A 3 x 3 grid of quads (18 triangles) in the z = 0 plane, [-1, 1]^2, with per-face
+/// resolutions cycling through `res` (mixed R).
+pub fn grid_mesh(res: &[u32]) -> (Vec<Vec3>, Vec<[u32; 3]>, MipChain) {
+    let n = 3u32;
+    let mut pos = Vec::new();
+    for y in 0..=n {
+        for x in 0..=n {
+            pos.push(Vec3::new(
+                -1.0 + 2.0 * x as f32 / n as f32,
+                -1.0 + 2.0 * y as f32 / n as f32,
+                0.0,
+            ));
+        }
+    }
+    let id = |x: u32, y: u32| y * (n + 1) + x;
+    let mut tris = Vec::new();
+    for y in 0..n {
+        for x in 0..n {
+            tris.push([id(x, y), id(x + 1, y), id(x, y + 1)]);
+            tris.push([id(x + 1, y + 1), id(x, y + 1), id(x + 1, y)]);
+        }
+    }
+    let topo = Topology::from_triangles(&tris, pos.len() as u32).unwrap();
+    let rs: Vec<Resolution> = (0..tris.len())
+        .map(|f| Resolution::new(res[f % res.len()]).unwrap())
+        .collect();
+    let colors = MeshColors::from_fn(topo, &rs, &pos, |s| pattern(s.position * 1.3)).unwrap();
+    let chain = MipChain::build(&colors);
+    (pos, tris, chain)
+}
+
+/// Random queries, a fifth of them on an edge or a vertex, some with weights that do not sum
+/// to 1 or are slightly negative, lods from below 0 to above the finest level.
+pub fn random_queries(rng: &mut Rng, faces: u32, n: usize) -> Vec<Query> {
+    (0..n)
+        .map(|k| {
+            let face = rng.below(faces);
+            let mut b = [rng.f32(), rng.f32(), rng.f32()];
+            match k % 10 {
+                0 => {
+                    // A vertex.
+                    b = [0.0; 3];
+                    b[rng.below(3) as usize] = 1.0;
+                }
+                1 => {
+                    // An edge, weights summing to 1.
+                    let t = rng.f32();
+                    let z = rng.below(3) as usize;
+                    b[z] = 0.0;
+                    b[(z + 1) % 3] = t;
+                    b[(z + 2) % 3] = 1.0 - t;
+                }
+                2 => {
+                    // A lattice point of a fine level (on an exact dyadic grid).
+                    let i = rng.below(17) as f32 / 16.0;
+                    let j = (rng.below(17) as f32 / 16.0).min(1.0 - i);
+                    b = [1.0 - i - j, i, j];
+                }
+                3 => {
+                    // Slightly outside the face.
+                    b = [1.0e-7 + rng.f32(), rng.f32(), -1.0e-6 * rng.f32()];
+                }
+                _ => {
+                    let s = b[0] + b[1] + b[2];
+                    if k % 2 == 0 {
+                        // Normalised.
+                        b = [b[0] / s, b[1] / s, b[2] / s];
+                    }
+                }
+            }
+            let lod = match k % 7 {
+                0 => -2.0,
+                1 => f32::INFINITY,
+                2 => f32::NEG_INFINITY,
+                _ => -1.0 + 7.0 * rng.f32(),
+            };
+            Query::new(face, b, lod)
+        })
+        .collect()
+}

@@ -1,0 +1,295 @@
+// Exact (software) filtering of mesh colors on the GPU: a WGSL port of `meshcolors::filter`.
+//
+// Used by the wgpu backend and, translated to SPIR-V by naga, by the Vulkan backend. Only plain
+// WGSL: storage buffers, uniforms, no extensions, no override constants.
+//
+// # Data: the dense per-face, per-level lattice
+// `colors` holds, for every face `f` and every stored level `k` from `faces[f].first` to
+// `faces[f].level` (its finest, absolute: resolution `r = 2^k`), the face's whole lattice of
+// `(r+1)(r+2)/2` points, row by row in `j`: point `(i, j)` is at
+//     faces[f].base + level_offset(first, k) + j (r + 1) - j (j - 1) / 2 + i,
+// `level_offset(first, k) = sum_{m=first}^{k-1} (2^m+1)(2^m+2)/2`. Vertex and edge samples are
+// duplicated into every face (as `MipChain::point` reads them, the edge rule included), so the
+// shader never looks at topology. `first == level` when the mips were not uploaded.
+//
+// # Bindings, group 0
+//   binding 0  colors   storage, read         array<vec4<f32>>      all entry points
+//   binding 1  faces    storage, read         array<FaceEntry>      all entry points
+//   binding 2  params   uniform               Params                all entry points
+//   binding 3  queries  storage, read         array<Query>          cs_sample_exact only
+//   binding 4  out      storage, read_write   array<vec4<f32>>      cs_sample_exact only
+//   binding 5  camera   uniform               Camera                vs_exact only
+//
+// # Entry points
+//   cs_sample_exact  compute, workgroup_size(64): out[n] = filter(queries[n]) for n < count.
+//   vs_exact         vertex: non-indexed, 3 vertices per face; location 0 position (vec3<f32>),
+//                    location 1 barycentrics (vec3<f32>: (1,0,0), (0,1,0), (0,0,1)),
+//                    location 2 face id (u32, flat).
+//   fs_exact         fragment: lod from the screen derivatives of (b1, b2) times R, as
+//                    `filter::lod_from_footprint`, then the same filter; writes location 0.
+//
+// # Arithmetic
+// The same f32 operations in the same order as `meshcolors::filter::sample`; the only allowed
+// differences are a GPU's fused multiply-adds and, when the weights do not sum to exactly 1,
+// its division (Vulkan allows 2.5 ulp). With weights summing to 1 the division is skipped:
+// x / 1 = x exactly, so the cell and the nearest sample are those of the CPU.
+
+struct FaceEntry {
+    base: u32,
+    level: u32,
+    first: u32,
+    pad: u32,
+}
+
+struct Params {
+    // Number of queries in this dispatch (compute) / unused (render).
+    count: u32,
+    // 0 nearest, 1 linear, 2 trilinear.
+    mode: u32,
+    // Number of faces, to guard the face id.
+    face_count: u32,
+    // 1 when coarser levels are stored; 0 reads every face at its finest level.
+    mips: u32,
+}
+
+// `meshcolors::Query`: 20 bytes, array stride 20.
+struct Query {
+    face: u32,
+    b0: f32,
+    b1: f32,
+    b2: f32,
+    lod: f32,
+}
+
+struct Camera {
+    view_proj: mat4x4<f32>,
+}
+
+@group(0) @binding(0) var<storage, read> colors: array<vec4<f32>>;
+@group(0) @binding(1) var<storage, read> faces: array<FaceEntry>;
+@group(0) @binding(2) var<uniform> params: Params;
+
+// Where a point falls in a level's lattice: kind 0 = on sample (i, j), 1 = upward sub-triangle
+// of cell (i, j), 2 = downward.
+struct Cell {
+    kind: u32,
+    i: u32,
+    j: u32,
+    fx: f32,
+    fy: f32,
+}
+
+fn clamp0(v: f32) -> f32 {
+    // `if v > 0 { v } else { 0 }`, not max(): max(-0, 0) may give -0.
+    return select(0.0, v, v > 0.0);
+}
+
+fn locate(r: u32, b: vec3<f32>) -> Cell {
+    let b0 = clamp0(b.x);
+    let b1 = clamp0(b.y);
+    let b2 = clamp0(b.z);
+    let s = b0 + b1 + b2;
+    let rr = f32(r);
+    var x = rr * b1;
+    var y = rr * b2;
+    if (s != 1.0) {
+        x = x / s;
+        y = y / s;
+    }
+    if (x > rr) {
+        x = rr;
+    }
+    let ymax = rr - x;
+    if (y > ymax) {
+        y = ymax;
+    }
+    let i = u32(floor(x));
+    let j = u32(floor(y));
+    let fx = x - f32(i);
+    let fy = y - f32(j);
+    if (fx == 0.0 && fy == 0.0) {
+        return Cell(0u, i, j, 0.0, 0.0);
+    }
+    if (fx + fy > 1.0 && i + j + 2u <= r) {
+        return Cell(2u, i, j, fx, fy);
+    }
+    return Cell(1u, i, j, fx, fy);
+}
+
+// The sample nearest filtering picks; ties go to the smaller j, then the smaller i.
+fn nearest(c: Cell) -> vec2<u32> {
+    if (c.kind == 0u) {
+        return vec2<u32>(c.i, c.j);
+    }
+    if (c.kind == 1u) {
+        var best = vec2<u32>(c.i, c.j);
+        var w = 1.0 - c.fx - c.fy;
+        if (c.fx > w) {
+            best = vec2<u32>(c.i + 1u, c.j);
+            w = c.fx;
+        }
+        if (c.fy > w) {
+            best = vec2<u32>(c.i, c.j + 1u);
+        }
+        return best;
+    }
+    var best = vec2<u32>(c.i + 1u, c.j);
+    var w = 1.0 - c.fy;
+    let w2 = 1.0 - c.fx;
+    if (w2 > w) {
+        best = vec2<u32>(c.i, c.j + 1u);
+        w = w2;
+    }
+    let w3 = c.fx + c.fy - 1.0;
+    if (w3 > w) {
+        best = vec2<u32>(c.i + 1u, c.j + 1u);
+    }
+    return best;
+}
+
+fn level_size(k: u32) -> u32 {
+    let r = 1u << k;
+    return (r + 1u) * (r + 2u) / 2u;
+}
+
+// Index of the first point of `face` at absolute level `k` (first <= k <= level).
+fn level_base(face: u32, k: u32) -> u32 {
+    let e = faces[face];
+    var o = e.base;
+    for (var m = e.first; m < k; m = m + 1u) {
+        o = o + level_size(m);
+    }
+    return o;
+}
+
+fn fetch(base: u32, r: u32, i: u32, j: u32) -> vec4<f32> {
+    // j (r + 1) - j (j - 1) / 2: rows hold r + 1, r, r - 1, ... points. j (j - 1) is even.
+    let jm = select(0u, j - 1u, j > 0u);
+    return colors[base + j * (r + 1u) - (j * jm) / 2u + i];
+}
+
+fn level_color(face: u32, k: u32, mode: u32, b: vec3<f32>) -> vec4<f32> {
+    let r = 1u << k;
+    let base = level_base(face, k);
+    let c = locate(r, b);
+    if (mode == 0u) {
+        let p = nearest(c);
+        return fetch(base, r, p.x, p.y);
+    }
+    if (c.kind == 0u) {
+        return fetch(base, r, c.i, c.j);
+    }
+    if (c.kind == 1u) {
+        let c0 = fetch(base, r, c.i, c.j);
+        let c1 = fetch(base, r, c.i + 1u, c.j);
+        let c2 = fetch(base, r, c.i, c.j + 1u);
+        return c0 + c.fx * (c1 - c0) + c.fy * (c2 - c0);
+    }
+    let c3 = fetch(base, r, c.i + 1u, c.j + 1u);
+    let c2 = fetch(base, r, c.i, c.j + 1u);
+    let c1 = fetch(base, r, c.i + 1u, c.j);
+    let gx = 1.0 - c.fx;
+    let gy = 1.0 - c.fy;
+    return c3 + gx * (c2 - c3) + gy * (c1 - c3);
+}
+
+// `filter::select_levels`: the finer absolute level read, and the weight of the next coarser.
+struct Blend {
+    fine: u32,
+    t: f32,
+}
+
+fn select_levels(mode: u32, kf: u32, lod: f32) -> Blend {
+    let fk = f32(kf);
+    var l = 0.0;
+    if (lod > fk) {
+        l = fk;
+    } else if (lod > 0.0) {
+        l = lod;
+    }
+    if (mode != 2u) {
+        let m = min(u32(floor(l + 0.5)), kf);
+        return Blend(kf - m, 0.0);
+    }
+    let mf = floor(l);
+    let t = l - mf;
+    let m = u32(mf);
+    if (m >= kf) {
+        return Blend(0u, 0.0);
+    }
+    return Blend(kf - m, t);
+}
+
+fn sample_exact(face: u32, b: vec3<f32>, lod: f32, mode: u32) -> vec4<f32> {
+    let e = faces[face];
+    var blend = select_levels(mode, e.level, lod);
+    if (params.mips == 0u) {
+        // Only the finest level is stored (the host rejects queries that need more).
+        blend = Blend(e.level, 0.0);
+    }
+    let a = level_color(face, blend.fine, mode, b);
+    if (blend.t == 0.0) {
+        return a;
+    }
+    let c = level_color(face, blend.fine - 1u, mode, b);
+    return a + (c - a) * blend.t;
+}
+
+// ---- compute: a batch of queries ----
+
+@group(0) @binding(3) var<storage, read> queries: array<Query>;
+@group(0) @binding(4) var<storage, read_write> out: array<vec4<f32>>;
+
+@compute @workgroup_size(64)
+fn cs_sample_exact(@builtin(global_invocation_id) gid: vec3<u32>) {
+    let n = gid.x;
+    if (n >= params.count) {
+        return;
+    }
+    let q = queries[n];
+    if (q.face >= params.face_count) {
+        // Validated on the host; kept so a bad id can never read another face's data.
+        out[n] = vec4<f32>(0.0);
+        return;
+    }
+    out[n] = sample_exact(q.face, vec3<f32>(q.b0, q.b1, q.b2), q.lod, params.mode);
+}
+
+// ---- render ----
+
+@group(0) @binding(5) var<uniform> camera: Camera;
+
+struct VsOut {
+    @builtin(position) clip: vec4<f32>,
+    @location(0) bary: vec3<f32>,
+    @location(1) @interpolate(flat) face: u32,
+}
+
+@vertex
+fn vs_exact(
+    @location(0) position: vec3<f32>,
+    @location(1) bary: vec3<f32>,
+    @location(2) face: u32,
+) -> VsOut {
+    var o: VsOut;
+    o.clip = camera.view_proj * vec4<f32>(position, 1.0);
+    o.bary = bary;
+    o.face = face;
+    return o;
+}
+
+@fragment
+fn fs_exact(v: VsOut) -> @location(0) vec4<f32> {
+    // Derivatives first, in uniform control flow.
+    let dx = dpdx(v.bary.yz);
+    let dy = dpdy(v.bary.yz);
+    let face = min(v.face, params.face_count - 1u);
+    let kf = faces[face].level;
+    // `filter::lod_from_footprint`: 0.5 log2(max |db/dx|^2, |db/dy|^2) + log2(R).
+    let lx = dx.x * dx.x + dx.y * dx.y;
+    let ly = dy.x * dy.x + dy.y * dy.y;
+    // The floor keeps log2 finite (WGSL lets an implementation assume no infinities); any lod
+    // below 0 reads the finest level, so the result is that of a zero footprint.
+    let lod = 0.5 * log2(max(max(lx, ly), 1e-30)) + f32(kf);
+    return sample_exact(face, v.bary, lod, params.mode);
+}

@@ -1,0 +1,10 @@
+//! WGSL sources of the GPU backends, shared so that every backend runs the same shader text
+//! (the wgpu backend compiles it directly; the Vulkan backend translates it to SPIR-V with naga).
+//!
+//! Each file opens with its bindings and entry points. Only plain WGSL is used: storage
+//! buffers, uniforms, textures and samplers, no extensions and no override constants.
+
+/// Exact filtering (the software path): the dense per-face per-level lattice in storage
+/// buffers; entry points `cs_sample_exact` (compute, a batch of [`crate::Query`]s), `vs_exact`
+/// and `fs_exact` (rendering). A port of [`crate::filter::sample`].
+pub const EXACT: &str = include_str!("exact.wgsl");
