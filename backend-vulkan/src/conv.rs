@@ -1,0 +1,35 @@
+//! Conversions between Vulkan results and formats and the crate's types.
+
+use ash::vk;
+use meshcolors::{Error, TexelFormat};
+
+/// The typed error of a failed Vulkan call `what`.
+///
+/// Out-of-memory results keep their name in the message so that a caller can tell them from a
+/// lost device; everything here is something a caller cannot foresee, hence [`Error::Backend`].
+pub(crate) fn vk_err(r: vk::Result, what: &str) -> Error {
+    let kind = match r {
+        vk::Result::ERROR_OUT_OF_DEVICE_MEMORY => "out of device memory",
+        vk::Result::ERROR_OUT_OF_HOST_MEMORY => "out of host memory",
+        vk::Result::ERROR_DEVICE_LOST => "device lost",
+        vk::Result::ERROR_FEATURE_NOT_PRESENT => "feature not present",
+        vk::Result::ERROR_FORMAT_NOT_SUPPORTED => "format not supported",
+        vk::Result::ERROR_TOO_MANY_OBJECTS => "too many objects",
+        _ => "failed",
+    };
+    Error::Backend(format!("{what}: {kind} ({r:?})"))
+}
+
+/// `r` as a typed error.
+pub(crate) fn vk_result<T>(r: Result<T, vk::Result>, what: &str) -> Result<T, Error> {
+    r.map_err(|e| vk_err(e, what))
+}
+
+/// The Vulkan format of a layout texel format.
+pub(crate) const fn texel_format(f: TexelFormat) -> vk::Format {
+    match f {
+        TexelFormat::Rgba8Unorm => vk::Format::R8G8B8A8_UNORM,
+        TexelFormat::Rgba16Float => vk::Format::R16G16B16A16_SFLOAT,
+        TexelFormat::Rgba32Float => vk::Format::R32G32B32A32_SFLOAT,
+    }
+}

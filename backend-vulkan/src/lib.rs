@@ -1,0 +1,48 @@
+//! Vulkan backend for mesh colors, on [`ash`].
+//!
+//! It creates its own headless instance and device ([`Context::new`]) or wraps the caller's
+//! ([`Context::from_raw`]), and runs the workspace's one set of WGSL shaders, translated to
+//! SPIR-V by naga at run time ([`shader::compile`]), with descriptor layouts taken from the
+//! shaders' own `@group`/`@binding` declarations.
+//!
+//! # Usage
+//! ```no_run
+//! use meshcolors_vulkan::{Context, ContextDesc};
+//! let ctx = Context::new(&ContextDesc::default())?;
+//! println!("{:?}", ctx.info());
+//! # Ok::<(), meshcolors_vulkan::InitError>(())
+//! ```
+//!
+//! # Errors
+//! No Vulkan loader and no usable device are [`InitError::NoLoader`] and
+//! [`InitError::NoDevice`] (the loader is opened at run time, `ash`'s `loaded` feature, so a
+//! machine without Vulkan still runs the binary). Sizes over a device limit or memory heap are
+//! [`Error::TooLarge`] before anything is allocated; formats and features the device lacks are
+//! [`Error::Unsupported`]; Vulkan failures (out of memory, device lost) are [`Error::Backend`]
+//! naming the call and the `VkResult`. Every object is destroyed when dropped, also on error
+//! paths.
+//!
+//! # Features
+//! None.
+//!
+//! # Current state
+//! Instance and device creation, validation messenger, buffers, images, samplers, compute and
+//! graphics pipelines, readback. See the crate's report for the samplers and renderer.
+//!
+//! [`Error::TooLarge`]: meshcolors::Error::TooLarge
+//! [`Error::Unsupported`]: meshcolors::Error::Unsupported
+//! [`Error::Backend`]: meshcolors::Error::Backend
+
+mod context;
+mod conv;
+mod memory;
+mod pipeline;
+pub mod shader;
+
+pub use ash;
+pub use context::{
+    Context, ContextDesc, DeviceInfo, DeviceSelector, InitError, RawHandles, VALIDATION_LAYER,
+    Validation, ValidationLog, ValidationMessage,
+};
+pub use memory::{Buffer, Image, Location, TextureSampler};
+pub use pipeline::{Bind, ComputePipeline, GraphicsPipeline, Resource, TargetDesc};

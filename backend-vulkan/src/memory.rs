@@ -1,0 +1,594 @@
+//! Buffers, images and their memory.
+//!
+//! # Design
+//! One `VkDeviceMemory` per buffer or image (a dedicated allocation). The backend creates a
+//! handful of objects per mesh, far below `maxMemoryAllocationCount` (at least 4096), so a
+//! sub-allocator would add code without saving anything measurable. Sizes are checked against
+//! the device's limits and its memory heaps *before* calling Vulkan, so an oversized request
+//! is [`Error::TooLarge`], not a driver failure.
+
+use std::sync::Arc;
+
+use ash::vk;
+use meshcolors::Error;
+
+use crate::Context;
+use crate::context::Shared;
+use crate::conv::{vk_err, vk_result};
+
+/// Where a buffer's memory lives.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Location {
+    /// Host-visible and coherent: written and read by mapping.
+    Host,
+    /// Device-local when the device has such memory that is not host-visible; filled and read
+    /// through staging copies.
+    Device,
+}
+
+fn find_memory_type(
+    mem: &vk::PhysicalDeviceMemoryProperties,
+    bits: u32,
+    want: vk::MemoryPropertyFlags,
+) -> Option<u32> {
+    (0..mem.memory_type_count).find(|&i| {
+        bits & (1 << i) != 0 && mem.memory_types[i as usize].property_flags.contains(want)
+    })
+}
+
+/// Allocates memory for `req`, checking the heap size first.
+fn allocate(
+    sh: &Shared,
+    req: vk::MemoryRequirements,
+    location: Location,
+    what: &'static str,
+) -> Result<(vk::DeviceMemory, bool), Error> {
+    let host = vk::MemoryPropertyFlags::HOST_VISIBLE | vk::MemoryPropertyFlags::HOST_COHERENT;
+    let (ty, mapped) = match location {
+        Location::Host => (find_memory_type(&sh.memory, req.memory_type_bits, host), true),
+        Location::Device => {
+            match find_memory_type(
+                &sh.memory,
+                req.memory_type_bits,
+                vk::MemoryPropertyFlags::DEVICE_LOCAL,
+            ) {
+                Some(t) => {
+                    let f = sh.memory.memory_types[t as usize].property_flags;
+                    (Some(t), f.contains(host))
+                }
+                None => (find_memory_type(&sh.memory, req.memory_type_bits, host), true),
+            }
+        }
+    };
+    let ty = ty.ok_or_else(|| Error::Unsupported(format!("no suitable memory type for {what}")))?;
+    let heap = sh.memory.memory_types[ty as usize].heap_index;
+    let heap_size = sh.memory.memory_heaps[heap as usize].size;
+    if req.size > heap_size {
+        return Err(Error::TooLarge {
+            what,
+            size: req.size,
+            limit: heap_size,
+        });
+    }
+    let info = vk::MemoryAllocateInfo::default()
+        .allocation_size(req.size)
+        .memory_type_index(ty);
+    // SAFETY: the device is valid and the memory is freed by the owning object's drop.
+    let m = unsafe { sh.device.allocate_memory(&info, None) }
+        .map_err(|r| vk_err(r, "vkAllocateMemory"))?;
+    Ok((m, mapped))
+}
+
+/// A buffer and its memory, destroyed on drop.
+#[derive(Debug)]
+pub struct Buffer {
+    sh: Arc<Shared>,
+    pub(crate) raw: vk::Buffer,
+    memory: vk::DeviceMemory,
+    size: u64,
+    mapped: bool,
+    pub(crate) usage: vk::BufferUsageFlags,
+}
+
+impl Buffer {
+    /// A buffer of `size` bytes (at least 1) for `usage`. Errors: [`Error::TooLarge`] when the
+    /// size exceeds the memory heap (or, for storage buffers, `maxStorageBufferRange`),
+    /// [`Error::Backend`] when Vulkan fails (out of memory included).
+    pub fn new(
+        ctx: &Context,
+        size: u64,
+        usage: vk::BufferUsageFlags,
+        location: Location,
+    ) -> Result<Buffer, Error> {
+        let sh = &ctx.shared;
+        let size = size.max(4);
+        let lim = &sh.props.limits;
+        if usage.contains(vk::BufferUsageFlags::STORAGE_BUFFER)
+            && size > u64::from(lim.max_storage_buffer_range)
+        {
+            return Err(Error::TooLarge {
+                what: "storage buffer",
+                size,
+                limit: u64::from(lim.max_storage_buffer_range),
+            });
+        }
+        if usage.contains(vk::BufferUsageFlags::UNIFORM_BUFFER)
+            && size > u64::from(lim.max_uniform_buffer_range)
+        {
+            return Err(Error::TooLarge {
+                what: "uniform buffer",
+                size,
+                limit: u64::from(lim.max_uniform_buffer_range),
+            });
+        }
+        let usage = usage | vk::BufferUsageFlags::TRANSFER_SRC | vk::BufferUsageFlags::TRANSFER_DST;
+        let info = vk::BufferCreateInfo::default()
+            .size(size)
+            .usage(usage)
+            .sharing_mode(vk::SharingMode::EXCLUSIVE);
+        // SAFETY: valid device and create info; destroyed on every failure path and in drop.
+        let raw = unsafe { sh.device.create_buffer(&info, None) }
+            .map_err(|r| vk_err(r, "vkCreateBuffer"))?;
+        // SAFETY: `raw` is a buffer of this device.
+        let req = unsafe { sh.device.get_buffer_memory_requirements(raw) };
+        let (memory, mapped) = match allocate(sh, req, location, "buffer memory") {
+            Ok(m) => m,
+            Err(e) => {
+                // SAFETY: `raw` is unused and unbound.
+                unsafe { sh.device.destroy_buffer(raw, None) };
+                return Err(e);
+            }
+        };
+        // SAFETY: fresh memory of a type allowed by `req`, offset 0.
+        if let Err(r) = unsafe { sh.device.bind_buffer_memory(raw, memory, 0) } {
+            // SAFETY: neither object is in use.
+            unsafe {
+                sh.device.destroy_buffer(raw, None);
+                sh.device.free_memory(memory, None);
+            }
+            return Err(vk_err(r, "vkBindBufferMemory"));
+        }
+        Ok(Buffer {
+            sh: sh.clone(),
+            raw,
+            memory,
+            size,
+            mapped,
+            usage,
+        })
+    }
+
+    /// A buffer holding `data`.
+    pub fn with_data(
+        ctx: &Context,
+        data: &[u8],
+        usage: vk::BufferUsageFlags,
+        location: Location,
+    ) -> Result<Buffer, Error> {
+        let b = Buffer::new(ctx, data.len() as u64, usage, location)?;
+        b.write(ctx, 0, data)?;
+        Ok(b)
+    }
+
+    /// Its size in bytes.
+    pub fn size(&self) -> u64 {
+        self.size
+    }
+
+    /// The raw handle (owned by this object).
+    pub fn raw(&self) -> vk::Buffer {
+        self.raw
+    }
+
+    fn check_range(&self, offset: u64, len: usize) -> Result<(), Error> {
+        let end = offset.checked_add(len as u64);
+        if end.is_none_or(|e| e > self.size) {
+            return Err(Error::TooLarge {
+                what: "buffer access end",
+                size: end.unwrap_or(u64::MAX),
+                limit: self.size,
+            });
+        }
+        Ok(())
+    }
+
+    /// Writes `data` at `offset`, through a staging buffer when the memory is not mappable.
+    /// The caller must not have GPU work using the range in flight (every submit here waits).
+    pub fn write(&self, ctx: &Context, offset: u64, data: &[u8]) -> Result<(), Error> {
+        self.check_range(offset, data.len())?;
+        if data.is_empty() {
+            return Ok(());
+        }
+        if self.mapped {
+            let d = &self.sh.device;
+            // SAFETY: host-visible coherent memory, range checked above, not mapped elsewhere
+            // (this crate maps only for the duration of a copy); no GPU work is in flight
+            // because every submission waits for completion.
+            unsafe {
+                let p = vk_result(
+                    d.map_memory(self.memory, offset, data.len() as u64, vk::MemoryMapFlags::empty()),
+                    "vkMapMemory",
+                )?;
+                std::ptr::copy_nonoverlapping(data.as_ptr(), p.cast::<u8>(), data.len());
+                d.unmap_memory(self.memory);
+            }
+            return Ok(());
+        }
+        let staging = Buffer::with_data(ctx, data, vk::BufferUsageFlags::empty(), Location::Host)?;
+        let d = &self.sh.device;
+        ctx.submit(|cmd| {
+            let region = [vk::BufferCopy::default()
+                .src_offset(0)
+                .dst_offset(offset)
+                .size(data.len() as u64)];
+            // SAFETY: both buffers are alive until `submit` returns, ranges checked.
+            unsafe { d.cmd_copy_buffer(cmd, staging.raw, self.raw, &region) };
+            Ok(())
+        })
+    }
+
+    /// Reads `out.len()` bytes from `offset`.
+    pub fn read(&self, ctx: &Context, offset: u64, out: &mut [u8]) -> Result<(), Error> {
+        self.check_range(offset, out.len())?;
+        if out.is_empty() {
+            return Ok(());
+        }
+        if self.mapped {
+            let d = &self.sh.device;
+            // SAFETY: as in `write`; coherent memory needs no invalidate.
+            unsafe {
+                let p = vk_result(
+                    d.map_memory(self.memory, offset, out.len() as u64, vk::MemoryMapFlags::empty()),
+                    "vkMapMemory",
+                )?;
+                std::ptr::copy_nonoverlapping(p.cast::<u8>(), out.as_mut_ptr(), out.len());
+                d.unmap_memory(self.memory);
+            }
+            return Ok(());
+        }
+        let staging =
+            Buffer::new(ctx, out.len() as u64, vk::BufferUsageFlags::empty(), Location::Host)?;
+        let d = &self.sh.device;
+        ctx.submit(|cmd| {
+            let region = [vk::BufferCopy::default()
+                .src_offset(offset)
+                .dst_offset(0)
+                .size(out.len() as u64)];
+            // SAFETY: both buffers are alive until `submit` returns, ranges checked.
+            unsafe { d.cmd_copy_buffer(cmd, self.raw, staging.raw, &region) };
+            Ok(())
+        })?;
+        staging.read(ctx, 0, out)
+    }
+}
+
+impl Drop for Buffer {
+    fn drop(&mut self) {
+        // SAFETY: every submission waits for completion, so the GPU no longer uses them.
+        unsafe {
+            self.sh.device.destroy_buffer(self.raw, None);
+            self.sh.device.free_memory(self.memory, None);
+        }
+    }
+}
+
+/// A 2D image (one mip level, one layer, optimal tiling), its memory and a view; destroyed on
+/// drop. It is kept in `SHADER_READ_ONLY_OPTIMAL` (sampled images) or `GENERAL` between uses.
+#[derive(Debug)]
+pub struct Image {
+    sh: Arc<Shared>,
+    pub(crate) raw: vk::Image,
+    pub(crate) view: vk::ImageView,
+    memory: vk::DeviceMemory,
+    /// Width and height in texels.
+    pub(crate) extent: vk::Extent2D,
+    pub(crate) format: vk::Format,
+    pub(crate) aspect: vk::ImageAspectFlags,
+    pub(crate) usage: vk::ImageUsageFlags,
+}
+
+/// Bytes per texel of the formats this crate reads and writes.
+pub(crate) fn format_bytes(f: vk::Format) -> Option<u32> {
+    Some(match f {
+        vk::Format::R8G8B8A8_UNORM | vk::Format::R8G8B8A8_SRGB | vk::Format::D32_SFLOAT => 4,
+        vk::Format::R16G16B16A16_SFLOAT => 8,
+        vk::Format::R32G32B32A32_SFLOAT => 16,
+        _ => return None,
+    })
+}
+
+impl Image {
+    /// A `width x height` image of `format` for `usage`. Errors: [`Error::TooLarge`] past
+    /// `maxImageDimension2D`, [`Error::Unsupported`] when the format lacks a feature `usage`
+    /// needs, [`Error::Backend`] on Vulkan failure.
+    pub fn new(
+        ctx: &Context,
+        width: u32,
+        height: u32,
+        format: vk::Format,
+        usage: vk::ImageUsageFlags,
+    ) -> Result<Image, Error> {
+        let sh = &ctx.shared;
+        let max = sh.props.limits.max_image_dimension2_d;
+        for (what, v) in [("image width", width), ("image height", height)] {
+            if v > max {
+                return Err(Error::TooLarge {
+                    what,
+                    size: u64::from(v),
+                    limit: u64::from(max),
+                });
+            }
+            if v == 0 {
+                return Err(Error::Backend(format!("{what} is 0")));
+            }
+        }
+        let feats = ctx.format_features(format);
+        let needs = [
+            (vk::ImageUsageFlags::SAMPLED, vk::FormatFeatureFlags::SAMPLED_IMAGE),
+            (vk::ImageUsageFlags::STORAGE, vk::FormatFeatureFlags::STORAGE_IMAGE),
+            (
+                vk::ImageUsageFlags::COLOR_ATTACHMENT,
+                vk::FormatFeatureFlags::COLOR_ATTACHMENT,
+            ),
+            (
+                vk::ImageUsageFlags::DEPTH_STENCIL_ATTACHMENT,
+                vk::FormatFeatureFlags::DEPTH_STENCIL_ATTACHMENT,
+            ),
+        ];
+        for (u, f) in needs {
+            if usage.contains(u) && !feats.contains(f) {
+                return Err(Error::Unsupported(format!("{format:?} lacks {f:?}")));
+            }
+        }
+        let aspect = if format == vk::Format::D32_SFLOAT {
+            vk::ImageAspectFlags::DEPTH
+        } else {
+            vk::ImageAspectFlags::COLOR
+        };
+        let usage = usage | vk::ImageUsageFlags::TRANSFER_SRC | vk::ImageUsageFlags::TRANSFER_DST;
+        let info = vk::ImageCreateInfo::default()
+            .image_type(vk::ImageType::TYPE_2D)
+            .format(format)
+            .extent(vk::Extent3D {
+                width,
+                height,
+                depth: 1,
+            })
+            .mip_levels(1)
+            .array_layers(1)
+            .samples(vk::SampleCountFlags::TYPE_1)
+            .tiling(vk::ImageTiling::OPTIMAL)
+            .usage(usage)
+            .sharing_mode(vk::SharingMode::EXCLUSIVE)
+            .initial_layout(vk::ImageLayout::UNDEFINED);
+        // SAFETY: valid device and create info; destroyed on failure paths and in drop.
+        let raw = unsafe { sh.device.create_image(&info, None) }
+            .map_err(|r| vk_err(r, "vkCreateImage"))?;
+        // SAFETY: `raw` is an image of this device.
+        let req = unsafe { sh.device.get_image_memory_requirements(raw) };
+        let memory = match allocate(sh, req, Location::Device, "image memory") {
+            Ok((m, _)) => m,
+            Err(e) => {
+                // SAFETY: `raw` is unused.
+                unsafe { sh.device.destroy_image(raw, None) };
+                return Err(e);
+            }
+        };
+        // SAFETY: fresh memory of an allowed type.
+        let bound = unsafe { sh.device.bind_image_memory(raw, memory, 0) };
+        let view = bound.and_then(|()| {
+            let vinfo = vk::ImageViewCreateInfo::default()
+                .image(raw)
+                .view_type(vk::ImageViewType::TYPE_2D)
+                .format(format)
+                .subresource_range(range(aspect));
+            // SAFETY: `raw` is bound to memory.
+            unsafe { sh.device.create_image_view(&vinfo, None) }
+        });
+        let view = match view {
+            Ok(v) => v,
+            Err(r) => {
+                // SAFETY: neither object is in use.
+                unsafe {
+                    sh.device.destroy_image(raw, None);
+                    sh.device.free_memory(memory, None);
+                }
+                return Err(vk_err(r, "vkBindImageMemory/vkCreateImageView"));
+            }
+        };
+        Ok(Image {
+            sh: sh.clone(),
+            raw,
+            view,
+            memory,
+            extent: vk::Extent2D { width, height },
+            format,
+            aspect,
+            usage,
+        })
+    }
+
+    /// Width and height.
+    pub fn extent(&self) -> (u32, u32) {
+        (self.extent.width, self.extent.height)
+    }
+
+    /// The format.
+    pub fn format(&self) -> vk::Format {
+        self.format
+    }
+
+    fn byte_len(&self) -> Result<usize, Error> {
+        let bpt = format_bytes(self.format)
+            .ok_or_else(|| Error::Unsupported(format!("texel size of {:?}", self.format)))?;
+        Ok(self.extent.width as usize * self.extent.height as usize * bpt as usize)
+    }
+
+    /// Uploads tightly packed texels (row-major) and leaves the image in `final_layout`.
+    pub fn upload(
+        &self,
+        ctx: &Context,
+        data: &[u8],
+        final_layout: vk::ImageLayout,
+    ) -> Result<(), Error> {
+        let n = self.byte_len()?;
+        if data.len() != n {
+            return Err(Error::LengthMismatch {
+                what: "image bytes",
+                expected: n,
+                actual: data.len(),
+            });
+        }
+        let staging = Buffer::with_data(ctx, data, vk::BufferUsageFlags::empty(), Location::Host)?;
+        let d = &self.sh.device;
+        ctx.submit(|cmd| {
+            barrier(d, cmd, self, vk::ImageLayout::UNDEFINED, vk::ImageLayout::TRANSFER_DST_OPTIMAL);
+            let region = [self.copy_region()];
+            // SAFETY: the staging buffer holds exactly the image's texels; the image is in
+            // TRANSFER_DST_OPTIMAL after the barrier above.
+            unsafe {
+                d.cmd_copy_buffer_to_image(
+                    cmd,
+                    staging.raw,
+                    self.raw,
+                    vk::ImageLayout::TRANSFER_DST_OPTIMAL,
+                    &region,
+                )
+            };
+            barrier(d, cmd, self, vk::ImageLayout::TRANSFER_DST_OPTIMAL, final_layout);
+            Ok(())
+        })
+    }
+
+    fn copy_region(&self) -> vk::BufferImageCopy {
+        vk::BufferImageCopy::default()
+            .image_subresource(vk::ImageSubresourceLayers {
+                aspect_mask: self.aspect,
+                mip_level: 0,
+                base_array_layer: 0,
+                layer_count: 1,
+            })
+            .image_extent(vk::Extent3D {
+                width: self.extent.width,
+                height: self.extent.height,
+                depth: 1,
+            })
+    }
+
+    /// Reads the texels back, tightly packed; `layout` is the layout the image is in now, and
+    /// it is left in that layout.
+    pub fn read(&self, ctx: &Context, layout: vk::ImageLayout) -> Result<Vec<u8>, Error> {
+        let n = self.byte_len()?;
+        let staging = Buffer::new(ctx, n as u64, vk::BufferUsageFlags::empty(), Location::Host)?;
+        let d = &self.sh.device;
+        ctx.submit(|cmd| {
+            barrier(d, cmd, self, layout, vk::ImageLayout::TRANSFER_SRC_OPTIMAL);
+            let region = [self.copy_region()];
+            // SAFETY: the image is in TRANSFER_SRC_OPTIMAL; the buffer holds `n` bytes.
+            unsafe {
+                d.cmd_copy_image_to_buffer(
+                    cmd,
+                    self.raw,
+                    vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
+                    staging.raw,
+                    &region,
+                )
+            };
+            barrier(d, cmd, self, vk::ImageLayout::TRANSFER_SRC_OPTIMAL, layout);
+            Ok(())
+        })?;
+        let mut out = vec![0u8; n];
+        staging.read(ctx, 0, &mut out)?;
+        Ok(out)
+    }
+}
+
+pub(crate) fn range(aspect: vk::ImageAspectFlags) -> vk::ImageSubresourceRange {
+    vk::ImageSubresourceRange {
+        aspect_mask: aspect,
+        base_mip_level: 0,
+        level_count: 1,
+        base_array_layer: 0,
+        layer_count: 1,
+    }
+}
+
+/// A full pipeline barrier for a layout transition. Coarse (all commands to all commands): the
+/// backend submits one batch at a time, so finer stages would not overlap anything.
+pub(crate) fn barrier(
+    d: &ash::Device,
+    cmd: vk::CommandBuffer,
+    img: &Image,
+    from: vk::ImageLayout,
+    to: vk::ImageLayout,
+) {
+    let b = [vk::ImageMemoryBarrier::default()
+        .src_access_mask(vk::AccessFlags::MEMORY_WRITE)
+        .dst_access_mask(vk::AccessFlags::MEMORY_READ | vk::AccessFlags::MEMORY_WRITE)
+        .old_layout(from)
+        .new_layout(to)
+        .src_queue_family_index(vk::QUEUE_FAMILY_IGNORED)
+        .dst_queue_family_index(vk::QUEUE_FAMILY_IGNORED)
+        .image(img.raw)
+        .subresource_range(range(img.aspect))];
+    // SAFETY: `cmd` is recording; the image is alive for the submission.
+    unsafe {
+        d.cmd_pipeline_barrier(
+            cmd,
+            vk::PipelineStageFlags::ALL_COMMANDS,
+            vk::PipelineStageFlags::ALL_COMMANDS,
+            vk::DependencyFlags::empty(),
+            &[],
+            &[],
+            &b,
+        )
+    };
+}
+
+impl Drop for Image {
+    fn drop(&mut self) {
+        // SAFETY: every submission waits for completion, so the GPU no longer uses them.
+        unsafe {
+            self.sh.device.destroy_image_view(self.view, None);
+            self.sh.device.destroy_image(self.raw, None);
+            self.sh.device.free_memory(self.memory, None);
+        }
+    }
+}
+
+/// A `VkSampler`, destroyed on drop.
+#[derive(Debug)]
+pub struct TextureSampler {
+    sh: Arc<Shared>,
+    pub(crate) raw: vk::Sampler,
+}
+
+impl TextureSampler {
+    /// A sampler with `filter` for magnification and minification, no mipmaps (the layout keeps
+    /// one image per level), clamp to edge, unnormalised coordinates off.
+    pub fn new(ctx: &Context, filter: vk::Filter) -> Result<TextureSampler, Error> {
+        let info = vk::SamplerCreateInfo::default()
+            .mag_filter(filter)
+            .min_filter(filter)
+            .mipmap_mode(vk::SamplerMipmapMode::NEAREST)
+            .address_mode_u(vk::SamplerAddressMode::CLAMP_TO_EDGE)
+            .address_mode_v(vk::SamplerAddressMode::CLAMP_TO_EDGE)
+            .address_mode_w(vk::SamplerAddressMode::CLAMP_TO_EDGE)
+            .min_lod(0.0)
+            .max_lod(0.0);
+        // SAFETY: valid device; destroyed in drop.
+        let raw = unsafe { ctx.shared.device.create_sampler(&info, None) }
+            .map_err(|r| vk_err(r, "vkCreateSampler"))?;
+        Ok(TextureSampler {
+            sh: ctx.shared.clone(),
+            raw,
+        })
+    }
+}
+
+impl Drop for TextureSampler {
+    fn drop(&mut self) {
+        // SAFETY: no submission is in flight (every submit waits).
+        unsafe { self.sh.device.destroy_sampler(self.raw, None) };
+    }
+}

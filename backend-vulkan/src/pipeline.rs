@@ -1,0 +1,764 @@
+//! Compute and graphics pipelines whose layouts come from the shaders' own bindings, and the
+//! descriptor sets that bind resources to them.
+//!
+//! # Design
+//! Each dispatch or draw gets a fresh descriptor pool, destroyed once the submission has
+//! completed: the backend submits one batch at a time and waits, so pooling descriptor sets
+//! across batches would buy nothing and would add lifetime bookkeeping.
+
+use std::collections::BTreeMap;
+use std::sync::Arc;
+
+use ash::vk;
+use meshcolors::Error;
+
+use crate::context::{Shared, cstring};
+use crate::conv::vk_err;
+use crate::memory::{Buffer, Image, TextureSampler};
+use crate::shader::{BindingInfo, BindingKind, Spirv};
+use crate::Context;
+
+/// A resource to bind at `(group, binding)`.
+#[derive(Debug, Clone, Copy)]
+pub enum Resource<'a> {
+    /// A uniform or storage buffer (whole buffer).
+    Buffer(&'a Buffer),
+    /// A sampled image (in `SHADER_READ_ONLY_OPTIMAL`) or storage image (in `GENERAL`).
+    Image(&'a Image),
+    /// A sampler.
+    Sampler(&'a TextureSampler),
+}
+
+/// One binding: `@group(group) @binding(binding)` gets `resource`.
+#[derive(Debug, Clone, Copy)]
+pub struct Bind<'a> {
+    /// `@group`.
+    pub group: u32,
+    /// `@binding`.
+    pub binding: u32,
+    /// The resource.
+    pub resource: Resource<'a>,
+}
+
+impl<'a> Bind<'a> {
+    /// A binding.
+    pub fn new(group: u32, binding: u32, resource: Resource<'a>) -> Self {
+        Bind {
+            group,
+            binding,
+            resource,
+        }
+    }
+}
+
+/// A shader module, destroyed on drop.
+struct Module {
+    sh: Arc<Shared>,
+    raw: vk::ShaderModule,
+}
+
+impl Module {
+    fn new(sh: &Arc<Shared>, spirv: &Spirv) -> Result<Module, Error> {
+        let info = vk::ShaderModuleCreateInfo::default().code(&spirv.words);
+        // SAFETY: the words are SPIR-V that naga wrote from a validated module.
+        let raw = unsafe { sh.device.create_shader_module(&info, None) }
+            .map_err(|r| vk_err(r, "vkCreateShaderModule"))?;
+        Ok(Module {
+            sh: sh.clone(),
+            raw,
+        })
+    }
+}
+
+impl Drop for Module {
+    fn drop(&mut self) {
+        // SAFETY: modules are only needed during pipeline creation, which has returned.
+        unsafe { self.sh.device.destroy_shader_module(self.raw, None) };
+    }
+}
+
+/// Set layouts (one per group `0..=max`, empty for unused groups) and a pipeline layout.
+struct Layout {
+    sh: Arc<Shared>,
+    sets: Vec<vk::DescriptorSetLayout>,
+    raw: vk::PipelineLayout,
+    /// Every binding with the stages that use it.
+    bindings: Vec<(BindingInfo, vk::ShaderStageFlags)>,
+}
+
+impl Layout {
+    fn new(sh: &Arc<Shared>, stages: &[&Spirv]) -> Result<Layout, Error> {
+        let mut merged: BTreeMap<(u32, u32), (BindingInfo, vk::ShaderStageFlags)> =
+            BTreeMap::new();
+        for s in stages {
+            for b in &s.bindings {
+                let e = merged
+                    .entry((b.group, b.binding))
+                    .or_insert((b.clone(), vk::ShaderStageFlags::empty()));
+                if e.0.kind.descriptor_type() != b.kind.descriptor_type() {
+                    return Err(Error::Backend(format!(
+                        "stages disagree on the kind of @group({}) @binding({})",
+                        b.group, b.binding
+                    )));
+                }
+                e.1 |= s.stage.vk();
+            }
+        }
+        let bindings: Vec<_> = merged.into_values().collect();
+        let groups = bindings.iter().map(|b| b.0.group + 1).max().unwrap_or(0);
+        let max_sets = sh.props.limits.max_bound_descriptor_sets;
+        if groups > max_sets {
+            return Err(Error::TooLarge {
+                what: "bind groups",
+                size: u64::from(groups),
+                limit: u64::from(max_sets),
+            });
+        }
+        let mut layout = Layout {
+            sh: sh.clone(),
+            sets: Vec::new(),
+            raw: vk::PipelineLayout::null(),
+            bindings,
+        };
+        for g in 0..groups {
+            let lb: Vec<_> = layout
+                .bindings
+                .iter()
+                .filter(|b| b.0.group == g)
+                .map(|(b, st)| {
+                    vk::DescriptorSetLayoutBinding::default()
+                        .binding(b.binding)
+                        .descriptor_type(b.kind.descriptor_type())
+                        .descriptor_count(1)
+                        .stage_flags(*st)
+                })
+                .collect();
+            let info = vk::DescriptorSetLayoutCreateInfo::default().bindings(&lb);
+            // SAFETY: valid device; the layout is destroyed by `Layout::drop` (also when a
+            // later step fails, since `layout` owns what was created so far).
+            let s = unsafe { sh.device.create_descriptor_set_layout(&info, None) }
+                .map_err(|r| vk_err(r, "vkCreateDescriptorSetLayout"))?;
+            layout.sets.push(s);
+        }
+        let info = vk::PipelineLayoutCreateInfo::default().set_layouts(&layout.sets);
+        // SAFETY: the set layouts are alive.
+        layout.raw = unsafe { sh.device.create_pipeline_layout(&info, None) }
+            .map_err(|r| vk_err(r, "vkCreatePipelineLayout"))?;
+        Ok(layout)
+    }
+
+    /// Allocates and writes descriptor sets for `binds`; returns the pool (to destroy after the
+    /// submission) and the sets.
+    fn descriptors(
+        &self,
+        binds: &[Bind<'_>],
+    ) -> Result<(DescriptorPool, Vec<vk::DescriptorSet>), Error> {
+        let d = &self.sh.device;
+        let mut counts: BTreeMap<i32, u32> = BTreeMap::new();
+        for (b, _) in &self.bindings {
+            *counts.entry(b.kind.descriptor_type().as_raw()).or_default() += 1;
+        }
+        let sizes: Vec<_> = counts
+            .iter()
+            .map(|(t, n)| vk::DescriptorPoolSize {
+                ty: vk::DescriptorType::from_raw(*t),
+                descriptor_count: *n,
+            })
+            .collect();
+        let info = vk::DescriptorPoolCreateInfo::default()
+            .max_sets(self.sets.len().max(1) as u32)
+            .pool_sizes(&sizes);
+        // SAFETY: valid device; the pool is destroyed by `DescriptorPool::drop`.
+        let raw = unsafe { d.create_descriptor_pool(&info, None) }
+            .map_err(|r| vk_err(r, "vkCreateDescriptorPool"))?;
+        let pool = DescriptorPool {
+            sh: self.sh.clone(),
+            raw,
+        };
+        if self.sets.is_empty() {
+            return Ok((pool, Vec::new()));
+        }
+        let alloc = vk::DescriptorSetAllocateInfo::default()
+            .descriptor_pool(raw)
+            .set_layouts(&self.sets);
+        // SAFETY: the pool was sized for exactly these layouts.
+        let sets = unsafe { d.allocate_descriptor_sets(&alloc) }
+            .map_err(|r| vk_err(r, "vkAllocateDescriptorSets"))?;
+        // Two passes: first the info structs (whose addresses the writes keep), then the writes.
+        let mut buffer_infos = Vec::new();
+        let mut image_infos = Vec::new();
+        let mut targets = Vec::new();
+        for (b, _) in &self.bindings {
+            let given = binds
+                .iter()
+                .find(|x| x.group == b.group && x.binding == b.binding)
+                .ok_or_else(|| {
+                    Error::Backend(format!(
+                        "nothing bound at @group({}) @binding({}) ({})",
+                        b.group, b.binding, b.name
+                    ))
+                })?;
+            match (b.kind, given.resource) {
+                (
+                    BindingKind::Uniform | BindingKind::StorageRead | BindingKind::StorageReadWrite,
+                    Resource::Buffer(buf),
+                ) => {
+                    let need = if b.kind == BindingKind::Uniform {
+                        vk::BufferUsageFlags::UNIFORM_BUFFER
+                    } else {
+                        vk::BufferUsageFlags::STORAGE_BUFFER
+                    };
+                    if !buf.usage.contains(need) {
+                        return Err(Error::Backend(format!(
+                            "@group({}) @binding({}) ({}) needs a buffer created with {need:?}",
+                            b.group, b.binding, b.name
+                        )));
+                    }
+                    buffer_infos.push(vk::DescriptorBufferInfo {
+                        buffer: buf.raw,
+                        offset: 0,
+                        range: vk::WHOLE_SIZE,
+                    });
+                    targets.push((b, true, buffer_infos.len() - 1));
+                }
+                (BindingKind::SampledImage | BindingKind::StorageImage, Resource::Image(img)) => {
+                    let (layout, need) = if b.kind == BindingKind::StorageImage {
+                        (vk::ImageLayout::GENERAL, vk::ImageUsageFlags::STORAGE)
+                    } else {
+                        (
+                            vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL,
+                            vk::ImageUsageFlags::SAMPLED,
+                        )
+                    };
+                    if !img.usage.contains(need) {
+                        return Err(Error::Backend(format!(
+                            "@group({}) @binding({}) ({}) needs an image created with {need:?}",
+                            b.group, b.binding, b.name
+                        )));
+                    }
+                    image_infos.push(vk::DescriptorImageInfo {
+                        sampler: vk::Sampler::null(),
+                        image_view: img.view,
+                        image_layout: layout,
+                    });
+                    targets.push((b, false, image_infos.len() - 1));
+                }
+                (BindingKind::Sampler, Resource::Sampler(s)) => {
+                    image_infos.push(vk::DescriptorImageInfo {
+                        sampler: s.raw,
+                        image_view: vk::ImageView::null(),
+                        image_layout: vk::ImageLayout::UNDEFINED,
+                    });
+                    targets.push((b, false, image_infos.len() - 1));
+                }
+                (kind, _) => {
+                    return Err(Error::Backend(format!(
+                        "@group({}) @binding({}) ({}) needs a {kind:?} resource",
+                        b.group, b.binding, b.name
+                    )));
+                }
+            }
+        }
+        let writes: Vec<_> = targets
+            .iter()
+            .map(|(b, is_buf, n)| {
+                let w = vk::WriteDescriptorSet::default()
+                    .dst_set(sets[b.group as usize])
+                    .dst_binding(b.binding)
+                    .descriptor_type(b.kind.descriptor_type());
+                if *is_buf {
+                    w.buffer_info(std::slice::from_ref(&buffer_infos[*n]))
+                } else {
+                    w.image_info(std::slice::from_ref(&image_infos[*n]))
+                }
+            })
+            .collect();
+        // SAFETY: every set, buffer, view and sampler referenced is alive; the set layouts
+        // match the descriptor types written.
+        unsafe { d.update_descriptor_sets(&writes, &[]) };
+        Ok((pool, sets))
+    }
+}
+
+impl Drop for Layout {
+    fn drop(&mut self) {
+        // SAFETY: no pipeline using this layout is executing (every submission waits).
+        unsafe {
+            if self.raw != vk::PipelineLayout::null() {
+                self.sh.device.destroy_pipeline_layout(self.raw, None);
+            }
+            for s in &self.sets {
+                self.sh.device.destroy_descriptor_set_layout(*s, None);
+            }
+        }
+    }
+}
+
+struct DescriptorPool {
+    sh: Arc<Shared>,
+    raw: vk::DescriptorPool,
+}
+
+impl Drop for DescriptorPool {
+    fn drop(&mut self) {
+        // SAFETY: dropped after the submission using its sets has completed; destroying the
+        // pool frees its sets.
+        unsafe { self.sh.device.destroy_descriptor_pool(self.raw, None) };
+    }
+}
+
+/// A compute pipeline, destroyed on drop.
+pub struct ComputePipeline {
+    layout: Layout,
+    raw: vk::Pipeline,
+    workgroup_size: [u32; 3],
+}
+
+impl std::fmt::Debug for ComputePipeline {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("ComputePipeline")
+            .field("raw", &self.raw)
+            .field("workgroup_size", &self.workgroup_size)
+            .finish_non_exhaustive()
+    }
+}
+
+impl ComputePipeline {
+    /// A pipeline for the compute entry point `spirv`, its layout derived from its bindings.
+    pub fn new(ctx: &Context, spirv: &Spirv) -> Result<ComputePipeline, Error> {
+        let sh = &ctx.shared;
+        let lim = &sh.props.limits;
+        let wg = spirv.workgroup_size;
+        let inv = u64::from(wg[0]) * u64::from(wg[1]) * u64::from(wg[2]);
+        if inv > u64::from(lim.max_compute_work_group_invocations) {
+            return Err(Error::TooLarge {
+                what: "workgroup invocations",
+                size: inv,
+                limit: u64::from(lim.max_compute_work_group_invocations),
+            });
+        }
+        let layout = Layout::new(sh, &[spirv])?;
+        let module = Module::new(sh, spirv)?;
+        let name = cstring(&spirv.entry)?;
+        let stage = vk::PipelineShaderStageCreateInfo::default()
+            .stage(vk::ShaderStageFlags::COMPUTE)
+            .module(module.raw)
+            .name(&name);
+        let info = [vk::ComputePipelineCreateInfo::default()
+            .stage(stage)
+            .layout(layout.raw)];
+        // SAFETY: module, layout and name are alive for the call.
+        let raw = unsafe {
+            sh.device
+                .create_compute_pipelines(vk::PipelineCache::null(), &info, None)
+        }
+        .map_err(|(_, r)| vk_err(r, "vkCreateComputePipelines"))?[0];
+        Ok(ComputePipeline {
+            layout,
+            raw,
+            workgroup_size: wg,
+        })
+    }
+
+    /// `@workgroup_size`.
+    pub fn workgroup_size(&self) -> [u32; 3] {
+        self.workgroup_size
+    }
+
+    /// Binds `binds`, dispatches `groups` workgroups and waits. Errors: [`Error::TooLarge`] past
+    /// `maxComputeWorkGroupCount`, [`Error::Backend`] for a missing or mismatched binding or a
+    /// Vulkan failure.
+    pub fn dispatch(&self, ctx: &Context, binds: &[Bind<'_>], groups: [u32; 3]) -> Result<(), Error> {
+        let lim = &ctx.shared.props.limits;
+        for (n, g) in groups.iter().enumerate() {
+            if *g > lim.max_compute_work_group_count[n] {
+                return Err(Error::TooLarge {
+                    what: "workgroup count",
+                    size: u64::from(*g),
+                    limit: u64::from(lim.max_compute_work_group_count[n]),
+                });
+            }
+        }
+        if groups.contains(&0) {
+            return Ok(());
+        }
+        let (_pool, sets) = self.layout.descriptors(binds)?;
+        let d = &ctx.shared.device;
+        ctx.submit(|cmd| {
+            // SAFETY: `cmd` is recording; pipeline, layout and sets are alive until the
+            // submission completes (`_pool` is dropped after `submit` returns).
+            unsafe {
+                d.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::COMPUTE, self.raw);
+                if !sets.is_empty() {
+                    d.cmd_bind_descriptor_sets(
+                        cmd,
+                        vk::PipelineBindPoint::COMPUTE,
+                        self.layout.raw,
+                        0,
+                        &sets,
+                        &[],
+                    );
+                }
+                d.cmd_dispatch(cmd, groups[0], groups[1], groups[2]);
+            }
+            Ok(())
+        })
+    }
+}
+
+impl Drop for ComputePipeline {
+    fn drop(&mut self) {
+        // SAFETY: no submission is in flight (every submit waits).
+        unsafe { self.layout.sh.device.destroy_pipeline(self.raw, None) };
+    }
+}
+
+/// A render pass with one color attachment and an optional `D32_SFLOAT` depth attachment,
+/// cleared on load and stored.
+struct RenderPass {
+    sh: Arc<Shared>,
+    raw: vk::RenderPass,
+}
+
+impl RenderPass {
+    fn new(sh: &Arc<Shared>, color: vk::Format, depth: bool) -> Result<RenderPass, Error> {
+        let mut atts = vec![vk::AttachmentDescription::default()
+            .format(color)
+            .samples(vk::SampleCountFlags::TYPE_1)
+            .load_op(vk::AttachmentLoadOp::CLEAR)
+            .store_op(vk::AttachmentStoreOp::STORE)
+            .stencil_load_op(vk::AttachmentLoadOp::DONT_CARE)
+            .stencil_store_op(vk::AttachmentStoreOp::DONT_CARE)
+            .initial_layout(vk::ImageLayout::UNDEFINED)
+            .final_layout(vk::ImageLayout::TRANSFER_SRC_OPTIMAL)];
+        if depth {
+            atts.push(
+                vk::AttachmentDescription::default()
+                    .format(vk::Format::D32_SFLOAT)
+                    .samples(vk::SampleCountFlags::TYPE_1)
+                    .load_op(vk::AttachmentLoadOp::CLEAR)
+                    .store_op(vk::AttachmentStoreOp::DONT_CARE)
+                    .stencil_load_op(vk::AttachmentLoadOp::DONT_CARE)
+                    .stencil_store_op(vk::AttachmentStoreOp::DONT_CARE)
+                    .initial_layout(vk::ImageLayout::UNDEFINED)
+                    .final_layout(vk::ImageLayout::DEPTH_STENCIL_ATTACHMENT_OPTIMAL),
+            );
+        }
+        let color_ref = [vk::AttachmentReference {
+            attachment: 0,
+            layout: vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL,
+        }];
+        let depth_ref = vk::AttachmentReference {
+            attachment: 1,
+            layout: vk::ImageLayout::DEPTH_STENCIL_ATTACHMENT_OPTIMAL,
+        };
+        let mut sub = vk::SubpassDescription::default()
+            .pipeline_bind_point(vk::PipelineBindPoint::GRAPHICS)
+            .color_attachments(&color_ref);
+        if depth {
+            sub = sub.depth_stencil_attachment(&depth_ref);
+        }
+        let subs = [sub];
+        // The final layout transition to TRANSFER_SRC must complete before the readback copy.
+        let deps = [vk::SubpassDependency::default()
+            .src_subpass(0)
+            .dst_subpass(vk::SUBPASS_EXTERNAL)
+            .src_stage_mask(vk::PipelineStageFlags::COLOR_ATTACHMENT_OUTPUT)
+            .dst_stage_mask(vk::PipelineStageFlags::TRANSFER)
+            .src_access_mask(vk::AccessFlags::COLOR_ATTACHMENT_WRITE)
+            .dst_access_mask(vk::AccessFlags::TRANSFER_READ)];
+        let info = vk::RenderPassCreateInfo::default()
+            .attachments(&atts)
+            .subpasses(&subs)
+            .dependencies(&deps);
+        // SAFETY: valid device; destroyed in drop.
+        let raw = unsafe { sh.device.create_render_pass(&info, None) }
+            .map_err(|r| vk_err(r, "vkCreateRenderPass"))?;
+        Ok(RenderPass {
+            sh: sh.clone(),
+            raw,
+        })
+    }
+}
+
+impl Drop for RenderPass {
+    fn drop(&mut self) {
+        // SAFETY: no submission is in flight.
+        unsafe { self.sh.device.destroy_render_pass(self.raw, None) };
+    }
+}
+
+struct Framebuffer {
+    sh: Arc<Shared>,
+    raw: vk::Framebuffer,
+}
+
+impl Drop for Framebuffer {
+    fn drop(&mut self) {
+        // SAFETY: dropped after the submission using it completed.
+        unsafe { self.sh.device.destroy_framebuffer(self.raw, None) };
+    }
+}
+
+/// What a [`GraphicsPipeline`] renders into.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct TargetDesc {
+    /// The color format.
+    pub color: vk::Format,
+    /// Whether there is a `D32_SFLOAT` depth buffer (test less, write on).
+    pub depth: bool,
+    /// Whether to cull back faces (counter-clockwise front faces, as in wgpu's default).
+    pub cull_back: bool,
+}
+
+/// A graphics pipeline (triangle list, one color target, dynamic viewport), destroyed on drop.
+///
+/// Vertex inputs are read one attribute per vertex buffer, buffer `n` feeding the `n`-th
+/// `@location` in increasing order, tightly packed; a shader that pulls its vertices from
+/// storage buffers simply has none.
+pub struct GraphicsPipeline {
+    layout: Layout,
+    pass: RenderPass,
+    raw: vk::Pipeline,
+    desc: TargetDesc,
+    inputs: usize,
+}
+
+impl std::fmt::Debug for GraphicsPipeline {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("GraphicsPipeline")
+            .field("raw", &self.raw)
+            .field("desc", &self.desc)
+            .finish_non_exhaustive()
+    }
+}
+
+impl GraphicsPipeline {
+    /// A pipeline from a vertex and a fragment entry point.
+    pub fn new(
+        ctx: &Context,
+        vertex: &Spirv,
+        fragment: &Spirv,
+        desc: TargetDesc,
+    ) -> Result<GraphicsPipeline, Error> {
+        let sh = &ctx.shared;
+        if fragment.color_outputs != 1 {
+            return Err(Error::Unsupported(format!(
+                "{} color outputs (one is supported)",
+                fragment.color_outputs
+            )));
+        }
+        let layout = Layout::new(sh, &[vertex, fragment])?;
+        let pass = RenderPass::new(sh, desc.color, desc.depth)?;
+        let vm = Module::new(sh, vertex)?;
+        let fm = Module::new(sh, fragment)?;
+        let vname = cstring(&vertex.entry)?;
+        let fname = cstring(&fragment.entry)?;
+        let stages = [
+            vk::PipelineShaderStageCreateInfo::default()
+                .stage(vk::ShaderStageFlags::VERTEX)
+                .module(vm.raw)
+                .name(&vname),
+            vk::PipelineShaderStageCreateInfo::default()
+                .stage(vk::ShaderStageFlags::FRAGMENT)
+                .module(fm.raw)
+                .name(&fname),
+        ];
+        let vb: Vec<_> = vertex
+            .vertex_inputs
+            .iter()
+            .enumerate()
+            .map(|(n, v)| vk::VertexInputBindingDescription {
+                binding: n as u32,
+                stride: v.size,
+                input_rate: vk::VertexInputRate::VERTEX,
+            })
+            .collect();
+        let va: Vec<_> = vertex
+            .vertex_inputs
+            .iter()
+            .enumerate()
+            .map(|(n, v)| vk::VertexInputAttributeDescription {
+                location: v.location,
+                binding: n as u32,
+                format: v.format,
+                offset: 0,
+            })
+            .collect();
+        let vi = vk::PipelineVertexInputStateCreateInfo::default()
+            .vertex_binding_descriptions(&vb)
+            .vertex_attribute_descriptions(&va);
+        let ia = vk::PipelineInputAssemblyStateCreateInfo::default()
+            .topology(vk::PrimitiveTopology::TRIANGLE_LIST);
+        let vp = vk::PipelineViewportStateCreateInfo::default()
+            .viewport_count(1)
+            .scissor_count(1);
+        // naga's ADJUST_COORDINATE_SPACE flips y, so wgpu's counter-clockwise front faces stay
+        // counter-clockwise here.
+        let rs = vk::PipelineRasterizationStateCreateInfo::default()
+            .polygon_mode(vk::PolygonMode::FILL)
+            .cull_mode(if desc.cull_back {
+                vk::CullModeFlags::BACK
+            } else {
+                vk::CullModeFlags::NONE
+            })
+            .front_face(vk::FrontFace::COUNTER_CLOCKWISE)
+            .line_width(1.0);
+        let ms = vk::PipelineMultisampleStateCreateInfo::default()
+            .rasterization_samples(vk::SampleCountFlags::TYPE_1);
+        let ds = vk::PipelineDepthStencilStateCreateInfo::default()
+            .depth_test_enable(desc.depth)
+            .depth_write_enable(desc.depth)
+            .depth_compare_op(vk::CompareOp::LESS);
+        let blend = [vk::PipelineColorBlendAttachmentState::default()
+            .blend_enable(false)
+            .color_write_mask(vk::ColorComponentFlags::RGBA)];
+        let cb = vk::PipelineColorBlendStateCreateInfo::default().attachments(&blend);
+        let dynamic = [vk::DynamicState::VIEWPORT, vk::DynamicState::SCISSOR];
+        let dy = vk::PipelineDynamicStateCreateInfo::default().dynamic_states(&dynamic);
+        let info = [vk::GraphicsPipelineCreateInfo::default()
+            .stages(&stages)
+            .vertex_input_state(&vi)
+            .input_assembly_state(&ia)
+            .viewport_state(&vp)
+            .rasterization_state(&rs)
+            .multisample_state(&ms)
+            .depth_stencil_state(&ds)
+            .color_blend_state(&cb)
+            .dynamic_state(&dy)
+            .layout(layout.raw)
+            .render_pass(pass.raw)
+            .subpass(0)];
+        // SAFETY: every state struct, module, name, layout and render pass is alive for the
+        // call.
+        let raw = unsafe {
+            sh.device
+                .create_graphics_pipelines(vk::PipelineCache::null(), &info, None)
+        }
+        .map_err(|(_, r)| vk_err(r, "vkCreateGraphicsPipelines"))?[0];
+        Ok(GraphicsPipeline {
+            layout,
+            pass,
+            raw,
+            desc,
+            inputs: vertex.vertex_inputs.len(),
+        })
+    }
+
+    /// Clears `color` (and `depth`) and draws `vertex_count` vertices into them; `color` ends
+    /// in `TRANSFER_SRC_OPTIMAL`, ready for [`Image::read`].
+    #[expect(clippy::too_many_arguments, reason = "one call draws one frame")]
+    pub fn draw(
+        &self,
+        ctx: &Context,
+        color: &Image,
+        depth: Option<&Image>,
+        clear: [f32; 4],
+        binds: &[Bind<'_>],
+        vertex_buffers: &[&Buffer],
+        vertex_count: u32,
+    ) -> Result<(), Error> {
+        if vertex_buffers.len() != self.inputs {
+            return Err(Error::LengthMismatch {
+                what: "vertex buffers",
+                expected: self.inputs,
+                actual: vertex_buffers.len(),
+            });
+        }
+        if color.format != self.desc.color || depth.is_some() != self.desc.depth {
+            return Err(Error::Backend(
+                "render target does not match the pipeline's target description".into(),
+            ));
+        }
+        if let Some(dimg) = depth {
+            if dimg.extent != color.extent || dimg.format != vk::Format::D32_SFLOAT {
+                return Err(Error::Backend("depth image must be D32_SFLOAT of the color size".into()));
+            }
+        }
+        let sh = &ctx.shared;
+        let d = &sh.device;
+        let mut views = vec![color.view];
+        if let Some(dimg) = depth {
+            views.push(dimg.view);
+        }
+        let fb_info = vk::FramebufferCreateInfo::default()
+            .render_pass(self.pass.raw)
+            .attachments(&views)
+            .width(color.extent.width)
+            .height(color.extent.height)
+            .layers(1);
+        // SAFETY: the views are alive and match the render pass; destroyed after the submit.
+        let fb = Framebuffer {
+            sh: sh.clone(),
+            raw: unsafe { d.create_framebuffer(&fb_info, None) }
+                .map_err(|r| vk_err(r, "vkCreateFramebuffer"))?,
+        };
+        let (_pool, sets) = self.layout.descriptors(binds)?;
+        let clears = [
+            vk::ClearValue {
+                color: vk::ClearColorValue { float32: clear },
+            },
+            vk::ClearValue {
+                depth_stencil: vk::ClearDepthStencilValue {
+                    depth: 1.0,
+                    stencil: 0,
+                },
+            },
+        ];
+        let area = vk::Rect2D {
+            offset: vk::Offset2D { x: 0, y: 0 },
+            extent: color.extent,
+        };
+        let begin = vk::RenderPassBeginInfo::default()
+            .render_pass(self.pass.raw)
+            .framebuffer(fb.raw)
+            .render_area(area)
+            .clear_values(&clears[..views.len()]);
+        let viewport = [vk::Viewport {
+            x: 0.0,
+            y: 0.0,
+            width: color.extent.width as f32,
+            height: color.extent.height as f32,
+            min_depth: 0.0,
+            max_depth: 1.0,
+        }];
+        let raw_vbs: Vec<vk::Buffer> = vertex_buffers.iter().map(|b| b.raw).collect();
+        let offsets = vec![0u64; raw_vbs.len()];
+        ctx.submit(|cmd| {
+            // SAFETY: `cmd` is recording; every object referenced lives until the submission
+            // completes (framebuffer and pool are dropped after `submit` returns).
+            unsafe {
+                d.cmd_begin_render_pass(cmd, &begin, vk::SubpassContents::INLINE);
+                d.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::GRAPHICS, self.raw);
+                d.cmd_set_viewport(cmd, 0, &viewport);
+                d.cmd_set_scissor(cmd, 0, &[area]);
+                if !sets.is_empty() {
+                    d.cmd_bind_descriptor_sets(
+                        cmd,
+                        vk::PipelineBindPoint::GRAPHICS,
+                        self.layout.raw,
+                        0,
+                        &sets,
+                        &[],
+                    );
+                }
+                if !raw_vbs.is_empty() {
+                    d.cmd_bind_vertex_buffers(cmd, 0, &raw_vbs, &offsets);
+                }
+                if vertex_count > 0 {
+                    d.cmd_draw(cmd, vertex_count, 1, 0, 0);
+                }
+                d.cmd_end_render_pass(cmd);
+            }
+            Ok(())
+        })
+    }
+}
+
+impl Drop for GraphicsPipeline {
+    fn drop(&mut self) {
+        // SAFETY: no submission is in flight (every submit waits).
+        unsafe { self.layout.sh.device.destroy_pipeline(self.raw, None) };
+        let _ = &self.pass;
+    }
+}

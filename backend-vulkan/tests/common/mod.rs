@@ -1,0 +1,61 @@
+//! Shared test harness: one device at a time per process, validation on when installed, and
+//! every validation warning or error (leak reports at device destruction included) fails.
+#![allow(dead_code, reason = "each test binary uses a different subset")]
+
+use std::sync::{Mutex, OnceLock};
+
+use meshcolors_vulkan::{Context, ContextDesc, InitError, Validation, ValidationMessage};
+
+static LOCK: OnceLock<Mutex<()>> = OnceLock::new();
+
+/// Whether a missing loader or device must fail.
+pub(crate) fn require_gpu() -> bool {
+    std::env::var("MESHCOLORS_REQUIRE_GPU").is_ok_and(|v| v == "1")
+}
+
+/// Whether the Khronos layer is installed (then every test runs under it), as the loader sees
+/// it.
+pub(crate) fn layer_installed(ctx: &Context) -> bool {
+    // SAFETY: a plain loader query with no preconditions.
+    let layers = unsafe { ctx.entry().enumerate_instance_layer_properties() }.unwrap_or_default();
+    layers
+        .iter()
+        .any(|l| l.layer_name_as_c_str() == Ok(meshcolors_vulkan::VALIDATION_LAYER))
+}
+
+/// Runs `f` with a fresh context under the process-wide lock, destroys the context, and fails
+/// on any validation message. Returns `None` (after printing `skipped: ...`) when there is no
+/// Vulkan and `MESHCOLORS_REQUIRE_GPU` is not `1`.
+pub(crate) fn with_context<R>(name: &str, f: impl FnOnce(&Context) -> R) -> Option<R> {
+    let _guard = LOCK
+        .get_or_init(|| Mutex::new(()))
+        .lock()
+        .unwrap_or_else(|p| p.into_inner());
+    let desc = ContextDesc {
+        validation: Validation::IfAvailable,
+        ..ContextDesc::default()
+    };
+    let ctx = match Context::new(&desc) {
+        Ok(c) => c,
+        Err(e @ (InitError::NoLoader(_) | InitError::NoDevice(_))) => {
+            assert!(!require_gpu(), "{name}: MESHCOLORS_REQUIRE_GPU=1 but {e}");
+            eprintln!("skipped: {name}: {e}");
+            return None;
+        }
+        Err(e) => panic!("{name}: context creation failed: {e}"),
+    };
+    let layer = layer_installed(&ctx);
+    if layer {
+        assert!(ctx.validation_enabled(), "{name}: layer installed but not enabled");
+    }
+    let log = ctx.validation_log();
+    let out = f(&ctx);
+    drop(ctx);
+    let msgs: Vec<ValidationMessage> = log.take();
+    assert!(msgs.is_empty(), "{name}: validation messages: {msgs:#?}");
+    eprintln!(
+        "{name}: validation {} and clean",
+        if layer { "on" } else { "off (layer not installed)" }
+    );
+    Some(out)
+}
