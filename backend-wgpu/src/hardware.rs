@@ -45,6 +45,31 @@ impl HardwareKernel {
     }
 }
 
+/// The hardware path's render resources (not available until the core layout exists).
+#[derive(Debug)]
+pub(crate) struct HardwareScene {
+    pub(crate) pipeline: wgpu::RenderPipeline,
+    pub(crate) bind_group: wgpu::BindGroup,
+    pub(crate) vertices: wgpu::Buffer,
+    pub(crate) vertex_count: u32,
+    pub(crate) bytes: u64,
+}
+
+impl HardwareScene {
+    pub(crate) fn new(
+        _ctx: &GpuContext,
+        _chain: &MipChain,
+        _positions: &[glam::Vec3],
+        format: TexelFormat,
+        _options: &crate::RenderOptions,
+        _camera: &wgpu::Buffer,
+    ) -> Result<Self, Error> {
+        Err(Error::Unsupported(format!(
+            "hardware path ({format}): the core 2D texture layout is not available yet"
+        )))
+    }
+}
+
 fn unreachable_caps(format: TexelFormat) -> Capabilities {
     Capabilities {
         filters: meshcolors::FilterSet::EMPTY,

@@ -3,8 +3,10 @@
 
 mod context;
 mod hardware;
+mod render;
 mod sampler;
 mod software;
 
 pub use context::{GpuContext, HeadlessOptions, check_buffer_size, check_texture_size};
+pub use render::{Image, RenderOptions, Renderer};
 pub use sampler::{GpuPath, SamplerOptions, WgpuSampler};

@@ -13,7 +13,7 @@ static GPU: OnceLock<Mutex<Result<GpuContext, String>>> = OnceLock::new();
 /// The process's one device, locked for the caller's test; `None` (after printing
 /// `skipped: <reason>`) when there is none and `MESHCOLORS_REQUIRE_GPU` is not `1`, a panic
 /// (a test failure) when it is.
-pub fn gpu(test: &str) -> Option<MutexGuard<'static, Result<GpuContext, String>>> {
+pub(crate) fn gpu(test: &str) -> Option<MutexGuard<'static, Result<GpuContext, String>>> {
     let m = GPU.get_or_init(|| {
         Mutex::new(GpuContext::headless(&HeadlessOptions::default()).map_err(|e| e.to_string()))
     });
@@ -35,10 +35,10 @@ pub fn gpu(test: &str) -> Option<MutexGuard<'static, Result<GpuContext, String>>
 
 /// Splitmix64: the same sequence everywhere.
 #[derive(Debug, Clone)]
-pub struct Rng(pub u64);
+pub(crate) struct Rng(pub(crate) u64);
 
 impl Rng {
-    pub fn next_u64(&mut self) -> u64 {
+    pub(crate) fn next_u64(&mut self) -> u64 {
         self.0 = self.0.wrapping_add(0x9e37_79b9_7f4a_7c15);
         let mut z = self.0;
         z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
@@ -46,16 +46,16 @@ impl Rng {
         z ^ (z >> 31)
     }
     /// Uniform in [0, 1).
-    pub fn f32(&mut self) -> f32 {
+    pub(crate) fn f32(&mut self) -> f32 {
         (self.next_u64() >> 40) as f32 / (1u64 << 24) as f32
     }
-    pub fn below(&mut self, n: u32) -> u32 {
+    pub(crate) fn below(&mut self, n: u32) -> u32 {
         (self.next_u64() % u64::from(n)) as u32
     }
 }
 
 /// A smooth procedural color with some detail, in [0, 1].
-pub fn pattern(p: Vec3) -> Vec4 {
+pub(crate) fn pattern(p: Vec3) -> Vec4 {
     let s = |x: f32| 0.5 + 0.5 * x.sin();
     Vec4::new(
         s(7.0 * p.x + 1.0),
@@ -67,7 +67,7 @@ pub fn pattern(p: Vec3) -> Vec4 {
 
 /// A 3 x 3 grid of quads (18 triangles) in the z = 0 plane, [-1, 1]^2, with per-face
 /// resolutions cycling through `res` (mixed R).
-pub fn grid_mesh(res: &[u32]) -> (Vec<Vec3>, Vec<[u32; 3]>, MipChain) {
+pub(crate) fn grid_mesh(res: &[u32]) -> (Vec<Vec3>, Vec<[u32; 3]>, MipChain) {
     let n = 3u32;
     let mut pos = Vec::new();
     for y in 0..=n {
@@ -98,7 +98,7 @@ pub fn grid_mesh(res: &[u32]) -> (Vec<Vec3>, Vec<[u32; 3]>, MipChain) {
 
 /// Random queries, a fifth of them on an edge or a vertex, some with weights that do not sum
 /// to 1 or are slightly negative, lods from below 0 to above the finest level.
-pub fn random_queries(rng: &mut Rng, faces: u32, n: usize) -> Vec<Query> {
+pub(crate) fn random_queries(rng: &mut Rng, faces: u32, n: usize) -> Vec<Query> {
     (0..n)
         .map(|k| {
             let face = rng.below(faces);

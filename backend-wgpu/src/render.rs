@@ -1,0 +1,557 @@
+//! [`Renderer`]: draws a mesh with mesh colors, into the caller's render pass or offscreen.
+//!
+//! # Design
+//! One pipeline, for the one path the renderer was built for; only that path's data is
+//! uploaded, and the coarser levels only when the scene minifies (`mips`). The fragment shader
+//! takes the level of detail from the screen derivatives of `(b1, b2)` times `R`, as
+//! [`meshcolors::filter::lod_from_footprint`].
+//!
+//! - Software path: a non-indexed vertex buffer, 3 vertices per face, carrying the position,
+//!   the barycentrics `(1,0,0), (0,1,0), (0,0,1)` and the face id (flat).
+//! - Hardware path: a vertex buffer with each corner's 4D layout coordinate (see
+//!   [`crate::hardware`]).
+
+use glam::{Mat4, Vec3};
+use meshcolors::{Color, Error, Filter, MipChain};
+use wgpu::util::DeviceExt;
+
+use crate::hardware::HardwareScene;
+use crate::software::{DenseBuffers, Params, buffer_entry, filter_code};
+use crate::{GpuContext, GpuPath, sampler::bind};
+
+/// How to build a [`Renderer`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct RenderOptions {
+    /// The path.
+    pub path: GpuPath,
+    /// The filter the fragment shader samples with.
+    pub filter: Filter,
+    /// Upload the coarser levels. Without them (a scene that never minifies) every fragment
+    /// reads its face's finest level, as a texture without mips would.
+    pub mips: bool,
+    /// The color target's format.
+    pub color_format: wgpu::TextureFormat,
+    /// The depth target's format, `None` for no depth test.
+    pub depth_format: Option<wgpu::TextureFormat>,
+    /// Faces to cull, `None` for none (the default: an OBJ's winding is not known).
+    pub cull_mode: Option<wgpu::Face>,
+}
+
+impl Default for RenderOptions {
+    fn default() -> Self {
+        RenderOptions {
+            path: GpuPath::Software,
+            filter: Filter::Trilinear,
+            mips: true,
+            color_format: wgpu::TextureFormat::Rgba32Float,
+            depth_format: Some(wgpu::TextureFormat::Depth32Float),
+            cull_mode: None,
+        }
+    }
+}
+
+/// An image read back from the GPU: row-major, top row first, linear RGBA.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Image {
+    /// Width in pixels.
+    pub width: u32,
+    /// Height in pixels.
+    pub height: u32,
+    /// `width * height` colors.
+    pub pixels: Vec<Color>,
+}
+
+impl Image {
+    /// The pixel at `(x, y)`, `None` outside.
+    pub fn get(&self, x: u32, y: u32) -> Option<Color> {
+        if x >= self.width || y >= self.height {
+            return None;
+        }
+        self.pixels.get((y * self.width + x) as usize).copied()
+    }
+
+    /// 8-bit RGBA, each channel clamped to `[0, 1]` and rounded (for PNG output).
+    pub fn to_rgba8(&self) -> Vec<u8> {
+        self.pixels
+            .iter()
+            .flat_map(|c| {
+                c.to_array()
+                    .map(|v| (v.clamp(0.0, 1.0) * 255.0 + 0.5) as u8)
+            })
+            .collect()
+    }
+}
+
+#[repr(C)]
+#[derive(Debug, Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]
+struct ExactVertex {
+    position: [f32; 3],
+    bary: [f32; 3],
+    face: u32,
+}
+
+#[derive(Debug)]
+enum Scene {
+    Exact {
+        _dense: DenseBuffers,
+        _params: wgpu::Buffer,
+    },
+    Hardware(HardwareScene),
+}
+
+/// Draws one mesh with mesh colors.
+#[derive(Debug)]
+pub struct Renderer {
+    ctx: GpuContext,
+    options: RenderOptions,
+    pipeline: wgpu::RenderPipeline,
+    bind_group: wgpu::BindGroup,
+    camera: wgpu::Buffer,
+    vertices: wgpu::Buffer,
+    vertex_count: u32,
+    scene: Scene,
+}
+
+fn check_positions(chain: &MipChain, positions: &[Vec3]) -> Result<(), Error> {
+    let nv = chain.topology().vertex_count() as usize;
+    if positions.len() != nv {
+        return Err(Error::LengthMismatch {
+            what: "vertex positions",
+            expected: nv,
+            actual: positions.len(),
+        });
+    }
+    if let Some(i) = positions.iter().position(|p| !p.is_finite()) {
+        return Err(Error::NonFinite {
+            what: "vertex position",
+            index: i,
+        });
+    }
+    Ok(())
+}
+
+/// Formats [`Renderer::render_offscreen`] reads back.
+fn readable(format: wgpu::TextureFormat) -> Result<u32, Error> {
+    use wgpu::TextureFormat as F;
+    match format {
+        F::Rgba8Unorm => Ok(4),
+        F::Rgba16Float => Ok(8),
+        F::Rgba32Float => Ok(16),
+        other => Err(Error::Unsupported(format!(
+            "offscreen readback of {other:?} (use Rgba8Unorm, Rgba16Float or Rgba32Float)"
+        ))),
+    }
+}
+
+pub(crate) fn color_target_check(
+    ctx: &GpuContext,
+    format: wgpu::TextureFormat,
+) -> Result<(), Error> {
+    let f = ctx.format_features(format);
+    if !f
+        .allowed_usages
+        .contains(wgpu::TextureUsages::RENDER_ATTACHMENT)
+    {
+        return Err(Error::Unsupported(format!(
+            "{format:?} is not a render target on {}",
+            ctx.describe()
+        )));
+    }
+    Ok(())
+}
+
+impl Renderer {
+    /// Uploads what `options` needs of `chain`, with one position per vertex, and builds the
+    /// one pipeline of `options.path`.
+    ///
+    /// Errors: [`Error::LengthMismatch`] / [`Error::NonFinite`] for bad positions,
+    /// [`Error::TooLarge`] over a device limit, [`Error::Unsupported`] for a format the
+    /// device cannot render to or filter, [`Error::Backend`] for device failures.
+    pub fn new(
+        ctx: &GpuContext,
+        chain: &MipChain,
+        positions: &[Vec3],
+        options: RenderOptions,
+    ) -> Result<Self, Error> {
+        check_positions(chain, positions)?;
+        color_target_check(ctx, options.color_format)?;
+        let camera = ctx.scoped("camera buffer", || {
+            ctx.device().create_buffer(&wgpu::BufferDescriptor {
+                label: Some("meshcolors camera"),
+                size: 64,
+                usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+                mapped_at_creation: false,
+            })
+        })?;
+        match options.path {
+            GpuPath::Software => Self::new_exact(ctx, chain, positions, options, camera),
+            GpuPath::Hardware(format) => {
+                let hw = HardwareScene::new(ctx, chain, positions, format, &options, &camera)?;
+                Ok(Renderer {
+                    ctx: ctx.clone(),
+                    pipeline: hw.pipeline.clone(),
+                    bind_group: hw.bind_group.clone(),
+                    vertices: hw.vertices.clone(),
+                    vertex_count: hw.vertex_count,
+                    camera,
+                    options,
+                    scene: Scene::Hardware(hw),
+                })
+            }
+        }
+    }
+
+    fn new_exact(
+        ctx: &GpuContext,
+        chain: &MipChain,
+        positions: &[Vec3],
+        options: RenderOptions,
+        camera: wgpu::Buffer,
+    ) -> Result<Self, Error> {
+        let topo = chain.topology();
+        let faces = topo.face_count();
+        let vertex_count = u64::from(faces) * 3;
+        let vbytes = vertex_count * std::mem::size_of::<ExactVertex>() as u64;
+        ctx.check_buffer("vertex buffer (bytes)", vbytes, false)?;
+        if vertex_count > u64::from(u32::MAX) {
+            return Err(Error::TooLarge {
+                what: "vertex count",
+                size: vertex_count,
+                limit: u64::from(u32::MAX),
+            });
+        }
+        let dense = DenseBuffers::upload(ctx, chain, options.mips)?;
+        let bary = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
+        let verts: Vec<ExactVertex> = (0..faces)
+            .flat_map(|f| {
+                let v = topo.face(f);
+                (0..3).map(move |c| (f, v[c], bary[c]))
+            })
+            .map(|(face, v, bary)| ExactVertex {
+                position: positions[v as usize].to_array(),
+                bary,
+                face,
+            })
+            .collect();
+        let params = Params {
+            count: 0,
+            filter: filter_code(options.filter),
+            face_count: faces,
+            mips: u32::from(options.mips),
+        };
+        let built = ctx.scoped("exact render pipeline", || {
+            let d = ctx.device();
+            let vertices = d.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                label: Some("meshcolors exact vertices"),
+                contents: bytemuck::cast_slice(&verts),
+                usage: wgpu::BufferUsages::VERTEX,
+            });
+            let params_buf = d.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                label: Some("meshcolors render params"),
+                contents: bytemuck::bytes_of(&params),
+                usage: wgpu::BufferUsages::UNIFORM,
+            });
+            let module = d.create_shader_module(wgpu::ShaderModuleDescriptor {
+                label: Some("meshcolors exact"),
+                source: wgpu::ShaderSource::Wgsl(meshcolors::shaders::EXACT.into()),
+            });
+            use wgpu::BufferBindingType as B;
+            use wgpu::ShaderStages as S;
+            let layout = d.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+                label: Some("meshcolors exact render"),
+                entries: &[
+                    buffer_entry(0, S::FRAGMENT, B::Storage { read_only: true }),
+                    buffer_entry(1, S::FRAGMENT, B::Storage { read_only: true }),
+                    buffer_entry(2, S::FRAGMENT, B::Uniform),
+                    buffer_entry(5, S::VERTEX, B::Uniform),
+                ],
+            });
+            let bind_group = d.create_bind_group(&wgpu::BindGroupDescriptor {
+                label: Some("meshcolors exact render"),
+                layout: &layout,
+                entries: &[
+                    bind(0, &dense.colors),
+                    bind(1, &dense.faces),
+                    bind(2, &params_buf),
+                    bind(5, &camera),
+                ],
+            });
+            let attrs = wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32x3, 2 => Uint32];
+            let pipeline = make_pipeline(
+                d,
+                &layout,
+                &module,
+                ("vs_exact", "fs_exact"),
+                &[Some(wgpu::VertexBufferLayout {
+                    array_stride: std::mem::size_of::<ExactVertex>() as u64,
+                    step_mode: wgpu::VertexStepMode::Vertex,
+                    attributes: &attrs,
+                })],
+                &options,
+            );
+            (vertices, params_buf, bind_group, pipeline)
+        })?;
+        let (vertices, params_buf, bind_group, pipeline) = built;
+        Ok(Renderer {
+            ctx: ctx.clone(),
+            options,
+            pipeline,
+            bind_group,
+            camera,
+            vertices,
+            vertex_count: vertex_count as u32,
+            scene: Scene::Exact {
+                _dense: dense,
+                _params: params_buf,
+            },
+        })
+    }
+
+    /// The options it was built with.
+    pub fn options(&self) -> &RenderOptions {
+        &self.options
+    }
+
+    /// Bytes of mesh-color data uploaded (not counting vertices).
+    pub fn uploaded_bytes(&self) -> u64 {
+        match &self.scene {
+            Scene::Exact { _dense, .. } => _dense.bytes,
+            Scene::Hardware(h) => h.bytes,
+        }
+    }
+
+    /// Sets the view-projection matrix (world to clip space, wgpu conventions: depth 0..1)
+    /// used by the next draws. A non-finite matrix is [`Error::NonFinite`].
+    pub fn set_camera(&self, view_proj: Mat4) -> Result<(), Error> {
+        if !view_proj.is_finite() {
+            return Err(Error::NonFinite {
+                what: "view-projection matrix",
+                index: 0,
+            });
+        }
+        self.ctx
+            .queue()
+            .write_buffer(&self.camera, 0, bytemuck::bytes_of(&view_proj));
+        self.ctx.check_health()
+    }
+
+    /// Records the draw into `pass`, whose color target has `options.color_format` and whose
+    /// depth target (if any) `options.depth_format`. Call [`Renderer::set_camera`] first.
+    pub fn draw(&self, pass: &mut wgpu::RenderPass<'_>) {
+        pass.set_pipeline(&self.pipeline);
+        pass.set_bind_group(0, &self.bind_group, &[]);
+        pass.set_vertex_buffer(0, self.vertices.slice(..));
+        pass.draw(0..self.vertex_count, 0..1);
+    }
+
+    /// Renders into a new `width x height` target of `options.color_format` cleared to
+    /// `clear`, and reads it back.
+    pub fn render_offscreen(
+        &self,
+        width: u32,
+        height: u32,
+        view_proj: Mat4,
+        clear: Color,
+    ) -> Result<Image, Error> {
+        let ctx = &self.ctx;
+        ctx.check_texture("offscreen target", width, height)?;
+        let format = self.options.color_format;
+        let bpp = readable(format)?;
+        let row = (width * bpp).next_multiple_of(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT);
+        let readback_size = u64::from(row) * u64::from(height);
+        ctx.check_buffer("offscreen readback (bytes)", readback_size, false)?;
+        self.set_camera(view_proj)?;
+        let size = wgpu::Extent3d {
+            width,
+            height,
+            depth_or_array_layers: 1,
+        };
+        let encoder = ctx.scoped("offscreen render", || {
+            let d = ctx.device();
+            let target = d.create_texture(&wgpu::TextureDescriptor {
+                label: Some("meshcolors offscreen"),
+                size,
+                mip_level_count: 1,
+                sample_count: 1,
+                dimension: wgpu::TextureDimension::D2,
+                format,
+                usage: wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC,
+                view_formats: &[],
+            });
+            let view = target.create_view(&Default::default());
+            let depth = self.options.depth_format.map(|df| {
+                d.create_texture(&wgpu::TextureDescriptor {
+                    label: Some("meshcolors offscreen depth"),
+                    size,
+                    mip_level_count: 1,
+                    sample_count: 1,
+                    dimension: wgpu::TextureDimension::D2,
+                    format: df,
+                    usage: wgpu::TextureUsages::RENDER_ATTACHMENT,
+                    view_formats: &[],
+                })
+                .create_view(&Default::default())
+            });
+            let readback = d.create_buffer(&wgpu::BufferDescriptor {
+                label: Some("meshcolors offscreen readback"),
+                size: readback_size,
+                usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
+                mapped_at_creation: false,
+            });
+            let mut enc = d.create_command_encoder(&Default::default());
+            {
+                let mut pass = enc.begin_render_pass(&wgpu::RenderPassDescriptor {
+                    label: Some("meshcolors offscreen"),
+                    color_attachments: &[Some(wgpu::RenderPassColorAttachment {
+                        view: &view,
+                        depth_slice: None,
+                        resolve_target: None,
+                        ops: wgpu::Operations {
+                            load: wgpu::LoadOp::Clear(wgpu::Color {
+                                r: f64::from(clear.x),
+                                g: f64::from(clear.y),
+                                b: f64::from(clear.z),
+                                a: f64::from(clear.w),
+                            }),
+                            store: wgpu::StoreOp::Store,
+                        },
+                    })],
+                    depth_stencil_attachment: depth.as_ref().map(|v| {
+                        wgpu::RenderPassDepthStencilAttachment {
+                            view: v,
+                            depth_ops: Some(wgpu::Operations {
+                                load: wgpu::LoadOp::Clear(1.0),
+                                store: wgpu::StoreOp::Discard,
+                            }),
+                            stencil_ops: None,
+                        }
+                    }),
+                    timestamp_writes: None,
+                    occlusion_query_set: None,
+                    multiview_mask: None,
+                });
+                self.draw(&mut pass);
+            }
+            enc.copy_texture_to_buffer(
+                target.as_image_copy(),
+                wgpu::TexelCopyBufferInfo {
+                    buffer: &readback,
+                    layout: wgpu::TexelCopyBufferLayout {
+                        offset: 0,
+                        bytes_per_row: Some(row),
+                        rows_per_image: Some(height),
+                    },
+                },
+                size,
+            );
+            (enc, readback)
+        })?;
+        let (enc, readback) = encoder;
+        ctx.submit_and_wait("offscreen render", enc)?;
+        let bytes = ctx.read_buffer(&readback, readback_size)?;
+        let mut pixels = Vec::with_capacity((width * height) as usize);
+        for y in 0..height {
+            let r = &bytes[(y * row) as usize..][..(width * bpp) as usize];
+            for px in r.chunks_exact(bpp as usize) {
+                pixels.push(decode_pixel(format, px));
+            }
+        }
+        Ok(Image {
+            width,
+            height,
+            pixels,
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn halves_decode_exactly() {
+        assert_eq!(f16_to_f32(0x3c00), 1.0);
+        assert_eq!(f16_to_f32(0xc000), -2.0);
+        assert_eq!(f16_to_f32(0x3555), 0.333_251_95);
+        assert_eq!(f16_to_f32(0x0001), 2.0f32.powi(-24));
+        assert_eq!(f16_to_f32(0x7bff), 65504.0);
+        assert_eq!(f16_to_f32(0x7c00), f32::INFINITY);
+        assert!(f16_to_f32(0x7e00).is_nan());
+    }
+}
+
+fn decode_pixel(format: wgpu::TextureFormat, px: &[u8]) -> Color {
+    use wgpu::TextureFormat as F;
+    match format {
+        F::Rgba8Unorm => Color::from_array(std::array::from_fn(|c| f32::from(px[c]) / 255.0)),
+        F::Rgba16Float => Color::from_array(std::array::from_fn(|c| {
+            f16_to_f32(u16::from_le_bytes([px[2 * c], px[2 * c + 1]]))
+        })),
+        _ => Color::from_array(std::array::from_fn(|c| {
+            f32::from_le_bytes([px[4 * c], px[4 * c + 1], px[4 * c + 2], px[4 * c + 3]])
+        })),
+    }
+}
+
+/// IEEE half to single, exactly (every half is a single).
+fn f16_to_f32(h: u16) -> f32 {
+    let sign = if h & 0x8000 != 0 { -1.0 } else { 1.0 };
+    let e = i32::from((h >> 10) & 0x1f);
+    let m = f32::from(h & 0x3ff);
+    match e {
+        0 => sign * m * (2.0f32).powi(-24),
+        31 if m == 0.0 => sign * f32::INFINITY,
+        31 => f32::NAN,
+        _ => sign * (1.0 + m / 1024.0) * (2.0f32).powi(e - 15),
+    }
+}
+
+pub(crate) fn make_pipeline(
+    d: &wgpu::Device,
+    layout: &wgpu::BindGroupLayout,
+    module: &wgpu::ShaderModule,
+    (vs, fs): (&str, &str),
+    buffers: &[Option<wgpu::VertexBufferLayout<'_>>],
+    options: &RenderOptions,
+) -> wgpu::RenderPipeline {
+    let pl = d.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+        label: Some("meshcolors render"),
+        bind_group_layouts: &[Some(layout)],
+        immediate_size: 0,
+    });
+    d.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+        label: Some("meshcolors render"),
+        layout: Some(&pl),
+        vertex: wgpu::VertexState {
+            module,
+            entry_point: Some(vs),
+            compilation_options: Default::default(),
+            buffers,
+        },
+        primitive: wgpu::PrimitiveState {
+            topology: wgpu::PrimitiveTopology::TriangleList,
+            cull_mode: options.cull_mode,
+            ..Default::default()
+        },
+        depth_stencil: options.depth_format.map(|format| wgpu::DepthStencilState {
+            format,
+            depth_write_enabled: Some(true),
+            depth_compare: Some(wgpu::CompareFunction::Less),
+            stencil: Default::default(),
+            bias: Default::default(),
+        }),
+        multisample: Default::default(),
+        fragment: Some(wgpu::FragmentState {
+            module,
+            entry_point: Some(fs),
+            compilation_options: Default::default(),
+            targets: &[Some(wgpu::ColorTargetState {
+                format: options.color_format,
+                blend: None,
+                write_mask: wgpu::ColorWrites::ALL,
+            })],
+        }),
+        multiview_mask: None,
+        cache: None,
+    })
+}
