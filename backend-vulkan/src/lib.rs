@@ -35,8 +35,10 @@
 
 mod context;
 mod conv;
+mod dense;
 mod memory;
 mod pipeline;
+mod sampler;
 pub mod shader;
 
 pub use ash;
@@ -46,3 +48,4 @@ pub use context::{
 };
 pub use memory::{Buffer, Image, Location, TextureSampler};
 pub use pipeline::{Bind, ComputePipeline, GraphicsPipeline, Resource, TargetDesc};
+pub use sampler::{GpuPath, SamplerOptions, VulkanSampler};

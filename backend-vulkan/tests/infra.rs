@@ -135,7 +135,7 @@ fn compute_round_trip_is_exact() {
         pipe.dispatch(ctx, &binds, [(n as u32).div_ceil(64), 1, 1]).unwrap();
         let mut raw = vec![0u8; n * 4];
         ob.read(ctx, 0, &mut raw).unwrap();
-        let got: &[f32] = bytemuck::cast_slice(&raw);
+        let got: Vec<f32> = bytemuck::pod_collect_to_vec(&raw);
         let mut fused = 0;
         for i in 0..n {
             let want = a[i] * 2.0 + b[i] + i as f32;
@@ -211,7 +211,7 @@ fn linear_sampler_ramp_matches_the_precision_model() {
             pipe.dispatch(ctx, &binds, [(xs.len() as u32).div_ceil(64), 1, 1]).unwrap();
             let mut raw = vec![0u8; xs.len() * 16];
             ob.read(ctx, 0, &mut raw).unwrap();
-            let got: &[[f32; 4]] = bytemuck::cast_slice(&raw);
+            let got: Vec<[f32; 4]> = bytemuck::pod_collect_to_vec(&raw);
             let mut distinct: Vec<u32> = got.iter().map(|c| c[0].to_bits()).collect();
             distinct.sort_unstable();
             distinct.dedup();
@@ -272,7 +272,7 @@ fn render_a_triangle_and_read_it_back() {
         pipe.draw(ctx, &color, Some(&depth), [0.0, 0.0, 1.0, 1.0], &[], &[&pb, &cb], 3)
             .unwrap();
         let raw = color.read(ctx, vk::ImageLayout::TRANSFER_SRC_OPTIMAL).unwrap();
-        let px: &[[f32; 4]] = bytemuck::cast_slice(&raw);
+        let px: Vec<[f32; 4]> = bytemuck::pod_collect_to_vec(&raw);
         let at = |x: u32, y: u32| px[(y * w + x) as usize];
         // Row 0 is the top: wgpu's orientation.
         assert_eq!(at(2, 2), [1.0, 0.0, 0.0, 1.0]);
