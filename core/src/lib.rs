@@ -10,6 +10,7 @@
 //! - [`MipChain`]: every level from the finest down to vertex colors, seam-free.
 //! - [`filter`]: nearest, linear and trilinear filtering at a level of detail, and the level of
 //!   detail of a screen-space footprint.
+//! - [`layout`]: the 2D texture layout of the poster, for texture hardware to filter.
 //! - [`Sampler`]: the batch interface every backend implements, with the [`Capabilities`] a
 //!   backend reports and the [`Requirements`] a scene declares.
 //!
@@ -52,6 +53,7 @@ mod colors;
 mod error;
 pub mod filter;
 mod lattice;
+pub mod layout;
 pub mod math;
 mod mip;
 mod query;
@@ -65,6 +67,7 @@ pub use colors::{MeshColors, SampleSite};
 pub use error::Error;
 pub use filter::Filter;
 pub use lattice::LatticePoint;
+pub use layout::{LayoutOptions, LevelPlacement, Packing, TextureLayout, UnormStrategy};
 pub use mip::MipChain;
 pub use query::Query;
 pub use resolution::Resolution;
