@@ -413,7 +413,10 @@ impl Context {
         )
     }
 
-    #[expect(clippy::too_many_arguments, reason = "private constructor shared by two paths")]
+    #[expect(
+        clippy::too_many_arguments,
+        reason = "private constructor shared by two paths"
+    )]
     fn finish(
         entry: ash::Entry,
         instance: ash::Instance,
@@ -671,7 +674,9 @@ fn pick_device(
     let devices = unsafe { instance.enumerate_physical_devices() }
         .map_err(|r| InitError::Failed(vk_err(r, "vkEnumeratePhysicalDevices")))?;
     if devices.is_empty() {
-        return Err(InitError::NoDevice("the loader lists no physical device".into()));
+        return Err(InitError::NoDevice(
+            "the loader lists no physical device".into(),
+        ));
     }
     let rank = |t: vk::PhysicalDeviceType| match t {
         vk::PhysicalDeviceType::DISCRETE_GPU => 0,

@@ -110,7 +110,8 @@ impl DenseBuffers {
             }
         }
         let usage = vk::BufferUsageFlags::STORAGE_BUFFER;
-        let colors = Buffer::with_data(ctx, bytemuck::cast_slice(&colors), usage, Location::Device)?;
+        let colors =
+            Buffer::with_data(ctx, bytemuck::cast_slice(&colors), usage, Location::Device)?;
         let faces = Buffer::with_data(ctx, bytemuck::cast_slice(&table), usage, Location::Device)?;
         Ok(DenseBuffers {
             colors,

@@ -38,6 +38,7 @@ mod conv;
 mod dense;
 mod memory;
 mod pipeline;
+mod render;
 mod sampler;
 pub mod shader;
 
@@ -48,4 +49,5 @@ pub use context::{
 };
 pub use memory::{Buffer, Image, Location, TextureSampler};
 pub use pipeline::{Bind, ComputePipeline, GraphicsPipeline, Resource, TargetDesc};
+pub use render::{ColorFormat, Frame, RenderOptions, Renderer};
 pub use sampler::{GpuPath, SamplerOptions, VulkanSampler};

@@ -45,7 +45,10 @@ fn allocate(
 ) -> Result<(vk::DeviceMemory, bool), Error> {
     let host = vk::MemoryPropertyFlags::HOST_VISIBLE | vk::MemoryPropertyFlags::HOST_COHERENT;
     let (ty, mapped) = match location {
-        Location::Host => (find_memory_type(&sh.memory, req.memory_type_bits, host), true),
+        Location::Host => (
+            find_memory_type(&sh.memory, req.memory_type_bits, host),
+            true,
+        ),
         Location::Device => {
             match find_memory_type(
                 &sh.memory,
@@ -56,7 +59,10 @@ fn allocate(
                     let f = sh.memory.memory_types[t as usize].property_flags;
                     (Some(t), f.contains(host))
                 }
-                None => (find_memory_type(&sh.memory, req.memory_type_bits, host), true),
+                None => (
+                    find_memory_type(&sh.memory, req.memory_type_bits, host),
+                    true,
+                ),
             }
         }
     };
@@ -206,7 +212,12 @@ impl Buffer {
             // because every submission waits for completion.
             unsafe {
                 let p = vk_result(
-                    d.map_memory(self.memory, offset, data.len() as u64, vk::MemoryMapFlags::empty()),
+                    d.map_memory(
+                        self.memory,
+                        offset,
+                        data.len() as u64,
+                        vk::MemoryMapFlags::empty(),
+                    ),
                     "vkMapMemory",
                 )?;
                 std::ptr::copy_nonoverlapping(data.as_ptr(), p.cast::<u8>(), data.len());
@@ -238,7 +249,12 @@ impl Buffer {
             // SAFETY: as in `write`; coherent memory needs no invalidate.
             unsafe {
                 let p = vk_result(
-                    d.map_memory(self.memory, offset, out.len() as u64, vk::MemoryMapFlags::empty()),
+                    d.map_memory(
+                        self.memory,
+                        offset,
+                        out.len() as u64,
+                        vk::MemoryMapFlags::empty(),
+                    ),
                     "vkMapMemory",
                 )?;
                 std::ptr::copy_nonoverlapping(p.cast::<u8>(), out.as_mut_ptr(), out.len());
@@ -246,8 +262,12 @@ impl Buffer {
             }
             return Ok(());
         }
-        let staging =
-            Buffer::new(ctx, out.len() as u64, vk::BufferUsageFlags::empty(), Location::Host)?;
+        let staging = Buffer::new(
+            ctx,
+            out.len() as u64,
+            vk::BufferUsageFlags::empty(),
+            Location::Host,
+        )?;
         let d = &self.sh.device;
         ctx.submit(|cmd| {
             let region = [vk::BufferCopy::default()
@@ -324,8 +344,14 @@ impl Image {
         }
         let feats = ctx.format_features(format);
         let needs = [
-            (vk::ImageUsageFlags::SAMPLED, vk::FormatFeatureFlags::SAMPLED_IMAGE),
-            (vk::ImageUsageFlags::STORAGE, vk::FormatFeatureFlags::STORAGE_IMAGE),
+            (
+                vk::ImageUsageFlags::SAMPLED,
+                vk::FormatFeatureFlags::SAMPLED_IMAGE,
+            ),
+            (
+                vk::ImageUsageFlags::STORAGE,
+                vk::FormatFeatureFlags::STORAGE_IMAGE,
+            ),
             (
                 vk::ImageUsageFlags::COLOR_ATTACHMENT,
                 vk::FormatFeatureFlags::COLOR_ATTACHMENT,
@@ -442,7 +468,13 @@ impl Image {
         let staging = Buffer::with_data(ctx, data, vk::BufferUsageFlags::empty(), Location::Host)?;
         let d = &self.sh.device;
         ctx.submit(|cmd| {
-            barrier(d, cmd, self, vk::ImageLayout::UNDEFINED, vk::ImageLayout::TRANSFER_DST_OPTIMAL);
+            barrier(
+                d,
+                cmd,
+                self,
+                vk::ImageLayout::UNDEFINED,
+                vk::ImageLayout::TRANSFER_DST_OPTIMAL,
+            );
             let region = [self.copy_region()];
             // SAFETY: the staging buffer holds exactly the image's texels; the image is in
             // TRANSFER_DST_OPTIMAL after the barrier above.
@@ -455,7 +487,13 @@ impl Image {
                     &region,
                 )
             };
-            barrier(d, cmd, self, vk::ImageLayout::TRANSFER_DST_OPTIMAL, final_layout);
+            barrier(
+                d,
+                cmd,
+                self,
+                vk::ImageLayout::TRANSFER_DST_OPTIMAL,
+                final_layout,
+            );
             Ok(())
         })
     }

@@ -12,11 +12,11 @@ use std::sync::Arc;
 use ash::vk;
 use meshcolors::Error;
 
+use crate::Context;
 use crate::context::{Shared, cstring};
 use crate::conv::vk_err;
 use crate::memory::{Buffer, Image, TextureSampler};
 use crate::shader::{BindingInfo, BindingKind, Spirv};
-use crate::Context;
 
 /// A resource to bind at `(group, binding)`.
 #[derive(Debug, Clone, Copy)]
@@ -88,8 +88,7 @@ struct Layout {
 
 impl Layout {
     fn new(sh: &Arc<Shared>, stages: &[&Spirv]) -> Result<Layout, Error> {
-        let mut merged: BTreeMap<(u32, u32), (BindingInfo, vk::ShaderStageFlags)> =
-            BTreeMap::new();
+        let mut merged: BTreeMap<(u32, u32), (BindingInfo, vk::ShaderStageFlags)> = BTreeMap::new();
         for s in stages {
             for b in &s.bindings {
                 let e = merged
@@ -368,7 +367,12 @@ impl ComputePipeline {
     /// Binds `binds`, dispatches `groups` workgroups and waits. Errors: [`Error::TooLarge`] past
     /// `maxComputeWorkGroupCount`, [`Error::Backend`] for a missing or mismatched binding or a
     /// Vulkan failure.
-    pub fn dispatch(&self, ctx: &Context, binds: &[Bind<'_>], groups: [u32; 3]) -> Result<(), Error> {
+    pub fn dispatch(
+        &self,
+        ctx: &Context,
+        binds: &[Bind<'_>],
+        groups: [u32; 3],
+    ) -> Result<(), Error> {
         let lim = &ctx.shared.props.limits;
         for (n, g) in groups.iter().enumerate() {
             if *g > lim.max_compute_work_group_count[n] {
@@ -422,15 +426,17 @@ struct RenderPass {
 
 impl RenderPass {
     fn new(sh: &Arc<Shared>, color: vk::Format, depth: bool) -> Result<RenderPass, Error> {
-        let mut atts = vec![vk::AttachmentDescription::default()
-            .format(color)
-            .samples(vk::SampleCountFlags::TYPE_1)
-            .load_op(vk::AttachmentLoadOp::CLEAR)
-            .store_op(vk::AttachmentStoreOp::STORE)
-            .stencil_load_op(vk::AttachmentLoadOp::DONT_CARE)
-            .stencil_store_op(vk::AttachmentStoreOp::DONT_CARE)
-            .initial_layout(vk::ImageLayout::UNDEFINED)
-            .final_layout(vk::ImageLayout::TRANSFER_SRC_OPTIMAL)];
+        let mut atts = vec![
+            vk::AttachmentDescription::default()
+                .format(color)
+                .samples(vk::SampleCountFlags::TYPE_1)
+                .load_op(vk::AttachmentLoadOp::CLEAR)
+                .store_op(vk::AttachmentStoreOp::STORE)
+                .stencil_load_op(vk::AttachmentLoadOp::DONT_CARE)
+                .stencil_store_op(vk::AttachmentStoreOp::DONT_CARE)
+                .initial_layout(vk::ImageLayout::UNDEFINED)
+                .final_layout(vk::ImageLayout::TRANSFER_SRC_OPTIMAL),
+        ];
         if depth {
             atts.push(
                 vk::AttachmentDescription::default()
@@ -513,15 +519,15 @@ pub struct TargetDesc {
 
 /// A graphics pipeline (triangle list, one color target, dynamic viewport), destroyed on drop.
 ///
-/// Vertex inputs are read one attribute per vertex buffer, buffer `n` feeding the `n`-th
-/// `@location` in increasing order, tightly packed; a shader that pulls its vertices from
+/// Vertex inputs come from one interleaved vertex buffer: the `@location`s in increasing order,
+/// tightly packed (stride = the sum of their sizes); a shader that pulls its vertices from
 /// storage buffers simply has none.
 pub struct GraphicsPipeline {
     layout: Layout,
     pass: RenderPass,
     raw: vk::Pipeline,
     desc: TargetDesc,
-    inputs: usize,
+    has_inputs: bool,
 }
 
 impl std::fmt::Debug for GraphicsPipeline {
@@ -564,27 +570,31 @@ impl GraphicsPipeline {
                 .module(fm.raw)
                 .name(&fname),
         ];
-        let vb: Vec<_> = vertex
-            .vertex_inputs
-            .iter()
-            .enumerate()
-            .map(|(n, v)| vk::VertexInputBindingDescription {
-                binding: n as u32,
-                stride: v.size,
-                input_rate: vk::VertexInputRate::VERTEX,
-            })
-            .collect();
+        // One interleaved buffer: attributes in location order, tightly packed.
+        let mut offset = 0u32;
         let va: Vec<_> = vertex
             .vertex_inputs
             .iter()
-            .enumerate()
-            .map(|(n, v)| vk::VertexInputAttributeDescription {
-                location: v.location,
-                binding: n as u32,
-                format: v.format,
-                offset: 0,
+            .map(|v| {
+                let a = vk::VertexInputAttributeDescription {
+                    location: v.location,
+                    binding: 0,
+                    format: v.format,
+                    offset,
+                };
+                offset += v.size;
+                a
             })
             .collect();
+        let vb: Vec<_> = if va.is_empty() {
+            Vec::new()
+        } else {
+            vec![vk::VertexInputBindingDescription {
+                binding: 0,
+                stride: offset,
+                input_rate: vk::VertexInputRate::VERTEX,
+            }]
+        };
         let vi = vk::PipelineVertexInputStateCreateInfo::default()
             .vertex_binding_descriptions(&vb)
             .vertex_attribute_descriptions(&va);
@@ -641,7 +651,7 @@ impl GraphicsPipeline {
             pass,
             raw,
             desc,
-            inputs: vertex.vertex_inputs.len(),
+            has_inputs: !vertex.vertex_inputs.is_empty(),
         })
     }
 
@@ -655,15 +665,21 @@ impl GraphicsPipeline {
         depth: Option<&Image>,
         clear: [f32; 4],
         binds: &[Bind<'_>],
-        vertex_buffers: &[&Buffer],
+        vertices: Option<&Buffer>,
         vertex_count: u32,
     ) -> Result<(), Error> {
-        if vertex_buffers.len() != self.inputs {
-            return Err(Error::LengthMismatch {
-                what: "vertex buffers",
-                expected: self.inputs,
-                actual: vertex_buffers.len(),
-            });
+        if vertices.is_some() != self.has_inputs {
+            return Err(Error::Backend(format!(
+                "the pipeline {} a vertex buffer",
+                if self.has_inputs { "needs" } else { "takes no" }
+            )));
+        }
+        if let Some(v) = vertices {
+            if !v.usage.contains(vk::BufferUsageFlags::VERTEX_BUFFER) {
+                return Err(Error::Backend(
+                    "vertex buffer created without VERTEX_BUFFER usage".into(),
+                ));
+            }
         }
         if color.format != self.desc.color || depth.is_some() != self.desc.depth {
             return Err(Error::Backend(
@@ -672,7 +688,9 @@ impl GraphicsPipeline {
         }
         if let Some(dimg) = depth {
             if dimg.extent != color.extent || dimg.format != vk::Format::D32_SFLOAT {
-                return Err(Error::Backend("depth image must be D32_SFLOAT of the color size".into()));
+                return Err(Error::Backend(
+                    "depth image must be D32_SFLOAT of the color size".into(),
+                ));
             }
         }
         let sh = &ctx.shared;
@@ -722,7 +740,7 @@ impl GraphicsPipeline {
             min_depth: 0.0,
             max_depth: 1.0,
         }];
-        let raw_vbs: Vec<vk::Buffer> = vertex_buffers.iter().map(|b| b.raw).collect();
+        let raw_vbs: Vec<vk::Buffer> = vertices.iter().map(|b| b.raw).collect();
         let offsets = vec![0u64; raw_vbs.len()];
         ctx.submit(|cmd| {
             // SAFETY: `cmd` is recording; every object referenced lives until the submission

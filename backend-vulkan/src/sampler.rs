@@ -103,7 +103,12 @@ impl Batch {
     fn new(ctx: &Context, capacity: u64) -> Result<Batch, Error> {
         let s = vk::BufferUsageFlags::STORAGE_BUFFER;
         Ok(Batch {
-            params: Buffer::new(ctx, 16, vk::BufferUsageFlags::UNIFORM_BUFFER, Location::Host)?,
+            params: Buffer::new(
+                ctx,
+                16,
+                vk::BufferUsageFlags::UNIFORM_BUFFER,
+                Location::Host,
+            )?,
             queries: Buffer::new(ctx, capacity * 20, s, Location::Host)?,
             out: Buffer::new(ctx, capacity * 16, s, Location::Host)?,
             capacity,
@@ -140,7 +145,11 @@ impl VulkanSampler {
         let faces = topo.face_count();
         let face_levels: Vec<u8> = (0..faces).map(|f| chain.face_level(f)).collect();
         let dense = DenseBuffers::upload(ctx, chain, options.mips)?;
-        let spirv = compile(meshcolors::shaders::EXACT, "cs_sample_exact", Stage::Compute)?;
+        let spirv = compile(
+            meshcolors::shaders::EXACT,
+            "cs_sample_exact",
+            Stage::Compute,
+        )?;
         let pipeline = ComputePipeline::new(ctx, &spirv)?;
         let caps = Capabilities {
             filters: FilterSet::ALL,
@@ -238,7 +247,10 @@ impl Sampler for VulkanSampler {
             return Err(Error::Backend("batch buffers missing".into()));
         };
         let faces = self.topo.face_count();
-        for (qs, os) in queries.chunks(cap as usize).zip(out.chunks_mut(cap as usize)) {
+        for (qs, os) in queries
+            .chunks(cap as usize)
+            .zip(out.chunks_mut(cap as usize))
+        {
             let n = qs.len() as u32;
             let qs = finite_lods(qs);
             let params = Params {
@@ -247,8 +259,12 @@ impl Sampler for VulkanSampler {
                 face_count: faces,
                 mips: u32::from(self.options.mips),
             };
-            batch.params.write(&self.ctx, 0, bytemuck::bytes_of(&params))?;
-            batch.queries.write(&self.ctx, 0, bytemuck::cast_slice(&qs))?;
+            batch
+                .params
+                .write(&self.ctx, 0, bytemuck::bytes_of(&params))?;
+            batch
+                .queries
+                .write(&self.ctx, 0, bytemuck::cast_slice(&qs))?;
             let binds = [
                 Bind::new(0, 0, Resource::Buffer(&self.dense.colors)),
                 Bind::new(0, 1, Resource::Buffer(&self.dense.faces)),
@@ -259,7 +275,9 @@ impl Sampler for VulkanSampler {
             self.pipeline
                 .dispatch(&self.ctx, &binds, [n.div_ceil(WORKGROUP), 1, 1])?;
             let mut colors = vec![[0f32; 4]; n as usize];
-            batch.out.read(&self.ctx, 0, bytemuck::cast_slice_mut(&mut colors))?;
+            batch
+                .out
+                .read(&self.ctx, 0, bytemuck::cast_slice_mut(&mut colors))?;
             for (o, c) in os.iter_mut().zip(&colors) {
                 *o = Color::from_array(*c);
             }

@@ -66,8 +66,14 @@ fn device_reports_precision_and_limits() {
         let info = ctx.info();
         eprintln!("device: {info:?}");
         let l = ctx.limits();
-        assert_eq!(u32::from(info.precision.sub_texel_bits), l.sub_texel_precision_bits);
-        assert_eq!(u32::from(info.precision.mipmap_bits), l.mipmap_precision_bits);
+        assert_eq!(
+            u32::from(info.precision.sub_texel_bits),
+            l.sub_texel_precision_bits
+        );
+        assert_eq!(
+            u32::from(info.precision.mipmap_bits),
+            l.mipmap_precision_bits
+        );
         // Vulkan's minimums.
         assert!(info.precision.sub_texel_bits >= 4);
         assert!(info.precision.mipmap_bits >= 4);
@@ -78,7 +84,11 @@ fn device_reports_precision_and_limits() {
 #[test]
 fn reflection_follows_the_wgsl_bindings() {
     let s = compile(AXPY, "main", Stage::Compute).expect("compiles");
-    let got: Vec<_> = s.bindings.iter().map(|b| (b.group, b.binding, b.kind)).collect();
+    let got: Vec<_> = s
+        .bindings
+        .iter()
+        .map(|b| (b.group, b.binding, b.kind))
+        .collect();
     assert_eq!(
         got,
         vec![
@@ -100,13 +110,19 @@ fn reflection_follows_the_wgsl_bindings() {
 #[test]
 fn bad_wgsl_is_a_typed_error() {
     let e = compile("fn main( {", "main", Stage::Compute).unwrap_err();
-    assert!(matches!(e, Error::Backend(ref m) if m.starts_with("WGSL parse")), "{e}");
+    assert!(
+        matches!(e, Error::Backend(ref m) if m.starts_with("WGSL parse")),
+        "{e}"
+    );
     // Parses but does not validate: a store to a read-only buffer.
     let ro = "@group(0) @binding(0) var<storage, read> a: array<f32>;\n@compute @workgroup_size(1) fn main() { a[0] = 1.0; }";
     let e = compile(ro, "main", Stage::Compute).unwrap_err();
     assert!(matches!(e, Error::Backend(_)), "{e}");
     let e = compile(AXPY, "nope", Stage::Compute).unwrap_err();
-    assert!(matches!(e, Error::Backend(ref m) if m.contains("nope")), "{e}");
+    assert!(
+        matches!(e, Error::Backend(ref m) if m.contains("nope")),
+        "{e}"
+    );
 }
 
 #[test]
@@ -119,20 +135,26 @@ fn compute_round_trip_is_exact() {
         p[..4].copy_from_slice(&2.0f32.to_le_bytes());
         p[4..].copy_from_slice(&(n as u32).to_le_bytes());
         let storage = vk::BufferUsageFlags::STORAGE_BUFFER;
-        let pb = Buffer::with_data(ctx, &p, vk::BufferUsageFlags::UNIFORM_BUFFER, Location::Host)
-            .unwrap();
+        let pb = Buffer::with_data(
+            ctx,
+            &p,
+            vk::BufferUsageFlags::UNIFORM_BUFFER,
+            Location::Host,
+        )
+        .unwrap();
         let ab = Buffer::with_data(ctx, bytes_f32(&a), storage, Location::Device).unwrap();
         let bb = Buffer::with_data(ctx, bytes_f32(&b), storage, Location::Host).unwrap();
         let ob = Buffer::new(ctx, (n * 4) as u64, storage, Location::Device).unwrap();
-        let pipe = ComputePipeline::new(ctx, &compile(AXPY, "main", Stage::Compute).unwrap())
-            .unwrap();
+        let pipe =
+            ComputePipeline::new(ctx, &compile(AXPY, "main", Stage::Compute).unwrap()).unwrap();
         let binds = [
             Bind::new(0, 0, Resource::Buffer(&pb)),
             Bind::new(0, 1, Resource::Buffer(&ab)),
             Bind::new(1, 0, Resource::Buffer(&bb)),
             Bind::new(1, 2, Resource::Buffer(&ob)),
         ];
-        pipe.dispatch(ctx, &binds, [(n as u32).div_ceil(64), 1, 1]).unwrap();
+        pipe.dispatch(ctx, &binds, [(n as u32).div_ceil(64), 1, 1])
+            .unwrap();
         let mut raw = vec![0u8; n * 4];
         ob.read(ctx, 0, &mut raw).unwrap();
         let got: Vec<f32> = bytemuck::pod_collect_to_vec(&raw);
@@ -146,21 +168,49 @@ fn compute_round_trip_is_exact() {
         assert_eq!(fused, 0);
         // A missing binding is a typed error, not a validation error or a crash.
         let e = pipe.dispatch(ctx, &binds[..3], [1, 1, 1]).unwrap_err();
-        assert!(matches!(e, Error::Backend(ref m) if m.contains("@group(1) @binding(2)")), "{e}");
+        assert!(
+            matches!(e, Error::Backend(ref m) if m.contains("@group(1) @binding(2)")),
+            "{e}"
+        );
         // A wrong kind too.
-        let wrong = [binds[0], binds[1], binds[2], Bind::new(1, 2, Resource::Buffer(&pb))];
+        let wrong = [
+            binds[0],
+            binds[1],
+            binds[2],
+            Bind::new(1, 2, Resource::Buffer(&pb)),
+        ];
         let s = TextureSampler::new(ctx, vk::Filter::LINEAR).unwrap();
-        let wrong2 = [binds[0], binds[1], binds[2], Bind::new(1, 2, Resource::Sampler(&s))];
+        let wrong2 = [
+            binds[0],
+            binds[1],
+            binds[2],
+            Bind::new(1, 2, Resource::Sampler(&s)),
+        ];
         // A uniform buffer where a storage buffer goes (the validation layer caught this
         // before the check existed).
         let e = pipe.dispatch(ctx, &wrong, [1, 1, 1]).unwrap_err();
-        assert!(matches!(e, Error::Backend(ref m) if m.contains("STORAGE_BUFFER")), "{e}");
+        assert!(
+            matches!(e, Error::Backend(ref m) if m.contains("STORAGE_BUFFER")),
+            "{e}"
+        );
         let e = pipe.dispatch(ctx, &wrong2, [1, 1, 1]).unwrap_err();
-        assert!(matches!(e, Error::Backend(ref m) if m.contains("needs")), "{e}");
+        assert!(
+            matches!(e, Error::Backend(ref m) if m.contains("needs")),
+            "{e}"
+        );
         // Too many workgroups.
         let max = ctx.limits().max_compute_work_group_count[0];
         let e = pipe.dispatch(ctx, &binds, [max + 1, 1, 1]).unwrap_err();
-        assert!(matches!(e, Error::TooLarge { what: "workgroup count", .. }), "{e}");
+        assert!(
+            matches!(
+                e,
+                Error::TooLarge {
+                    what: "workgroup count",
+                    ..
+                }
+            ),
+            "{e}"
+        );
     });
 }
 
@@ -170,16 +220,21 @@ fn compute_round_trip_is_exact() {
 #[test]
 fn linear_sampler_ramp_matches_the_precision_model() {
     with_context("linear_sampler_ramp_matches_the_precision_model", |ctx| {
-        let pipe = ComputePipeline::new(ctx, &compile(RAMP, "main", Stage::Compute).unwrap())
-            .unwrap();
+        let pipe =
+            ComputePipeline::new(ctx, &compile(RAMP, "main", Stage::Compute).unwrap()).unwrap();
         let smp = TextureSampler::new(ctx, vk::Filter::LINEAR).unwrap();
         let positions = 4096u32;
         // Texel centres at 0.5 and 1.5; sample strictly between.
         let xs: Vec<f32> = (0..=positions)
             .map(|k| 0.5 + k as f32 / positions as f32)
             .collect();
-        let xb = Buffer::with_data(ctx, bytes_f32(&xs), vk::BufferUsageFlags::STORAGE_BUFFER, Location::Host)
-            .unwrap();
+        let xb = Buffer::with_data(
+            ctx,
+            bytes_f32(&xs),
+            vk::BufferUsageFlags::STORAGE_BUFFER,
+            Location::Host,
+        )
+        .unwrap();
         let ob = Buffer::new(
             ctx,
             xs.len() as u64 * 16,
@@ -189,7 +244,10 @@ fn linear_sampler_ramp_matches_the_precision_model() {
         .unwrap();
         let bits = ctx.precision().sub_texel_bits;
         for (format, texels) in [
-            (vk::Format::R8G8B8A8_UNORM, vec![0u8, 0, 0, 255, 255, 255, 255, 255]),
+            (
+                vk::Format::R8G8B8A8_UNORM,
+                vec![0u8, 0, 0, 255, 255, 255, 255, 255],
+            ),
             (
                 vk::Format::R32G32B32A32_SFLOAT,
                 bytemuck::cast_slice(&[0.0f32, 0.0, 0.0, 1.0, 1.0, 1.0, 1.0, 1.0]).to_vec(),
@@ -201,14 +259,16 @@ fn linear_sampler_ramp_matches_the_precision_model() {
                 continue;
             }
             let img = Image::new(ctx, 2, 1, format, vk::ImageUsageFlags::SAMPLED).unwrap();
-            img.upload(ctx, &texels, vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL).unwrap();
+            img.upload(ctx, &texels, vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL)
+                .unwrap();
             let binds = [
                 Bind::new(0, 0, Resource::Image(&img)),
                 Bind::new(0, 1, Resource::Sampler(&smp)),
                 Bind::new(0, 2, Resource::Buffer(&xb)),
                 Bind::new(0, 3, Resource::Buffer(&ob)),
             ];
-            pipe.dispatch(ctx, &binds, [(xs.len() as u32).div_ceil(64), 1, 1]).unwrap();
+            pipe.dispatch(ctx, &binds, [(xs.len() as u32).div_ceil(64), 1, 1])
+                .unwrap();
             let mut raw = vec![0u8; xs.len() * 16];
             ob.read(ctx, 0, &mut raw).unwrap();
             let got: Vec<[f32; 4]> = bytemuck::pod_collect_to_vec(&raw);
@@ -234,7 +294,11 @@ fn linear_sampler_ramp_matches_the_precision_model() {
                 assert!(distinct.len() <= (1usize << bits) + 1, "{}", distinct.len());
                 assert!(max_err <= 1.0 / (1u32 << bits) as f32 + 1.0 / 255.0);
             } else {
-                assert!(distinct.len() as u32 >= positions / 16, "{}", distinct.len());
+                assert!(
+                    distinct.len() as u32 >= positions / 16,
+                    "{}",
+                    distinct.len()
+                );
                 assert!(max_err <= 1.0 / (1u32 << bits) as f32, "{max_err}");
             }
         }
@@ -253,7 +317,8 @@ fn render_a_triangle_and_read_it_back() {
         };
         let pipe = GraphicsPipeline::new(ctx, &vs, &fs, desc).unwrap();
         let (w, h) = (64u32, 48u32);
-        let color = Image::new(ctx, w, h, desc.color, vk::ImageUsageFlags::COLOR_ATTACHMENT).unwrap();
+        let color =
+            Image::new(ctx, w, h, desc.color, vk::ImageUsageFlags::COLOR_ATTACHMENT).unwrap();
         let depth = Image::new(
             ctx,
             w,
@@ -264,14 +329,27 @@ fn render_a_triangle_and_read_it_back() {
         .unwrap();
         // A triangle covering the top-left half: (-1,1) top-left, (1,1) top-right,
         // (-1,-1) bottom-left in wgpu's clip space (y up).
-        let pos = [-1.0f32, 1.0, 1.0, 1.0, -1.0, -1.0];
-        let col = [1.0f32, 0.0, 0.0, 1.0, 1.0, 0.0, 0.0, 1.0, 1.0, 0.0, 0.0, 1.0];
+        // Interleaved: position (vec2), color (vec4).
+        let verts = [
+            -1.0f32, 1.0, 1.0, 0.0, 0.0, 1.0, //
+            1.0, 1.0, 1.0, 0.0, 0.0, 1.0, //
+            -1.0, -1.0, 1.0, 0.0, 0.0, 1.0,
+        ];
         let vb = vk::BufferUsageFlags::VERTEX_BUFFER;
-        let pb = Buffer::with_data(ctx, bytes_f32(&pos), vb, Location::Device).unwrap();
-        let cb = Buffer::with_data(ctx, bytes_f32(&col), vb, Location::Device).unwrap();
-        pipe.draw(ctx, &color, Some(&depth), [0.0, 0.0, 1.0, 1.0], &[], &[&pb, &cb], 3)
+        let buf = Buffer::with_data(ctx, bytes_f32(&verts), vb, Location::Device).unwrap();
+        pipe.draw(
+            ctx,
+            &color,
+            Some(&depth),
+            [0.0, 0.0, 1.0, 1.0],
+            &[],
+            Some(&buf),
+            3,
+        )
+        .unwrap();
+        let raw = color
+            .read(ctx, vk::ImageLayout::TRANSFER_SRC_OPTIMAL)
             .unwrap();
-        let raw = color.read(ctx, vk::ImageLayout::TRANSFER_SRC_OPTIMAL).unwrap();
         let px: Vec<[f32; 4]> = bytemuck::pod_collect_to_vec(&raw);
         let at = |x: u32, y: u32| px[(y * w + x) as usize];
         // Row 0 is the top: wgpu's orientation.
@@ -279,12 +357,32 @@ fn render_a_triangle_and_read_it_back() {
         assert_eq!(at(w - 3, h - 3), [0.0, 0.0, 1.0, 1.0]);
         let red = px.iter().filter(|p| p[0] == 1.0).count();
         let half = (w * h) as f32 / 2.0;
-        assert!((red as f32 - half).abs() < (w + h) as f32, "{red} red pixels");
-        // Wrong number of vertex buffers: typed error.
+        assert!(
+            (red as f32 - half).abs() < (w + h) as f32,
+            "{red} red pixels"
+        );
+        // No vertex buffer, or one without vertex usage: typed errors.
         let e = pipe
-            .draw(ctx, &color, Some(&depth), [0.0; 4], &[], &[&pb], 3)
+            .draw(ctx, &color, Some(&depth), [0.0; 4], &[], None, 3)
             .unwrap_err();
-        assert!(matches!(e, Error::LengthMismatch { .. }), "{e}");
+        assert!(
+            matches!(e, Error::Backend(ref m) if m.contains("needs")),
+            "{e}"
+        );
+        let sb = Buffer::new(
+            ctx,
+            96,
+            vk::BufferUsageFlags::STORAGE_BUFFER,
+            Location::Host,
+        )
+        .unwrap();
+        let e = pipe
+            .draw(ctx, &color, Some(&depth), [0.0; 4], &[], Some(&sb), 3)
+            .unwrap_err();
+        assert!(
+            matches!(e, Error::Backend(ref m) if m.contains("VERTEX_BUFFER")),
+            "{e}"
+        );
     });
 }
 
@@ -299,10 +397,24 @@ fn sizes_over_limits_are_typed_errors() {
             Location::Device,
         )
         .unwrap_err();
-        assert!(matches!(e, Error::TooLarge { what: "storage buffer", .. }), "{e}");
+        assert!(
+            matches!(
+                e,
+                Error::TooLarge {
+                    what: "storage buffer",
+                    ..
+                }
+            ),
+            "{e}"
+        );
         // Larger than any memory heap: refused before vkAllocateMemory.
-        let e = Buffer::new(ctx, 1 << 52, vk::BufferUsageFlags::TRANSFER_DST, Location::Device)
-            .unwrap_err();
+        let e = Buffer::new(
+            ctx,
+            1 << 52,
+            vk::BufferUsageFlags::TRANSFER_DST,
+            Location::Device,
+        )
+        .unwrap_err();
         assert!(
             matches!(e, Error::TooLarge { .. } | Error::Backend(_)),
             "{e}"
@@ -316,7 +428,16 @@ fn sizes_over_limits_are_typed_errors() {
             vk::ImageUsageFlags::SAMPLED,
         )
         .unwrap_err();
-        assert!(matches!(e, Error::TooLarge { what: "image width", .. }), "{e}");
+        assert!(
+            matches!(
+                e,
+                Error::TooLarge {
+                    what: "image width",
+                    ..
+                }
+            ),
+            "{e}"
+        );
         // A format that cannot be a color attachment.
         let e = Image::new(
             ctx,
@@ -327,7 +448,13 @@ fn sizes_over_limits_are_typed_errors() {
         )
         .unwrap_err();
         assert!(matches!(e, Error::Unsupported(_)), "{e}");
-        let b = Buffer::new(ctx, 16, vk::BufferUsageFlags::STORAGE_BUFFER, Location::Host).unwrap();
+        let b = Buffer::new(
+            ctx,
+            16,
+            vk::BufferUsageFlags::STORAGE_BUFFER,
+            Location::Host,
+        )
+        .unwrap();
         let e = b.write(ctx, 8, &[0u8; 16]).unwrap_err();
         assert!(matches!(e, Error::TooLarge { .. }), "{e}");
     });

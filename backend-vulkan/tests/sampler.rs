@@ -22,7 +22,11 @@ fn queries(chain: &MipChain, n: usize, seed: u64) -> Vec<Query> {
         .map(|k| {
             let face = (rng.next_u64() % u64::from(faces)) as u32;
             let (a, b) = (rng.f32(), rng.f32());
-            let (a, b) = if a + b > 1.0 { (1.0 - a, 1.0 - b) } else { (a, b) };
+            let (a, b) = if a + b > 1.0 {
+                (1.0 - a, 1.0 - b)
+            } else {
+                (a, b)
+            };
             let mut bary = [1.0 - a - b, a, b];
             match k % 8 {
                 // On an edge, a vertex, a lattice point.
@@ -67,7 +71,8 @@ fn exact_path_matches_the_cpu_model() {
                 let d = (*o - c).abs().max_element();
                 max32 = max32.max(d);
                 max64 = max64.max((o.as_dvec4() - g).abs().max_element());
-                equal += usize::from(o.to_array().map(f32::to_bits) == c.to_array().map(f32::to_bits));
+                equal +=
+                    usize::from(o.to_array().map(f32::to_bits) == c.to_array().map(f32::to_bits));
                 over += usize::from(d > TOL_F32);
             }
             eprintln!(
@@ -106,7 +111,10 @@ fn without_mips_coarser_reads_are_refused() {
         let coarse = [fine[0], Query::new(3, [0.2, 0.3, 0.5], 2.0)];
         let mut out = [Color::ZERO; 2];
         let e = s.sample(Filter::Trilinear, &coarse, &mut out).unwrap_err();
-        assert!(matches!(e, Error::Unsupported(ref m) if m.contains("query 1")), "{e}");
+        assert!(
+            matches!(e, Error::Unsupported(ref m) if m.contains("query 1")),
+            "{e}"
+        );
     });
 }
 
@@ -119,7 +127,13 @@ fn bad_batches_are_typed_errors() {
         let ok = Query::new(0, [1.0, 0.0, 0.0], 0.0);
         let mut out = vec![Color::ZERO; 2];
         let e = s.sample(Filter::Linear, &[ok], &mut out).unwrap_err();
-        assert_eq!(e, Error::OutputLength { expected: 1, actual: 2 });
+        assert_eq!(
+            e,
+            Error::OutputLength {
+                expected: 1,
+                actual: 2
+            }
+        );
         let bad = [ok, Query::new(20, [1.0, 0.0, 0.0], 0.0)];
         let e = s.sample(Filter::Linear, &bad, &mut out).unwrap_err();
         assert!(matches!(e, Error::InvalidQuery { index: 1, .. }), "{e}");

@@ -46,7 +46,10 @@ pub(crate) fn with_context<R>(name: &str, f: impl FnOnce(&Context) -> R) -> Opti
     };
     let layer = layer_installed(&ctx);
     if layer {
-        assert!(ctx.validation_enabled(), "{name}: layer installed but not enabled");
+        assert!(
+            ctx.validation_enabled(),
+            "{name}: layer installed but not enabled"
+        );
     }
     let log = ctx.validation_log();
     let out = f(&ctx);
@@ -55,7 +58,11 @@ pub(crate) fn with_context<R>(name: &str, f: impl FnOnce(&Context) -> R) -> Opti
     assert!(msgs.is_empty(), "{name}: validation messages: {msgs:#?}");
     eprintln!(
         "{name}: validation {} and clean",
-        if layer { "on" } else { "off (layer not installed)" }
+        if layer {
+            "on"
+        } else {
+            "off (layer not installed)"
+        }
     );
     Some(out)
 }

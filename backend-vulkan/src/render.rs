@@ -1,0 +1,305 @@
+//! [`Renderer`]: draws a mesh with mesh colors offscreen and reads the image back.
+//!
+//! # Design
+//! One graphics pipeline for the one path it was built for, from the shared WGSL's `vs_exact`
+//! and `fs_exact`: a non-indexed, interleaved vertex buffer, 3 vertices per face, with the
+//! position, the barycentrics `(1,0,0), (0,1,0), (0,0,1)` and the face id (flat), exactly as
+//! the shader header documents. The fragment shader takes the level of detail from the screen
+//! derivatives of `(b1, b2)` times `R`, as [`meshcolors::filter::lod_from_footprint`]. Only
+//! that path's data is uploaded, and the coarser levels only when `mips` is set.
+
+use ash::vk;
+use glam::{Mat4, Vec3};
+use meshcolors::{Color, Error, Filter, MipChain};
+
+use crate::dense::{DenseBuffers, Params, filter_code};
+use crate::shader::{Stage, compile};
+use crate::{
+    Bind, Buffer, Context, GpuPath, GraphicsPipeline, Image, Location, Resource, TargetDesc,
+};
+
+/// Color formats [`Renderer`] renders into and reads back.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum ColorFormat {
+    /// `R8G8B8A8_UNORM`: 8 bits per channel, clamped to `[0, 1]`.
+    Rgba8Unorm,
+    /// `R32G32B32A32_SFLOAT`: the full `f32` result of the shader.
+    Rgba32Float,
+}
+
+impl ColorFormat {
+    fn vk(self) -> vk::Format {
+        match self {
+            ColorFormat::Rgba8Unorm => vk::Format::R8G8B8A8_UNORM,
+            ColorFormat::Rgba32Float => vk::Format::R32G32B32A32_SFLOAT,
+        }
+    }
+}
+
+/// How to build a [`Renderer`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct RenderOptions {
+    /// The path.
+    pub path: GpuPath,
+    /// The filter the fragment shader samples with.
+    pub filter: Filter,
+    /// Upload the coarser levels. Without them every fragment reads its face's finest level,
+    /// as a texture without mips would.
+    pub mips: bool,
+    /// The color target's format.
+    pub color_format: ColorFormat,
+    /// A `D32_SFLOAT` depth test (less), or none.
+    pub depth: bool,
+    /// Cull back faces (counter-clockwise front); off by default, since an OBJ's winding is not
+    /// known.
+    pub cull_back: bool,
+}
+
+impl Default for RenderOptions {
+    fn default() -> Self {
+        RenderOptions {
+            path: GpuPath::Software,
+            filter: Filter::Trilinear,
+            mips: true,
+            color_format: ColorFormat::Rgba32Float,
+            depth: true,
+            cull_back: false,
+        }
+    }
+}
+
+/// An image read back from the device: row-major, top row first, linear RGBA.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Frame {
+    /// Width in pixels.
+    pub width: u32,
+    /// Height in pixels.
+    pub height: u32,
+    /// `width * height` colors.
+    pub pixels: Vec<Color>,
+}
+
+impl Frame {
+    /// The pixel at `(x, y)`, `None` outside.
+    pub fn get(&self, x: u32, y: u32) -> Option<Color> {
+        if x >= self.width || y >= self.height {
+            return None;
+        }
+        self.pixels.get((y * self.width + x) as usize).copied()
+    }
+
+    /// 8-bit RGBA, each channel clamped to `[0, 1]` and rounded (for PNG output).
+    pub fn to_rgba8(&self) -> Vec<u8> {
+        self.pixels
+            .iter()
+            .flat_map(|c| {
+                c.to_array()
+                    .map(|v| (v.clamp(0.0, 1.0) * 255.0 + 0.5) as u8)
+            })
+            .collect()
+    }
+}
+
+#[repr(C)]
+#[derive(Debug, Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]
+struct ExactVertex {
+    position: [f32; 3],
+    bary: [f32; 3],
+    face: u32,
+}
+
+/// Draws one mesh with mesh colors.
+#[derive(Debug)]
+pub struct Renderer {
+    ctx: Context,
+    options: RenderOptions,
+    pipeline: GraphicsPipeline,
+    dense: DenseBuffers,
+    params: Buffer,
+    camera: Buffer,
+    vertices: Buffer,
+    vertex_count: u32,
+}
+
+impl Renderer {
+    /// Uploads what `options` needs of `chain`, with one position per vertex, and builds the
+    /// pipeline of `options.path`.
+    ///
+    /// Errors: [`Error::LengthMismatch`] / [`Error::NonFinite`] for bad positions,
+    /// [`Error::TooLarge`] over a device limit, [`Error::Unsupported`] for a format the device
+    /// cannot render to and for the hardware path (not wired up yet), [`Error::Backend`] for
+    /// device failures.
+    pub fn new(
+        ctx: &Context,
+        chain: &MipChain,
+        positions: &[Vec3],
+        options: RenderOptions,
+    ) -> Result<Self, Error> {
+        if let GpuPath::Hardware(f) = options.path {
+            return Err(Error::Unsupported(format!(
+                "the Vulkan hardware renderer ({f}): the core 2D texture layout is not wired up yet"
+            )));
+        }
+        let topo = chain.topology();
+        let nv = topo.vertex_count() as usize;
+        if positions.len() != nv {
+            return Err(Error::LengthMismatch {
+                what: "vertex positions",
+                expected: nv,
+                actual: positions.len(),
+            });
+        }
+        if let Some(i) = positions.iter().position(|p| !p.is_finite()) {
+            return Err(Error::NonFinite {
+                what: "vertex position",
+                index: i,
+            });
+        }
+        let color = options.color_format.vk();
+        let need = vk::FormatFeatureFlags::COLOR_ATTACHMENT;
+        if !ctx.format_features(color).contains(need) {
+            return Err(Error::Unsupported(format!(
+                "{color:?} is not a render target here"
+            )));
+        }
+        let faces = topo.face_count();
+        let vertex_count = u64::from(faces) * 3;
+        if vertex_count > u64::from(u32::MAX) {
+            return Err(Error::TooLarge {
+                what: "vertex count",
+                size: vertex_count,
+                limit: u64::from(u32::MAX),
+            });
+        }
+        let dense = DenseBuffers::upload(ctx, chain, options.mips)?;
+        let bary = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
+        let verts: Vec<ExactVertex> = (0..faces)
+            .flat_map(|f| {
+                let v = topo.face(f);
+                (0..3).map(move |c| (f, v[c], bary[c]))
+            })
+            .map(|(face, v, bary)| ExactVertex {
+                position: positions[v as usize].to_array(),
+                bary,
+                face,
+            })
+            .collect();
+        let vertices = Buffer::with_data(
+            ctx,
+            bytemuck::cast_slice(&verts),
+            vk::BufferUsageFlags::VERTEX_BUFFER,
+            Location::Device,
+        )?;
+        let params = Params {
+            count: 0,
+            filter: filter_code(options.filter),
+            face_count: faces,
+            mips: u32::from(options.mips),
+        };
+        let uniform = vk::BufferUsageFlags::UNIFORM_BUFFER;
+        let params =
+            Buffer::with_data(ctx, bytemuck::bytes_of(&params), uniform, Location::Device)?;
+        let camera = Buffer::new(ctx, 64, uniform, Location::Host)?;
+        let vs = compile(meshcolors::shaders::EXACT, "vs_exact", Stage::Vertex)?;
+        let fs = compile(meshcolors::shaders::EXACT, "fs_exact", Stage::Fragment)?;
+        let pipeline = GraphicsPipeline::new(
+            ctx,
+            &vs,
+            &fs,
+            TargetDesc {
+                color,
+                depth: options.depth,
+                cull_back: options.cull_back,
+            },
+        )?;
+        Ok(Renderer {
+            ctx: ctx.clone(),
+            options,
+            pipeline,
+            dense,
+            params,
+            camera,
+            vertices,
+            vertex_count: vertex_count as u32,
+        })
+    }
+
+    /// The options it was built with.
+    pub fn options(&self) -> &RenderOptions {
+        &self.options
+    }
+
+    /// Bytes of mesh-color data uploaded (not counting vertices).
+    pub fn uploaded_bytes(&self) -> u64 {
+        self.dense.bytes
+    }
+
+    /// Renders into a new `width x height` target cleared to `clear`, with `view_proj` (world
+    /// to clip space, wgpu's conventions: y up, depth `0..1`), and reads it back.
+    pub fn render_offscreen(
+        &self,
+        width: u32,
+        height: u32,
+        view_proj: Mat4,
+        clear: Color,
+    ) -> Result<Frame, Error> {
+        if !view_proj.is_finite() {
+            return Err(Error::NonFinite {
+                what: "view-projection matrix",
+                index: 0,
+            });
+        }
+        let ctx = &self.ctx;
+        let format = self.options.color_format.vk();
+        let target = Image::new(
+            ctx,
+            width,
+            height,
+            format,
+            vk::ImageUsageFlags::COLOR_ATTACHMENT,
+        )?;
+        let depth = if self.options.depth {
+            Some(Image::new(
+                ctx,
+                width,
+                height,
+                vk::Format::D32_SFLOAT,
+                vk::ImageUsageFlags::DEPTH_STENCIL_ATTACHMENT,
+            )?)
+        } else {
+            None
+        };
+        self.camera.write(ctx, 0, bytemuck::bytes_of(&view_proj))?;
+        let binds = [
+            Bind::new(0, 0, Resource::Buffer(&self.dense.colors)),
+            Bind::new(0, 1, Resource::Buffer(&self.dense.faces)),
+            Bind::new(0, 2, Resource::Buffer(&self.params)),
+            Bind::new(0, 5, Resource::Buffer(&self.camera)),
+        ];
+        self.pipeline.draw(
+            ctx,
+            &target,
+            depth.as_ref(),
+            clear.to_array(),
+            &binds,
+            Some(&self.vertices),
+            self.vertex_count,
+        )?;
+        let raw = target.read(ctx, vk::ImageLayout::TRANSFER_SRC_OPTIMAL)?;
+        let pixels: Vec<Color> = match self.options.color_format {
+            ColorFormat::Rgba32Float => bytemuck::pod_collect_to_vec::<u8, [f32; 4]>(&raw)
+                .into_iter()
+                .map(Color::from_array)
+                .collect(),
+            ColorFormat::Rgba8Unorm => raw
+                .chunks_exact(4)
+                .map(|c| Color::new(c[0] as f32, c[1] as f32, c[2] as f32, c[3] as f32) / 255.0)
+                .collect(),
+        };
+        Ok(Frame {
+            width,
+            height,
+            pixels,
+        })
+    }
+}
