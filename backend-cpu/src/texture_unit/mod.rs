@@ -1,0 +1,497 @@
+//! A CPU model of the texture hardware filtering the seed's 2D layout
+//! ([`meshcolors::layout`]): the hardware path ([`Path::Hardware`]) as a GPU computes it, so
+//! that its cost in accuracy can be measured without a GPU and a GPU backend can be checked
+//! against it.
+//!
+//! # Model
+//! - **Texels** are what the texture holds: the layout is encoded to the format's bytes and
+//!   decoded again, so every texel is quantised as the format quantises it.
+//! - **Coordinates** come from [`TextureLayout::texel_coord_unchecked`], the formula every GPU
+//!   shader replicates (non-normalised texels, centres at `+0.5`).
+//! - **Bilinear weights** follow [`WeightRule`]. With fixed-point weights (always on
+//!   `Rgba8Unorm`), `u - 0.5` is rounded to `sub_texel_bits` fractional bits (nearest), the
+//!   integer part picks the cell and the fraction `a` gives integer weights
+//!   `(2^b - a)(2^b - c), a (2^b - c), ...`; the weighted sum of the 8-bit texels is exact and
+//!   rounded once to 8 bits (nearest, half up). With `f32` weights, `s = u - 0.5`,
+//!   `a = s - floor s`, and the result is `lerp(lerp(t00, t10, a), lerp(t01, t11, a), c)` in
+//!   `f32`. That is what lavapipe was measured to do (`../shared/notes/gpu-on-cpu.md`): 256
+//!   steps between two `Rgba8Unorm` texels, one output per position on float formats.
+//! - **Addressing** clamps to the edge of the image (a weight-0 neighbour past a block's last
+//!   row or column reads the edge texel).
+//! - **Nearest** is hardware nearest on the layout: texel `floor(u)` (after the same coordinate
+//!   rounding). Where the layout's square cells and the triangle lattice disagree it can pick a
+//!   correction texel: only at the midpoints of diagonal cells, within the rounding step.
+//! - **Levels** follow [`meshcolors::filter::select_levels`], so a GPU shader can do the same.
+//!   [`TrilinearMode::TwoLookups`] is the seed's trilinear: two bilinear lookups at the two
+//!   levels' coordinates, each a finished (for UNORM: 8-bit) result, blended in `f32` with the
+//!   exact `t`. [`TrilinearMode::SingleLookup`] models the seed's proposed hardware: one lookup
+//!   with a 4D coordinate over non-halving levels; `t` is rounded to `mipmap_bits`, and on
+//!   UNORM the two levels' exact fixed-point sums are blended before the one final rounding.
+//! - **Scale-bias** ([`UnormStrategy::ScaleBias`]): the filtered value is decoded with
+//!   [`meshcolors::layout::Decode`] in `f32`, as a shader would.
+//!
+//! Results are deterministic: integer arithmetic and `f32` in a fixed order, `floor` from
+//! `libm` ([`meshcolors::math`]), one query at a time.
+//!
+//! [`UnormStrategy::ScaleBias`]: meshcolors::UnormStrategy::ScaleBias
+
+#[cfg(test)]
+mod tests;
+
+use std::fmt::Write as _;
+use std::sync::Arc;
+
+use meshcolors::filter::select_levels;
+use meshcolors::layout::{Decode, FaceFrame, TexelCoord, max_fitting_level};
+use meshcolors::{
+    Capabilities, Color, Error, Filter, FilterPrecision, FilterSet, LayoutOptions, LevelPlacement,
+    MipChain, Path, Query, Resolution, Sampler, SamplerInfo, TexelFormat, TextureLayout, Topology,
+    UnormStrategy, math, validate_batch,
+};
+
+/// How trilinear filtering reads two levels.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub enum TrilinearMode {
+    /// Today's hardware, as the seed does it: two bilinear lookups and a shader `f32` lerp.
+    TwoLookups,
+    /// The seed's proposed hardware: one trilinear lookup with a 4D coordinate over
+    /// non-halving levels, the mip blend rounded to `mipmap_bits`.
+    SingleLookup,
+}
+
+impl TrilinearMode {
+    /// Both modes.
+    pub const ALL: [TrilinearMode; 2] = [TrilinearMode::TwoLookups, TrilinearMode::SingleLookup];
+
+    /// `"two-lookups"` or `"single-lookup"`.
+    pub const fn name(self) -> &'static str {
+        match self {
+            TrilinearMode::TwoLookups => "two-lookups",
+            TrilinearMode::SingleLookup => "single-lookup",
+        }
+    }
+}
+
+/// Which formats get fixed-point bilinear weights.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub enum WeightRule {
+    /// As measured on lavapipe: fixed-point (`sub_texel_bits`) on `Rgba8Unorm`, `f32` weights
+    /// on the float formats.
+    Lavapipe,
+    /// Fixed-point coordinates on every format, as the Vulkan spec allows
+    /// (`subTexelPrecisionBits`); float formats still interpolate in `f32`.
+    FixedPoint,
+}
+
+impl WeightRule {
+    /// `"lavapipe"` or `"fixed-point"`.
+    pub const fn name(self) -> &'static str {
+        match self {
+            WeightRule::Lavapipe => "lavapipe",
+            WeightRule::FixedPoint => "fixed-point",
+        }
+    }
+}
+
+/// A texture unit configuration: the layout it filters and how it filters.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub struct TextureUnitConfig {
+    /// The layout: packing, level placement, format, UNORM strategy, device limit.
+    pub layout: LayoutOptions,
+    /// How trilinear reads two levels.
+    pub trilinear: TrilinearMode,
+    /// Sub-texel and mip-blend precision.
+    pub precision: FilterPrecision,
+    /// Which formats get fixed-point weights.
+    pub weights: WeightRule,
+}
+
+impl Default for TextureUnitConfig {
+    /// The default layout, two lookups, 8 and 8 bits, lavapipe's weight rule.
+    fn default() -> Self {
+        TextureUnitConfig {
+            layout: LayoutOptions::default(),
+            trilinear: TrilinearMode::TwoLookups,
+            precision: FilterPrecision::default(),
+            weights: WeightRule::Lavapipe,
+        }
+    }
+}
+
+impl TextureUnitConfig {
+    /// A short name for reports: `format/strategy/packing/placement/mode/sub-mip/weights`.
+    pub fn name(&self) -> String {
+        let mut s = String::new();
+        let _ = write!(
+            s,
+            "{}/{}/{}/{}/{}/{}-{}/{}",
+            self.layout.format.name(),
+            if self.layout.format == TexelFormat::Rgba8Unorm {
+                self.layout.unorm.name()
+            } else {
+                "-"
+            },
+            self.layout.packing.name(),
+            self.layout.placement.name(),
+            self.trilinear.name(),
+            self.precision.sub_texel_bits,
+            self.precision.mipmap_bits,
+            self.weights.name()
+        );
+        s
+    }
+}
+
+/// One image the unit samples: an atlas page (tight levels) or one mip of a page (halving).
+#[derive(Debug, Clone)]
+struct Image {
+    w: u32,
+    h: u32,
+    /// Decoded texels.
+    texels: Vec<[f32; 4]>,
+    /// `Rgba8Unorm` only: the stored bytes.
+    bytes: Vec<[u8; 4]>,
+}
+
+impl Image {
+    fn new(format: TexelFormat, w: u32, h: u32, texels: &[Color]) -> Image {
+        let enc = format.encode(texels);
+        let bpt = format.bytes_per_texel() as usize;
+        let texels = enc
+            .chunks_exact(bpt)
+            .map(|b| {
+                format
+                    .decode_texel(b)
+                    .expect("chunk has bytes_per_texel bytes")
+                    .to_array()
+            })
+            .collect();
+        let bytes = if format == TexelFormat::Rgba8Unorm {
+            enc.chunks_exact(4)
+                .map(|b| [b[0], b[1], b[2], b[3]])
+                .collect()
+        } else {
+            Vec::new()
+        };
+        Image {
+            w,
+            h,
+            texels,
+            bytes,
+        }
+    }
+
+    #[inline]
+    fn index(&self, x: i64, y: i64) -> usize {
+        let x = x.clamp(0, i64::from(self.w) - 1);
+        let y = y.clamp(0, i64::from(self.h) - 1);
+        (y * i64::from(self.w) + x) as usize
+    }
+}
+
+/// A bilinear result before the format's final rounding.
+#[derive(Debug, Clone, Copy)]
+enum Raw {
+    /// `f32` weights: the value.
+    Float([f32; 4]),
+    /// Fixed-point: `sum / (255 * 2^shift)` per channel.
+    Fixed([u64; 4], u32),
+}
+
+impl Raw {
+    #[inline]
+    fn finish(self) -> [f32; 4] {
+        match self {
+            Raw::Float(c) => c,
+            Raw::Fixed(s, shift) => s.map(|v| {
+                let k = if shift == 0 {
+                    v
+                } else {
+                    (v + (1 << (shift - 1))) >> shift
+                };
+                k as f32 / 255.0
+            }),
+        }
+    }
+}
+
+/// The hardware path on the CPU: the seed's layout filtered by a model of texture hardware.
+/// See the [module docs](self).
+///
+/// # Usage
+/// ```
+/// use meshcolors::{Filter, MeshColors, MipChain, Query, Resolution, Sampler, TexelFormat,
+///     Topology, glam::Vec4};
+/// use meshcolors_cpu::{TextureUnitConfig, TextureUnitSampler};
+///
+/// let topo = Topology::from_triangles(&[[0, 1, 2], [2, 1, 3]], 4)?;
+/// let res = [Resolution::new(8)?; 2];
+/// let colors = MeshColors::from_vertex_colors(topo, &res, &[Vec4::X, Vec4::Y, Vec4::Z, Vec4::W])?;
+/// let chain = MipChain::build(&colors);
+/// let mut config = TextureUnitConfig::default();
+/// config.layout.format = TexelFormat::Rgba8Unorm;
+/// let mut unit = TextureUnitSampler::new(&chain, config)?;
+/// let mut out = [Vec4::ZERO];
+/// unit.sample(Filter::Linear, &[Query::new(0, [0.5, 0.25, 0.25], 0.0)], &mut out)?;
+/// // Linear colors: the layout reproduces them up to 8-bit rounding.
+/// assert!((out[0] - Vec4::new(0.5, 0.25, 0.25, 0.0)).abs().max_element() <= 1.0 / 255.0);
+/// # Ok::<(), meshcolors::Error>(())
+/// ```
+#[derive(Debug, Clone)]
+pub struct TextureUnitSampler {
+    topo: Arc<Topology>,
+    layout: TextureLayout,
+    config: TextureUnitConfig,
+    caps: Capabilities,
+    /// Tight: one image per page. Halving: `levels` images per page, by mip.
+    images: Vec<Image>,
+    levels: usize,
+    decode: Decode,
+    identity_decode: bool,
+}
+
+impl TextureUnitSampler {
+    /// Lays `chain` out with `config.layout` and uploads it to the model.
+    ///
+    /// Errors: those of [`TextureLayout::build`] ([`Error::TooLarge`] for a block over the
+    /// device limit), and [`Error::Unsupported`] for precision bits above 16.
+    pub fn new(chain: &MipChain, config: TextureUnitConfig) -> Result<Self, Error> {
+        let p = config.precision;
+        if p.sub_texel_bits > 16 || p.mipmap_bits > 16 {
+            return Err(Error::Unsupported(format!(
+                "filter precision {} / {} bits (at most 16 each)",
+                p.sub_texel_bits, p.mipmap_bits
+            )));
+        }
+        let layout = TextureLayout::build(chain, config.layout)?;
+        let format = config.layout.format;
+        let levels = layout.level_count() as usize;
+        let mut images = Vec::new();
+        for page in 0..layout.page_count() {
+            match config.layout.placement {
+                LevelPlacement::Tight => {
+                    let [w, h] = layout.page_size();
+                    let t = layout
+                        .atlas_texels(page)
+                        .expect("tight layout, page in range");
+                    images.push(Image::new(format, w, h, &t));
+                }
+                LevelPlacement::Halving => {
+                    for mip in 0..levels {
+                        let l = (levels - 1 - mip) as u8;
+                        let [w, h] = layout.level_size(l).expect("level in range");
+                        let t = layout
+                            .level_texels(page, l)
+                            .expect("page and level in range");
+                        images.push(Image::new(format, w, h, t));
+                    }
+                }
+            }
+        }
+        let o = config.layout;
+        let max_k = max_fitting_level(o.packing, o.placement, o.max_dimension).unwrap_or(0);
+        let caps = Capabilities {
+            filters: FilterSet::ALL,
+            formats: vec![format],
+            max_resolution: Resolution::from_log2(max_k)?,
+            max_faces: u32::MAX / 3,
+            mips: true,
+            hdr: format.holds_hdr() || o.unorm == UnormStrategy::ScaleBias,
+            max_texture_dimension: Some(o.max_dimension),
+            precision: Some(p),
+        };
+        let decode = layout.decode();
+        Ok(TextureUnitSampler {
+            topo: chain.shared_topology().clone(),
+            identity_decode: decode == Decode::IDENTITY,
+            decode,
+            layout,
+            config,
+            caps,
+            images,
+            levels,
+        })
+    }
+
+    /// The layout it filters (for its memory report and statistics).
+    #[inline]
+    pub fn layout(&self) -> &TextureLayout {
+        &self.layout
+    }
+
+    /// Its configuration.
+    #[inline]
+    pub fn config(&self) -> &TextureUnitConfig {
+        &self.config
+    }
+
+    fn fixed(&self) -> bool {
+        self.config.layout.format == TexelFormat::Rgba8Unorm
+            || self.config.weights == WeightRule::FixedPoint
+    }
+
+    fn image(&self, t: &TexelCoord) -> &Image {
+        let n = match self.config.layout.placement {
+            LevelPlacement::Tight => t.page as usize,
+            LevelPlacement::Halving => t.page as usize * self.levels + t.mip as usize,
+        };
+        &self.images[n]
+    }
+
+    /// `u - 0.5` rounded to the sub-texel grid, as an integer in units of `2^-bits` texel.
+    #[inline]
+    fn quantise(&self, u: f32) -> i64 {
+        let b = self.config.precision.sub_texel_bits;
+        let s = f64::from(u) - 0.5;
+        math::floor64(s * f64::from(1u32 << b) + 0.5) as i64
+    }
+
+    fn bilinear(&self, img: &Image, uv: [f32; 2]) -> Raw {
+        let b = u32::from(self.config.precision.sub_texel_bits);
+        let unorm = self.config.layout.format == TexelFormat::Rgba8Unorm;
+        let (x0, y0, fx, fy);
+        if self.fixed() {
+            let (qx, qy) = (self.quantise(uv[0]), self.quantise(uv[1]));
+            let mask = (1i64 << b) - 1;
+            (x0, y0) = (qx >> b, qy >> b);
+            if unorm {
+                let (a, c) = ((qx & mask) as u64, (qy & mask) as u64);
+                let one = 1u64 << b;
+                let w = [(one - a) * (one - c), a * (one - c), (one - a) * c, a * c];
+                let idx = [
+                    img.index(x0, y0),
+                    img.index(x0 + 1, y0),
+                    img.index(x0, y0 + 1),
+                    img.index(x0 + 1, y0 + 1),
+                ];
+                let mut sum = [0u64; 4];
+                for (w, i) in w.iter().zip(idx) {
+                    let t = img.bytes[i];
+                    for n in 0..4 {
+                        sum[n] += w * u64::from(t[n]);
+                    }
+                }
+                return Raw::Fixed(sum, 2 * b);
+            }
+            let scale = 1.0 / (1u32 << b) as f32;
+            (fx, fy) = ((qx & mask) as f32 * scale, (qy & mask) as f32 * scale);
+        } else {
+            let (sx, sy) = (uv[0] - 0.5, uv[1] - 0.5);
+            let (ix, iy) = (math::floor(sx), math::floor(sy));
+            (x0, y0) = (ix as i64, iy as i64);
+            (fx, fy) = (sx - ix, sy - iy);
+        }
+        let t00 = img.texels[img.index(x0, y0)];
+        let t10 = img.texels[img.index(x0 + 1, y0)];
+        let t01 = img.texels[img.index(x0, y0 + 1)];
+        let t11 = img.texels[img.index(x0 + 1, y0 + 1)];
+        Raw::Float(std::array::from_fn(|n| {
+            let a = t00[n] + fx * (t10[n] - t00[n]);
+            let c = t01[n] + fx * (t11[n] - t01[n]);
+            a + fy * (c - a)
+        }))
+    }
+
+    fn nearest(&self, img: &Image, uv: [f32; 2]) -> [f32; 4] {
+        let (x, y) = if self.fixed() {
+            let b = u32::from(self.config.precision.sub_texel_bits);
+            let half = if b == 0 { 0 } else { 1i64 << (b - 1) };
+            let q = |u| (self.quantise(u) + half) >> b;
+            (q(uv[0]), q(uv[1]))
+        } else {
+            (math::floor(uv[0]) as i64, math::floor(uv[1]) as i64)
+        };
+        img.texels[img.index(x, y)]
+    }
+
+    fn lookup(&self, f: &FaceFrame, bary: [f32; 3], level: u8) -> Raw {
+        let t = self.layout.texel_coord_unchecked(f, bary, level);
+        self.bilinear(self.image(&t), t.uv)
+    }
+
+    fn decode(&self, c: [f32; 4]) -> Color {
+        let c = Color::from_array(c);
+        if self.identity_decode {
+            c
+        } else {
+            self.decode.apply(c)
+        }
+    }
+
+    /// Filters one validated query.
+    fn sample_one(&self, filter: Filter, q: &Query) -> Color {
+        let f = &self.layout.frames()[q.face as usize];
+        let blend = select_levels(filter, f.max_level as u8, q.lod);
+        match filter {
+            Filter::Nearest => {
+                let t = self.layout.texel_coord_unchecked(f, q.bary, blend.fine);
+                self.decode(self.nearest(self.image(&t), t.uv))
+            }
+            Filter::Linear => self.decode(self.lookup(f, q.bary, blend.fine).finish()),
+            Filter::Trilinear => {
+                if blend.t == 0.0 {
+                    return self.decode(self.lookup(f, q.bary, blend.fine).finish());
+                }
+                let fine = self.lookup(f, q.bary, blend.fine);
+                let coarse = self.lookup(f, q.bary, blend.fine - 1);
+                match self.config.trilinear {
+                    TrilinearMode::TwoLookups => {
+                        let (a, c) = (fine.finish(), coarse.finish());
+                        let t = blend.t;
+                        self.decode(std::array::from_fn(|n| a[n] + (c[n] - a[n]) * t))
+                    }
+                    TrilinearMode::SingleLookup => {
+                        let m = u32::from(self.config.precision.mipmap_bits);
+                        let one = 1u64 << m;
+                        let tq = math::floor(blend.t * one as f32 + 0.5) as u64;
+                        if tq == 0 {
+                            return self.decode(fine.finish());
+                        }
+                        if tq >= one {
+                            return self.decode(coarse.finish());
+                        }
+                        match (fine, coarse) {
+                            (Raw::Fixed(a, s), Raw::Fixed(c, _)) => {
+                                let sum = std::array::from_fn(|n| a[n] * (one - tq) + c[n] * tq);
+                                self.decode(Raw::Fixed(sum, s + m).finish())
+                            }
+                            (a, c) => {
+                                let (a, c) = (a.finish(), c.finish());
+                                let t = tq as f32 / one as f32;
+                                self.decode(std::array::from_fn(|n| a[n] + (c[n] - a[n]) * t))
+                            }
+                        }
+                    }
+                }
+            }
+        }
+    }
+}
+
+impl Sampler for TextureUnitSampler {
+    fn info(&self) -> SamplerInfo {
+        SamplerInfo {
+            backend: "cpu".into(),
+            path: Path::Hardware,
+            format: Some(self.config.layout.format),
+            detail: format!("texture-unit model {}", self.config.name()),
+        }
+    }
+
+    fn capabilities(&self) -> &Capabilities {
+        &self.caps
+    }
+
+    fn sample(
+        &mut self,
+        filter: Filter,
+        queries: &[Query],
+        out: &mut [Color],
+    ) -> Result<(), Error> {
+        validate_batch(&self.topo, &self.caps, filter, queries, out)?;
+        for (q, o) in queries.iter().zip(out.iter_mut()) {
+            *o = self.sample_one(filter, q);
+        }
+        Ok(())
+    }
+}
