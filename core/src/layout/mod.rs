@@ -301,6 +301,18 @@ impl MemoryReport {
     }
 }
 
+/// The finest level (`log2 R`) of a face whose block, with all its coarser levels, fits one
+/// page of `max_dimension` texels a side; `None` when not even vertex colors fit.
+pub fn max_fitting_level(
+    packing: Packing,
+    placement: LevelPlacement,
+    max_dimension: u32,
+) -> Option<u8> {
+    (0..=crate::Resolution::MAX_LOG2)
+        .rev()
+        .find(|&k| pack::choose(packing, placement, &[k], max_dimension).is_ok())
+}
+
 /// The seed's 2D texture layout of a [`MipChain`]: texel arrays per page and level, the
 /// per-face coordinates that address them, and the map from a point to its texel coordinate.
 /// See the [module docs](self) for the conventions.
