@@ -1,1 +1,79 @@
+//! Conformance suite for mesh colors backends.
+//!
+//! Canonical scenes ([`scene`]), each declaring what it requires, are rasterized on the CPU
+//! ([`raster`]: perspective-correct barycentrics, top-left fill rule, depth buffer, analytic
+//! footprints); every pixel becomes a [`meshcolors::Query`], and every available backend of
+//! the [`backends::registry`] filters them. Each (scene, backend, path, filter, format) run is
+//! diffed against the gold reference, the exact filter in `f64` ([`diff`]), and held to the
+//! backend's named tolerance plus the scene's overrides ([`tolerance`]). Backends that render a
+//! whole frame themselves are compared with the rasterizer's gold image, with a silhouette
+//! allowance. Results go to a table, `results.json` and `index.html` with PNGs ([`report`]).
+//!
+//! # Usage
+//! ```text
+//! cargo run --release -p meshcolors-conformance                 # everything available
+//! cargo run --release -p meshcolors-conformance -- --scene icosphere-mixed --backend cpu
+//! cargo run --release -p meshcolors-conformance -- --obj bunny.obj --resolution 16
+//! cargo run --release -p meshcolors-conformance -- --self-test  # the harness catches bugs
+//! ```
+//! The exit code is non-zero when any run fails its tolerance (or the self-test does not
+//! catch every deliberate bug).
+//!
+//! ```
+//! use meshcolors_conformance::{RunOptions, backends, run, scene};
+//! let scenes = vec![scene::canonical("triangle-r1")?];
+//! let report = run(&scenes, &mut backends::registry(), &RunOptions::default())?;
+//! assert!(report.passed());
+//! # Ok::<(), meshcolors_conformance::HarnessError>(())
+//! ```
+//!
+//! # Current state
+//! Backends: `cpu` (the exact `f32` filter) and `cpu-raster` (a CPU renderer, the test of the
+//! render comparison). GPU backends and the CPU texture-unit model are to be added to
+//! [`backends::registry`].
 
+pub mod backends;
+mod camera;
+pub mod diff;
+pub mod obj;
+pub mod output;
+pub mod raster;
+pub mod report;
+mod runner;
+pub mod scene;
+pub mod selftest;
+pub mod tolerance;
+
+pub use camera::Camera;
+pub use runner::{
+    Report, RunImages, RunKind, RunOptions, RunRecord, SceneSummary, Skipped, Unavailable, run,
+};
+pub use scene::{Mesh, Scene};
+pub use tolerance::{AppliedTolerance, NamedTolerance, Tolerance, ToleranceOverride};
+
+use std::path::PathBuf;
+
+/// What can stop the suite itself (as opposed to a backend failing a run).
+#[derive(Debug, thiserror::Error)]
+pub enum HarnessError {
+    /// A typed error of the core or of scene construction (bad OBJ, unknown scene or
+    /// backend name, the gold reference rejecting a query).
+    #[error(transparent)]
+    Core(#[from] meshcolors::Error),
+    /// A file could not be written.
+    #[error("{}: {source}", path.display())]
+    Io {
+        /// The file or folder.
+        path: PathBuf,
+        /// The cause.
+        source: std::io::Error,
+    },
+    /// A PNG could not be encoded or written.
+    #[error("{}: {message}", path.display())]
+    Image {
+        /// The file.
+        path: PathBuf,
+        /// The cause.
+        message: String,
+    },
+}

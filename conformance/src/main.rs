@@ -1,0 +1,116 @@
+//! `meshcolors-conformance`: runs every available backend on every scene, prints a table,
+//! writes PNGs, `index.html` and `results.json`, and exits non-zero on any failure.
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use clap::Parser;
+use meshcolors::Resolution;
+use meshcolors_conformance::{
+    HarnessError, RunOptions, Scene, backends, obj, output, report, run, scene, selftest,
+};
+
+/// Conformance suite for mesh colors backends.
+#[derive(Debug, Parser)]
+#[command(version, about)]
+struct Args {
+    /// Only this scene (one of the canonical scenes; with --obj, the OBJ's scene).
+    #[arg(long)]
+    scene: Option<String>,
+    /// Only this backend (e.g. cpu, cpu-raster).
+    #[arg(long)]
+    backend: Option<String>,
+    /// Run on this OBJ file instead of the canonical scenes.
+    #[arg(long)]
+    obj: Option<PathBuf>,
+    /// Per-face resolution for --obj (a power of two, 1..8192).
+    #[arg(long, default_value_t = 8)]
+    resolution: u32,
+    /// Output folder (default: target/conformance in the workspace, or $CARGO_TARGET_DIR/conformance).
+    #[arg(long)]
+    out: Option<PathBuf>,
+    /// Check that the harness fails deliberately wrong samplers, instead of the normal run.
+    #[arg(long)]
+    self_test: bool,
+    /// No progress lines on stderr.
+    #[arg(long, short)]
+    quiet: bool,
+}
+
+fn scenes(args: &Args) -> Result<Vec<Scene>, HarnessError> {
+    if let Some(path) = &args.obj {
+        let mesh = obj::load_obj(path)?;
+        if mesh.dropped_degenerate > 0 {
+            eprintln!(
+                "{}: dropped {} degenerate faces",
+                path.display(),
+                mesh.dropped_degenerate
+            );
+        }
+        let stem = path
+            .file_stem()
+            .map_or_else(|| "obj".into(), |s| s.to_string_lossy().into_owned());
+        let name = format!("obj-{}", output::file_part(&stem));
+        let sc = obj::obj_scene(&name, mesh, Resolution::new(args.resolution)?)?;
+        if args.scene.as_deref().is_some_and(|s| s != name) {
+            return Err(meshcolors::Error::Unsupported(format!(
+                "--scene {:?} with --obj: the OBJ's scene is {name:?}",
+                args.scene.as_deref().unwrap_or_default()
+            ))
+            .into());
+        }
+        return Ok(vec![sc]);
+    }
+    match &args.scene {
+        Some(name) => Ok(vec![scene::canonical(name)?]),
+        None => Ok(scene::all_canonical()?),
+    }
+}
+
+fn main_inner(args: &Args) -> Result<bool, HarnessError> {
+    let out_dir = args.out.clone().unwrap_or_else(output::default_out_dir);
+    let scenes = scenes(args)?;
+    let opts = RunOptions {
+        backend: args.backend.clone(),
+        out_dir: Some(out_dir.clone()),
+        progress: !args.quiet,
+    };
+    if args.self_test {
+        let st = selftest::self_test(&scenes, &opts)?;
+        print!("{}", report::table(&st.report));
+        report::write(&st.report, &out_dir)?;
+        for (name, failed, total) in &st.detected {
+            println!(
+                "self-test: {name}: {failed} of {total} runs failed{}",
+                if *failed > 0 {
+                    " (caught)"
+                } else {
+                    " (NOT CAUGHT)"
+                }
+            );
+        }
+        println!(
+            "self-test {}; report in {}",
+            if st.passed { "passed" } else { "FAILED" },
+            out_dir.join("index.html").display()
+        );
+        return Ok(st.passed);
+    }
+    let rep = run(&scenes, &mut backends::registry(), &opts)?;
+    print!("{}", report::table(&rep));
+    report::write(&rep, &out_dir)?;
+    println!("report: {}", out_dir.join("index.html").display());
+    Ok(rep.passed())
+}
+
+fn main() -> ExitCode {
+    let args = Args::parse();
+    match main_inner(&args) {
+        Ok(true) => ExitCode::SUCCESS,
+        Ok(false) => ExitCode::from(1),
+        Err(e) => {
+            eprintln!("error: {e}");
+            ExitCode::from(2)
+        }
+    }
+}

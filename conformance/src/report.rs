@@ -1,0 +1,247 @@
+//! The report: a text table, `results.json` and `index.html`.
+
+use std::fmt::Write as _;
+use std::path::Path;
+
+use crate::HarnessError;
+use crate::runner::{Report, RunKind};
+
+/// The version of the `results.json` layout.
+pub const RESULTS_VERSION: u32 = 1;
+
+#[derive(serde::Serialize)]
+struct Results<'a> {
+    version: u32,
+    passed: bool,
+    #[serde(flatten)]
+    report: &'a Report,
+}
+
+/// `results.json`: `{version, passed, gold, scenes, runs, unavailable, skipped}`, one record
+/// per run in `runs` (see [`crate::RunRecord`]).
+pub fn to_json(report: &Report) -> String {
+    serde_json::to_string_pretty(&Results {
+        version: RESULTS_VERSION,
+        passed: report.passed(),
+        report,
+    })
+    .expect("the report holds only serialisable data")
+}
+
+fn sci(x: f64) -> String {
+    if x.is_nan() {
+        "-".into()
+    } else {
+        format!("{x:.2e}")
+    }
+}
+
+/// The table printed at the end of a run: one line per run, then unavailable backends and
+/// skipped pairs.
+pub fn table(report: &Report) -> String {
+    let mut s = String::new();
+    let _ = writeln!(
+        s,
+        "{:<22} {:<11} {:<6} {:<8} {:<9} {:<11} {:>9} {:>9} {:>13} {:>10} {:>10}  result",
+        "scene",
+        "backend",
+        "kind",
+        "path",
+        "filter",
+        "format",
+        "max err",
+        "rms",
+        "over/allowed",
+        "silhouette",
+        "samples/s"
+    );
+    for r in &report.runs {
+        let sil = match (r.silhouette_pixels, r.silhouette_over) {
+            (Some(p), Some(o)) => format!("{o}/{p}"),
+            _ => "-".into(),
+        };
+        let _ = writeln!(
+            s,
+            "{:<22} {:<11} {:<6} {:<8} {:<9} {:<11} {:>9} {:>9} {:>13} {:>10} {:>10.3e}  {}",
+            r.scene,
+            r.backend,
+            match r.kind {
+                RunKind::Sample => "sample",
+                RunKind::Render => "render",
+            },
+            r.path,
+            r.filter,
+            r.format,
+            sci(r.max_abs_error),
+            sci(r.rms_error),
+            format!("{}/{}", r.pixels_over, r.tolerance.tolerance.max_pixels),
+            sil,
+            r.samples_per_second,
+            if r.passed { "ok" } else { "FAIL" }
+        );
+    }
+    for u in &report.unavailable {
+        let _ = writeln!(s, "unavailable: {}: {}", u.backend, u.reason);
+    }
+    for k in &report.skipped {
+        let _ = writeln!(
+            s,
+            "skipped: {} on {} ({}): {}",
+            k.scene, k.backend, k.config, k.reason
+        );
+    }
+    let failed = report.failures().count();
+    let _ = writeln!(
+        s,
+        "{} runs, {} passed, {} failed",
+        report.runs.len(),
+        report.runs.len() - failed,
+        failed
+    );
+    s
+}
+
+fn esc(s: &str) -> String {
+    s.replace('&', "&amp;")
+        .replace('<', "&lt;")
+        .replace('>', "&gt;")
+        .replace('"', "&quot;")
+}
+
+/// `index.html`: the table, then every run's expected, actual and mask images side by side.
+pub fn to_html(report: &Report) -> String {
+    let mut h = String::new();
+    h.push_str(
+        "<!doctype html><html><head><meta charset=\"utf-8\"><title>meshcolors conformance</title>\
+         <style>body{font-family:sans-serif;margin:1em}table{border-collapse:collapse}\
+         td,th{border:1px solid #ccc;padding:2px 6px;font-size:13px}td.n{text-align:right}\
+         tr.fail{background:#fdd}tr.ok{background:#efe}\
+         figure{display:inline-block;margin:4px}figcaption{font-size:12px}\
+         img{image-rendering:pixelated;background:repeating-conic-gradient(#999 0 25%,#bbb 0 50%) 0 0/16px 16px}\
+         .run{margin:8px 0;border-top:1px solid #ddd}</style></head><body>",
+    );
+    let _ = write!(
+        h,
+        "<h1>meshcolors conformance: {}</h1><p>Gold reference: {}. {} runs, {} failed.</p>",
+        if report.passed() { "passed" } else { "FAILED" },
+        esc(&report.gold),
+        report.runs.len(),
+        report.failures().count()
+    );
+    h.push_str("<h2>Scenes</h2><table><tr><th>scene</th><th>description</th><th>faces</th><th>max R</th><th>filters</th><th>mips</th><th>hdr</th><th>pixels</th><th>lod range</th></tr>");
+    for sc in &report.scenes {
+        let _ = write!(
+            h,
+            "<tr><td>{}</td><td>{}</td><td class=n>{}</td><td class=n>{}</td><td>{}</td><td>{}</td><td>{}</td><td class=n>{}</td><td>{:.2} .. {:.2}</td></tr>",
+            esc(&sc.name),
+            esc(&sc.description),
+            sc.faces,
+            sc.max_resolution,
+            sc.filters.join(", "),
+            sc.mips,
+            sc.hdr,
+            sc.covered_pixels,
+            sc.lod_range[0],
+            sc.lod_range[1]
+        );
+    }
+    h.push_str("</table><h2>Runs</h2><table><tr><th>scene</th><th>backend</th><th>kind</th><th>path</th><th>filter</th><th>format</th><th>max abs error</th><th>rms error</th><th>pixels over / allowed</th><th>max diff</th><th>silhouette over / pixels</th><th>samples/s</th><th>tolerance</th><th>result</th></tr>");
+    for (n, r) in report.runs.iter().enumerate() {
+        let sil = match (r.silhouette_pixels, r.silhouette_over) {
+            (Some(p), Some(o)) => format!("{o} / {p}"),
+            _ => "-".into(),
+        };
+        let mut tol = esc(&r.tolerance.name);
+        for reason in &r.tolerance.reasons {
+            let _ = write!(tol, "; + {}", esc(reason));
+        }
+        let _ = write!(
+            h,
+            "<tr class={}><td><a href=\"#run{n}\">{}</a></td><td>{}</td><td>{:?}</td><td>{}</td><td>{}</td><td>{}</td><td class=n>{}</td><td class=n>{}</td><td class=n>{} / {}</td><td class=n>{:e}</td><td class=n>{}</td><td class=n>{:.3e}</td><td>{}</td><td>{}</td></tr>",
+            if r.passed { "ok" } else { "fail" },
+            esc(&r.scene),
+            esc(&r.backend),
+            r.kind,
+            esc(&r.path),
+            esc(&r.filter),
+            esc(&r.format),
+            sci(r.max_abs_error),
+            sci(r.rms_error),
+            r.pixels_over,
+            r.tolerance.tolerance.max_pixels,
+            r.tolerance.tolerance.max_diff,
+            sil,
+            r.samples_per_second,
+            tol,
+            if r.passed { "ok" } else { "FAIL" }
+        );
+    }
+    h.push_str("</table>");
+    if !report.unavailable.is_empty() {
+        h.push_str("<h2>Unavailable backends</h2><ul>");
+        for u in &report.unavailable {
+            let _ = write!(h, "<li>{}: {}</li>", esc(&u.backend), esc(&u.reason));
+        }
+        h.push_str("</ul>");
+    }
+    if !report.skipped.is_empty() {
+        h.push_str("<h2>Skipped</h2><ul>");
+        for k in &report.skipped {
+            let _ = write!(
+                h,
+                "<li>{} on {} ({}): {}</li>",
+                esc(&k.scene),
+                esc(&k.backend),
+                esc(&k.config),
+                esc(&k.reason)
+            );
+        }
+        h.push_str("</ul>");
+    }
+    h.push_str("<h2>Images</h2><p>Mask: black background, gray ramp = error up to the tolerance, red = over; blue = silhouette allowance (light blue: differs).</p>");
+    for (n, r) in report.runs.iter().enumerate() {
+        let _ = write!(
+            h,
+            "<div class=run id=run{n}><p><b>{} / {} {:?} {} {} {}</b>: {}</p>",
+            esc(&r.scene),
+            esc(&r.backend),
+            r.kind,
+            esc(&r.path),
+            esc(&r.format),
+            esc(&r.filter),
+            esc(&r.message)
+        );
+        for (cap, img) in [
+            ("expected", &r.images.expected),
+            ("actual", &r.images.actual),
+            ("mask", &r.images.mask),
+        ] {
+            if let Some(f) = img {
+                let _ = write!(
+                    h,
+                    "<figure><img src=\"{0}\" width=256><figcaption>{cap}</figcaption></figure>",
+                    esc(f)
+                );
+            }
+        }
+        h.push_str("</div>");
+    }
+    h.push_str("</body></html>\n");
+    h
+}
+
+/// Writes `results.json` and `index.html` into `dir`.
+pub fn write(report: &Report, dir: &Path) -> Result<(), HarnessError> {
+    std::fs::create_dir_all(dir).map_err(|e| HarnessError::Io {
+        path: dir.to_path_buf(),
+        source: e,
+    })?;
+    for (name, text) in [
+        ("results.json", to_json(report)),
+        ("index.html", to_html(report)),
+    ] {
+        let p = dir.join(name);
+        std::fs::write(&p, text).map_err(|e| HarnessError::Io { path: p, source: e })?;
+    }
+    Ok(())
+}

@@ -1,0 +1,648 @@
+//! Running every (scene, backend configuration, filter) and recording the result.
+
+use std::path::PathBuf;
+use std::sync::Arc;
+use std::time::Instant;
+
+use glam::{DVec4, Vec4};
+use meshcolors::{Color, Error, Filter};
+use serde::Serialize;
+
+use crate::HarnessError;
+use crate::backends::{Entry, GoldReference, RenderBackend, SamplerBackend, SamplerConfig, gold};
+use crate::diff::{DiffStats, diff};
+use crate::output::{Picture, file_part};
+use crate::scene::{BACKGROUND, Scene};
+use crate::tolerance::{AppliedTolerance, NamedTolerance};
+
+/// What to run and where to write.
+#[derive(Debug, Clone, Default)]
+pub struct RunOptions {
+    /// Only the backend of this name (`None`: every backend).
+    pub backend: Option<String>,
+    /// Where PNGs go (`None`: no images are written).
+    pub out_dir: Option<PathBuf>,
+    /// Print progress to stderr.
+    pub progress: bool,
+}
+
+/// Whether a run fed queries to a sampler or had a backend render the scene.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum RunKind {
+    /// The suite's queries through [`meshcolors::Sampler::sample`].
+    Sample,
+    /// A whole frame from a [`RenderBackend`].
+    Render,
+}
+
+/// Image files of one run, relative to the output folder.
+#[derive(Debug, Clone, PartialEq, Default, Serialize)]
+pub struct RunImages {
+    /// The gold reference.
+    pub expected: Option<String>,
+    /// The backend's result.
+    pub actual: Option<String>,
+    /// The error mask.
+    pub mask: Option<String>,
+    /// `expected | mask | actual`, written on failure.
+    pub strip: Option<String>,
+}
+
+/// The result of one run: one scene, one backend configuration, one filter.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct RunRecord {
+    /// Scene name.
+    pub scene: String,
+    /// Backend name.
+    pub backend: String,
+    /// Sample or render.
+    pub kind: RunKind,
+    /// `"exact"` or `"hardware"`.
+    pub path: String,
+    /// `"nearest"`, `"linear"` or `"trilinear"`.
+    pub filter: String,
+    /// The texel format of a hardware path, `"f32"` for the exact path's shared storage.
+    pub format: String,
+    /// The configuration's detail string.
+    pub detail: String,
+    /// Largest absolute channel error (`null` in JSON when infinite or when the run errored).
+    pub max_abs_error: f64,
+    /// Largest absolute error per channel, RGBA.
+    pub max_abs_error_channel: [f64; 4],
+    /// RMS error over every channel of every compared pixel.
+    pub rms_error: f64,
+    /// Pixels compared.
+    pub pixels_compared: usize,
+    /// Compared pixels over the tolerance's `max_diff`.
+    pub pixels_over: usize,
+    /// Render runs: pixels within 1 px of a face-id change, left out of the comparison.
+    pub silhouette_pixels: Option<usize>,
+    /// Render runs: how many of those differ by more than `max_diff` (reported, not failing).
+    pub silhouette_over: Option<usize>,
+    /// The limit.
+    pub tolerance: AppliedTolerance,
+    /// Whether `pixels_over <= tolerance.max_pixels` and the backend did not fail.
+    pub passed: bool,
+    /// Samples (or pixels, for a render) computed.
+    pub samples: usize,
+    /// Seconds the backend took (sampling or rendering only).
+    pub seconds: f64,
+    /// `samples / seconds`.
+    pub samples_per_second: f64,
+    /// The backend's error, when it failed instead of answering.
+    pub error: Option<String>,
+    /// Image files.
+    pub images: RunImages,
+    /// A one-line verdict; on failure it names the strip image.
+    pub message: String,
+}
+
+/// A backend that cannot run here.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Unavailable {
+    /// Its name.
+    pub backend: String,
+    /// Why, and what would fix it.
+    pub reason: String,
+}
+
+/// A (scene, configuration) pair not run because the configuration lacks a requirement.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Skipped {
+    /// Scene name.
+    pub scene: String,
+    /// Backend name.
+    pub backend: String,
+    /// Path and format of the configuration.
+    pub config: String,
+    /// What [`meshcolors::Capabilities::check`] said.
+    pub reason: String,
+}
+
+/// A scene, as the report describes it.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct SceneSummary {
+    /// Name.
+    pub name: String,
+    /// Description.
+    pub description: String,
+    /// Faces.
+    pub faces: u32,
+    /// Largest resolution.
+    pub max_resolution: u32,
+    /// Filters it runs.
+    pub filters: Vec<String>,
+    /// Whether it reads coarser levels.
+    pub mips: bool,
+    /// Whether it holds HDR values.
+    pub hdr: bool,
+    /// Covered pixels (= queries per run).
+    pub covered_pixels: usize,
+    /// Smallest and largest finite lod of its queries.
+    pub lod_range: [f32; 2],
+    /// Gold reference throughput, samples per second (all filters together).
+    pub gold_samples_per_second: f64,
+}
+
+/// Everything a run of the suite found.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Report {
+    /// Who computed the gold reference.
+    pub gold: String,
+    /// The scenes.
+    pub scenes: Vec<SceneSummary>,
+    /// One record per run.
+    pub runs: Vec<RunRecord>,
+    /// Backends that cannot run here.
+    pub unavailable: Vec<Unavailable>,
+    /// (scene, configuration) pairs skipped for a missing capability.
+    pub skipped: Vec<Skipped>,
+}
+
+impl Report {
+    /// Whether every run passed.
+    pub fn passed(&self) -> bool {
+        self.runs.iter().all(|r| r.passed)
+    }
+
+    /// The runs that failed.
+    pub fn failures(&self) -> impl Iterator<Item = &RunRecord> {
+        self.runs.iter().filter(|r| !r.passed)
+    }
+}
+
+fn config_label(c: &SamplerConfig) -> (String, String) {
+    let format = c
+        .info
+        .format
+        .map_or_else(|| "f32".to_string(), |f| f.name().to_string());
+    (c.info.path.name().to_string(), format)
+}
+
+struct Ctx<'a> {
+    opts: &'a RunOptions,
+    done: usize,
+    total: usize,
+}
+
+impl Ctx<'_> {
+    fn progress(&mut self, what: &str) {
+        self.done += 1;
+        if self.opts.progress {
+            eprintln!("[{}/{}] {what}", self.done, self.total);
+        }
+    }
+}
+
+/// The gold colors of one scene and filter, per query and as an image.
+struct GoldImage {
+    filter: Filter,
+    per_query: Vec<DVec4>,
+    image: Vec<DVec4>,
+    file: Option<String>,
+}
+
+fn save(opts: &RunOptions, rel: &str, pic: &Picture) -> Result<Option<String>, HarnessError> {
+    match &opts.out_dir {
+        Some(dir) => {
+            pic.save(&dir.join(rel))?;
+            Ok(Some(rel.to_string()))
+        }
+        None => Ok(None),
+    }
+}
+
+/// Runs every scene on every (matching, available) backend of `registry` and every filter the
+/// scene declares. Images go to `opts.out_dir` when set.
+///
+/// Errors: the gold reference failing (a bug), an unknown `opts.backend`, and I/O. A backend
+/// failing is not an error: it is a failed run.
+pub fn run(
+    scenes: &[Scene],
+    registry: &mut [Entry],
+    opts: &RunOptions,
+) -> Result<Report, HarnessError> {
+    if let Some(name) = &opts.backend
+        && !registry.iter().any(|e| e.name() == name)
+    {
+        let names: Vec<&str> = registry.iter().map(Entry::name).collect();
+        return Err(HarnessError::Core(Error::Unsupported(format!(
+            "no backend named {name:?}; backends: {}",
+            names.join(", ")
+        ))));
+    }
+    let mut unavailable = Vec::new();
+    let mut active: Vec<&mut Entry> = Vec::new();
+    for e in registry.iter_mut() {
+        if opts.backend.as_deref().is_some_and(|n| n != e.name()) {
+            continue;
+        }
+        match e.probe() {
+            Ok(()) => active.push(e),
+            Err(reason) => unavailable.push(Unavailable {
+                backend: e.name().to_string(),
+                reason,
+            }),
+        }
+    }
+    let configs: Vec<Vec<SamplerConfig>> = active
+        .iter()
+        .map(|e| match e {
+            Entry::Sampler(b) => b.configs(),
+            Entry::Render(b) => b.configs(),
+        })
+        .collect();
+    let mut total = 0;
+    for s in scenes {
+        for cs in &configs {
+            for c in cs {
+                if c.capabilities.check(&s.requirements).is_ok() {
+                    total += s.filters().count();
+                }
+            }
+        }
+    }
+    let mut ctx = Ctx {
+        opts,
+        done: 0,
+        total,
+    };
+    let mut report = Report {
+        gold: String::new(),
+        scenes: Vec::new(),
+        runs: Vec::new(),
+        unavailable,
+        skipped: Vec::new(),
+    };
+    for scene in scenes {
+        if let Some(dir) = &opts.out_dir {
+            clear_pngs(&dir.join(file_part(&scene.name)))?;
+        }
+        let chain = scene.chain.clone();
+        let mut g = gold(&chain);
+        report.gold = g.describe();
+        let (golds, gold_sps) = gold_images(scene, g.as_mut(), opts)?;
+        report.scenes.push(summary(scene, gold_sps));
+        for (entry, cs) in active.iter_mut().zip(&configs) {
+            for config in cs {
+                if let Err(e) = config.capabilities.check(&scene.requirements) {
+                    let (path, format) = config_label(config);
+                    report.skipped.push(Skipped {
+                        scene: scene.name.clone(),
+                        backend: config.info.backend.clone(),
+                        config: format!("{path} {format}"),
+                        reason: e.to_string(),
+                    });
+                    continue;
+                }
+                match &mut **entry {
+                    Entry::Sampler(b) => {
+                        sample_runs(scene, &chain, &**b, config, &golds, &mut ctx, &mut report)?
+                    }
+                    Entry::Render(b) => {
+                        render_runs(scene, &mut **b, config, &golds, &mut ctx, &mut report)?
+                    }
+                }
+            }
+        }
+    }
+    Ok(report)
+}
+
+/// Removes the PNGs of an earlier run of a scene, so that a stale failure strip cannot be
+/// mistaken for this run's. Only `*.png` files directly in `dir` are touched.
+fn clear_pngs(dir: &std::path::Path) -> Result<(), HarnessError> {
+    let Ok(entries) = std::fs::read_dir(dir) else {
+        return Ok(());
+    };
+    for e in entries.flatten() {
+        let p = e.path();
+        if p.extension().is_some_and(|x| x == "png") && p.is_file() {
+            std::fs::remove_file(&p).map_err(|source| HarnessError::Io { path: p, source })?;
+        }
+    }
+    Ok(())
+}
+
+fn gold_images(
+    scene: &Scene,
+    g: &mut dyn GoldReference,
+    opts: &RunOptions,
+) -> Result<(Vec<GoldImage>, f64), HarnessError> {
+    let mut out = Vec::new();
+    let mut secs = 0.0;
+    for filter in scene.filters() {
+        let mut per_query = vec![DVec4::ZERO; scene.queries.len()];
+        let t = Instant::now();
+        g.sample_f64(filter, &scene.queries, &mut per_query)?;
+        secs += t.elapsed().as_secs_f64();
+        let image = scene.to_image(&per_query, BACKGROUND.as_dvec4());
+        let lin: Vec<Vec4> = image.iter().map(|c| c.as_vec4()).collect();
+        let pic = Picture::from_linear(scene.gbuffer.width, scene.gbuffer.height, &lin);
+        let rel = format!("{}/{}_expected.png", file_part(&scene.name), filter.name());
+        let file = save(opts, &rel, &pic)?;
+        out.push(GoldImage {
+            filter,
+            per_query,
+            image,
+            file,
+        });
+    }
+    let n = (scene.queries.len() * out.len()) as f64;
+    Ok((out, if secs > 0.0 { n / secs } else { 0.0 }))
+}
+
+fn summary(scene: &Scene, gold_sps: f64) -> SceneSummary {
+    let finite = scene
+        .queries
+        .iter()
+        .map(|q| q.lod)
+        .filter(|l| l.is_finite());
+    let lod_range = finite.fold([f32::INFINITY, f32::NEG_INFINITY], |[lo, hi], l| {
+        [lo.min(l), hi.max(l)]
+    });
+    SceneSummary {
+        name: scene.name.clone(),
+        description: scene.description.clone(),
+        faces: scene.requirements.faces,
+        max_resolution: scene.requirements.max_resolution.get(),
+        filters: scene.filters().map(|f| f.name().to_string()).collect(),
+        mips: scene.requirements.mips,
+        hdr: scene.requirements.hdr,
+        covered_pixels: scene.queries.len(),
+        lod_range,
+        gold_samples_per_second: gold_sps,
+    }
+}
+
+struct Outcome<'a> {
+    scene: &'a Scene,
+    config: &'a SamplerConfig,
+    kind: RunKind,
+    gold: &'a GoldImage,
+    default: NamedTolerance,
+    samples: usize,
+    seconds: f64,
+}
+
+#[expect(
+    clippy::too_many_arguments,
+    reason = "one call site per run kind; a struct adds nothing"
+)]
+fn record(
+    o: Outcome<'_>,
+    result: Result<(DiffStats, Vec<Vec4>), String>,
+    covered: &[bool],
+    excluded: Option<&[bool]>,
+    full_image: bool,
+    ctx: &mut Ctx<'_>,
+    report: &mut Report,
+    label: &str,
+) -> Result<(), HarnessError> {
+    let filter = o.gold.filter;
+    let tol = AppliedTolerance::resolve(&o.default, &o.scene.overrides, &o.config.info, filter);
+    let (path, format) = config_label(o.config);
+    let backend = o.config.info.backend.clone();
+    let base = format!(
+        "{}/{}_{}_{}_{}{}",
+        file_part(&o.scene.name),
+        file_part(&backend),
+        path,
+        file_part(&format),
+        filter.name(),
+        if o.kind == RunKind::Render {
+            "_render"
+        } else {
+            ""
+        }
+    );
+    let (w, h) = (o.scene.gbuffer.width, o.scene.gbuffer.height);
+    let mut images = RunImages {
+        expected: o.gold.file.clone(),
+        ..RunImages::default()
+    };
+    let mut rec = RunRecord {
+        scene: o.scene.name.clone(),
+        backend,
+        kind: o.kind,
+        path,
+        filter: filter.name().to_string(),
+        format,
+        detail: o.config.info.detail.clone(),
+        max_abs_error: f64::NAN,
+        max_abs_error_channel: [f64::NAN; 4],
+        rms_error: f64::NAN,
+        pixels_compared: 0,
+        pixels_over: 0,
+        silhouette_pixels: None,
+        silhouette_over: None,
+        tolerance: tol.clone(),
+        passed: false,
+        samples: o.samples,
+        seconds: o.seconds,
+        samples_per_second: if o.seconds > 0.0 {
+            o.samples as f64 / o.seconds
+        } else {
+            0.0
+        },
+        error: None,
+        images: RunImages::default(),
+        message: String::new(),
+    };
+    match result {
+        Err(e) => {
+            rec.error = Some(e.clone());
+            rec.message = format!("FAILED: backend error: {e}");
+        }
+        Ok((stats, actual)) => {
+            let actual_img = if full_image {
+                actual
+            } else {
+                o.scene.to_image(&actual, BACKGROUND)
+            };
+            let (over_img, err_img) = if full_image {
+                (stats.over.clone(), stats.error.clone())
+            } else {
+                (
+                    o.scene.to_image(&stats.over, false),
+                    o.scene.to_image(&stats.error, 0.0),
+                )
+            };
+            let act = Picture::from_linear(w, h, &actual_img);
+            let mask = Picture::mask(
+                w,
+                h,
+                covered,
+                &err_img,
+                &over_img,
+                excluded,
+                tol.tolerance.max_diff,
+            );
+            images.actual = save(ctx.opts, &format!("{base}_actual.png"), &act)?;
+            images.mask = save(ctx.opts, &format!("{base}_mask.png"), &mask)?;
+            rec.passed = stats.passes(&tol.tolerance);
+            if !rec.passed {
+                let lin: Vec<Vec4> = o.gold.image.iter().map(|c| c.as_vec4()).collect();
+                let exp = Picture::from_linear(w, h, &lin);
+                images.strip = save(
+                    ctx.opts,
+                    &format!("{base}_strip.png"),
+                    &Picture::strip(&[&exp, &mask, &act]),
+                )?;
+            }
+            rec.max_abs_error = stats.max_abs_error;
+            rec.max_abs_error_channel = stats.max_abs_error_channel;
+            rec.rms_error = stats.rms_error;
+            rec.pixels_compared = stats.pixels_compared;
+            rec.pixels_over = stats.pixels_over;
+            if excluded.is_some() {
+                rec.silhouette_pixels = Some(stats.pixels_excluded);
+                rec.silhouette_over = Some(stats.excluded_over);
+            }
+            rec.message = if rec.passed {
+                format!(
+                    "ok: max error {:.3e}, {} of {} pixels over {:e} (allowed {})",
+                    stats.max_abs_error,
+                    stats.pixels_over,
+                    stats.pixels_compared,
+                    tol.tolerance.max_diff,
+                    tol.tolerance.max_pixels
+                )
+            } else {
+                format!(
+                    "FAILED: {} pixels over {:e} (allowed {}), max error {:.3e}; see {} \
+                     (expected | mask | actual); rerun: cargo run --release -p \
+                     meshcolors-conformance -- --scene {} --backend {}",
+                    stats.pixels_over,
+                    tol.tolerance.max_diff,
+                    tol.tolerance.max_pixels,
+                    stats.max_abs_error,
+                    images.strip.as_deref().unwrap_or("(no images written)"),
+                    o.scene.name,
+                    rec.backend
+                )
+            };
+        }
+    }
+    rec.images = images;
+    ctx.progress(&format!("{label}: {}", rec.message));
+    report.runs.push(rec);
+    Ok(())
+}
+
+fn sample_runs(
+    scene: &Scene,
+    chain: &Arc<meshcolors::MipChain>,
+    backend: &dyn SamplerBackend,
+    config: &SamplerConfig,
+    golds: &[GoldImage],
+    ctx: &mut Ctx<'_>,
+    report: &mut Report,
+) -> Result<(), HarnessError> {
+    let covered: Vec<bool> = scene.gbuffer.pixels.iter().map(Option::is_some).collect();
+    let mut sampler = backend.build(config, chain);
+    for g in golds {
+        let label = format!(
+            "{} {} {} {}",
+            scene.name,
+            config.info.backend,
+            config.info.path.name(),
+            g.filter.name()
+        );
+        let mut out = vec![Color::ZERO; scene.queries.len()];
+        let t = Instant::now();
+        let res = match &mut sampler {
+            Ok(s) => s.sample(g.filter, &scene.queries, &mut out),
+            Err(e) => Err(e.clone()),
+        };
+        let seconds = t.elapsed().as_secs_f64();
+        let default = backend.tolerance(config, g.filter);
+        let tol = AppliedTolerance::resolve(&default, &scene.overrides, &config.info, g.filter);
+        let result = match res {
+            Ok(()) => diff(&g.per_query, &out, tol.tolerance.max_diff, None)
+                .map(|s| (s, out))
+                .map_err(|e| e.to_string()),
+            Err(e) => Err(e.to_string()),
+        };
+        record(
+            Outcome {
+                scene,
+                config,
+                kind: RunKind::Sample,
+                gold: g,
+                default,
+                samples: scene.queries.len(),
+                seconds,
+            },
+            result,
+            &covered,
+            None,
+            false,
+            ctx,
+            report,
+            &label,
+        )?;
+    }
+    Ok(())
+}
+
+fn render_runs(
+    scene: &Scene,
+    backend: &mut dyn RenderBackend,
+    config: &SamplerConfig,
+    golds: &[GoldImage],
+    ctx: &mut Ctx<'_>,
+    report: &mut Report,
+) -> Result<(), HarnessError> {
+    let covered: Vec<bool> = scene.gbuffer.pixels.iter().map(Option::is_some).collect();
+    let silhouette = scene.gbuffer.edge_mask();
+    for g in golds {
+        let label = format!(
+            "{} {} render {}",
+            scene.name,
+            config.info.backend,
+            g.filter.name()
+        );
+        let t = Instant::now();
+        let res = backend.render(config, scene, g.filter);
+        let seconds = t.elapsed().as_secs_f64();
+        let default = backend.tolerance(config, g.filter);
+        let tol = AppliedTolerance::resolve(&default, &scene.overrides, &config.info, g.filter);
+        let result = res.map_err(|e| e.to_string()).and_then(|img| {
+            if (img.width, img.height) != (scene.gbuffer.width, scene.gbuffer.height) {
+                return Err(format!(
+                    "rendered {}x{}, expected {}x{}",
+                    img.width, img.height, scene.gbuffer.width, scene.gbuffer.height
+                ));
+            }
+            let stats = diff(
+                &g.image,
+                &img.pixels,
+                tol.tolerance.max_diff,
+                Some(&silhouette),
+            )
+            .map_err(|e| e.to_string())?;
+            Ok((stats, img.pixels))
+        });
+        record(
+            Outcome {
+                scene,
+                config,
+                kind: RunKind::Render,
+                gold: g,
+                default,
+                samples: scene.gbuffer.len(),
+                seconds,
+            },
+            result,
+            &covered,
+            Some(&silhouette),
+            true,
+            ctx,
+            report,
+            &label,
+        )?;
+    }
+    Ok(())
+}
