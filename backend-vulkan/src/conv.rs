@@ -1,7 +1,7 @@
 //! Conversions between Vulkan results and formats and the crate's types.
 
 use ash::vk;
-use meshcolors::{Error, TexelFormat};
+use meshcolors::Error;
 
 /// The typed error of a failed Vulkan call `what`.
 ///
@@ -23,13 +23,4 @@ pub(crate) fn vk_err(r: vk::Result, what: &str) -> Error {
 /// `r` as a typed error.
 pub(crate) fn vk_result<T>(r: Result<T, vk::Result>, what: &str) -> Result<T, Error> {
     r.map_err(|e| vk_err(e, what))
-}
-
-/// The Vulkan format of a layout texel format.
-pub(crate) const fn texel_format(f: TexelFormat) -> vk::Format {
-    match f {
-        TexelFormat::Rgba8Unorm => vk::Format::R8G8B8A8_UNORM,
-        TexelFormat::Rgba16Float => vk::Format::R16G16B16A16_SFLOAT,
-        TexelFormat::Rgba32Float => vk::Format::R32G32B32A32_SFLOAT,
-    }
 }

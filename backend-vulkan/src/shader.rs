@@ -266,7 +266,7 @@ pub fn compile(source: &str, entry: &str, stage: Stage) -> Result<Spirv, Error> 
     let binding_map: spv::BindingMap = module
         .global_variables
         .iter()
-        .filter_map(|(_, v)| v.binding.clone())
+        .filter_map(|(_, v)| v.binding)
         .map(|rb| {
             let info = spv::BindingInfo {
                 descriptor_set: rb.group,

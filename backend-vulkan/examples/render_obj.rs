@@ -1,0 +1,183 @@
+//! Renders a mesh with procedural mesh colors offscreen on Vulkan and writes a PNG.
+//!
+//! ```text
+//! cargo run -p meshcolors-vulkan --example render_obj -- [--obj FILE.obj] [--out out.png]
+//!     [--size 512x512] [--res 16] [--subdiv 3] [--filter nearest|linear|trilinear]
+//!     [--validation]
+//! ```
+//! Without `--obj` it renders a generated icosphere. Colors are a smooth function of the
+//! position, sampled at every face's lattice (resolution `--res`).
+
+#[path = "../tests/common/scene.rs"]
+mod scene;
+
+use std::process::ExitCode;
+
+use meshcolors::glam::{Mat4, Vec3, Vec4};
+use meshcolors::{Filter, MeshColors, MipChain, Resolution, Topology};
+use meshcolors_vulkan::{Context, ContextDesc, RenderOptions, Renderer, Validation};
+
+struct Args {
+    obj: Option<String>,
+    out: String,
+    size: (u32, u32),
+    res: u32,
+    subdiv: u32,
+    filter: Filter,
+    validation: bool,
+}
+
+fn parse() -> Result<Args, String> {
+    let mut a = Args {
+        obj: None,
+        out: "render_obj.png".into(),
+        size: (512, 512),
+        res: 16,
+        subdiv: 3,
+        filter: Filter::Trilinear,
+        validation: false,
+    };
+    let mut it = std::env::args().skip(1);
+    while let Some(k) = it.next() {
+        let mut val = || it.next().ok_or_else(|| format!("{k} needs a value"));
+        match k.as_str() {
+            "--obj" => a.obj = Some(val()?),
+            "--out" => a.out = val()?,
+            "--size" => {
+                let v = val()?;
+                let (w, h) = v.split_once('x').ok_or("--size is WxH")?;
+                a.size = (
+                    w.parse().map_err(|e| format!("--size: {e}"))?,
+                    h.parse().map_err(|e| format!("--size: {e}"))?,
+                );
+            }
+            "--res" => a.res = val()?.parse().map_err(|e| format!("--res: {e}"))?,
+            "--subdiv" => a.subdiv = val()?.parse().map_err(|e| format!("--subdiv: {e}"))?,
+            "--filter" => {
+                a.filter = match val()?.as_str() {
+                    "nearest" => Filter::Nearest,
+                    "linear" => Filter::Linear,
+                    "trilinear" => Filter::Trilinear,
+                    o => return Err(format!("unknown filter {o}")),
+                }
+            }
+            "--validation" => a.validation = true,
+            o => return Err(format!("unknown argument {o}")),
+        }
+    }
+    Ok(a)
+}
+
+fn load_obj(path: &str) -> Result<(Vec<Vec3>, Vec<[u32; 3]>), String> {
+    let opts = tobj::LoadOptions {
+        triangulate: true,
+        single_index: true,
+        ..tobj::LoadOptions::default()
+    };
+    let (models, _) = tobj::load_obj(path, &opts).map_err(|e| format!("{path}: {e}"))?;
+    let mut pos = Vec::new();
+    let mut faces = Vec::new();
+    for m in models {
+        let base = pos.len() as u32;
+        let p = &m.mesh.positions;
+        pos.extend(p.chunks_exact(3).map(|c| Vec3::new(c[0], c[1], c[2])));
+        faces.extend(
+            m.mesh
+                .indices
+                .chunks_exact(3)
+                // Degenerate triangles (a repeated index) are dropped: Topology refuses them.
+                .filter(|t| t[0] != t[1] && t[1] != t[2] && t[2] != t[0])
+                .map(|t| [base + t[0], base + t[1], base + t[2]]),
+        );
+    }
+    if faces.is_empty() {
+        return Err(format!("{path}: no triangles"));
+    }
+    Ok((pos, faces))
+}
+
+fn run() -> Result<(), String> {
+    let a = parse()?;
+    let (mut pos, faces) = match &a.obj {
+        Some(p) => load_obj(p)?,
+        None => scene::icosphere(a.subdiv),
+    };
+    // Centre and scale into the unit sphere, so the camera and the color pattern fit any mesh.
+    let (lo, hi) = pos
+        .iter()
+        .fold((Vec3::MAX, Vec3::MIN), |(l, h), p| (l.min(*p), h.max(*p)));
+    let centre = (lo + hi) * 0.5;
+    let radius = pos
+        .iter()
+        .map(|p| (*p - centre).length())
+        .fold(0.0f32, f32::max)
+        .max(1e-6);
+    for p in &mut pos {
+        *p = (*p - centre) / radius;
+    }
+    let topo = Topology::from_triangles(&faces, pos.len() as u32).map_err(|e| e.to_string())?;
+    let r = Resolution::new(a.res).map_err(|e| e.to_string())?;
+    let res = vec![r; faces.len()];
+    let mc = MeshColors::from_fn(topo, &res, &pos, |s| scene::procedural(s.position))
+        .map_err(|e| e.to_string())?;
+    let chain = MipChain::build(&mc);
+    let ctx = Context::new(&ContextDesc {
+        validation: if a.validation {
+            Validation::Required
+        } else {
+            Validation::Off
+        },
+        ..ContextDesc::default()
+    })
+    .map_err(|e| e.to_string())?;
+    let info = ctx.info();
+    eprintln!(
+        "device: {} ({}, Vulkan {})",
+        info.name, info.device_type, info.api_version
+    );
+    let opts = RenderOptions {
+        filter: a.filter,
+        ..RenderOptions::default()
+    };
+    let rend = Renderer::new(&ctx, &chain, &pos, opts).map_err(|e| e.to_string())?;
+    let (w, h) = a.size;
+    let proj = Mat4::perspective_rh(0.8, w as f32 / h as f32, 0.1, 10.0);
+    let view = Mat4::look_at_rh(Vec3::new(1.2, 0.9, 2.4), Vec3::ZERO, Vec3::Y);
+    let uploaded = rend.uploaded_bytes();
+    let img = rend
+        .render_offscreen(w, h, proj * view, Vec4::new(0.05, 0.05, 0.08, 1.0))
+        .map_err(|e| e.to_string())?;
+    image::save_buffer(
+        &a.out,
+        &img.to_rgba8(),
+        w,
+        h,
+        image::ExtendedColorType::Rgba8,
+    )
+    .map_err(|e| format!("{}: {e}", a.out))?;
+    drop(rend);
+    let msgs = ctx.validation_log().take();
+    drop(ctx);
+    eprintln!(
+        "wrote {} ({w}x{h}, {} faces, R = {}, {} shared samples, {uploaded} bytes uploaded, {} validation messages)",
+        a.out,
+        faces.len(),
+        a.res,
+        mc.stored_samples(),
+        msgs.len()
+    );
+    for m in &msgs {
+        eprintln!("  {}: {}", m.severity, m.text);
+    }
+    Ok(())
+}
+
+fn main() -> ExitCode {
+    match run() {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {e}");
+            ExitCode::FAILURE
+        }
+    }
+}
