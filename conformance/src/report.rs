@@ -42,7 +42,7 @@ pub fn table(report: &Report) -> String {
     let mut s = String::new();
     let _ = writeln!(
         s,
-        "{:<22} {:<11} {:<6} {:<8} {:<9} {:<11} {:>9} {:>9} {:>13} {:>10} {:>10}  result",
+        "{:<22} {:<13} {:<6} {:<8} {:<9} {:<11} {:>9} {:>9} {:>13} {:>10} {:>10}  result",
         "scene",
         "backend",
         "kind",
@@ -62,7 +62,7 @@ pub fn table(report: &Report) -> String {
         };
         let _ = writeln!(
             s,
-            "{:<22} {:<11} {:<6} {:<8} {:<9} {:<11} {:>9} {:>9} {:>13} {:>10} {:>10.3e}  {}",
+            "{:<22} {:<13} {:<6} {:<8} {:<9} {:<11} {:>9} {:>9} {:>13} {:>10} {:>10.3e}  {}",
             r.scene,
             r.backend,
             match r.kind {

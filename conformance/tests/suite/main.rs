@@ -1,0 +1,20 @@
+//! The conformance crate's own tests: one binary, one module per topic.
+
+mod cli;
+mod diff;
+mod lod;
+mod obj;
+mod raster;
+mod registry;
+mod results;
+mod selftest;
+
+use std::path::PathBuf;
+
+/// A fresh folder under Cargo's per-target temporary folder.
+pub(crate) fn tmp_dir(name: &str) -> PathBuf {
+    let d = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join(name);
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).expect("create a temporary folder");
+    d
+}
