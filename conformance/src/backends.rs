@@ -22,8 +22,8 @@ use std::sync::Arc;
 
 use glam::DVec4;
 use meshcolors::{
-    Capabilities, Color, Error, Filter, FilterSet, MipChain, Path, Query, Resolution, Sampler,
-    SamplerInfo, filter, validate_batch,
+    Capabilities, Color, Error, Filter, FilterSet, MipChain, Path, Query, Requirements, Resolution,
+    Sampler, SamplerInfo, filter, validate_batch,
 };
 
 use crate::scene::{BACKGROUND, Scene};
@@ -47,11 +47,13 @@ pub trait SamplerBackend: fmt::Debug {
     fn probe(&self) -> Result<(), String>;
     /// Every configuration it offers.
     fn configs(&self) -> Vec<SamplerConfig>;
-    /// Builds the sampler of `config` for `chain`.
+    /// Builds the sampler of `config` for `chain`, holding what `requirements` need (a
+    /// backend may leave out the coarser levels of a scene that never reads them).
     fn build<'a>(
         &self,
         config: &SamplerConfig,
         chain: &'a Arc<MipChain>,
+        requirements: &Requirements,
     ) -> Result<Box<dyn Sampler + 'a>, Error>;
     /// The default tolerance of `config` with `filter`.
     fn tolerance(&self, config: &SamplerConfig, filter: Filter) -> NamedTolerance;
@@ -143,12 +145,17 @@ pub trait GoldReference: fmt::Debug {
     ) -> Result<(), Error>;
 }
 
-/// The gold reference for `chain`.
-pub fn gold<'a>(chain: &'a Arc<MipChain>) -> Box<dyn GoldReference + 'a> {
-    Box::new(CoreGold {
+/// The gold reference for `chain`, holding what `requirements` need.
+///
+/// Errors: those of building it (memory).
+pub fn gold<'a>(
+    chain: &'a Arc<MipChain>,
+    _requirements: &Requirements,
+) -> Result<Box<dyn GoldReference + 'a>, Error> {
+    Ok(Box::new(CoreGold {
         chain,
         caps: exact_capabilities(),
-    })
+    }))
 }
 
 /// What the exact software path can do: everything.
@@ -283,6 +290,7 @@ impl SamplerBackend for CpuExact {
         &self,
         _config: &SamplerConfig,
         chain: &'a Arc<MipChain>,
+        _requirements: &Requirements,
     ) -> Result<Box<dyn Sampler + 'a>, Error> {
         Ok(Box::new(CoreExactSampler::new(chain)))
     }

@@ -43,6 +43,11 @@ impl Camera {
         proj * view
     }
 
+    /// [`Camera::view_proj`] in `f32`, for a GPU renderer's uniform.
+    pub fn view_proj_f32(&self) -> glam::Mat4 {
+        self.view_proj().as_mat4()
+    }
+
     /// A camera that frames the axis-aligned box `[min, max]` completely, seen from direction
     /// `from` (towards the eye), with a 45 degree field of view.
     ///

@@ -280,7 +280,7 @@ pub fn run(
             clear_pngs(&dir.join(file_part(&scene.name)))?;
         }
         let chain = scene.chain.clone();
-        let mut g = gold(&chain);
+        let mut g = gold(&chain, &scene.requirements)?;
         report.gold = g.describe();
         let (golds, gold_sps) = gold_images(scene, g.as_mut(), opts)?;
         report.scenes.push(summary(scene, gold_sps));
@@ -541,7 +541,7 @@ fn sample_runs(
     report: &mut Report,
 ) -> Result<(), HarnessError> {
     let covered: Vec<bool> = scene.gbuffer.pixels.iter().map(Option::is_some).collect();
-    let mut sampler = backend.build(config, chain);
+    let mut sampler = backend.build(config, chain, &scene.requirements);
     for g in golds {
         let label = format!(
             "{} {} {} {}",

@@ -2,7 +2,9 @@
 
 use std::sync::Arc;
 
-use meshcolors::{Capabilities, Color, Error, Filter, MipChain, Query, Sampler, SamplerInfo};
+use meshcolors::{
+    Capabilities, Color, Error, Filter, MipChain, Query, Requirements, Sampler, SamplerInfo,
+};
 
 use crate::HarnessError;
 use crate::backends::{
@@ -100,6 +102,7 @@ impl SamplerBackend for Broken {
         &self,
         config: &SamplerConfig,
         chain: &'a Arc<MipChain>,
+        _requirements: &Requirements,
     ) -> Result<Box<dyn Sampler + 'a>, Error> {
         Ok(Box::new(BrokenSampler {
             inner: CoreExactSampler::new(chain),

@@ -3,7 +3,7 @@
 
 use std::sync::Arc;
 
-use meshcolors::{Color, Error, Filter, FilterSet, MipChain, Sampler};
+use meshcolors::{Color, Error, Filter, FilterSet, MipChain, Requirements, Sampler};
 use meshcolors_conformance::backends::{
     CoreExactSampler, CpuExact, CpuRaster, EXACT_F32, Entry, RenderBackend, RenderedImage,
     SamplerBackend, SamplerConfig, registry,
@@ -38,6 +38,7 @@ impl SamplerBackend for Limited {
         &self,
         _config: &SamplerConfig,
         chain: &'a Arc<MipChain>,
+        _requirements: &Requirements,
     ) -> Result<Box<dyn Sampler + 'a>, Error> {
         Ok(Box::new(CoreExactSampler::new(chain)))
     }
