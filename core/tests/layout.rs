@@ -301,6 +301,17 @@ fn coordinates_address_every_level() {
 /// and every one lies inside its page.
 fn assert_disjoint(ch: &MipChain, lay: &TextureLayout) {
     let halving = lay.options().placement == LevelPlacement::Halving;
+    if !halving {
+        // The level rectangles of the atlas do not overlap.
+        for a in 0..lay.level_count() {
+            for b in 0..a {
+                let (oa, sa) = (lay.level_offset(a).unwrap(), lay.level_size(a).unwrap());
+                let (ob, sb) = (lay.level_offset(b).unwrap(), lay.level_size(b).unwrap());
+                let apart = (0..2).any(|n| oa[n] + sa[n] <= ob[n] || ob[n] + sb[n] <= oa[n]);
+                assert!(apart, "levels {a} and {b} overlap");
+            }
+        }
+    }
     // (page, plane, x, y) -> face; a halving chain's levels are separate images (planes).
     let mut owner = std::collections::HashMap::new();
     let [pw, ph] = lay.page_size();
@@ -386,8 +397,9 @@ fn over_limit_blocks_are_a_typed_error() {
             }
         }
     }
-    // Just fits: the 65 x 65 finest block, and a 33-wide column to its right holding the
-    // coarser blocks, 33 + 17 + 9 + 5 + 3 + 2 = 69 high.
+    // Just fits: the 65 x 65 finest block with the coarser blocks in a row below it (33 + 17 +
+    // 9 + 5 = 64 wide, then the 3 and 2 texel blocks above the 5), 65 + 33 = 98 high: smaller
+    // than a column to the right (98 x 69).
     let o = LayoutOptions {
         max_dimension: 98,
         ..opts(
@@ -398,7 +410,7 @@ fn over_limit_blocks_are_a_typed_error() {
     };
     let lay = TextureLayout::build(&ch, o).unwrap();
     assert_eq!(lay.page_count(), 20);
-    assert_eq!(lay.page_size(), [98, 69]);
+    assert_eq!(lay.page_size(), [65, 98]);
 }
 
 #[test]

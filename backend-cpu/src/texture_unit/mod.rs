@@ -18,9 +18,12 @@
 //!   steps between two `Rgba8Unorm` texels, one output per position on float formats.
 //! - **Addressing** clamps to the edge of the image (a weight-0 neighbour past a block's last
 //!   row or column reads the edge texel).
-//! - **Nearest** is hardware nearest on the layout: texel `floor(u)` (after the same coordinate
-//!   rounding). Where the layout's square cells and the triangle lattice disagree it can pick a
-//!   correction texel: only at the midpoints of diagonal cells, within the rounding step.
+//! - **Nearest** is hardware nearest on the layout: texel `floor(u)`, in `f32` under
+//!   [`WeightRule::Lavapipe`] (nearest has no weights to quantise), after rounding `u - 0.5`
+//!   to the sub-texel grid under [`WeightRule::FixedPoint`]. It picks the nearest texel centre
+//!   (square cells), not the exact filter's sub-triangle rule; at the exact midpoint of a
+//!   diagonal cell's diagonal the tie goes to the correction texel, and with fixed-point
+//!   coordinates every point within half a sub-texel step of that midpoint rounds onto it.
 //! - **Levels** follow [`meshcolors::filter::select_levels`], so a GPU shader can do the same.
 //!   [`TrilinearMode::TwoLookups`] is the seed's trilinear: two bilinear lookups at the two
 //!   levels' coordinates, each a finished (for UNORM: 8-bit) result, blended in `f32` with the
@@ -393,7 +396,7 @@ impl TextureUnitSampler {
     }
 
     fn nearest(&self, img: &Image, uv: [f32; 2]) -> [f32; 4] {
-        let (x, y) = if self.fixed() {
+        let (x, y) = if self.config.weights == WeightRule::FixedPoint {
             let b = u32::from(self.config.precision.sub_texel_bits);
             let half = if b == 0 { 0 } else { 1i64 << (b - 1) };
             let q = |u| (self.quantise(u) + half) >> b;

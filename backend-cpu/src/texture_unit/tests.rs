@@ -444,8 +444,10 @@ fn sub_texel_bits_limit_the_distinct_outputs() {
     }
 }
 
-/// A small device limit spills the layout onto pages; the filtered colors stay the same
-/// (`f32` coordinates of a different size round differently: `1e-5`).
+/// A small device limit spills the layout onto pages; the filtered colors stay the same up to
+/// the rounding of the `f32` texel coordinate, which is half an ulp of its magnitude (at most
+/// the page size, `2^-24` of it) on each side, times a color step per texel (at most 2 with
+/// corrections of colors in [0, 1]).
 #[test]
 fn pages_filter_like_one_texture() {
     let ch = chain(2, |f| [16, 8, 4][f as usize % 3]);
@@ -466,15 +468,16 @@ fn pages_filter_like_one_texture() {
                 Query::new((rng.next() % 320) as u32, bary, rng.unit() * 4.0)
             })
             .collect();
+        let [wa, ha] = a.layout().page_size();
+        let [wb, hb] = b.layout().page_size();
+        let tol = (wa.max(ha) + wb.max(hb)) as f32 * 2f32.powi(-24) * 2.0 + 1e-6;
         for filt in [Filter::Linear, Filter::Trilinear] {
             let (mut oa, mut ob) = (vec![Color::ZERO; qs.len()], vec![Color::ZERO; qs.len()]);
             a.sample(filt, &qs, &mut oa).unwrap();
             b.sample(filt, &qs, &mut ob).unwrap();
             for (x, y) in oa.iter().zip(&ob) {
-                assert!(
-                    (*x - *y).abs().max_element() < 1e-5,
-                    "{placement:?} {x} {y}"
-                );
+                let d = (*x - *y).abs().max_element();
+                assert!(d <= tol, "{placement:?} {x} {y}: {d} over {tol}");
             }
         }
     }

@@ -44,6 +44,9 @@ pub(crate) fn slot_extra(packing: Packing) -> (u32, u32) {
     }
 }
 
+/// (does not fit, texels, larger side): smaller is better.
+type Key = (bool, u64, u64);
+
 struct Plan {
     level_size: Vec<[u64; 2]>,
     level_offset: Vec<[u64; 2]>,
@@ -58,6 +61,7 @@ fn plan(
     present: &[u64],
     cols: u64,
     rows: u64,
+    max_dim: u64,
 ) -> Plan {
     let kmax = present.len() - 1;
     let per_page = cols * rows;
@@ -71,33 +75,31 @@ fn plan(
     }
     match placement {
         LevelPlacement::Tight => {
-            let fine = size[kmax];
-            // Coarser levels in a column to the right of the finest, or in a row below it;
-            // whichever is smaller.
-            let mut right = alloc::vec![[0u64; 2]; present.len()];
-            let mut below = alloc::vec![[0u64; 2]; present.len()];
-            let (mut y, mut wmax) = (0u64, 0u64);
-            let (mut x, mut hmax) = (0u64, 0u64);
-            for l in (0..kmax).rev() {
-                right[l] = [fine[0], y];
-                y += size[l][1];
-                wmax = wmax.max(size[l][0]);
-                below[l] = [x, fine[1]];
-                x += size[l][0];
-                hmax = hmax.max(size[l][1]);
+            // The level rectangles, finest (largest) first, packed bottom-left on a skyline
+            // for a few page widths: the finest level's width plus the widths of the next
+            // coarser levels side by side. The smallest page that fits `max_dim` wins.
+            let order: Vec<usize> = (0..=kmax).rev().collect();
+            let mut widths = vec![size[kmax][0]];
+            let mut acc = size[kmax][0];
+            for &l in &order[1..] {
+                acc += size[l][0];
+                widths.push(acc);
             }
-            let pr = [fine[0] + wmax, fine[1].max(y)];
-            let pb = [fine[0].max(x), fine[1] + hmax];
-            let (offset, page) = if pb[0] * pb[1] < pr[0] * pr[1] {
-                (below, pb)
-            } else {
-                (right, pr)
-            };
+            let mut best: Option<(Key, Vec<[u64; 2]>, [u64; 2])> = None;
+            for w in widths {
+                let (offset, page) = skyline(&order, &size, w);
+                let fits = page[0] <= max_dim && page[1] <= max_dim;
+                let key = (!fits, page[0] * page[1], page[0].max(page[1]));
+                if best.as_ref().is_none_or(|b| key < b.0) {
+                    best = Some((key, offset, page));
+                }
+            }
+            let ((_, texels, _), offset, page) = best.expect("at least one width");
             Plan {
                 level_size: size,
                 level_offset: offset,
                 page,
-                page_texels: page[0] * page[1],
+                page_texels: texels,
             }
         }
         LevelPlacement::Halving => {
@@ -143,7 +145,7 @@ pub(crate) fn choose(
         .collect();
     let d = u64::from(max_dim);
     let fits = |p: &Plan| p.page[0] <= d && p.page[1] <= d;
-    let single = plan(placement, extra, &present, 1, 1);
+    let single = plan(placement, extra, &present, 1, 1, d);
     if !fits(&single) {
         return Err(Error::TooLarge {
             what: "texture page holding one block and its mip levels",
@@ -155,14 +157,14 @@ pub(crate) fn choose(
     let mut best: Option<(u64, u64, u64, u64, u64)> = None;
     let mut cols = 1u64;
     while cols <= total {
-        if !fits(&plan(placement, extra, &present, cols, 1)) {
+        if !fits(&plan(placement, extra, &present, cols, 1, d)) {
             break;
         }
         // Largest row count that fits: the page grows with rows, so bisect.
         let (mut lo, mut hi) = (1u64, total.div_ceil(cols));
         while lo < hi {
             let mid = (lo + hi).div_ceil(2);
-            if fits(&plan(placement, extra, &present, cols, mid)) {
+            if fits(&plan(placement, extra, &present, cols, mid, d)) {
                 lo = mid;
             } else {
                 hi = mid - 1;
@@ -170,7 +172,7 @@ pub(crate) fn choose(
         }
         let rows = lo;
         let pages = total.div_ceil(cols * rows);
-        let p = plan(placement, extra, &present, cols, rows);
+        let p = plan(placement, extra, &present, cols, rows, d);
         let key = (
             pages,
             pages * p.page_texels,
@@ -184,7 +186,7 @@ pub(crate) fn choose(
         cols += 1;
     }
     let (pages, _, _, cols, rows) = best.expect("the single-slot page fits");
-    let p = plan(placement, extra, &present, cols, rows);
+    let p = plan(placement, extra, &present, cols, rows, d);
     // Everything fits under max_dim (a u32), so the narrowing below is lossless.
     let to32 = |v: [u64; 2]| [v[0] as u32, v[1] as u32];
     let pages = u32::try_from(pages).map_err(|_| Error::TooLarge {
@@ -203,4 +205,55 @@ pub(crate) fn choose(
         page_size: to32(p.page),
         page_texels: p.page_texels,
     })
+}
+
+/// Bottom-left skyline packing of the rectangles `size[l]` for `l` in `order`, in a strip
+/// `width` wide: each goes where its top is lowest (then leftmost). Returns the offsets by
+/// level and the page size.
+fn skyline(order: &[usize], size: &[[u64; 2]], width: u64) -> (Vec<[u64; 2]>, [u64; 2]) {
+    // Segments (x, y): the skyline's height is y from x to the next segment's x.
+    let mut sky: Vec<(u64, u64)> = vec![(0, 0)];
+    let mut offset = vec![[0u64; 2]; size.len()];
+    let (mut pw, mut ph) = (0u64, 0u64);
+    for &l in order {
+        let [w, h] = size[l];
+        let mut best: Option<(u64, u64)> = None;
+        for &(x, _) in &sky {
+            if x + w > width && x > 0 {
+                continue;
+            }
+            let y = sky
+                .iter()
+                .enumerate()
+                .filter(|&(n, &(sx, _))| {
+                    let end = sky.get(n + 1).map_or(u64::MAX, |s| s.0);
+                    sx < x + w && end > x
+                })
+                .map(|(_, &(_, sy))| sy)
+                .max()
+                .unwrap_or(0);
+            if best.is_none_or(|(by, bx)| (y + h, x) < (by + size[l][1], bx)) {
+                best = Some((y, x));
+            }
+        }
+        let (y, x) = best.expect("x = 0 is always a candidate");
+        offset[l] = [x, y];
+        pw = pw.max(x + w);
+        ph = ph.max(y + h);
+        // Raise [x, x + w) to y + h.
+        let end = x + w;
+        let after = sky
+            .iter()
+            .rev()
+            .find(|&&(sx, _)| sx <= end)
+            .map_or(0, |s| s.1);
+        sky.retain(|&(sx, _)| sx < x || sx > end);
+        sky.push((x, y + h));
+        if !sky.iter().any(|&(sx, _)| sx == end) {
+            sky.push((end, after));
+        }
+        sky.sort_unstable();
+        sky.dedup_by(|b, a| a.1 == b.1);
+    }
+    (offset, [pw, ph])
 }
