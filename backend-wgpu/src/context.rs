@@ -157,6 +157,11 @@ impl GpuContext {
         &self.limits
     }
 
+    /// The adapter the device came from.
+    pub fn adapter(&self) -> &wgpu::Adapter {
+        &self.adapter
+    }
+
     /// The device's enabled features.
     pub fn features(&self) -> wgpu::Features {
         self.features
@@ -276,7 +281,7 @@ pub fn check_buffer_size(
             limit: limits.max_buffer_size,
         });
     }
-    let binding = u64::from(limits.max_storage_buffer_binding_size);
+    let binding = limits.max_storage_buffer_binding_size;
     if storage && size > binding {
         return Err(Error::TooLarge {
             what,
@@ -318,7 +323,7 @@ mod tests {
     #[test]
     fn size_checks_follow_the_limits() {
         let l = wgpu::Limits::downlevel_defaults();
-        let b = u64::from(l.max_storage_buffer_binding_size);
+        let b = l.max_storage_buffer_binding_size;
         assert!(check_buffer_size(&l, "x", b, true).is_ok());
         assert_eq!(
             check_buffer_size(&l, "x", b + 1, true),

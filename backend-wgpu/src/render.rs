@@ -15,7 +15,7 @@ use glam::{Mat4, Vec3};
 use meshcolors::{Color, Error, Filter, MipChain};
 use wgpu::util::DeviceExt;
 
-use crate::hardware::HardwareScene;
+use crate::hardware::{HardwareOptions, HardwareScene};
 use crate::software::{DenseBuffers, Params, buffer_entry, filter_code};
 use crate::{GpuContext, GpuPath, sampler::bind};
 
@@ -35,6 +35,8 @@ pub struct RenderOptions {
     pub depth_format: Option<wgpu::TextureFormat>,
     /// Faces to cull, `None` for none (the default: an OBJ's winding is not known).
     pub cull_mode: Option<wgpu::Face>,
+    /// Layout choices of the hardware path (ignored by the software path).
+    pub hardware: HardwareOptions,
 }
 
 impl Default for RenderOptions {
@@ -46,6 +48,7 @@ impl Default for RenderOptions {
             color_format: wgpu::TextureFormat::Rgba32Float,
             depth_format: Some(wgpu::TextureFormat::Depth32Float),
             cull_mode: None,
+            hardware: HardwareOptions::default(),
         }
     }
 }
@@ -96,7 +99,8 @@ enum Scene {
         _dense: DenseBuffers,
         _params: wgpu::Buffer,
     },
-    Hardware(HardwareScene),
+    // Boxed: the hardware scene carries its layout.
+    Hardware(Box<HardwareScene>),
 }
 
 /// Draws one mesh with mesh colors.
@@ -195,7 +199,7 @@ impl Renderer {
                     vertex_count: hw.vertex_count,
                     camera,
                     options,
-                    scene: Scene::Hardware(hw),
+                    scene: Scene::Hardware(Box::new(hw)),
                 })
             }
         }
@@ -464,22 +468,6 @@ impl Renderer {
     }
 }
 
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn halves_decode_exactly() {
-        assert_eq!(f16_to_f32(0x3c00), 1.0);
-        assert_eq!(f16_to_f32(0xc000), -2.0);
-        assert_eq!(f16_to_f32(0x3555), 0.333_251_95);
-        assert_eq!(f16_to_f32(0x0001), 2.0f32.powi(-24));
-        assert_eq!(f16_to_f32(0x7bff), 65504.0);
-        assert_eq!(f16_to_f32(0x7c00), f32::INFINITY);
-        assert!(f16_to_f32(0x7e00).is_nan());
-    }
-}
-
 fn decode_pixel(format: wgpu::TextureFormat, px: &[u8]) -> Color {
     use wgpu::TextureFormat as F;
     match format {
@@ -554,4 +542,20 @@ pub(crate) fn make_pipeline(
         multiview_mask: None,
         cache: None,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn halves_decode_exactly() {
+        assert_eq!(f16_to_f32(0x3c00), 1.0);
+        assert_eq!(f16_to_f32(0xc000), -2.0);
+        assert_eq!(f16_to_f32(0x3555), 0.333_251_95);
+        assert_eq!(f16_to_f32(0x0001), 2.0f32.powi(-24));
+        assert_eq!(f16_to_f32(0x7bff), 65504.0);
+        assert_eq!(f16_to_f32(0x7c00), f32::INFINITY);
+        assert!(f16_to_f32(0x7e00).is_nan());
+    }
 }

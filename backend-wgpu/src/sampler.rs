@@ -16,7 +16,7 @@ use meshcolors::{
 };
 
 use crate::GpuContext;
-use crate::hardware::HardwareKernel;
+use crate::hardware::{HardwareKernel, HardwareOptions};
 use crate::software::{DenseBuffers, Params, buffer_entry, filter_code};
 
 /// Which path a sampler or renderer takes.
@@ -54,6 +54,8 @@ pub struct SamplerOptions {
     /// Upload the coarser levels. Without them a query that would read one is refused
     /// ([`Error::Unsupported`]) rather than answered from the finest level.
     pub mips: bool,
+    /// Layout choices of the hardware path (ignored by the software path).
+    pub hardware: HardwareOptions,
 }
 
 impl Default for SamplerOptions {
@@ -61,6 +63,7 @@ impl Default for SamplerOptions {
         SamplerOptions {
             path: GpuPath::Software,
             mips: true,
+            hardware: HardwareOptions::default(),
         }
     }
 }
@@ -70,7 +73,9 @@ const WORKGROUP: u32 = 64;
 /// Largest number of queries one dispatch takes on `ctx`'s device.
 pub(crate) fn chunk_capacity(limits: &wgpu::Limits, query_bytes: u64) -> u64 {
     let groups = u64::from(limits.max_compute_workgroups_per_dimension) * u64::from(WORKGROUP);
-    let binding = u64::from(limits.max_storage_buffer_binding_size).min(limits.max_buffer_size);
+    let binding = limits
+        .max_storage_buffer_binding_size
+        .min(limits.max_buffer_size);
     groups.min(binding / query_bytes).min(binding / 16).max(1)
 }
 
@@ -95,7 +100,8 @@ fn finite_lods(queries: &[Query]) -> Cow<'_, [Query]> {
 #[derive(Debug)]
 enum Kernel {
     Exact(ExactKernel),
-    Hardware(HardwareKernel),
+    // Boxed: the hardware kernel carries its level table.
+    Hardware(Box<HardwareKernel>),
 }
 
 #[derive(Debug)]
@@ -227,7 +233,7 @@ impl WgpuSampler {
                     filters: FilterSet::ALL,
                     formats: Vec::new(),
                     max_resolution: Resolution::MAX,
-                    max_faces: (u64::from(ctx.limits().max_storage_buffer_binding_size) / 16)
+                    max_faces: (ctx.limits().max_storage_buffer_binding_size / 16)
                         .min(u64::from(u32::MAX)) as u32,
                     mips: options.mips,
                     hdr: true,
@@ -238,10 +244,10 @@ impl WgpuSampler {
                 (Kernel::Exact(k), caps, bytes)
             }
             GpuPath::Hardware(format) => {
-                let k = HardwareKernel::new(ctx, chain, format, options.mips)?;
+                let k = HardwareKernel::new(ctx, chain, format, options.hardware, options.mips)?;
                 let caps = k.capabilities(ctx);
                 let bytes = k.bytes();
-                (Kernel::Hardware(k), caps, bytes)
+                (Kernel::Hardware(Box::new(k)), caps, bytes)
             }
         };
         Ok(WgpuSampler {
@@ -264,6 +270,33 @@ impl WgpuSampler {
     /// Bytes of mesh-color data uploaded (buffers or textures, with the face tables).
     pub fn uploaded_bytes(&self) -> u64 {
         self.uploaded
+    }
+
+    /// Bytes the GPU allocates for the mesh-color data (a texture's padding and unwritten
+    /// mips included); equal to [`WgpuSampler::uploaded_bytes`] for the software path.
+    pub fn allocated_bytes(&self) -> u64 {
+        match &self.kernel {
+            Kernel::Exact(_) => self.uploaded,
+            Kernel::Hardware(k) => k.allocated(),
+        }
+    }
+
+    /// Width and height of a hardware sampler's texture (the layout's page, or for tight
+    /// levels without mips the rectangle needed, rounded up to powers of two when
+    /// [`HardwareOptions::pow2_extent`]); `None` for the software path.
+    pub fn texture_size(&self) -> Option<[u32; 2]> {
+        match &self.kernel {
+            Kernel::Exact(_) => None,
+            Kernel::Hardware(k) => Some(k.texture_size()),
+        }
+    }
+
+    /// The texture layout of a hardware sampler, `None` for the software path.
+    pub fn layout(&self) -> Option<&meshcolors::layout::TextureLayout> {
+        match &self.kernel {
+            Kernel::Exact(_) => None,
+            Kernel::Hardware(k) => Some(k.layout()),
+        }
     }
 
     /// The device it runs on.
@@ -319,10 +352,8 @@ impl Sampler for WgpuSampler {
         if queries.is_empty() {
             return Ok(());
         }
-        let query_bytes = match &self.kernel {
-            Kernel::Exact(_) => 20,
-            Kernel::Hardware(k) => k.query_bytes(),
-        };
+        // Both kernels read raw `Query`s.
+        let query_bytes = std::mem::size_of::<Query>() as u64;
         let cap = chunk_capacity(self.ctx.limits(), query_bytes);
         let need = (queries.len() as u64).min(cap);
         if self.batch.as_ref().is_none_or(|b| b.capacity < need) {
@@ -413,10 +444,12 @@ mod tests {
 
     #[test]
     fn chunks_respect_workgroup_and_binding_limits() {
-        let mut l = wgpu::Limits::default();
-        l.max_compute_workgroups_per_dimension = 65_535;
-        l.max_storage_buffer_binding_size = 128 << 20;
-        l.max_buffer_size = 256 << 20;
+        let mut l = wgpu::Limits {
+            max_compute_workgroups_per_dimension: 65_535,
+            max_storage_buffer_binding_size: 128 << 20,
+            max_buffer_size: 256 << 20,
+            ..Default::default()
+        };
         assert_eq!(chunk_capacity(&l, 20), 65_535 * 64);
         l.max_storage_buffer_binding_size = 1 << 20;
         assert_eq!(chunk_capacity(&l, 20), (1 << 20) / 20);

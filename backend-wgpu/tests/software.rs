@@ -151,6 +151,7 @@ fn without_mips_only_the_finest_level_is_uploaded_and_coarser_reads_are_refused(
     let opts = SamplerOptions {
         path: GpuPath::Software,
         mips: false,
+        ..SamplerOptions::default()
     };
     let mut s = WgpuSampler::new(ctx, &chain, opts).unwrap();
     let with = WgpuSampler::new(ctx, &chain, SamplerOptions::default()).unwrap();

@@ -8,3 +8,11 @@
 /// buffers; entry points `cs_sample_exact` (compute, a batch of [`crate::Query`]s), `vs_exact`
 /// and `fs_exact` (rendering). A port of [`crate::filter::sample`].
 pub const EXACT: &str = include_str!("exact.wgsl");
+
+/// Hardware filtering (the hardware path): the 2D texture layout of [`crate::layout`] in a 2D
+/// array texture; entry points `cs_sample_hw` (compute), `vs_hw` and `fs_hw` (rendering).
+pub const HARDWARE: &str = include_str!("hardware.wgsl");
+
+/// Benchmark baseline: a plain mipmapped 2D texture sampled by the same kind of compute
+/// kernel (entry point `cs_sample_plain`), for throughput ratios.
+pub const PLAIN: &str = include_str!("plain.wgsl");
