@@ -126,10 +126,18 @@ impl Entry {
 
 /// Every backend the suite knows, available here or not. One line per backend.
 pub fn registry() -> Vec<Entry> {
-    vec![
+    let mut v = vec![
         Entry::Sampler(Box::new(CpuExact)),
         Entry::Render(Box::new(CpuRaster)),
-    ]
+    ];
+    // The CPU texture-unit model of the hardware path: one backend per UNORM strategy and
+    // trilinear mode.
+    v.extend(
+        crate::cpu_texture_unit::backends()
+            .into_iter()
+            .map(|b| Entry::Sampler(Box::new(b))),
+    );
+    v
 }
 
 /// The gold reference: the exact filter in `f64` arithmetic. Every run is diffed against it.

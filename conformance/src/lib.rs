@@ -34,6 +34,7 @@
 
 pub mod backends;
 mod camera;
+pub mod cpu_texture_unit;
 pub mod diff;
 pub mod obj;
 pub mod output;

@@ -32,6 +32,9 @@ struct Args {
     /// Check that the harness fails deliberately wrong samplers, instead of the normal run.
     #[arg(long)]
     self_test: bool,
+    /// List the scenes and backends (with their availability) and exit.
+    #[arg(long)]
+    list: bool,
     /// No progress lines on stderr.
     #[arg(long, short)]
     quiet: bool,
@@ -67,7 +70,27 @@ fn scenes(args: &Args) -> Result<Vec<Scene>, HarnessError> {
     }
 }
 
+fn list() -> Result<(), HarnessError> {
+    println!("scenes:");
+    for name in scene::CANONICAL {
+        let sc = scene::canonical(name)?;
+        println!("  {name}: {}", sc.description);
+    }
+    println!("backends:");
+    for e in backends::registry() {
+        match e.probe() {
+            Ok(()) => println!("  {}: available", e.name()),
+            Err(reason) => println!("  {}: unavailable: {reason}", e.name()),
+        }
+    }
+    Ok(())
+}
+
 fn main_inner(args: &Args) -> Result<bool, HarnessError> {
+    if args.list {
+        list()?;
+        return Ok(true);
+    }
     let out_dir = args.out.clone().unwrap_or_else(output::default_out_dir);
     let scenes = scenes(args)?;
     let opts = RunOptions {

@@ -64,3 +64,16 @@ fn bad_arguments_and_bad_files_exit_2_with_a_message() {
         .unwrap();
     assert_eq!(out.status.code(), Some(2));
 }
+
+#[test]
+fn list_names_every_scene_and_backend() {
+    let out = bin().arg("--list").output().unwrap();
+    assert!(out.status.success());
+    let s = String::from_utf8_lossy(&out.stdout);
+    for name in meshcolors_conformance::scene::CANONICAL {
+        assert!(s.contains(name), "{s}");
+    }
+    for e in meshcolors_conformance::backends::registry() {
+        assert!(s.contains(&format!("  {}: ", e.name())), "{s}");
+    }
+}
