@@ -36,6 +36,7 @@
 mod context;
 mod conv;
 mod dense;
+mod hardware;
 mod memory;
 mod pipeline;
 mod render;
@@ -47,7 +48,8 @@ pub use context::{
     Context, ContextDesc, DeviceInfo, DeviceSelector, InitError, RawHandles, VALIDATION_LAYER,
     Validation, ValidationLog, ValidationMessage,
 };
-pub use memory::{Buffer, Image, Location, TextureSampler};
+pub use hardware::{HardwareOptions, check_filterable, filterable_formats};
+pub use memory::{Buffer, Image, ImageDesc, Location, Region, TextureSampler};
 pub use pipeline::{Bind, ComputePipeline, GraphicsPipeline, Resource, TargetDesc};
 pub use render::{ColorFormat, Frame, RenderOptions, Renderer};
 pub use sampler::{GpuPath, SamplerOptions, VulkanSampler};

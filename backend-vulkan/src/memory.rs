@@ -305,6 +305,42 @@ pub struct Image {
     pub(crate) format: vk::Format,
     pub(crate) aspect: vk::ImageAspectFlags,
     pub(crate) usage: vk::ImageUsageFlags,
+    pub(crate) layers: u32,
+    pub(crate) mips: u32,
+}
+
+/// How to create an [`Image`] with layers or mip levels ([`Image::with_desc`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct ImageDesc {
+    /// Width of mip 0.
+    pub width: u32,
+    /// Height of mip 0.
+    pub height: u32,
+    /// Array layers.
+    pub layers: u32,
+    /// Mip levels.
+    pub mips: u32,
+    /// The format.
+    pub format: vk::Format,
+    /// The usage.
+    pub usage: vk::ImageUsageFlags,
+    /// View it as a 2D array (`texture_2d_array`) rather than a 2D image.
+    pub array_view: bool,
+}
+
+/// One rectangle to upload with [`Image::upload_regions`].
+#[derive(Debug, Clone, Copy)]
+pub struct Region<'a> {
+    /// The mip level.
+    pub mip: u32,
+    /// The array layer.
+    pub layer: u32,
+    /// Texel offset in the mip.
+    pub offset: [u32; 2],
+    /// Width and height.
+    pub extent: [u32; 2],
+    /// Tightly packed texels, `extent[0] * extent[1]` of them.
+    pub data: &'a [u8],
 }
 
 /// Bytes per texel of the formats this crate reads and writes.
@@ -328,7 +364,49 @@ impl Image {
         format: vk::Format,
         usage: vk::ImageUsageFlags,
     ) -> Result<Image, Error> {
+        Image::with_desc(
+            ctx,
+            &ImageDesc {
+                width,
+                height,
+                layers: 1,
+                mips: 1,
+                format,
+                usage,
+                array_view: false,
+            },
+        )
+    }
+
+    /// An image with layers and mips. Errors as [`Image::new`], plus [`Error::TooLarge`] past
+    /// `maxImageArrayLayers` or more mips than the size has.
+    pub fn with_desc(ctx: &Context, desc: &ImageDesc) -> Result<Image, Error> {
+        let &ImageDesc {
+            width,
+            height,
+            layers,
+            mips,
+            format,
+            usage,
+            array_view,
+        } = desc;
         let sh = &ctx.shared;
+        let max_layers = sh.props.limits.max_image_array_layers;
+        if layers > max_layers || layers == 0 {
+            return Err(Error::TooLarge {
+                what: "image array layers",
+                size: u64::from(layers),
+                limit: u64::from(max_layers),
+            });
+        }
+        let max_mips = 32 - width.max(height).max(1).leading_zeros();
+        if mips > max_mips || mips == 0 {
+            return Err(Error::TooLarge {
+                what: "image mip levels",
+                size: u64::from(mips),
+                limit: u64::from(max_mips),
+            });
+        }
         let max = sh.props.limits.max_image_dimension2_d;
         for (what, v) in [("image width", width), ("image height", height)] {
             if v > max {
@@ -380,8 +458,8 @@ impl Image {
                 height,
                 depth: 1,
             })
-            .mip_levels(1)
-            .array_layers(1)
+            .mip_levels(mips)
+            .array_layers(layers)
             .samples(vk::SampleCountFlags::TYPE_1)
             .tiling(vk::ImageTiling::OPTIMAL)
             .usage(usage)
@@ -405,9 +483,13 @@ impl Image {
         let view = bound.and_then(|()| {
             let vinfo = vk::ImageViewCreateInfo::default()
                 .image(raw)
-                .view_type(vk::ImageViewType::TYPE_2D)
+                .view_type(if array_view {
+                    vk::ImageViewType::TYPE_2D_ARRAY
+                } else {
+                    vk::ImageViewType::TYPE_2D
+                })
                 .format(format)
-                .subresource_range(range(aspect));
+                .subresource_range(full_range(aspect, mips, layers));
             // SAFETY: `raw` is bound to memory.
             unsafe { sh.device.create_image_view(&vinfo, None) }
         });
@@ -431,6 +513,8 @@ impl Image {
             format,
             aspect,
             usage,
+            layers,
+            mips,
         })
     }
 
@@ -498,6 +582,133 @@ impl Image {
         })
     }
 
+    /// Clears every texel of every layer and mip to zero, uploads `regions`, and leaves the
+    /// image in `final_layout`. Zeroing first means texels no region covers hold 0, not
+    /// whatever the memory held (which, in a float format, could be NaN and poison a filter
+    /// weight of 0).
+    pub fn upload_regions(
+        &self,
+        ctx: &Context,
+        regions: &[Region<'_>],
+        final_layout: vk::ImageLayout,
+    ) -> Result<(), Error> {
+        let bpt = format_bytes(self.format)
+            .ok_or_else(|| Error::Unsupported(format!("texel size of {:?}", self.format)))?;
+        let mut staging_data = Vec::new();
+        let mut copies = Vec::with_capacity(regions.len());
+        for r in regions {
+            let mw = (self.extent.width >> r.mip).max(1);
+            let mh = (self.extent.height >> r.mip).max(1);
+            let fits = r.mip < self.mips
+                && r.layer < self.layers
+                && u64::from(r.offset[0]) + u64::from(r.extent[0]) <= u64::from(mw)
+                && u64::from(r.offset[1]) + u64::from(r.extent[1]) <= u64::from(mh);
+            if !fits {
+                return Err(Error::Backend(format!(
+                    "upload region {r:?} outside the image",
+                    r = (r.mip, r.layer, r.offset, r.extent)
+                )));
+            }
+            let n = r.extent[0] as usize * r.extent[1] as usize * bpt as usize;
+            if r.data.len() != n {
+                return Err(Error::LengthMismatch {
+                    what: "region bytes",
+                    expected: n,
+                    actual: r.data.len(),
+                });
+            }
+            if n == 0 {
+                continue;
+            }
+            // Buffer offsets of image copies must be multiples of the texel size (and 4).
+            while staging_data.len() % 16 != 0 {
+                staging_data.push(0);
+            }
+            copies.push(
+                vk::BufferImageCopy::default()
+                    .buffer_offset(staging_data.len() as u64)
+                    .image_subresource(vk::ImageSubresourceLayers {
+                        aspect_mask: self.aspect,
+                        mip_level: r.mip,
+                        base_array_layer: r.layer,
+                        layer_count: 1,
+                    })
+                    .image_offset(vk::Offset3D {
+                        x: r.offset[0] as i32,
+                        y: r.offset[1] as i32,
+                        z: 0,
+                    })
+                    .image_extent(vk::Extent3D {
+                        width: r.extent[0],
+                        height: r.extent[1],
+                        depth: 1,
+                    }),
+            );
+            staging_data.extend_from_slice(r.data);
+        }
+        let staging = if staging_data.is_empty() {
+            None
+        } else {
+            Some(Buffer::with_data(
+                ctx,
+                &staging_data,
+                vk::BufferUsageFlags::empty(),
+                Location::Host,
+            )?)
+        };
+        let d = &self.sh.device;
+        ctx.submit(|cmd| {
+            barrier(
+                d,
+                cmd,
+                self,
+                vk::ImageLayout::UNDEFINED,
+                vk::ImageLayout::TRANSFER_DST_OPTIMAL,
+            );
+            let zero = vk::ClearColorValue { float32: [0.0; 4] };
+            let all = [full_range(self.aspect, self.mips, self.layers)];
+            // SAFETY: the image is in TRANSFER_DST_OPTIMAL (a valid clear layout) and has
+            // TRANSFER_DST usage; a full-pipeline barrier orders the clear before the copies.
+            unsafe {
+                d.cmd_clear_color_image(
+                    cmd,
+                    self.raw,
+                    vk::ImageLayout::TRANSFER_DST_OPTIMAL,
+                    &zero,
+                    &all,
+                )
+            };
+            barrier(
+                d,
+                cmd,
+                self,
+                vk::ImageLayout::TRANSFER_DST_OPTIMAL,
+                vk::ImageLayout::TRANSFER_DST_OPTIMAL,
+            );
+            if let Some(st) = &staging {
+                // SAFETY: every region was checked to lie inside the image and its bytes inside
+                // the staging buffer.
+                unsafe {
+                    d.cmd_copy_buffer_to_image(
+                        cmd,
+                        st.raw,
+                        self.raw,
+                        vk::ImageLayout::TRANSFER_DST_OPTIMAL,
+                        &copies,
+                    )
+                };
+            }
+            barrier(
+                d,
+                cmd,
+                self,
+                vk::ImageLayout::TRANSFER_DST_OPTIMAL,
+                final_layout,
+            );
+            Ok(())
+        })
+    }
+
     fn copy_region(&self) -> vk::BufferImageCopy {
         vk::BufferImageCopy::default()
             .image_subresource(vk::ImageSubresourceLayers {
@@ -541,13 +752,17 @@ impl Image {
     }
 }
 
-pub(crate) fn range(aspect: vk::ImageAspectFlags) -> vk::ImageSubresourceRange {
+pub(crate) fn full_range(
+    aspect: vk::ImageAspectFlags,
+    mips: u32,
+    layers: u32,
+) -> vk::ImageSubresourceRange {
     vk::ImageSubresourceRange {
         aspect_mask: aspect,
         base_mip_level: 0,
-        level_count: 1,
+        level_count: mips,
         base_array_layer: 0,
-        layer_count: 1,
+        layer_count: layers,
     }
 }
 
@@ -568,7 +783,7 @@ pub(crate) fn barrier(
         .src_queue_family_index(vk::QUEUE_FAMILY_IGNORED)
         .dst_queue_family_index(vk::QUEUE_FAMILY_IGNORED)
         .image(img.raw)
-        .subresource_range(range(img.aspect))];
+        .subresource_range(full_range(img.aspect, img.mips, img.layers))];
     // SAFETY: `cmd` is recording; the image is alive for the submission.
     unsafe {
         d.cmd_pipeline_barrier(
@@ -602,8 +817,8 @@ pub struct TextureSampler {
 }
 
 impl TextureSampler {
-    /// A sampler with `filter` for magnification and minification, no mipmaps (the layout keeps
-    /// one image per level), clamp to edge, unnormalised coordinates off.
+    /// A sampler with `filter` for magnification and minification, nearest mip selection (the
+    /// shaders name the mip explicitly), clamp to edge, normalised coordinates.
     pub fn new(ctx: &Context, filter: vk::Filter) -> Result<TextureSampler, Error> {
         let info = vk::SamplerCreateInfo::default()
             .mag_filter(filter)
@@ -613,7 +828,7 @@ impl TextureSampler {
             .address_mode_v(vk::SamplerAddressMode::CLAMP_TO_EDGE)
             .address_mode_w(vk::SamplerAddressMode::CLAMP_TO_EDGE)
             .min_lod(0.0)
-            .max_lod(0.0);
+            .max_lod(vk::LOD_CLAMP_NONE);
         // SAFETY: valid device; destroyed in drop.
         let raw = unsafe { ctx.shared.device.create_sampler(&info, None) }
             .map_err(|r| vk_err(r, "vkCreateSampler"))?;

@@ -287,9 +287,13 @@ impl Renderer {
         )?;
         let raw = target.read(ctx, vk::ImageLayout::TRANSFER_SRC_OPTIMAL)?;
         let pixels: Vec<Color> = match self.options.color_format {
-            ColorFormat::Rgba32Float => bytemuck::pod_collect_to_vec::<u8, [f32; 4]>(&raw)
-                .into_iter()
-                .map(Color::from_array)
+            ColorFormat::Rgba32Float => raw
+                .chunks_exact(16)
+                .map(|c| {
+                    Color::from_array(core::array::from_fn(|n| {
+                        f32::from_le_bytes([c[4 * n], c[4 * n + 1], c[4 * n + 2], c[4 * n + 3]])
+                    }))
+                })
                 .collect(),
             ColorFormat::Rgba8Unorm => raw
                 .chunks_exact(4)

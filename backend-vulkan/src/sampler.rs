@@ -16,6 +16,7 @@ use meshcolors::{
 };
 
 use crate::dense::{DenseBuffers, Params, filter_code};
+use crate::hardware::{HardwareOptions, HwData};
 use crate::shader::{Stage, compile};
 use crate::{Bind, Buffer, ComputePipeline, Context, Location, Resource};
 
@@ -54,6 +55,8 @@ pub struct SamplerOptions {
     /// Upload the coarser levels. Without them a query that would read one is refused
     /// ([`Error::Unsupported`]) rather than answered from the finest level.
     pub mips: bool,
+    /// Layout choices of the hardware path (ignored by the software path).
+    pub hardware: HardwareOptions,
 }
 
 impl Default for SamplerOptions {
@@ -61,6 +64,7 @@ impl Default for SamplerOptions {
         SamplerOptions {
             path: GpuPath::Software,
             mips: true,
+            hardware: HardwareOptions::default(),
         }
     }
 }
@@ -91,6 +95,13 @@ pub(crate) fn finite_lods(queries: &[Query]) -> Cow<'_, [Query]> {
     )
 }
 
+/// The pipeline and data of one path.
+#[derive(Debug)]
+enum Kernel {
+    Exact(DenseBuffers),
+    Hardware(Box<HwData>),
+}
+
 #[derive(Debug)]
 struct Batch {
     params: Buffer,
@@ -103,9 +114,10 @@ impl Batch {
     fn new(ctx: &Context, capacity: u64) -> Result<Batch, Error> {
         let s = vk::BufferUsageFlags::STORAGE_BUFFER;
         Ok(Batch {
+            // Large enough for either path's parameters.
             params: Buffer::new(
                 ctx,
-                16,
+                std::mem::size_of::<crate::hardware::HwParams>() as u64,
                 vk::BufferUsageFlags::UNIFORM_BUFFER,
                 Location::Host,
             )?,
@@ -125,7 +137,7 @@ pub struct VulkanSampler {
     options: SamplerOptions,
     caps: Capabilities,
     pipeline: ComputePipeline,
-    dense: DenseBuffers,
+    kernel: Kernel,
     batch: Option<Batch>,
 }
 
@@ -136,32 +148,42 @@ impl VulkanSampler {
     /// [`Error::Unsupported`] for the hardware path (see the crate docs), [`Error::Backend`]
     /// for device failures.
     pub fn new(ctx: &Context, chain: &MipChain, options: SamplerOptions) -> Result<Self, Error> {
-        if let GpuPath::Hardware(f) = options.path {
-            return Err(Error::Unsupported(format!(
-                "the Vulkan hardware path ({f}): the core 2D texture layout is not wired up yet"
-            )));
-        }
         let topo = chain.shared_topology().clone();
         let faces = topo.face_count();
         let face_levels: Vec<u8> = (0..faces).map(|f| chain.face_level(f)).collect();
-        let dense = DenseBuffers::upload(ctx, chain, options.mips)?;
-        let spirv = compile(
-            meshcolors::shaders::EXACT,
-            "cs_sample_exact",
-            Stage::Compute,
-        )?;
-        let pipeline = ComputePipeline::new(ctx, &spirv)?;
-        let caps = Capabilities {
-            filters: FilterSet::ALL,
-            formats: Vec::new(),
-            max_resolution: Resolution::MAX,
-            max_faces: (u64::from(ctx.limits().max_storage_buffer_range) / 16)
-                .min(u64::from(u32::MAX)) as u32,
-            mips: options.mips,
-            hdr: true,
-            max_texture_dimension: None,
-            precision: None,
+        let (kernel, spirv, caps) = match options.path {
+            GpuPath::Software => {
+                let dense = DenseBuffers::upload(ctx, chain, options.mips)?;
+                let spirv = compile(
+                    meshcolors::shaders::EXACT,
+                    "cs_sample_exact",
+                    Stage::Compute,
+                )?;
+                let caps = Capabilities {
+                    filters: FilterSet::ALL,
+                    formats: Vec::new(),
+                    max_resolution: Resolution::MAX,
+                    max_faces: (u64::from(ctx.limits().max_storage_buffer_range) / 16)
+                        .min(u64::from(u32::MAX)) as u32,
+                    mips: options.mips,
+                    hdr: true,
+                    max_texture_dimension: None,
+                    precision: None,
+                };
+                (Kernel::Exact(dense), spirv, caps)
+            }
+            GpuPath::Hardware(format) => {
+                let data = HwData::new(ctx, chain, format, options.hardware, options.mips)?;
+                let spirv = compile(
+                    meshcolors::shaders::HARDWARE,
+                    "cs_sample_hw",
+                    Stage::Compute,
+                )?;
+                let caps = data.capabilities(ctx);
+                (Kernel::Hardware(Box::new(data)), spirv, caps)
+            }
         };
+        let pipeline = ComputePipeline::new(ctx, &spirv)?;
         Ok(VulkanSampler {
             ctx: ctx.clone(),
             topo,
@@ -169,7 +191,7 @@ impl VulkanSampler {
             options,
             caps,
             pipeline,
-            dense,
+            kernel,
             batch: None,
         })
     }
@@ -179,9 +201,29 @@ impl VulkanSampler {
         self.options
     }
 
-    /// Bytes uploaded for the mesh (colors and face table).
+    /// Bytes uploaded for the mesh (colors and face table, or texels and frames).
     pub fn uploaded_bytes(&self) -> u64 {
-        self.dense.bytes
+        match &self.kernel {
+            Kernel::Exact(d) => d.bytes,
+            Kernel::Hardware(h) => h.bytes,
+        }
+    }
+
+    /// Bytes the device allocates for the mesh: for the hardware path the whole image (every
+    /// layer and mip, power-of-two padding included), which is more than the texels written.
+    pub fn allocated_bytes(&self) -> u64 {
+        match &self.kernel {
+            Kernel::Exact(d) => d.bytes,
+            Kernel::Hardware(h) => h.allocated,
+        }
+    }
+
+    /// The texture layout of the hardware path.
+    pub fn layout(&self) -> Option<&meshcolors::layout::TextureLayout> {
+        match &self.kernel {
+            Kernel::Exact(_) => None,
+            Kernel::Hardware(h) => Some(&h.layout),
+        }
     }
 
     /// The device it runs on.
@@ -211,12 +253,16 @@ impl VulkanSampler {
 impl Sampler for VulkanSampler {
     fn info(&self) -> SamplerInfo {
         let i = self.ctx.info();
+        let what = match &self.kernel {
+            Kernel::Exact(_) => "f32 storage buffers".to_string(),
+            Kernel::Hardware(h) => h.detail(),
+        };
         SamplerInfo {
             backend: "vulkan".into(),
             path: self.options.path.path(),
             format: self.options.path.format(),
             detail: format!(
-                "f32 storage buffers on {} (Vulkan {}, {})",
+                "{what} on {} (Vulkan {}, {})",
                 i.name, i.api_version, i.device_type
             ),
         }
@@ -253,27 +299,46 @@ impl Sampler for VulkanSampler {
         {
             let n = qs.len() as u32;
             let qs = finite_lods(qs);
-            let params = Params {
-                count: n,
-                filter: filter_code(filter),
-                face_count: faces,
-                mips: u32::from(self.options.mips),
-            };
-            batch
-                .params
-                .write(&self.ctx, 0, bytemuck::bytes_of(&params))?;
             batch
                 .queries
                 .write(&self.ctx, 0, bytemuck::cast_slice(&qs))?;
-            let binds = [
-                Bind::new(0, 0, Resource::Buffer(&self.dense.colors)),
-                Bind::new(0, 1, Resource::Buffer(&self.dense.faces)),
-                Bind::new(0, 2, Resource::Buffer(&batch.params)),
-                Bind::new(0, 3, Resource::Buffer(&batch.queries)),
-                Bind::new(0, 4, Resource::Buffer(&batch.out)),
-            ];
-            self.pipeline
-                .dispatch(&self.ctx, &binds, [n.div_ceil(WORKGROUP), 1, 1])?;
+            let groups = [n.div_ceil(WORKGROUP), 1, 1];
+            match &self.kernel {
+                Kernel::Exact(dense) => {
+                    let params = Params {
+                        count: n,
+                        filter: filter_code(filter),
+                        face_count: faces,
+                        mips: u32::from(self.options.mips),
+                    };
+                    batch
+                        .params
+                        .write(&self.ctx, 0, bytemuck::bytes_of(&params))?;
+                    let binds = [
+                        Bind::new(0, 0, Resource::Buffer(&dense.colors)),
+                        Bind::new(0, 1, Resource::Buffer(&dense.faces)),
+                        Bind::new(0, 2, Resource::Buffer(&batch.params)),
+                        Bind::new(0, 3, Resource::Buffer(&batch.queries)),
+                        Bind::new(0, 4, Resource::Buffer(&batch.out)),
+                    ];
+                    self.pipeline.dispatch(&self.ctx, &binds, groups)?;
+                }
+                Kernel::Hardware(hw) => {
+                    let params = hw.params(n, filter);
+                    batch
+                        .params
+                        .write(&self.ctx, 0, bytemuck::bytes_of(&params))?;
+                    let binds = [
+                        Bind::new(0, 0, Resource::Buffer(&hw.frames)),
+                        Bind::new(0, 1, Resource::Image(&hw.image)),
+                        Bind::new(0, 2, Resource::Sampler(hw.sampler(filter))),
+                        Bind::new(0, 3, Resource::Buffer(&batch.params)),
+                        Bind::new(0, 4, Resource::Buffer(&batch.queries)),
+                        Bind::new(0, 5, Resource::Buffer(&batch.out)),
+                    ];
+                    self.pipeline.dispatch(&self.ctx, &binds, groups)?;
+                }
+            }
             let mut colors = vec![[0f32; 4]; n as usize];
             batch
                 .out

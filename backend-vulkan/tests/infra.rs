@@ -285,6 +285,37 @@ fn linear_sampler_ramp_matches_the_precision_model() {
                 distinct.len(),
                 xs.len()
             );
+            let on = |k: f32| got.iter().filter(|c| (c[0] * k).fract() == 0.0).count();
+            eprintln!(
+                "{format:?}: outputs on the 1/256 grid {}, on the 1/255 grid {} (of {})",
+                on(256.0),
+                on(255.0),
+                got.len()
+            );
+            if format == vk::Format::R8G8B8A8_UNORM {
+                let mut hits = [0usize; 4];
+                for (c, x) in got.iter().zip(&xs) {
+                    let a = f64::from(x - 0.5);
+                    for (n, (wr, rr)) in
+                        [(true, true), (true, false), (false, true), (false, false)]
+                            .iter()
+                            .enumerate()
+                    {
+                        let w = if *wr {
+                            (a * 256.0).round()
+                        } else {
+                            (a * 256.0).floor()
+                        };
+                        let v = w * 255.0 / 256.0;
+                        let k = if *rr { v.round() } else { v.floor() };
+                        hits[n] += usize::from(((k / 255.0) as f32 - c[0]).abs() < 2e-7);
+                    }
+                }
+                eprintln!(
+                    "UNORM ramp vs models (weight nearest/floor x result nearest/floor, within 2e-7): {hits:?} of {}",
+                    got.len()
+                );
+            }
             // Monotone in x; ends exact; alpha stays 1.
             assert!(got.windows(2).all(|w| w[0][0] <= w[1][0]));
             assert_eq!(got[0][0], 0.0);

@@ -6,7 +6,7 @@ mod common;
 mod scene;
 
 use common::with_context;
-use meshcolors::{Color, Error, Filter, MipChain, Query, Sampler, TexelFormat, filter};
+use meshcolors::{Color, Error, Filter, MipChain, Query, Sampler, filter};
 use meshcolors_vulkan::{GpuPath, SamplerOptions, VulkanSampler};
 use scene::{Rng, colored_sphere};
 
@@ -97,6 +97,7 @@ fn without_mips_coarser_reads_are_refused() {
         let opts = SamplerOptions {
             path: GpuPath::Software,
             mips: false,
+            ..SamplerOptions::default()
         };
         let mut s = VulkanSampler::new(ctx, &chain, opts).unwrap();
         assert!(!s.capabilities().mips);
@@ -142,21 +143,5 @@ fn bad_batches_are_typed_errors() {
         assert!(matches!(e, Error::InvalidQuery { index: 1, .. }), "{e}");
         // An empty batch is fine.
         s.sample(Filter::Nearest, &[], &mut []).unwrap();
-    });
-}
-
-#[test]
-fn unfinished_hardware_path_is_unsupported() {
-    with_context("unfinished_hardware_path_is_unsupported", |ctx| {
-        let (_, _, mc) = colored_sphere(0, &[4]).unwrap();
-        let chain = MipChain::build(&mc);
-        for f in TexelFormat::ALL {
-            let opts = SamplerOptions {
-                path: GpuPath::Hardware(f),
-                mips: true,
-            };
-            let e = VulkanSampler::new(ctx, &chain, opts).unwrap_err();
-            assert!(matches!(e, Error::Unsupported(_)), "{e}");
-        }
     });
 }

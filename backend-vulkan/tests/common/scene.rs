@@ -107,10 +107,7 @@ pub(crate) type ColoredMesh = (Vec<Vec3>, Vec<[u32; 3]>, MeshColors);
 
 /// An icosphere with mesh colors from [`procedural`]; face `f` gets resolution
 /// `resolutions[f % len]` (mixed resolutions exercise the edge rule).
-pub(crate) fn colored_sphere(
-    subdivisions: u32,
-    resolutions: &[u32],
-) -> Result<ColoredMesh, Error> {
+pub(crate) fn colored_sphere(subdivisions: u32, resolutions: &[u32]) -> Result<ColoredMesh, Error> {
     let (v, f) = icosphere(subdivisions);
     let topo = Topology::from_triangles(&f, v.len() as u32)?;
     let res: Vec<Resolution> = (0..f.len())
