@@ -1,10 +1,14 @@
 //! [`Renderer`]: draws a mesh with mesh colors offscreen and reads the image back.
 //!
 //! # Design
-//! One graphics pipeline for the one path it was built for, from the shared WGSL's `vs_exact`
-//! and `fs_exact`: a non-indexed, interleaved vertex buffer, 3 vertices per face, with the
-//! position, the barycentrics `(1,0,0), (0,1,0), (0,0,1)` and the face id (flat), exactly as
-//! the shader header documents. The fragment shader takes the level of detail from the screen
+//! One graphics pipeline for the one path it was built for, from the shared WGSL: a
+//! non-indexed, interleaved vertex buffer, 3 vertices per face, exactly as the shader headers
+//! document it.
+//! - Software (`vs_exact`/`fs_exact`): position, barycentrics `(1,0,0), (0,1,0), (0,0,1)`, face
+//!   id (flat).
+//! - Hardware (`vs_hw`/`fs_hw`): position, the corner's 4D layout coordinate
+//!   (`TextureLayout::corner_coords`), face id (flat).
+//! The fragment shader takes the level of detail from the screen
 //! derivatives of `(b1, b2)` times `R`, as [`meshcolors::filter::lod_from_footprint`]. Only
 //! that path's data is uploaded, and the coarser levels only when `mips` is set.
 
@@ -13,6 +17,7 @@ use glam::{Mat4, Vec3};
 use meshcolors::{Color, Error, Filter, MipChain};
 
 use crate::dense::{DenseBuffers, Params, filter_code};
+use crate::hardware::{HardwareOptions, HwData};
 use crate::shader::{Stage, compile};
 use crate::{
     Bind, Buffer, Context, GpuPath, GraphicsPipeline, Image, Location, Resource, TargetDesc,
@@ -53,6 +58,8 @@ pub struct RenderOptions {
     /// Cull back faces (counter-clockwise front); off by default, since an OBJ's winding is not
     /// known.
     pub cull_back: bool,
+    /// Layout choices of the hardware path (ignored by the software path).
+    pub hardware: HardwareOptions,
 }
 
 impl Default for RenderOptions {
@@ -64,6 +71,7 @@ impl Default for RenderOptions {
             color_format: ColorFormat::Rgba32Float,
             depth: true,
             cull_back: false,
+            hardware: HardwareOptions::default(),
         }
     }
 }
@@ -108,13 +116,28 @@ struct ExactVertex {
     face: u32,
 }
 
+#[repr(C)]
+#[derive(Debug, Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]
+struct HwVertex {
+    position: [f32; 3],
+    coord: [f32; 4],
+    face: u32,
+}
+
+/// The data of one path.
+#[derive(Debug)]
+enum Scene {
+    Exact(DenseBuffers),
+    Hardware(Box<HwData>),
+}
+
 /// Draws one mesh with mesh colors.
 #[derive(Debug)]
 pub struct Renderer {
     ctx: Context,
     options: RenderOptions,
     pipeline: GraphicsPipeline,
-    dense: DenseBuffers,
+    scene: Scene,
     params: Buffer,
     camera: Buffer,
     vertices: Buffer,
@@ -127,19 +150,13 @@ impl Renderer {
     ///
     /// Errors: [`Error::LengthMismatch`] / [`Error::NonFinite`] for bad positions,
     /// [`Error::TooLarge`] over a device limit, [`Error::Unsupported`] for a format the device
-    /// cannot render to and for the hardware path (not wired up yet), [`Error::Backend`] for
-    /// device failures.
+    /// cannot render to or (hardware path) filter, [`Error::Backend`] for device failures.
     pub fn new(
         ctx: &Context,
         chain: &MipChain,
         positions: &[Vec3],
         options: RenderOptions,
     ) -> Result<Self, Error> {
-        if let GpuPath::Hardware(f) = options.path {
-            return Err(Error::Unsupported(format!(
-                "the Vulkan hardware renderer ({f}): the core 2D texture layout is not wired up yet"
-            )));
-        }
         let topo = chain.topology();
         let nv = topo.vertex_count() as usize;
         if positions.len() != nv {
@@ -171,37 +188,73 @@ impl Renderer {
                 limit: u64::from(u32::MAX),
             });
         }
-        let dense = DenseBuffers::upload(ctx, chain, options.mips)?;
-        let bary = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
-        let verts: Vec<ExactVertex> = (0..faces)
-            .flat_map(|f| {
-                let v = topo.face(f);
-                (0..3).map(move |c| (f, v[c], bary[c]))
-            })
-            .map(|(face, v, bary)| ExactVertex {
-                position: positions[v as usize].to_array(),
-                bary,
-                face,
-            })
-            .collect();
-        let vertices = Buffer::with_data(
-            ctx,
-            bytemuck::cast_slice(&verts),
-            vk::BufferUsageFlags::VERTEX_BUFFER,
-            Location::Device,
-        )?;
-        let params = Params {
-            count: 0,
-            filter: filter_code(options.filter),
-            face_count: faces,
-            mips: u32::from(options.mips),
-        };
         let uniform = vk::BufferUsageFlags::UNIFORM_BUFFER;
-        let params =
-            Buffer::with_data(ctx, bytemuck::bytes_of(&params), uniform, Location::Device)?;
+        let vb = vk::BufferUsageFlags::VERTEX_BUFFER;
+        let (scene, vertices, params, src, entries) = match options.path {
+            GpuPath::Software => {
+                let dense = DenseBuffers::upload(ctx, chain, options.mips)?;
+                let bary = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
+                let verts: Vec<ExactVertex> = (0..faces)
+                    .flat_map(|f| {
+                        let v = topo.face(f);
+                        (0..3).map(move |c| (f, v[c], bary[c]))
+                    })
+                    .map(|(face, v, bary)| ExactVertex {
+                        position: positions[v as usize].to_array(),
+                        bary,
+                        face,
+                    })
+                    .collect();
+                let vertices =
+                    Buffer::with_data(ctx, bytemuck::cast_slice(&verts), vb, Location::Device)?;
+                let params = Params {
+                    count: 0,
+                    filter: filter_code(options.filter),
+                    face_count: faces,
+                    mips: u32::from(options.mips),
+                };
+                let params =
+                    Buffer::with_data(ctx, bytemuck::bytes_of(&params), uniform, Location::Device)?;
+                let src = meshcolors::shaders::EXACT;
+                (
+                    Scene::Exact(dense),
+                    vertices,
+                    params,
+                    src,
+                    ("vs_exact", "fs_exact"),
+                )
+            }
+            GpuPath::Hardware(format) => {
+                let data = HwData::new(ctx, chain, format, options.hardware, options.mips)?;
+                let mut verts = Vec::with_capacity(vertex_count as usize);
+                for f in 0..faces {
+                    let coords = data.layout.corner_coords(f)?;
+                    for (c, v) in topo.face(f).into_iter().enumerate() {
+                        verts.push(HwVertex {
+                            position: positions[v as usize].to_array(),
+                            coord: coords[c],
+                            face: f,
+                        });
+                    }
+                }
+                let vertices =
+                    Buffer::with_data(ctx, bytemuck::cast_slice(&verts), vb, Location::Device)?;
+                let params = data.params(0, options.filter);
+                let params =
+                    Buffer::with_data(ctx, bytemuck::bytes_of(&params), uniform, Location::Device)?;
+                let src = meshcolors::shaders::HARDWARE;
+                (
+                    Scene::Hardware(Box::new(data)),
+                    vertices,
+                    params,
+                    src,
+                    ("vs_hw", "fs_hw"),
+                )
+            }
+        };
         let camera = Buffer::new(ctx, 64, uniform, Location::Host)?;
-        let vs = compile(meshcolors::shaders::EXACT, "vs_exact", Stage::Vertex)?;
-        let fs = compile(meshcolors::shaders::EXACT, "fs_exact", Stage::Fragment)?;
+        let vs = compile(src, entries.0, Stage::Vertex)?;
+        let fs = compile(src, entries.1, Stage::Fragment)?;
         let pipeline = GraphicsPipeline::new(
             ctx,
             &vs,
@@ -216,7 +269,7 @@ impl Renderer {
             ctx: ctx.clone(),
             options,
             pipeline,
-            dense,
+            scene,
             params,
             camera,
             vertices,
@@ -231,7 +284,10 @@ impl Renderer {
 
     /// Bytes of mesh-color data uploaded (not counting vertices).
     pub fn uploaded_bytes(&self) -> u64 {
-        self.dense.bytes
+        match &self.scene {
+            Scene::Exact(d) => d.bytes,
+            Scene::Hardware(h) => h.bytes,
+        }
     }
 
     /// Renders into a new `width x height` target cleared to `clear`, with `view_proj` (world
@@ -270,12 +326,21 @@ impl Renderer {
             None
         };
         self.camera.write(ctx, 0, bytemuck::bytes_of(&view_proj))?;
-        let binds = [
-            Bind::new(0, 0, Resource::Buffer(&self.dense.colors)),
-            Bind::new(0, 1, Resource::Buffer(&self.dense.faces)),
-            Bind::new(0, 2, Resource::Buffer(&self.params)),
-            Bind::new(0, 5, Resource::Buffer(&self.camera)),
-        ];
+        let binds: Vec<Bind<'_>> = match &self.scene {
+            Scene::Exact(dense) => vec![
+                Bind::new(0, 0, Resource::Buffer(&dense.colors)),
+                Bind::new(0, 1, Resource::Buffer(&dense.faces)),
+                Bind::new(0, 2, Resource::Buffer(&self.params)),
+                Bind::new(0, 5, Resource::Buffer(&self.camera)),
+            ],
+            Scene::Hardware(hw) => vec![
+                Bind::new(0, 0, Resource::Buffer(&hw.frames)),
+                Bind::new(0, 1, Resource::Image(&hw.image)),
+                Bind::new(0, 2, Resource::Sampler(hw.sampler(self.options.filter))),
+                Bind::new(0, 3, Resource::Buffer(&self.params)),
+                Bind::new(0, 6, Resource::Buffer(&self.camera)),
+            ],
+        };
         self.pipeline.draw(
             ctx,
             &target,

@@ -1,4 +1,4 @@
-//! The exact renderer (`vs_exact` / `fs_exact` of the shared WGSL) on a real device.
+//! The renderer, both paths, on a real device, pixel by pixel against the CPU models.
 
 mod common;
 #[path = "common/scene.rs"]
@@ -6,96 +6,187 @@ mod scene;
 
 use common::with_context;
 use meshcolors::glam::{Mat4, Vec3, Vec4};
-use meshcolors::{Error, Filter, MeshColors, MipChain, Query, Resolution, Topology, filter};
+use meshcolors::{
+    Error, Filter, LayoutOptions, MeshColors, MipChain, Query, Resolution, Sampler, TexelFormat,
+    Topology, filter,
+};
+use meshcolors_cpu::{TextureUnitConfig, TextureUnitSampler, TrilinearMode, WeightRule};
 use meshcolors_vulkan::{ColorFormat, GpuPath, RenderOptions, Renderer};
 use scene::{Rng, colored_sphere};
 
 /// One triangle in the `z = 0.5` plane under an identity camera: every pixel's barycentrics
-/// and lod follow from its centre, so the image can be checked against the CPU model pixel by
+/// and lod follow from its centre, so the image can be checked against a CPU model pixel by
 /// pixel. Pixels within 1.5 px of an edge are left out (coverage and derivative quads there).
+const TRI: [Vec3; 3] = [
+    Vec3::new(-0.9, -0.9, 0.5),
+    Vec3::new(0.9, -0.9, 0.5),
+    Vec3::new(-0.9, 0.9, 0.5),
+];
+
+fn random_triangle(res: u32) -> MipChain {
+    let topo = Topology::from_triangles(&[[0, 1, 2]], 3).unwrap();
+    let mut rng = Rng::new(3);
+    let mc = MeshColors::from_fn(topo, &[Resolution::new(res).unwrap()], &TRI, |_| {
+        Vec4::new(rng.f32(), rng.f32(), rng.f32(), 1.0)
+    })
+    .unwrap();
+    MipChain::build(&mc)
+}
+
+struct Stats {
+    max: f32,
+    checked: usize,
+    over: usize,
+    background: usize,
+}
+
+/// Renders `chain` on `TRI` with `path` and `filter` and compares each interior pixel with
+/// `reference(query)`; nearest also accepts the pick at a point 1e-5 away (a pixel centre
+/// within rounding of a tie may pick either sample).
+fn flat_triangle(
+    ctx: &meshcolors_vulkan::Context,
+    chain: &MipChain,
+    path: GpuPath,
+    f: Filter,
+    tol: f32,
+    reference: &mut dyn FnMut(&Query) -> Vec4,
+) -> Stats {
+    let (w, h) = (96u32, 80u32);
+    let opts = RenderOptions {
+        filter: f,
+        path,
+        ..RenderOptions::default()
+    };
+    let rend = Renderer::new(ctx, chain, &TRI, opts).unwrap();
+    let img = rend
+        .render_offscreen(w, h, Mat4::IDENTITY, Vec4::new(0.0, 0.0, 0.0, 0.0))
+        .unwrap();
+    // b1 grows with x, b2 with y (NDC): x = -0.9 + 1.8 b1, y = -0.9 + 1.8 b2.
+    let (db1_dx, db2_dy) = (2.0 / w as f32 / 1.8, -2.0 / h as f32 / 1.8);
+    let lod = filter::lod_from_footprint(chain.resolution(0), [db1_dx, 0.0], [0.0, db2_dy]);
+    let mut st = Stats {
+        max: 0.0,
+        checked: 0,
+        over: 0,
+        background: 0,
+    };
+    let margin = 1.5 * 2.0 / w.min(h) as f32 / 1.8;
+    for y in 0..h {
+        for x in 0..w {
+            let nx = 2.0 * (x as f32 + 0.5) / w as f32 - 1.0;
+            let ny = 1.0 - 2.0 * (y as f32 + 0.5) / h as f32;
+            let b1 = (nx + 0.9) / 1.8;
+            let b2 = (ny + 0.9) / 1.8;
+            let b0 = 1.0 - b1 - b2;
+            let got = img.get(x, y).unwrap();
+            if b0 < -margin || b1 < -margin || b2 < -margin {
+                st.background += usize::from(got == Vec4::ZERO);
+                continue;
+            }
+            if b0 < margin || b1 < margin || b2 < margin {
+                continue;
+            }
+            let mut d = (got - reference(&Query::new(0, [b0, b1, b2], lod)))
+                .abs()
+                .max_element();
+            if f == Filter::Nearest && d > tol {
+                let e = 1e-5;
+                for (d1, d2) in [(e, 0.0), (-e, 0.0), (0.0, e), (0.0, -e), (e, -e), (-e, e)] {
+                    let q = Query::new(0, [b0 - d1 - d2, b1 + d1, b2 + d2], lod);
+                    d = d.min((got - reference(&q)).abs().max_element());
+                }
+            }
+            st.max = st.max.max(d);
+            st.checked += 1;
+            st.over += usize::from(d > tol);
+        }
+    }
+    eprintln!(
+        "{path:?} R={} {}: lod {lod:.3}, {} pixels checked, max |diff| {:e}, over {tol:e}: {}, background ok {}",
+        chain.resolution(0).get(),
+        f.name(),
+        st.checked,
+        st.max,
+        st.over,
+        st.background
+    );
+    assert!(st.checked > 2000);
+    assert!(st.background > 2000);
+    st
+}
+
 #[test]
 fn flat_triangle_matches_the_cpu_model_per_pixel() {
     with_context("flat_triangle_matches_the_cpu_model_per_pixel", |ctx| {
-        let p = [
-            Vec3::new(-0.9, -0.9, 0.5),
-            Vec3::new(0.9, -0.9, 0.5),
-            Vec3::new(-0.9, 0.9, 0.5),
-        ];
         // 16: magnified (lod < 0); 256: minified, trilinear blends two levels.
         for res in [16, 256] {
-            let topo = Topology::from_triangles(&[[0, 1, 2]], 3).unwrap();
-            let r = Resolution::new(res).unwrap();
-            let mut rng = Rng::new(3);
-            let mc = MeshColors::from_fn(topo, &[r], &p, |_| {
-                Vec4::new(rng.f32(), rng.f32(), rng.f32(), 1.0)
-            })
-            .unwrap();
-            let chain = MipChain::build(&mc);
-            let (w, h) = (96u32, 80u32);
-            for f in [Filter::Nearest, Filter::Linear, Filter::Trilinear] {
-                let opts = RenderOptions {
-                    filter: f,
-                    ..RenderOptions::default()
-                };
-                let rend = Renderer::new(ctx, &chain, &p, opts).unwrap();
-                let img = rend
-                    .render_offscreen(w, h, Mat4::IDENTITY, Vec4::new(0.0, 0.0, 0.0, 0.0))
-                    .unwrap();
-                // b1 grows with x, b2 with y (NDC): x = -0.9 + 1.8 b1, y = -0.9 + 1.8 b2.
-                let (db1_dx, db2_dy) = (2.0 / w as f32 / 1.8, -2.0 / h as f32 / 1.8);
-                let lod = filter::lod_from_footprint(r, [db1_dx, 0.0], [0.0, db2_dy]);
-                let mut max = 0.0f32;
-                let mut checked = 0;
-                let mut over = 0;
-                let mut bg = 0;
-                for y in 0..h {
-                    for x in 0..w {
-                        let nx = 2.0 * (x as f32 + 0.5) / w as f32 - 1.0;
-                        let ny = 1.0 - 2.0 * (y as f32 + 0.5) / h as f32;
-                        let b1 = (nx + 0.9) / 1.8;
-                        let b2 = (ny + 0.9) / 1.8;
-                        let b0 = 1.0 - b1 - b2;
-                        let margin = 1.5 * 2.0 / w.min(h) as f32 / 1.8;
-                        let got = img.get(x, y).unwrap();
-                        if b0 < -margin || b1 < -margin || b2 < -margin {
-                            bg += usize::from(got == Vec4::ZERO);
-                            continue;
-                        }
-                        if b0 < margin || b1 < margin || b2 < margin {
-                            continue;
-                        }
-                        let want =
-                            filter::sample(&chain, f, &Query::new(0, [b0, b1, b2], lod)).unwrap();
-                        let mut d = (got - want).abs().max_element();
-                        if f == Filter::Nearest && d > 0.0 {
-                            // A pixel centre within rounding of a tie between two samples may pick
-                            // either: accept the CPU's pick at a point 1e-5 away.
-                            let e = 1e-5;
-                            for (d1, d2) in
-                                [(e, 0.0), (-e, 0.0), (0.0, e), (0.0, -e), (e, -e), (-e, e)]
-                            {
-                                let q = Query::new(0, [b0 - d1 - d2, b1 + d1, b2 + d2], lod);
-                                let alt = filter::sample(&chain, f, &q).unwrap();
-                                d = d.min((got - alt).abs().max_element());
-                            }
-                        }
-                        max = max.max(d);
-                        checked += 1;
-                        // Barycentrics interpolated by the rasterizer differ from ours by rounding:
-                        // a few ulps of position times the colors' slope (16 samples per unit).
-                        over += usize::from(d > 1e-5);
-                    }
-                }
-                eprintln!(
-                    "R={res} {}: lod {lod:.3}, {checked} pixels checked, max |diff| {max:e}, over 1e-5: {over}, background ok {bg}",
-                    f.name()
-                );
-                assert!(checked > 2000);
-                assert!(bg > 2000);
-                assert_eq!(over, 0, "{} pixels over", over);
+            let chain = random_triangle(res);
+            for f in Filter::ALL {
+                // Barycentrics interpolated by the rasterizer differ from ours by rounding: a
+                // few ulps of position times the colors' slope.
+                let st = flat_triangle(ctx, &chain, GpuPath::Software, f, 1e-5, &mut |q| {
+                    filter::sample(&chain, f, q).unwrap()
+                });
+                assert_eq!(st.over, 0);
             }
         }
     });
+}
+
+/// The hardware renderer against the CPU texture-unit model. The rasterizer interpolates the
+/// corners' layout coordinates; the model forms them from the barycentrics: the two differ by
+/// rounding, so a UNORM result may land one 8-bit step (or one sub-texel weight step) away.
+#[test]
+fn hardware_renderer_matches_the_texture_unit_model_per_pixel() {
+    with_context(
+        "hardware_renderer_matches_the_texture_unit_model_per_pixel",
+        |ctx| {
+            for res in [16, 256] {
+                let chain = random_triangle(res);
+                for format in meshcolors_vulkan::filterable_formats(ctx) {
+                    let hw = meshcolors_vulkan::HardwareOptions::default();
+                    let config = TextureUnitConfig {
+                        layout: LayoutOptions {
+                            packing: hw.packing,
+                            placement: hw.placement,
+                            format,
+                            unorm: hw.unorm,
+                            max_dimension: ctx.limits().max_image_dimension2_d,
+                        },
+                        trilinear: TrilinearMode::TwoLookups,
+                        precision: ctx.precision(),
+                        weights: WeightRule::Lavapipe,
+                    };
+                    let mut model = TextureUnitSampler::new(&chain, config).unwrap();
+                    let (tol, allowed) = match format {
+                        // One 8-bit step plus one sub-texel weight step of a full-range texel pair.
+                        TexelFormat::Rgba8Unorm => (2.0 / 255.0 + 1e-6, 0),
+                        _ => (2e-4, 0),
+                    };
+                    for f in Filter::ALL {
+                        let st = flat_triangle(
+                            ctx,
+                            &chain,
+                            GpuPath::Hardware(format),
+                            f,
+                            tol,
+                            &mut |q| {
+                                let mut o = [Vec4::ZERO];
+                                model.sample(f, std::slice::from_ref(q), &mut o).unwrap();
+                                o[0]
+                            },
+                        );
+                        assert!(
+                            st.over <= allowed,
+                            "{format} {}: {} over",
+                            f.name(),
+                            st.over
+                        );
+                    }
+                }
+            }
+        },
+    );
 }
 
 #[test]
@@ -134,13 +225,5 @@ fn sphere_renders_and_bad_input_is_typed() {
             .render_offscreen(1 << 20, 4, proj * view, Vec4::ZERO)
             .unwrap_err();
         assert!(matches!(e, Error::TooLarge { .. }), "{e}");
-        let hw = RenderOptions {
-            path: GpuPath::Hardware(meshcolors::TexelFormat::Rgba16Float),
-            ..RenderOptions::default()
-        };
-        assert!(matches!(
-            Renderer::new(ctx, &chain, &v, hw).unwrap_err(),
-            Error::Unsupported(_)
-        ));
     });
 }
