@@ -8,9 +8,10 @@
 //!   id (flat).
 //! - Hardware (`vs_hw`/`fs_hw`): position, the corner's 4D layout coordinate
 //!   (`TextureLayout::corner_coords`), face id (flat).
-//! The fragment shader takes the level of detail from the screen
-//! derivatives of `(b1, b2)` times `R`, as [`meshcolors::filter::lod_from_footprint`]. Only
-//! that path's data is uploaded, and the coarser levels only when `mips` is set.
+//!
+//! The fragment shader takes the level of detail from the screen derivatives of `(b1, b2)`
+//! times `R`, as [`meshcolors::filter::lod_from_footprint`]. Only that path's data is
+//! uploaded, and the coarser levels only when `mips` is set.
 
 use ash::vk;
 use glam::{Mat4, Vec3};
