@@ -108,6 +108,30 @@ pub fn filterable_formats(ctx: &Context) -> Vec<TexelFormat> {
         .collect()
 }
 
+/// What the hardware path with `format` and `options` can do on `ctx`'s device (the format
+/// is not checked here: see [`check_filterable`]).
+pub(crate) fn capabilities(
+    ctx: &Context,
+    format: TexelFormat,
+    options: HardwareOptions,
+    mips: bool,
+) -> Capabilities {
+    let max_dim = ctx.limits().max_image_dimension2_d;
+    let k = meshcolors::layout::max_fitting_level(options.packing, options.placement, max_dim)
+        .unwrap_or(0);
+    Capabilities {
+        filters: FilterSet::ALL,
+        formats: vec![format],
+        max_resolution: Resolution::from_log2(k).unwrap_or(Resolution::ONE),
+        max_faces: (u64::from(ctx.limits().max_storage_buffer_range) / 40).min(u64::from(u32::MAX))
+            as u32,
+        mips,
+        hdr: format.holds_hdr(),
+        max_texture_dimension: Some(max_dim),
+        precision: Some(ctx.precision()),
+    }
+}
+
 fn needed_levels(chain: &MipChain, layout: &TextureLayout, mips: bool) -> Vec<bool> {
     let n = layout.level_count() as usize;
     if mips {
@@ -306,24 +330,7 @@ impl HwData {
     }
 
     pub(crate) fn capabilities(&self, ctx: &Context) -> Capabilities {
-        let max_dim = ctx.limits().max_image_dimension2_d;
-        let k = meshcolors::layout::max_fitting_level(
-            self.options.packing,
-            self.options.placement,
-            max_dim,
-        )
-        .unwrap_or(0);
-        Capabilities {
-            filters: FilterSet::ALL,
-            formats: vec![self.format],
-            max_resolution: Resolution::from_log2(k).unwrap_or(Resolution::ONE),
-            max_faces: (u64::from(ctx.limits().max_storage_buffer_range) / 40)
-                .min(u64::from(u32::MAX)) as u32,
-            mips: self.mips,
-            hdr: self.format.holds_hdr(),
-            max_texture_dimension: Some(max_dim),
-            precision: Some(ctx.precision()),
-        }
+        capabilities(ctx, self.format, self.options, self.mips)
     }
 
     pub(crate) fn detail(&self) -> String {

@@ -141,7 +141,39 @@ pub struct VulkanSampler {
     batch: Option<Batch>,
 }
 
+fn software_capabilities(ctx: &Context, mips: bool) -> Capabilities {
+    Capabilities {
+        filters: FilterSet::ALL,
+        formats: Vec::new(),
+        max_resolution: Resolution::MAX,
+        max_faces: (u64::from(ctx.limits().max_storage_buffer_range) / 16).min(u64::from(u32::MAX))
+            as u32,
+        mips,
+        hdr: true,
+        max_texture_dimension: None,
+        precision: None,
+    }
+}
+
 impl VulkanSampler {
+    /// What a sampler built with `options` would report, without building one: for a
+    /// registry that lists configurations before it has a mesh. Errors:
+    /// [`Error::Unsupported`] for a hardware format the device cannot filter.
+    pub fn capabilities_for(ctx: &Context, options: SamplerOptions) -> Result<Capabilities, Error> {
+        match options.path {
+            GpuPath::Software => Ok(software_capabilities(ctx, options.mips)),
+            GpuPath::Hardware(format) => {
+                crate::hardware::check_filterable(ctx, format)?;
+                Ok(crate::hardware::capabilities(
+                    ctx,
+                    format,
+                    options.hardware,
+                    options.mips,
+                ))
+            }
+        }
+    }
+
     /// Uploads `chain` for `options.path` and builds only that path's pipeline.
     ///
     /// Errors: [`Error::TooLarge`] when the data exceeds the device's limits,
@@ -159,17 +191,7 @@ impl VulkanSampler {
                     "cs_sample_exact",
                     Stage::Compute,
                 )?;
-                let caps = Capabilities {
-                    filters: FilterSet::ALL,
-                    formats: Vec::new(),
-                    max_resolution: Resolution::MAX,
-                    max_faces: (u64::from(ctx.limits().max_storage_buffer_range) / 16)
-                        .min(u64::from(u32::MAX)) as u32,
-                    mips: options.mips,
-                    hdr: true,
-                    max_texture_dimension: None,
-                    precision: None,
-                };
+                let caps = software_capabilities(ctx, options.mips);
                 (Kernel::Exact(dense), spirv, caps)
             }
             GpuPath::Hardware(format) => {

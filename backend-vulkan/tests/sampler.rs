@@ -57,6 +57,10 @@ fn exact_path_matches_the_cpu_model() {
         let info = s.info();
         assert_eq!(info.backend, "vulkan");
         assert!(s.capabilities().precision.is_none());
+        assert_eq!(
+            &VulkanSampler::capabilities_for(ctx, SamplerOptions::default()).unwrap(),
+            s.capabilities()
+        );
         let qs = queries(&chain, 20_000, 7);
         for f in Filter::ALL {
             let mut out = vec![Color::ZERO; qs.len()];
