@@ -1,0 +1,219 @@
+//! The Vulkan backend (`meshcolors-vulkan`) in the suite, behind the `vulkan` feature: a
+//! sampler entry (`vulkan`: the software path and the hardware path per filterable format) and
+//! a render entry (`vulkan-render`: the device rasterizes and filters the scene itself).
+//!
+//! One device per process, created on first use and shared by both entries (the suite runs
+//! backends one after the other). No loader or no device: both entries are listed as
+//! unavailable with the reason and how to get a software Vulkan device.
+//!
+//! The shaders are the wgpu backend's WGSL, translated by naga: on the same device the two
+//! backends run the same SPIR-V-equivalent code, so they are held to the same tolerances.
+
+use std::sync::{Arc, Mutex, OnceLock};
+
+use meshcolors::{Error, Filter, MipChain, Path, Requirements, Sampler, SamplerInfo, TexelFormat};
+use meshcolors_vulkan::{
+    Context, ContextDesc, GpuPath, RenderOptions, Renderer, SamplerOptions, VulkanSampler,
+};
+
+use crate::backends::{EXACT_F32, RenderBackend, RenderedImage, SamplerBackend, SamplerConfig};
+use crate::scene::{BACKGROUND, Scene};
+use crate::tolerance::{NamedTolerance, Tolerance};
+
+static DEVICE: OnceLock<Mutex<Result<Context, String>>> = OnceLock::new();
+
+fn device() -> Result<Context, String> {
+    let m = DEVICE.get_or_init(|| {
+        Mutex::new(Context::new(&ContextDesc::default()).map_err(|e| {
+            format!("{e} (lavapipe: `apt-get install mesa-vulkan-drivers libvulkan1`)")
+        }))
+    });
+    m.lock()
+        .map_err(|_| "Vulkan device lock poisoned".to_string())?
+        .clone()
+}
+
+fn paths() -> Vec<GpuPath> {
+    let mut v = vec![GpuPath::Software];
+    v.extend(TexelFormat::ALL.map(GpuPath::Hardware));
+    v
+}
+
+fn configs_for(backend: &str) -> Vec<SamplerConfig> {
+    let Ok(ctx) = device() else {
+        return Vec::new();
+    };
+    let dev = ctx.info();
+    paths()
+        .into_iter()
+        .filter_map(|path| {
+            let options = SamplerOptions {
+                path,
+                ..SamplerOptions::default()
+            };
+            // A format the device cannot filter is not offered (and says why in the log).
+            let caps = match VulkanSampler::capabilities_for(&ctx, options) {
+                Ok(c) => c,
+                Err(e) => {
+                    eprintln!("{backend}: {path:?} unavailable: {e}");
+                    return None;
+                }
+            };
+            let what = match path {
+                GpuPath::Software => "f32 storage buffers".to_string(),
+                GpuPath::Hardware(f) => format!("{f} image, default layout"),
+            };
+            Some(SamplerConfig {
+                info: SamplerInfo {
+                    backend: backend.into(),
+                    path: path.path(),
+                    format: path.format(),
+                    detail: format!("{what} on {} (Vulkan {})", dev.name, dev.api_version),
+                },
+                capabilities: caps,
+            })
+        })
+        .collect()
+}
+
+fn gpu_path(config: &SamplerConfig) -> Result<GpuPath, Error> {
+    match (config.info.path, config.info.format) {
+        (Path::Exact, None) => Ok(GpuPath::Software),
+        (Path::Hardware, Some(f)) => Ok(GpuPath::Hardware(f)),
+        _ => Err(Error::Unsupported(format!(
+            "Vulkan configuration {:?}",
+            config.info
+        ))),
+    }
+}
+
+/// Quantisation of a texel format for colors in `[0, 1]` (one step).
+fn quantum(format: Option<TexelFormat>) -> f32 {
+    match format {
+        Some(TexelFormat::Rgba8Unorm) => 1.0 / 255.0,
+        Some(TexelFormat::Rgba16Float) => 1.0 / 2048.0,
+        _ => 1e-6,
+    }
+}
+
+/// The hardware path against the exact gold: the same method bounds as the wgpu backend's
+/// (bilinear inside lattice cells, square-cell nearest), since it runs the same shader.
+/// Worst-case bounds of the method, not fits: the report logs the measured error.
+fn tolerance_for(config: &SamplerConfig, filter: Filter) -> NamedTolerance {
+    let q = quantum(config.info.format);
+    match (config.info.path, filter) {
+        (Path::Exact, _) => EXACT_F32,
+        (Path::Hardware, Filter::Nearest) => NamedTolerance {
+            name: "hardware nearest: square cells, 1/6 of each cell differs (20% of 256x256)",
+            tolerance: Tolerance::new(q, 256 * 256 / 5),
+        },
+        (Path::Hardware, _) => NamedTolerance {
+            name: "bilinear cells: |c0 + c3 - c1 - c2| / 4 <= 0.5 for colors in [0, 1]",
+            tolerance: Tolerance::new(0.5 + q, 0),
+        },
+    }
+}
+
+/// The `vulkan` sampler entry: a compute dispatch over the suite's per-pixel queries.
+#[derive(Debug, Clone, Copy)]
+pub struct VulkanSamplers;
+
+impl SamplerBackend for VulkanSamplers {
+    fn name(&self) -> &'static str {
+        "vulkan"
+    }
+
+    fn probe(&self) -> Result<(), String> {
+        device().map(|_| ())
+    }
+
+    fn configs(&self) -> Vec<SamplerConfig> {
+        configs_for(self.name())
+    }
+
+    fn build<'a>(
+        &self,
+        config: &SamplerConfig,
+        chain: &'a Arc<MipChain>,
+        requirements: &Requirements,
+    ) -> Result<Box<dyn Sampler + 'a>, Error> {
+        let ctx = device().map_err(Error::Backend)?;
+        let options = SamplerOptions {
+            path: gpu_path(config)?,
+            // A scene that never minifies gets no mip data.
+            mips: requirements.mips,
+            ..SamplerOptions::default()
+        };
+        Ok(Box::new(VulkanSampler::new(&ctx, chain, options)?))
+    }
+
+    fn tolerance(&self, config: &SamplerConfig, filter: Filter) -> NamedTolerance {
+        tolerance_for(config, filter)
+    }
+}
+
+/// As the wgpu renderer: the device's rasterizer interpolates in `f32`, perspective-correct,
+/// and takes the lod from 2x2-quad derivatives; 1e-4 covers `R <= 64` at colors in `[0, 1]`.
+const RENDER_EXACT: NamedTolerance = NamedTolerance {
+    name: "GPU rasterizer: f32 perspective interpolation, quad derivatives",
+    tolerance: Tolerance::new(1e-4, 0),
+};
+
+const RENDER_NEAREST: NamedTolerance = NamedTolerance {
+    name: "GPU rasterizer, nearest: sample boundaries through pixel centres",
+    tolerance: Tolerance::new(1e-4, 64),
+};
+
+/// The `vulkan-render` entry: the scene drawn by [`Renderer`] into an offscreen
+/// `R32G32B32A32_SFLOAT` target with a `D32_SFLOAT` depth buffer.
+#[derive(Debug, Clone, Copy)]
+pub struct VulkanRender;
+
+impl RenderBackend for VulkanRender {
+    fn name(&self) -> &'static str {
+        "vulkan-render"
+    }
+
+    fn probe(&self) -> Result<(), String> {
+        device().map(|_| ())
+    }
+
+    fn configs(&self) -> Vec<SamplerConfig> {
+        configs_for(self.name())
+    }
+
+    fn render(
+        &mut self,
+        config: &SamplerConfig,
+        scene: &Scene,
+        filter: Filter,
+    ) -> Result<RenderedImage, Error> {
+        let ctx = device().map_err(Error::Backend)?;
+        let options = RenderOptions {
+            path: gpu_path(config)?,
+            filter,
+            mips: scene.requirements.mips,
+            ..RenderOptions::default()
+        };
+        let r = Renderer::new(&ctx, &scene.chain, &scene.mesh.positions, options)?;
+        let img = r.render_offscreen(
+            scene.camera.width,
+            scene.camera.height,
+            scene.camera.view_proj_f32(),
+            BACKGROUND,
+        )?;
+        Ok(RenderedImage {
+            width: img.width,
+            height: img.height,
+            pixels: img.pixels,
+        })
+    }
+
+    fn tolerance(&self, config: &SamplerConfig, filter: Filter) -> NamedTolerance {
+        match (config.info.path, filter) {
+            (Path::Exact, Filter::Nearest) => RENDER_NEAREST,
+            (Path::Exact, _) => RENDER_EXACT,
+            (Path::Hardware, f) => tolerance_for(config, f),
+        }
+    }
+}
