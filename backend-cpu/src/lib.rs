@@ -1,6 +1,88 @@
-//! The CPU backend of mesh colors (being written): for now the texture-unit model of the
-//! hardware path, [`texture_unit`].
+//! The CPU backend of mesh colors: the exact filtering of [`meshcolors::filter`], fast, in
+//! parallel, and in `f64` as the gold reference every other backend is measured against.
+//!
+//! [`CpuSampler`] implements [`meshcolors::Sampler`] on the exact path ([`Path::Exact`]):
+//!
+//! - [`Mode::Exact`]: `f32`, **the same bits** as [`meshcolors::filter::sample`] for every
+//!   query, every filter and every thread count.
+//! - [`Mode::Gold`]: `f64` arithmetic on the stored `f32` colors, the same bits as
+//!   [`meshcolors::filter::sample_f64`] (rounded once to `f32` by [`Sampler::sample`];
+//!   [`CpuSampler::sample_f64`] returns the `f64` values, in either mode).
+//!
+//! [`texture_unit`] models the other path, [`Path::Hardware`]: the 2D texture layout read by
+//! a texture unit with its fixed-point weights (see its module docs).
+//!
+//! # Usage
+//! ```
+//! use meshcolors::{Filter, FilterSet, MeshColors, MipChain, Query, Requirements, Resolution,
+//!     Sampler, Topology, filter, glam::Vec4};
+//! use meshcolors_cpu::{CpuSampler, Mode};
+//!
+//! let topo = Topology::from_triangles(&[[0, 1, 2], [2, 1, 3]], 4)?;
+//! let res = [Resolution::new(8)?, Resolution::new(2)?];
+//! let colors = MeshColors::from_vertex_colors(topo, &res, &[Vec4::X, Vec4::Y, Vec4::Z, Vec4::W])?;
+//! let chain = MipChain::build(&colors);
+//! let req = Requirements {
+//!     filters: FilterSet::ALL,
+//!     mips: true,
+//!     max_resolution: Resolution::new(8)?,
+//!     faces: 2,
+//!     hdr: false,
+//! };
+//! let mut sampler = CpuSampler::new(&chain, &req, Mode::Exact)?;
+//! let queries = [Query::new(0, [0.5, 0.25, 0.25], 0.0), Query::new(1, [0.2, 0.3, 0.5], 1.3)];
+//! let mut out = [Vec4::ZERO; 2];
+//! sampler.sample(Filter::Trilinear, &queries, &mut out)?;
+//! for (q, c) in queries.iter().zip(out) {
+//!     let reference = filter::sample(&chain, Filter::Trilinear, q)?;
+//!     assert_eq!(c.to_array().map(f32::to_bits), reference.to_array().map(f32::to_bits));
+//! }
+//! # Ok::<(), meshcolors::Error>(())
+//! ```
+//!
+//! # Features
+//! - `parallel` (default): [`Sampler::sample`] and [`CpuSampler::sample_f64`] split a batch
+//!   into chunks of consecutive queries over rayon's current thread pool (choose the thread
+//!   count with `rayon::ThreadPool::install`; [`CpuSampler::set_parallel`] turns it off).
+//!   Each output depends only on its query, so the bits are the same for any thread count.
+//!
+//! # Contract and limits
+//! - Errors, never panics, and always before any output is written: [`Error::OutputLength`],
+//!   [`Error::InvalidQuery`] (the lowest bad index, as [`meshcolors::validate_batch`] reports
+//!   it, also in parallel), and [`Error::Unsupported`] for a query whose `lod` needs a coarser
+//!   level when the sampler was built without mip levels (`Requirements::mips == false`).
+//! - Construction copies what the [`Requirements`] need: with `mips`, each face's levels
+//!   `0..=log2 R`, `(r+1)(r+2)/2` colors each, about `(4/3) (R+1)(R+2)/2` colors per face;
+//!   without, its finest level only. That is about 2.2x the shared storage at `R = 32`
+//!   without mips and 2.9x with them (16 bytes a color), the price of a query that reads
+//!   three neighbouring colors with no branch on vertex, edge or interior.
+//!   [`CpuSampler::lattice_bytes`] reports it; an allocation that fails is [`Error::Backend`].
+//! - Limits ([`CpuSampler::capabilities_for`]): every filter, HDR, resolutions up to
+//!   [`Resolution::MAX`], `u32::MAX / 3` faces, no texel formats (colors are filtered as
+//!   stored, in `f32`).
+//!
+//! # Current state
+//! Complete for the exact path: nearest, linear and trilinear, `f32` and `f64`, sequential and
+//! parallel. Bit-exactness with [`meshcolors::filter`] is tested for every filter on random
+//! and adversarial queries (points on edges and vertices, unnormalised and negative weights,
+//! mixed resolutions), and thread-count independence with pools of 1, 2 and 4 threads. The
+//! speed against plain bilinear filtering of a 2D texture is measured by the `sampling`
+//! criterion bench (`cargo bench -p meshcolors-cpu`). There is no SIMD across queries: each
+//! query uses 4-wide SIMD for its color only.
+//!
+//! [`Path::Exact`]: meshcolors::Path::Exact
+//! [`Path::Hardware`]: meshcolors::Path::Hardware
+//! [`Sampler::sample`]: meshcolors::Sampler::sample
+//! [`Error::OutputLength`]: meshcolors::Error::OutputLength
+//! [`Error::InvalidQuery`]: meshcolors::Error::InvalidQuery
+//! [`Error::Unsupported`]: meshcolors::Error::Unsupported
+//! [`Error::Backend`]: meshcolors::Error::Backend
+//! [`Requirements`]: meshcolors::Requirements
+//! [`Resolution::MAX`]: meshcolors::Resolution::MAX
 
+mod exact;
+mod sampler;
 pub mod texture_unit;
 
+pub use sampler::{CpuSampler, Mode};
 pub use texture_unit::{TextureUnitConfig, TextureUnitSampler, TrilinearMode, WeightRule};

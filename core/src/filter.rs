@@ -12,7 +12,9 @@
 //! This never forms `b0 = 1 - b1 - b2`. Robustness rules, so that the result is continuous and
 //! never reads outside the face:
 //! - negative weights are clamped to 0 and the weights divided by their sum;
-//! - `x` is clamped to `[0, r]` and `y` to `[0, r - x]`;
+//! - `x` is clamped to `[0, r]` and `y` to `[0, r - x]`; when the rounding of `r - x` still
+//!   lets `floor x + floor y` reach `r`, the point is on the long edge within an ulp and is read
+//!   as the lattice point `(floor x, r - floor x)`;
 //! - a point exactly on a lattice point (`fx = fy = 0`) returns that sample exactly;
 //! - on the face's long edge (`i + j = r - 1`) the downward triangle does not exist, and the
 //!   upward one is used even when rounding gives `fx + fy` a hair above 1.
@@ -146,10 +148,16 @@ pub fn locate<T: Real>(r: u32, b: [T; 3]) -> Cell<T> {
     let j = y.floor_u32();
     let fx = x - T::from_u32(i);
     let fy = y - T::from_u32(j);
+    if i + j >= r {
+        // `r - x` can round up (x tiny, r large), letting `y` reach `r` with `x > 0`: the point
+        // is on the long edge within rounding. Snap to the lattice point there; without this
+        // the upward cell `(i, r - i)` would read `(i, r - i + 1)`, outside the face.
+        return Cell::Point(i, r - i);
+    }
     if fx == T::ZERO && fy == T::ZERO {
         return Cell::Point(i, j);
     }
-    // Here i + j <= r - 1: i + j = r would need fx = fy = 0.
+    // Here i + j <= r - 1.
     if fx + fy > T::ONE && i + j + 2 <= r {
         Cell::Down(i, j, fx, fy)
     } else {

@@ -1,0 +1,303 @@
+//! Exact mesh-color sampling against plain bilinear (and trilinear) sampling of a 2D texture
+//! with the same number of texels.
+//!
+//! - Mesh: a 100 x 100 grid of quads, 20 000 triangles, every face at `R = 32`, colors from a
+//!   smooth function of position plus noise. [`CpuSampler`] built with mip levels.
+//! - Texture: RGBA `f32`, as many texels as the mesh colors store (shared storage, finest
+//!   level: `V + 31 E + 465 F` = 10 246 401), in a near-square `W x H`; clamp-to-edge
+//!   bilinear filtering, written the way a careful software sampler would be (no allocation,
+//!   4-wide SIMD per texel, `floor` of a value known to be `>= -1` by integer conversion, the
+//!   same as the mesh path). The trilinear baseline adds a 2x2 box-filtered mip pyramid.
+//! - Queries: 2^20 per batch, random faces, barycentrics uniform on the triangle, lods uniform
+//!   in `[0, log2 R]` (`lod0` variants: the finest level only, the like-for-like comparison
+//!   with bilinear at full size); texture queries are random `(u, v)` and lods in range.
+//!   Queries are generated once, outside the timing.
+//!
+//! Each variant runs single-threaded (`seq`) and over rayon's pool (`par`); throughput is in
+//! queries, so criterion prints the time per query directly.
+//!
+//! `cargo bench -p meshcolors-cpu --bench sampling -- --warm-up-time 1 --measurement-time 3`
+
+use criterion::{Criterion, Throughput, criterion_main};
+use meshcolors::glam::{Vec3, Vec4};
+use meshcolors::{
+    Filter, FilterSet, MeshColors, Query, Requirements, Resolution, Sampler, Topology,
+};
+use meshcolors_cpu::{CpuSampler, Mode};
+use rayon::prelude::*;
+use std::hint::black_box;
+
+const GRID: u32 = 100;
+const R: u32 = 32;
+const QUERIES: usize = 1 << 20;
+const CHUNK: usize = 2048;
+
+/// SplitMix64, so every run times the same queries.
+struct Rng(u64);
+
+impl Rng {
+    fn next(&mut self) -> u64 {
+        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        z ^ (z >> 31)
+    }
+    /// Uniform in `[0, 1)`.
+    fn unit(&mut self) -> f32 {
+        (self.next() >> 40) as f32 / (1u64 << 24) as f32
+    }
+}
+
+fn mesh() -> MeshColors {
+    let n = GRID;
+    let v = |x: u32, y: u32| y * (n + 1) + x;
+    let mut faces = Vec::with_capacity((2 * n * n) as usize);
+    for y in 0..n {
+        for x in 0..n {
+            faces.push([v(x, y), v(x + 1, y), v(x + 1, y + 1)]);
+            faces.push([v(x, y), v(x + 1, y + 1), v(x, y + 1)]);
+        }
+    }
+    let topo = Topology::from_triangles(&faces, (n + 1) * (n + 1)).expect("valid grid");
+    let positions: Vec<Vec3> = (0..(n + 1) * (n + 1))
+        .map(|i| Vec3::new((i % (n + 1)) as f32, (i / (n + 1)) as f32, 0.0))
+        .collect();
+    let res = vec![Resolution::new(R).expect("power of two"); faces.len()];
+    let mut rng = Rng(1);
+    MeshColors::from_fn(topo, &res, &positions, |s| {
+        let p = s.position;
+        Vec4::new(
+            0.5 + 0.5 * (p.x * 0.37).sin(),
+            0.5 + 0.5 * (p.y * 0.23).cos(),
+            rng.unit(),
+            1.0,
+        )
+    })
+    .expect("finite colors")
+}
+
+fn mesh_queries(faces: u32, lod_max: f32, seed: u64) -> Vec<Query> {
+    let mut rng = Rng(seed);
+    (0..QUERIES)
+        .map(|_| {
+            let face = (rng.next() % u64::from(faces)) as u32;
+            let (mut b1, mut b2) = (rng.unit(), rng.unit());
+            if b1 + b2 > 1.0 {
+                (b1, b2) = (1.0 - b1, 1.0 - b2);
+            }
+            Query::new(face, [1.0 - b1 - b2, b1, b2], rng.unit() * lod_max)
+        })
+        .collect()
+}
+
+/// One level of an RGBA `f32` texture.
+struct Level {
+    w: u32,
+    h: u32,
+    texels: Vec<Vec4>,
+}
+
+impl Level {
+    /// Clamp-to-edge bilinear filtering at normalised `(u, v)`, texel centres at half
+    /// integers.
+    #[inline(always)]
+    fn bilinear(&self, u: f32, v: f32) -> Vec4 {
+        let x = u * self.w as f32 - 0.5;
+        let y = v * self.h as f32 - 0.5;
+        // x, y >= -0.5: truncating x + 1 is floor(x) + 1.
+        let xi = (x + 1.0) as i32 - 1;
+        let yi = (y + 1.0) as i32 - 1;
+        let fx = x - xi as f32;
+        let fy = y - yi as f32;
+        let (wm, hm) = (self.w as i32 - 1, self.h as i32 - 1);
+        let x0 = xi.clamp(0, wm) as usize;
+        let x1 = (xi + 1).clamp(0, wm) as usize;
+        let r0 = yi.clamp(0, hm) as usize * self.w as usize;
+        let r1 = (yi + 1).clamp(0, hm) as usize * self.w as usize;
+        let t = &self.texels;
+        let (c00, c10, c01, c11) = (t[r0 + x0], t[r0 + x1], t[r1 + x0], t[r1 + x1]);
+        let top = c00 + (c10 - c00) * fx;
+        let bottom = c01 + (c11 - c01) * fx;
+        top + (bottom - top) * fy
+    }
+}
+
+/// A plain 2D texture with a 2x2 box-filtered mip pyramid.
+struct Texture {
+    levels: Vec<Level>,
+}
+
+impl Texture {
+    fn new(texels: u64) -> Texture {
+        let w = (texels as f64).sqrt().ceil() as u32;
+        let h = texels.div_ceil(u64::from(w)) as u32;
+        let mut rng = Rng(2);
+        let base = Level {
+            w,
+            h,
+            texels: (0..w * h)
+                .map(|n| {
+                    let (x, y) = ((n % w) as f32, (n / w) as f32);
+                    Vec4::new(
+                        0.5 + 0.5 * (x * 0.01).sin(),
+                        0.5 + 0.5 * (y * 0.02).cos(),
+                        rng.unit(),
+                        1.0,
+                    )
+                })
+                .collect(),
+        };
+        let mut levels = vec![base];
+        while let Some(l) = levels.last().filter(|l| l.w > 1 || l.h > 1) {
+            let (w2, h2) = (l.w.div_ceil(2), l.h.div_ceil(2));
+            let at = |x: u32, y: u32| l.texels[(y.min(l.h - 1) * l.w + x.min(l.w - 1)) as usize];
+            let texels = (0..w2 * h2)
+                .map(|n| {
+                    let (x, y) = (2 * (n % w2), 2 * (n / w2));
+                    (at(x, y) + at(x + 1, y) + at(x, y + 1) + at(x + 1, y + 1)) * 0.25
+                })
+                .collect();
+            levels.push(Level {
+                w: w2,
+                h: h2,
+                texels,
+            });
+        }
+        Texture { levels }
+    }
+
+    #[inline(always)]
+    fn trilinear(&self, u: f32, v: f32, lod: f32) -> Vec4 {
+        let top = (self.levels.len() - 1) as f32;
+        let l = lod.clamp(0.0, top);
+        let m = l as usize;
+        let t = l - m as f32;
+        let a = self.levels[m].bilinear(u, v);
+        if t == 0.0 {
+            return a;
+        }
+        let c = self.levels[m + 1].bilinear(u, v);
+        a + (c - a) * t
+    }
+}
+
+fn run_texture(
+    qs: &[[f32; 3]],
+    out: &mut [Vec4],
+    parallel: bool,
+    f: impl Fn(&[f32; 3]) -> Vec4 + Sync,
+) {
+    if parallel {
+        qs.par_chunks(CHUNK)
+            .zip(out.par_chunks_mut(CHUNK))
+            .for_each(|(qs, os)| {
+                for (q, o) in qs.iter().zip(os) {
+                    *o = f(q);
+                }
+            });
+    } else {
+        for (q, o) in qs.iter().zip(out.iter_mut()) {
+            *o = f(q);
+        }
+    }
+}
+
+fn sampling(c: &mut Criterion) {
+    let colors = mesh();
+    let faces = colors.topology().face_count();
+    let texels = colors.stored_samples();
+    let req = Requirements {
+        filters: FilterSet::ALL,
+        mips: true,
+        max_resolution: Resolution::new(R).expect("power of two"),
+        faces,
+        hdr: false,
+    };
+    let mut sampler = CpuSampler::from_colors(&colors, &req, Mode::Exact).expect("fits");
+    let finest_req = Requirements {
+        mips: false,
+        ..req.clone()
+    };
+    let mut finest = CpuSampler::from_colors(&colors, &finest_req, Mode::Exact).expect("fits");
+    drop(colors);
+    let big = Texture::new(sampler.lattice_bytes() / 16);
+    let texture = Texture::new(texels);
+    let lod_max = R.trailing_zeros() as f32;
+    let q_lod0 = mesh_queries(faces, 0.0, 3);
+    let q_rand = mesh_queries(faces, lod_max, 4);
+    let mut rng = Rng(5);
+    let tex_lod_max = (texture.levels.len() - 1) as f32;
+    let tq: Vec<[f32; 3]> = (0..QUERIES)
+        .map(|_| [rng.unit(), rng.unit(), rng.unit() * tex_lod_max])
+        .collect();
+    eprintln!(
+        "mesh: {faces} faces at R = {R}, lattice {} MiB; texture {} x {} = {} texels \
+         (mesh colors store {texels}), {} levels; {QUERIES} queries, {} threads",
+        sampler.lattice_bytes() >> 20,
+        texture.levels[0].w,
+        texture.levels[0].h,
+        texture.levels[0].w * texture.levels[0].h,
+        texture.levels.len(),
+        rayon::current_num_threads()
+    );
+
+    let mut out = vec![Vec4::ZERO; QUERIES];
+    let mut group = c.benchmark_group("sampling");
+    group.throughput(Throughput::Elements(QUERIES as u64));
+    for (parallel, name) in [(false, "seq"), (true, "par")] {
+        group.bench_function(format!("texture_bilinear/{name}"), |b| {
+            let base = &texture.levels[0];
+            b.iter(|| {
+                run_texture(&tq, &mut out, parallel, |q| base.bilinear(q[0], q[1]));
+                black_box(&mut out);
+            })
+        });
+        group.bench_function(format!("texture_trilinear/{name}"), |b| {
+            b.iter(|| {
+                run_texture(&tq, &mut out, parallel, |q| {
+                    texture.trilinear(q[0], q[1], q[2])
+                });
+                black_box(&mut out);
+            })
+        });
+        group.bench_function(format!("texture_bilinear_same_bytes/{name}"), |b| {
+            let base = &big.levels[0];
+            b.iter(|| {
+                run_texture(&tq, &mut out, parallel, |q| base.bilinear(q[0], q[1]));
+                black_box(&mut out);
+            })
+        });
+        finest.set_parallel(parallel);
+        group.bench_function(format!("meshcolors_linear_lod0_finest_only/{name}"), |b| {
+            b.iter(|| {
+                finest
+                    .sample(Filter::Linear, &q_lod0, &mut out)
+                    .expect("valid batch");
+                black_box(&mut out);
+            })
+        });
+        sampler.set_parallel(parallel);
+        for (filter, qs, id) in [
+            (Filter::Linear, &q_lod0, "meshcolors_linear_lod0"),
+            (Filter::Linear, &q_rand, "meshcolors_linear"),
+            (Filter::Trilinear, &q_rand, "meshcolors_trilinear"),
+        ] {
+            group.bench_function(format!("{id}/{name}"), |b| {
+                b.iter(|| {
+                    sampler.sample(filter, qs, &mut out).expect("valid batch");
+                    black_box(&mut out);
+                })
+            });
+        }
+    }
+    group.finish();
+}
+
+/// The criterion group. Its generated `pub fn` has no docs; in a private module it needs
+/// none.
+mod group {
+    criterion::criterion_group!(benches, super::sampling);
+}
+
+criterion_main!(group::benches);

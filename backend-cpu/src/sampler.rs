@@ -1,0 +1,318 @@
+//! [`CpuSampler`]: the exact path, in `f32` (bit-exact) or `f64` (gold).
+
+use std::sync::Arc;
+
+use meshcolors::glam::DVec4;
+use meshcolors::{
+    Capabilities, Color, Error, Filter, FilterSet, MeshColors, MipChain, Path, Query, Requirements,
+    Resolution, Sampler, SamplerInfo, Topology, validate_batch,
+};
+
+use crate::exact::Lattice;
+
+/// The arithmetic of [`CpuSampler`]'s [`Sampler::sample`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum Mode {
+    /// `f32`, the same bits as [`meshcolors::filter::sample`] for every query.
+    Exact,
+    /// `f64` arithmetic on the stored `f32` colors, the same bits as
+    /// [`meshcolors::filter::sample_f64`], rounded once to `f32` on output. The conformance
+    /// suite's reference; [`CpuSampler::sample_f64`] gives the unrounded values.
+    Gold,
+}
+
+impl Mode {
+    /// `"exact-f32"` or `"gold-f64"`.
+    pub const fn name(self) -> &'static str {
+        match self {
+            Mode::Exact => "exact-f32",
+            Mode::Gold => "gold-f64",
+        }
+    }
+}
+
+/// Queries per parallel task: large enough that scheduling costs nothing next to the work,
+/// small enough to balance two to a few dozen threads on a million queries.
+#[cfg(feature = "parallel")]
+const CHUNK: usize = 2048;
+
+/// The exact software sampler: filters a dense, expanded copy of a mesh's lattices.
+///
+/// Built from a [`MipChain`] (or from [`MeshColors`]), it copies every face's lattice points at
+/// every level the [`Requirements`] need into one contiguous block per face (see the crate docs
+/// for the layout and its memory cost), then answers each query with a table lookup, a locate
+/// and three loads per level.
+///
+/// The results do not depend on the number of threads: each output is computed from its query
+/// alone, by the same sequence of operations.
+#[derive(Debug, Clone)]
+pub struct CpuSampler {
+    topology: Arc<Topology>,
+    lattice: Lattice,
+    capabilities: Capabilities,
+    mode: Mode,
+    parallel: bool,
+}
+
+impl CpuSampler {
+    /// A sampler for `chain`, holding the levels `requirements` need: every level when
+    /// `requirements.mips`, else each face's finest level only.
+    ///
+    /// Errors: [`Error::Unsupported`] when the requirements exceed the [`Capabilities`] (this
+    /// backend's limits are those of the data model, so only requirements past
+    /// [`Resolution::MAX`] or `u32::MAX / 3` faces), [`Error::TooLarge`] or [`Error::Backend`]
+    /// when the expanded lattice does not fit in memory.
+    pub fn new(chain: &MipChain, requirements: &Requirements, mode: Mode) -> Result<Self, Error> {
+        let topology = chain.shared_topology().clone();
+        let levels: Vec<u8> = (0..topology.face_count())
+            .map(|f| chain.face_level(f))
+            .collect();
+        Self::build(topology, &levels, requirements, mode, |f, k, i, j| {
+            Ok(chain.point(f, k, i, j))
+        })
+    }
+
+    /// A sampler for `colors`. Builds the [`MipChain`] only when `requirements.mips`; else it
+    /// copies each face's finest lattice straight from `colors`.
+    ///
+    /// Errors: as [`CpuSampler::new`].
+    pub fn from_colors(
+        colors: &MeshColors,
+        requirements: &Requirements,
+        mode: Mode,
+    ) -> Result<Self, Error> {
+        if requirements.mips {
+            return Self::new(&MipChain::build(colors), requirements, mode);
+        }
+        let topology = colors.shared_topology().clone();
+        let levels: Vec<u8> = (0..topology.face_count())
+            .map(|f| colors.resolution(f).log2())
+            .collect();
+        Self::build(topology, &levels, requirements, mode, |f, _, i, j| {
+            colors.get(f, i, j)
+        })
+    }
+
+    fn build(
+        topology: Arc<Topology>,
+        levels: &[u8],
+        requirements: &Requirements,
+        mode: Mode,
+        point: impl FnMut(u32, u8, u32, u32) -> Result<Color, Error>,
+    ) -> Result<Self, Error> {
+        let capabilities = Self::capabilities_for(requirements.mips);
+        capabilities.check(requirements)?;
+        let lattice = Lattice::build(levels, requirements.mips, point)?;
+        Ok(CpuSampler {
+            topology,
+            lattice,
+            capabilities,
+            mode,
+            parallel: cfg!(feature = "parallel"),
+        })
+    }
+
+    /// What a sampler built with or without mip levels can do: every filter, no texel formats
+    /// (it filters the colors directly), HDR, up to [`Resolution::MAX`] and `u32::MAX / 3`
+    /// faces (the [`Topology`] limit).
+    pub fn capabilities_for(mips: bool) -> Capabilities {
+        Capabilities {
+            filters: FilterSet::ALL,
+            formats: Vec::new(),
+            max_resolution: Resolution::MAX,
+            max_faces: u32::MAX / 3,
+            mips,
+            hdr: true,
+            max_texture_dimension: None,
+            precision: None,
+        }
+    }
+
+    /// Chooses whether [`Sampler::sample`] spreads a batch over rayon's current thread pool
+    /// (the default with the `parallel` feature; without it this does nothing). The results are
+    /// the same bits either way. To choose the number of threads, call `sample` inside
+    /// `rayon::ThreadPool::install`.
+    pub fn set_parallel(&mut self, parallel: bool) {
+        self.parallel = parallel && cfg!(feature = "parallel");
+    }
+
+    /// Whether batches run in parallel.
+    pub fn is_parallel(&self) -> bool {
+        self.parallel
+    }
+
+    /// The arithmetic of [`Sampler::sample`].
+    pub fn mode(&self) -> Mode {
+        self.mode
+    }
+
+    /// The connectivity.
+    pub fn topology(&self) -> &Topology {
+        &self.topology
+    }
+
+    /// Bytes held by the expanded lattice and its face table.
+    pub fn lattice_bytes(&self) -> u64 {
+        self.lattice.bytes()
+    }
+
+    /// Filters `queries` in `f64` (the gold reference, whatever the [`Mode`]): `out[n]` is the
+    /// same bits as [`meshcolors::filter::sample_f64`] of `queries[n]`.
+    ///
+    /// Errors: as [`Sampler::sample`].
+    pub fn sample_f64(
+        &self,
+        filter: Filter,
+        queries: &[Query],
+        out: &mut [DVec4],
+    ) -> Result<(), Error> {
+        self.check(filter, queries, out.len(), None)?;
+        let lattice = &self.lattice;
+        self.run(queries, out, |q| lattice.sample_f64(filter, q));
+        Ok(())
+    }
+
+    /// The checks of [`validate_batch`], in its order (output length, filter, every query, the
+    /// first bad query reported), plus, without mip levels, that every query reads only the
+    /// finest level. `out` is the output when it holds [`Color`]s, so that the sequential path
+    /// is literally `validate_batch`.
+    fn check(
+        &self,
+        filter: Filter,
+        queries: &[Query],
+        out_len: usize,
+        out: Option<&[Color]>,
+    ) -> Result<(), Error> {
+        let mips = |n: usize, q: &Query| -> Result<(), Error> {
+            if self.lattice.holds_levels(filter, q) {
+                Ok(())
+            } else {
+                Err(Error::Unsupported(format!(
+                    "query {n}: lod {} reads a coarser level, and this sampler was built \
+                     without mip levels (Requirements::mips = false)",
+                    q.lod
+                )))
+            }
+        };
+        if let (Some(out), false) = (out, self.parallel) {
+            validate_batch(&self.topology, &self.capabilities, filter, queries, out)?;
+            if !self.lattice.mips {
+                for (n, q) in queries.iter().enumerate() {
+                    mips(n, q)?;
+                }
+            }
+            return Ok(());
+        }
+        if out_len != queries.len() {
+            return Err(Error::OutputLength {
+                expected: queries.len(),
+                actual: out_len,
+            });
+        }
+        if !self.capabilities.filters.contains(filter) {
+            return Err(Error::Unsupported(format!("filter {}", filter.name())));
+        }
+        let one = |n: usize, q: &Query| q.validate(n, &self.topology).and_then(|()| mips(n, q));
+        #[cfg(feature = "parallel")]
+        if self.parallel {
+            use rayon::prelude::*;
+            // `find_map_first` keeps the sequential answer: the lowest bad index.
+            return match queries
+                .par_iter()
+                .enumerate()
+                .with_min_len(CHUNK)
+                .find_map_first(|(n, q)| one(n, q).err())
+            {
+                Some(e) => Err(e),
+                None => Ok(()),
+            };
+        }
+        queries.iter().enumerate().try_for_each(|(n, q)| one(n, q))
+    }
+
+    /// Computes `out[n] = f(&queries[n])`, in parallel chunks when enabled.
+    fn run<T: Send>(&self, queries: &[Query], out: &mut [T], f: impl Fn(&Query) -> T + Sync) {
+        self.run_chunks(queries, out, |qs, os| {
+            for (q, o) in qs.iter().zip(os.iter_mut()) {
+                *o = f(q);
+            }
+        });
+    }
+
+    /// Calls `f` on matching chunks of `queries` and `out` (the whole slices when
+    /// sequential).
+    fn run_chunks<T: Send>(
+        &self,
+        queries: &[Query],
+        out: &mut [T],
+        f: impl Fn(&[Query], &mut [T]) + Sync,
+    ) {
+        #[cfg(feature = "parallel")]
+        if self.parallel {
+            use rayon::prelude::*;
+            queries
+                .par_chunks(CHUNK)
+                .zip(out.par_chunks_mut(CHUNK))
+                .for_each(|(qs, os)| f(qs, os));
+            return;
+        }
+        f(queries, out);
+    }
+}
+
+impl Sampler for CpuSampler {
+    fn info(&self) -> SamplerInfo {
+        SamplerInfo {
+            backend: "cpu".into(),
+            path: Path::Exact,
+            format: None,
+            detail: format!(
+                "{}, {}, {}",
+                self.mode.name(),
+                if self.lattice.mips {
+                    "mips"
+                } else {
+                    "finest level only"
+                },
+                if self.parallel {
+                    "parallel"
+                } else {
+                    "sequential"
+                }
+            ),
+        }
+    }
+
+    fn capabilities(&self) -> &Capabilities {
+        &self.capabilities
+    }
+
+    /// Filters `queries` into `out` (see [`Mode`]). Errors, before any output is written:
+    /// [`Error::OutputLength`], [`Error::Unsupported`] (a filter outside the capabilities, or a
+    /// query that needs a mip level the sampler was built without), [`Error::InvalidQuery`].
+    fn sample(
+        &mut self,
+        filter: Filter,
+        queries: &[Query],
+        out: &mut [Color],
+    ) -> Result<(), Error> {
+        self.check(filter, queries, out.len(), Some(out))?;
+        let lattice = &self.lattice;
+        match self.mode {
+            Mode::Exact => match filter {
+                // One instance per filter, so that the per-query code has no filter branch.
+                Filter::Nearest => self.run_chunks(queries, out, |q, o| {
+                    lattice.sample_f32(Filter::Nearest, q, o)
+                }),
+                Filter::Linear => self.run_chunks(queries, out, |q, o| {
+                    lattice.sample_f32(Filter::Linear, q, o)
+                }),
+                Filter::Trilinear => self.run_chunks(queries, out, |q, o| {
+                    lattice.sample_f32(Filter::Trilinear, q, o)
+                }),
+            },
+            Mode::Gold => self.run(queries, out, |q| lattice.sample_f64(filter, q).as_vec4()),
+        }
+        Ok(())
+    }
+}
