@@ -49,7 +49,7 @@ use meshcolors::layout::{Decode, FaceFrame, TexelCoord, max_fitting_level};
 use meshcolors::{
     Capabilities, Color, Error, Filter, FilterPrecision, FilterSet, LayoutOptions, LevelPlacement,
     MipChain, Path, Query, Resolution, Sampler, SamplerInfo, TexelFormat, TextureLayout, Topology,
-    UnormStrategy, math, validate_batch,
+    math, validate_batch,
 };
 
 /// How trilinear filtering reads two levels.
@@ -291,18 +291,7 @@ impl TextureUnitSampler {
                 }
             }
         }
-        let o = config.layout;
-        let max_k = max_fitting_level(o.packing, o.placement, o.max_dimension).unwrap_or(0);
-        let caps = Capabilities {
-            filters: FilterSet::ALL,
-            formats: vec![format],
-            max_resolution: Resolution::from_log2(max_k)?,
-            max_faces: u32::MAX / 3,
-            mips: true,
-            hdr: format.holds_hdr() || o.unorm == UnormStrategy::ScaleBias,
-            max_texture_dimension: Some(o.max_dimension),
-            precision: Some(p),
-        };
+        let caps = Self::capabilities_for(&config);
         let decode = layout.decode();
         Ok(TextureUnitSampler {
             topo: chain.shared_topology().clone(),
@@ -314,6 +303,25 @@ impl TextureUnitSampler {
             images,
             levels,
         })
+    }
+
+    /// What a sampler of `config` can do, before it is built: every filter, mips, the one
+    /// format, HDR on the float formats only (scale-bias lets `Rgba8Unorm` hold any range, but
+    /// with 256 steps over it, which is not what a scene asking for HDR needs), resolutions
+    /// whose block fits the device limit, and the configured precision.
+    pub fn capabilities_for(config: &TextureUnitConfig) -> Capabilities {
+        let o = config.layout;
+        let max_k = max_fitting_level(o.packing, o.placement, o.max_dimension).unwrap_or(0);
+        Capabilities {
+            filters: FilterSet::ALL,
+            formats: vec![o.format],
+            max_resolution: Resolution::from_log2(max_k).unwrap_or(Resolution::ONE),
+            max_faces: u32::MAX / 3,
+            mips: true,
+            hdr: o.format.holds_hdr(),
+            max_texture_dimension: Some(o.max_dimension),
+            precision: Some(config.precision),
+        }
     }
 
     /// The layout it filters (for its memory report and statistics).
