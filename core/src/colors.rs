@@ -160,8 +160,11 @@ impl MeshColors {
     }
 
     /// Colors linear across each face between per-vertex colors: every sample is the
-    /// barycentric interpolation of its face's vertex colors, so linear filtering at any level
-    /// reproduces the classic Gouraud interpolant.
+    /// barycentric interpolation of its face's vertex colors, so linear filtering at the finest
+    /// level reproduces the classic Gouraud interpolant. Coarser levels reproduce it too
+    /// wherever the mip filter sees a sample's whole, regular neighbourhood (every face of a
+    /// regular grid that does not touch the boundary, tested in `tests/linear_field.rs`); on
+    /// boundary vertices and edges the renormalised filter pulls samples towards the inside.
     pub fn from_vertex_colors(
         topology: Topology,
         resolutions: &[Resolution],
