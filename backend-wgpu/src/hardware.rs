@@ -16,7 +16,9 @@
 
 use bytemuck::{Pod, Zeroable};
 use glam::Vec3;
-use meshcolors::layout::{LayoutOptions, LevelPlacement, Packing, TextureLayout, UnormStrategy};
+use meshcolors::layout::{
+    LayoutOptions, LevelPlacement, Packing, TextureLayout, UnormStrategy, max_fitting_level,
+};
 use meshcolors::{
     Capabilities, Error, Filter, FilterPrecision, FilterSet, MipChain, Query, Resolution,
     TexelFormat,
@@ -134,6 +136,47 @@ fn query_precision(ctx: &GpuContext) -> Option<FilterPrecision> {
         let _ = ctx;
         None
     }
+}
+
+/// What the hardware path can do on `ctx` with `format` (checked filterable by the caller).
+pub(crate) fn hardware_capabilities(
+    ctx: &GpuContext,
+    format: TexelFormat,
+    options: HardwareOptions,
+    mips: bool,
+    precision: Option<FilterPrecision>,
+) -> Capabilities {
+    let max_dim = ctx.limits().max_texture_dimension_2d;
+    let k = max_fitting_level(options.packing, options.placement, max_dim).unwrap_or(0);
+    Capabilities {
+        filters: FilterSet::ALL,
+        formats: vec![format],
+        max_resolution: Resolution::from_log2(k).unwrap_or(Resolution::ONE),
+        max_faces: (ctx.limits().max_storage_buffer_binding_size / 40).min(u64::from(u32::MAX))
+            as u32,
+        mips,
+        // Scale-bias stores any range in UNORM.
+        hdr: format.holds_hdr() || options.unorm == UnormStrategy::ScaleBias,
+        max_texture_dimension: Some(max_dim),
+        precision,
+    }
+}
+
+/// [`hardware_capabilities`] with the device's precision, for a configuration not yet built.
+pub(crate) fn hardware_capabilities_for(
+    ctx: &GpuContext,
+    format: TexelFormat,
+    options: HardwareOptions,
+    mips: bool,
+) -> Result<Capabilities, Error> {
+    check_filterable(ctx, format)?;
+    Ok(hardware_capabilities(
+        ctx,
+        format,
+        options,
+        mips,
+        query_precision(ctx),
+    ))
 }
 
 /// Levels to upload: all, or those that are some face's finest.
@@ -489,23 +532,13 @@ impl HardwareKernel {
     }
 
     pub(crate) fn capabilities(&self, ctx: &GpuContext) -> Capabilities {
-        let max_dim = ctx.limits().max_texture_dimension_2d;
-        // A block of resolution R and its coarser levels need about 2 (R + 4) texels.
-        let mut k = Resolution::MAX_LOG2;
-        while k > 0 && 2 * ((1u32 << k) + 4) > max_dim {
-            k -= 1;
-        }
-        Capabilities {
-            filters: FilterSet::ALL,
-            formats: vec![self.data.format],
-            max_resolution: Resolution::from_log2(k).unwrap_or(Resolution::ONE),
-            max_faces: (ctx.limits().max_storage_buffer_binding_size / 40).min(u64::from(u32::MAX))
-                as u32,
-            mips: self.data.mips,
-            hdr: self.data.format.holds_hdr(),
-            max_texture_dimension: Some(max_dim),
-            precision: self.precision,
-        }
+        hardware_capabilities(
+            ctx,
+            self.data.format,
+            self.data.options,
+            self.data.mips,
+            self.precision,
+        )
     }
 
     pub(crate) fn bytes(&self) -> u64 {

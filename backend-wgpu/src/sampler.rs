@@ -16,7 +16,7 @@ use meshcolors::{
 };
 
 use crate::GpuContext;
-use crate::hardware::{HardwareKernel, HardwareOptions};
+use crate::hardware::{HardwareKernel, HardwareOptions, hardware_capabilities_for};
 use crate::software::{DenseBuffers, Params, buffer_entry, filter_code};
 
 /// Which path a sampler or renderer takes.
@@ -216,7 +216,36 @@ pub struct WgpuSampler {
     uploaded: u64,
 }
 
+/// What the software path can do on `ctx`.
+fn software_capabilities(ctx: &GpuContext, mips: bool) -> Capabilities {
+    Capabilities {
+        filters: FilterSet::ALL,
+        formats: Vec::new(),
+        max_resolution: Resolution::MAX,
+        max_faces: (ctx.limits().max_storage_buffer_binding_size / 16).min(u64::from(u32::MAX))
+            as u32,
+        mips,
+        hdr: true,
+        max_texture_dimension: None,
+        precision: None,
+    }
+}
+
 impl WgpuSampler {
+    /// The capabilities a sampler built with `options` on `ctx` will report, without building
+    /// it. [`Error::Unsupported`] when the device cannot filter the hardware path's format.
+    pub fn capabilities_for(
+        ctx: &GpuContext,
+        options: SamplerOptions,
+    ) -> Result<Capabilities, Error> {
+        match options.path {
+            GpuPath::Software => Ok(software_capabilities(ctx, options.mips)),
+            GpuPath::Hardware(format) => {
+                hardware_capabilities_for(ctx, format, options.hardware, options.mips)
+            }
+        }
+    }
+
     /// Uploads `chain` for `options.path` and compiles only that path's kernel.
     ///
     /// Errors: [`Error::TooLarge`] when the data exceeds the device's buffer or texture limits,
@@ -229,17 +258,7 @@ impl WgpuSampler {
         let (kernel, caps, uploaded) = match options.path {
             GpuPath::Software => {
                 let k = ExactKernel::new(ctx, chain, options.mips)?;
-                let caps = Capabilities {
-                    filters: FilterSet::ALL,
-                    formats: Vec::new(),
-                    max_resolution: Resolution::MAX,
-                    max_faces: (ctx.limits().max_storage_buffer_binding_size / 16)
-                        .min(u64::from(u32::MAX)) as u32,
-                    mips: options.mips,
-                    hdr: true,
-                    max_texture_dimension: None,
-                    precision: None,
-                };
+                let caps = software_capabilities(ctx, options.mips);
                 let bytes = k.dense.bytes;
                 (Kernel::Exact(k), caps, bytes)
             }

@@ -137,6 +137,11 @@ pub fn registry() -> Vec<Entry> {
             .into_iter()
             .map(|b| Entry::Sampler(Box::new(b))),
     );
+    #[cfg(feature = "wgpu")]
+    v.extend([
+        Entry::Sampler(Box::new(crate::wgpu_backend::WgpuSamplers)),
+        Entry::Render(Box::new(crate::wgpu_backend::WgpuRender)),
+    ]);
     v
 }
 

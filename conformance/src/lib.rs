@@ -44,6 +44,8 @@ mod runner;
 pub mod scene;
 pub mod selftest;
 pub mod tolerance;
+#[cfg(feature = "wgpu")]
+pub mod wgpu_backend;
 
 pub use camera::Camera;
 pub use runner::{

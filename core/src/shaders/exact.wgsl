@@ -281,8 +281,8 @@ fn vs_exact(
 @fragment
 fn fs_exact(v: VsOut) -> @location(0) vec4<f32> {
     // Derivatives first, in uniform control flow.
-    let dx = dpdx(v.bary.yz);
-    let dy = dpdy(v.bary.yz);
+    let dx = dpdxFine(v.bary.yz);
+    let dy = dpdyFine(v.bary.yz);
     let face = min(v.face, params.face_count - 1u);
     let kf = faces[face].level;
     // `filter::lod_from_footprint`: 0.5 log2(max |db/dx|^2, |db/dy|^2) + log2(R).

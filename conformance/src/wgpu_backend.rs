@@ -1,0 +1,224 @@
+//! The wgpu backend (`meshcolors-wgpu`) in the suite, behind the `wgpu` feature: a sampler
+//! entry (`wgpu`: the software path and the hardware path per filterable format) and a render
+//! entry (`wgpu-render`: the GPU rasterizes and filters the scene itself, software path and
+//! hardware path per format).
+//!
+//! One device per process, created on first use and shared by both entries (the suite runs
+//! backends one after the other). No adapter: both entries are listed as unavailable with the
+//! reason and how to get a software Vulkan device.
+
+use std::sync::{Arc, Mutex, OnceLock};
+
+use meshcolors::{Error, Filter, MipChain, Path, Requirements, Sampler, SamplerInfo, TexelFormat};
+use meshcolors_wgpu::{
+    GpuContext, GpuPath, HeadlessOptions, RenderOptions, Renderer, SamplerOptions, WgpuSampler,
+};
+
+use crate::backends::{EXACT_F32, RenderBackend, RenderedImage, SamplerBackend, SamplerConfig};
+use crate::scene::{BACKGROUND, Scene};
+use crate::tolerance::{NamedTolerance, Tolerance};
+
+static DEVICE: OnceLock<Mutex<Result<GpuContext, String>>> = OnceLock::new();
+
+fn device() -> Result<GpuContext, String> {
+    let m = DEVICE.get_or_init(|| {
+        Mutex::new(
+            GpuContext::headless(&HeadlessOptions::default())
+                .map_err(|e| format!("{e} (lavapipe: `apt-get install mesa-vulkan-drivers`)")),
+        )
+    });
+    m.lock()
+        .map_err(|_| "wgpu device lock poisoned".to_string())?
+        .clone()
+}
+
+fn paths() -> Vec<GpuPath> {
+    let mut v = vec![GpuPath::Software];
+    v.extend(TexelFormat::ALL.map(GpuPath::Hardware));
+    v
+}
+
+fn configs_for(backend: &str) -> Vec<SamplerConfig> {
+    let Ok(ctx) = device() else {
+        return Vec::new();
+    };
+    paths()
+        .into_iter()
+        .filter_map(|path| {
+            let options = SamplerOptions {
+                path,
+                ..SamplerOptions::default()
+            };
+            // A format the device cannot filter is not offered (and says why in the log).
+            let caps = match WgpuSampler::capabilities_for(&ctx, options) {
+                Ok(c) => c,
+                Err(e) => {
+                    eprintln!("{backend}: {path:?} unavailable: {e}");
+                    return None;
+                }
+            };
+            Some(SamplerConfig {
+                info: SamplerInfo {
+                    backend: backend.into(),
+                    path: path.path(),
+                    format: path.format(),
+                    detail: format!("{} on {}", path_name(path), ctx.describe()),
+                },
+                capabilities: caps,
+            })
+        })
+        .collect()
+}
+
+fn path_name(path: GpuPath) -> String {
+    match path {
+        GpuPath::Software => "f32 storage buffers".into(),
+        GpuPath::Hardware(f) => format!("{f} texture, default layout"),
+    }
+}
+
+fn gpu_path(config: &SamplerConfig) -> Result<GpuPath, Error> {
+    match (config.info.path, config.info.format) {
+        (Path::Exact, None) => Ok(GpuPath::Software),
+        (Path::Hardware, Some(f)) => Ok(GpuPath::Hardware(f)),
+        _ => Err(Error::Unsupported(format!(
+            "wgpu configuration {:?}",
+            config.info
+        ))),
+    }
+}
+
+/// Quantisation of a texel format for colors in `[0, 1]` (one step).
+fn quantum(format: Option<TexelFormat>) -> f32 {
+    match format {
+        Some(TexelFormat::Rgba8Unorm) => 1.0 / 255.0,
+        Some(TexelFormat::Rgba16Float) => 1.0 / 2048.0,
+        _ => 1e-6,
+    }
+}
+
+/// The hardware path against the exact gold, as for the CPU texture-unit model
+/// ([`crate::cpu_texture_unit`], which this backend matches within an 8-bit step, bit for bit
+/// on the float formats up to an ulp): inside a lattice cell the texture unit filters
+/// bilinearly, not by the two-triangle rule, off by `u v (c0 + c3 - c1 - c2)`, at most 1/2 for
+/// colors in `[0, 1]`; nearest picks the nearest texel centre (square cells), which differs on
+/// 1/6 of every cell. Worst-case bounds of the method, not fits: the report logs the measured
+/// error of every run.
+fn tolerance_for(config: &SamplerConfig, filter: Filter) -> NamedTolerance {
+    let q = quantum(config.info.format);
+    match (config.info.path, filter) {
+        (Path::Exact, _) => EXACT_F32,
+        (Path::Hardware, Filter::Nearest) => NamedTolerance {
+            name: "hardware nearest: square cells, 1/6 of each cell differs (20% of 256x256)",
+            tolerance: Tolerance::new(q, 256 * 256 / 5),
+        },
+        (Path::Hardware, _) => NamedTolerance {
+            name: "bilinear cells: |c0 + c3 - c1 - c2| / 4 <= 0.5 for colors in [0, 1]",
+            tolerance: Tolerance::new(0.5 + q, 0),
+        },
+    }
+}
+
+/// The `wgpu` sampler entry: a compute pass over the suite's per-pixel queries.
+#[derive(Debug, Clone, Copy)]
+pub struct WgpuSamplers;
+
+impl SamplerBackend for WgpuSamplers {
+    fn name(&self) -> &'static str {
+        "wgpu"
+    }
+
+    fn probe(&self) -> Result<(), String> {
+        device().map(|_| ())
+    }
+
+    fn configs(&self) -> Vec<SamplerConfig> {
+        configs_for(self.name())
+    }
+
+    fn build<'a>(
+        &self,
+        config: &SamplerConfig,
+        chain: &'a Arc<MipChain>,
+        requirements: &Requirements,
+    ) -> Result<Box<dyn Sampler + 'a>, Error> {
+        let ctx = device().map_err(Error::Backend)?;
+        let options = SamplerOptions {
+            path: gpu_path(config)?,
+            // A scene that never minifies gets no mip data.
+            mips: requirements.mips,
+            ..SamplerOptions::default()
+        };
+        Ok(Box::new(WgpuSampler::new(&ctx, chain, options)?))
+    }
+
+    fn tolerance(&self, config: &SamplerConfig, filter: Filter) -> NamedTolerance {
+        tolerance_for(config, filter)
+    }
+}
+
+/// The GPU rasterizes with its own rules and interpolates barycentrics in `f32`,
+/// perspective-correct (about 4e-7 of a face, times the color gradient `2 R max|c|`), and
+/// takes the lod from `dpdxFine`/`dpdyFine` (a one-pixel difference of the interpolated
+/// barycentrics) where the suite differentiates analytically at the pixel centre. Under
+/// perspective the two lods differ by a few hundredths of a level: pixels whose lod is that
+/// close to a level boundary read the other level (nearest, linear) and trilinear blends with
+/// a slightly different `t`. Allowance: 1e-3, and 5% of a 256 x 256 frame over it. Measured
+/// numbers are in the report of every run.
+const RENDER_EXACT: NamedTolerance = NamedTolerance {
+    name: "GPU rasterizer: f32 perspective interpolation, one-pixel derivative lod",
+    tolerance: Tolerance::new(1e-3, 256 * 256 / 20),
+};
+
+/// The `wgpu-render` entry: the scene drawn by [`Renderer`] into an offscreen `Rgba32Float`
+/// target with a depth buffer.
+#[derive(Debug, Clone, Copy)]
+pub struct WgpuRender;
+
+impl RenderBackend for WgpuRender {
+    fn name(&self) -> &'static str {
+        "wgpu-render"
+    }
+
+    fn probe(&self) -> Result<(), String> {
+        device().map(|_| ())
+    }
+
+    fn configs(&self) -> Vec<SamplerConfig> {
+        configs_for(self.name())
+    }
+
+    fn render(
+        &mut self,
+        config: &SamplerConfig,
+        scene: &Scene,
+        filter: Filter,
+    ) -> Result<RenderedImage, Error> {
+        let ctx = device().map_err(Error::Backend)?;
+        let options = RenderOptions {
+            path: gpu_path(config)?,
+            filter,
+            mips: scene.requirements.mips,
+            ..RenderOptions::default()
+        };
+        let r = Renderer::new(&ctx, &scene.chain, &scene.mesh.positions, options)?;
+        let img = r.render_offscreen(
+            scene.camera.width,
+            scene.camera.height,
+            scene.camera.view_proj_f32(),
+            BACKGROUND,
+        )?;
+        Ok(RenderedImage {
+            width: img.width,
+            height: img.height,
+            pixels: img.pixels,
+        })
+    }
+
+    fn tolerance(&self, config: &SamplerConfig, filter: Filter) -> NamedTolerance {
+        match config.info.path {
+            Path::Exact => RENDER_EXACT,
+            Path::Hardware => tolerance_for(config, filter),
+        }
+    }
+}

@@ -1,0 +1,226 @@
+// Hardware filtering of mesh colors on the GPU: the core 2D texture layout
+// (`meshcolors::layout::TextureLayout`) in a 2D array texture, filtered by the texture unit.
+//
+// Used by the wgpu backend and, translated to SPIR-V by naga, by the Vulkan backend. Only plain
+// WGSL: storage buffers, uniforms, one texture, one sampler; no extensions.
+//
+// # Coordinates
+// `TextureLayout::texel_coord`, replicated in the same f32 order (see the layout's module docs):
+// level l = min(level, frame.max_level), r = 2^l, x = r b1 / s, y = r b2 / s (clamped as in
+// `filter::locate`), base = (r u0 + delta) + level_offset[l], uv = (base + x axis_i) + y axis_j,
+// in texels with centres at +0.5. The texture unit gets uv / size (size = the page for tight
+// levels, the mip image for a halving chain) and reads mip `mip_of(l)` explicitly with
+// `textureSampleLevel`, so no hardware mip selection or mip blending is involved.
+//
+// # Filters
+// - linear: one bilinear lookup (linear sampler) at the level `filter::select_levels` picks.
+// - nearest: one lookup with the nearest sampler (the texel containing uv).
+// - trilinear: two bilinear lookups, at levels fine and fine - 1, blended in f32 in the shader:
+//   a + (b - a) t, as `filter::sample` does (no mipmapPrecisionBits involved).
+// The result is mapped by the layout's decode: bias + scale * filtered.
+//
+// # Bindings, group 0
+//   binding 0  frames    storage, read        array<FaceFrame> (40 bytes, `layout::FaceFrame`)
+//   binding 1  atlas     texture_2d_array<f32> (filterable float)
+//   binding 2  samp      sampler (filtering): linear for linear/trilinear, nearest for nearest;
+//                        clamp to edge; mipmap filter nearest
+//   binding 3  params    uniform HwParams
+//   binding 4  queries   storage, read        array<Query>        cs_sample_hw only
+//   binding 5  out       storage, read_write  array<vec4<f32>>    cs_sample_hw only
+//   binding 6  camera    uniform Camera                           vs_hw only
+//
+// # Entry points
+//   cs_sample_hw  compute, workgroup_size(64).
+//   vs_hw         vertex: location 0 position (vec3<f32>), location 1 the corner's 4D coordinate
+//                 (u0.xy, delta.xy: vec4<f32>, `TextureLayout::corner_coords`), location 2 face id
+//                 (u32, flat). Non-indexed, 3 vertices per face.
+//   fs_hw         fragment: lod from the screen derivatives of u0 (texels of level 0 per level
+//                 step; |d u0| = |d(b1, b2)| because the axes are perpendicular unit steps) times R,
+//                 as `filter::lod_from_footprint`; level l read at 2^l u0 + delta + offset.
+
+struct FaceFrame {
+    u0: vec2<f32>,
+    delta: vec2<f32>,
+    axis_i: vec2<f32>,
+    axis_j: vec2<f32>,
+    page: u32,
+    max_level: u32,
+}
+
+struct Level {
+    // xy: the level's offset on the page (texels); zw: the size uv is divided by.
+    offset_size: vec4<f32>,
+    // x: the hardware mip holding the level.
+    mip: vec4<f32>,
+}
+
+struct HwParams {
+    count: u32,
+    // 0 nearest, 1 linear, 2 trilinear.
+    mode: u32,
+    face_count: u32,
+    // 1 when coarser levels are stored; 0 reads every face at its finest level.
+    mips: u32,
+    scale: vec4<f32>,
+    bias: vec4<f32>,
+    // Indexed by absolute level, 0..=13.
+    levels: array<Level, 14>,
+}
+
+struct Query {
+    face: u32,
+    b0: f32,
+    b1: f32,
+    b2: f32,
+    lod: f32,
+}
+
+struct Camera {
+    view_proj: mat4x4<f32>,
+}
+
+@group(0) @binding(0) var<storage, read> frames: array<FaceFrame>;
+@group(0) @binding(1) var atlas: texture_2d_array<f32>;
+@group(0) @binding(2) var samp: sampler;
+@group(0) @binding(3) var<uniform> params: HwParams;
+
+fn clamp0(v: f32) -> f32 {
+    return select(0.0, v, v > 0.0);
+}
+
+struct Blend {
+    fine: u32,
+    t: f32,
+}
+
+// `filter::select_levels`.
+fn select_levels(mode: u32, kf: u32, lod: f32) -> Blend {
+    let fk = f32(kf);
+    var l = 0.0;
+    if (lod > fk) {
+        l = fk;
+    } else if (lod > 0.0) {
+        l = lod;
+    }
+    if (mode != 2u) {
+        let m = min(u32(floor(l + 0.5)), kf);
+        return Blend(kf - m, 0.0);
+    }
+    let mf = floor(l);
+    let t = l - mf;
+    let m = u32(mf);
+    if (m >= kf) {
+        return Blend(0u, 0.0);
+    }
+    return Blend(kf - m, t);
+}
+
+// One lookup at level l of face f, at texel coordinate uv (in the level's frame, offset added).
+fn lookup(f: FaceFrame, l: u32, uv: vec2<f32>) -> vec4<f32> {
+    let lv = params.levels[l];
+    let coord = uv / lv.offset_size.zw;
+    return textureSampleLevel(atlas, samp, coord, f.page, lv.mip.x);
+}
+
+// `TextureLayout::texel_coord_unchecked`'s uv, for validated barycentrics.
+fn query_uv(f: FaceFrame, l: u32, b: vec3<f32>) -> vec2<f32> {
+    let r = f32(1u << l);
+    let b0 = clamp0(b.x);
+    let b1 = clamp0(b.y);
+    let b2 = clamp0(b.z);
+    let s = b0 + b1 + b2;
+    var x = r * b1;
+    var y = r * b2;
+    if (s != 1.0) {
+        x = x / s;
+        y = y / s;
+    }
+    if (x > r) {
+        x = r;
+    }
+    if (y > r - x) {
+        y = r - x;
+    }
+    let base = (r * f.u0 + f.delta) + params.levels[l].offset_size.xy;
+    return (base + x * f.axis_i) + y * f.axis_j;
+}
+
+fn decode(c: vec4<f32>) -> vec4<f32> {
+    return params.bias + params.scale * c;
+}
+
+@group(0) @binding(4) var<storage, read> queries: array<Query>;
+@group(0) @binding(5) var<storage, read_write> out: array<vec4<f32>>;
+
+@compute @workgroup_size(64)
+fn cs_sample_hw(@builtin(global_invocation_id) gid: vec3<u32>) {
+    let n = gid.x;
+    if (n >= params.count) {
+        return;
+    }
+    let q = queries[n];
+    if (q.face >= params.face_count) {
+        out[n] = vec4<f32>(0.0);
+        return;
+    }
+    let f = frames[q.face];
+    let b = vec3<f32>(q.b0, q.b1, q.b2);
+    var blend = select_levels(params.mode, f.max_level, q.lod);
+    if (params.mips == 0u) {
+        blend = Blend(f.max_level, 0.0);
+    }
+    let a = lookup(f, blend.fine, query_uv(f, blend.fine, b));
+    if (blend.t == 0.0) {
+        out[n] = decode(a);
+        return;
+    }
+    let c = lookup(f, blend.fine - 1u, query_uv(f, blend.fine - 1u, b));
+    out[n] = decode(a + (c - a) * blend.t);
+}
+
+@group(0) @binding(6) var<uniform> camera: Camera;
+
+struct VsOut {
+    @builtin(position) clip: vec4<f32>,
+    @location(0) coord: vec4<f32>,
+    @location(1) @interpolate(flat) face: u32,
+}
+
+@vertex
+fn vs_hw(
+    @location(0) position: vec3<f32>,
+    @location(1) coord: vec4<f32>,
+    @location(2) face: u32,
+) -> VsOut {
+    var o: VsOut;
+    o.clip = camera.view_proj * vec4<f32>(position, 1.0);
+    o.coord = coord;
+    o.face = face;
+    return o;
+}
+
+fn frag_uv(v: VsOut, l: u32) -> vec2<f32> {
+    let r = f32(1u << l);
+    return (r * v.coord.xy + v.coord.zw) + params.levels[l].offset_size.xy;
+}
+
+@fragment
+fn fs_hw(v: VsOut) -> @location(0) vec4<f32> {
+    let dx = dpdxFine(v.coord.xy);
+    let dy = dpdyFine(v.coord.xy);
+    let face = min(v.face, params.face_count - 1u);
+    let f = frames[face];
+    let lx = dx.x * dx.x + dx.y * dx.y;
+    let ly = dy.x * dy.x + dy.y * dy.y;
+    let lod = 0.5 * log2(max(max(lx, ly), 1e-30)) + f32(f.max_level);
+    var blend = select_levels(params.mode, f.max_level, lod);
+    if (params.mips == 0u) {
+        blend = Blend(f.max_level, 0.0);
+    }
+    let a = lookup(f, blend.fine, frag_uv(v, blend.fine));
+    if (blend.t == 0.0) {
+        return decode(a);
+    }
+    let c = lookup(f, blend.fine - 1u, frag_uv(v, blend.fine - 1u));
+    return decode(a + (c - a) * blend.t);
+}
