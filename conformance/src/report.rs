@@ -17,8 +17,9 @@ struct Results<'a> {
     report: &'a Report,
 }
 
-/// `results.json`: `{version, passed, gold, scenes, runs, unavailable, skipped}`, one record
-/// per run in `runs` (see [`crate::RunRecord`]).
+/// `results.json`: `{version, passed, gold, scenes, runs, unavailable, skipped, layouts}`, one
+/// record per run in `runs` (see [`crate::RunRecord`]), one per hardware layout in `layouts`
+/// (see [`crate::cpu_texture_unit::LayoutRecord`]).
 pub fn to_json(report: &Report) -> String {
     serde_json::to_string_pretty(&Results {
         version: RESULTS_VERSION,
@@ -198,6 +199,7 @@ pub fn to_html(report: &Report) -> String {
         }
         h.push_str("</ul>");
     }
+    h.push_str(&crate::cpu_texture_unit::html(&report.layouts));
     h.push_str("<h2>Images</h2><p>Mask: black background, gray ramp = error up to the tolerance, red = over; blue = silhouette allowance (light blue: differs).</p>");
     for (n, r) in report.runs.iter().enumerate() {
         let _ = write!(

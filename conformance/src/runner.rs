@@ -158,6 +158,8 @@ pub struct Report {
     pub unavailable: Vec<Unavailable>,
     /// (scene, configuration) pairs skipped for a missing capability.
     pub skipped: Vec<Skipped>,
+    /// The hardware path's layout per scene (memory, seams), when a `cpu-texunit` backend ran.
+    pub layouts: Vec<crate::cpu_texture_unit::LayoutRecord>,
 }
 
 impl Report {
@@ -274,7 +276,9 @@ pub fn run(
         runs: Vec::new(),
         unavailable,
         skipped: Vec::new(),
+        layouts: Vec::new(),
     };
+    let texunit = active.iter().any(|e| e.name().starts_with("cpu-texunit"));
     for scene in scenes {
         if let Some(dir) = &opts.out_dir {
             clear_pngs(&dir.join(file_part(&scene.name)))?;
@@ -306,6 +310,9 @@ pub fn run(
                 }
             }
         }
+    }
+    if texunit {
+        report.layouts = crate::cpu_texture_unit::layout_records(scenes);
     }
     Ok(report)
 }

@@ -432,7 +432,19 @@ fn hdr_plane() -> Result<Scene, Error> {
                 20.0,
             ),
             filters: FilterSet::ALL,
-            overrides: Vec::new(),
+            overrides: [Filter::Linear, Filter::Trilinear]
+                .into_iter()
+                .map(|f| ToleranceOverride {
+                    backend: None,
+                    path: Some(Path::Hardware),
+                    format: None,
+                    filter: Some(f),
+                    add: Tolerance::new(3.5, 0),
+                    reason: "hardware path: bilinear cells differ from the two-triangle rule by up to \
+                             |c0 + c3 - c1 - c2| / 4 = 4 for values up to 8 (the default assumes [0, 1])"
+                        .into(),
+                })
+                .collect(),
         },
         |s| {
             let i = (s.bary.y * r).round() as u32;

@@ -40,9 +40,18 @@ fn a_normal_run_passes_and_prints_the_table() {
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert!(out.status.success(), "{stdout}{stderr}");
     assert!(stdout.starts_with("scene "));
-    assert!(stdout.contains("6 runs, 6 passed, 0 failed"), "{stdout}");
+    // 3 filters on cpu and cpu-raster, and on every other backend available here (the
+    // cpu-texunit configurations, GPU backends where an adapter exists).
+    let last = stdout
+        .lines()
+        .rev()
+        .find(|l| l.contains(" runs, "))
+        .unwrap();
+    let n: usize = last.split(' ').next().unwrap().parse().unwrap();
+    assert!(n >= 6, "{stdout}");
+    assert_eq!(last, format!("{n} runs, {n} passed, 0 failed"), "{stdout}");
     // Progress goes to stderr.
-    assert!(stderr.contains("[6/6]"), "{stderr}");
+    assert!(stderr.contains(&format!("[{n}/{n}]")), "{stderr}");
 }
 
 #[test]

@@ -22,8 +22,9 @@ fn results_json_has_one_record_per_run_with_the_documented_fields() {
     assert_eq!(v["version"], report::RESULTS_VERSION);
     assert_eq!(v["passed"], true);
     let runs = v["runs"].as_array().unwrap();
-    // 3 + 2 filters, on the cpu sampler and the cpu-raster renderer.
-    assert_eq!(runs.len(), 10);
+    // 3 + 2 filters, on the cpu sampler and the cpu-raster renderer (other backends add theirs).
+    let cpu = |r: &&Value| r["backend"] == "cpu" || r["backend"] == "cpu-raster";
+    assert_eq!(runs.iter().filter(cpu).count(), 10);
     assert_eq!(runs.len(), rep.runs.len());
     for r in runs {
         for key in [
