@@ -11,6 +11,7 @@
 //! one. Level images are sized for page 0 (which holds the largest slots) and shared by every
 //! page, so all pages are layers of one array texture.
 
+use alloc::vec;
 use alloc::vec::Vec;
 
 use super::{LevelPlacement, Packing};
