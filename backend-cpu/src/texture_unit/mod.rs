@@ -36,6 +36,14 @@
 //! Results are deterministic: integer arithmetic and `f32` in a fixed order, `floor` from
 //! `libm` ([`meshcolors::math`]), one query at a time.
 //!
+//! # Current state
+//! Nearest, bilinear and both trilinear modes on every format, layout and precision, tested
+//! in `texture_unit/tests.rs` (lattice read-back, seams, diagonal cells, single vs two
+//! lookups, sub-texel steps, pages) and measured by `examples/layout_report.rs`. Not
+//! modelled: anisotropic filtering, normalised coordinates (a GPU using them adds one
+//! rounding of `uv / size`), the exact rounding order inside a particular GPU's filter unit
+//! (the UNORM model rounds the exact fixed-point sum once, to nearest), and threads.
+//!
 //! [`UnormStrategy::ScaleBias`]: meshcolors::UnormStrategy::ScaleBias
 
 #[cfg(test)]

@@ -63,6 +63,23 @@
 //! happens to a correction `Rgba8Unorm` cannot hold; the layout counts what it did
 //! ([`LayoutStats`]). With [`UnormStrategy::ScaleBias`], texels hold `(c - bias) / scale`
 //! and a shader computes `bias + scale * filtered` ([`TextureLayout::decode`]).
+//!
+//! # Memory
+//! [`TextureLayout::memory`] counts texels per level, allocated bytes per format, and the
+//! ratio to the shared storage. On a closed mesh at `R = 16` with every level (measured by
+//! `backend-cpu/examples/layout_report.rs`, icosphere of 1280 faces): texels holding a sample
+//! or a correction are 1.48x the shared samples (the floor of any per-face layout: every
+//! vertex is copied about 6 times and every edge twice, which weighs most at the coarse
+//! levels, plus `r` corrections per block); [`Packing::Paired`] level rectangles 1.51x and
+//! its tight atlas 1.60x; [`Packing::Block`] 2.39x and 2.59x; a halving chain 8x (block) and
+//! 10x (paired), because mip 0 must be `2^max_level` times the coarsest level.
+//!
+//! # Current state
+//! Both packings, both placements, pages, all three formats and the three UNORM strategies
+//! are complete and tested (`core/tests/layout.rs`). Not done: pairing *adjacent* faces
+//! into one `(r+1)^2` quad with a shared diagonal (about 1.2x, but its diagonal is then read
+//! bilinearly, not as the edge's linear interpolant), and a global adjustment of the shared
+//! colors that would let [`UnormStrategy::Adjust`] avoid clamping at the diagonals' ends.
 
 mod pack;
 mod texel;
@@ -463,14 +480,23 @@ impl TextureLayout {
             Decode::IDENTITY
         };
         let levels = geom.level_size.len();
-        let mut images: Vec<Vec<Vec<Color>>> = (0..geom.pages)
-            .map(|_| {
-                geom.level_size
-                    .iter()
-                    .map(|s| alloc::vec![Color::ZERO; s[0] as usize * s[1] as usize])
-                    .collect()
-            })
-            .collect();
+        let mut images: Vec<Vec<Vec<Color>>> = Vec::new();
+        for _ in 0..geom.pages {
+            let mut page = Vec::with_capacity(levels);
+            for sz in &geom.level_size {
+                let n = sz[0] as usize * sz[1] as usize;
+                // A layout too large for the address space is an error, not an abort.
+                let mut v: Vec<Color> = Vec::new();
+                v.try_reserve_exact(n).map_err(|_| Error::TooLarge {
+                    what: "layout texel memory (bytes)",
+                    size: n as u64 * 16,
+                    limit: isize::MAX as u64,
+                })?;
+                v.resize(n, Color::ZERO);
+                page.push(v);
+            }
+            images.push(page);
+        }
         let mut used = alloc::vec![0u64; levels];
         let mut stats = LayoutStats::default();
         let inv_scale = Color::from_array(decode.scale).recip();
