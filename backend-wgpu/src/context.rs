@@ -182,6 +182,12 @@ impl GpuContext {
 
     /// [`Error::Backend`] when the device was lost or an error escaped the error scopes.
     pub fn check_health(&self) -> Result<(), Error> {
+        // A non-blocking poll lets wgpu run a pending device-lost callback.
+        if let Err(e) = self.device.poll(wgpu::PollType::Poll) {
+            if let Ok(mut h) = self.health.lock() {
+                h.lost.get_or_insert_with(|| e.to_string());
+            }
+        }
         let mut h = self
             .health
             .lock()
@@ -264,6 +270,33 @@ impl GpuContext {
         buffer.unmap();
         self.check_health()?;
         Ok(bytes)
+    }
+
+    /// A buffer holding `data` (`COPY_DST` is added to `usage`). Not
+    /// `DeviceExt::create_buffer_init`: that maps at creation and panics when the device is
+    /// lost; a queue write reports it as an error instead. Call inside [`GpuContext::scoped`].
+    pub fn buffer_with_data(
+        &self,
+        label: &str,
+        data: &[u8],
+        usage: wgpu::BufferUsages,
+    ) -> wgpu::Buffer {
+        // Queue writes need a size that is a multiple of 4.
+        let size = (data.len() as u64).next_multiple_of(wgpu::COPY_BUFFER_ALIGNMENT);
+        let b = self.device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some(label),
+            size,
+            usage: usage | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        if data.len() as u64 == size {
+            self.queue.write_buffer(&b, 0, data);
+        } else {
+            let mut padded = data.to_vec();
+            padded.resize(size as usize, 0);
+            self.queue.write_buffer(&b, 0, &padded);
+        }
+        b
     }
 }
 

@@ -23,7 +23,6 @@ use meshcolors::{
     Capabilities, Error, Filter, FilterPrecision, FilterSet, MipChain, Query, Resolution,
     TexelFormat,
 };
-use wgpu::util::DeviceExt;
 
 use crate::GpuContext;
 use crate::render::{RenderOptions, make_pipeline};
@@ -355,11 +354,11 @@ impl HwData {
                     );
                 }
             }
-            let frames = d.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-                label: Some("meshcolors face frames"),
-                contents: bytemuck::cast_slice(layout.frames()),
-                usage: wgpu::BufferUsages::STORAGE,
-            });
+            let frames = ctx.buffer_with_data(
+                "meshcolors face frames",
+                bytemuck::cast_slice(layout.frames()),
+                wgpu::BufferUsages::STORAGE,
+            );
             let sampler = d.create_sampler(&wgpu::SamplerDescriptor {
                 label: Some("meshcolors layout sampler"),
                 address_mode_u: wgpu::AddressMode::ClampToEdge,
@@ -675,16 +674,16 @@ impl HardwareScene {
         let (vertices, params_buf, bind_group, pipeline) =
             ctx.scoped("hardware render pipeline", || {
                 let d = ctx.device();
-                let vertices = d.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-                    label: Some("meshcolors hardware vertices"),
-                    contents: bytemuck::cast_slice(&verts),
-                    usage: wgpu::BufferUsages::VERTEX,
-                });
-                let params_buf = d.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-                    label: Some("meshcolors hardware render params"),
-                    contents: bytemuck::bytes_of(&params),
-                    usage: wgpu::BufferUsages::UNIFORM,
-                });
+                let vertices = ctx.buffer_with_data(
+                    "meshcolors hardware vertices",
+                    bytemuck::cast_slice(&verts),
+                    wgpu::BufferUsages::VERTEX,
+                );
+                let params_buf = ctx.buffer_with_data(
+                    "meshcolors hardware render params",
+                    bytemuck::bytes_of(&params),
+                    wgpu::BufferUsages::UNIFORM,
+                );
                 let module = d.create_shader_module(wgpu::ShaderModuleDescriptor {
                     label: Some("meshcolors hardware"),
                     source: wgpu::ShaderSource::Wgsl(meshcolors::shaders::HARDWARE.into()),

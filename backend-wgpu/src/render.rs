@@ -13,7 +13,6 @@
 
 use glam::{Mat4, Vec3};
 use meshcolors::{Color, Error, Filter, MipChain};
-use wgpu::util::DeviceExt;
 
 use crate::hardware::{HardwareOptions, HardwareScene};
 use crate::software::{DenseBuffers, Params, buffer_entry, filter_code};
@@ -245,16 +244,16 @@ impl Renderer {
         };
         let built = ctx.scoped("exact render pipeline", || {
             let d = ctx.device();
-            let vertices = d.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-                label: Some("meshcolors exact vertices"),
-                contents: bytemuck::cast_slice(&verts),
-                usage: wgpu::BufferUsages::VERTEX,
-            });
-            let params_buf = d.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-                label: Some("meshcolors render params"),
-                contents: bytemuck::bytes_of(&params),
-                usage: wgpu::BufferUsages::UNIFORM,
-            });
+            let vertices = ctx.buffer_with_data(
+                "meshcolors exact vertices",
+                bytemuck::cast_slice(&verts),
+                wgpu::BufferUsages::VERTEX,
+            );
+            let params_buf = ctx.buffer_with_data(
+                "meshcolors render params",
+                bytemuck::bytes_of(&params),
+                wgpu::BufferUsages::UNIFORM,
+            );
             let module = d.create_shader_module(wgpu::ShaderModuleDescriptor {
                 label: Some("meshcolors exact"),
                 source: wgpu::ShaderSource::Wgsl(meshcolors::shaders::EXACT.into()),

@@ -10,7 +10,6 @@
 
 use bytemuck::{Pod, Zeroable};
 use meshcolors::{Error, MipChain};
-use wgpu::util::DeviceExt;
 
 use crate::GpuContext;
 
@@ -99,18 +98,17 @@ impl DenseBuffers {
             }
         }
         let (colors, faces) = ctx.scoped("upload dense mesh colors", || {
-            let d = ctx.device();
             (
-                d.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-                    label: Some("meshcolors dense colors"),
-                    contents: bytemuck::cast_slice(&colors),
-                    usage: wgpu::BufferUsages::STORAGE,
-                }),
-                d.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-                    label: Some("meshcolors face table"),
-                    contents: bytemuck::cast_slice(&table),
-                    usage: wgpu::BufferUsages::STORAGE,
-                }),
+                ctx.buffer_with_data(
+                    "meshcolors dense colors",
+                    bytemuck::cast_slice(&colors),
+                    wgpu::BufferUsages::STORAGE,
+                ),
+                ctx.buffer_with_data(
+                    "meshcolors face table",
+                    bytemuck::cast_slice(&table),
+                    wgpu::BufferUsages::STORAGE,
+                ),
             )
         })?;
         Ok(DenseBuffers {

@@ -1,0 +1,245 @@
+//! Loads an OBJ (or, without a path, generates an icosphere), builds mesh colors from a
+//! procedural function, draws them with wgpu offscreen and writes a PNG.
+//!
+//! ```text
+//! cargo run -p meshcolors-wgpu --example render_obj -- [mesh.obj] [--out out.png]
+//!     [--resolution 16] [--size 512] [--hardware Rgba8Unorm|Rgba16Float|Rgba32Float]
+//!     [--filter nearest|linear|trilinear]
+//! ```
+
+use std::collections::HashMap;
+use std::process::ExitCode;
+
+use glam::{Mat4, Vec3, Vec4};
+use meshcolors::{Error, Filter, MeshColors, MipChain, Resolution, TexelFormat, Topology};
+use meshcolors_wgpu::{GpuContext, GpuPath, HeadlessOptions, RenderOptions, Renderer};
+
+struct Args {
+    obj: Option<String>,
+    out: String,
+    resolution: u32,
+    size: u32,
+    path: GpuPath,
+    filter: Filter,
+}
+
+fn parse() -> Result<Args, String> {
+    let mut a = Args {
+        obj: None,
+        out: "render_obj.png".into(),
+        resolution: 16,
+        size: 512,
+        path: GpuPath::Software,
+        filter: Filter::Trilinear,
+    };
+    let mut it = std::env::args().skip(1);
+    while let Some(s) = it.next() {
+        let mut val = || it.next().ok_or(format!("{s} needs a value"));
+        match s.as_str() {
+            "--out" => a.out = val()?,
+            "--resolution" => a.resolution = val()?.parse().map_err(|e| format!("{e}"))?,
+            "--size" => a.size = val()?.parse().map_err(|e| format!("{e}"))?,
+            "--hardware" => {
+                let v = val()?;
+                let f = TexelFormat::ALL
+                    .into_iter()
+                    .find(|f| f.name().eq_ignore_ascii_case(&v))
+                    .ok_or(format!("unknown format {v}"))?;
+                a.path = GpuPath::Hardware(f);
+            }
+            "--filter" => {
+                let v = val()?;
+                a.filter = Filter::ALL
+                    .into_iter()
+                    .find(|f| f.name() == v)
+                    .ok_or(format!("unknown filter {v}"))?;
+            }
+            "-h" | "--help" => return Err("usage: render_obj [mesh.obj] [--out out.png] [--resolution R] [--size N] [--hardware FORMAT] [--filter F]".into()),
+            _ if a.obj.is_none() && !s.starts_with("--") => a.obj = Some(s),
+            _ => return Err(format!("unknown argument {s}")),
+        }
+    }
+    Ok(a)
+}
+
+/// An icosphere: the icosahedron subdivided `levels` times, on the unit sphere.
+fn icosphere(levels: u32) -> (Vec<Vec3>, Vec<[u32; 3]>) {
+    let t = (1.0 + 5f32.sqrt()) / 2.0;
+    let mut pos: Vec<Vec3> = [
+        (-1.0, t, 0.0),
+        (1.0, t, 0.0),
+        (-1.0, -t, 0.0),
+        (1.0, -t, 0.0),
+        (0.0, -1.0, t),
+        (0.0, 1.0, t),
+        (0.0, -1.0, -t),
+        (0.0, 1.0, -t),
+        (t, 0.0, -1.0),
+        (t, 0.0, 1.0),
+        (-t, 0.0, -1.0),
+        (-t, 0.0, 1.0),
+    ]
+    .iter()
+    .map(|&(x, y, z)| Vec3::new(x, y, z).normalize())
+    .collect();
+    let mut faces = vec![
+        [0, 11, 5],
+        [0, 5, 1],
+        [0, 1, 7],
+        [0, 7, 10],
+        [0, 10, 11],
+        [1, 5, 9],
+        [5, 11, 4],
+        [11, 10, 2],
+        [10, 7, 6],
+        [7, 1, 8],
+        [3, 9, 4],
+        [3, 4, 2],
+        [3, 2, 6],
+        [3, 6, 8],
+        [3, 8, 9],
+        [4, 9, 5],
+        [2, 4, 11],
+        [6, 2, 10],
+        [8, 6, 7],
+        [9, 8, 1],
+    ];
+    for _ in 0..levels {
+        let mut mid: HashMap<(u32, u32), u32> = HashMap::new();
+        let mut m = |a: u32, b: u32, pos: &mut Vec<Vec3>| {
+            *mid.entry((a.min(b), a.max(b))).or_insert_with(|| {
+                pos.push(((pos[a as usize] + pos[b as usize]) * 0.5).normalize());
+                pos.len() as u32 - 1
+            })
+        };
+        let mut next = Vec::with_capacity(faces.len() * 4);
+        for [a, b, c] in faces {
+            let (ab, bc, ca) = (m(a, b, &mut pos), m(b, c, &mut pos), m(c, a, &mut pos));
+            next.extend([[a, ab, ca], [b, bc, ab], [c, ca, bc], [ab, bc, ca]]);
+        }
+        faces = next;
+    }
+    (pos, faces)
+}
+
+fn load_obj(path: &str) -> Result<(Vec<Vec3>, Vec<[u32; 3]>), Error> {
+    let (models, _) = tobj::load_obj(
+        path,
+        &tobj::LoadOptions {
+            triangulate: true,
+            single_index: true,
+            ..Default::default()
+        },
+    )
+    .map_err(|e| Error::Malformed(format!("{path}: {e}")))?;
+    let mut pos = Vec::new();
+    let mut faces = Vec::new();
+    for m in models {
+        let base = pos.len() as u32;
+        pos.extend(
+            m.mesh
+                .positions
+                .chunks_exact(3)
+                .map(|p| Vec3::new(p[0], p[1], p[2])),
+        );
+        faces.extend(
+            m.mesh
+                .indices
+                .chunks_exact(3)
+                .map(|t| [base + t[0], base + t[1], base + t[2]]),
+        );
+    }
+    if faces.is_empty() {
+        return Err(Error::Malformed(format!("{path}: no triangles")));
+    }
+    Ok((pos, faces))
+}
+
+fn procedural(p: Vec3) -> Vec4 {
+    let s = |x: f32| 0.5 + 0.5 * x.sin();
+    let stripes = s(24.0 * p.y + 4.0 * (3.0 * p.x).sin());
+    Vec4::new(
+        0.15 + 0.8 * stripes * s(5.0 * p.x),
+        0.2 + 0.6 * s(7.0 * p.z + 1.0),
+        0.3 + 0.7 * (1.0 - stripes),
+        1.0,
+    )
+}
+
+fn run(a: &Args) -> Result<(), Error> {
+    let (pos, faces) = match &a.obj {
+        Some(p) => load_obj(p)?,
+        None => icosphere(2),
+    };
+    // Frame the mesh: centre it and scale it into the unit sphere.
+    let (lo, hi) = pos.iter().fold(
+        (Vec3::splat(f32::MAX), Vec3::splat(f32::MIN)),
+        |(l, h), p| (l.min(*p), h.max(*p)),
+    );
+    let centre = (lo + hi) * 0.5;
+    let radius = pos
+        .iter()
+        .map(|p| (*p - centre).length())
+        .fold(1e-6, f32::max);
+    let pos: Vec<Vec3> = pos.iter().map(|p| (*p - centre) / radius).collect();
+    let topo = Topology::from_triangles(&faces, pos.len() as u32)?;
+    let res = vec![Resolution::new(a.resolution)?; faces.len()];
+    let colors = MeshColors::from_fn(topo, &res, &pos, |s| procedural(s.position))?;
+    let chain = MipChain::build(&colors);
+    let ctx = GpuContext::headless(&HeadlessOptions::default())?;
+    let renderer = Renderer::new(
+        &ctx,
+        &chain,
+        &pos,
+        RenderOptions {
+            path: a.path,
+            filter: a.filter,
+            mips: true,
+            color_format: wgpu::TextureFormat::Rgba8Unorm,
+            ..RenderOptions::default()
+        },
+    )?;
+    let view = Mat4::look_at_rh(Vec3::new(1.6, 1.1, 2.2), Vec3::ZERO, Vec3::Y);
+    let proj = Mat4::perspective_rh(40f32.to_radians(), 1.0, 0.1, 10.0);
+    let img = renderer.render_offscreen(
+        a.size,
+        a.size,
+        proj * view,
+        Vec4::new(0.05, 0.05, 0.08, 1.0),
+    )?;
+    image::save_buffer(
+        &a.out,
+        &img.to_rgba8(),
+        img.width,
+        img.height,
+        image::ColorType::Rgba8,
+    )
+    .map_err(|e| Error::Backend(format!("writing {}: {e}", a.out)))?;
+    println!(
+        "{} faces at R = {}, {:?} {}, on {}: wrote {}",
+        faces.len(),
+        a.resolution,
+        a.path,
+        a.filter.name(),
+        ctx.describe(),
+        a.out
+    );
+    Ok(())
+}
+
+fn main() -> ExitCode {
+    let a = match parse() {
+        Ok(a) => a,
+        Err(e) => {
+            eprintln!("{e}");
+            return ExitCode::FAILURE;
+        }
+    };
+    match run(&a) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {e}");
+            ExitCode::FAILURE
+        }
+    }
+}

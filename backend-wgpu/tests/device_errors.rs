@@ -1,0 +1,124 @@
+//! Device-level failures, in their own process because they need devices of their own (made
+//! one after the other, never two at once): no adapter, a device without
+//! `FLOAT32_FILTERABLE`, and a lost device.
+
+use glam::Vec3;
+use meshcolors::{
+    Color, Error, Filter, MeshColors, MipChain, Query, Resolution, Sampler, TexelFormat, Topology,
+};
+use meshcolors_wgpu::{
+    GpuContext, GpuPath, HeadlessOptions, RenderOptions, Renderer, SamplerOptions, WgpuSampler,
+    check_filterable,
+};
+
+fn chain() -> (Vec<Vec3>, MipChain) {
+    let pos = vec![Vec3::ZERO, Vec3::X, Vec3::Y];
+    let topo = Topology::from_triangles(&[[0, 1, 2]], 3).unwrap();
+    let colors = MeshColors::from_fn(topo, &[Resolution::new(4).unwrap()], &pos, |s| {
+        s.position.extend(1.0)
+    })
+    .unwrap();
+    (pos, MipChain::build(&colors))
+}
+
+#[test]
+fn no_adapter_is_a_typed_error_with_the_remedy() {
+    let r = GpuContext::headless(&HeadlessOptions {
+        backends: wgpu::Backends::empty(),
+        ..HeadlessOptions::default()
+    });
+    match r {
+        Err(Error::Backend(m)) => {
+            assert!(m.contains("no GPU adapter"), "{m}");
+            assert!(m.contains("apt-get install mesa-vulkan-drivers"), "{m}");
+        }
+        other => panic!("expected Error::Backend, got {other:?}"),
+    }
+}
+
+fn require_gpu() -> bool {
+    std::env::var("MESHCOLORS_REQUIRE_GPU").as_deref() == Ok("1")
+}
+
+#[test]
+fn device_failures_are_typed_errors() {
+    // One test, so its devices are made one after the other.
+    let instance = wgpu::Instance::new(wgpu::InstanceDescriptor::new_without_display_handle());
+    let Ok(adapter) = pollster::block_on(instance.request_adapter(&Default::default())) else {
+        assert!(!require_gpu(), "MESHCOLORS_REQUIRE_GPU=1 but no adapter");
+        eprintln!("skipped: device_failures_are_typed_errors: no adapter");
+        return;
+    };
+    let (pos, chain) = chain();
+
+    // 1. A device without FLOAT32_FILTERABLE: Rgba32Float is refused, never replaced.
+    {
+        let (device, queue) = pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor {
+            required_features: wgpu::Features::empty(),
+            ..Default::default()
+        }))
+        .unwrap();
+        let ctx = GpuContext::from_device(&adapter, device, queue);
+        assert!(matches!(
+            check_filterable(&ctx, TexelFormat::Rgba32Float),
+            Err(Error::Unsupported(m)) if m.contains("FLOAT32_FILTERABLE")
+        ));
+        let opts = SamplerOptions {
+            path: GpuPath::Hardware(TexelFormat::Rgba32Float),
+            ..SamplerOptions::default()
+        };
+        assert!(matches!(
+            WgpuSampler::new(&ctx, &chain, opts),
+            Err(Error::Unsupported(_))
+        ));
+        let ro = RenderOptions {
+            path: GpuPath::Hardware(TexelFormat::Rgba32Float),
+            ..RenderOptions::default()
+        };
+        assert!(matches!(
+            Renderer::new(&ctx, &chain, &pos, ro),
+            Err(Error::Unsupported(_))
+        ));
+        // Formats it can filter still work.
+        let opts = SamplerOptions {
+            path: GpuPath::Hardware(TexelFormat::Rgba8Unorm),
+            ..SamplerOptions::default()
+        };
+        let mut s = WgpuSampler::new(&ctx, &chain, opts).unwrap();
+        let mut out = [Color::ZERO];
+        s.sample(
+            Filter::Linear,
+            &[Query::new(0, [1.0, 0.0, 0.0], 0.0)],
+            &mut out,
+        )
+        .unwrap();
+        assert!(
+            (out[0] - Color::new(0.0, 0.0, 0.0, 1.0))
+                .abs()
+                .max_element()
+                < 1.0 / 255.0
+        );
+    }
+
+    // 2. A lost device: every later call is Error::Backend, nothing panics.
+    let (device, queue) = pollster::block_on(adapter.request_device(&Default::default())).unwrap();
+    let ctx = GpuContext::from_device(&adapter, device, queue);
+    let mut s = WgpuSampler::new(&ctx, &chain, SamplerOptions::default()).unwrap();
+    let r = Renderer::new(&ctx, &chain, &pos, RenderOptions::default()).unwrap();
+    ctx.device().destroy();
+    let mut out = [Color::ZERO];
+    let e = s.sample(
+        Filter::Linear,
+        &[Query::new(0, [1.0, 0.0, 0.0], 0.0)],
+        &mut out,
+    );
+    assert!(matches!(&e, Err(Error::Backend(_))), "{e:?}");
+    eprintln!("sample after destroy: {e:?}");
+    let e = r.render_offscreen(8, 8, glam::Mat4::IDENTITY, Color::ZERO);
+    assert!(matches!(&e, Err(Error::Backend(_))), "{e:?}");
+    assert!(matches!(
+        WgpuSampler::new(&ctx, &chain, SamplerOptions::default()),
+        Err(Error::Backend(_))
+    ));
+    assert!(matches!(ctx.check_health(), Err(Error::Backend(m)) if m.contains("device lost")));
+}
