@@ -142,6 +142,11 @@ pub fn registry() -> Vec<Entry> {
         Entry::Sampler(Box::new(crate::wgpu_backend::WgpuSamplers)),
         Entry::Render(Box::new(crate::wgpu_backend::WgpuRender)),
     ]);
+    #[cfg(feature = "vulkan")]
+    v.extend([
+        Entry::Sampler(Box::new(crate::vulkan_backend::VulkanSamplers)),
+        Entry::Render(Box::new(crate::vulkan_backend::VulkanRender)),
+    ]);
     v
 }
 

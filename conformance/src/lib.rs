@@ -46,6 +46,8 @@ pub mod selftest;
 pub mod tolerance;
 #[cfg(feature = "wgpu")]
 pub mod wgpu_backend;
+#[cfg(feature = "vulkan")]
+pub mod vulkan_backend;
 
 pub use camera::Camera;
 pub use runner::{

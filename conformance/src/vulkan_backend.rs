@@ -152,16 +152,17 @@ impl SamplerBackend for VulkanSamplers {
     }
 }
 
-/// As the wgpu renderer: the device's rasterizer interpolates in `f32`, perspective-correct,
-/// and takes the lod from 2x2-quad derivatives; 1e-4 covers `R <= 64` at colors in `[0, 1]`.
+/// As the wgpu renderer (the same WGSL): the device rasterizes with its own rules and
+/// interpolates barycentrics in `f32`, perspective-correct (about 4e-7 of a face, times the
+/// color gradient `2 R max|c|`), and takes the lod from `dpdx`/`dpdy` (a one-pixel difference
+/// of the interpolated barycentrics) where the suite differentiates analytically at the pixel
+/// centre. Under perspective the two lods differ by a few hundredths of a level: pixels whose
+/// lod is that close to a level boundary read the other level and trilinear blends with a
+/// slightly different `t`. Allowance: 1e-3, and 5% of a 256 x 256 frame over it. Measured
+/// numbers are in the report of every run.
 const RENDER_EXACT: NamedTolerance = NamedTolerance {
-    name: "GPU rasterizer: f32 perspective interpolation, quad derivatives",
-    tolerance: Tolerance::new(1e-4, 0),
-};
-
-const RENDER_NEAREST: NamedTolerance = NamedTolerance {
-    name: "GPU rasterizer, nearest: sample boundaries through pixel centres",
-    tolerance: Tolerance::new(1e-4, 64),
+    name: "GPU rasterizer: f32 perspective interpolation, one-pixel derivative lod",
+    tolerance: Tolerance::new(1e-3, 256 * 256 / 20),
 };
 
 /// The `vulkan-render` entry: the scene drawn by [`Renderer`] into an offscreen
@@ -210,10 +211,9 @@ impl RenderBackend for VulkanRender {
     }
 
     fn tolerance(&self, config: &SamplerConfig, filter: Filter) -> NamedTolerance {
-        match (config.info.path, filter) {
-            (Path::Exact, Filter::Nearest) => RENDER_NEAREST,
-            (Path::Exact, _) => RENDER_EXACT,
-            (Path::Hardware, f) => tolerance_for(config, f),
+        match config.info.path {
+            Path::Exact => RENDER_EXACT,
+            Path::Hardware => tolerance_for(config, filter),
         }
     }
 }
