@@ -26,8 +26,21 @@
 //! None.
 //!
 //! # Current state
-//! Instance and device creation, validation messenger, buffers, images, samplers, compute and
-//! graphics pipelines, readback. See the crate's report for the samplers and renderer.
+//! - [`VulkanSampler`] ([`meshcolors::Sampler`]) on both paths: [`GpuPath::Software`] (exact
+//!   `f32` filtering from storage buffers, `cs_sample_exact`; bit-equal to
+//!   `meshcolors::filter::sample` on lavapipe) and [`GpuPath::Hardware`] (the core 2D texture
+//!   layout in a 2D array image with a linear `VkSampler`, `cs_sample_hw`), on every texel
+//!   format the device can filter (`SAMPLED_IMAGE_FILTER_LINEAR`; others are
+//!   [`Error::Unsupported`]). The hardware path reports `subTexelPrecisionBits` and
+//!   `mipmapPrecisionBits` in [`meshcolors::Capabilities::precision`].
+//! - [`Renderer`]: offscreen rendering of either path (`vs_exact`/`fs_exact`,
+//!   `vs_hw`/`fs_hw`) with readback ([`Frame`]).
+//! - Infrastructure for other kernels: [`Buffer`], [`Image`], [`TextureSampler`],
+//!   [`ComputePipeline`], [`GraphicsPipeline`], with layouts reflected from WGSL.
+//! - One allocation per buffer or image (no sub-allocator); every submission waits for
+//!   completion (no overlap of upload, dispatch and readback); one queue. The dense lattice
+//!   and the hardware level table are built here the same way the wgpu backend builds them
+//!   (the WGSL headers are the contract); they are not yet shared code.
 //!
 //! [`Error::TooLarge`]: meshcolors::Error::TooLarge
 //! [`Error::Unsupported`]: meshcolors::Error::Unsupported

@@ -529,12 +529,19 @@ impl Image {
     }
 
     fn byte_len(&self) -> Result<usize, Error> {
+        if self.layers != 1 || self.mips != 1 {
+            return Err(Error::Unsupported(
+                "whole-image upload or read of a layered or mipmapped image (use upload_regions)"
+                    .into(),
+            ));
+        }
         let bpt = format_bytes(self.format)
             .ok_or_else(|| Error::Unsupported(format!("texel size of {:?}", self.format)))?;
         Ok(self.extent.width as usize * self.extent.height as usize * bpt as usize)
     }
 
-    /// Uploads tightly packed texels (row-major) and leaves the image in `final_layout`.
+    /// Uploads tightly packed texels (row-major) of a one-layer, one-mip image and leaves it in
+    /// `final_layout`.
     pub fn upload(
         &self,
         ctx: &Context,
@@ -724,8 +731,8 @@ impl Image {
             })
     }
 
-    /// Reads the texels back, tightly packed; `layout` is the layout the image is in now, and
-    /// it is left in that layout.
+    /// Reads the texels of a one-layer, one-mip image back, tightly packed; `layout` is the
+    /// layout the image is in now, and it is left in that layout.
     pub fn read(&self, ctx: &Context, layout: vk::ImageLayout) -> Result<Vec<u8>, Error> {
         let n = self.byte_len()?;
         let staging = Buffer::new(ctx, n as u64, vk::BufferUsageFlags::empty(), Location::Host)?;
