@@ -26,6 +26,8 @@ use meshcolors::{
     Sampler, SamplerInfo, filter, validate_batch,
 };
 
+use meshcolors_cpu::{CpuSampler, Mode};
+
 use crate::scene::{BACKGROUND, Scene};
 use crate::tolerance::{NamedTolerance, Tolerance};
 
@@ -163,17 +165,51 @@ pub trait GoldReference: fmt::Debug {
     ) -> Result<(), Error>;
 }
 
-/// The gold reference for `chain`, holding what `requirements` need.
+/// The gold reference for `chain`, holding what `requirements` need: `meshcolors-cpu`'s
+/// [`CpuSampler`] in [`Mode::Gold`], whose [`CpuSampler::sample_f64`] is the same bits as
+/// [`meshcolors::filter::sample_f64`] (the core's definition).
 ///
-/// Errors: those of building it (memory).
+/// Errors: those of [`CpuSampler::new`] (memory).
 pub fn gold<'a>(
     chain: &'a Arc<MipChain>,
-    _requirements: &Requirements,
+    requirements: &Requirements,
 ) -> Result<Box<dyn GoldReference + 'a>, Error> {
-    Ok(Box::new(CoreGold {
+    Ok(Box::new(CpuGold(CpuSampler::new(
+        chain,
+        requirements,
+        Mode::Gold,
+    )?)))
+}
+
+/// The gold reference on `meshcolors-cpu`.
+#[derive(Debug)]
+struct CpuGold(CpuSampler);
+
+impl GoldReference for CpuGold {
+    fn describe(&self) -> String {
+        format!(
+            "meshcolors-cpu CpuSampler::sample_f64 ({})",
+            self.0.info().detail
+        )
+    }
+
+    fn sample_f64(
+        &mut self,
+        filter: Filter,
+        queries: &[Query],
+        out: &mut [DVec4],
+    ) -> Result<(), Error> {
+        self.0.sample_f64(filter, queries, out)
+    }
+}
+
+/// The gold reference on [`meshcolors::filter::sample_f64`] directly, one query at a time:
+/// the definition [`gold`] is checked against (see the tests).
+pub fn core_gold<'a>(chain: &'a Arc<MipChain>) -> Box<dyn GoldReference + 'a> {
+    Box::new(CoreGold {
         chain,
         caps: exact_capabilities(),
-    }))
+    })
 }
 
 /// What the exact software path can do: everything.
@@ -284,9 +320,41 @@ pub const EXACT_F32: NamedTolerance = NamedTolerance {
     tolerance: Tolerance::new(8.0e-6, 0),
 };
 
-/// The CPU backend's exact `f32` path.
+/// The CPU backend (`meshcolors-cpu`): [`CpuSampler`] in [`Mode::Exact`] on rayon's pool and
+/// on one thread (the same bits, two throughputs), and in [`Mode::Gold`] rounded to `f32`.
 #[derive(Debug, Clone, Copy)]
 pub struct CpuExact;
+
+/// One configuration of [`CpuExact`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum CpuConfig {
+    Parallel,
+    Sequential,
+    GoldRounded,
+}
+
+impl CpuConfig {
+    const ALL: [CpuConfig; 3] = [
+        CpuConfig::Parallel,
+        CpuConfig::Sequential,
+        CpuConfig::GoldRounded,
+    ];
+
+    fn detail(self) -> &'static str {
+        match self {
+            CpuConfig::Parallel => "exact-f32, parallel",
+            CpuConfig::Sequential => "exact-f32, sequential",
+            CpuConfig::GoldRounded => "gold-f64 rounded to f32, parallel",
+        }
+    }
+
+    fn of(config: &SamplerConfig) -> Result<CpuConfig, Error> {
+        CpuConfig::ALL
+            .into_iter()
+            .find(|c| c.detail() == config.info.detail)
+            .ok_or_else(|| Error::Unsupported(format!("cpu config {:?}", config.info.detail)))
+    }
+}
 
 impl SamplerBackend for CpuExact {
     fn name(&self) -> &'static str {
@@ -298,25 +366,48 @@ impl SamplerBackend for CpuExact {
     }
 
     fn configs(&self) -> Vec<SamplerConfig> {
-        vec![SamplerConfig {
-            info: cpu_exact_info(),
-            capabilities: exact_capabilities(),
-        }]
+        CpuConfig::ALL
+            .into_iter()
+            .map(|c| SamplerConfig {
+                info: SamplerInfo {
+                    detail: c.detail().into(),
+                    ..cpu_exact_info()
+                },
+                capabilities: CpuSampler::capabilities_for(true),
+            })
+            .collect()
     }
 
     fn build<'a>(
         &self,
-        _config: &SamplerConfig,
+        config: &SamplerConfig,
         chain: &'a Arc<MipChain>,
-        _requirements: &Requirements,
+        requirements: &Requirements,
     ) -> Result<Box<dyn Sampler + 'a>, Error> {
-        Ok(Box::new(CoreExactSampler::new(chain)))
+        let c = CpuConfig::of(config)?;
+        let mode = if c == CpuConfig::GoldRounded {
+            Mode::Gold
+        } else {
+            Mode::Exact
+        };
+        let mut s = CpuSampler::new(chain, requirements, mode)?;
+        s.set_parallel(c != CpuConfig::Sequential);
+        Ok(Box::new(s))
     }
 
-    fn tolerance(&self, _config: &SamplerConfig, _filter: Filter) -> NamedTolerance {
-        EXACT_F32
+    fn tolerance(&self, config: &SamplerConfig, _filter: Filter) -> NamedTolerance {
+        match CpuConfig::of(config) {
+            Ok(CpuConfig::GoldRounded) => GOLD_ROUNDED,
+            _ => EXACT_F32,
+        }
     }
 }
+
+/// Default tolerance of the gold reference rounded to `f32`: half an ulp at magnitude 1.
+pub const GOLD_ROUNDED: NamedTolerance = NamedTolerance {
+    name: "one f32 rounding",
+    tolerance: Tolerance::new(f32::EPSILON / 2.0, 0),
+};
 
 /// A CPU "renderer": the suite's rasterizer plus the exact `f32` sampler. It exercises the
 /// render comparison (and is what a GPU renderer is held to).

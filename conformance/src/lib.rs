@@ -22,15 +22,18 @@
 //! ```
 //! use meshcolors_conformance::{RunOptions, backends, run, scene};
 //! let scenes = vec![scene::canonical("triangle-r1")?];
-//! let report = run(&scenes, &mut backends::registry(), &RunOptions::default())?;
+//! let opts = RunOptions { backend: Some("cpu".into()), ..RunOptions::default() };
+//! let report = run(&scenes, &mut backends::registry(), &opts)?;
 //! assert!(report.passed());
 //! # Ok::<(), meshcolors_conformance::HarnessError>(())
 //! ```
 //!
 //! # Current state
-//! Backends: `cpu` (the exact `f32` filter) and `cpu-raster` (a CPU renderer, the test of the
-//! render comparison). GPU backends and the CPU texture-unit model are to be added to
-//! [`backends::registry`].
+//! Backends: `cpu` (`meshcolors-cpu`'s exact sampler: parallel, sequential, and the gold
+//! reference rounded to `f32`), `cpu-raster` (a CPU renderer, the test of the render
+//! comparison), the `cpu-texunit*` texture-unit models of the hardware path, and, behind their
+//! features, `wgpu`/`wgpu-render` and `vulkan`/`vulkan-render`. The gold reference is
+//! `meshcolors-cpu` in `f64`, checked bit for bit against `meshcolors::filter::sample_f64`.
 
 pub mod backends;
 mod camera;
@@ -44,10 +47,10 @@ mod runner;
 pub mod scene;
 pub mod selftest;
 pub mod tolerance;
-#[cfg(feature = "wgpu")]
-pub mod wgpu_backend;
 #[cfg(feature = "vulkan")]
 pub mod vulkan_backend;
+#[cfg(feature = "wgpu")]
+pub mod wgpu_backend;
 
 pub use camera::Camera;
 pub use runner::{

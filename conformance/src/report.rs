@@ -37,13 +37,10 @@ fn sci(x: f64) -> String {
     }
 }
 
-/// The table printed at the end of a run: one line per run, then unavailable backends and
-/// skipped pairs.
+/// The table printed at the end of a run: one line per run (columns as wide as their widest
+/// entry), then unavailable backends and skipped pairs, then a summary line.
 pub fn table(report: &Report) -> String {
-    let mut s = String::new();
-    let _ = writeln!(
-        s,
-        "{:<22} {:<13} {:<6} {:<8} {:<9} {:<11} {:>9} {:>9} {:>13} {:>10} {:>10}  result",
+    let header = [
         "scene",
         "backend",
         "kind",
@@ -54,32 +51,65 @@ pub fn table(report: &Report) -> String {
         "rms",
         "over/allowed",
         "silhouette",
-        "samples/s"
-    );
-    for r in &report.runs {
-        let sil = match (r.silhouette_pixels, r.silhouette_over) {
-            (Some(p), Some(o)) => format!("{o}/{p}"),
-            _ => "-".into(),
-        };
-        let _ = writeln!(
-            s,
-            "{:<22} {:<13} {:<6} {:<8} {:<9} {:<11} {:>9} {:>9} {:>13} {:>10} {:>10.3e}  {}",
-            r.scene,
-            r.backend,
-            match r.kind {
-                RunKind::Sample => "sample",
-                RunKind::Render => "render",
-            },
-            r.path,
-            r.filter,
-            r.format,
-            sci(r.max_abs_error),
-            sci(r.rms_error),
-            format!("{}/{}", r.pixels_over, r.tolerance.tolerance.max_pixels),
-            sil,
-            r.samples_per_second,
-            if r.passed { "ok" } else { "FAIL" }
-        );
+        "samples/s",
+        "result",
+        "detail",
+    ];
+    let rows: Vec<[String; 13]> = report
+        .runs
+        .iter()
+        .map(|r| {
+            let sil = match (r.silhouette_pixels, r.silhouette_over) {
+                (Some(p), Some(o)) => format!("{o}/{p}"),
+                _ => "-".into(),
+            };
+            [
+                r.scene.clone(),
+                r.backend.clone(),
+                match r.kind {
+                    RunKind::Sample => "sample".into(),
+                    RunKind::Render => "render".into(),
+                },
+                r.path.clone(),
+                r.filter.clone(),
+                r.format.clone(),
+                sci(r.max_abs_error),
+                sci(r.rms_error),
+                format!("{}/{}", r.pixels_over, r.tolerance.tolerance.max_pixels),
+                sil,
+                format!("{:.3e}", r.samples_per_second),
+                if r.passed { "ok" } else { "FAIL" }.into(),
+                r.detail.clone(),
+            ]
+        })
+        .collect();
+    let mut width = header.map(str::len);
+    for row in &rows {
+        for (w, c) in width.iter_mut().zip(row) {
+            *w = (*w).max(c.len());
+        }
+    }
+    // Numbers right-aligned, text left-aligned; the last column is not padded.
+    let numeric = |c: usize| (6..=10).contains(&c);
+    let mut s = String::new();
+    let mut line = |cells: &[&str]| {
+        let mut l = String::new();
+        for (c, cell) in cells.iter().enumerate() {
+            if c + 1 == cells.len() {
+                l.push_str(cell);
+            } else if numeric(c) {
+                let _ = write!(l, "{cell:>w$}  ", w = width[c]);
+            } else {
+                let _ = write!(l, "{cell:<w$}  ", w = width[c]);
+            }
+        }
+        s.push_str(l.trim_end());
+        s.push('\n');
+    };
+    line(&header);
+    for row in &rows {
+        let cells: Vec<&str> = row.iter().map(String::as_str).collect();
+        line(&cells);
     }
     for u in &report.unavailable {
         let _ = writeln!(s, "unavailable: {}: {}", u.backend, u.reason);

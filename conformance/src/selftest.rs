@@ -90,6 +90,8 @@ impl SamplerBackend for Broken {
 
     fn configs(&self) -> Vec<SamplerConfig> {
         let mut c = CpuExact.configs();
+        // One configuration (the exact f32 one) is enough to carry the fault.
+        c.truncate(1);
         for cfg in &mut c {
             cfg.info.backend = self.name().into();
             cfg.info.detail = format!("deliberately wrong: {:?}", self.0);

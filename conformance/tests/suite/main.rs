@@ -1,6 +1,7 @@
 //! The conformance crate's own tests: one binary, one module per topic.
 
 mod cli;
+mod cpu;
 mod diff;
 mod lod;
 mod obj;

@@ -97,7 +97,11 @@ fn an_obj_scene_frames_the_mesh_and_passes_on_the_cpu() {
             "mesh touches the image border at {n}"
         );
     }
-    let rep = run(&[sc], &mut registry(), &RunOptions::default()).unwrap();
+    let opts = RunOptions {
+        backend: Some("cpu".into()),
+        ..RunOptions::default()
+    };
+    let rep = run(&[sc], &mut registry(), &opts).unwrap();
     assert!(rep.passed(), "{:?}", rep.failures().next());
 }
 

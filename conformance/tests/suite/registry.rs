@@ -32,6 +32,7 @@ impl SamplerBackend for Limited {
         let mut c = CpuExact.configs();
         c[0].info.backend = "limited".into();
         c[0].capabilities.filters = self.filters;
+        c.truncate(1);
         c
     }
     fn build<'a>(
@@ -91,7 +92,8 @@ fn an_unavailable_backend_is_listed_with_its_reason_and_not_run() {
     assert_eq!(rep.unavailable[0].backend, "limited");
     assert!(rep.unavailable[0].reason.contains("install"));
     assert!(rep.runs.iter().all(|r| r.backend == "cpu"));
-    assert_eq!(rep.runs.len(), 2 + 3);
+    // Three cpu configurations.
+    assert_eq!(rep.runs.len(), 3 * (2 + 3));
 }
 
 #[test]

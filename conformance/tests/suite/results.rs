@@ -1,6 +1,6 @@
 use serde_json::Value;
 
-use meshcolors_conformance::backends::registry;
+use meshcolors_conformance::backends::{CpuExact, CpuRaster, Entry, registry};
 use meshcolors_conformance::{RunOptions, report, run, scene};
 
 #[test]
@@ -15,16 +15,21 @@ fn results_json_has_one_record_per_run_with_the_documented_fields() {
         out_dir: Some(dir.clone()),
         progress: false,
     };
-    let rep = run(&scenes, &mut registry(), &opts).unwrap();
+    // The CPU entries only: the schema is the suite's, and GPU backends have their own tests.
+    let mut reg = vec![
+        Entry::Sampler(Box::new(CpuExact)),
+        Entry::Render(Box::new(CpuRaster)),
+    ];
+    let rep = run(&scenes, &mut reg, &opts).unwrap();
     report::write(&rep, &dir).unwrap();
     let v: Value =
         serde_json::from_str(&std::fs::read_to_string(dir.join("results.json")).unwrap()).unwrap();
     assert_eq!(v["version"], report::RESULTS_VERSION);
     assert_eq!(v["passed"], true);
     let runs = v["runs"].as_array().unwrap();
-    // 3 + 2 filters, on the cpu sampler and the cpu-raster renderer (other backends add theirs).
-    let cpu = |r: &&Value| r["backend"] == "cpu" || r["backend"] == "cpu-raster";
-    assert_eq!(runs.iter().filter(cpu).count(), 10);
+    // 3 + 2 filters, on the cpu sampler's three configurations (parallel, sequential, gold
+    // rounded) and the cpu-raster renderer.
+    assert_eq!(runs.len(), 3 * 5 + 5);
     assert_eq!(runs.len(), rep.runs.len());
     for r in runs {
         for key in [
@@ -64,7 +69,7 @@ fn results_json_has_one_record_per_run_with_the_documented_fields() {
     // The table has a header, one line per run, and a summary.
     let table = report::table(&rep);
     assert_eq!(table.lines().count(), 1 + rep.runs.len() + 1);
-    assert!(table.ends_with("10 runs, 10 passed, 0 failed\n"));
+    assert!(table.ends_with("20 runs, 20 passed, 0 failed\n"));
 }
 
 #[test]

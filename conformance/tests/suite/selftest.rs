@@ -10,7 +10,7 @@ fn deliberately_wrong_samplers_fail_the_diff() {
     let all = &st.report.runs;
     let runs = |b: &'static str| all.iter().filter(move |r| r.backend == b);
     // The reference passes everything.
-    assert!(runs("cpu").count() == 11 && runs("cpu").all(|r| r.passed));
+    assert!(runs("cpu").count() == 3 * 11 && runs("cpu").all(|r| r.passed));
     // A barycentric offset of 1/64 shows everywhere, far above f32 rounding.
     assert_eq!(runs("broken-shift").count(), 11);
     for r in runs("broken-shift") {
