@@ -1,5 +1,81 @@
-//! wgpu backend for mesh colors.
-#![doc = "tmp"]
+//! wgpu backend for mesh colors: sampling batches of queries and rendering meshes on any GPU
+//! wgpu reaches (Vulkan, Metal, DX12, GL), or on a CPU Vulkan driver such as lavapipe.
+//!
+//! Two paths, chosen by the caller ([`GpuPath`]) and reported in
+//! [`meshcolors::Capabilities`]:
+//! - **Software** ([`GpuPath::Software`]): the colors and their mips in storage buffers (the
+//!   dense per-face, per-level lattice: `(r+1)(r+2)/2` colors per face per level), filtered in
+//!   WGSL `f32` by a port of [`meshcolors::filter`] (same locate/clamp/normalise rules, nearest
+//!   tie rule, level selection and lerp form). On lavapipe it gives the CPU's bits exactly.
+//! - **Hardware** ([`GpuPath::Hardware`]): the core 2D texture layout
+//!   ([`meshcolors::layout`]) in a 2D array texture of the chosen [`meshcolors::TexelFormat`],
+//!   bilinear through a linear sampler, trilinear as two `textureSampleLevel` lookups and an
+//!   `f32` lerp. A format the device cannot filter is [`meshcolors::Error::Unsupported`],
+//!   never a silent fallback.
+//!
+//! Shaders are [`meshcolors::shaders`] (shared with the Vulkan backend, which translates the
+//! same WGSL with naga).
+//!
+//! # Usage
+//! ```no_run
+//! use meshcolors::{Filter, MeshColors, MipChain, Query, Resolution, Sampler, Topology};
+//! use meshcolors_wgpu::{GpuContext, HeadlessOptions, SamplerOptions, WgpuSampler};
+//! # fn main() -> Result<(), meshcolors::Error> {
+//! let topo = Topology::from_triangles(&[[0, 1, 2]], 3)?;
+//! let colors = MeshColors::from_vertex_colors(
+//!     topo,
+//!     &[Resolution::new(8)?],
+//!     &[glam::Vec4::X, glam::Vec4::Y, glam::Vec4::Z],
+//! )?;
+//! let chain = MipChain::build(&colors);
+//! let ctx = GpuContext::headless(&HeadlessOptions::default())?; // or GpuContext::from_device
+//! let mut sampler = WgpuSampler::new(&ctx, &chain, SamplerOptions::default())?;
+//! let queries = [Query::new(0, [0.5, 0.25, 0.25], 0.0)];
+//! let mut out = [glam::Vec4::ZERO];
+//! sampler.sample(Filter::Trilinear, &queries, &mut out)?;
+//! # Ok(()) }
+//! ```
+//! Rendering: [`Renderer::new`] with the vertex positions and [`RenderOptions`], then
+//! [`Renderer::set_camera`] + [`Renderer::draw`] into your render pass, or
+//! [`Renderer::render_offscreen`] for an [`Image`]. Only what the options need is uploaded
+//! and compiled: one pipeline for the one path, and no mip data with `mips: false`.
+//!
+//! # Errors
+//! Nothing panics on bad input or device failure; every failure is a typed
+//! [`meshcolors::Error`]:
+//! - no adapter: [`meshcolors::Error::Backend`], with how to get lavapipe
+//!   (`apt-get install mesa-vulkan-drivers`);
+//! - device lost, validation or out-of-memory errors (caught by error scopes, a device-lost
+//!   callback and an uncaptured-error handler): [`meshcolors::Error::Backend`];
+//! - buffers or textures over the device's limits (checked against
+//!   [`wgpu::Device::limits`] before creating them): [`meshcolors::Error::TooLarge`];
+//! - bad queries (face out of range, NaN, no positive weight): the errors of
+//!   [`meshcolors::validate_batch`], before any GPU work;
+//! - a format the device cannot filter or render to, or a coarser level read from a sampler
+//!   built without mips: [`meshcolors::Error::Unsupported`].
+//!
+//! # Batches
+//! [`WgpuSampler`]'s [`Sampler::sample`](meshcolors::Sampler::sample) cuts a batch into dispatches of at most
+//! `max_compute_workgroups_per_dimension` (65 535) workgroups of 64 queries, and of at most the
+//! storage-binding and buffer size limits; each chunk is uploaded as raw [`meshcolors::Query`]
+//! bytes, dispatched and read back.
+//!
+//! # Features
+//! None of its own; wgpu's default features (all native backends, WGSL).
+//!
+//! # Current state
+//! - Measured on lavapipe (Mesa 22.3.6, llvmpipe): the software path is bit-identical to
+//!   [`meshcolors::filter::sample`] on 20 000 random queries for every filter; the hardware
+//!   path matches the CPU texture-unit model of `meshcolors-cpu` within 1 ulp on the float
+//!   formats and within one 8-bit step on `Rgba8Unorm` (the model rounds the four-texel sum
+//!   once; lavapipe lerps twice, rounding each, and takes nearest texels by `floor` of the
+//!   float coordinate; see `tests/hardware.rs`, which also checks that rule bit for bit).
+//! - The renderer's lod comes from `dpdxFine`/`dpdyFine` of the barycentrics (or of the 4D
+//!   coordinate): a one-pixel difference, not the analytic derivative, so under perspective a
+//!   few pixels near a level boundary read the other level (counted in the conformance suite).
+//! - Not done: the seed's single-lookup trilinear (a 4D coordinate over non-halving levels)
+//!   has no hardware to run on; the timestamp-query timing of kernels alone (throughput is
+//!   measured per whole batch, upload and readback included).
 
 mod baseline;
 mod context;

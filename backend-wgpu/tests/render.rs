@@ -5,7 +5,11 @@ mod common;
 use common::{gpu, grid_mesh};
 use glam::{Mat4, Vec2, Vec3, Vec4};
 use meshcolors::{Color, Error, Filter, MipChain, Query, filter::lod_from_footprint};
-use meshcolors_wgpu::{GpuContext, Image, RenderOptions, Renderer};
+use meshcolors::{LayoutOptions, Sampler, TexelFormat};
+use meshcolors_cpu::{TextureUnitConfig, TextureUnitSampler};
+use meshcolors_wgpu::{
+    GpuContext, GpuPath, Image, RenderOptions, Renderer, SamplerOptions, WgpuSampler,
+};
 
 /// The grid mesh seen face-on, scaled so that it leaves a border: clip = (0.8 x, 0.8 y, 0.5).
 fn camera() -> Mat4 {
@@ -38,6 +42,21 @@ fn reference(
     f: Filter,
     w: u32,
     h: u32,
+) -> Vec<Reference> {
+    reference_with(chain, pos, tris, f, w, h, &mut |q| {
+        meshcolors::filter::sample(chain, f, &q).unwrap()
+    })
+}
+
+/// [`reference`] with another sampler (the CPU texture-unit model for the hardware path).
+fn reference_with(
+    chain: &MipChain,
+    pos: &[Vec3],
+    tris: &[[u32; 3]],
+    f: Filter,
+    w: u32,
+    h: u32,
+    sample: &mut dyn FnMut(Query) -> Color,
 ) -> Vec<Reference> {
     let vp = camera();
     let to_px = |p: Vec3| {
@@ -77,8 +96,7 @@ fn reference(
                     // On a shared edge the rasterizer may give the pixel to either face, and
                     // nearest is discontinuous between faces of different R.
                     let q = Query::new(face as u32, bc, lod_of(bc));
-                    r.alternatives
-                        .push(meshcolors::filter::sample(chain, f, &q).unwrap());
+                    r.alternatives.push(sample(q));
                 }
                 if primary {
                     let dx = bary2(p + Vec2::X, a, b, c);
@@ -90,14 +108,13 @@ fn reference(
                         [dy[1] - bc[1], dy[2] - bc[2]],
                     );
                     let q = Query::new(face as u32, bc, lod);
-                    r.color = Some(meshcolors::filter::sample(chain, f, &q).unwrap());
+                    r.color = Some(sample(q));
                     if f == Filter::Nearest {
                         let e = 1e-4;
                         for d in [[e, 0.0], [-e, 0.0], [0.0, e], [0.0, -e], [e, -e], [-e, e]] {
                             let b = [bc[0] - d[0] - d[1], bc[1] + d[0], bc[2] + d[1]];
                             let q = Query::new(face as u32, b, lod);
-                            r.alternatives
-                                .push(meshcolors::filter::sample(chain, f, &q).unwrap());
+                            r.alternatives.push(sample(q));
                         }
                     }
                 }
@@ -236,4 +253,62 @@ fn renderer_errors_are_typed() {
     );
     // The device is still healthy after all of it.
     ctx.check_health().unwrap();
+}
+
+#[test]
+fn hardware_renderer_matches_the_cpu_texture_unit_model() {
+    let Some(g) = gpu("hardware_renderer_matches_the_cpu_texture_unit_model") else {
+        return;
+    };
+    let ctx = g.as_ref().unwrap();
+    let (pos, tris, chain) = grid_mesh(&[4, 8, 16, 32]);
+    let w = 96;
+    for format in [TexelFormat::Rgba8Unorm, TexelFormat::Rgba32Float] {
+        // The model with the device's precision and limit, as the GPU sampler reports them.
+        let caps = WgpuSampler::capabilities_for(
+            ctx,
+            SamplerOptions {
+                path: GpuPath::Hardware(format),
+                ..SamplerOptions::default()
+            },
+        )
+        .unwrap();
+        let config = TextureUnitConfig {
+            layout: LayoutOptions {
+                format,
+                max_dimension: ctx.limits().max_texture_dimension_2d,
+                ..LayoutOptions::default()
+            },
+            precision: caps.precision.unwrap(),
+            ..TextureUnitConfig::default()
+        };
+        let mut model = TextureUnitSampler::new(&chain, config).unwrap();
+        let f = Filter::Linear;
+        let o = RenderOptions {
+            path: GpuPath::Hardware(format),
+            filter: f,
+            ..RenderOptions::default()
+        };
+        let img = render(ctx, &chain, &pos, o, w);
+        let refs = reference_with(&chain, &pos, &tris, f, w, w, &mut |q| {
+            let mut c = [Color::ZERO];
+            model.sample(f, &[q], &mut c).unwrap();
+            c[0]
+        });
+        // The GPU interpolates the corners' 4D coordinates, the model maps barycentrics
+        // to the same coordinate: a few ulps apart, which on Rgba8Unorm can cross an 8-bit
+        // weight step; the two also round differently (one 8-bit step, see tests/hardware.rs).
+        // Measured: at most one step.
+        let tol = match format {
+            TexelFormat::Rgba8Unorm => 1.0 / 255.0 + 1e-6,
+            _ => 1e-4,
+        };
+        let (max, over, edge) = compare(&img, &refs, Color::ZERO, tol);
+        eprintln!(
+            "hardware render {format} {}: max diff {max:e} within tolerance, {over} px over \
+             {tol:e} inside, {edge} on the silhouette",
+            f.name()
+        );
+        assert_eq!(over, 0, "{format}: {over} pixels over tolerance");
+    }
 }
