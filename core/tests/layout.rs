@@ -530,3 +530,33 @@ fn memory_adds_up() {
         }
     }
 }
+
+/// What the docs claim about memory at R = 16 on a closed mesh: the texels that hold samples
+/// and corrections are under 1.5x the shared storage; the paired rectangles waste 2 texels per
+/// slot per level on top (within 3%), its tight atlas under 10% more; blocks cost about 2.4x.
+#[test]
+fn paired_packing_is_within_a_few_percent_of_the_used_texels() {
+    let ch = chain(3, |_| 16);
+    let m = |packing| {
+        TextureLayout::build(
+            &ch,
+            opts(packing, LevelPlacement::Tight, TexelFormat::Rgba8Unorm),
+        )
+        .unwrap()
+        .memory()
+    };
+    let (p, b) = (m(Packing::Paired), m(Packing::Block));
+    assert!(p.used_ratio() < 1.5, "{}", p.used_ratio());
+    assert!(
+        p.level_ratio() < p.used_ratio() * 1.03,
+        "{}",
+        p.level_ratio()
+    );
+    assert!(
+        p.allocated_ratio() < p.level_ratio() * 1.1,
+        "{}",
+        p.allocated_ratio()
+    );
+    assert!((2.3..2.5).contains(&b.level_ratio()), "{}", b.level_ratio());
+    assert_eq!(p.used_texels, b.used_texels);
+}
