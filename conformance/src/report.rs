@@ -176,7 +176,7 @@ pub fn to_html(report: &Report) -> String {
             sc.lod_range[1]
         );
     }
-    h.push_str("</table><h2>Runs</h2><table><tr><th>scene</th><th>backend</th><th>kind</th><th>path</th><th>filter</th><th>format</th><th>max abs error</th><th>rms error</th><th>pixels over / allowed</th><th>max diff</th><th>silhouette over / pixels</th><th>samples/s</th><th>tolerance</th><th>result</th></tr>");
+    h.push_str("</table><h2>Runs</h2><table><tr><th>scene</th><th>backend</th><th>kind</th><th>path</th><th>filter</th><th>format</th><th>max abs error</th><th>rms error</th><th>pixels over / allowed</th><th>max diff</th><th>silhouette over / pixels</th><th>samples/s</th><th>tolerance</th><th>result</th><th>detail</th></tr>");
     for (n, r) in report.runs.iter().enumerate() {
         let sil = match (r.silhouette_pixels, r.silhouette_over) {
             (Some(p), Some(o)) => format!("{o} / {p}"),
@@ -188,7 +188,7 @@ pub fn to_html(report: &Report) -> String {
         }
         let _ = write!(
             h,
-            "<tr class={}><td><a href=\"#run{n}\">{}</a></td><td>{}</td><td>{:?}</td><td>{}</td><td>{}</td><td>{}</td><td class=n>{}</td><td class=n>{}</td><td class=n>{} / {}</td><td class=n>{:e}</td><td class=n>{}</td><td class=n>{:.3e}</td><td>{}</td><td>{}</td></tr>",
+            "<tr class={}><td><a href=\"#run{n}\">{}</a></td><td>{}</td><td>{:?}</td><td>{}</td><td>{}</td><td>{}</td><td class=n>{}</td><td class=n>{}</td><td class=n>{} / {}</td><td class=n>{:e}</td><td class=n>{}</td><td class=n>{:.3e}</td><td>{}</td><td>{}</td><td>{}</td></tr>",
             if r.passed { "ok" } else { "fail" },
             esc(&r.scene),
             esc(&r.backend),
@@ -204,7 +204,8 @@ pub fn to_html(report: &Report) -> String {
             sil,
             r.samples_per_second,
             tol,
-            if r.passed { "ok" } else { "FAIL" }
+            if r.passed { "ok" } else { "FAIL" },
+            esc(&r.detail)
         );
     }
     h.push_str("</table>");
@@ -234,13 +235,14 @@ pub fn to_html(report: &Report) -> String {
     for (n, r) in report.runs.iter().enumerate() {
         let _ = write!(
             h,
-            "<div class=run id=run{n}><p><b>{} / {} {:?} {} {} {}</b>: {}</p>",
+            "<div class=run id=run{n}><p><b>{} / {} {:?} {} {} {}</b> ({}): {}</p>",
             esc(&r.scene),
             esc(&r.backend),
             r.kind,
             esc(&r.path),
             esc(&r.format),
             esc(&r.filter),
+            esc(&r.detail),
             esc(&r.message)
         );
         for (cap, img) in [

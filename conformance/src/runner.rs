@@ -383,6 +383,16 @@ fn summary(scene: &Scene, gold_sps: f64) -> SceneSummary {
     }
 }
 
+/// A 24-bit FNV-1a hash: short, stable across runs and platforms.
+fn fnv24(s: &str) -> u32 {
+    let mut h = 0x811c_9dc5u32;
+    for b in s.bytes() {
+        h ^= u32::from(b);
+        h = h.wrapping_mul(0x0100_0193);
+    }
+    (h >> 8) ^ (h & 0xff)
+}
+
 struct Outcome<'a> {
     scene: &'a Scene,
     config: &'a SamplerConfig,
@@ -411,12 +421,15 @@ fn record(
     let tol = AppliedTolerance::resolve(&o.default, &o.scene.overrides, &o.config.info, filter);
     let (path, format) = config_label(o.config);
     let backend = o.config.info.backend.clone();
+    // Two configurations of one backend may share path and format (the cpu backend's
+    // parallel and sequential runs): a hash of the detail string keeps their files apart.
     let base = format!(
-        "{}/{}_{}_{}_{}{}",
+        "{}/{}_{}_{}_{:06x}_{}{}",
         file_part(&o.scene.name),
         file_part(&backend),
         path,
         file_part(&format),
+        fnv24(&o.config.info.detail),
         filter.name(),
         if o.kind == RunKind::Render {
             "_render"

@@ -88,3 +88,25 @@ fn pngs_decode_at_the_image_size() {
         assert_eq!((img.width(), img.height()), (256, 256));
     }
 }
+
+#[test]
+fn every_run_has_its_own_image_files() {
+    let dir = crate::tmp_dir("unique-files");
+    let scenes = vec![scene::canonical("triangle-r8-checker").unwrap()];
+    let opts = RunOptions {
+        backend: Some("cpu".into()),
+        out_dir: Some(dir),
+        progress: false,
+    };
+    let rep = run(&scenes, &mut registry(), &opts).unwrap();
+    let mut files: Vec<&str> = rep
+        .runs
+        .iter()
+        .flat_map(|r| [r.images.actual.as_deref(), r.images.mask.as_deref()])
+        .map(Option::unwrap)
+        .collect();
+    let n = files.len();
+    files.sort_unstable();
+    files.dedup();
+    assert_eq!(files.len(), n, "{files:?}");
+}
