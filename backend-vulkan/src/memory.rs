@@ -127,6 +127,17 @@ impl Buffer {
                 limit: u64::from(lim.max_uniform_buffer_range),
             });
         }
+        // Larger than every heap: refused here, so the caller gets the sizes, not a driver
+        // failure (some drivers fail vkCreateBuffer itself with OUT_OF_DEVICE_MEMORY).
+        let heaps = &sh.memory.memory_heaps[..sh.memory.memory_heap_count as usize];
+        let largest = heaps.iter().map(|h| h.size).max().unwrap_or(0);
+        if size > largest {
+            return Err(Error::TooLarge {
+                what: "buffer (bytes, largest memory heap)",
+                size,
+                limit: largest,
+            });
+        }
         let usage = usage | vk::BufferUsageFlags::TRANSFER_SRC | vk::BufferUsageFlags::TRANSFER_DST;
         let info = vk::BufferCreateInfo::default()
             .size(size)

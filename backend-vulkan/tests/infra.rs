@@ -446,10 +446,7 @@ fn sizes_over_limits_are_typed_errors() {
             Location::Device,
         )
         .unwrap_err();
-        assert!(
-            matches!(e, Error::TooLarge { .. } | Error::Backend(_)),
-            "{e}"
-        );
+        assert!(matches!(e, Error::TooLarge { .. }), "{e}");
         eprintln!("2^52-byte buffer: {e}");
         let e = Image::new(
             ctx,
