@@ -13,6 +13,11 @@
 //!   with bilinear at full size); texture queries are random `(u, v)` and lods in range.
 //!   Queries are generated once, outside the timing.
 //!
+//! - Controls: `texture_bilinear_same_bytes` filters a texture as large as the expanded
+//!   lattice (same bytes rather than same texels), and `meshcolors_linear_lod0_finest_only` a
+//!   sampler built with `Requirements::mips = false` (finest levels only: 561 colors a face
+//!   against 783 with mips and about 512 in the shared storage).
+//!
 //! Each variant runs single-threaded (`seq`) and over rayon's pool (`par`); throughput is in
 //! queries, so criterion prints the time per query directly.
 //!
@@ -26,6 +31,7 @@ use meshcolors::{
 use meshcolors_cpu::{CpuSampler, Mode};
 use rayon::prelude::*;
 use std::hint::black_box;
+use std::time::Instant;
 
 const GRID: u32 = 100;
 const R: u32 = 32;
@@ -292,6 +298,83 @@ fn sampling(c: &mut Criterion) {
         }
     }
     group.finish();
+
+    // Paired rounds: this machine may be shared, and load that comes and goes between two
+    // criterion runs skews their ratio. Alternating short bursts of the two sides and taking
+    // the median of the per-round ratios cancels load that changes more slowly than a round.
+    eprintln!("paired ratios (median of {ROUNDS} interleaved rounds of {BURST} queries each):");
+    let out = &mut out[..BURST];
+    for parallel in [false, true] {
+        sampler.set_parallel(parallel);
+        let name = if parallel { "par" } else { "seq" };
+        let base = &texture.levels[0];
+        let mut bilinear =
+            |o: &mut [Vec4]| run_texture(&tq[..BURST], o, parallel, |q| base.bilinear(q[0], q[1]));
+        let mut trilinear = |o: &mut [Vec4]| {
+            run_texture(&tq[..BURST], o, parallel, |q| {
+                texture.trilinear(q[0], q[1], q[2])
+            })
+        };
+        for (filter, qs, label, is_tri) in [
+            (Filter::Linear, &q_lod0, "linear lod0", false),
+            (Filter::Linear, &q_rand, "linear     ", false),
+            (Filter::Trilinear, &q_rand, "trilinear  ", false),
+            (Filter::Trilinear, &q_rand, "trilinear  ", true),
+        ] {
+            let mut mesh = |o: &mut [Vec4]| {
+                sampler
+                    .sample(filter, &qs[..BURST], o)
+                    .expect("valid batch")
+            };
+            let (r, a, b) = if is_tri {
+                paired(&mut mesh, &mut trilinear, out)
+            } else {
+                paired(&mut mesh, &mut bilinear, out)
+            };
+            let against = if is_tri { "trilinear" } else { "bilinear " };
+            eprintln!(
+                "  {name}: meshcolors {label} {a:6.1} ns/query, texture {against} {b:6.1} ns/query, ratio {r:.2}"
+            );
+        }
+    }
+}
+
+const BURST: usize = 1 << 18;
+const ROUNDS: usize = 21;
+
+/// Nanoseconds per query of one burst.
+fn time(f: &mut dyn FnMut(&mut [Vec4]), out: &mut [Vec4]) -> f64 {
+    let t = Instant::now();
+    f(out);
+    black_box(&mut *out);
+    t.elapsed().as_secs_f64() * 1e9 / out.len() as f64
+}
+
+/// Median over interleaved rounds of `a / b`, and the medians of `a` and `b` (ns per query).
+fn paired(
+    a: &mut dyn FnMut(&mut [Vec4]),
+    b: &mut dyn FnMut(&mut [Vec4]),
+    out: &mut [Vec4],
+) -> (f64, f64, f64) {
+    let (mut r, mut ta, mut tb) = (Vec::new(), Vec::new(), Vec::new());
+    for n in 0..ROUNDS {
+        // Alternate which side goes first.
+        let (x, y) = if n % 2 == 0 {
+            let x = time(a, out);
+            (x, time(b, out))
+        } else {
+            let y = time(b, out);
+            (time(a, out), y)
+        };
+        r.push(x / y);
+        ta.push(x);
+        tb.push(y);
+    }
+    let median = |mut v: Vec<f64>| {
+        v.sort_by(f64::total_cmp);
+        v[v.len() / 2]
+    };
+    (median(r), median(ta), median(tb))
 }
 
 /// The criterion group. Its generated `pub fn` has no docs; in a private module it needs

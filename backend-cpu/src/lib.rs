@@ -53,9 +53,10 @@
 //!   level when the sampler was built without mip levels (`Requirements::mips == false`).
 //! - Construction copies what the [`Requirements`] need: with `mips`, each face's levels
 //!   `0..=log2 R`, `(r+1)(r+2)/2` colors each, about `(4/3) (R+1)(R+2)/2` colors per face;
-//!   without, its finest level only. That is about 2.2x the shared storage at `R = 32`
-//!   without mips and 2.9x with them (16 bytes a color), the price of a query that reads
-//!   three neighbouring colors with no branch on vertex, edge or interior.
+//!   without, its finest level only. Against the shared storage (about `R^2 / 2` colors a
+//!   face) that is 1.10x without mips and 1.53x with them at `R = 32`, 1.41x and 2.16x at
+//!   `R = 8` (16 bytes a color), the price of a query that reads three neighbouring colors
+//!   with no branch on vertex, edge or interior.
 //!   [`CpuSampler::lattice_bytes`] reports it; an allocation that fails is [`Error::Backend`].
 //! - Limits ([`CpuSampler::capabilities_for`]): every filter, HDR, resolutions up to
 //!   [`Resolution::MAX`], `u32::MAX / 3` faces, no texel formats (colors are filtered as
