@@ -54,7 +54,8 @@ pub mod wgpu_backend;
 
 pub use camera::Camera;
 pub use runner::{
-    Report, RunImages, RunKind, RunOptions, RunRecord, SceneSummary, Skipped, Unavailable, run,
+    Report, RunImages, RunKind, RunOptions, RunRecord, SceneSummary, Skipped, Unavailable,
+    require_gpu, run,
 };
 pub use scene::{Mesh, Scene};
 pub use tolerance::{AppliedTolerance, NamedTolerance, Tolerance, ToleranceOverride};

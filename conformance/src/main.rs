@@ -7,7 +7,8 @@ use std::process::ExitCode;
 use clap::Parser;
 use meshcolors::Resolution;
 use meshcolors_conformance::{
-    HarnessError, RunOptions, Scene, backends, obj, output, report, run, scene, selftest,
+    HarnessError, RunOptions, Scene, backends, obj, output, report, require_gpu, run, scene,
+    selftest,
 };
 
 /// Conformance suite for mesh colors backends.
@@ -123,7 +124,11 @@ fn main_inner(args: &Args) -> Result<bool, HarnessError> {
     print!("{}", report::table(&rep));
     report::write(&rep, &out_dir)?;
     println!("report: {}", out_dir.join("index.html").display());
-    Ok(rep.passed())
+    let strict = require_gpu();
+    if strict && !rep.unavailable.is_empty() {
+        println!("FAILED: MESHCOLORS_REQUIRE_GPU=1 and some backends are unavailable");
+    }
+    Ok(rep.passed_requiring(strict))
 }
 
 fn main() -> ExitCode {

@@ -172,6 +172,18 @@ impl Report {
     pub fn failures(&self) -> impl Iterator<Item = &RunRecord> {
         self.runs.iter().filter(|r| !r.passed)
     }
+
+    /// [`Report::passed`], and, when `require_all_backends`, no backend unavailable: with
+    /// `MESHCOLORS_REQUIRE_GPU=1` ([`require_gpu`]) a missing adapter fails the suite instead
+    /// of silently running fewer backends.
+    pub fn passed_requiring(&self, require_all_backends: bool) -> bool {
+        self.passed() && (!require_all_backends || self.unavailable.is_empty())
+    }
+}
+
+/// Whether the environment asks for every backend to run (`MESHCOLORS_REQUIRE_GPU=1`).
+pub fn require_gpu() -> bool {
+    std::env::var_os("MESHCOLORS_REQUIRE_GPU").is_some_and(|v| v == "1")
 }
 
 fn config_label(c: &SamplerConfig) -> (String, String) {

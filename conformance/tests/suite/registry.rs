@@ -92,6 +92,9 @@ fn an_unavailable_backend_is_listed_with_its_reason_and_not_run() {
     assert_eq!(rep.unavailable[0].backend, "limited");
     assert!(rep.unavailable[0].reason.contains("install"));
     assert!(rep.runs.iter().all(|r| r.backend == "cpu"));
+    // All runs pass, but a run that requires every backend does not.
+    assert!(rep.passed() && rep.passed_requiring(false));
+    assert!(!rep.passed_requiring(true));
     // Three cpu configurations.
     assert_eq!(rep.runs.len(), 3 * (2 + 3));
 }
