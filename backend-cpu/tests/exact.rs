@@ -192,6 +192,7 @@ fn gold_mode_gives_the_bits_of_filter_sample_f64() {
     }
 }
 
+#[cfg(feature = "parallel")]
 #[test]
 fn results_are_the_same_bits_for_1_2_and_4_threads() {
     let colors = grid(5, &[2, 8, 32], 5);
