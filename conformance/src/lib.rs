@@ -28,6 +28,15 @@
 //! # Ok::<(), meshcolors_conformance::HarnessError>(())
 //! ```
 //!
+//! # Features
+//! - `wgpu` (default): the `wgpu` and `wgpu-render` entries (`meshcolors-wgpu`); without an
+//!   adapter at run time they are listed as unavailable, with the reason.
+//! - `vulkan` (default): the `vulkan` and `vulkan-render` entries (`meshcolors-vulkan`); the
+//!   same without a Vulkan loader or device.
+//!
+//! With `MESHCOLORS_REQUIRE_GPU=1` the binary fails when any backend is unavailable, so that a
+//! CI machine that lost its driver cannot pass by running fewer backends.
+//!
 //! # Current state
 //! Backends: `cpu` (`meshcolors-cpu`'s exact sampler: parallel, sequential, and the gold
 //! reference rounded to `f32`), `cpu-raster` (a CPU renderer, the test of the render
