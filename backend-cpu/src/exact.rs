@@ -265,7 +265,7 @@ impl Lattice {
     /// Queries go in groups of [`GROUP`]: first every address of the group, then every load.
     /// The loads of a group are independent of each other, so the CPU has them all in flight
     /// at once; one query at a time, each waits on its own face-table entry first and the
-    /// memory system sits idle (measured: 3x slower on a lattice that does not fit in cache).
+    /// memory system sits idle (measured: 2.7x slower per query on the bench's 239 MiB lattice).
     #[inline]
     pub(crate) fn sample_f32(&self, filter: Filter, queries: &[Query], out: &mut [Color]) {
         let mut taps = [Taps::default(); GROUP];
