@@ -391,6 +391,67 @@ fn main() {
         let _ = writeln!(md);
     }
 
+    // Packings compared on the filter (the layout changes which cells are bilinear).
+    let _ = writeln!(
+        md,
+        "## Packing: error and seams (icosphere 1280 faces, R = 16, linear, 8/8)\n\n| colors | format | UNORM | packing | gold max | gold RMS | seam max | seam RMS | clamped corr. |\n|---|---|---|---|---|---|---|---|---|"
+    );
+    for (data, colors) in [("smooth", smooth as fn(Vec3) -> Color), ("noise", noise)] {
+        let ch = chain(3, 16, colors);
+        let q = random_queries(ch.topology().face_count(), nq, 1);
+        let g: Vec<Vec4> = q
+            .iter()
+            .map(|q| {
+                filter::sample_f64(&ch, Filter::Linear, q)
+                    .expect("valid")
+                    .as_vec4()
+            })
+            .collect();
+        let seams = seam_queries(&ch, 4, 2);
+        let (sa, sb): (Vec<Query>, Vec<Query>) = seams.iter().copied().unzip();
+        for (format, unorm) in [
+            (TexelFormat::Rgba32Float, UnormStrategy::Clamp),
+            (TexelFormat::Rgba8Unorm, UnormStrategy::Clamp),
+            (TexelFormat::Rgba8Unorm, UnormStrategy::ScaleBias),
+        ] {
+            for packing in Packing::ALL {
+                let c = TextureUnitConfig {
+                    layout: LayoutOptions {
+                        format,
+                        unorm,
+                        packing,
+                        ..LayoutOptions::default()
+                    },
+                    ..TextureUnitConfig::default()
+                };
+                let mut s = TextureUnitSampler::new(&ch, c).expect("fits");
+                let (out, _) = run(&mut s, Filter::Linear, &q);
+                let (oa, _) = run(&mut s, Filter::Linear, &sa);
+                let (ob, _) = run(&mut s, Filter::Linear, &sb);
+                let (gs, ss) = (stats(&out, |n| g[n]), stats(&oa, |n| ob[n]));
+                let st = s.layout().stats();
+                let _ = writeln!(
+                    md,
+                    "| {data} | {} | {} | {} | {:.2e} | {:.2e} | {:.2e} | {:.2e} | {} / {} |",
+                    format.name(),
+                    if format == TexelFormat::Rgba8Unorm {
+                        unorm.name()
+                    } else {
+                        "-"
+                    },
+                    packing.name(),
+                    gs.max,
+                    gs.rms,
+                    ss.max,
+                    ss.rms,
+                    st.corrections_clamped,
+                    4 * st.corrections
+                );
+            }
+        }
+    }
+    let _ = writeln!(md);
+
     // Memory.
     let _ = writeln!(
         md,

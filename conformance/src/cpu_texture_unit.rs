@@ -305,6 +305,7 @@ pub fn layout_records(scenes: &[Scene]) -> Vec<LayoutRecord> {
         backends().iter().flat_map(|b| b.unit_configs()).collect();
     for (packing, placement) in [
         (Packing::Block, LevelPlacement::Tight),
+        (Packing::Quad, LevelPlacement::Tight),
         (Packing::Paired, LevelPlacement::Halving),
         (Packing::Block, LevelPlacement::Halving),
     ] {

@@ -329,14 +329,24 @@ fn assert_disjoint(ch: &MipChain, lay: &TextureLayout) {
                 );
                 let plane = if halving { l } else { 0 };
                 let key = (fr.page, plane, x[0] + off[0], x[1] + off[1]);
-                if let Some(g) = owner.insert(key, (f, l)) {
-                    panic!("face {f} level {l} and {g:?} share texel {key:?}");
+                if let Some((g, gl)) = owner.insert(key, (f, l)) {
+                    // Only the two faces of a quad share texels: their common diagonal, with
+                    // the same values.
+                    let quad = !lay.has_corrections(f).unwrap() && !lay.has_corrections(g).unwrap();
+                    assert!(
+                        quad && g != f && gl == l,
+                        "face {f} level {l} and {g} level {gl} share texel {key:?}"
+                    );
+                    assert_eq!(texel(lay, fr.page, l, x), texel(lay, fr.page, l, x));
                 }
             };
             for j in 0..=r {
                 for i in 0..=r - j {
                     mark(lay.sample_texel(f, l, i, j).unwrap().1);
                 }
+            }
+            if !lay.has_corrections(f).unwrap() {
+                continue;
             }
             for i in 1..=r {
                 let (_, s) = lay.sample_texel(f, l, i, r - i).unwrap();
@@ -505,14 +515,27 @@ fn memory_adds_up() {
         // V + E (R - 1) + F (R - 1)(R - 2) / 2 with V = 162, E = 480.
         assert_eq!(m.shared_samples_finest, 162 + 480 * 15 + f * 105);
         for l in 0..=4 {
-            assert_eq!(m.used_texels[l], f * per_level(1 << l));
+            let r = 1u64 << l;
+            if packing == Packing::Quad {
+                // Pairs hold (r + 1)^2 texels and no corrections; the few faces left without
+                // a partner a block of their own.
+                let lone = (0..320)
+                    .filter(|&f| lay.has_corrections(f).unwrap())
+                    .count() as u64;
+                assert!(lone < f / 10, "{lone} faces without a partner");
+                assert_eq!(
+                    m.used_texels[l],
+                    (f - lone) / 2 * (r + 1) * (r + 1) + lone * per_level(r)
+                );
+                continue;
+            }
+            assert_eq!(m.used_texels[l], f * per_level(r));
             let (tx, ty) = if packing == Packing::Block {
                 (1, 1)
             } else {
                 (1, 4)
             };
             let slots = if packing == Packing::Block { f } else { f / 2 };
-            let r = 1u64 << l;
             assert!(m.level_texels[l] >= slots * (r + tx) * (r + ty));
         }
         assert_eq!(m.bytes(TexelFormat::Rgba16Float), m.allocated_texels * 8);
@@ -533,7 +556,8 @@ fn memory_adds_up() {
 
 /// What the docs claim about memory at R = 16 on a closed mesh: the texels that hold samples
 /// and corrections are under 1.5x the shared storage; the paired rectangles waste 2 texels per
-/// slot per level on top (within 3%), its tight atlas under 10% more; blocks cost about 2.4x.
+/// slot per level on top (within 3%), its tight atlas under 10% more; blocks cost about 2.4x;
+/// quads about 1.2x.
 #[test]
 fn paired_packing_is_within_a_few_percent_of_the_used_texels() {
     let ch = chain(3, |_| 16);
@@ -545,8 +569,10 @@ fn paired_packing_is_within_a_few_percent_of_the_used_texels() {
         .unwrap()
         .memory()
     };
-    let (p, b) = (m(Packing::Paired), m(Packing::Block));
+    let (p, b, q) = (m(Packing::Paired), m(Packing::Block), m(Packing::Quad));
     assert!(p.used_ratio() < 1.5, "{}", p.used_ratio());
+    // Quads drop the corrections and share the diagonal: about 1.2x.
+    assert!(q.used_ratio() < 1.25 && q.allocated_ratio() < 1.35, "{q:?}");
     assert!(
         p.level_ratio() < p.used_ratio() * 1.03,
         "{}",

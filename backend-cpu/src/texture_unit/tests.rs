@@ -276,7 +276,8 @@ fn shared_edges_give_the_same_color_from_both_sides() {
 #[test]
 fn diagonal_cells_reproduce_the_linear_interpolant() {
     let ch = chain(0, |_| 16);
-    for packing in Packing::ALL {
+    // Quads have no corrections (their shared diagonal is read bilinearly by design).
+    for packing in [Packing::Block, Packing::Paired] {
         let mut cfg = config(TexelFormat::Rgba32Float, UnormStrategy::Clamp);
         cfg.layout.packing = packing;
         let mut s = TextureUnitSampler::new(&ch, cfg).unwrap();

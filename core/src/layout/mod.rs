@@ -4,8 +4,9 @@
 //! # What goes where
 //! - Each face's samples at level `l` (resolution `r = 2^l`) are copied into a right-triangle
 //!   block: sample `(i, j)` sits on the centre of texel `P0 + i a_i + j a_j`, where `P0` is the
-//!   texel of `v0` and `a_i`, `a_j` are perpendicular unit steps (`v1` along `a_i`, `v2` along
-//!   `a_j`). Vertex and edge samples are duplicated into every block that uses them.
+//!   texel of `v0` and `a_i`, `a_j` are integer steps (perpendicular unit steps, `v1` along
+//!   `a_i` and `v2` along `a_j`, except in a [`Packing::Quad`]). Vertex and edge samples are
+//!   duplicated into every block that uses them.
 //! - Beyond the diagonal (the edge `v1 v2`), texel `(i, j)` with `i + j = r + 1` holds the
 //!   correction `c3 = c1 + c2 - c0` of the cell it closes (`c1 = (i, j-1)`, `c2 = (i-1, j)`,
 //!   `c0 = (i-1, j-1)`): bilinear filtering of a cell cut by the diagonal is then the exact
@@ -14,7 +15,10 @@
 //!   format stores them*, so they are exact whenever the format can hold them.
 //! - [`Packing::Block`]: one `(r+1) x (r+1)` block per face. [`Packing::Paired`]: two faces
 //!   of equal resolution share an `(r+1) x (r+4)` rectangle, the second rotated by 180 degrees;
-//!   the `+4` keeps the two diagonals and their corrections apart.
+//!   the `+4` keeps the two diagonals and their corrections apart. [`Packing::Quad`]: two
+//!   adjacent faces share an `(r+1) x (r+1)` quad across their common edge, with no
+//!   corrections there (the right angle of each is the corner opposite that edge, so `v0` is
+//!   not always at the block corner: [`FaceFrame`] gives the steps).
 //! - Faces are sorted by resolution, largest first, and their slots filled row by row, page by
 //!   page. A face of resolution `R = 2^k` has levels `0..=k` only; a query for a finer level
 //!   reads level `k` ([`TextureLayout::texel_coord`] clamps).
@@ -45,7 +49,9 @@
 //! ```
 //!
 //! `x` and `y` are the same numbers [`crate::filter::locate`] forms; the steps are `0` or `+-1`
-//! per component with one of them `0`, so `uv` is one rounding away from exact.
+//! per component. In [`Packing::Block`] and [`Packing::Paired`] one of the two steps is `0` in
+//! each component, so `uv` is one rounding away from exact; in a [`Packing::Quad`] a face whose
+//! `v0` is not the right angle has one diagonal step, and `uv` two roundings.
 //!
 //! # Pages and levels
 //! A page is one layer of a 2D array texture; every page has the same size.
@@ -100,17 +106,25 @@ pub enum Packing {
     Block,
     /// Two faces of equal resolution per `(r+1) x (r+4)` rectangle.
     Paired,
+    /// Two *adjacent* faces of equal resolution per `(r+1) x (r+1)` quad, their shared edge on
+    /// the quad's diagonal (faces left without a partner get a block of their own). No
+    /// correction texels: the cells cut by the shared diagonal are read bilinearly from both
+    /// faces' samples, so the two faces agree along it (they read the same texels) but the
+    /// color there is not the edge's linear interpolant (off by up to a quarter of the cell's
+    /// mixed second difference, like every other bilinear cell).
+    Quad,
 }
 
 impl Packing {
     /// Both packings.
-    pub const ALL: [Packing; 2] = [Packing::Block, Packing::Paired];
+    pub const ALL: [Packing; 3] = [Packing::Block, Packing::Paired, Packing::Quad];
 
     /// `"block"` or `"paired"`.
     pub const fn name(self) -> &'static str {
         match self {
             Packing::Block => "block",
             Packing::Paired => "paired",
+            Packing::Quad => "quad",
         }
     }
 }
@@ -346,6 +360,8 @@ pub struct TextureLayout {
     shared: u64,
     shared_finest: u64,
     topo_faces: u32,
+    /// Per face: whether its block has correction texels (not for the faces of a quad).
+    corrected: Vec<bool>,
 }
 
 /// Integer placement of one face.
@@ -400,21 +416,47 @@ impl TextureLayout {
         let nf = topo.face_count();
         let mut order: Vec<u32> = (0..nf).collect();
         order.sort_by_key(|&f| (core::cmp::Reverse(chain.face_level(f)), f));
-        // Slots: faces (one or two) and the slot's level.
-        let mut slots: Vec<([u32; 2], u8, u8)> = Vec::new();
+        // Slots: faces (one or two), how many, the slot's level, and for a quad the local edge
+        // each face shares with the other.
+        let mut slots: Vec<([u32; 2], u8, u8, [u8; 2])> = Vec::new();
+        let mut taken = alloc::vec![false; nf as usize];
+        let mate = if options.packing == Packing::Quad {
+            quad_matching(chain, &order)
+        } else {
+            Vec::new()
+        };
         let mut n = 0;
         while n < order.len() {
             let f = order[n];
             let k = chain.face_level(f);
-            let pair = options.packing == Packing::Paired
-                && n + 1 < order.len()
-                && chain.face_level(order[n + 1]) == k;
-            if pair {
-                slots.push(([f, order[n + 1]], 2, k));
-                n += 2;
-            } else {
-                slots.push(([f, f], 1, k));
-                n += 1;
+            match options.packing {
+                Packing::Paired => {
+                    if n + 1 < order.len() && chain.face_level(order[n + 1]) == k {
+                        slots.push(([f, order[n + 1]], 2, k, [0; 2]));
+                        n += 2;
+                    } else {
+                        slots.push(([f, f], 1, k, [0; 2]));
+                        n += 1;
+                    }
+                }
+                Packing::Quad => {
+                    n += 1;
+                    if taken[f as usize] {
+                        continue;
+                    }
+                    taken[f as usize] = true;
+                    match mate[f as usize] {
+                        Some((g, l, lg)) => {
+                            taken[g as usize] = true;
+                            slots.push(([f, g], 2, k, [l, lg]));
+                        }
+                        None => slots.push(([f, f], 1, k, [0; 2])),
+                    }
+                }
+                Packing::Block => {
+                    slots.push(([f, f], 1, k, [0; 2]));
+                    n += 1;
+                }
             }
         }
         let slot_levels: Vec<u8> = slots.iter().map(|s| s.2).collect();
@@ -436,11 +478,45 @@ impl TextureLayout {
             };
             nf as usize
         ];
-        for (s, &(faces, count, k)) in slots.iter().enumerate() {
+        // 1 or 2 for the first or second face of a quad (no correction texels), else 0.
+        let mut quad = alloc::vec![0u8; nf as usize];
+        for (s, &(faces, count, k, shared)) in slots.iter().enumerate() {
             let s = s as u32;
             let (page, t) = (s / per_page, s % per_page);
             let g = [i64::from(t % geom.cols), i64::from(t / geom.cols)];
             let b = [g[0] * i64::from(geom.tx), g[1] * i64::from(geom.ty)];
+            if options.packing == Packing::Quad && count == 2 {
+                // Corner positions in units of 2^l texels, relative to the slot: the first
+                // face's apex (the corner opposite the shared edge) at (0, 0), the second's at
+                // (1, 1), the shared edge's ends at (1, 0) and (0, 1).
+                let fa = topo.face(faces[0]);
+                let (p, q) = (fa[shared[0] as usize], fa[(shared[0] as usize + 1) % 3]);
+                for (m, &face) in faces.iter().enumerate() {
+                    let v = topo.face(face);
+                    let pos: [[i64; 2]; 3] = core::array::from_fn(|c| {
+                        if v[c] == p {
+                            [1, 0]
+                        } else if v[c] == q {
+                            [0, 1]
+                        } else if m == 0 {
+                            [0, 0]
+                        } else {
+                            [1, 1]
+                        }
+                    });
+                    let d = |c: usize| [pos[c][0] - pos[0][0], pos[c][1] - pos[0][1]];
+                    places[face as usize] = Place {
+                        page,
+                        k,
+                        a: [g[0] + pos[0][0], g[1] + pos[0][1]],
+                        b,
+                        di: d(1),
+                        dj: d(2),
+                    };
+                    quad[face as usize] = m as u8 + 1;
+                }
+                continue;
+            }
             places[faces[0] as usize] = Place {
                 page,
                 k,
@@ -527,7 +603,7 @@ impl TextureLayout {
                     }
                 }
                 let at = |tri: &[Color], i: u32, j: u32| tri[row(j) + i as usize];
-                if unorm && options.unorm == UnormStrategy::Adjust {
+                if unorm && options.unorm == UnormStrategy::Adjust && quad[f as usize] == 0 {
                     // Cells (i, r-1-i) whose c0 is inside the face: 1 <= i <= r - 2.
                     for i in 1..r.saturating_sub(1) {
                         let j = r - 1 - i;
@@ -552,6 +628,18 @@ impl TextureLayout {
                         put(p.texel(l, i, j), at(&tri, i, j));
                     }
                 }
+                let samples = u64::from((r + 1) * (r + 2) / 2);
+                if quad[f as usize] != 0 {
+                    // The shared diagonal's r + 1 texels are written by both faces, with the
+                    // same values (the same shared samples); count them once.
+                    let shared = if quad[f as usize] == 2 {
+                        u64::from(r + 1)
+                    } else {
+                        0
+                    };
+                    used[l as usize] += samples - shared;
+                    continue;
+                }
                 for i in 1..=r {
                     let j = r + 1 - i;
                     let c3 = at(&tri, i, j - 1) + at(&tri, i - 1, j) - at(&tri, i - 1, j - 1);
@@ -569,7 +657,7 @@ impl TextureLayout {
                     put(p.texel(l, i, j), q);
                 }
                 stats.corrections += u64::from(r);
-                used[l as usize] += u64::from(r) + u64::from((r + 1) * (r + 2) / 2);
+                used[l as usize] += u64::from(r) + samples;
             }
         }
         Ok(TextureLayout {
@@ -583,6 +671,7 @@ impl TextureLayout {
             shared: chain.stored_samples(),
             shared_finest: shared_finest(chain),
             topo_faces: nf,
+            corrected: quad.iter().map(|&q| q == 0).collect(),
         })
     }
 
@@ -803,6 +892,13 @@ impl TextureLayout {
         Ok((f.page, [at(0) as u32, at(1) as u32]))
     }
 
+    /// Whether `face`'s block has correction texels beyond its diagonal: true except for the
+    /// two faces of a [`Packing::Quad`] quad, whose shared diagonal needs none.
+    pub fn has_corrections(&self, face: u32) -> Result<bool, Error> {
+        self.frame(face)?;
+        Ok(self.corrected[face as usize])
+    }
+
     /// The map a shader applies after filtering (identity unless
     /// [`UnormStrategy::ScaleBias`] on `Rgba8Unorm`).
     #[inline]
@@ -832,6 +928,61 @@ impl TextureLayout {
             shared_samples_finest: self.shared_finest,
         }
     }
+}
+
+/// Pairs adjacent faces of equal level across manifold edges: `mate[f] = (g, local edge of f,
+/// local edge of g)`. Greedy in `order`, then one round of augmenting paths of length 3 (a
+/// lone face takes a paired neighbour whose partner finds another lone neighbour), which on
+/// closed meshes leaves a few percent of the faces alone instead of about 10%.
+fn quad_matching(chain: &MipChain, order: &[u32]) -> Vec<Option<(u32, u8, u8)>> {
+    let topo = chain.topology();
+    let nf = topo.face_count() as usize;
+    let mut mate: Vec<Option<(u32, u8, u8)>> = alloc::vec![None; nf];
+    // The faces across f's manifold edges that have f's level: (g, local edge of f, of g).
+    let across = |f: u32| {
+        (0..3u8).filter_map(move |l| {
+            let e = topo.face_edges(f)[l as usize].edge;
+            let around = topo.edge_faces(e);
+            if around.len() != 2 {
+                return None;
+            }
+            let (g, lg) = if around[0].0 == f {
+                around[1]
+            } else {
+                around[0]
+            };
+            (g != f && chain.face_level(g) == chain.face_level(f)).then_some((g, l, lg))
+        })
+    };
+    for &f in order {
+        if mate[f as usize].is_some() {
+            continue;
+        }
+        if let Some((g, l, lg)) = across(f).find(|&(g, _, _)| mate[g as usize].is_none()) {
+            mate[f as usize] = Some((g, l, lg));
+            mate[g as usize] = Some((f, lg, l));
+        }
+    }
+    for &f in order {
+        if mate[f as usize].is_some() {
+            continue;
+        }
+        'search: for (g, l, lg) in across(f) {
+            let Some((h, _, _)) = mate[g as usize] else {
+                continue;
+            };
+            for (f2, lh, l2) in across(h) {
+                if f2 != f && f2 != g && mate[f2 as usize].is_none() {
+                    mate[f as usize] = Some((g, l, lg));
+                    mate[g as usize] = Some((f, lg, l));
+                    mate[h as usize] = Some((f2, lh, l2));
+                    mate[f2 as usize] = Some((h, l2, lh));
+                    break 'search;
+                }
+            }
+        }
+    }
+    mate
 }
 
 /// Per-channel range of every sample and (unquantised) correction over all levels, widened

@@ -1,6 +1,7 @@
 //! Where slots go: the slot grid, the pages, and the levels' places on a page.
 //!
-//! A *slot* holds one face ([`Packing::Block`]) or two ([`Packing::Paired`]). At level `l`
+//! A *slot* holds one face ([`Packing::Block`]) or two ([`Packing::Paired`],
+//! [`Packing::Quad`]). At level `l`
 //! (resolution `r = 2^l`) a slot is `(r + tx) x (r + ty)` texels, and slot `(gx, gy)` of a page
 //! starts at `(gx (r + tx), gy (r + ty)) = r (gx, gy) + (gx tx, gy ty)`: an affine function of
 //! `2^l`, which is what lets one 4D coordinate `(u0, u_delta)` per corner address every level.
@@ -38,7 +39,7 @@ pub(crate) struct Geometry {
 
 pub(crate) fn slot_extra(packing: Packing) -> (u32, u32) {
     match packing {
-        Packing::Block => (1, 1),
+        Packing::Block | Packing::Quad => (1, 1),
         // Two triangles rotated by 180 degrees: their diagonals plus correction texels need
         // width r + 1 and height r + 4 so that neither's corrections touch the other's samples.
         Packing::Paired => (1, 4),
@@ -174,13 +175,12 @@ pub(crate) fn choose(
         let rows = lo;
         let pages = total.div_ceil(cols * rows);
         let p = plan(placement, extra, &present, cols, rows, d);
-        let key = (
-            pages,
-            pages * p.page_texels,
-            p.page[0].abs_diff(p.page[1]),
-            cols,
-            rows,
-        );
+        // Texels, with a penalty of 1/64 per unit of aspect ratio, so that a page only turns
+        // into a long strip when that saves real memory (a strip has large coordinates, which
+        // f32 resolves more coarsely, and is awkward to inspect).
+        let (lo, hi) = (p.page[0].min(p.page[1]).max(1), p.page[0].max(p.page[1]));
+        let texels = pages * p.page_texels;
+        let key = (pages, texels + texels * (hi / lo) / 64, hi - lo, cols, rows);
         if best.is_none_or(|b| (key.0, key.1, key.2) < (b.0, b.1, b.2)) {
             best = Some(key);
         }
