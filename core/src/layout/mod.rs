@@ -73,19 +73,28 @@
 //! # Memory
 //! [`TextureLayout::memory`] counts texels per level, allocated bytes per format, and the
 //! ratio to the shared storage. On a closed mesh at `R = 16` with every level (measured by
-//! `backend-cpu/examples/layout_report.rs`, icosphere of 1280 faces): texels holding a sample
-//! or a correction are 1.48x the shared samples (the floor of any per-face layout: every
+//! `backend-cpu/examples/layout_report.rs`, icosphere of 1280 faces), per shared sample:
+//!
+//! | packing | used texels | level rectangles | tight atlas | halving chain |
+//! |---|---|---|---|---|
+//! | [`Packing::Block`] | 1.48 | 2.39 | 2.59 | 8.0 |
+//! | [`Packing::Paired`] | 1.48 | 1.51 | 1.60 | 10.0 |
+//! | [`Packing::Quad`] | 1.21 | 1.23 | 1.34 | 4.1 |
+//!
+//! 1.48 is the floor of any layout with one triangle and its corrections per block: every
 //! vertex is copied about 6 times and every edge twice, which weighs most at the coarse
-//! levels, plus `r` corrections per block); [`Packing::Paired`] level rectangles 1.51x and
-//! its tight atlas 1.60x; [`Packing::Block`] 2.39x and 2.59x; a halving chain 8x (block) and
-//! 10x (paired), because mip 0 must be `2^max_level` times the coarsest level.
+//! levels (at `R = 1` a face needs 4 texels for half a shared sample). Paired rectangles add 2
+//! texels per slot per level. Quads drop the corrections and store each shared diagonal once,
+//! at a price in accuracy: the cells across the diagonal span a mesh edge, which is bent in
+//! 3D, so their bilinear error is first order in the dihedral angle (measured: max error
+//! 0.18 against 0.06 for paired on smooth colors). A halving chain must make mip 0
+//! `2^max_level` times the coarsest level.
 //!
 //! # Current state
-//! Both packings, both placements, pages, all three formats and the three UNORM strategies
-//! are complete and tested (`core/tests/layout.rs`). Not done: pairing *adjacent* faces
-//! into one `(r+1)^2` quad with a shared diagonal (about 1.2x, but its diagonal is then read
-//! bilinearly, not as the edge's linear interpolant), and a global adjustment of the shared
-//! colors that would let [`UnormStrategy::Adjust`] avoid clamping at the diagonals' ends.
+//! All three packings, both placements, pages, all three formats and the three UNORM
+//! strategies are complete and tested (`core/tests/layout.rs`). Not done: a global adjustment
+//! of the shared colors that would let [`UnormStrategy::Adjust`] avoid clamping at the
+//! diagonals' ends.
 
 mod pack;
 mod texel;
@@ -107,11 +116,11 @@ pub enum Packing {
     /// Two faces of equal resolution per `(r+1) x (r+4)` rectangle.
     Paired,
     /// Two *adjacent* faces of equal resolution per `(r+1) x (r+1)` quad, their shared edge on
-    /// the quad's diagonal (faces left without a partner get a block of their own). No
-    /// correction texels: the cells cut by the shared diagonal are read bilinearly from both
-    /// faces' samples, so the two faces agree along it (they read the same texels) but the
-    /// color there is not the edge's linear interpolant (off by up to a quarter of the cell's
-    /// mixed second difference, like every other bilinear cell).
+    /// the quad's diagonal (faces left without a partner, a few percent on a closed mesh, get a
+    /// block of their own). No correction texels: the cells cut by the shared diagonal are read
+    /// bilinearly from both faces' samples, so the two faces agree along it (they read the
+    /// same texels) but the color there is not the edge's linear interpolant (off by a quarter
+    /// of the cell's mixed difference, which across a bent edge is first order).
     Quad,
 }
 
