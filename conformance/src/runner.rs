@@ -86,7 +86,8 @@ pub struct RunRecord {
     pub passed: bool,
     /// Samples (or pixels, for a render) computed.
     pub samples: usize,
-    /// Seconds the backend took (sampling or rendering only).
+    /// Seconds the backend took (sampling or rendering only; for a sample run the best of 2
+    /// to 5 identical calls).
     pub seconds: f64,
     /// `samples / seconds`.
     pub samples_per_second: f64,
@@ -563,6 +564,13 @@ fn record(
     Ok(())
 }
 
+fn same_bits(a: &[Color], b: &[Color]) -> bool {
+    a.len() == b.len()
+        && a.iter()
+            .zip(b)
+            .all(|(x, y)| x.to_array().map(f32::to_bits) == y.to_array().map(f32::to_bits))
+}
+
 fn sample_runs(
     scene: &Scene,
     chain: &Arc<meshcolors::MipChain>,
@@ -583,12 +591,39 @@ fn sample_runs(
             g.filter.name()
         );
         let mut out = vec![Color::ZERO; scene.queries.len()];
-        let t = Instant::now();
-        let res = match &mut sampler {
-            Ok(s) => s.sample(g.filter, &scene.queries, &mut out),
-            Err(e) => Err(e.clone()),
-        };
-        let seconds = t.elapsed().as_secs_f64();
+        // Throughput is the best of 2 to 5 calls within about 50 ms: one call is noisy
+        // (thread-pool start-up, cold caches, a busy machine). Repeated calls must give the
+        // same bits: a backend that does not is reported as failing.
+        let mut seconds = f64::INFINITY;
+        let mut spent = 0.0;
+        let mut first: Option<Vec<Color>> = None;
+        let mut res = Ok(());
+        for call in 0..5 {
+            let t = Instant::now();
+            res = match &mut sampler {
+                Ok(s) => s.sample(g.filter, &scene.queries, &mut out),
+                Err(e) => Err(e.clone()),
+            };
+            let dt = t.elapsed().as_secs_f64();
+            seconds = seconds.min(dt);
+            spent += dt;
+            if res.is_err() {
+                break;
+            }
+            match &first {
+                None => first = Some(out.clone()),
+                Some(f) if !same_bits(f, &out) => {
+                    res = Err(Error::Backend(
+                        "two calls with the same queries gave different results".into(),
+                    ));
+                    break;
+                }
+                Some(_) => {}
+            }
+            if call >= 1 && spent > 0.05 {
+                break;
+            }
+        }
         let default = backend.tolerance(config, g.filter);
         let tol = AppliedTolerance::resolve(&default, &scene.overrides, &config.info, g.filter);
         let result = match res {

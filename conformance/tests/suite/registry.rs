@@ -257,3 +257,81 @@ fn canonical_scenes_declare_what_they_need() {
     assert!(d.requirements.hdr && d.requirements.mips);
     assert!(scene::canonical("nosuch").is_err());
 }
+
+/// The exact sampler, with a result that changes from one call to the next.
+#[derive(Debug)]
+struct Flaky;
+
+#[derive(Debug)]
+struct FlakySampler<'a> {
+    inner: CoreExactSampler<'a>,
+    calls: u32,
+}
+
+impl Sampler for FlakySampler<'_> {
+    fn info(&self) -> meshcolors::SamplerInfo {
+        let mut i = self.inner.info();
+        i.backend = "flaky".into();
+        i
+    }
+    fn capabilities(&self) -> &meshcolors::Capabilities {
+        self.inner.capabilities()
+    }
+    fn sample(
+        &mut self,
+        filter: Filter,
+        queries: &[meshcolors::Query],
+        out: &mut [Color],
+    ) -> Result<(), Error> {
+        self.inner.sample(filter, queries, out)?;
+        // Each call a little different, as a race in a backend would be.
+        self.calls += 1;
+        out[0].x += 1e-3 * self.calls as f32;
+        Ok(())
+    }
+}
+
+impl SamplerBackend for Flaky {
+    fn name(&self) -> &'static str {
+        "flaky"
+    }
+    fn probe(&self) -> Result<(), String> {
+        Ok(())
+    }
+    fn configs(&self) -> Vec<SamplerConfig> {
+        let mut c = CpuExact.configs();
+        c.truncate(1);
+        c[0].info.backend = "flaky".into();
+        c
+    }
+    fn build<'a>(
+        &self,
+        _config: &SamplerConfig,
+        chain: &'a Arc<MipChain>,
+        _requirements: &Requirements,
+    ) -> Result<Box<dyn Sampler + 'a>, Error> {
+        Ok(Box::new(FlakySampler {
+            inner: CoreExactSampler::new(chain),
+            calls: 0,
+        }))
+    }
+    fn tolerance(&self, _config: &SamplerConfig, _filter: Filter) -> NamedTolerance {
+        EXACT_F32
+    }
+}
+
+#[test]
+fn a_sampler_whose_repeated_calls_differ_fails() {
+    let scenes = vec![scene::canonical("triangle-r1").unwrap()];
+    let mut reg = vec![Entry::Sampler(Box::new(Flaky))];
+    let rep = run(&scenes, &mut reg, &RunOptions::default()).unwrap();
+    assert_eq!(rep.runs.len(), 3);
+    for r in &rep.runs {
+        assert!(!r.passed);
+        assert!(
+            r.error.as_deref().unwrap().contains("different results"),
+            "{:?}",
+            r.error
+        );
+    }
+}
