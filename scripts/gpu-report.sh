@@ -34,15 +34,20 @@ grep -E "test result|running on|^software |^hardware |render " "$out/tests.log" 
 grep -E "FAILED|panicked" "$out/tests.log" && status=1
 
 echo "== conformance (wgpu, wgpu-render, vulkan, vulkan-render where registered)"
-cargo build --release -p meshcolors-conformance >"$out/conformance-build.log" 2>&1 || status=1
 conf=target/release/meshcolors-conformance
 [ -n "${CARGO_TARGET_DIR:-}" ] && conf="$CARGO_TARGET_DIR/release/meshcolors-conformance"
-"$conf" --list | tee "$out/backends.txt"
-for b in wgpu wgpu-render vulkan vulkan-render; do
-    if grep -qE "^  $b: available" "$out/backends.txt"; then
-        "$conf" --backend "$b" --out "$out/conformance-$b" -q 2>&1 | tee "$out/conformance-$b.txt" || status=1
-    fi
-done
+if cargo build --release -p meshcolors-conformance >"$out/conformance-build.log" 2>&1; then
+    "$conf" --list | tee "$out/backends.txt"
+    for b in wgpu wgpu-render vulkan vulkan-render; do
+        if grep -qE "^  $b: available" "$out/backends.txt"; then
+            "$conf" --backend "$b" --out "$out/conformance-$b" -q 2>&1 \
+                | tee "$out/conformance-$b.txt" || status=1
+        fi
+    done
+else
+    echo "conformance build failed: see $out/conformance-build.log"
+    status=1
+fi
 
 if [ "$quick" = 0 ]; then
     echo "== sampling throughput (ratios to a plain texture on the same device)"

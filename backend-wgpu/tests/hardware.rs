@@ -230,54 +230,107 @@ fn unorm_lookups_are_bit_exact_against_the_lavapipe_rule() {
     let (_, _, chain) = grid_mesh(&[1, 2, 4, 8, 16, 32]);
     let mut rng = Rng(5);
     let qs = random_queries(&mut rng, chain.topology().face_count(), 20_000);
-    let opts = SamplerOptions {
-        path: GpuPath::Hardware(TexelFormat::Rgba8Unorm),
-        mips: true,
-        hardware: HardwareOptions::default(),
-    };
-    let mut s = WgpuSampler::new(ctx, &chain, opts).unwrap();
-    let layout = s.layout().unwrap().clone();
-    let pages: Vec<_> = (0..layout.page_count())
-        .map(|p| layout.atlas_texels(p).unwrap())
-        .collect();
-    let size = s.texture_size().unwrap();
-    // The texture is the page padded to powers of two; padding texels are zero.
-    let padded: Vec<Vec<Color>> = pages
-        .iter()
-        .map(|img| {
-            let [pw, ph] = layout.page_size();
-            let mut out = vec![Color::ZERO; (size[0] * size[1]) as usize];
-            for y in 0..ph {
-                for x in 0..pw {
-                    out[(y * size[0] + x) as usize] = img[(y * pw + x) as usize];
+    for pow2 in [true, false] {
+        let opts = SamplerOptions {
+            path: GpuPath::Hardware(TexelFormat::Rgba8Unorm),
+            mips: true,
+            hardware: HardwareOptions {
+                pow2_extent: pow2,
+                ..HardwareOptions::default()
+            },
+        };
+        let mut s = WgpuSampler::new(ctx, &chain, opts).unwrap();
+        let layout = s.layout().unwrap().clone();
+        let pages: Vec<_> = (0..layout.page_count())
+            .map(|p| layout.atlas_texels(p).unwrap())
+            .collect();
+        let size = s.texture_size().unwrap();
+        // The texture is the page padded to powers of two; padding texels are zero.
+        let padded: Vec<Vec<Color>> = pages
+            .iter()
+            .map(|img| {
+                let [pw, ph] = layout.page_size();
+                let mut out = vec![Color::ZERO; (size[0] * size[1]) as usize];
+                for y in 0..ph {
+                    for x in 0..pw {
+                        out[(y * size[0] + x) as usize] = img[(y * pw + x) as usize];
+                    }
+                }
+                out
+            })
+            .collect();
+        for filter in [Filter::Nearest, Filter::Linear] {
+            let mut got = vec![Color::ZERO; qs.len()];
+            s.sample(filter, &qs, &mut got).unwrap();
+            let mut mismatches = 0;
+            for (q, g) in qs.iter().zip(&got) {
+                let f = layout.frames()[q.face as usize];
+                let b = meshcolors::filter::select_levels(filter, f.max_level as u8, q.lod);
+                let t = layout.texel_coord_unchecked(&f, q.bary, b.fine);
+                let want = lavapipe_unorm(
+                    &padded[t.page as usize],
+                    size,
+                    t.uv,
+                    filter == Filter::Nearest,
+                );
+                if g.to_array().map(|v| (v * 255.0).round() as i64) != want {
+                    mismatches += 1;
                 }
             }
-            out
-        })
-        .collect();
-    for filter in [Filter::Nearest, Filter::Linear] {
-        let mut got = vec![Color::ZERO; qs.len()];
-        s.sample(filter, &qs, &mut got).unwrap();
-        let mut mismatches = 0;
-        for (q, g) in qs.iter().zip(&got) {
-            let f = layout.frames()[q.face as usize];
-            let b = meshcolors::filter::select_levels(filter, f.max_level as u8, q.lod);
-            let t = layout.texel_coord_unchecked(&f, q.bary, b.fine);
-            let want = lavapipe_unorm(
-                &padded[t.page as usize],
-                size,
-                t.uv,
-                filter == Filter::Nearest,
+            eprintln!(
+                "hardware Rgba8Unorm {} vs the lavapipe rule, pow2_extent {pow2}: {mismatches} \
+             of {} differ",
+                filter.name(),
+                qs.len()
             );
-            if g.to_array().map(|v| (v * 255.0).round() as i64) != want {
-                mismatches += 1;
+            if pow2 {
+                assert_eq!(mismatches, 0, "{filter:?}");
+            } else {
+                // `uv / size * size` is not exact for a size that is not a power of two: a
+                // coordinate an ulp off can land on the other side of a rounding step.
+                assert!(mismatches * 100 <= qs.len(), "{filter:?}: {mismatches}");
             }
         }
-        eprintln!(
-            "hardware Rgba8Unorm {} vs the lavapipe rule: {mismatches} of {} differ",
-            filter.name(),
-            qs.len()
+    }
+}
+
+#[test]
+fn pow2_extent_memory_is_reported() {
+    let Some(g) = gpu("pow2_extent_memory_is_reported") else {
+        return;
+    };
+    let ctx = g.as_ref().unwrap();
+    let (_, _, chain) = grid_mesh(&[1, 2, 4, 8, 16, 32]);
+    for pow2 in [false, true] {
+        let opts = SamplerOptions {
+            path: GpuPath::Hardware(TexelFormat::Rgba8Unorm),
+            mips: true,
+            hardware: HardwareOptions {
+                pow2_extent: pow2,
+                ..HardwareOptions::default()
+            },
+        };
+        let s = WgpuSampler::new(ctx, &chain, opts).unwrap();
+        let layout = s.layout().unwrap();
+        let [tw, th] = s.texture_size().unwrap();
+        let [pw, ph] = layout.page_size();
+        let frames = u64::from(chain.topology().face_count()) * 40;
+        let pages = u64::from(layout.page_count());
+        // One mip (tight levels), 4 bytes a texel, plus the frame table.
+        assert_eq!(
+            s.allocated_bytes(),
+            u64::from(tw) * u64::from(th) * 4 * pages + frames
         );
-        assert_eq!(mismatches, 0, "{filter:?}");
+        if pow2 {
+            assert!(tw.is_power_of_two() && th.is_power_of_two() && tw >= pw && th >= ph);
+        } else {
+            assert_eq!([tw, th], [pw, ph]);
+        }
+        assert!(s.uploaded_bytes() <= s.allocated_bytes());
+        eprintln!(
+            "pow2_extent {pow2}: page {pw}x{ph}, texture {tw}x{th}, uploaded {} B, allocated {} B",
+            s.uploaded_bytes(),
+            s.allocated_bytes()
+        );
     }
 }
