@@ -10,7 +10,8 @@
 //!   same as the mesh path). The trilinear baseline adds a 2x2 box-filtered mip pyramid.
 //! - Queries: 2^20 per batch, random faces, barycentrics uniform on the triangle, lods uniform
 //!   in `[0, log2 R]` (`lod0` variants: the finest level only, the like-for-like comparison
-//!   with bilinear at full size); texture queries are random `(u, v)` and lods in range.
+//!   with bilinear at full size); texture queries are random `(u, v)` with lods drawn from
+//!   the same `[0, log2 R]`, so both sides read each level below their finest equally often.
 //!   Queries are generated once, outside the timing.
 //!
 //! - Controls: `texture_bilinear_same_bytes` filters a texture as large as the expanded
@@ -233,9 +234,10 @@ fn sampling(c: &mut Criterion) {
     let q_lod0 = mesh_queries(faces, 0.0, 3);
     let q_rand = mesh_queries(faces, lod_max, 4);
     let mut rng = Rng(5);
-    let tex_lod_max = (texture.levels.len() - 1) as f32;
+    // The same lod distribution as the mesh queries, so that both sides read their finest
+    // level, the next, ... with the same probabilities.
     let tq: Vec<[f32; 3]> = (0..QUERIES)
-        .map(|_| [rng.unit(), rng.unit(), rng.unit() * tex_lod_max])
+        .map(|_| [rng.unit(), rng.unit(), rng.unit() * lod_max])
         .collect();
     eprintln!(
         "mesh: {faces} faces at R = {R}, lattice {} MiB; texture {} x {} = {} texels \
