@@ -3,10 +3,11 @@
 //! ```text
 //! cargo run -p meshcolors-vulkan --example render_obj -- [--obj FILE.obj] [--out out.png]
 //!     [--size 512x512] [--res 16] [--subdiv 3] [--filter nearest|linear|trilinear]
-//!     [--validation]
+//!     [--path software|rgba8unorm|rgba16float|rgba32float] [--validation]
 //! ```
 //! Without `--obj` it renders a generated icosphere. Colors are a smooth function of the
-//! position, sampled at every face's lattice (resolution `--res`).
+//! position, sampled at every face's lattice (resolution `--res`). `--path` picks the exact
+//! software path (default) or the hardware path in a texture of that format.
 
 #[path = "../tests/common/scene.rs"]
 mod scene;
@@ -14,8 +15,8 @@ mod scene;
 use std::process::ExitCode;
 
 use meshcolors::glam::{Mat4, Vec3, Vec4};
-use meshcolors::{Filter, MeshColors, MipChain, Resolution, Topology};
-use meshcolors_vulkan::{Context, ContextDesc, RenderOptions, Renderer, Validation};
+use meshcolors::{Filter, MeshColors, MipChain, Resolution, TexelFormat, Topology};
+use meshcolors_vulkan::{Context, ContextDesc, GpuPath, RenderOptions, Renderer, Validation};
 
 struct Args {
     obj: Option<String>,
@@ -24,6 +25,7 @@ struct Args {
     res: u32,
     subdiv: u32,
     filter: Filter,
+    path: GpuPath,
     validation: bool,
 }
 
@@ -35,6 +37,7 @@ fn parse() -> Result<Args, String> {
         res: 16,
         subdiv: 3,
         filter: Filter::Trilinear,
+        path: GpuPath::Software,
         validation: false,
     };
     let mut it = std::env::args().skip(1);
@@ -59,6 +62,15 @@ fn parse() -> Result<Args, String> {
                     "linear" => Filter::Linear,
                     "trilinear" => Filter::Trilinear,
                     o => return Err(format!("unknown filter {o}")),
+                }
+            }
+            "--path" => {
+                a.path = match val()?.as_str() {
+                    "software" => GpuPath::Software,
+                    "rgba8unorm" => GpuPath::Hardware(TexelFormat::Rgba8Unorm),
+                    "rgba16float" => GpuPath::Hardware(TexelFormat::Rgba16Float),
+                    "rgba32float" => GpuPath::Hardware(TexelFormat::Rgba32Float),
+                    o => return Err(format!("unknown path {o}")),
                 }
             }
             "--validation" => a.validation = true,
@@ -137,6 +149,7 @@ fn run() -> Result<(), String> {
     );
     let opts = RenderOptions {
         filter: a.filter,
+        path: a.path,
         ..RenderOptions::default()
     };
     let rend = Renderer::new(&ctx, &chain, &pos, opts).map_err(|e| e.to_string())?;
@@ -159,8 +172,9 @@ fn run() -> Result<(), String> {
     let msgs = ctx.validation_log().take();
     drop(ctx);
     eprintln!(
-        "wrote {} ({w}x{h}, {} faces, R = {}, {} shared samples, {uploaded} bytes uploaded, {} validation messages)",
+        "wrote {} ({w}x{h}, {:?}, {} faces, R = {}, {} shared samples, {uploaded} bytes uploaded, {} validation messages)",
         a.out,
+        a.path,
         faces.len(),
         a.res,
         mc.stored_samples(),

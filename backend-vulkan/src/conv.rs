@@ -24,3 +24,22 @@ pub(crate) fn vk_err(r: vk::Result, what: &str) -> Error {
 pub(crate) fn vk_result<T>(r: Result<T, vk::Result>, what: &str) -> Result<T, Error> {
     r.map_err(|e| vk_err(e, what))
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn results_keep_their_kind() {
+        let e = vk_err(vk::Result::ERROR_OUT_OF_DEVICE_MEMORY, "vkAllocateMemory");
+        assert_eq!(
+            e,
+            Error::Backend(
+                "vkAllocateMemory: out of device memory (ERROR_OUT_OF_DEVICE_MEMORY)".into()
+            )
+        );
+        let e = vk_err(vk::Result::ERROR_DEVICE_LOST, "vkQueueSubmit");
+        assert!(matches!(e, Error::Backend(ref m) if m.contains("device lost")));
+        assert!(vk_result(Ok::<u8, vk::Result>(3), "x").is_ok());
+    }
+}

@@ -107,6 +107,91 @@ fn reflection_follows_the_wgsl_bindings() {
     assert_eq!(f.color_outputs, 1);
 }
 
+/// Every entry point of the shared shaders translates and validates (naga), and, where
+/// `spirv-val` is installed, passes it too.
+#[test]
+fn shared_shaders_translate_and_validate() {
+    let entries = [
+        (
+            meshcolors::shaders::EXACT,
+            "cs_sample_exact",
+            Stage::Compute,
+        ),
+        (meshcolors::shaders::EXACT, "vs_exact", Stage::Vertex),
+        (meshcolors::shaders::EXACT, "fs_exact", Stage::Fragment),
+        (
+            meshcolors::shaders::HARDWARE,
+            "cs_sample_hw",
+            Stage::Compute,
+        ),
+        (meshcolors::shaders::HARDWARE, "vs_hw", Stage::Vertex),
+        (meshcolors::shaders::HARDWARE, "fs_hw", Stage::Fragment),
+    ];
+    let spirv_val = std::process::Command::new("spirv-val")
+        .arg("--version")
+        .output()
+        .is_ok();
+    if !spirv_val {
+        eprintln!("spirv-val not installed: naga's validator only");
+    }
+    for (src, entry, stage) in entries {
+        let s = compile(src, entry, stage).unwrap_or_else(|e| panic!("{entry}: {e}"));
+        assert!(!s.bindings.is_empty(), "{entry}");
+        if spirv_val {
+            let path = std::env::temp_dir().join(format!("meshcolors-{entry}.spv"));
+            let bytes: Vec<u8> = s.words.iter().flat_map(|w| w.to_le_bytes()).collect();
+            std::fs::write(&path, bytes).unwrap();
+            let out = std::process::Command::new("spirv-val")
+                .args(["--target-env", "vulkan1.1"])
+                .arg(&path)
+                .output()
+                .unwrap();
+            assert!(
+                out.status.success(),
+                "{entry}: {}",
+                String::from_utf8_lossy(&out.stderr)
+            );
+        }
+    }
+    // The bindings are those the headers document: exact group 0 bindings 0..=4 for compute.
+    let cs = compile(
+        meshcolors::shaders::EXACT,
+        "cs_sample_exact",
+        Stage::Compute,
+    )
+    .unwrap();
+    let got: Vec<_> = cs
+        .bindings
+        .iter()
+        .map(|b| (b.group, b.binding, b.kind))
+        .collect();
+    assert_eq!(
+        got,
+        vec![
+            (0, 0, BindingKind::StorageRead),
+            (0, 1, BindingKind::StorageRead),
+            (0, 2, BindingKind::Uniform),
+            (0, 3, BindingKind::StorageRead),
+            (0, 4, BindingKind::StorageReadWrite),
+        ]
+    );
+    let hw = compile(meshcolors::shaders::HARDWARE, "fs_hw", Stage::Fragment).unwrap();
+    let got: Vec<_> = hw
+        .bindings
+        .iter()
+        .map(|b| (b.group, b.binding, b.kind))
+        .collect();
+    assert_eq!(
+        got,
+        vec![
+            (0, 0, BindingKind::StorageRead),
+            (0, 1, BindingKind::SampledImage),
+            (0, 2, BindingKind::Sampler),
+            (0, 3, BindingKind::Uniform),
+        ]
+    );
+}
+
 #[test]
 fn bad_wgsl_is_a_typed_error() {
     let e = compile("fn main( {", "main", Stage::Compute).unwrap_err();
@@ -507,5 +592,109 @@ fn no_matching_device_and_no_loader_are_typed() {
         Err(InitError::NoDevice(m)) => eprintln!("{m}"),
         Err(InitError::NoLoader(m)) => eprintln!("skipped: no loader: {m}"),
         other => panic!("expected NoDevice, got {other:?}"),
+    }
+}
+
+/// A device the caller created: wrapped with `Context::from_raw`, used, and dropped without
+/// destroying the caller's device, which the caller then destroys and must still be able to
+/// use. (The layer, enabled on the caller's instance without a messenger, prints any leak.)
+#[test]
+fn callers_device_is_borrowed_not_owned() {
+    let _guard = common::lock();
+    // SAFETY: loading the system loader; kept alive until the end of the test.
+    let entry = match unsafe { ash::Entry::load() } {
+        Ok(e) => e,
+        Err(e) => {
+            assert!(!common::require_gpu(), "MESHCOLORS_REQUIRE_GPU=1 but {e}");
+            eprintln!("skipped: no loader: {e}");
+            return;
+        }
+    };
+    let app = vk::ApplicationInfo::default().api_version(vk::API_VERSION_1_1);
+    let layers = [meshcolors_vulkan::VALIDATION_LAYER.as_ptr()];
+    // SAFETY: plain query.
+    let have_layer = unsafe { entry.enumerate_instance_layer_properties() }
+        .unwrap_or_default()
+        .iter()
+        .any(|l| l.layer_name_as_c_str() == Ok(meshcolors_vulkan::VALIDATION_LAYER));
+    let mut info = vk::InstanceCreateInfo::default().application_info(&app);
+    if have_layer {
+        info = info.enabled_layer_names(&layers);
+    }
+    // SAFETY: valid create info; destroyed at the end.
+    let instance = match unsafe { entry.create_instance(&info, None) } {
+        Ok(i) => i,
+        Err(e) => {
+            assert!(!common::require_gpu(), "MESHCOLORS_REQUIRE_GPU=1 but {e:?}");
+            eprintln!("skipped: no instance: {e:?}");
+            return;
+        }
+    };
+    // SAFETY: valid instance.
+    let pds = unsafe { instance.enumerate_physical_devices() }.unwrap_or_default();
+    let found = pds.iter().find_map(|&pd| {
+        // SAFETY: `pd` belongs to `instance`.
+        let fams = unsafe { instance.get_physical_device_queue_family_properties(pd) };
+        fams.iter()
+            .position(|f| {
+                f.queue_flags
+                    .contains(vk::QueueFlags::GRAPHICS | vk::QueueFlags::COMPUTE)
+            })
+            .map(|q| (pd, q as u32))
+    });
+    let Some((pd, family)) = found else {
+        // SAFETY: nothing was created from the instance.
+        unsafe { instance.destroy_instance(None) };
+        assert!(
+            !common::require_gpu(),
+            "MESHCOLORS_REQUIRE_GPU=1 but no device"
+        );
+        eprintln!("skipped: no device");
+        return;
+    };
+    let prio = [1.0f32];
+    let qi = [vk::DeviceQueueCreateInfo::default()
+        .queue_family_index(family)
+        .queue_priorities(&prio)];
+    // SAFETY: valid physical device and create info.
+    let device = unsafe {
+        instance.create_device(
+            pd,
+            &vk::DeviceCreateInfo::default().queue_create_infos(&qi),
+            None,
+        )
+    }
+    .expect("device");
+    // SAFETY: queue 0 of `family` was requested.
+    let queue = unsafe { device.get_device_queue(family, 0) };
+    let raw = meshcolors_vulkan::RawHandles {
+        entry: entry.clone(),
+        instance: instance.clone(),
+        physical: pd,
+        device: device.clone(),
+        queue,
+        queue_family: family,
+    };
+    {
+        // SAFETY: the handles belong together and outlive the context (dropped in this block).
+        let ctx = unsafe { Context::from_raw(raw) }.expect("wrap");
+        assert!(!ctx.validation_enabled());
+        let b = Buffer::with_data(
+            &ctx,
+            &[1, 2, 3, 4],
+            vk::BufferUsageFlags::STORAGE_BUFFER,
+            Location::Host,
+        )
+        .unwrap();
+        let mut back = [0u8; 4];
+        b.read(&ctx, 0, &mut back).unwrap();
+        assert_eq!(back, [1, 2, 3, 4]);
+    }
+    // Still ours and still valid: this would fail (or crash) if the context had destroyed it.
+    // SAFETY: the context and everything made from it are gone; nothing is in flight.
+    unsafe {
+        device.device_wait_idle().expect("device still valid");
+        device.destroy_device(None);
+        instance.destroy_instance(None);
     }
 }

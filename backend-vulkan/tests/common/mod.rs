@@ -8,6 +8,13 @@ use meshcolors_vulkan::{Context, ContextDesc, InitError, Validation, ValidationM
 
 static LOCK: OnceLock<Mutex<()>> = OnceLock::new();
 
+/// The process-wide device lock, for a test that creates its own device.
+pub(crate) fn lock() -> std::sync::MutexGuard<'static, ()> {
+    LOCK.get_or_init(|| Mutex::new(()))
+        .lock()
+        .unwrap_or_else(|p| p.into_inner())
+}
+
 /// Whether a missing loader or device must fail.
 pub(crate) fn require_gpu() -> bool {
     std::env::var("MESHCOLORS_REQUIRE_GPU").is_ok_and(|v| v == "1")
@@ -27,10 +34,7 @@ pub(crate) fn layer_installed(ctx: &Context) -> bool {
 /// on any validation message. Returns `None` (after printing `skipped: ...`) when there is no
 /// Vulkan and `MESHCOLORS_REQUIRE_GPU` is not `1`.
 pub(crate) fn with_context<R>(name: &str, f: impl FnOnce(&Context) -> R) -> Option<R> {
-    let _guard = LOCK
-        .get_or_init(|| Mutex::new(()))
-        .lock()
-        .unwrap_or_else(|p| p.into_inner());
+    let _guard = lock();
     let desc = ContextDesc {
         validation: Validation::IfAvailable,
         ..ContextDesc::default()
