@@ -70,9 +70,11 @@
 //! speed against plain bilinear filtering of a 2D texture with as many texels as the mesh
 //! stores is measured by the `sampling` criterion bench (`cargo bench -p meshcolors-cpu`;
 //! 20 000 faces at `R = 32`, 2^20 random queries). Measured on a shared 2-core VM (load 5 to
-//! 8, so absolute times vary by 2x between runs): linear at the finest level 1.0x to 1.4x the
-//! bilinear time per query, trilinear 1.5x to 2.3x bilinear and 0.9x to 1.2x a plain
-//! trilinear texture lookup. Both sides are memory-bound: a query's cost is its cache misses.
+//! 8, so absolute times vary by 2x between runs), per query against bilinear: linear at the
+//! finest level 1.06x to 1.40x in the bench's paired interleaved rounds, 0.98x to 1.73x
+//! between criterion medians; trilinear 1.7x to 2.3x (it reads two levels), and 0.6x to 0.7x
+//! a plain trilinear texture lookup with the same lod distribution. Both sides are
+//! memory-bound: a query's cost is its cache misses.
 //! Queries are processed in groups whose loads are issued together (see `exact.rs`); there is
 //! no SIMD across queries, each query uses 4-wide SIMD for its color.
 //!
