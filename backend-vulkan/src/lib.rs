@@ -46,6 +46,8 @@
 //! [`Error::Unsupported`]: meshcolors::Error::Unsupported
 //! [`Error::Backend`]: meshcolors::Error::Backend
 
+#![deny(clippy::undocumented_unsafe_blocks)]
+
 mod context;
 mod conv;
 mod dense;

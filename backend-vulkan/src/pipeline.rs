@@ -706,10 +706,11 @@ impl GraphicsPipeline {
             .height(color.extent.height)
             .layers(1);
         // SAFETY: the views are alive and match the render pass; destroyed after the submit.
+        let raw = unsafe { d.create_framebuffer(&fb_info, None) }
+            .map_err(|r| vk_err(r, "vkCreateFramebuffer"))?;
         let fb = Framebuffer {
             sh: sh.clone(),
-            raw: unsafe { d.create_framebuffer(&fb_info, None) }
-                .map_err(|r| vk_err(r, "vkCreateFramebuffer"))?,
+            raw,
         };
         let (_pool, sets) = self.layout.descriptors(binds)?;
         let clears = [
