@@ -7,10 +7,27 @@
 //!
 //! # Usage
 //! ```no_run
-//! use meshcolors_vulkan::{Context, ContextDesc};
+//! use meshcolors::glam::Vec4;
+//! use meshcolors::{Filter, MeshColors, MipChain, Query, Resolution, Sampler, TexelFormat, Topology};
+//! use meshcolors_vulkan::{Context, ContextDesc, GpuPath, SamplerOptions, VulkanSampler};
+//!
 //! let ctx = Context::new(&ContextDesc::default())?;
 //! println!("{:?}", ctx.info());
-//! # Ok::<(), meshcolors_vulkan::InitError>(())
+//! let topo = Topology::from_triangles(&[[0, 1, 2]], 3)?;
+//! let colors = MeshColors::from_vertex_colors(
+//!     topo,
+//!     &[Resolution::new(8)?],
+//!     &[Vec4::X, Vec4::Y, Vec4::Z],
+//! )?;
+//! let chain = MipChain::build(&colors);
+//! let options = SamplerOptions {
+//!     path: GpuPath::Hardware(TexelFormat::Rgba16Float),
+//!     ..SamplerOptions::default()
+//! };
+//! let mut sampler = VulkanSampler::new(&ctx, &chain, options)?;
+//! let mut out = [Vec4::ZERO];
+//! sampler.sample(Filter::Trilinear, &[Query::new(0, [0.5, 0.25, 0.25], 0.5)], &mut out)?;
+//! # Ok::<(), Box<dyn std::error::Error>>(())
 //! ```
 //!
 //! # Errors
