@@ -209,8 +209,7 @@ impl MeshColors {
     /// A face's resolution. Panics if `face` is out of range.
     #[inline]
     pub fn resolution(&self, face: u32) -> Resolution {
-        Resolution::from_log2(self.store.face_k[face as usize])
-            .expect("stored resolutions are valid")
+        self.store.face_resolution(face)
     }
 
     /// An edge's resolution: the smallest of its faces'.
@@ -228,14 +227,7 @@ impl MeshColors {
 
     /// Number of colors stored (each shared sample once).
     pub fn stored_samples(&self) -> u64 {
-        self.store
-            .levels
-            .iter()
-            .map(|l| {
-                (l.vertex_present.iter().filter(|&&p| p).count() + l.edges.len() + l.faces.len())
-                    as u64
-            })
-            .sum()
+        self.store.stored_samples()
     }
 
     fn check(&self, face: u32, i: u32, j: u32) -> Result<u32, Error> {

@@ -150,6 +150,24 @@ impl Store {
         }
     }
 
+    /// Colors held, each shared sample once per level it is present at.
+    pub(crate) fn stored_samples(&self) -> u64 {
+        self.levels
+            .iter()
+            .map(|l| {
+                (l.vertex_present.iter().filter(|&&p| p).count() + l.edges.len() + l.faces.len())
+                    as u64
+            })
+            .sum()
+    }
+
+    /// A face's finest resolution (`face` in range).
+    #[inline]
+    pub(crate) fn face_resolution(&self, face: u32) -> crate::Resolution {
+        // Levels were built from valid `Resolution`s, so the exponent is in range.
+        crate::Resolution::from_log2(self.face_k[face as usize]).unwrap_or(crate::Resolution::MAX)
+    }
+
     #[inline]
     pub(crate) fn vertex(&self, v: u32, k: u8) -> Color {
         let k = k.min(self.vertex_k[v as usize]);

@@ -168,8 +168,7 @@ impl MipChain {
     /// A face's finest resolution. Panics if `face` is out of range.
     #[inline]
     pub fn resolution(&self, face: u32) -> Resolution {
-        Resolution::from_log2(self.store.face_k[face as usize])
-            .expect("stored resolutions are valid")
+        self.store.face_resolution(face)
     }
 
     /// A face's finest absolute level, `log2(R)`. Panics if `face` is out of range.
@@ -216,13 +215,6 @@ impl MipChain {
 
     /// Colors stored over all levels (each shared sample once per level).
     pub fn stored_samples(&self) -> u64 {
-        self.store
-            .levels
-            .iter()
-            .map(|l| {
-                (l.vertex_present.iter().filter(|&&p| p).count() + l.edges.len() + l.faces.len())
-                    as u64
-            })
-            .sum()
+        self.store.stored_samples()
     }
 }
