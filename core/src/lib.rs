@@ -20,7 +20,7 @@
 //! every float path; formats that cannot hold them say so in their capabilities.
 //!
 //! # Determinism
-//! All math here is plain IEEE-754 arithmetic in a fixed order; `floor`, `log2` and `exp2`
+//! All math here is plain IEEE-754 arithmetic in a fixed order; `floor`, `log2` and `sqrt`
 //! come from `libm` even when `std` is enabled, so results are the same bits on every platform
 //! and for any thread count. We chose this over std's (possibly faster) intrinsics because
 //! the CPU backend is the reference that every other backend is diffed against.
@@ -28,6 +28,14 @@
 //! # Features
 //! - `std` (default): implements `std::error::Error` for [`Error`]. Without it the crate is
 //!   `no_std` + `alloc`.
+//!
+//! # Current state
+//! Done: triangle meshes of any topology, per-face power-of-two resolution up to
+//! [`Resolution::MAX`] with the edge rule of [`MeshColors`], the seam-free mip chain, exact
+//! nearest/linear/trilinear filtering in `f32` and `f64`, the 2D texture layout in three
+//! formats with three UNORM strategies. Not yet: quads (the 2010 paper's quad faces),
+//! anisotropic filtering, I/O of mesh colors to a file format, editing a [`MipChain`] in
+//! place (rebuild it after changing [`MeshColors`]).
 //!
 //! # Usage
 //! ```

@@ -1,6 +1,6 @@
 //! Float functions that are the same bits on every platform.
 //!
-//! `floor`, `log2` and `exp2` are taken from `libm` whether or not `std` is enabled: the CPU
+//! `floor`, `log2` and `sqrt` are taken from `libm` whether or not `std` is enabled: the CPU
 //! reference must be deterministic across platforms, and `std`'s versions may call the
 //! platform's C library. Only `+ - * /` and these functions are used by the filtering math.
 
