@@ -8,22 +8,19 @@
 //!   decoded again, so every texel is quantised as the format quantises it.
 //! - **Coordinates** come from [`TextureLayout::texel_coord_unchecked`], the formula every GPU
 //!   shader replicates (non-normalised texels, centres at `+0.5`).
-//! - **Bilinear weights** follow [`WeightRule`]. With fixed-point weights (always on
-//!   `Rgba8Unorm`), `u - 0.5` is rounded to `sub_texel_bits` fractional bits (nearest), the
-//!   integer part picks the cell and the fraction `a` gives integer weights
-//!   `(2^b - a)(2^b - c), a (2^b - c), ...`; the weighted sum of the 8-bit texels is exact and
-//!   rounded once to 8 bits (nearest, half up). With `f32` weights, `s = u - 0.5`,
-//!   `a = s - floor s`, and the result is `lerp(lerp(t00, t10, a), lerp(t01, t11, a), c)` in
-//!   `f32`. That is what lavapipe was measured to do (`../shared/notes/gpu-on-cpu.md`): 256
-//!   steps between two `Rgba8Unorm` texels, one output per position on float formats.
+//! - **Bilinear weights** follow [`WeightRule`]: [`WeightRule::Lavapipe`] is the rule measured
+//!   on lavapipe (bit-equal to its `Rgba8Unorm` results; see the rule's docs), and
+//!   [`WeightRule::FixedPoint`] a generic fixed-point unit (weights of `sub_texel_bits` bits,
+//!   the exact four-texel sum rounded once), which no device has been measured to follow.
 //! - **Addressing** clamps to the edge of the image (a weight-0 neighbour past a block's last
 //!   row or column reads the edge texel).
-//! - **Nearest** is hardware nearest on the layout: texel `floor(u)`, in `f32` under
-//!   [`WeightRule::Lavapipe`] (nearest has no weights to quantise), after rounding `u - 0.5`
-//!   to the sub-texel grid under [`WeightRule::FixedPoint`]. It picks the nearest texel centre
-//!   (square cells), not the exact filter's sub-triangle rule; at the exact midpoint of a
-//!   diagonal cell's diagonal the tie goes to the correction texel, and with fixed-point
-//!   coordinates every point within half a sub-texel step of that midpoint rounds onto it.
+//! - **Nearest** is hardware nearest on the layout. Under [`WeightRule::Lavapipe`] it is texel
+//!   `floor(u)` of the `f32` coordinate (measured; nearest has no weights to quantise); under
+//!   [`WeightRule::FixedPoint`] `u - 0.5` is first rounded to the sub-texel grid. It picks the
+//!   nearest texel centre (square cells), not the exact filter's sub-triangle rule; at the
+//!   exact midpoint of a diagonal cell's diagonal the tie goes to the correction texel, and
+//!   with fixed-point coordinates every point within half a sub-texel step of that midpoint
+//!   rounds onto it.
 //! - **Levels** follow [`meshcolors::filter::select_levels`], so a GPU shader can do the same.
 //!   [`TrilinearMode::TwoLookups`] is the seed's trilinear: two bilinear lookups at the two
 //!   levels' coordinates, each a finished (for UNORM: 8-bit) result, blended in `f32` with the
@@ -33,16 +30,20 @@
 //! - **Scale-bias** ([`UnormStrategy::ScaleBias`]): the filtered value is decoded with
 //!   [`meshcolors::layout::Decode`] in `f32`, as a shader would.
 //!
-//! Results are deterministic: integer arithmetic and `f32` in a fixed order, `floor` from
-//! `libm` ([`meshcolors::math`]), one query at a time.
+//! Results are deterministic: integer arithmetic and `f32` in a fixed order (fused
+//! multiply-adds are correctly rounded, so they are the same everywhere), `floor` from `libm`
+//! ([`meshcolors::math`]), one query at a time.
 //!
 //! # Current state
 //! Nearest, bilinear and both trilinear modes on every format, layout and precision, tested
 //! in `texture_unit/tests.rs` (lattice read-back, seams, diagonal cells, single vs two
-//! lookups, sub-texel steps, pages) and measured by `examples/layout_report.rs`. Not
+//! lookups, sub-texel steps, pages, the weight rules' roundings) and measured by
+//! `examples/layout_report.rs`. Under [`WeightRule::Lavapipe`] it is bit-equal to lavapipe's
+//! hardware path through wgpu and Vulkan on every format. Not
 //! modelled: anisotropic filtering, normalised coordinates (a GPU using them adds one
-//! rounding of `uv / size`), the exact rounding order inside a particular GPU's filter unit
-//! (the UNORM model rounds the exact fixed-point sum once, to nearest), and threads.
+//! rounding of `uv / size`, exact when the texture's extent is a power of two, which is why
+//! the GPU backends round it up), the rounding order of any filter unit other than
+//! lavapipe's (measured) and threads.
 //!
 //! [`UnormStrategy::ScaleBias`]: meshcolors::UnormStrategy::ScaleBias
 
@@ -83,14 +84,44 @@ impl TrilinearMode {
     }
 }
 
-/// Which formats get fixed-point bilinear weights.
+/// How the texture unit weighs the texels it filters: the rounding rule of its filter.
+///
+/// Only lavapipe (Mesa llvmpipe behind Vulkan, the GPU this project tests on) has been
+/// measured; [`WeightRule::FixedPoint`] is a generic fixed-point unit for other hardware.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
 pub enum WeightRule {
-    /// As measured on lavapipe: fixed-point (`sub_texel_bits`) on `Rgba8Unorm`, `f32` weights
-    /// on the float formats.
+    /// lavapipe's rule, measured bit for bit (Mesa 22.3 llvmpipe; the wgpu and Vulkan
+    /// hardware tests compare every `Rgba8Unorm` lookup's bits with it):
+    /// - `Rgba8Unorm` linear: `s = u - 0.5` (in `f32`) is rounded to `b = sub_texel_bits`
+    ///   fractional bits with ties to even; its integer part picks the cell, its fraction `w`
+    ///   is the weight; `lerp(v0, v1, w) = (v0 (2^b - w) + v1 w + 2^(b-1)) >> b` on the 8-bit
+    ///   texels, first along x for both rows, then along y, so the result is rounded to 8 bits
+    ///   after each lerp (three roundings, not one). The 8-bit result `k` becomes
+    ///   `k * (1/255)` in `f32` (a multiply by the `f32` reciprocal, as llvmpipe converts).
+    /// - Float formats: `f32` weights, `a = s - floor s`, each lerp one fused multiply-add
+    ///   `fma(a, t1 - t0, t0)` (llvmpipe's `lerp`), x then y.
+    /// - Nearest (every format): texel `floor(u)` of the `f32` coordinate.
+    ///
+    /// Measured bit-equal on lavapipe for every format, filter (nearest, linear, trilinear as
+    /// two lookups), packing, placement and UNORM strategy (`backend-wgpu/tests/hardware.rs`,
+    /// `backend-vulkan/tests/hardware.rs`), with power-of-two texture extents. Every detail
+    /// counts: dividing by 255 instead of multiplying by `f32(1/255)` changes the last bit of
+    /// 76-95% of `Rgba8Unorm` results, and multiply-then-add instead of the fused lerp 20-28%
+    /// of float results (1 ulp, up to 1.2e-7, each); rounding the four-texel sum once
+    /// instead of after each lerp moves some results by one 8-bit step.
+    ///
+    /// Thought to match only lavapipe (and llvmpipe in OpenGL, which shares the sampler
+    /// code); other GPUs have their own filter units.
     Lavapipe,
-    /// Fixed-point coordinates on every format, as the Vulkan spec allows
-    /// (`subTexelPrecisionBits`); float formats still interpolate in `f32`.
+    /// A generic fixed-point unit, "`sub_texel_bits`-bit weights, single rounding": `u - 0.5`
+    /// rounded to nearest (half up) on the sub-texel grid on every format, integer weights
+    /// `(2^b - a)(2^b - c), a (2^b - c), ...`, and on `Rgba8Unorm` the exact weighted sum of
+    /// the four 8-bit texels rounded once to 8 bits (half up), `k / 255`; float formats
+    /// interpolate in `f32` with the quantised weights (multiply, then add). Nearest rounds
+    /// `u - 0.5` to the grid first. This is the textbook reading of the Vulkan spec's
+    /// `subTexelPrecisionBits` and how dedicated texture units are usually described
+    /// (desktop GPUs report 8 bits); it has not been measured on any device, so which GPU
+    /// it matches, if any, is unknown.
     FixedPoint,
 }
 
@@ -113,7 +144,7 @@ pub struct TextureUnitConfig {
     pub trilinear: TrilinearMode,
     /// Sub-texel and mip-blend precision.
     pub precision: FilterPrecision,
-    /// Which formats get fixed-point weights.
+    /// The filter's rounding rule.
     pub weights: WeightRule,
 }
 
@@ -165,16 +196,21 @@ struct Image {
 }
 
 impl Image {
-    fn new(format: TexelFormat, w: u32, h: u32, texels: &[Color]) -> Image {
+    fn new(format: TexelFormat, rule: WeightRule, w: u32, h: u32, texels: &[Color]) -> Image {
         let enc = format.encode(texels);
         let bpt = format.bytes_per_texel() as usize;
         let texels = enc
             .chunks_exact(bpt)
             .map(|b| {
-                format
-                    .decode_texel(b)
-                    .expect("chunk has bytes_per_texel bytes")
-                    .to_array()
+                if format == TexelFormat::Rgba8Unorm {
+                    // The texture unit's own conversion, so that nearest matches it.
+                    [b[0], b[1], b[2], b[3]].map(|k| unorm_to_f32(rule, u64::from(k)))
+                } else {
+                    format
+                        .decode_texel(b)
+                        .expect("chunk has bytes_per_texel bytes")
+                        .to_array()
+                }
             })
             .collect();
         let bytes = if format == TexelFormat::Rgba8Unorm {
@@ -200,6 +236,15 @@ impl Image {
     }
 }
 
+/// An 8-bit UNORM value as the unit converts it to `f32` (see [`WeightRule`]).
+#[inline]
+fn unorm_to_f32(rule: WeightRule, k: u64) -> f32 {
+    match rule {
+        WeightRule::Lavapipe => k as f32 * (1.0 / 255.0),
+        WeightRule::FixedPoint => k as f32 / 255.0,
+    }
+}
+
 /// A bilinear result before the format's final rounding.
 #[derive(Debug, Clone, Copy)]
 enum Raw {
@@ -210,19 +255,23 @@ enum Raw {
 }
 
 impl Raw {
+    /// Rounds a fixed-point sum to 8 bits (to nearest, half up) and converts it as `rule` does.
     #[inline]
-    fn finish(self) -> [f32; 4] {
+    fn finish(self, rule: WeightRule) -> [f32; 4] {
         match self {
             Raw::Float(c) => c,
-            Raw::Fixed(s, shift) => s.map(|v| {
-                let k = if shift == 0 {
-                    v
-                } else {
-                    (v + (1 << (shift - 1))) >> shift
-                };
-                k as f32 / 255.0
-            }),
+            Raw::Fixed(s, shift) => s.map(|v| unorm_to_f32(rule, round_shift(v, shift))),
         }
+    }
+}
+
+/// `v / 2^shift` rounded to nearest, half up.
+#[inline]
+fn round_shift(v: u64, shift: u32) -> u64 {
+    if shift == 0 {
+        v
+    } else {
+        (v + (1 << (shift - 1))) >> shift
     }
 }
 
@@ -285,7 +334,7 @@ impl TextureUnitSampler {
                     let t = layout
                         .atlas_texels(page)
                         .expect("tight layout, page in range");
-                    images.push(Image::new(format, w, h, &t));
+                    images.push(Image::new(format, config.weights, w, h, &t));
                 }
                 LevelPlacement::Halving => {
                     for mip in 0..levels {
@@ -294,7 +343,7 @@ impl TextureUnitSampler {
                         let t = layout
                             .level_texels(page, l)
                             .expect("page and level in range");
-                        images.push(Image::new(format, w, h, t));
+                        images.push(Image::new(format, config.weights, w, h, t));
                     }
                 }
             }
@@ -344,11 +393,6 @@ impl TextureUnitSampler {
         &self.config
     }
 
-    fn fixed(&self) -> bool {
-        self.config.layout.format == TexelFormat::Rgba8Unorm
-            || self.config.weights == WeightRule::FixedPoint
-    }
-
     fn image(&self, t: &TexelCoord) -> &Image {
         let n = match self.config.layout.placement {
             LevelPlacement::Tight => t.page as usize,
@@ -357,7 +401,8 @@ impl TextureUnitSampler {
         &self.images[n]
     }
 
-    /// `u - 0.5` rounded to the sub-texel grid, as an integer in units of `2^-bits` texel.
+    /// `u - 0.5` rounded to nearest (half up) on the sub-texel grid, as an integer in units of
+    /// `2^-bits` texel ([`WeightRule::FixedPoint`]).
     #[inline]
     fn quantise(&self, u: f32) -> i64 {
         let b = self.config.precision.sub_texel_bits;
@@ -365,60 +410,90 @@ impl TextureUnitSampler {
         math::floor64(s * f64::from(1u32 << b) + 0.5) as i64
     }
 
+    /// The four texels of the cell at `(x0, y0)`: `t00, t10, t01, t11`.
+    #[inline]
+    fn cell(img: &Image, x0: i64, y0: i64) -> [usize; 4] {
+        [
+            img.index(x0, y0),
+            img.index(x0 + 1, y0),
+            img.index(x0, y0 + 1),
+            img.index(x0 + 1, y0 + 1),
+        ]
+    }
+
     fn bilinear(&self, img: &Image, uv: [f32; 2]) -> Raw {
         let b = u32::from(self.config.precision.sub_texel_bits);
         let unorm = self.config.layout.format == TexelFormat::Rgba8Unorm;
-        let (x0, y0, fx, fy);
-        if self.fixed() {
-            let (qx, qy) = (self.quantise(uv[0]), self.quantise(uv[1]));
-            let mask = (1i64 << b) - 1;
-            (x0, y0) = (qx >> b, qy >> b);
-            if unorm {
+        let mask = (1i64 << b) - 1;
+        let one = 1u64 << b;
+        match (self.config.weights, unorm) {
+            (WeightRule::Lavapipe, true) => {
+                // `u - 0.5` in f32, scaled by 2^b (exact), ties to even: llvmpipe's 8.8
+                // coordinate. Each lerp rounds to 8 bits.
+                let fix = |u: f32| ((u - 0.5) * (1u32 << b) as f32).round_ties_even() as i64;
+                let (qx, qy) = (fix(uv[0]), fix(uv[1]));
                 let (a, c) = ((qx & mask) as u64, (qy & mask) as u64);
-                let one = 1u64 << b;
+                let t = Self::cell(img, qx >> b, qy >> b).map(|i| img.bytes[i]);
+                let lerp = |v0: u8, v1: u8, w: u64| {
+                    round_shift(u64::from(v0) * (one - w) + u64::from(v1) * w, b)
+                };
+                Raw::Fixed(
+                    std::array::from_fn(|n| {
+                        let r0 = lerp(t[0][n], t[1][n], a);
+                        let r1 = lerp(t[2][n], t[3][n], a);
+                        // r0, r1 are 8-bit values again.
+                        round_shift(r0 * (one - c) + r1 * c, b)
+                    }),
+                    0,
+                )
+            }
+            (WeightRule::Lavapipe, false) => {
+                let (sx, sy) = (uv[0] - 0.5, uv[1] - 0.5);
+                let (ix, iy) = (math::floor(sx), math::floor(sy));
+                let (fx, fy) = (sx - ix, sy - iy);
+                let t = Self::cell(img, ix as i64, iy as i64).map(|i| img.texels[i]);
+                Raw::Float(std::array::from_fn(|n| {
+                    let r0 = fx.mul_add(t[1][n] - t[0][n], t[0][n]);
+                    let r1 = fx.mul_add(t[3][n] - t[2][n], t[2][n]);
+                    fy.mul_add(r1 - r0, r0)
+                }))
+            }
+            (WeightRule::FixedPoint, true) => {
+                let (qx, qy) = (self.quantise(uv[0]), self.quantise(uv[1]));
+                let (a, c) = ((qx & mask) as u64, (qy & mask) as u64);
                 let w = [(one - a) * (one - c), a * (one - c), (one - a) * c, a * c];
-                let idx = [
-                    img.index(x0, y0),
-                    img.index(x0 + 1, y0),
-                    img.index(x0, y0 + 1),
-                    img.index(x0 + 1, y0 + 1),
-                ];
                 let mut sum = [0u64; 4];
-                for (w, i) in w.iter().zip(idx) {
+                for (w, i) in w.iter().zip(Self::cell(img, qx >> b, qy >> b)) {
                     let t = img.bytes[i];
                     for n in 0..4 {
                         sum[n] += w * u64::from(t[n]);
                     }
                 }
-                return Raw::Fixed(sum, 2 * b);
+                Raw::Fixed(sum, 2 * b)
             }
-            let scale = 1.0 / (1u32 << b) as f32;
-            (fx, fy) = ((qx & mask) as f32 * scale, (qy & mask) as f32 * scale);
-        } else {
-            let (sx, sy) = (uv[0] - 0.5, uv[1] - 0.5);
-            let (ix, iy) = (math::floor(sx), math::floor(sy));
-            (x0, y0) = (ix as i64, iy as i64);
-            (fx, fy) = (sx - ix, sy - iy);
+            (WeightRule::FixedPoint, false) => {
+                let (qx, qy) = (self.quantise(uv[0]), self.quantise(uv[1]));
+                let scale = 1.0 / (1u32 << b) as f32;
+                let (fx, fy) = ((qx & mask) as f32 * scale, (qy & mask) as f32 * scale);
+                let t = Self::cell(img, qx >> b, qy >> b).map(|i| img.texels[i]);
+                Raw::Float(std::array::from_fn(|n| {
+                    let r0 = t[0][n] + fx * (t[1][n] - t[0][n]);
+                    let r1 = t[2][n] + fx * (t[3][n] - t[2][n]);
+                    r0 + fy * (r1 - r0)
+                }))
+            }
         }
-        let t00 = img.texels[img.index(x0, y0)];
-        let t10 = img.texels[img.index(x0 + 1, y0)];
-        let t01 = img.texels[img.index(x0, y0 + 1)];
-        let t11 = img.texels[img.index(x0 + 1, y0 + 1)];
-        Raw::Float(std::array::from_fn(|n| {
-            let a = t00[n] + fx * (t10[n] - t00[n]);
-            let c = t01[n] + fx * (t11[n] - t01[n]);
-            a + fy * (c - a)
-        }))
     }
 
     fn nearest(&self, img: &Image, uv: [f32; 2]) -> [f32; 4] {
-        let (x, y) = if self.config.weights == WeightRule::FixedPoint {
-            let b = u32::from(self.config.precision.sub_texel_bits);
-            let half = if b == 0 { 0 } else { 1i64 << (b - 1) };
-            let q = |u| (self.quantise(u) + half) >> b;
-            (q(uv[0]), q(uv[1]))
-        } else {
-            (math::floor(uv[0]) as i64, math::floor(uv[1]) as i64)
+        let (x, y) = match self.config.weights {
+            WeightRule::FixedPoint => {
+                let b = u32::from(self.config.precision.sub_texel_bits);
+                let half = if b == 0 { 0 } else { 1i64 << (b - 1) };
+                let q = |u| (self.quantise(u) + half) >> b;
+                (q(uv[0]), q(uv[1]))
+            }
+            WeightRule::Lavapipe => (math::floor(uv[0]) as i64, math::floor(uv[1]) as i64),
         };
         img.texels[img.index(x, y)]
     }
@@ -446,16 +521,25 @@ impl TextureUnitSampler {
                 let t = self.layout.texel_coord_unchecked(f, q.bary, blend.fine);
                 self.decode(self.nearest(self.image(&t), t.uv))
             }
-            Filter::Linear => self.decode(self.lookup(f, q.bary, blend.fine).finish()),
+            Filter::Linear => self.decode(
+                self.lookup(f, q.bary, blend.fine)
+                    .finish(self.config.weights),
+            ),
             Filter::Trilinear => {
                 if blend.t == 0.0 {
-                    return self.decode(self.lookup(f, q.bary, blend.fine).finish());
+                    return self.decode(
+                        self.lookup(f, q.bary, blend.fine)
+                            .finish(self.config.weights),
+                    );
                 }
                 let fine = self.lookup(f, q.bary, blend.fine);
                 let coarse = self.lookup(f, q.bary, blend.fine - 1);
                 match self.config.trilinear {
                     TrilinearMode::TwoLookups => {
-                        let (a, c) = (fine.finish(), coarse.finish());
+                        let (a, c) = (
+                            fine.finish(self.config.weights),
+                            coarse.finish(self.config.weights),
+                        );
                         let t = blend.t;
                         self.decode(std::array::from_fn(|n| a[n] + (c[n] - a[n]) * t))
                     }
@@ -464,18 +548,19 @@ impl TextureUnitSampler {
                         let one = 1u64 << m;
                         let tq = math::floor(blend.t * one as f32 + 0.5) as u64;
                         if tq == 0 {
-                            return self.decode(fine.finish());
+                            return self.decode(fine.finish(self.config.weights));
                         }
                         if tq >= one {
-                            return self.decode(coarse.finish());
+                            return self.decode(coarse.finish(self.config.weights));
                         }
                         match (fine, coarse) {
                             (Raw::Fixed(a, s), Raw::Fixed(c, _)) => {
                                 let sum = std::array::from_fn(|n| a[n] * (one - tq) + c[n] * tq);
-                                self.decode(Raw::Fixed(sum, s + m).finish())
+                                self.decode(Raw::Fixed(sum, s + m).finish(self.config.weights))
                             }
                             (a, c) => {
-                                let (a, c) = (a.finish(), c.finish());
+                                let (a, c) =
+                                    (a.finish(self.config.weights), c.finish(self.config.weights));
                                 let t = tq as f32 / one as f32;
                                 self.decode(std::array::from_fn(|n| a[n] + (c[n] - a[n]) * t))
                             }

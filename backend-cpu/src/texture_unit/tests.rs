@@ -519,3 +519,52 @@ fn bad_input_is_a_typed_error() {
     assert_eq!(info.path, meshcolors::Path::Hardware);
     assert_eq!(info.format, Some(TexelFormat::Rgba8Unorm));
 }
+
+/// The two weight rules on hand-computed `Rgba8Unorm` lookups between texels 0 and 255 (a
+/// 2x1 image, so y adds nothing), 8 sub-texel bits.
+/// - `s = u - 0.5 = 130.5 / 256`: lavapipe rounds the tie to even (`w = 130`), lerps to
+///   `(255 * 130 + 128) >> 8 = 129` and the y lerp (weight 0) keeps it; the generic unit
+///   rounds half up (`w = 131`) and rounds `131 * 256 * 255 / 2^16 = 130.5...` once: 130.
+/// - Texels 1, 2 over 2, 3 at the cell's centre (`w = 128` both ways): lavapipe's rows give
+///   `(1 + 2 + 1) / 2 -> 2` and `(2 + 3 + 1) / 2 -> 3`, then `(2 + 3 + 1) / 2 -> 3`; the
+///   single rounding of the exact 2.0 gives 2.
+/// - Nearest at `u = 1 - 2^-10`: lavapipe takes `floor(u)` (texel 0), the generic unit
+///   rounds `u - 0.5` to 128/256 first and lands on texel 1.
+#[test]
+fn weight_rules_round_as_documented() {
+    let ch = chain(0, |_| 4);
+    let t = |v: &[f32]| -> Vec<Color> { v.iter().map(|&x| Vec4::splat(x / 255.0)).collect() };
+    for (rule, ramp, centre, near) in [
+        (WeightRule::Lavapipe, 129u8, 3u8, 0u8),
+        (WeightRule::FixedPoint, 130, 2, 255),
+    ] {
+        let mut c = config(TexelFormat::Rgba8Unorm, UnormStrategy::Clamp);
+        c.weights = rule;
+        let s = TextureUnitSampler::new(&ch, c).unwrap();
+        let to8 = |v: [f32; 4]| (v[0] * 255.0).round() as u8;
+        let img = super::Image::new(TexelFormat::Rgba8Unorm, rule, 2, 1, &t(&[0.0, 255.0]));
+        let u = 0.5 + 130.5 / 256.0;
+        assert_eq!(
+            to8(s.bilinear(&img, [u, 0.5]).finish(rule)),
+            ramp,
+            "{rule:?}"
+        );
+        assert_eq!(
+            to8(s.nearest(&img, [1.0 - 1.0 / 1024.0, 0.5])),
+            near,
+            "{rule:?}"
+        );
+        let img = super::Image::new(
+            TexelFormat::Rgba8Unorm,
+            rule,
+            2,
+            2,
+            &t(&[1.0, 2.0, 2.0, 3.0]),
+        );
+        assert_eq!(
+            to8(s.bilinear(&img, [1.0, 1.0]).finish(rule)),
+            centre,
+            "{rule:?}"
+        );
+    }
+}
