@@ -37,15 +37,18 @@ fn queries(chain: &MipChain, n: usize, seed: u64) -> Vec<Query> {
         .collect()
 }
 
-/// Declared tolerance against the CPU texture-unit model, per format: float formats filter
-/// with `f32` weights, so only the order of the bilinear `f32` operations may differ (a few
-/// ulps); `Rgba8Unorm` rounds to 8 bits, and a different rounding of the fixed-point sum moves
-/// a result by one step (1/255), times the scale of a scale-bias encoding.
-fn tolerance(format: TexelFormat, unorm: UnormStrategy) -> f32 {
-    match (format, unorm) {
-        (TexelFormat::Rgba8Unorm, UnormStrategy::ScaleBias) => 3.0 / 255.0 + 1e-6,
-        (TexelFormat::Rgba8Unorm, _) => 1.0 / 255.0 + 1e-6,
-        _ => 1e-6,
+/// Declared tolerance against the CPU texture-unit model (`WeightRule::Lavapipe`). On
+/// lavapipe the model is lavapipe's measured rule: every result is bit-equal (measured: all
+/// 6 000 lookups, every format, filter and layout). Elsewhere that rule is not expected to
+/// hold: float formats may order the bilinear `f32` operations differently (a few ulps), and
+/// `Rgba8Unorm` may round the fixed-point sum differently, one step (1/255), times the scale
+/// of a scale-bias encoding.
+fn tolerance(lavapipe: bool, format: TexelFormat, unorm: UnormStrategy) -> f32 {
+    match (lavapipe, format, unorm) {
+        (true, _, _) => 0.0,
+        (false, TexelFormat::Rgba8Unorm, UnormStrategy::ScaleBias) => 3.0 / 255.0 + 1e-6,
+        (false, TexelFormat::Rgba8Unorm, _) => 1.0 / 255.0 + 1e-6,
+        (false, _, _) => 1e-6,
     }
 }
 
@@ -81,7 +84,8 @@ fn compare(
         weights: WeightRule::Lavapipe,
     };
     let mut model = TextureUnitSampler::new(chain, config)?;
-    let tol = tolerance(format, hw.unorm);
+    let lavapipe = ctx.info().name.starts_with("llvmpipe");
+    let tol = tolerance(lavapipe, format, hw.unorm);
     for f in Filter::ALL {
         let mut a = vec![Color::ZERO; qs.len()];
         let mut b = vec![Color::ZERO; qs.len()];
@@ -111,6 +115,9 @@ fn compare(
             n = qs.len()
         );
         assert_eq!(over, 0, "{format} {} {}", hw.placement.name(), f.name());
+        if lavapipe {
+            assert_eq!(equal, qs.len(), "{format} {hw:?} {}: bit-equal", f.name());
+        }
     }
     Ok(())
 }
@@ -125,12 +132,15 @@ fn hardware_path_matches_the_texture_unit_model() {
         eprintln!("filterable formats: {formats:?}");
         assert!(!formats.is_empty());
         for &format in &formats {
-            for placement in LevelPlacement::ALL {
-                let hw = HardwareOptions {
-                    placement,
-                    ..HardwareOptions::default()
-                };
-                compare(ctx, &chain, format, hw, &qs).unwrap();
+            for packing in Packing::ALL {
+                for placement in LevelPlacement::ALL {
+                    let hw = HardwareOptions {
+                        packing,
+                        placement,
+                        ..HardwareOptions::default()
+                    };
+                    compare(ctx, &chain, format, hw, &qs).unwrap();
+                }
             }
         }
         if formats.contains(&TexelFormat::Rgba8Unorm) {
