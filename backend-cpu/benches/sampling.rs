@@ -25,7 +25,8 @@
 //! `cargo bench -p meshcolors-cpu --bench sampling -- --warm-up-time 1 --measurement-time 3`
 
 use criterion::{Criterion, Throughput, criterion_main};
-use meshcolors::glam::{Vec3, Vec4};
+use meshcolors::glam::Vec4;
+use meshcolors::shapes::{self, Shape};
 use meshcolors::{
     Filter, FilterSet, MeshColors, Query, Requirements, Resolution, Sampler, Topology,
 };
@@ -57,19 +58,8 @@ impl Rng {
 }
 
 fn mesh() -> MeshColors {
-    let n = GRID;
-    let v = |x: u32, y: u32| y * (n + 1) + x;
-    let mut faces = Vec::with_capacity((2 * n * n) as usize);
-    for y in 0..n {
-        for x in 0..n {
-            faces.push([v(x, y), v(x + 1, y), v(x + 1, y + 1)]);
-            faces.push([v(x, y), v(x + 1, y + 1), v(x, y + 1)]);
-        }
-    }
-    let topo = Topology::from_triangles(&faces, (n + 1) * (n + 1)).expect("valid grid");
-    let positions: Vec<Vec3> = (0..(n + 1) * (n + 1))
-        .map(|i| Vec3::new((i % (n + 1)) as f32, (i / (n + 1)) as f32, 0.0))
-        .collect();
+    let Shape { positions, faces } = shapes::grid(GRID);
+    let topo = Topology::from_triangles(&faces, (GRID + 1) * (GRID + 1)).expect("valid grid");
     let res = vec![Resolution::new(R).expect("power of two"); faces.len()];
     let mut rng = Rng(1);
     MeshColors::from_fn(topo, &res, &positions, |s| {

@@ -14,70 +14,12 @@ use std::fmt::Write as _;
 use std::time::Instant;
 
 use meshcolors::glam::{Vec3, Vec4};
+use meshcolors::shapes::{Shape, icosphere};
 use meshcolors::{
     Color, Filter, FilterPrecision, LayoutOptions, LevelPlacement, MeshColors, MipChain, Packing,
     Query, Resolution, Sampler, TexelFormat, TextureLayout, Topology, UnormStrategy, filter,
 };
 use meshcolors_cpu::{TextureUnitConfig, TextureUnitSampler, TrilinearMode, WeightRule};
-
-fn icosphere(n: u32) -> (Vec<[u32; 3]>, Vec<Vec3>) {
-    let t = (1.0 + 5f32.sqrt()) / 2.0;
-    let mut p: Vec<Vec3> = [
-        (-1.0, t, 0.0),
-        (1.0, t, 0.0),
-        (-1.0, -t, 0.0),
-        (1.0, -t, 0.0),
-        (0.0, -1.0, t),
-        (0.0, 1.0, t),
-        (0.0, -1.0, -t),
-        (0.0, 1.0, -t),
-        (t, 0.0, -1.0),
-        (t, 0.0, 1.0),
-        (-t, 0.0, -1.0),
-        (-t, 0.0, 1.0),
-    ]
-    .iter()
-    .map(|&(x, y, z)| Vec3::new(x, y, z).normalize())
-    .collect();
-    let mut f: Vec<[u32; 3]> = vec![
-        [0, 11, 5],
-        [0, 5, 1],
-        [0, 1, 7],
-        [0, 7, 10],
-        [0, 10, 11],
-        [1, 5, 9],
-        [5, 11, 4],
-        [11, 10, 2],
-        [10, 7, 6],
-        [7, 1, 8],
-        [3, 9, 4],
-        [3, 4, 2],
-        [3, 2, 6],
-        [3, 6, 8],
-        [3, 8, 9],
-        [4, 9, 5],
-        [2, 4, 11],
-        [6, 2, 10],
-        [8, 6, 7],
-        [9, 8, 1],
-    ];
-    for _ in 0..n {
-        let mut mid = HashMap::new();
-        let mut next = Vec::new();
-        for &[a, b, c] in &f {
-            let mut m = |x: u32, y: u32| {
-                *mid.entry((x.min(y), x.max(y))).or_insert_with(|| {
-                    p.push(((p[x as usize] + p[y as usize]) * 0.5).normalize());
-                    p.len() as u32 - 1
-                })
-            };
-            let (ab, bc, ca) = (m(a, b), m(b, c), m(c, a));
-            next.extend([[a, ab, ca], [b, bc, ab], [c, ca, bc], [ab, bc, ca]]);
-        }
-        f = next;
-    }
-    (f, p)
-}
 
 /// Band-limited colors that reach 0 and 1 (saturated regions make corrections leave [0, 1]).
 fn smooth(p: Vec3) -> Color {
@@ -105,7 +47,10 @@ fn noise(p: Vec3) -> Color {
 }
 
 fn chain(subdiv: u32, r: u32, colors: fn(Vec3) -> Color) -> MipChain {
-    let (f, p) = icosphere(subdiv);
+    let Shape {
+        positions: p,
+        faces: f,
+    } = icosphere(subdiv);
     let topo = Topology::from_triangles(&f, p.len() as u32).expect("valid mesh");
     let rs = vec![Resolution::new(r).expect("power of two"); f.len()];
     let mc = MeshColors::from_fn(topo, &rs, &p, |s| colors(s.position)).expect("finite");

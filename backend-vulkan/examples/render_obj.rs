@@ -112,7 +112,10 @@ fn run() -> Result<(), String> {
     let a = parse()?;
     let (mut pos, faces) = match &a.obj {
         Some(p) => load_obj(p)?,
-        None => scene::icosphere(a.subdiv),
+        None => {
+            let s = meshcolors::shapes::icosphere(a.subdiv);
+            (s.positions, s.faces)
+        }
     };
     // Centre and scale into the unit sphere, so the camera and the color pattern fit any mesh.
     let (lo, hi) = pos

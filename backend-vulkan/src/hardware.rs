@@ -15,64 +15,14 @@
 //!   outside the layout), so the two agree bit for bit on the same device.
 
 use ash::vk;
-use bytemuck::{Pod, Zeroable};
-use meshcolors::layout::{LayoutOptions, LevelPlacement, Packing, TextureLayout, UnormStrategy};
-use meshcolors::{Capabilities, Error, Filter, FilterSet, MipChain, Resolution, TexelFormat};
+use meshcolors::gpu::{HardwarePlan, HwParams, LevelEntry, MAX_LEVELS};
+use meshcolors::layout::TextureLayout;
+use meshcolors::{Capabilities, Error, Filter, MipChain, TexelFormat};
 
-use crate::dense::filter_code;
 use crate::{Buffer, Context, Image, ImageDesc, Location, Region, TextureSampler};
 
-/// How the hardware path lays the colors out (see [`meshcolors::layout`]).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
-pub struct HardwareOptions {
-    /// How faces share texel rectangles.
-    pub packing: Packing,
-    /// Where the mip levels go.
-    pub placement: LevelPlacement,
-    /// What `Rgba8Unorm` does with out-of-range corrections.
-    pub unorm: UnormStrategy,
-    /// Round the image's width and height up to powers of two (within the device limit). The
-    /// shader hands the texture unit `uv / size`, which it multiplies by `size` again: exact
-    /// only for a power of two; otherwise a coordinate can move by an ulp across a sub-texel
-    /// rounding step. Costs up to 4x the memory; the extra texels are zero and never read with
-    /// a non-zero weight.
-    pub pow2_extent: bool,
-}
-
-impl Default for HardwareOptions {
-    /// The layout's defaults (paired, tight, clamp) and power-of-two extents.
-    fn default() -> Self {
-        let d = LayoutOptions::default();
-        HardwareOptions {
-            packing: d.packing,
-            placement: d.placement,
-            unorm: d.unorm,
-            pow2_extent: true,
-        }
-    }
-}
-
-const MAX_LEVELS: usize = 14;
-
-#[repr(C)]
-#[derive(Debug, Clone, Copy, Pod, Zeroable)]
-struct LevelEntry {
-    offset_size: [f32; 4],
-    mip: [f32; 4],
-}
-
-/// `HwParams` of the shader.
-#[repr(C)]
-#[derive(Debug, Clone, Copy, Pod, Zeroable)]
-pub(crate) struct HwParams {
-    count: u32,
-    mode: u32,
-    face_count: u32,
-    mips: u32,
-    scale: [f32; 4],
-    bias: [f32; 4],
-    levels: [LevelEntry; MAX_LEVELS],
-}
+/// How the hardware path lays the colors out; shared with the wgpu backend.
+pub use meshcolors::gpu::HardwareOptions;
 
 /// The Vulkan format of a layout texel format.
 pub(crate) const fn texel_format(f: TexelFormat) -> vk::Format {
@@ -116,40 +66,14 @@ pub(crate) fn capabilities(
     options: HardwareOptions,
     mips: bool,
 ) -> Capabilities {
-    let max_dim = ctx.limits().max_image_dimension2_d;
-    let k = meshcolors::layout::max_fitting_level(options.packing, options.placement, max_dim)
-        .unwrap_or(0);
-    Capabilities {
-        filters: FilterSet::ALL,
-        formats: vec![format],
-        max_resolution: Resolution::from_log2(k).unwrap_or(Resolution::ONE),
-        max_faces: (u64::from(ctx.limits().max_storage_buffer_range) / 40).min(u64::from(u32::MAX))
-            as u32,
+    meshcolors::gpu::hardware_capabilities(
+        format,
+        options,
         mips,
-        hdr: format.holds_hdr(),
-        max_texture_dimension: Some(max_dim),
-        precision: Some(ctx.precision()),
-    }
-}
-
-fn needed_levels(chain: &MipChain, layout: &TextureLayout, mips: bool) -> Vec<bool> {
-    let n = layout.level_count() as usize;
-    if mips {
-        return vec![true; n];
-    }
-    let mut need = vec![false; n];
-    for f in 0..chain.topology().face_count() {
-        need[chain.face_level(f) as usize] = true;
-    }
-    need
-}
-
-fn level_size(layout: &TextureLayout, l: u8) -> [u32; 2] {
-    layout.level_size(l).unwrap_or([0, 0])
-}
-
-fn level_offset(layout: &TextureLayout, l: u8) -> [u32; 2] {
-    layout.level_offset(l).unwrap_or([0, 0])
+        ctx.limits().max_image_dimension2_d,
+        u64::from(ctx.limits().max_storage_buffer_range),
+        Some(ctx.precision()),
+    )
 }
 
 /// The layout on the device: image, samplers, frames and level table.
@@ -178,110 +102,46 @@ impl HwData {
     ) -> Result<Self, Error> {
         check_filterable(ctx, format)?;
         let limits = *ctx.limits();
-        let layout = TextureLayout::build(
+        let layout = options.build_layout(
             chain,
-            LayoutOptions {
-                packing: options.packing,
-                placement: options.placement,
-                format,
-                unorm: options.unorm,
-                max_dimension: limits.max_image_dimension2_d,
-            },
+            format,
+            limits.max_image_dimension2_d,
+            limits.max_image_array_layers,
+            "image array layers (layout pages)",
         )?;
         let pages = layout.page_count();
-        if pages > limits.max_image_array_layers {
-            return Err(Error::TooLarge {
-                what: "image array layers (layout pages)",
-                size: u64::from(pages),
-                limit: u64::from(limits.max_image_array_layers),
-            });
-        }
-        let need = needed_levels(chain, &layout, mips);
-        let bpp = u64::from(format.bytes_per_texel());
-        let (size, mip_count) = match options.placement {
-            LevelPlacement::Tight => {
-                let (mut w, mut h) = (0, 0);
-                for l in 0..layout.level_count() {
-                    if need[l as usize] {
-                        let (o, s) = (level_offset(&layout, l), level_size(&layout, l));
-                        w = w.max(o[0] + s[0]);
-                        h = h.max(o[1] + s[1]);
-                    }
-                }
-                ([w, h], 1)
-            }
-            LevelPlacement::Halving => {
-                let coarsest = (0..layout.level_count())
-                    .find(|&l| need[l as usize])
-                    .unwrap_or(layout.max_level());
-                (layout.page_size(), u32::from(layout.mip_of(coarsest)) + 1)
-            }
-        };
-        let max_dim = limits.max_image_dimension2_d;
-        let size = if options.pow2_extent {
-            size.map(|s| {
-                let p = s.max(1).next_power_of_two();
-                if p <= max_dim { p } else { s }
-            })
-        } else {
-            size.map(|s| s.max(1))
-        };
-        let mut bytes = 0u64;
-        let mut levels = [LevelEntry::zeroed(); MAX_LEVELS];
-        for l in 0..layout.level_count() {
-            let s = level_size(&layout, l);
-            let o = level_offset(&layout, l);
-            let norm = match options.placement {
-                LevelPlacement::Tight => size,
-                LevelPlacement::Halving => {
-                    let m = u32::from(layout.mip_of(l));
-                    [(size[0] >> m).max(1), (size[1] >> m).max(1)]
-                }
-            };
-            levels[l as usize] = LevelEntry {
-                offset_size: [o[0] as f32, o[1] as f32, norm[0] as f32, norm[1] as f32],
-                mip: [f32::from(layout.mip_of(l)), 0.0, 0.0, 0.0],
-            };
-            if need[l as usize] {
-                bytes += u64::from(s[0]) * u64::from(s[1]) * bpp * u64::from(pages);
-            }
-        }
-        let allocated: u64 = (0..mip_count)
-            .map(|m| u64::from((size[0] >> m).max(1)) * u64::from((size[1] >> m).max(1)))
-            .sum::<u64>()
-            * bpp
-            * u64::from(pages);
+        let plan = HardwarePlan::new(
+            chain,
+            &layout,
+            mips,
+            options.pow2_extent,
+            limits.max_image_dimension2_d,
+        );
+        let size = plan.size;
         let image = Image::with_desc(
             ctx,
             &ImageDesc {
                 width: size[0],
                 height: size[1],
                 layers: pages,
-                mips: mip_count,
+                mips: plan.mip_count,
                 format: texel_format(format),
                 usage: vk::ImageUsageFlags::SAMPLED,
                 array_view: true,
             },
         )?;
-        let mut blobs = Vec::new();
-        for page in 0..pages {
-            for l in 0..layout.level_count() {
-                let s = level_size(&layout, l);
-                if !need[l as usize] || s[0] == 0 || s[1] == 0 {
-                    continue;
-                }
-                if let Some(data) = layout.level_bytes(page, l) {
-                    blobs.push((page, l, s, data));
-                }
-            }
-        }
+        let uploads = plan.uploads(&layout);
+        let blobs: Vec<_> = uploads
+            .iter()
+            .filter_map(|u| Some((u, layout.level_bytes(u.page, u.level)?)))
+            .collect();
         let regions: Vec<Region<'_>> = blobs
             .iter()
-            .map(|(page, l, s, data)| Region {
-                mip: u32::from(layout.mip_of(*l)),
-                layer: *page,
-                offset: level_offset(&layout, *l),
-                extent: *s,
+            .map(|(u, data)| Region {
+                mip: u.mip,
+                layer: u.page,
+                offset: u.offset,
+                extent: u.extent,
                 data,
             })
             .collect();
@@ -299,9 +159,9 @@ impl HwData {
             linear: TextureSampler::new(ctx, vk::Filter::LINEAR)?,
             nearest: TextureSampler::new(ctx, vk::Filter::NEAREST)?,
             frames,
-            levels,
-            bytes: bytes + frame_bytes,
-            allocated: allocated + frame_bytes,
+            levels: plan.levels,
+            bytes: plan.texel_bytes + frame_bytes,
+            allocated: plan.allocated_bytes + frame_bytes,
             mips,
             format,
             options,
@@ -309,16 +169,7 @@ impl HwData {
     }
 
     pub(crate) fn params(&self, count: u32, filter: Filter) -> HwParams {
-        let dec = self.layout.decode();
-        HwParams {
-            count,
-            mode: filter_code(filter),
-            face_count: self.layout.frames().len() as u32,
-            mips: u32::from(self.mips),
-            scale: dec.scale,
-            bias: dec.bias,
-            levels: self.levels,
-        }
+        HwParams::new(&self.layout, &self.levels, count, filter, self.mips)
     }
 
     /// The sampler the shader's `samp` gets for `filter`.
@@ -334,16 +185,6 @@ impl HwData {
     }
 
     pub(crate) fn detail(&self) -> String {
-        format!(
-            "{} image, {} packing, {} levels{}",
-            self.format,
-            self.options.packing.name(),
-            self.options.placement.name(),
-            if self.format == TexelFormat::Rgba8Unorm {
-                format!(", unorm {}", self.options.unorm.name())
-            } else {
-                String::new()
-            }
-        )
+        self.options.describe(self.format, "image")
     }
 }

@@ -6,92 +6,32 @@
 //! `maxStorageBufferRange`. Each chunk is written as raw [`Query`] bytes (`Pod`, 20 bytes, the
 //! shader's struct), dispatched, and read back from host-visible memory.
 
-use std::borrow::Cow;
 use std::sync::Arc;
 
 use ash::vk;
+use meshcolors::gpu::{
+    HwParams, QUERY_BYTES, WORKGROUP, check_levels, finite_lods, software_capabilities,
+};
 use meshcolors::{
-    Capabilities, Color, Error, Filter, FilterSet, MipChain, Path, Query, Resolution, Sampler,
-    SamplerInfo, TexelFormat, Topology, filter::select_levels, validate_batch,
+    Capabilities, Color, Error, Filter, MipChain, Query, Sampler, SamplerInfo, Topology,
+    validate_batch,
 };
 
-use crate::dense::{DenseBuffers, Params, filter_code};
-use crate::hardware::{HardwareOptions, HwData};
+use crate::dense::{DenseBuffers, Params};
+use crate::hardware::HwData;
 use crate::shader::{Stage, compile};
 use crate::{Bind, Buffer, ComputePipeline, Context, Location, Resource};
 
-/// Which path a sampler or renderer takes.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
-pub enum GpuPath {
-    /// Exact filtering in WGSL `f32` from storage buffers (the dense lattice).
-    Software,
-    /// The core 2D texture layout in an image of this format, filtered by the texture unit.
-    Hardware(TexelFormat),
-}
+/// Which path a sampler or renderer takes, and how to build a [`VulkanSampler`]: shared
+/// with the wgpu backend.
+pub use meshcolors::gpu::{GpuPath, SamplerOptions};
 
-impl GpuPath {
-    /// The core [`Path`].
-    pub fn path(self) -> Path {
-        match self {
-            GpuPath::Software => Path::Exact,
-            GpuPath::Hardware(_) => Path::Hardware,
-        }
-    }
-
-    /// The texel format of a hardware path.
-    pub fn format(self) -> Option<TexelFormat> {
-        match self {
-            GpuPath::Software => None,
-            GpuPath::Hardware(f) => Some(f),
-        }
-    }
-}
-
-/// How to build a [`VulkanSampler`].
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub struct SamplerOptions {
-    /// The path.
-    pub path: GpuPath,
-    /// Upload the coarser levels. Without them a query that would read one is refused
-    /// ([`Error::Unsupported`]) rather than answered from the finest level.
-    pub mips: bool,
-    /// Layout choices of the hardware path (ignored by the software path).
-    pub hardware: HardwareOptions,
-}
-
-impl Default for SamplerOptions {
-    fn default() -> Self {
-        SamplerOptions {
-            path: GpuPath::Software,
-            mips: true,
-            hardware: HardwareOptions::default(),
-        }
-    }
-}
-
-const WORKGROUP: u32 = 64;
-
-/// Largest number of queries one dispatch takes.
+/// Largest number of queries one dispatch takes (see [`meshcolors::gpu::chunk_capacity`]).
 pub(crate) fn chunk_capacity(limits: &vk::PhysicalDeviceLimits, query_bytes: u64) -> u64 {
-    let groups = u64::from(limits.max_compute_work_group_count[0]) * u64::from(WORKGROUP);
-    let binding = u64::from(limits.max_storage_buffer_range);
-    groups.min(binding / query_bytes).min(binding / 16).max(1)
-}
-
-/// Replaces infinite lods (allowed by [`Query`]) by finite ones selecting the same levels:
-/// WGSL lets an implementation assume there are no infinities.
-pub(crate) fn finite_lods(queries: &[Query]) -> Cow<'_, [Query]> {
-    if queries.iter().all(|q| q.lod.is_finite()) {
-        return Cow::Borrowed(queries);
-    }
-    Cow::Owned(
-        queries
-            .iter()
-            .map(|q| Query {
-                lod: q.lod.clamp(-1.0e9, 1.0e9),
-                ..*q
-            })
-            .collect(),
+    meshcolors::gpu::chunk_capacity(
+        limits.max_compute_work_group_count[0],
+        u64::from(limits.max_storage_buffer_range),
+        query_bytes,
     )
 }
 
@@ -117,11 +57,11 @@ impl Batch {
             // Large enough for either path's parameters.
             params: Buffer::new(
                 ctx,
-                std::mem::size_of::<crate::hardware::HwParams>() as u64,
+                std::mem::size_of::<HwParams>() as u64,
                 vk::BufferUsageFlags::UNIFORM_BUFFER,
                 Location::Host,
             )?,
-            queries: Buffer::new(ctx, capacity * 20, s, Location::Host)?,
+            queries: Buffer::new(ctx, capacity * QUERY_BYTES, s, Location::Host)?,
             out: Buffer::new(ctx, capacity * 16, s, Location::Host)?,
             capacity,
         })
@@ -141,18 +81,8 @@ pub struct VulkanSampler {
     batch: Option<Batch>,
 }
 
-fn software_capabilities(ctx: &Context, mips: bool) -> Capabilities {
-    Capabilities {
-        filters: FilterSet::ALL,
-        formats: Vec::new(),
-        max_resolution: Resolution::MAX,
-        max_faces: (u64::from(ctx.limits().max_storage_buffer_range) / 16).min(u64::from(u32::MAX))
-            as u32,
-        mips,
-        hdr: true,
-        max_texture_dimension: None,
-        precision: None,
-    }
+fn software_caps(ctx: &Context, mips: bool) -> Capabilities {
+    software_capabilities(u64::from(ctx.limits().max_storage_buffer_range), mips)
 }
 
 impl VulkanSampler {
@@ -161,7 +91,7 @@ impl VulkanSampler {
     /// [`Error::Unsupported`] for a hardware format the device cannot filter.
     pub fn capabilities_for(ctx: &Context, options: SamplerOptions) -> Result<Capabilities, Error> {
         match options.path {
-            GpuPath::Software => Ok(software_capabilities(ctx, options.mips)),
+            GpuPath::Software => Ok(software_caps(ctx, options.mips)),
             GpuPath::Hardware(format) => {
                 crate::hardware::check_filterable(ctx, format)?;
                 Ok(crate::hardware::capabilities(
@@ -191,7 +121,7 @@ impl VulkanSampler {
                     "cs_sample_exact",
                     Stage::Compute,
                 )?;
-                let caps = software_capabilities(ctx, options.mips);
+                let caps = software_caps(ctx, options.mips);
                 (Kernel::Exact(dense), spirv, caps)
             }
             GpuPath::Hardware(format) => {
@@ -252,24 +182,6 @@ impl VulkanSampler {
     pub fn context(&self) -> &Context {
         &self.ctx
     }
-
-    fn check_levels(&self, filter: Filter, queries: &[Query]) -> Result<(), Error> {
-        if self.options.mips {
-            return Ok(());
-        }
-        for (n, q) in queries.iter().enumerate() {
-            let kf = self.face_levels[q.face as usize];
-            let b = select_levels(filter, kf, q.lod);
-            if b.fine != kf || b.t != 0.0 {
-                return Err(Error::Unsupported(format!(
-                    "query {n} reads a coarser level (lod {}), but the sampler was built \
-                     without mips",
-                    q.lod
-                )));
-            }
-        }
-        Ok(())
-    }
 }
 
 impl Sampler for VulkanSampler {
@@ -301,11 +213,11 @@ impl Sampler for VulkanSampler {
         out: &mut [Color],
     ) -> Result<(), Error> {
         validate_batch(&self.topo, &self.caps, filter, queries, out)?;
-        self.check_levels(filter, queries)?;
+        check_levels(&self.face_levels, self.options.mips, filter, queries)?;
         if queries.is_empty() {
             return Ok(());
         }
-        let cap = chunk_capacity(self.ctx.limits(), 20);
+        let cap = chunk_capacity(self.ctx.limits(), QUERY_BYTES);
         let need = (queries.len() as u64).min(cap);
         if self.batch.as_ref().is_none_or(|b| b.capacity < need) {
             self.batch = None;
@@ -327,12 +239,7 @@ impl Sampler for VulkanSampler {
             let groups = [n.div_ceil(WORKGROUP), 1, 1];
             match &self.kernel {
                 Kernel::Exact(dense) => {
-                    let params = Params {
-                        count: n,
-                        filter: filter_code(filter),
-                        face_count: faces,
-                        mips: u32::from(self.options.mips),
-                    };
+                    let params = Params::new(n, filter, faces, self.options.mips);
                     batch
                         .params
                         .write(&self.ctx, 0, bytemuck::bytes_of(&params))?;

@@ -7,7 +7,6 @@
 //!     [--filter nearest|linear|trilinear]
 //! ```
 
-use std::collections::HashMap;
 use std::process::ExitCode;
 
 use glam::{Mat4, Vec3, Vec4};
@@ -62,66 +61,6 @@ fn parse() -> Result<Args, String> {
     Ok(a)
 }
 
-/// An icosphere: the icosahedron subdivided `levels` times, on the unit sphere.
-fn icosphere(levels: u32) -> (Vec<Vec3>, Vec<[u32; 3]>) {
-    let t = (1.0 + 5f32.sqrt()) / 2.0;
-    let mut pos: Vec<Vec3> = [
-        (-1.0, t, 0.0),
-        (1.0, t, 0.0),
-        (-1.0, -t, 0.0),
-        (1.0, -t, 0.0),
-        (0.0, -1.0, t),
-        (0.0, 1.0, t),
-        (0.0, -1.0, -t),
-        (0.0, 1.0, -t),
-        (t, 0.0, -1.0),
-        (t, 0.0, 1.0),
-        (-t, 0.0, -1.0),
-        (-t, 0.0, 1.0),
-    ]
-    .iter()
-    .map(|&(x, y, z)| Vec3::new(x, y, z).normalize())
-    .collect();
-    let mut faces = vec![
-        [0, 11, 5],
-        [0, 5, 1],
-        [0, 1, 7],
-        [0, 7, 10],
-        [0, 10, 11],
-        [1, 5, 9],
-        [5, 11, 4],
-        [11, 10, 2],
-        [10, 7, 6],
-        [7, 1, 8],
-        [3, 9, 4],
-        [3, 4, 2],
-        [3, 2, 6],
-        [3, 6, 8],
-        [3, 8, 9],
-        [4, 9, 5],
-        [2, 4, 11],
-        [6, 2, 10],
-        [8, 6, 7],
-        [9, 8, 1],
-    ];
-    for _ in 0..levels {
-        let mut mid: HashMap<(u32, u32), u32> = HashMap::new();
-        let mut m = |a: u32, b: u32, pos: &mut Vec<Vec3>| {
-            *mid.entry((a.min(b), a.max(b))).or_insert_with(|| {
-                pos.push(((pos[a as usize] + pos[b as usize]) * 0.5).normalize());
-                pos.len() as u32 - 1
-            })
-        };
-        let mut next = Vec::with_capacity(faces.len() * 4);
-        for [a, b, c] in faces {
-            let (ab, bc, ca) = (m(a, b, &mut pos), m(b, c, &mut pos), m(c, a, &mut pos));
-            next.extend([[a, ab, ca], [b, bc, ab], [c, ca, bc], [ab, bc, ca]]);
-        }
-        faces = next;
-    }
-    (pos, faces)
-}
-
 fn load_obj(path: &str) -> Result<(Vec<Vec3>, Vec<[u32; 3]>), Error> {
     let (models, _) = tobj::load_obj(
         path,
@@ -169,7 +108,10 @@ fn procedural(p: Vec3) -> Vec4 {
 fn run(a: &Args) -> Result<(), Error> {
     let (pos, faces) = match &a.obj {
         Some(p) => load_obj(p)?,
-        None => icosphere(2),
+        None => {
+            let s = meshcolors::shapes::icosphere(2);
+            (s.positions, s.faces)
+        }
     };
     // Frame the mesh: centre it and scale it into the unit sphere.
     let (lo, hi) = pos.iter().fold(

@@ -16,71 +16,17 @@
 
 use bytemuck::{Pod, Zeroable};
 use glam::Vec3;
-use meshcolors::layout::{
-    LayoutOptions, LevelPlacement, Packing, TextureLayout, UnormStrategy, max_fitting_level,
-};
-use meshcolors::{
-    Capabilities, Error, Filter, FilterPrecision, FilterSet, MipChain, Query, Resolution,
-    TexelFormat,
-};
+use meshcolors::gpu::{HardwarePlan, HwParams, LevelEntry, MAX_LEVELS};
+use meshcolors::layout::{TextureLayout, UnormStrategy};
+use meshcolors::{Capabilities, Error, Filter, FilterPrecision, MipChain, Query, TexelFormat};
 
 use crate::GpuContext;
 use crate::render::{RenderOptions, make_pipeline};
 use crate::sampler::{BatchBuffers, bind};
-use crate::software::{buffer_entry, filter_code};
+use crate::software::buffer_entry;
 
-/// How the hardware path lays the colors out (see [`meshcolors::layout`]).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
-pub struct HardwareOptions {
-    /// How faces share texel rectangles.
-    pub packing: Packing,
-    /// Where the mip levels go.
-    pub placement: LevelPlacement,
-    /// What `Rgba8Unorm` does with out-of-range corrections.
-    pub unorm: UnormStrategy,
-    /// Round the texture's width and height up to powers of two (within the device limit).
-    /// The shader hands the texture unit `uv / size`, which the unit multiplies by `size`
-    /// again: exact only for a power of two. Otherwise that round trip can move a coordinate
-    /// by an ulp across a sub-texel rounding step or a texel edge (a different 8-bit weight,
-    /// or a different nearest texel). Costs up to 4x the texture memory; the extra texels are
-    /// never read with a non-zero weight.
-    pub pow2_extent: bool,
-}
-
-impl Default for HardwareOptions {
-    /// The layout's defaults: paired, tight, clamp.
-    fn default() -> Self {
-        let d = LayoutOptions::default();
-        HardwareOptions {
-            packing: d.packing,
-            placement: d.placement,
-            unorm: d.unorm,
-            pow2_extent: true,
-        }
-    }
-}
-
-const MAX_LEVELS: usize = 14;
-
-#[repr(C)]
-#[derive(Debug, Clone, Copy, Pod, Zeroable)]
-struct LevelEntry {
-    offset_size: [f32; 4],
-    mip: [f32; 4],
-}
-
-/// `HwParams` of the shader.
-#[repr(C)]
-#[derive(Debug, Clone, Copy, Pod, Zeroable)]
-struct HwParams {
-    count: u32,
-    mode: u32,
-    face_count: u32,
-    mips: u32,
-    scale: [f32; 4],
-    bias: [f32; 4],
-    levels: [LevelEntry; MAX_LEVELS],
-}
+/// How the hardware path lays the colors out; shared with the Vulkan backend.
+pub use meshcolors::gpu::HardwareOptions;
 
 pub(crate) fn wgpu_format(f: TexelFormat) -> wgpu::TextureFormat {
     match f {
@@ -145,20 +91,17 @@ pub(crate) fn hardware_capabilities(
     mips: bool,
     precision: Option<FilterPrecision>,
 ) -> Capabilities {
-    let max_dim = ctx.limits().max_texture_dimension_2d;
-    let k = max_fitting_level(options.packing, options.placement, max_dim).unwrap_or(0);
-    Capabilities {
-        filters: FilterSet::ALL,
-        formats: vec![format],
-        max_resolution: Resolution::from_log2(k).unwrap_or(Resolution::ONE),
-        max_faces: (ctx.limits().max_storage_buffer_binding_size / 40).min(u64::from(u32::MAX))
-            as u32,
+    let mut caps = meshcolors::gpu::hardware_capabilities(
+        format,
+        options,
         mips,
-        // Scale-bias stores any range in UNORM.
-        hdr: format.holds_hdr() || options.unorm == UnormStrategy::ScaleBias,
-        max_texture_dimension: Some(max_dim),
+        ctx.limits().max_texture_dimension_2d,
+        ctx.limits().max_storage_buffer_binding_size,
         precision,
-    }
+    );
+    // Scale-bias stores any range in UNORM.
+    caps.hdr |= options.unorm == UnormStrategy::ScaleBias;
+    caps
 }
 
 /// [`hardware_capabilities`] with the device's precision, for a configuration not yet built.
@@ -176,19 +119,6 @@ pub(crate) fn hardware_capabilities_for(
         mips,
         query_precision(ctx),
     ))
-}
-
-/// Levels to upload: all, or those that are some face's finest.
-fn needed_levels(chain: &MipChain, layout: &TextureLayout, mips: bool) -> Vec<bool> {
-    let n = layout.level_count() as usize;
-    if mips {
-        return vec![true; n];
-    }
-    let mut need = vec![false; n];
-    for f in 0..chain.topology().face_count() {
-        need[chain.face_level(f) as usize] = true;
-    }
-    need
 }
 
 /// The layout in a texture, with its frames and level table.
@@ -219,85 +149,23 @@ impl HwData {
     ) -> Result<Self, Error> {
         check_filterable(ctx, format)?;
         let limits = ctx.limits();
-        let layout = TextureLayout::build(
+        let layout = options.build_layout(
             chain,
-            LayoutOptions {
-                packing: options.packing,
-                placement: options.placement,
-                format,
-                unorm: options.unorm,
-                max_dimension: limits.max_texture_dimension_2d,
-            },
+            format,
+            limits.max_texture_dimension_2d,
+            limits.max_texture_array_layers,
+            "texture array layers (layout pages)",
         )?;
         let pages = layout.page_count();
-        if pages > limits.max_texture_array_layers {
-            return Err(Error::TooLarge {
-                what: "texture array layers (layout pages)",
-                size: u64::from(pages),
-                limit: u64::from(limits.max_texture_array_layers),
-            });
-        }
-        let need = needed_levels(chain, &layout, mips);
-        let bpp = u64::from(format.bytes_per_texel());
-        // The texture: the whole page, or for tight levels without mips only the bounding box
-        // of the levels needed; for a halving chain, mips from 0 down to the coarsest needed.
-        let (size, mip_count) = match options.placement {
-            LevelPlacement::Tight => {
-                let mut w = 0;
-                let mut h = 0;
-                for l in 0..layout.level_count() {
-                    if need[l as usize] {
-                        let (o, s) = (level_offset(&layout, l), level_size(&layout, l));
-                        w = w.max(o[0] + s[0]);
-                        h = h.max(o[1] + s[1]);
-                    }
-                }
-                ([w, h], 1)
-            }
-            LevelPlacement::Halving => {
-                let coarsest = (0..layout.level_count())
-                    .find(|&l| need[l as usize])
-                    .unwrap_or(layout.max_level());
-                (layout.page_size(), u32::from(layout.mip_of(coarsest)) + 1)
-            }
-        };
-        let max_dim = limits.max_texture_dimension_2d;
-        let size = if options.pow2_extent {
-            size.map(|s| {
-                let p = s.max(1).next_power_of_two();
-                if p <= max_dim { p } else { s }
-            })
-        } else {
-            size
-        };
+        let plan = HardwarePlan::new(
+            chain,
+            &layout,
+            mips,
+            options.pow2_extent,
+            limits.max_texture_dimension_2d,
+        );
+        let size = plan.size;
         ctx.check_texture("mesh-color layout texture", size[0], size[1])?;
-        let mut bytes = 0u64;
-        let mut levels = [LevelEntry::zeroed(); MAX_LEVELS];
-        for l in 0..layout.level_count() {
-            let s = level_size(&layout, l);
-            let o = level_offset(&layout, l);
-            let norm = match options.placement {
-                LevelPlacement::Tight => size,
-                // Mip m of the (possibly enlarged) texture.
-                LevelPlacement::Halving => {
-                    let m = u32::from(layout.mip_of(l));
-                    [(size[0] >> m).max(1), (size[1] >> m).max(1)]
-                }
-            };
-            levels[l as usize] = LevelEntry {
-                offset_size: [o[0] as f32, o[1] as f32, norm[0] as f32, norm[1] as f32],
-                mip: [f32::from(layout.mip_of(l)), 0.0, 0.0, 0.0],
-            };
-            if need[l as usize] {
-                bytes += u64::from(s[0]) * u64::from(s[1]) * bpp * u64::from(pages);
-            }
-        }
-        // What the texture allocates (every mip), which is more than the texels written.
-        let allocated: u64 = (0..mip_count)
-            .map(|m| u64::from((size[0] >> m).max(1)) * u64::from((size[1] >> m).max(1)))
-            .sum::<u64>()
-            * bpp
-            * u64::from(pages);
         let frame_bytes = std::mem::size_of_val(layout.frames()) as u64;
         ctx.check_buffer("face frames (bytes)", frame_bytes, true)?;
         let (texture, frames, sampler) = ctx.scoped("hardware layout upload", || {
@@ -309,50 +177,40 @@ impl HwData {
                     height: size[1],
                     depth_or_array_layers: pages,
                 },
-                mip_level_count: mip_count,
+                mip_level_count: plan.mip_count,
                 sample_count: 1,
                 dimension: wgpu::TextureDimension::D2,
                 format: wgpu_format(format),
                 usage: wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_DST,
                 view_formats: &[],
             });
-            for page in 0..pages {
-                for l in 0..layout.level_count() {
-                    if !need[l as usize] {
-                        continue;
-                    }
-                    let s = level_size(&layout, l);
-                    if s[0] == 0 || s[1] == 0 {
-                        continue;
-                    }
-                    let Some(data) = layout.level_bytes(page, l) else {
-                        continue;
-                    };
-                    let o = level_offset(&layout, l);
-                    ctx.queue().write_texture(
-                        wgpu::TexelCopyTextureInfo {
-                            texture: &texture,
-                            mip_level: u32::from(layout.mip_of(l)),
-                            origin: wgpu::Origin3d {
-                                x: o[0],
-                                y: o[1],
-                                z: page,
-                            },
-                            aspect: wgpu::TextureAspect::All,
+            for u in plan.uploads(&layout) {
+                let Some(data) = layout.level_bytes(u.page, u.level) else {
+                    continue;
+                };
+                ctx.queue().write_texture(
+                    wgpu::TexelCopyTextureInfo {
+                        texture: &texture,
+                        mip_level: u.mip,
+                        origin: wgpu::Origin3d {
+                            x: u.offset[0],
+                            y: u.offset[1],
+                            z: u.page,
                         },
-                        &data,
-                        wgpu::TexelCopyBufferLayout {
-                            offset: 0,
-                            bytes_per_row: Some(s[0] * format.bytes_per_texel()),
-                            rows_per_image: Some(s[1]),
-                        },
-                        wgpu::Extent3d {
-                            width: s[0],
-                            height: s[1],
-                            depth_or_array_layers: 1,
-                        },
-                    );
-                }
+                        aspect: wgpu::TextureAspect::All,
+                    },
+                    &data,
+                    wgpu::TexelCopyBufferLayout {
+                        offset: 0,
+                        bytes_per_row: Some(u.extent[0] * format.bytes_per_texel()),
+                        rows_per_image: Some(u.extent[1]),
+                    },
+                    wgpu::Extent3d {
+                        width: u.extent[0],
+                        height: u.extent[1],
+                        depth_or_array_layers: 1,
+                    },
+                );
             }
             let frames = ctx.buffer_with_data(
                 "meshcolors face frames",
@@ -381,9 +239,9 @@ impl HwData {
             view,
             sampler,
             frames,
-            levels,
-            bytes: bytes + frame_bytes,
-            allocated: allocated + frame_bytes,
+            levels: plan.levels,
+            bytes: plan.texel_bytes + frame_bytes,
+            allocated: plan.allocated_bytes + frame_bytes,
             size,
             mips,
             format,
@@ -392,39 +250,12 @@ impl HwData {
     }
 
     fn params(&self, count: u32, filter: Filter) -> HwParams {
-        let dec = self.layout.decode();
-        HwParams {
-            count,
-            mode: filter_code(filter),
-            face_count: self.layout.frames().len() as u32,
-            mips: u32::from(self.mips),
-            scale: dec.scale,
-            bias: dec.bias,
-            levels: self.levels,
-        }
+        HwParams::new(&self.layout, &self.levels, count, filter, self.mips)
     }
 
     fn detail(&self) -> String {
-        format!(
-            "{} texture, {} packing, {} levels{}",
-            self.format,
-            self.options.packing.name(),
-            self.options.placement.name(),
-            if self.format == TexelFormat::Rgba8Unorm {
-                format!(", unorm {}", self.options.unorm.name())
-            } else {
-                String::new()
-            }
-        )
+        self.options.describe(self.format, "texture")
     }
-}
-
-fn level_size(layout: &TextureLayout, l: u8) -> [u32; 2] {
-    layout.level_size(l).unwrap_or([0, 0])
-}
-
-fn level_offset(layout: &TextureLayout, l: u8) -> [u32; 2] {
-    layout.level_offset(l).unwrap_or([0, 0])
 }
 
 fn layout_entries(stage: wgpu::ShaderStages) -> [wgpu::BindGroupLayoutEntry; 4] {
@@ -739,17 +570,5 @@ impl HardwareScene {
             _data: data,
             _params: params_buf,
         })
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn params_match_the_wgsl_uniform_layout() {
-        // 16 (4 u32) + 16 (scale) + 16 (bias) + 14 levels of 32 bytes.
-        assert_eq!(std::mem::size_of::<HwParams>(), 48 + 14 * 32);
-        assert_eq!(std::mem::size_of::<meshcolors::layout::FaceFrame>(), 40);
     }
 }

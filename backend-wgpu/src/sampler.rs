@@ -7,92 +7,31 @@
 //! raw [`Query`] bytes (the type is `Pod`, 20 bytes, and so is the shader's struct), dispatched,
 //! copied to a mappable buffer and read back.
 
-use std::borrow::Cow;
 use std::sync::Arc;
 
+use meshcolors::gpu::{QUERY_BYTES, WORKGROUP, check_levels, finite_lods, software_capabilities};
 use meshcolors::{
-    Capabilities, Color, Error, Filter, FilterSet, MipChain, Path, Query, Resolution, Sampler,
-    SamplerInfo, TexelFormat, Topology, filter::select_levels, validate_batch,
+    Capabilities, Color, Error, Filter, MipChain, Query, Sampler, SamplerInfo, Topology,
+    validate_batch,
 };
 
 use crate::GpuContext;
-use crate::hardware::{HardwareKernel, HardwareOptions, hardware_capabilities_for};
-use crate::software::{DenseBuffers, Params, buffer_entry, filter_code};
+use crate::hardware::{HardwareKernel, hardware_capabilities_for};
+use crate::software::{DenseBuffers, Params, buffer_entry};
 
-/// Which path a sampler or renderer takes.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
-pub enum GpuPath {
-    /// Exact filtering in WGSL `f32` from storage buffers (the dense lattice).
-    Software,
-    /// The core 2D texture layout in a texture of this format, filtered by the texture unit.
-    Hardware(TexelFormat),
-}
+/// Which path a sampler or renderer takes, and how to build a [`WgpuSampler`]: shared with
+/// the Vulkan backend.
+pub use meshcolors::gpu::{GpuPath, SamplerOptions};
 
-impl GpuPath {
-    /// The core [`Path`].
-    pub fn path(self) -> Path {
-        match self {
-            GpuPath::Software => Path::Exact,
-            GpuPath::Hardware(_) => Path::Hardware,
-        }
-    }
-
-    /// The texel format of a hardware path.
-    pub fn format(self) -> Option<TexelFormat> {
-        match self {
-            GpuPath::Software => None,
-            GpuPath::Hardware(f) => Some(f),
-        }
-    }
-}
-
-/// How to build a [`WgpuSampler`].
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub struct SamplerOptions {
-    /// The path.
-    pub path: GpuPath,
-    /// Upload the coarser levels. Without them a query that would read one is refused
-    /// ([`Error::Unsupported`]) rather than answered from the finest level.
-    pub mips: bool,
-    /// Layout choices of the hardware path (ignored by the software path).
-    pub hardware: HardwareOptions,
-}
-
-impl Default for SamplerOptions {
-    fn default() -> Self {
-        SamplerOptions {
-            path: GpuPath::Software,
-            mips: true,
-            hardware: HardwareOptions::default(),
-        }
-    }
-}
-
-const WORKGROUP: u32 = 64;
-
-/// Largest number of queries one dispatch takes on `ctx`'s device.
+/// Largest number of queries one dispatch takes on a device with `limits` (see
+/// [`meshcolors::gpu::chunk_capacity`]).
 pub(crate) fn chunk_capacity(limits: &wgpu::Limits, query_bytes: u64) -> u64 {
-    let groups = u64::from(limits.max_compute_workgroups_per_dimension) * u64::from(WORKGROUP);
-    let binding = limits
-        .max_storage_buffer_binding_size
-        .min(limits.max_buffer_size);
-    groups.min(binding / query_bytes).min(binding / 16).max(1)
-}
-
-/// Replaces infinite lods (allowed by [`Query`]) by finite ones that select the same levels:
-/// WGSL lets an implementation assume no infinities.
-fn finite_lods(queries: &[Query]) -> Cow<'_, [Query]> {
-    if queries.iter().all(|q| q.lod.is_finite()) {
-        return Cow::Borrowed(queries);
-    }
-    Cow::Owned(
-        queries
-            .iter()
-            .map(|q| Query {
-                lod: q.lod.clamp(-1.0e9, 1.0e9),
-                ..*q
-            })
-            .collect(),
+    meshcolors::gpu::chunk_capacity(
+        limits.max_compute_workgroups_per_dimension,
+        limits
+            .max_storage_buffer_binding_size
+            .min(limits.max_buffer_size),
+        query_bytes,
     )
 }
 
@@ -217,18 +156,8 @@ pub struct WgpuSampler {
 }
 
 /// What the software path can do on `ctx`.
-fn software_capabilities(ctx: &GpuContext, mips: bool) -> Capabilities {
-    Capabilities {
-        filters: FilterSet::ALL,
-        formats: Vec::new(),
-        max_resolution: Resolution::MAX,
-        max_faces: (ctx.limits().max_storage_buffer_binding_size / 16).min(u64::from(u32::MAX))
-            as u32,
-        mips,
-        hdr: true,
-        max_texture_dimension: None,
-        precision: None,
-    }
+fn software_caps(ctx: &GpuContext, mips: bool) -> Capabilities {
+    software_capabilities(ctx.limits().max_storage_buffer_binding_size, mips)
 }
 
 impl WgpuSampler {
@@ -239,7 +168,7 @@ impl WgpuSampler {
         options: SamplerOptions,
     ) -> Result<Capabilities, Error> {
         match options.path {
-            GpuPath::Software => Ok(software_capabilities(ctx, options.mips)),
+            GpuPath::Software => Ok(software_caps(ctx, options.mips)),
             GpuPath::Hardware(format) => {
                 hardware_capabilities_for(ctx, format, options.hardware, options.mips)
             }
@@ -258,7 +187,7 @@ impl WgpuSampler {
         let (kernel, caps, uploaded) = match options.path {
             GpuPath::Software => {
                 let k = ExactKernel::new(ctx, chain, options.mips)?;
-                let caps = software_capabilities(ctx, options.mips);
+                let caps = software_caps(ctx, options.mips);
                 let bytes = k.dense.bytes;
                 (Kernel::Exact(k), caps, bytes)
             }
@@ -302,7 +231,7 @@ impl WgpuSampler {
 
     /// Width and height of a hardware sampler's texture (the layout's page, or for tight
     /// levels without mips the rectangle needed, rounded up to powers of two when
-    /// [`HardwareOptions::pow2_extent`]); `None` for the software path.
+    /// [`crate::HardwareOptions::pow2_extent`]); `None` for the software path.
     pub fn texture_size(&self) -> Option<[u32; 2]> {
         match &self.kernel {
             Kernel::Exact(_) => None,
@@ -321,24 +250,6 @@ impl WgpuSampler {
     /// The device it runs on.
     pub fn context(&self) -> &GpuContext {
         &self.ctx
-    }
-
-    fn check_levels(&self, filter: Filter, queries: &[Query]) -> Result<(), Error> {
-        if self.options.mips {
-            return Ok(());
-        }
-        for (n, q) in queries.iter().enumerate() {
-            let kf = self.face_levels[q.face as usize];
-            let b = select_levels(filter, kf, q.lod);
-            if b.fine != kf || b.t != 0.0 {
-                return Err(Error::Unsupported(format!(
-                    "query {n} reads a coarser level (lod {}), but the sampler was built \
-                     without mips",
-                    q.lod
-                )));
-            }
-        }
-        Ok(())
     }
 }
 
@@ -367,12 +278,12 @@ impl Sampler for WgpuSampler {
         out: &mut [Color],
     ) -> Result<(), Error> {
         validate_batch(&self.topo, &self.caps, filter, queries, out)?;
-        self.check_levels(filter, queries)?;
+        check_levels(&self.face_levels, self.options.mips, filter, queries)?;
         if queries.is_empty() {
             return Ok(());
         }
         // Both kernels read raw `Query`s.
-        let query_bytes = std::mem::size_of::<Query>() as u64;
+        let query_bytes = QUERY_BYTES;
         let cap = chunk_capacity(self.ctx.limits(), query_bytes);
         let need = (queries.len() as u64).min(cap);
         if self.batch.as_ref().is_none_or(|b| b.capacity < need) {
@@ -414,12 +325,7 @@ fn run_exact(
     mips: bool,
 ) -> Result<(), Error> {
     let n = qs.len() as u32;
-    let params = Params {
-        count: n,
-        filter: filter_code(filter),
-        face_count: faces,
-        mips: u32::from(mips),
-    };
+    let params = Params::new(n, filter, faces, mips);
     let encoder = ctx.scoped("exact dispatch", || {
         let q = ctx.queue();
         q.write_buffer(&batch.params, 0, bytemuck::bytes_of(&params));
@@ -474,25 +380,5 @@ mod tests {
         assert_eq!(chunk_capacity(&l, 20), (1 << 20) / 20);
         l.max_buffer_size = 1000;
         assert_eq!(chunk_capacity(&l, 20), 50);
-    }
-
-    #[test]
-    fn infinite_lods_become_finite_and_select_the_same_levels() {
-        let qs = [
-            Query::new(0, [1.0, 0.0, 0.0], f32::INFINITY),
-            Query::new(0, [1.0, 0.0, 0.0], f32::NEG_INFINITY),
-            Query::new(0, [1.0, 0.0, 0.0], 0.25),
-        ];
-        let f = finite_lods(&qs);
-        assert!(f.iter().all(|q| q.lod.is_finite()));
-        for (a, b) in qs.iter().zip(f.iter()) {
-            for filter in Filter::ALL {
-                assert_eq!(
-                    select_levels(filter, 5, a.lod),
-                    select_levels(filter, 5, b.lod)
-                );
-            }
-        }
-        assert!(matches!(finite_lods(&qs[2..]), Cow::Borrowed(_)));
     }
 }

@@ -13,7 +13,6 @@
 //! resolution and HDR from the colors; `mips` from its rasterized queries (true when some
 //! query of some declared filter reads a level coarser than its face's finest).
 
-use std::collections::HashMap;
 use std::sync::Arc;
 
 use glam::Vec3;
@@ -305,65 +304,11 @@ fn triangle_r8_checker() -> Result<Scene, Error> {
 
 /// An icosphere: the icosahedron subdivided `levels` times, on the unit sphere.
 pub fn icosphere(levels: u32) -> Mesh {
-    let t = (1.0 + 5f32.sqrt()) / 2.0;
-    let mut positions: Vec<Vec3> = [
-        (-1.0, t, 0.0),
-        (1.0, t, 0.0),
-        (-1.0, -t, 0.0),
-        (1.0, -t, 0.0),
-        (0.0, -1.0, t),
-        (0.0, 1.0, t),
-        (0.0, -1.0, -t),
-        (0.0, 1.0, -t),
-        (t, 0.0, -1.0),
-        (t, 0.0, 1.0),
-        (-t, 0.0, -1.0),
-        (-t, 0.0, 1.0),
-    ]
-    .iter()
-    .map(|&(x, y, z)| Vec3::new(x, y, z).normalize())
-    .collect();
-    let mut faces: Vec<[u32; 3]> = vec![
-        [0, 11, 5],
-        [0, 5, 1],
-        [0, 1, 7],
-        [0, 7, 10],
-        [0, 10, 11],
-        [1, 5, 9],
-        [5, 11, 4],
-        [11, 10, 2],
-        [10, 7, 6],
-        [7, 1, 8],
-        [3, 9, 4],
-        [3, 4, 2],
-        [3, 2, 6],
-        [3, 6, 8],
-        [3, 8, 9],
-        [4, 9, 5],
-        [2, 4, 11],
-        [6, 2, 10],
-        [8, 6, 7],
-        [9, 8, 1],
-    ];
-    for _ in 0..levels {
-        let mut mid: HashMap<(u32, u32), u32> = HashMap::new();
-        let mut next = Vec::with_capacity(faces.len() * 4);
-        let mut midpoint = |a: u32, b: u32, positions: &mut Vec<Vec3>| -> u32 {
-            *mid.entry((a.min(b), a.max(b))).or_insert_with(|| {
-                let p = ((positions[a as usize] + positions[b as usize]) * 0.5).normalize();
-                positions.push(p);
-                (positions.len() - 1) as u32
-            })
-        };
-        for &[a, b, c] in &faces {
-            let ab = midpoint(a, b, &mut positions);
-            let bc = midpoint(b, c, &mut positions);
-            let ca = midpoint(c, a, &mut positions);
-            next.extend_from_slice(&[[a, ab, ca], [b, bc, ab], [c, ca, bc], [ab, bc, ca]]);
-        }
-        faces = next;
+    let s = meshcolors::shapes::icosphere(levels);
+    Mesh {
+        positions: s.positions,
+        faces: s.faces,
     }
-    Mesh { positions, faces }
 }
 
 /// A fixed, well-mixed pseudo-random resolution in `4..=32` for face `f`.

@@ -11,6 +11,9 @@
 //! - [`filter`]: nearest, linear and trilinear filtering at a level of detail, and the level of
 //!   detail of a screen-space footprint.
 //! - [`layout`]: the 2D texture layout of the poster, for texture hardware to filter.
+//! - [`shapes`]: procedural meshes (icosphere, grid) for tests, examples and benches.
+//! - [`gpu`]: the host-side data of the GPU paths (buffer structs matching the WGSL in
+//!   [`shaders`], dense lattice, level table, batch splitting), shared by the GPU backends.
 //! - [`Sampler`]: the batch interface every backend implements, with the [`Capabilities`] a
 //!   backend reports and the [`Requirements`] a scene declares.
 //!
@@ -60,6 +63,7 @@ mod capabilities;
 mod colors;
 mod error;
 pub mod filter;
+pub mod gpu;
 mod lattice;
 pub mod layout;
 pub mod math;
@@ -68,6 +72,7 @@ mod query;
 mod resolution;
 mod sampler;
 pub mod shaders;
+pub mod shapes;
 mod topology;
 
 pub use capabilities::{Capabilities, FilterPrecision, FilterSet, Requirements, TexelFormat};

@@ -3,69 +3,10 @@
 
 use glam::{Vec3, Vec4};
 use meshcolors::layout::{FaceFrame, LayoutOptions, LevelPlacement, Packing, UnormStrategy};
+use meshcolors::shapes::{Shape, icosphere};
 use meshcolors::{
     Color, Error, MeshColors, MipChain, Resolution, TexelFormat, TextureLayout, Topology,
 };
-
-/// An icosphere: 20 * 4^n faces, closed, consistently wound.
-fn icosphere(n: u32) -> (Vec<[u32; 3]>, Vec<Vec3>) {
-    let t = (1.0 + 5f32.sqrt()) / 2.0;
-    let mut p: Vec<Vec3> = [
-        (-1.0, t, 0.0),
-        (1.0, t, 0.0),
-        (-1.0, -t, 0.0),
-        (1.0, -t, 0.0),
-        (0.0, -1.0, t),
-        (0.0, 1.0, t),
-        (0.0, -1.0, -t),
-        (0.0, 1.0, -t),
-        (t, 0.0, -1.0),
-        (t, 0.0, 1.0),
-        (-t, 0.0, -1.0),
-        (-t, 0.0, 1.0),
-    ]
-    .iter()
-    .map(|&(x, y, z)| Vec3::new(x, y, z).normalize())
-    .collect();
-    let mut f: Vec<[u32; 3]> = vec![
-        [0, 11, 5],
-        [0, 5, 1],
-        [0, 1, 7],
-        [0, 7, 10],
-        [0, 10, 11],
-        [1, 5, 9],
-        [5, 11, 4],
-        [11, 10, 2],
-        [10, 7, 6],
-        [7, 1, 8],
-        [3, 9, 4],
-        [3, 4, 2],
-        [3, 2, 6],
-        [3, 6, 8],
-        [3, 8, 9],
-        [4, 9, 5],
-        [2, 4, 11],
-        [6, 2, 10],
-        [8, 6, 7],
-        [9, 8, 1],
-    ];
-    for _ in 0..n {
-        let mut mid = std::collections::HashMap::new();
-        let mut next = Vec::new();
-        for &[a, b, c] in &f {
-            let mut m = |x: u32, y: u32| {
-                *mid.entry((x.min(y), x.max(y))).or_insert_with(|| {
-                    p.push(((p[x as usize] + p[y as usize]) * 0.5).normalize());
-                    p.len() as u32 - 1
-                })
-            };
-            let (ab, bc, ca) = (m(a, b), m(b, c), m(c, a));
-            next.extend([[a, ab, ca], [b, bc, ab], [c, ca, bc], [ab, bc, ca]]);
-        }
-        f = next;
-    }
-    (f, p)
-}
 
 /// Colors with detail at every scale, in [0, 1], so that corrections leave [0, 1] often.
 fn noisy(p: Vec3) -> Color {
@@ -82,7 +23,10 @@ fn noisy(p: Vec3) -> Color {
 }
 
 fn chain(n: u32, res: impl Fn(u32) -> u32) -> MipChain {
-    let (f, p) = icosphere(n);
+    let Shape {
+        positions: p,
+        faces: f,
+    } = icosphere(n);
     let topo = Topology::from_triangles(&f, p.len() as u32).unwrap();
     let rs: Vec<Resolution> = (0..f.len() as u32)
         .map(|i| Resolution::new(res(i)).unwrap())

@@ -2,6 +2,7 @@
 #![allow(dead_code, reason = "each binary uses a different subset")]
 
 use meshcolors::glam::{Vec3, Vec4};
+use meshcolors::shapes::{Shape, icosphere};
 use meshcolors::{Color, Error, MeshColors, Resolution, SampleSite, Topology};
 
 /// xorshift64*: deterministic, no dependency.
@@ -21,68 +22,6 @@ impl Rng {
     pub(crate) fn f32(&mut self) -> f32 {
         (self.next_u64() >> 40) as f32 / (1u64 << 24) as f32
     }
-}
-
-/// An icosphere of `subdivisions` (0 = icosahedron), unit radius, outward winding.
-pub(crate) fn icosphere(subdivisions: u32) -> (Vec<Vec3>, Vec<[u32; 3]>) {
-    let t = (1.0 + 5f32.sqrt()) / 2.0;
-    let mut v: Vec<Vec3> = [
-        (-1.0, t, 0.0),
-        (1.0, t, 0.0),
-        (-1.0, -t, 0.0),
-        (1.0, -t, 0.0),
-        (0.0, -1.0, t),
-        (0.0, 1.0, t),
-        (0.0, -1.0, -t),
-        (0.0, 1.0, -t),
-        (t, 0.0, -1.0),
-        (t, 0.0, 1.0),
-        (-t, 0.0, -1.0),
-        (-t, 0.0, 1.0),
-    ]
-    .iter()
-    .map(|&(x, y, z)| Vec3::new(x, y, z).normalize())
-    .collect();
-    let mut f: Vec<[u32; 3]> = vec![
-        [0, 11, 5],
-        [0, 5, 1],
-        [0, 1, 7],
-        [0, 7, 10],
-        [0, 10, 11],
-        [1, 5, 9],
-        [5, 11, 4],
-        [11, 10, 2],
-        [10, 7, 6],
-        [7, 1, 8],
-        [3, 9, 4],
-        [3, 4, 2],
-        [3, 2, 6],
-        [3, 6, 8],
-        [3, 8, 9],
-        [4, 9, 5],
-        [2, 4, 11],
-        [6, 2, 10],
-        [8, 6, 7],
-        [9, 8, 1],
-    ];
-    for _ in 0..subdivisions {
-        let mut mid = std::collections::BTreeMap::new();
-        let mut nf = Vec::with_capacity(f.len() * 4);
-        let mut m = |a: u32, b: u32, v: &mut Vec<Vec3>| -> u32 {
-            *mid.entry((a.min(b), a.max(b))).or_insert_with(|| {
-                v.push(((v[a as usize] + v[b as usize]) * 0.5).normalize());
-                v.len() as u32 - 1
-            })
-        };
-        for [a, b, c] in f {
-            let ab = m(a, b, &mut v);
-            let bc = m(b, c, &mut v);
-            let ca = m(c, a, &mut v);
-            nf.extend([[a, ab, ca], [b, bc, ab], [c, ca, bc], [ab, bc, ca]]);
-        }
-        f = nf;
-    }
-    (v, f)
 }
 
 /// A procedural color of a position: smooth bands plus a checker, inside `[0, 1]`.
@@ -108,7 +47,10 @@ pub(crate) type ColoredMesh = (Vec<Vec3>, Vec<[u32; 3]>, MeshColors);
 /// An icosphere with mesh colors from [`procedural`]; face `f` gets resolution
 /// `resolutions[f % len]` (mixed resolutions exercise the edge rule).
 pub(crate) fn colored_sphere(subdivisions: u32, resolutions: &[u32]) -> Result<ColoredMesh, Error> {
-    let (v, f) = icosphere(subdivisions);
+    let Shape {
+        positions: v,
+        faces: f,
+    } = icosphere(subdivisions);
     let topo = Topology::from_triangles(&f, v.len() as u32)?;
     let res: Vec<Resolution> = (0..f.len())
         .map(|i| Resolution::new(resolutions[i % resolutions.len()]))

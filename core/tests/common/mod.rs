@@ -6,6 +6,7 @@
 )]
 
 use meshcolors::glam::{Vec3, Vec4};
+use meshcolors::shapes::{self, Shape};
 use meshcolors::{MeshColors, Resolution, Topology};
 
 /// SplitMix64: deterministic, so a failure reproduces.
@@ -53,17 +54,15 @@ pub(crate) enum Split {
 /// An `n x n` grid of unit quads in the plane `z = 0`, two triangles each: `(faces, vertex
 /// count, positions)`.
 pub(crate) fn grid(n: u32, split: Split) -> (Vec<[u32; 3]>, u32, Vec<Vec3>) {
-    let v = |x: u32, y: u32| y * (n + 1) + x;
-    let mut faces = Vec::new();
-    for y in 0..n {
-        for x in 0..n {
-            let (a, b, c, d) = (v(x, y), v(x + 1, y), v(x, y + 1), v(x + 1, y + 1));
-            match split {
-                Split::Regular => {
-                    faces.push([a, b, d]);
-                    faces.push([a, d, c]);
-                }
-                Split::Mixed => {
+    let Shape { positions, faces } = shapes::grid(n);
+    let faces = match split {
+        Split::Regular => faces,
+        Split::Mixed => {
+            let v = |x: u32, y: u32| y * (n + 1) + x;
+            let mut faces = Vec::new();
+            for y in 0..n {
+                for x in 0..n {
+                    let (a, b, c, d) = (v(x, y), v(x + 1, y), v(x, y + 1), v(x + 1, y + 1));
                     if (x + y) % 2 == 0 {
                         faces.push([a, b, d]);
                         faces.push([d, c, a]);
@@ -76,11 +75,9 @@ pub(crate) fn grid(n: u32, split: Split) -> (Vec<[u32; 3]>, u32, Vec<Vec3>) {
                     }
                 }
             }
+            faces
         }
-    }
-    let positions = (0..(n + 1) * (n + 1))
-        .map(|i| Vec3::new((i % (n + 1)) as f32, (i / (n + 1)) as f32, 0.0))
-        .collect();
+    };
     (faces, (n + 1) * (n + 1), positions)
 }
 
