@@ -59,6 +59,15 @@ pub trait SamplerBackend: fmt::Debug {
     ) -> Result<Box<dyn Sampler + 'a>, Error>;
     /// The default tolerance of `config` with `filter`.
     fn tolerance(&self, config: &SamplerConfig, filter: Filter) -> NamedTolerance;
+    /// The second reference of a GPU hardware-path configuration: the CPU texture-unit model
+    /// with the same configuration, and the tight limit of the difference from it
+    /// ([`crate::model_reference`]). `None` (the default): diffed against the gold only.
+    fn model_reference(
+        &self,
+        _config: &SamplerConfig,
+    ) -> Option<crate::model_reference::ModelReference> {
+        None
+    }
 }
 
 /// A linear RGBA `f32` image, row-major, top row first.

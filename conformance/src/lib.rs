@@ -48,6 +48,7 @@ pub mod backends;
 mod camera;
 pub mod cpu_texture_unit;
 pub mod diff;
+pub mod model_reference;
 pub mod obj;
 pub mod output;
 pub mod raster;

@@ -18,7 +18,10 @@ struct Results<'a> {
 }
 
 /// `results.json`: `{version, passed, gold, scenes, runs, unavailable, skipped, layouts}`, one
-/// record per run in `runs` (see [`crate::RunRecord`]), one per hardware layout in `layouts`
+/// record per run in `runs` (see [`crate::RunRecord`]; GPU hardware-path sample runs also
+/// carry `model`, `model_max_abs_error`, `model_pixels_over`, `model_pixels_differing` and
+/// `model_tolerance`, the diff against the CPU texture-unit model, `null` elsewhere), one per
+/// hardware layout in `layouts`
 /// (see [`crate::cpu_texture_unit::LayoutRecord`]).
 pub fn to_json(report: &Report) -> String {
     serde_json::to_string_pretty(&Results {
@@ -50,12 +53,13 @@ pub fn table(report: &Report) -> String {
         "max err",
         "rms",
         "over/allowed",
+        "vs model (max, over/allowed)",
         "silhouette",
         "samples/s",
         "result",
         "detail",
     ];
-    let rows: Vec<[String; 13]> = report
+    let rows: Vec<[String; 14]> = report
         .runs
         .iter()
         .map(|r| {
@@ -76,6 +80,7 @@ pub fn table(report: &Report) -> String {
                 sci(r.max_abs_error),
                 sci(r.rms_error),
                 format!("{}/{}", r.pixels_over, r.tolerance.tolerance.max_pixels),
+                model_cell(r),
                 sil,
                 format!("{:.3e}", r.samples_per_second),
                 if r.passed { "ok" } else { "FAIL" }.into(),
@@ -90,7 +95,7 @@ pub fn table(report: &Report) -> String {
         }
     }
     // Numbers right-aligned, text left-aligned; the last column is not padded.
-    let numeric = |c: usize| (6..=10).contains(&c);
+    let numeric = |c: usize| (6..=11).contains(&c);
     let mut s = String::new();
     let mut line = |cells: &[&str]| {
         let mut l = String::new();
@@ -132,11 +137,49 @@ pub fn table(report: &Report) -> String {
     s
 }
 
+/// The model-diff cell of a run: `max over/allowed`, `-` without a model diff, `error` when
+/// the model gave no result.
+fn model_cell(r: &crate::RunRecord) -> String {
+    match (
+        &r.model,
+        r.model_max_abs_error,
+        r.model_pixels_over,
+        &r.model_tolerance,
+    ) {
+        (None, ..) => "-".into(),
+        (Some(_), Some(m), Some(o), Some(t)) => {
+            format!("{} {o}/{}", sci(m), t.tolerance.max_pixels)
+        }
+        (Some(_), ..) => "error".into(),
+    }
+}
+
 fn esc(s: &str) -> String {
     s.replace('&', "&amp;")
         .replace('<', "&lt;")
         .replace('>', "&gt;")
         .replace('"', "&quot;")
+}
+
+fn model_html(r: &crate::RunRecord) -> String {
+    match &r.model_tolerance {
+        Some(t) if r.model_max_abs_error.is_some() => {
+            format!("{} ({:e})", model_cell(r), t.tolerance.max_diff)
+        }
+        _ => model_cell(r),
+    }
+}
+
+fn model_title(r: &crate::RunRecord) -> String {
+    match (&r.model, &r.model_tolerance) {
+        (Some(m), Some(t)) => format!(
+            "{m}: {}; {} pixels with different bits",
+            t.name,
+            r.model_pixels_differing
+                .map_or_else(|| "-".to_string(), |d| d.to_string())
+        ),
+        _ => String::new(),
+    }
 }
 
 /// `index.html`: the table, then every run's expected, actual and mask images side by side.
@@ -176,7 +219,7 @@ pub fn to_html(report: &Report) -> String {
             sc.lod_range[1]
         );
     }
-    h.push_str("</table><h2>Runs</h2><table><tr><th>scene</th><th>backend</th><th>kind</th><th>path</th><th>filter</th><th>format</th><th>max abs error</th><th>rms error</th><th>pixels over / allowed</th><th>max diff</th><th>silhouette over / pixels</th><th>samples/s</th><th>tolerance</th><th>result</th><th>detail</th></tr>");
+    h.push_str("</table><h2>Runs</h2><table><tr><th>scene</th><th>backend</th><th>kind</th><th>path</th><th>filter</th><th>format</th><th>max abs error</th><th>rms error</th><th>pixels over / allowed</th><th>max diff</th><th>vs CPU texture-unit model: max, over / allowed (max diff)</th><th>silhouette over / pixels</th><th>samples/s</th><th>tolerance</th><th>result</th><th>detail</th></tr>");
     for (n, r) in report.runs.iter().enumerate() {
         let sil = match (r.silhouette_pixels, r.silhouette_over) {
             (Some(p), Some(o)) => format!("{o} / {p}"),
@@ -188,7 +231,7 @@ pub fn to_html(report: &Report) -> String {
         }
         let _ = write!(
             h,
-            "<tr class={}><td><a href=\"#run{n}\">{}</a></td><td>{}</td><td>{:?}</td><td>{}</td><td>{}</td><td>{}</td><td class=n>{}</td><td class=n>{}</td><td class=n>{} / {}</td><td class=n>{:e}</td><td class=n>{}</td><td class=n>{:.3e}</td><td>{}</td><td>{}</td><td>{}</td></tr>",
+            "<tr class={}><td><a href=\"#run{n}\">{}</a></td><td>{}</td><td>{:?}</td><td>{}</td><td>{}</td><td>{}</td><td class=n>{}</td><td class=n>{}</td><td class=n>{} / {}</td><td class=n>{:e}</td><td class=n title=\"{}\">{}</td><td class=n>{}</td><td class=n>{:.3e}</td><td>{}</td><td>{}</td><td>{}</td></tr>",
             if r.passed { "ok" } else { "fail" },
             esc(&r.scene),
             esc(&r.backend),
@@ -201,6 +244,8 @@ pub fn to_html(report: &Report) -> String {
             r.pixels_over,
             r.tolerance.tolerance.max_pixels,
             r.tolerance.tolerance.max_diff,
+            esc(&model_title(r)),
+            esc(&model_html(r)),
             sil,
             r.samples_per_second,
             tol,

@@ -5,12 +5,14 @@ use std::sync::Arc;
 use std::time::Instant;
 
 use glam::{DVec4, Vec4};
-use meshcolors::{Color, Error, Filter};
+use meshcolors::{Color, Error, Filter, Sampler};
+use meshcolors_cpu::TextureUnitSampler;
 use serde::Serialize;
 
 use crate::HarnessError;
 use crate::backends::{Entry, GoldReference, RenderBackend, SamplerBackend, SamplerConfig, gold};
 use crate::diff::{DiffStats, diff};
+use crate::model_reference::ModelReference;
 use crate::output::{Picture, file_part};
 use crate::scene::{BACKGROUND, Scene};
 use crate::tolerance::{AppliedTolerance, NamedTolerance};
@@ -82,7 +84,20 @@ pub struct RunRecord {
     pub silhouette_over: Option<usize>,
     /// The limit.
     pub tolerance: AppliedTolerance,
-    /// Whether `pixels_over <= tolerance.max_pixels` and the backend did not fail.
+    /// GPU hardware-path sample runs: the CPU texture-unit model of the same configuration
+    /// ([`crate::model_reference`], [`meshcolors_cpu::TextureUnitConfig::name`]) that the
+    /// run is also diffed against; `null` for every other run.
+    pub model: Option<String>,
+    /// Largest absolute channel difference from the model (`null`: no model diff).
+    pub model_max_abs_error: Option<f64>,
+    /// Compared pixels differing from the model by more than `model_tolerance.max_diff`.
+    pub model_pixels_over: Option<usize>,
+    /// Compared pixels whose bits differ from the model's at all.
+    pub model_pixels_differing: Option<usize>,
+    /// The limit of the model diff (scene overrides do not apply: they are about the gold).
+    pub model_tolerance: Option<AppliedTolerance>,
+    /// Whether `pixels_over <= tolerance.max_pixels`, the model diff (when there is one)
+    /// within `model_tolerance`, and the backend did not fail.
     pub passed: bool,
     /// Samples (or pixels, for a render) computed.
     pub samples: usize,
@@ -414,6 +429,16 @@ struct Outcome<'a> {
     default: NamedTolerance,
     samples: usize,
     seconds: f64,
+    model: Option<ModelDiff>,
+}
+
+/// A run's diff against the CPU texture-unit model ([`crate::model_reference`]).
+struct ModelDiff {
+    /// The model's configuration name.
+    name: String,
+    tolerance: AppliedTolerance,
+    /// The stats and the number of pixels whose bits differ, or why the model gave none.
+    result: Result<(DiffStats, usize), String>,
 }
 
 #[expect(
@@ -471,6 +496,11 @@ fn record(
         silhouette_pixels: None,
         silhouette_over: None,
         tolerance: tol.clone(),
+        model: None,
+        model_max_abs_error: None,
+        model_pixels_over: None,
+        model_pixels_differing: None,
+        model_tolerance: None,
         passed: false,
         samples: o.samples,
         seconds: o.seconds,
@@ -514,7 +544,37 @@ fn record(
             );
             images.actual = save(ctx.opts, &format!("{base}_actual.png"), &act)?;
             images.mask = save(ctx.opts, &format!("{base}_mask.png"), &mask)?;
-            rec.passed = stats.passes(&tol.tolerance);
+            let gold_passed = stats.passes(&tol.tolerance);
+            // The model verdict: `None` without a model, else `Ok(())` or why it failed.
+            let model_verdict = o.model.map(|m| {
+                rec.model = Some(m.name.clone());
+                rec.model_tolerance = Some(m.tolerance.clone());
+                match m.result {
+                    Ok((ms, differing)) => {
+                        rec.model_max_abs_error = Some(ms.max_abs_error);
+                        rec.model_pixels_over = Some(ms.pixels_over);
+                        rec.model_pixels_differing = Some(differing);
+                        if ms.passes(&m.tolerance.tolerance) {
+                            Ok(())
+                        } else {
+                            Err(format!(
+                                "{} pixels differ from the CPU texture-unit model ({}) by more \
+                                 than {:e} (allowed {}), max {:.3e}",
+                                ms.pixels_over,
+                                m.name,
+                                m.tolerance.tolerance.max_diff,
+                                m.tolerance.tolerance.max_pixels,
+                                ms.max_abs_error
+                            ))
+                        }
+                    }
+                    Err(e) => Err(format!(
+                        "the CPU texture-unit model ({}) failed: {e}",
+                        m.name
+                    )),
+                }
+            });
+            rec.passed = gold_passed && !matches!(model_verdict, Some(Err(_)));
             if !rec.passed {
                 let lin: Vec<Vec4> = o.gold.image.iter().map(|c| c.as_vec4()).collect();
                 let exp = Picture::from_linear(w, h, &lin);
@@ -533,14 +593,28 @@ fn record(
                 rec.silhouette_pixels = Some(stats.pixels_excluded);
                 rec.silhouette_over = Some(stats.excluded_over);
             }
+            let model_note = match (&model_verdict, &rec.model_max_abs_error) {
+                (Some(Err(e)), _) => format!("; {e}"),
+                (Some(Ok(())), Some(m)) => format!(
+                    "; vs CPU model max {m:.3e}, {} pixels differ",
+                    rec.model_pixels_differing.unwrap_or(0)
+                ),
+                _ => String::new(),
+            };
             rec.message = if rec.passed {
                 format!(
-                    "ok: max error {:.3e}, {} of {} pixels over {:e} (allowed {})",
+                    "ok: max error {:.3e}, {} of {} pixels over {:e} (allowed {}){model_note}",
                     stats.max_abs_error,
                     stats.pixels_over,
                     stats.pixels_compared,
                     tol.tolerance.max_diff,
                     tol.tolerance.max_pixels
+                )
+            } else if gold_passed {
+                format!(
+                    "FAILED{model_note}; rerun: cargo run --release -p meshcolors-conformance \
+                     -- --scene {} --backend {}",
+                    o.scene.name, rec.backend
                 )
             } else {
                 format!(
@@ -582,6 +656,9 @@ fn sample_runs(
 ) -> Result<(), HarnessError> {
     let covered: Vec<bool> = scene.gbuffer.pixels.iter().map(Option::is_some).collect();
     let mut sampler = backend.build(config, chain, &scene.requirements);
+    let mut model = backend
+        .model_reference(config)
+        .map(|m| (TextureUnitSampler::new(chain, m.config), m));
     for g in golds {
         let label = format!(
             "{} {} {} {}",
@@ -626,6 +703,10 @@ fn sample_runs(
         }
         let default = backend.tolerance(config, g.filter);
         let tol = AppliedTolerance::resolve(&default, &scene.overrides, &config.info, g.filter);
+        let model_diff = match (&res, &mut model) {
+            (Ok(()), Some((unit, m))) => Some(diff_model(unit, m, scene, g.filter, &out)),
+            _ => None,
+        };
         let result = match res {
             Ok(()) => diff(&g.per_query, &out, tol.tolerance.max_diff, None)
                 .map(|s| (s, out))
@@ -641,6 +722,7 @@ fn sample_runs(
                 default,
                 samples: scene.queries.len(),
                 seconds,
+                model: model_diff,
             },
             result,
             &covered,
@@ -652,6 +734,49 @@ fn sample_runs(
         )?;
     }
     Ok(())
+}
+
+/// Filters the scene's queries with the model `unit` and diffs the backend's `out` against
+/// them.
+fn diff_model(
+    unit: &mut Result<TextureUnitSampler, Error>,
+    m: &ModelReference,
+    scene: &Scene,
+    filter: Filter,
+    out: &[Color],
+) -> ModelDiff {
+    let t = m.tolerance(filter);
+    let tolerance = AppliedTolerance {
+        name: t.name.to_string(),
+        tolerance: t.tolerance,
+        reasons: Vec::new(),
+    };
+    let result = match unit {
+        Ok(unit) => {
+            let mut want = vec![Color::ZERO; scene.queries.len()];
+            unit.sample(filter, &scene.queries, &mut want)
+                .map_err(|e| e.to_string())
+                .and_then(|()| {
+                    let expected: Vec<DVec4> = want.iter().map(|c| c.as_dvec4()).collect();
+                    let differing = want
+                        .iter()
+                        .zip(out)
+                        .filter(|(a, b)| {
+                            a.to_array().map(f32::to_bits) != b.to_array().map(f32::to_bits)
+                        })
+                        .count();
+                    diff(&expected, out, tolerance.tolerance.max_diff, None)
+                        .map(|s| (s, differing))
+                        .map_err(|e| e.to_string())
+                })
+        }
+        Err(e) => Err(e.to_string()),
+    };
+    ModelDiff {
+        name: m.config.name(),
+        tolerance,
+        result,
+    }
 }
 
 fn render_runs(
@@ -701,6 +826,7 @@ fn render_runs(
                 default,
                 samples: scene.gbuffer.len(),
                 seconds,
+                model: None,
             },
             result,
             &covered,

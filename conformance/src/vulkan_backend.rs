@@ -150,6 +150,17 @@ impl SamplerBackend for VulkanSamplers {
     fn tolerance(&self, config: &SamplerConfig, filter: Filter) -> NamedTolerance {
         tolerance_for(config, filter)
     }
+
+    fn model_reference(
+        &self,
+        config: &SamplerConfig,
+    ) -> Option<crate::model_reference::ModelReference> {
+        // The layout `build` uses (the default), and whether the device is lavapipe, whose
+        // filter rule the model implements.
+        let hw = meshcolors_vulkan::HardwareOptions::default();
+        let lavapipe = device().is_ok_and(|ctx| ctx.info().name.starts_with("llvmpipe"));
+        crate::model_reference::for_gpu(config, hw.packing, hw.placement, hw.unorm, lavapipe)
+    }
 }
 
 /// As the wgpu renderer (the same WGSL): the device rasterizes with its own rules and

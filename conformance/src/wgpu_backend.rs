@@ -98,12 +98,12 @@ fn quantum(format: Option<TexelFormat>) -> f32 {
 }
 
 /// The hardware path against the exact gold, as for the CPU texture-unit model
-/// ([`crate::cpu_texture_unit`], which this backend matches within an 8-bit step, bit for bit
-/// on the float formats up to an ulp): inside a lattice cell the texture unit filters
-/// bilinearly, not by the two-triangle rule, off by `u v (c0 + c3 - c1 - c2)`, at most 1/2 for
-/// colors in `[0, 1]`; nearest picks the nearest texel centre (square cells), which differs on
-/// 1/6 of every cell. Worst-case bounds of the method, not fits: the report logs the measured
-/// error of every run.
+/// ([`crate::cpu_texture_unit`], which this backend matches bit for bit on lavapipe, checked
+/// on every sample run: [`crate::model_reference`]): inside a lattice cell the texture unit
+/// filters bilinearly, not by the two-triangle rule, off by `u v (c0 + c3 - c1 - c2)`, at most
+/// 1/2 for colors in `[0, 1]`; nearest picks the nearest texel centre (square cells), which
+/// differs on 1/6 of every cell. Worst-case bounds of the method, not fits: the report logs
+/// the measured error of every run.
 fn tolerance_for(config: &SamplerConfig, filter: Filter) -> NamedTolerance {
     let q = quantum(config.info.format);
     match (config.info.path, filter) {
@@ -154,6 +154,17 @@ impl SamplerBackend for WgpuSamplers {
 
     fn tolerance(&self, config: &SamplerConfig, filter: Filter) -> NamedTolerance {
         tolerance_for(config, filter)
+    }
+
+    fn model_reference(
+        &self,
+        config: &SamplerConfig,
+    ) -> Option<crate::model_reference::ModelReference> {
+        // The layout `build` uses (the default), and whether the device is lavapipe, whose
+        // filter rule the model implements.
+        let hw = meshcolors_wgpu::HardwareOptions::default();
+        let lavapipe = device().is_ok_and(|ctx| ctx.adapter_info().driver == "llvmpipe");
+        crate::model_reference::for_gpu(config, hw.packing, hw.placement, hw.unorm, lavapipe)
     }
 }
 

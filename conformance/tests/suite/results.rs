@@ -58,6 +58,16 @@ fn results_json_has_one_record_per_run_with_the_documented_fields() {
         let kind = r["kind"].as_str().unwrap();
         assert!(kind == "sample" || kind == "render");
         assert_eq!(r["silhouette_pixels"].is_u64(), kind == "render");
+        // No GPU hardware path here: the model diff's fields are present and null.
+        for key in [
+            "model",
+            "model_max_abs_error",
+            "model_pixels_over",
+            "model_pixels_differing",
+            "model_tolerance",
+        ] {
+            assert!(r.get(key).is_some_and(Value::is_null), "{key} in {r}");
+        }
     }
     assert!(v["unavailable"].is_array() && v["skipped"].is_array());
     assert_eq!(v["scenes"].as_array().unwrap().len(), 2);
