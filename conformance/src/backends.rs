@@ -88,8 +88,8 @@ pub struct RenderedImage {
 /// [`BACKGROUND`] where no face is, with the camera of [`crate::Camera::view_proj`] (y up in
 /// NDC, depth in `[0, 1]`, pixel centres at half-integers), and each pixel's color the mesh
 /// colors filtered with `filter` at the pixel centre's perspective-correct barycentrics and
-/// the lod of [`filter::lod_from_footprint`] (the lod a texture unit computes from
-/// derivatives).
+/// the lod of [`filter::lod_from_footprint`] of the `dpdxFine`/`dpdyFine` derivatives of the
+/// barycentrics (2x2-quad differences, [`crate::raster::Derivatives::QuadFine`]).
 pub trait RenderBackend: fmt::Debug {
     /// The name `--backend` matches.
     fn name(&self) -> &'static str;

@@ -1,9 +1,10 @@
 //! Conformance suite for mesh colors backends.
 //!
 //! Canonical scenes ([`scene`]), each declaring what it requires, are rasterized on the CPU
-//! ([`raster`]: perspective-correct barycentrics, top-left fill rule, depth buffer, analytic
-//! footprints); every pixel becomes a [`meshcolors::Query`], and every available backend of
-//! the [`backends::registry`] filters them. Each (scene, backend, path, filter, format) run is
+//! ([`raster`]: perspective-correct barycentrics, top-left fill rule, depth buffer, footprints
+//! from 2x2-quad differences as `dpdxFine`/`dpdyFine`); every pixel becomes a
+//! [`meshcolors::Query`], and every available backend of the [`backends::registry`] filters
+//! them. Each (scene, backend, path, filter, format) run is
 //! diffed against the gold reference, the exact filter in `f64` ([`diff`]), and held to the
 //! backend's named tolerance plus the scene's overrides ([`tolerance`]). Backends that render a
 //! whole frame themselves are compared with the rasterizer's gold image, with a silhouette

@@ -14,9 +14,24 @@
 //! - No clipping: a triangle with a vertex in front of the near plane, or a vertex beyond a
 //!   guard band of `2^20` pixels, is dropped and counted in [`RasterStats`]. The canonical
 //!   scenes and [`crate::Camera::framing`] keep every triangle behind the near plane.
-//! - Barycentrics: screen-space weights `l_k` from the edge functions, then
-//!   `b_k = (l_k / w_k) / sum(l_n / w_n)`; their derivatives in `x` and `y` are analytic
-//!   (quotient rule on the screen-affine `l_k / w_k`), per pixel.
+//! - Barycentrics: screen-space weights `l_k` from `f64` edge functions of the *unsnapped*
+//!   vertex positions, then `b_k = (l_k / w_k) / sum(l_n / w_n)`. GPUs set up attribute
+//!   planes from the float positions too; snapping moves a vertex by up to 1/512 pixel, which
+//!   under strong perspective (a vertex far off-screen and near the camera, as in `hdr-plane`)
+//!   moved the barycentrics at the far end by ~4e-5: 600 pixels over 1e-3 there at R = 16 with
+//!   colors up to 8, none with the unsnapped weights.
+//! - Derivatives of the barycentrics, per [`Derivatives`]:
+//!   - [`Derivatives::QuadFine`] (the default, used by the scenes and every render
+//!     comparison): as WGSL `dpdxFine`/`dpdyFine`, the differences within the pixel's 2x2 quad.
+//!     For pixel `(x, y)` in the quad at `(x & !1, y & !1)`: `d/dx = b(x | 1, y) - b(x & !1, y)`,
+//!     `d/dy = b(x, y | 1) - b(x, y & !1)`, `b` the face's perspective-correct barycentrics at
+//!     those pixel centres. As on a GPU, a neighbour outside the face (a helper pixel) still
+//!     evaluates *this* face's barycentric plane there, extrapolated, never the neighbour's own
+//!     face. This is the rule the GPU fragment shaders use (`core/src/shaders/*.wgsl`), so the
+//!     suite and a GPU renderer pick the same level of detail up to `f32` interpolation.
+//!   - [`Derivatives::Analytic`]: exact at the pixel centre (quotient rule on the
+//!     screen-affine `l_k / w_k`). Under perspective it differs from a one-pixel difference by
+//!     a few hundredths of a level.
 
 use glam::{DMat4, DVec4, Vec3};
 use meshcolors::{Error, MipChain, Query, filter};
@@ -38,12 +53,24 @@ pub struct Fragment {
     /// Perspective-correct barycentrics on the face's own `(v0, v1, v2)`, summing to 1 up to
     /// rounding.
     pub bary: [f32; 3],
-    /// `(d b1 / dx, d b2 / dx)`, per pixel to the right.
+    /// `(d b1 / dx, d b2 / dx)`, per pixel to the right, by the rasterizer's [`Derivatives`].
     pub db_dx: [f32; 2],
-    /// `(d b1 / dy, d b2 / dy)`, per pixel down.
+    /// `(d b1 / dy, d b2 / dy)`, per pixel down, by the rasterizer's [`Derivatives`].
     pub db_dy: [f32; 2],
     /// Depth after the perspective divide, `0` at the near plane, `1` at the far one.
     pub depth: f32,
+}
+
+/// How the rasterizer takes the screen-space derivatives of the barycentrics (the footprint
+/// the level of detail comes from). See the [module docs](self).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Derivatives {
+    /// `dpdxFine`/`dpdyFine`: differences within the pixel's 2x2 quad, the face's barycentrics
+    /// extrapolated to neighbour centres it does not cover. What GPU renderers compute.
+    #[default]
+    QuadFine,
+    /// Analytic derivatives at the pixel centre.
+    Analytic,
 }
 
 /// Counts of what the rasterizer did.
@@ -111,6 +138,12 @@ fn edge(a: (i64, i64), b: (i64, i64), p: (i64, i64)) -> i64 {
     (b.0 - a.0) * (p.1 - a.1) - (b.1 - a.1) * (p.0 - a.0)
 }
 
+/// [`edge`] in `f64` pixel units.
+#[inline]
+fn edge_f(a: (f64, f64), b: (f64, f64), p: (f64, f64)) -> f64 {
+    (b.0 - a.0) * (p.1 - a.1) - (b.1 - a.1) * (p.0 - a.0)
+}
+
 /// Whether `a -> b` is a top or left edge of a triangle with positive [`edge`] area.
 #[inline]
 fn top_left(a: (i64, i64), b: (i64, i64)) -> bool {
@@ -119,7 +152,8 @@ fn top_left(a: (i64, i64), b: (i64, i64)) -> bool {
 }
 
 /// Calls `visit(x, y, fragment)` for every pixel every triangle covers, in face order and,
-/// within a face, row by row; no depth test. [`rasterize`] is this plus a depth buffer.
+/// within a face, row by row; no depth test; derivatives by [`Derivatives::default`].
+/// [`rasterize`] is this plus a depth buffer.
 ///
 /// Errors: a face index not below `positions.len()`, an empty image or one with a side over
 /// [`MAX_IMAGE_SIDE`].
@@ -129,6 +163,27 @@ pub fn rasterize_with(
     view_proj: &DMat4,
     width: u32,
     height: u32,
+    visit: impl FnMut(u32, u32, &Fragment),
+) -> Result<RasterStats, Error> {
+    rasterize_with_mode(
+        positions,
+        faces,
+        view_proj,
+        width,
+        height,
+        Derivatives::default(),
+        visit,
+    )
+}
+
+/// [`rasterize_with`] with the derivatives taken by `mode`. Errors as [`rasterize_with`].
+pub fn rasterize_with_mode(
+    positions: &[Vec3],
+    faces: &[[u32; 3]],
+    view_proj: &DMat4,
+    width: u32,
+    height: u32,
+    mode: Derivatives,
     mut visit: impl FnMut(u32, u32, &Fragment),
 ) -> Result<RasterStats, Error> {
     check_size(width, height)?;
@@ -141,6 +196,7 @@ pub fn rasterize_with(
     'faces: for (f, tri) in faces.iter().enumerate() {
         let mut clip = [DVec4::ZERO; 3];
         let mut snapped = [(0i64, 0i64); 3];
+        let mut exact = [(0f64, 0f64); 3];
         for k in 0..3 {
             let c = *view_proj * positions[tri[k] as usize].as_dvec3().extend(1.0);
             // z >= 0 is "behind the near plane" for a [0, 1] depth range; it implies w > 0.
@@ -155,6 +211,7 @@ pub fn rasterize_with(
                 continue 'faces;
             }
             clip[k] = c;
+            exact[k] = (sx, sy);
             snapped[k] = (
                 (sx * ONE as f64).round() as i64,
                 (sy * ONE as f64).round() as i64,
@@ -178,10 +235,25 @@ pub fn rasterize_with(
         // Edge k is the one opposite oriented vertex k.
         let edges = [(v[1], v[2]), (v[2], v[0]), (v[0], v[1])];
         let bias = edges.map(|(a, b)| if top_left(a, b) { 0 } else { -1 });
-        let a = area as f64;
+        // The weights come from the unsnapped positions, as GPUs set up attribute planes from
+        // the float vertex positions (snapping decides coverage only). A sliver whose
+        // orientation snapping flipped keeps the snapped positions.
+        let mut vf = perm.map(|p| exact[p]);
+        let mut af = edge_f(vf[0], vf[1], vf[2]);
+        if af.is_nan() || af <= 0.0 {
+            let unit = ONE as f64;
+            vf = v.map(|p| (p.0 as f64 / unit, p.1 as f64 / unit));
+            af = area as f64 / (unit * unit);
+        }
+        let edges_f = [(vf[1], vf[2]), (vf[2], vf[0]), (vf[0], vf[1])];
         // Per-pixel derivatives of the screen weights l_k = e_k / area.
-        let dl_dx = edges.map(|(a0, b0)| -((b0.1 - a0.1) * ONE) as f64 / a);
-        let dl_dy = edges.map(|(a0, b0)| ((b0.0 - a0.0) * ONE) as f64 / a);
+        let dl_dx = edges_f.map(|(a0, b0)| -(b0.1 - a0.1) / af);
+        let dl_dy = edges_f.map(|(a0, b0)| (b0.0 - a0.0) / af);
+        // The screen weights l_k at the centre of pixel (px, py), covered or not.
+        let weights_at = |px: i64, py: i64| {
+            let p = (px as f64 + 0.5, py as f64 + 0.5);
+            edges_f.map(|(a0, b0)| edge_f(a0, b0, p) / af)
+        };
 
         let min_x = v.iter().map(|p| p.0).min().unwrap_or(0);
         let max_x = v.iter().map(|p| p.0).max().unwrap_or(0);
@@ -195,19 +267,31 @@ pub fn rasterize_with(
         let (py0, py1) = (first(min_y), last(max_y));
         let (px0, px1) = (px0.max(0), px1.min(i64::from(width) - 1));
         let (py0, py1) = (py0.max(0), py1.min(i64::from(height) - 1));
+        // The edge functions at the centre of pixel (px, py), covered or not.
+        let edges_at = |px: i64, py: i64| {
+            let p = (px * ONE + HALF, py * ONE + HALF);
+            [
+                edge(edges[0].0, edges[0].1, p),
+                edge(edges[1].0, edges[1].1, p),
+                edge(edges[2].0, edges[2].1, p),
+            ]
+        };
+        // Perspective-correct barycentrics (oriented order) at the centre of pixel (px, py):
+        // the face's plane, extrapolated where the face does not cover the centre.
+        let bary_at = |px: i64, py: i64| {
+            let l = weights_at(px, py);
+            let pw = [l[0] / w[0], l[1] / w[1], l[2] / w[2]];
+            let s = pw[0] + pw[1] + pw[2];
+            pw.map(|x| x / s)
+        };
         for py in py0..=py1 {
             for px in px0..=px1 {
-                let p = (px * ONE + HALF, py * ONE + HALF);
-                let e = [
-                    edge(edges[0].0, edges[0].1, p),
-                    edge(edges[1].0, edges[1].1, p),
-                    edge(edges[2].0, edges[2].1, p),
-                ];
+                let e = edges_at(px, py);
                 if e[0] + bias[0] < 0 || e[1] + bias[1] < 0 || e[2] + bias[2] < 0 {
                     continue;
                 }
                 stats.fragments += 1;
-                let l = e.map(|x| x as f64 / a);
+                let l = weights_at(px, py);
                 let pw = [l[0] / w[0], l[1] / w[1], l[2] / w[2]];
                 let s = pw[0] + pw[1] + pw[2];
                 let dpx = [dl_dx[0] / w[0], dl_dx[1] / w[1], dl_dx[2] / w[2]];
@@ -221,6 +305,22 @@ pub fn rasterize_with(
                     bary[k] = (pw[o] / s) as f32;
                     dbx[k] = (dpx[o] * s - pw[o] * dsx) / (s * s);
                     dby[k] = (dpy[o] * s - pw[o] * dsy) / (s * s);
+                }
+                if mode == Derivatives::QuadFine {
+                    // px, py >= 0, so the masks name the quad's columns and rows.
+                    let (x0, x1) = (bary_at(px & !1, py), bary_at(px | 1, py));
+                    let (y0, y1) = (bary_at(px, py & !1), bary_at(px, py | 1));
+                    let fx: [f64; 3] = core::array::from_fn(|o| x1[o] - x0[o]);
+                    let fy: [f64; 3] = core::array::from_fn(|o| y1[o] - y0[o]);
+                    // A neighbour centre on the face's horizon (1/w = 0 there) has no
+                    // barycentrics; keep the analytic derivative rather than a NaN lod. The
+                    // canonical scenes never get within a pixel of a horizon.
+                    if fx.iter().chain(&fy).all(|d| d.is_finite()) {
+                        for o in 0..3 {
+                            dbx[perm[o]] = fx[o];
+                            dby[perm[o]] = fy[o];
+                        }
+                    }
                 }
                 let depth = l[0] * zn[0] + l[1] * zn[1] + l[2] * zn[2];
                 let frag = Fragment {
@@ -238,7 +338,8 @@ pub fn rasterize_with(
 }
 
 /// Rasterizes `faces` (indices into `positions`) seen through `view_proj` into a
-/// `width x height` [`GBuffer`], with a depth buffer. Errors as [`rasterize_with`].
+/// `width x height` [`GBuffer`], with a depth buffer and derivatives by
+/// [`Derivatives::default`]. Errors as [`rasterize_with`].
 pub fn rasterize(
     positions: &[Vec3],
     faces: &[[u32; 3]],
@@ -246,14 +347,34 @@ pub fn rasterize(
     width: u32,
     height: u32,
 ) -> Result<GBuffer, Error> {
+    rasterize_mode(
+        positions,
+        faces,
+        view_proj,
+        width,
+        height,
+        Derivatives::default(),
+    )
+}
+
+/// [`rasterize`] with the derivatives taken by `mode`. Errors as [`rasterize_with`].
+pub fn rasterize_mode(
+    positions: &[Vec3],
+    faces: &[[u32; 3]],
+    view_proj: &DMat4,
+    width: u32,
+    height: u32,
+    mode: Derivatives,
+) -> Result<GBuffer, Error> {
     check_size(width, height)?;
     let mut pixels: Vec<Option<Fragment>> = vec![None; width as usize * height as usize];
-    let stats = rasterize_with(positions, faces, view_proj, width, height, |x, y, frag| {
+    let visit = |x: u32, y: u32, frag: &Fragment| {
         let slot = &mut pixels[y as usize * width as usize + x as usize];
         if slot.is_none_or(|old| frag.depth < old.depth) {
             *slot = Some(*frag);
         }
-    })?;
+    };
+    let stats = rasterize_with_mode(positions, faces, view_proj, width, height, mode, visit)?;
     Ok(GBuffer {
         width,
         height,

@@ -163,17 +163,20 @@ impl SamplerBackend for VulkanSamplers {
     }
 }
 
-/// As the wgpu renderer (the same WGSL): the device rasterizes with its own rules and
-/// interpolates barycentrics in `f32`, perspective-correct (about 4e-7 of a face, times the
-/// color gradient `2 R max|c|`), and takes the lod from `dpdx`/`dpdy` (a one-pixel difference
-/// of the interpolated barycentrics) where the suite differentiates analytically at the pixel
-/// centre. Under perspective the two lods differ by a few hundredths of a level: pixels whose
-/// lod is that close to a level boundary read the other level and trilinear blends with a
-/// slightly different `t`. Allowance: 1e-3, and 5% of a 256 x 256 frame over it. Measured
-/// numbers are in the report of every run.
+/// As the wgpu renderer (the same WGSL, translated by naga): the device rasterizes with its
+/// own rules and interpolates barycentrics in `f32`, perspective-correct, and takes the lod
+/// from `dpdxFine`/`dpdyFine`: the rule of the suite's rasterizer
+/// ([`crate::raster::Derivatives::QuadFine`], attribute planes from unsnapped positions as
+/// here), so the two differ by `f32` interpolation only: about 1e-6 of a face times the color
+/// gradient `2 R max|c|`, and a level-boundary tie where that moves the lod across one. Measured on lavapipe (llvmpipe), 256 x 256, outside silhouettes, nearest /
+/// linear / trilinear: max error 0 / 3.1e-4 / 3.1e-4 on `hdr-plane` (R = 16, |c| <= 8),
+/// 0 / 1.8e-5 / 1.6e-5 on `icosphere-mixed`, at most 2.1e-6 on the triangles; no pixel over
+/// 1e-3 (before the suite used the same rule: up to 913 pixels over it, errors up to 2.0).
+/// Allowance: 5e-4 (1.6x the measured 3.1e-4), and 16 pixels (0.025% of the frame) for lod
+/// ties, where none was measured.
 const RENDER_EXACT: NamedTolerance = NamedTolerance {
-    name: "GPU rasterizer: f32 perspective interpolation, one-pixel derivative lod",
-    tolerance: Tolerance::new(1e-3, 256 * 256 / 20),
+    name: "GPU rasterizer: f32 perspective interpolation, dpdxFine lod as the suite",
+    tolerance: Tolerance::new(5e-4, 16),
 };
 
 /// The `vulkan-render` entry: the scene drawn by [`Renderer`] into an offscreen

@@ -1,7 +1,7 @@
 use glam::Vec3;
 use meshcolors::{MeshColors, MipChain, Resolution, Topology};
 use meshcolors_conformance::Camera;
-use meshcolors_conformance::raster::rasterize;
+use meshcolors_conformance::raster::{Derivatives, rasterize, rasterize_mode};
 
 /// Pixel size at distance `d` for a 60 degree, 256-pixel-high view.
 fn pixel_size(d: f64) -> f64 {
@@ -74,8 +74,8 @@ fn lod_grows_by_one_per_halving_of_density() {
     }
 }
 
-#[test]
-fn analytic_derivatives_match_finite_differences_under_perspective() {
+/// A triangle seen at a steep angle: the footprint varies across it.
+fn perspective_triangle() -> ([Vec3; 3], Camera) {
     let p = [
         Vec3::new(-1.5, -1.0, 0.5),
         Vec3::new(1.5, -1.2, -2.5),
@@ -91,7 +91,21 @@ fn analytic_derivatives_match_finite_differences_under_perspective() {
         near: 0.1,
         far: 20.0,
     };
-    let gb = rasterize(&p, &[[0, 1, 2]], &cam.view_proj(), cam.width, cam.height).unwrap();
+    (p, cam)
+}
+
+#[test]
+fn analytic_derivatives_match_finite_differences_under_perspective() {
+    let (p, cam) = perspective_triangle();
+    let gb = rasterize_mode(
+        &p,
+        &[[0, 1, 2]],
+        &cam.view_proj(),
+        cam.width,
+        cam.height,
+        Derivatives::Analytic,
+    )
+    .unwrap();
     let w = cam.width as usize;
     let at = |x: usize, y: usize| gb.pixels[y * w + x];
     let mut checked = 0;
@@ -126,4 +140,99 @@ fn analytic_derivatives_match_finite_differences_under_perspective() {
         }
     }
     assert!(checked > 3000, "{checked}");
+}
+
+#[test]
+fn quad_fine_derivatives_are_differences_within_the_2x2_quad() {
+    let (p, cam) = perspective_triangle();
+    let vp = cam.view_proj();
+    let (w, h) = (cam.width, cam.height);
+    let fine = rasterize(&p, &[[0, 1, 2]], &vp, w, h).unwrap();
+    let same = rasterize_mode(&p, &[[0, 1, 2]], &vp, w, h, Derivatives::QuadFine).unwrap();
+    assert_eq!(fine, same, "QuadFine is the default");
+    let analytic = rasterize_mode(&p, &[[0, 1, 2]], &vp, w, h, Derivatives::Analytic).unwrap();
+    let at = |x: u32, y: u32| fine.pixels[(y * w + x) as usize];
+    let (mut inside, mut helpers, mut differs) = (0, 0, 0);
+    for y in 0..h {
+        for x in 0..w {
+            let Some(c) = at(x, y) else { continue };
+            let a = analytic.pixels[(y * w + x) as usize].unwrap();
+            assert_eq!((c.bary, c.face, c.depth), (a.bary, a.face, a.depth));
+            // Both partners covered: the derivative is the difference of their barycentrics
+            // (each rounded to f32 once, hence the 2e-7 slack).
+            let pairs = [
+                (at(x & !1, y), at(x | 1, y), c.db_dx),
+                (at(x, y & !1), at(x, y | 1), c.db_dy),
+            ];
+            for (lo, hi, d) in pairs {
+                match (lo, hi) {
+                    (Some(lo), Some(hi)) => {
+                        for (k, dk) in d.into_iter().enumerate() {
+                            let f = hi.bary[k + 1] - lo.bary[k + 1];
+                            assert!((f - dk).abs() < 2e-7, "({x}, {y}): {f} vs {dk}");
+                        }
+                        inside += 1;
+                    }
+                    // A helper pixel: the face's plane extrapolated, a forward or backward
+                    // one-pixel difference, within first order of the analytic derivative.
+                    _ => helpers += 1,
+                }
+            }
+            for (d, e) in [(c.db_dx, a.db_dx), (c.db_dy, a.db_dy)] {
+                let scale = a.db_dx[0]
+                    .abs()
+                    .max(a.db_dx[1].abs())
+                    .max(a.db_dy[0].abs())
+                    .max(a.db_dy[1].abs());
+                for k in 0..2 {
+                    assert!(
+                        (d[k] - e[k]).abs() < 5e-2 * scale,
+                        "({x}, {y}): {} vs analytic {}",
+                        d[k],
+                        e[k]
+                    );
+                    if (d[k] - e[k]).abs() > 1e-4 * scale {
+                        differs += 1;
+                    }
+                }
+            }
+        }
+    }
+    assert!(inside > 6000 && helpers > 100, "{inside} {helpers}");
+    // Under perspective a one-pixel difference is not the derivative at the centre.
+    assert!(differs > 1000, "{differs}");
+}
+
+#[test]
+fn helper_pixels_extrapolate_the_face_not_the_neighbour() {
+    // Two faces of a quad in one plane but with different barycentric parametrizations: on
+    // pixels along their shared diagonal, a quad partner lies on the other face. Each face's
+    // derivatives must be those of its own plane (the analytic ones, exactly, since the plane
+    // faces the camera and the barycentrics are affine in screen space).
+    let q = [
+        Vec3::new(-1.0, -1.0, 0.0),
+        Vec3::new(1.0, -1.0, 0.0),
+        Vec3::new(1.0, 1.0, 0.0),
+        Vec3::new(-1.0, 1.0, 0.0),
+    ];
+    let faces = [[0, 1, 2], [2, 3, 0]];
+    let cam = facing_camera(3.0);
+    let vp = cam.view_proj();
+    let fine = rasterize(&q, &faces, &vp, 256, 256).unwrap();
+    let analytic = rasterize_mode(&q, &faces, &vp, 256, 256, Derivatives::Analytic).unwrap();
+    let mut mixed_quads = 0;
+    for (n, (f, a)) in fine.pixels.iter().zip(&analytic.pixels).enumerate() {
+        let (Some(f), Some(a)) = (f, a) else { continue };
+        let (x, y) = (n as u32 % 256, n as u32 / 256);
+        let partner = fine.pixels[(y * 256 + (x ^ 1)) as usize];
+        if partner.is_some_and(|p| p.face != f.face) {
+            mixed_quads += 1;
+        }
+        for k in 0..2 {
+            let s = a.db_dx[k].abs().max(a.db_dy[k].abs()).max(1e-3);
+            assert!((f.db_dx[k] - a.db_dx[k]).abs() < 1e-5 * s, "({x}, {y})");
+            assert!((f.db_dy[k] - a.db_dy[k]).abs() < 1e-5 * s, "({x}, {y})");
+        }
+    }
+    assert!(mixed_quads > 50, "{mixed_quads}");
 }
