@@ -52,6 +52,7 @@ pub mod diff;
 pub mod model_reference;
 pub mod obj;
 pub mod output;
+pub mod plot;
 pub mod raster;
 pub mod report;
 mod runner;

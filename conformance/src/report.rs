@@ -275,6 +275,7 @@ pub fn to_html(report: &Report) -> String {
         }
         h.push_str("</ul>");
     }
+    h.push_str(&crate::plot::html(report));
     h.push_str(&crate::cpu_texture_unit::html(&report.layouts));
     h.push_str("<h2>Images</h2><p>Mask: black background, gray ramp = error up to the tolerance, red = over; blue = silhouette allowance (light blue: differs).</p>");
     for (n, r) in report.runs.iter().enumerate() {

@@ -5,6 +5,7 @@ mod cpu;
 mod diff;
 mod lod;
 mod obj;
+mod plot;
 mod raster;
 mod registry;
 mod results;
