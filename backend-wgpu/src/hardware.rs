@@ -17,7 +17,7 @@
 use bytemuck::{Pod, Zeroable};
 use glam::Vec3;
 use meshcolors::gpu::{HardwarePlan, HwParams, LevelEntry, MAX_LEVELS};
-use meshcolors::layout::{TextureLayout, UnormStrategy};
+use meshcolors::layout::TextureLayout;
 use meshcolors::{Capabilities, Error, Filter, FilterPrecision, MipChain, Query, TexelFormat};
 
 use crate::GpuContext;
@@ -91,17 +91,14 @@ pub(crate) fn hardware_capabilities(
     mips: bool,
     precision: Option<FilterPrecision>,
 ) -> Capabilities {
-    let mut caps = meshcolors::gpu::hardware_capabilities(
+    meshcolors::gpu::hardware_capabilities(
         format,
         options,
         mips,
         ctx.limits().max_texture_dimension_2d,
         ctx.limits().max_storage_buffer_binding_size,
         precision,
-    );
-    // Scale-bias stores any range in UNORM.
-    caps.hdr |= options.unorm == UnormStrategy::ScaleBias;
-    caps
+    )
 }
 
 /// [`hardware_capabilities`] with the device's precision, for a configuration not yet built.

@@ -585,7 +585,9 @@ pub fn software_capabilities(max_binding: u64, mips: bool) -> Capabilities {
 
 /// What the hardware path with `format` and `options` can do on a device with textures up to
 /// `max_dimension` and storage bindings up to `max_binding` bytes. `hdr` is
-/// `format.holds_hdr()`; a backend that stores any range (scale-bias UNORM) widens it.
+/// `format.holds_hdr()`, for every UNORM strategy: scale-bias can store any range, but 256
+/// steps across an HDR range are too coarse to call it supported (the CPU texture-unit model
+/// and both GPU backends agree on this).
 pub fn hardware_capabilities(
     format: TexelFormat,
     options: HardwareOptions,
