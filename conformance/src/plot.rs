@@ -485,8 +485,8 @@ pub fn scene_svg(report: &Report, scene: &str) -> Option<String> {
         &ys,
         [
             &format!(
-                "time per sample relative to {} {}, {} (log)",
-                base.backend, base.detail, base.filter
+                "time per sample relative to {} {}, {} ({:.3e} samples/s = 1; log)",
+                base.backend, base.detail, base.filter, base.samples_per_second
             ),
             "RMS error vs gold f64 (log)",
         ],
