@@ -1,7 +1,7 @@
 //! Renders a mesh with procedural mesh colors offscreen on Vulkan and writes a PNG.
 //!
 //! ```text
-//! cargo run -p meshcolors-vulkan --example render_obj -- [--obj FILE.obj] [--out out.png]
+//! cargo run -p meshcolors-vulkan --example vulkan_render_obj -- [--obj FILE.obj] [--out out.png]
 //!     [--size 512x512] [--res 16] [--subdiv 3] [--filter nearest|linear|trilinear]
 //!     [--path software|rgba8unorm|rgba16float|rgba32float] [--validation]
 //! ```
@@ -32,7 +32,7 @@ struct Args {
 fn parse() -> Result<Args, String> {
     let mut a = Args {
         obj: None,
-        out: "render_obj.png".into(),
+        out: "vulkan_render_obj.png".into(),
         size: (512, 512),
         res: 16,
         subdiv: 3,

@@ -2,7 +2,7 @@
 //! procedural function, draws them with wgpu offscreen and writes a PNG.
 //!
 //! ```text
-//! cargo run -p meshcolors-wgpu --example render_obj -- [mesh.obj] [--out out.png]
+//! cargo run -p meshcolors-wgpu --example wgpu_render_obj -- [mesh.obj] [--out out.png]
 //!     [--resolution 16] [--size 512] [--hardware Rgba8Unorm|Rgba16Float|Rgba32Float]
 //!     [--filter nearest|linear|trilinear]
 //! ```
@@ -25,7 +25,7 @@ struct Args {
 fn parse() -> Result<Args, String> {
     let mut a = Args {
         obj: None,
-        out: "render_obj.png".into(),
+        out: "wgpu_render_obj.png".into(),
         resolution: 16,
         size: 512,
         path: GpuPath::Software,
@@ -53,7 +53,7 @@ fn parse() -> Result<Args, String> {
                     .find(|f| f.name() == v)
                     .ok_or(format!("unknown filter {v}"))?;
             }
-            "-h" | "--help" => return Err("usage: render_obj [mesh.obj] [--out out.png] [--resolution R] [--size N] [--hardware FORMAT] [--filter F]".into()),
+            "-h" | "--help" => return Err("usage: wgpu_render_obj [mesh.obj] [--out out.png] [--resolution R] [--size N] [--hardware FORMAT] [--filter F]".into()),
             _ if a.obj.is_none() && !s.starts_with("--") => a.obj = Some(s),
             _ => return Err(format!("unknown argument {s}")),
         }

@@ -27,7 +27,8 @@ struct Args {
     /// Per-face resolution for --obj (a power of two, 1..8192).
     #[arg(long, default_value_t = 8)]
     resolution: u32,
-    /// Output folder (default: target/conformance in the workspace, or $CARGO_TARGET_DIR/conformance).
+    /// Output folder (default: target/conformance in the workspace, or $CARGO_TARGET_DIR/conformance;
+    /// the self-test's default is its `self-test` subfolder).
     #[arg(long)]
     out: Option<PathBuf>,
     /// Check that the harness fails deliberately wrong samplers, instead of the normal run.
@@ -92,7 +93,15 @@ fn main_inner(args: &Args) -> Result<bool, HarnessError> {
         list()?;
         return Ok(true);
     }
-    let out_dir = args.out.clone().unwrap_or_else(output::default_out_dir);
+    // The self-test writes its own report beside, not over, the last real run's.
+    let out_dir = args.out.clone().unwrap_or_else(|| {
+        let d = output::default_out_dir();
+        if args.self_test {
+            d.join("self-test")
+        } else {
+            d
+        }
+    });
     let scenes = scenes(args)?;
     let opts = RunOptions {
         backend: args.backend.clone(),

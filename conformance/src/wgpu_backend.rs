@@ -23,8 +23,8 @@ static DEVICE: OnceLock<Mutex<Result<GpuContext, String>>> = OnceLock::new();
 fn device() -> Result<GpuContext, String> {
     let m = DEVICE.get_or_init(|| {
         Mutex::new(
-            GpuContext::headless(&HeadlessOptions::default())
-                .map_err(|e| format!("{e} (lavapipe: `apt-get install mesa-vulkan-drivers`)")),
+            // The backend's error already says how to get lavapipe.
+            GpuContext::headless(&HeadlessOptions::default()).map_err(|e| e.to_string()),
         )
     });
     m.lock()
