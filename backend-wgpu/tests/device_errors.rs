@@ -104,7 +104,13 @@ fn device_failures_are_typed_errors() {
     let (device, queue) = pollster::block_on(adapter.request_device(&Default::default())).unwrap();
     let ctx = GpuContext::from_device(&adapter, device, queue);
     let mut s = WgpuSampler::new(&ctx, &chain, SamplerOptions::default()).unwrap();
-    let r = Renderer::new(&ctx, &chain, &pos, RenderOptions::default()).unwrap();
+    // An Rgba8Unorm target renders on every adapter (a GL adapter, what wgpu falls back to
+    // without Vulkan, has no Rgba32Float render target); this part is about device loss.
+    let ro = RenderOptions {
+        color_format: wgpu::TextureFormat::Rgba8Unorm,
+        ..RenderOptions::default()
+    };
+    let r = Renderer::new(&ctx, &chain, &pos, ro).unwrap();
     ctx.device().destroy();
     let mut out = [Color::ZERO];
     let e = s.sample(
