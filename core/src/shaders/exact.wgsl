@@ -52,19 +52,6 @@ struct Params {
     mips: u32,
 }
 
-// `meshcolors::Query`: 20 bytes, array stride 20.
-struct Query {
-    face: u32,
-    b0: f32,
-    b1: f32,
-    b2: f32,
-    lod: f32,
-}
-
-struct Camera {
-    view_proj: mat4x4<f32>,
-}
-
 @group(0) @binding(0) var<storage, read> colors: array<vec4<f32>>;
 @group(0) @binding(1) var<storage, read> faces: array<FaceEntry>;
 @group(0) @binding(2) var<uniform> params: Params;
@@ -77,11 +64,6 @@ struct Cell {
     j: u32,
     fx: f32,
     fy: f32,
-}
-
-fn clamp0(v: f32) -> f32 {
-    // `if v > 0 { v } else { 0 }`, not max(): max(-0, 0) may give -0.
-    return select(0.0, v, v > 0.0);
 }
 
 fn locate(r: u32, b: vec3<f32>) -> Cell {
@@ -191,33 +173,6 @@ fn level_color(face: u32, k: u32, mode: u32, b: vec3<f32>) -> vec4<f32> {
     let gx = 1.0 - c.fx;
     let gy = 1.0 - c.fy;
     return c3 + gx * (c2 - c3) + gy * (c1 - c3);
-}
-
-// `filter::select_levels`: the finer absolute level read, and the weight of the next coarser.
-struct Blend {
-    fine: u32,
-    t: f32,
-}
-
-fn select_levels(mode: u32, kf: u32, lod: f32) -> Blend {
-    let fk = f32(kf);
-    var l = 0.0;
-    if (lod > fk) {
-        l = fk;
-    } else if (lod > 0.0) {
-        l = lod;
-    }
-    if (mode != 2u) {
-        let m = min(u32(floor(l + 0.5)), kf);
-        return Blend(kf - m, 0.0);
-    }
-    let mf = floor(l);
-    let t = l - mf;
-    let m = u32(mf);
-    if (m >= kf) {
-        return Blend(0u, 0.0);
-    }
-    return Blend(kf - m, t);
 }
 
 fn sample_exact(face: u32, b: vec3<f32>, lod: f32, mode: u32) -> vec4<f32> {

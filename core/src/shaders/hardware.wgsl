@@ -67,53 +67,10 @@ struct HwParams {
     levels: array<Level, 14>,
 }
 
-struct Query {
-    face: u32,
-    b0: f32,
-    b1: f32,
-    b2: f32,
-    lod: f32,
-}
-
-struct Camera {
-    view_proj: mat4x4<f32>,
-}
-
 @group(0) @binding(0) var<storage, read> frames: array<FaceFrame>;
 @group(0) @binding(1) var atlas: texture_2d_array<f32>;
 @group(0) @binding(2) var samp: sampler;
 @group(0) @binding(3) var<uniform> params: HwParams;
-
-fn clamp0(v: f32) -> f32 {
-    return select(0.0, v, v > 0.0);
-}
-
-struct Blend {
-    fine: u32,
-    t: f32,
-}
-
-// `filter::select_levels`.
-fn select_levels(mode: u32, kf: u32, lod: f32) -> Blend {
-    let fk = f32(kf);
-    var l = 0.0;
-    if (lod > fk) {
-        l = fk;
-    } else if (lod > 0.0) {
-        l = lod;
-    }
-    if (mode != 2u) {
-        let m = min(u32(floor(l + 0.5)), kf);
-        return Blend(kf - m, 0.0);
-    }
-    let mf = floor(l);
-    let t = l - mf;
-    let m = u32(mf);
-    if (m >= kf) {
-        return Blend(0u, 0.0);
-    }
-    return Blend(kf - m, t);
-}
 
 // One lookup at level l of face f, at texel coordinate uv (in the level's frame, offset added).
 fn lookup(f: FaceFrame, l: u32, uv: vec2<f32>) -> vec4<f32> {
