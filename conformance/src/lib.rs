@@ -49,6 +49,8 @@ pub mod backends;
 mod camera;
 pub mod cpu_texture_unit;
 pub mod diff;
+#[cfg(any(feature = "wgpu", feature = "vulkan"))]
+mod gpu_tolerance;
 pub mod model_reference;
 pub mod obj;
 pub mod output;

@@ -11,14 +11,15 @@
 
 use std::sync::{Arc, Mutex, OnceLock};
 
-use meshcolors::{Error, Filter, MipChain, Path, Requirements, Sampler, SamplerInfo, TexelFormat};
+use meshcolors::{Error, Filter, MipChain, Requirements, Sampler, SamplerInfo, TexelFormat};
 use meshcolors_vulkan::{
     Context, ContextDesc, GpuPath, RenderOptions, Renderer, SamplerOptions, VulkanSampler,
 };
 
-use crate::backends::{EXACT_F32, RenderBackend, RenderedImage, SamplerBackend, SamplerConfig};
+use crate::backends::{RenderBackend, RenderedImage, SamplerBackend, SamplerConfig};
+use crate::gpu_tolerance::{gpu_path, hardware_tolerance, render_tolerance};
 use crate::scene::{BACKGROUND, Scene};
-use crate::tolerance::{NamedTolerance, Tolerance};
+use crate::tolerance::NamedTolerance;
 
 static DEVICE: OnceLock<Mutex<Result<Context, String>>> = OnceLock::new();
 
@@ -76,44 +77,6 @@ fn configs_for(backend: &str) -> Vec<SamplerConfig> {
         .collect()
 }
 
-fn gpu_path(config: &SamplerConfig) -> Result<GpuPath, Error> {
-    match (config.info.path, config.info.format) {
-        (Path::Exact, None) => Ok(GpuPath::Software),
-        (Path::Hardware, Some(f)) => Ok(GpuPath::Hardware(f)),
-        _ => Err(Error::Unsupported(format!(
-            "Vulkan configuration {:?}",
-            config.info
-        ))),
-    }
-}
-
-/// Quantisation of a texel format for colors in `[0, 1]` (one step).
-fn quantum(format: Option<TexelFormat>) -> f32 {
-    match format {
-        Some(TexelFormat::Rgba8Unorm) => 1.0 / 255.0,
-        Some(TexelFormat::Rgba16Float) => 1.0 / 2048.0,
-        _ => 1e-6,
-    }
-}
-
-/// The hardware path against the exact gold: the same method bounds as the wgpu backend's
-/// (bilinear inside lattice cells, square-cell nearest), since it runs the same shader.
-/// Worst-case bounds of the method, not fits: the report logs the measured error.
-fn tolerance_for(config: &SamplerConfig, filter: Filter) -> NamedTolerance {
-    let q = quantum(config.info.format);
-    match (config.info.path, filter) {
-        (Path::Exact, _) => EXACT_F32,
-        (Path::Hardware, Filter::Nearest) => NamedTolerance {
-            name: "hardware nearest: square cells, 1/6 of each cell differs (20% of 256x256)",
-            tolerance: Tolerance::new(q, 256 * 256 / 5),
-        },
-        (Path::Hardware, _) => NamedTolerance {
-            name: "bilinear cells: |c0 + c3 - c1 - c2| / 4 <= 0.5 for colors in [0, 1]",
-            tolerance: Tolerance::new(0.5 + q, 0),
-        },
-    }
-}
-
 /// The `vulkan` sampler entry: a compute dispatch over the suite's per-pixel queries.
 #[derive(Debug, Clone, Copy)]
 pub struct VulkanSamplers;
@@ -139,7 +102,7 @@ impl SamplerBackend for VulkanSamplers {
     ) -> Result<Box<dyn Sampler + 'a>, Error> {
         let ctx = device().map_err(Error::Backend)?;
         let options = SamplerOptions {
-            path: gpu_path(config)?,
+            path: gpu_path(config, self.name())?,
             // A scene that never minifies gets no mip data.
             mips: requirements.mips,
             ..SamplerOptions::default()
@@ -148,7 +111,7 @@ impl SamplerBackend for VulkanSamplers {
     }
 
     fn tolerance(&self, config: &SamplerConfig, filter: Filter) -> NamedTolerance {
-        tolerance_for(config, filter)
+        hardware_tolerance(config, filter)
     }
 
     fn model_reference(
@@ -162,22 +125,6 @@ impl SamplerBackend for VulkanSamplers {
         crate::model_reference::for_gpu(config, hw.packing, hw.placement, hw.unorm, lavapipe)
     }
 }
-
-/// As the wgpu renderer (the same WGSL, translated by naga): the device rasterizes with its
-/// own rules and interpolates barycentrics in `f32`, perspective-correct, and takes the lod
-/// from `dpdxFine`/`dpdyFine`: the rule of the suite's rasterizer
-/// ([`crate::raster::Derivatives::QuadFine`], attribute planes from unsnapped positions as
-/// here), so the two differ by `f32` interpolation only: about 1e-6 of a face times the color
-/// gradient `2 R max|c|`, and a level-boundary tie where that moves the lod across one. Measured on lavapipe (llvmpipe), 256 x 256, outside silhouettes, nearest /
-/// linear / trilinear: max error 0 / 3.1e-4 / 3.1e-4 on `hdr-plane` (R = 16, |c| <= 8),
-/// 0 / 1.8e-5 / 1.6e-5 on `icosphere-mixed`, at most 2.1e-6 on the triangles; no pixel over
-/// 1e-3 (before the suite used the same rule: up to 913 pixels over it, errors up to 2.0).
-/// Allowance: 5e-4 (1.6x the measured 3.1e-4), and 16 pixels (0.025% of the frame) for lod
-/// ties, where none was measured.
-const RENDER_EXACT: NamedTolerance = NamedTolerance {
-    name: "GPU rasterizer: f32 perspective interpolation, dpdxFine lod as the suite",
-    tolerance: Tolerance::new(5e-4, 16),
-};
 
 /// The `vulkan-render` entry: the scene drawn by [`Renderer`] into an offscreen
 /// `R32G32B32A32_SFLOAT` target with a `D32_SFLOAT` depth buffer.
@@ -205,7 +152,7 @@ impl RenderBackend for VulkanRender {
     ) -> Result<RenderedImage, Error> {
         let ctx = device().map_err(Error::Backend)?;
         let options = RenderOptions {
-            path: gpu_path(config)?,
+            path: gpu_path(config, self.name())?,
             filter,
             mips: scene.requirements.mips,
             ..RenderOptions::default()
@@ -225,9 +172,6 @@ impl RenderBackend for VulkanRender {
     }
 
     fn tolerance(&self, config: &SamplerConfig, filter: Filter) -> NamedTolerance {
-        match config.info.path {
-            Path::Exact => RENDER_EXACT,
-            Path::Hardware => tolerance_for(config, filter),
-        }
+        render_tolerance(config, filter)
     }
 }

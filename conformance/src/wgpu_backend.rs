@@ -9,14 +9,15 @@
 
 use std::sync::{Arc, Mutex, OnceLock};
 
-use meshcolors::{Error, Filter, MipChain, Path, Requirements, Sampler, SamplerInfo, TexelFormat};
+use meshcolors::{Error, Filter, MipChain, Requirements, Sampler, SamplerInfo, TexelFormat};
 use meshcolors_wgpu::{
     GpuContext, GpuPath, HeadlessOptions, RenderOptions, Renderer, SamplerOptions, WgpuSampler,
 };
 
-use crate::backends::{EXACT_F32, RenderBackend, RenderedImage, SamplerBackend, SamplerConfig};
+use crate::backends::{RenderBackend, RenderedImage, SamplerBackend, SamplerConfig};
+use crate::gpu_tolerance::{gpu_path, hardware_tolerance, render_tolerance};
 use crate::scene::{BACKGROUND, Scene};
-use crate::tolerance::{NamedTolerance, Tolerance};
+use crate::tolerance::NamedTolerance;
 
 static DEVICE: OnceLock<Mutex<Result<GpuContext, String>>> = OnceLock::new();
 
@@ -77,48 +78,6 @@ fn path_name(path: GpuPath) -> String {
     }
 }
 
-fn gpu_path(config: &SamplerConfig) -> Result<GpuPath, Error> {
-    match (config.info.path, config.info.format) {
-        (Path::Exact, None) => Ok(GpuPath::Software),
-        (Path::Hardware, Some(f)) => Ok(GpuPath::Hardware(f)),
-        _ => Err(Error::Unsupported(format!(
-            "wgpu configuration {:?}",
-            config.info
-        ))),
-    }
-}
-
-/// Quantisation of a texel format for colors in `[0, 1]` (one step).
-fn quantum(format: Option<TexelFormat>) -> f32 {
-    match format {
-        Some(TexelFormat::Rgba8Unorm) => 1.0 / 255.0,
-        Some(TexelFormat::Rgba16Float) => 1.0 / 2048.0,
-        _ => 1e-6,
-    }
-}
-
-/// The hardware path against the exact gold, as for the CPU texture-unit model
-/// ([`crate::cpu_texture_unit`], which this backend matches bit for bit on lavapipe, checked
-/// on every sample run: [`crate::model_reference`]): inside a lattice cell the texture unit
-/// filters bilinearly, not by the two-triangle rule, off by `u v (c0 + c3 - c1 - c2)`, at most
-/// 1/2 for colors in `[0, 1]`; nearest picks the nearest texel centre (square cells), which
-/// differs on 1/6 of every cell. Worst-case bounds of the method, not fits: the report logs
-/// the measured error of every run.
-fn tolerance_for(config: &SamplerConfig, filter: Filter) -> NamedTolerance {
-    let q = quantum(config.info.format);
-    match (config.info.path, filter) {
-        (Path::Exact, _) => EXACT_F32,
-        (Path::Hardware, Filter::Nearest) => NamedTolerance {
-            name: "hardware nearest: square cells, 1/6 of each cell differs (20% of 256x256)",
-            tolerance: Tolerance::new(q, 256 * 256 / 5),
-        },
-        (Path::Hardware, _) => NamedTolerance {
-            name: "bilinear cells: |c0 + c3 - c1 - c2| / 4 <= 0.5 for colors in [0, 1]",
-            tolerance: Tolerance::new(0.5 + q, 0),
-        },
-    }
-}
-
 /// The `wgpu` sampler entry: a compute pass over the suite's per-pixel queries.
 #[derive(Debug, Clone, Copy)]
 pub struct WgpuSamplers;
@@ -144,7 +103,7 @@ impl SamplerBackend for WgpuSamplers {
     ) -> Result<Box<dyn Sampler + 'a>, Error> {
         let ctx = device().map_err(Error::Backend)?;
         let options = SamplerOptions {
-            path: gpu_path(config)?,
+            path: gpu_path(config, self.name())?,
             // A scene that never minifies gets no mip data.
             mips: requirements.mips,
             ..SamplerOptions::default()
@@ -153,7 +112,7 @@ impl SamplerBackend for WgpuSamplers {
     }
 
     fn tolerance(&self, config: &SamplerConfig, filter: Filter) -> NamedTolerance {
-        tolerance_for(config, filter)
+        hardware_tolerance(config, filter)
     }
 
     fn model_reference(
@@ -167,22 +126,6 @@ impl SamplerBackend for WgpuSamplers {
         crate::model_reference::for_gpu(config, hw.packing, hw.placement, hw.unorm, lavapipe)
     }
 }
-
-/// The GPU rasterizes with its own rules and interpolates barycentrics in `f32`,
-/// perspective-correct, and takes the lod from `dpdxFine`/`dpdyFine`: the rule of the suite's
-/// rasterizer ([`crate::raster::Derivatives::QuadFine`], attribute planes from unsnapped
-/// positions as here), so the two differ by `f32` interpolation only: about 1e-6 of a face
-/// times the color gradient `2 R max|c|`, and a level-boundary tie where that moves the lod
-/// across one. Measured on lavapipe (llvmpipe), 256 x 256, outside silhouettes, nearest /
-/// linear / trilinear: max error 0 / 3.1e-4 / 3.1e-4 on `hdr-plane` (R = 16, |c| <= 8),
-/// 0 / 1.8e-5 / 1.6e-5 on `icosphere-mixed`, at most 2.1e-6 on the triangles; no pixel over
-/// 1e-3 (before the suite used the same rule: up to 913 pixels over it, errors up to 2.0).
-/// Allowance: 5e-4 (1.6x the measured 3.1e-4), and 16 pixels (0.025% of the frame) for lod
-/// ties, where none was measured.
-const RENDER_EXACT: NamedTolerance = NamedTolerance {
-    name: "GPU rasterizer: f32 perspective interpolation, dpdxFine lod as the suite",
-    tolerance: Tolerance::new(5e-4, 16),
-};
 
 /// The `wgpu-render` entry: the scene drawn by [`Renderer`] into an offscreen `Rgba32Float`
 /// target with a depth buffer.
@@ -210,7 +153,7 @@ impl RenderBackend for WgpuRender {
     ) -> Result<RenderedImage, Error> {
         let ctx = device().map_err(Error::Backend)?;
         let options = RenderOptions {
-            path: gpu_path(config)?,
+            path: gpu_path(config, self.name())?,
             filter,
             mips: scene.requirements.mips,
             ..RenderOptions::default()
@@ -230,9 +173,6 @@ impl RenderBackend for WgpuRender {
     }
 
     fn tolerance(&self, config: &SamplerConfig, filter: Filter) -> NamedTolerance {
-        match config.info.path {
-            Path::Exact => RENDER_EXACT,
-            Path::Hardware => tolerance_for(config, filter),
-        }
+        render_tolerance(config, filter)
     }
 }
