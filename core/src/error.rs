@@ -89,6 +89,19 @@ pub enum Error {
         /// Its index.
         index: usize,
     },
+    /// A finite value beyond what the library accepts (a color channel past
+    /// [`crate::limits::MAX_COLOR`], ...).
+    #[error("{what} {index} is {value:e}, beyond the limit of +-{limit:e}")]
+    ValueOutOfRange {
+        /// What holds the value.
+        what: &'static str,
+        /// Its index (a face, a vertex, a sample).
+        index: u64,
+        /// The value.
+        value: f64,
+        /// The largest magnitude accepted.
+        limit: f64,
+    },
     /// A query that cannot be answered.
     #[error("query {index}: {reason}")]
     InvalidQuery {

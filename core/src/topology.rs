@@ -2,7 +2,7 @@
 
 use alloc::vec::Vec;
 
-use crate::Error;
+use crate::{Error, Limits};
 
 /// Index of a unique edge in a [`Topology`].
 pub type EdgeId = u32;
@@ -39,6 +39,7 @@ pub struct Topology {
     /// CSR: edges around each vertex.
     vertex_edge_start: Vec<u32>,
     vertex_edges: Vec<EdgeId>,
+    limits: Limits,
 }
 
 impl Topology {
@@ -131,7 +132,31 @@ impl Topology {
             edge_faces,
             vertex_edge_start,
             vertex_edges,
+            limits: Limits::DEFAULT,
         })
+    }
+
+    /// [`Topology::from_triangles`] under `limits` instead of [`Limits::DEFAULT`]; everything
+    /// built from this topology checks its sizes against them.
+    pub fn with_limits(
+        faces: &[[u32; 3]],
+        vertex_count: u32,
+        limits: Limits,
+    ) -> Result<Self, Error> {
+        let mut t = Self::from_triangles(faces, vertex_count)?;
+        t.limits = limits;
+        Ok(t)
+    }
+
+    /// The memory limits that structures built from this topology are checked against.
+    #[inline]
+    pub fn limits(&self) -> &Limits {
+        &self.limits
+    }
+
+    /// Replaces the limits (for structures built from now on).
+    pub fn set_limits(&mut self, limits: Limits) {
+        self.limits = limits;
     }
 
     /// Number of faces.

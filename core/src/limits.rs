@@ -1,0 +1,128 @@
+//! Size and value limits: what this crate refuses before it allocates or computes.
+//!
+//! Every structure whose memory grows with its input (topology, colors, mip chain, texture
+//! layout, the backends' copies) computes its size in `u64` *before* allocating, compares it
+//! with [`Limits::max_bytes`], and returns [`Error::TooLarge`] naming what, how many bytes and
+//! the limit. Allocation itself goes through `try_reserve`, so an allocator that refuses a
+//! size under the limit gives an error, not an abort.
+//!
+//! The limits travel with the [`Topology`](crate::Topology): everything built from it
+//! ([`MeshColors`](crate::MeshColors), [`MipChain`](crate::MipChain), layouts, backends) reads
+//! [`Topology::limits`](crate::Topology::limits). Set them with
+//! [`Topology::set_limits`](crate::Topology::set_limits) or
+//! [`Topology::with_limits`](crate::Topology::with_limits).
+//!
+//! # Colors
+//! Every stored color channel is finite with magnitude at most [`MAX_COLOR`] (`2^64`). Within
+//! that bound every filter in `f32` is free of overflow: a linear tap `c0 + fx (c1 - c0) +
+//! fy (c2 - c0)` stays below `5 MAX_COLOR`, a correction texel `c1 + c2 - c0` below
+//! `3 MAX_COLOR`, far from `f32::MAX` (about `2^128`). A color beyond it is refused with
+//! [`Error::ValueOutOfRange`]; the bound is far above any HDR use (`f16` ends at 65504).
+
+use crate::Error;
+
+/// The largest magnitude of a stored color channel, `2^64` (about `1.8e19`).
+pub const MAX_COLOR: f32 = 18_446_744_073_709_551_616.0;
+
+/// Memory limits checked before allocating. [`Limits::default`] fits a workstation.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub struct Limits {
+    /// The most bytes one structure (a topology, a set of colors, a mip chain, a layout's
+    /// texels, a backend's copy) may allocate. Default: 8 GiB.
+    pub max_bytes: u64,
+}
+
+impl Limits {
+    /// 8 GiB per structure.
+    pub const DEFAULT: Limits = Limits { max_bytes: 8 << 30 };
+
+    /// No limit but the address space (`isize::MAX` bytes).
+    pub const ADDRESS_SPACE: Limits = Limits {
+        max_bytes: isize::MAX as u64,
+    };
+
+    /// `Ok` when `count` elements of `element_bytes` bytes each fit the limit and the address
+    /// space; else [`Error::TooLarge`] for `what`, with the size in bytes. Computed in `u64`
+    /// without overflow (a product past `u64::MAX` reports `u64::MAX`).
+    pub fn check(&self, what: &'static str, count: u64, element_bytes: u64) -> Result<(), Error> {
+        let size = count.checked_mul(element_bytes).unwrap_or(u64::MAX);
+        let limit = self.max_bytes.min(isize::MAX as u64);
+        if size > limit {
+            return Err(Error::TooLarge { what, size, limit });
+        }
+        Ok(())
+    }
+}
+
+impl Default for Limits {
+    fn default() -> Self {
+        Limits::DEFAULT
+    }
+}
+
+/// `Ok` unless a channel of `c` is not finite ([`Error::NonFinite`]) or beyond [`MAX_COLOR`]
+/// ([`Error::ValueOutOfRange`]); `what` and `index` name it in the error.
+pub fn check_color(what: &'static str, index: u64, c: crate::Color) -> Result<(), Error> {
+    if !c.is_finite() {
+        return Err(Error::NonFinite {
+            what,
+            index: index as usize,
+        });
+    }
+    let m = c.abs().max_element();
+    if m > MAX_COLOR {
+        return Err(Error::ValueOutOfRange {
+            what,
+            index,
+            value: f64::from(m),
+            limit: f64::from(MAX_COLOR),
+        });
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn check_reports_bytes_and_saturates() {
+        let l = Limits { max_bytes: 100 };
+        assert_eq!(l.check("x", 10, 10), Ok(()));
+        assert_eq!(
+            l.check("x", 11, 10),
+            Err(Error::TooLarge {
+                what: "x",
+                size: 110,
+                limit: 100
+            })
+        );
+        assert_eq!(
+            Limits::ADDRESS_SPACE.check("x", u64::MAX, 16),
+            Err(Error::TooLarge {
+                what: "x",
+                size: u64::MAX,
+                limit: isize::MAX as u64
+            })
+        );
+    }
+
+    #[test]
+    fn colors_beyond_the_bound_are_refused_with_the_value() {
+        let ok = crate::Color::splat(MAX_COLOR);
+        assert_eq!(check_color("c", 0, ok), Ok(()));
+        assert_eq!(check_color("c", 0, -ok), Ok(()));
+        let big = crate::Color::new(0.0, 3e38, 0.0, 1.0);
+        let Err(Error::ValueOutOfRange {
+            value, index: 7, ..
+        }) = check_color("c", 7, big)
+        else {
+            panic!("3e38 accepted");
+        };
+        assert_eq!(value, f64::from(3e38f32));
+        assert!(matches!(
+            check_color("c", 1, crate::Color::splat(f32::NAN)),
+            Err(Error::NonFinite { index: 1, .. })
+        ));
+    }
+}
