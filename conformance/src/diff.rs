@@ -23,6 +23,11 @@ pub struct DiffStats {
     pub pixels_compared: usize,
     /// Compared pixels with some channel over the tolerance's `max_diff`.
     pub pixels_over: usize,
+    /// The range of the expected values compared: the largest minus the smallest channel of
+    /// any compared pixel, all four channels together; 0 when none. A tolerance not below it
+    /// passes any result within the range, so it compares nothing (see
+    /// [`crate::RunRecord::nothing_compared`]).
+    pub value_range: f64,
     /// Pixels excluded from the comparison (the silhouette allowance of a render run).
     pub pixels_excluded: usize,
     /// Excluded pixels that would have been over: reported, never failing.
@@ -36,9 +41,40 @@ pub struct DiffStats {
 }
 
 impl DiffStats {
-    /// Whether the run meets `tolerance`: at most `max_pixels` compared pixels over.
+    /// Whether the run meets `tolerance`: at most `max_pixels` compared pixels over. This
+    /// alone does not make a run pass: see [`DiffStats::nothing_compared`].
     pub fn passes(&self, tolerance: &Tolerance) -> bool {
         self.pixels_over <= tolerance.max_pixels as usize
+    }
+
+    /// Why a comparison under `tolerance` could not have failed, if it could not: no pixel
+    /// compared; a `max_diff` not below [`DiffStats::value_range`] (any result within the
+    /// range of the expected values passes); or `max_pixels` not below the pixels compared
+    /// (every pixel may be wrong). `None` when the comparison tests something.
+    pub fn nothing_compared(&self, tolerance: &Tolerance) -> Option<String> {
+        if self.pixels_compared == 0 {
+            return Some(
+                "0 pixels compared: the view covers no pixel of the mesh (degenerate or \
+                 out-of-view geometry)"
+                    .into(),
+            );
+        }
+        let max_diff = f64::from(tolerance.max_diff);
+        if max_diff >= self.value_range {
+            return Some(format!(
+                "the tolerance {max_diff:e} is not below the value range {:e} of the {} pixels \
+                 compared: any result within that range would pass",
+                self.value_range, self.pixels_compared
+            ));
+        }
+        if tolerance.max_pixels as usize >= self.pixels_compared {
+            return Some(format!(
+                "{} pixels are allowed over the tolerance, of {} compared: every pixel could \
+                 be wrong",
+                tolerance.max_pixels, self.pixels_compared
+            ));
+        }
+        None
     }
 }
 
@@ -76,12 +112,14 @@ pub fn diff(
         rms_error: 0.0,
         pixels_compared: 0,
         pixels_over: 0,
+        value_range: 0.0,
         pixels_excluded: 0,
         excluded_over: 0,
         over: vec![false; expected.len()],
         error: vec![0.0; expected.len()],
     };
     let mut sum_sq = 0.0f64;
+    let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
     for (n, (e, a)) in expected.iter().zip(actual).enumerate() {
         let d: [f64; 4] = core::array::from_fn(|c| {
             let av = f64::from(a[c]);
@@ -102,6 +140,8 @@ pub fn diff(
         }
         s.pixels_compared += 1;
         s.pixels_over += usize::from(over);
+        lo = lo.min(e.min_element());
+        hi = hi.max(e.max_element());
         for (m, &dc) in s.max_abs_error_channel.iter_mut().zip(&d) {
             *m = m.max(dc);
             sum_sq += dc * dc;
@@ -110,6 +150,7 @@ pub fn diff(
     }
     if s.pixels_compared > 0 {
         s.rms_error = (sum_sq / (4 * s.pixels_compared) as f64).sqrt();
+        s.value_range = hi - lo;
     }
     Ok(s)
 }

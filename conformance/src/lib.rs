@@ -49,6 +49,7 @@ pub mod backends;
 mod camera;
 pub mod cpu_texture_unit;
 pub mod diff;
+pub mod fuzzing;
 #[cfg(any(feature = "wgpu", feature = "vulkan"))]
 mod gpu_tolerance;
 pub mod model_reference;
@@ -79,10 +80,14 @@ use std::path::PathBuf;
 /// What can stop the suite itself (as opposed to a backend failing a run).
 #[derive(Debug, thiserror::Error)]
 pub enum HarnessError {
-    /// A typed error of the core or of scene construction (bad OBJ, unknown scene or
-    /// backend name, the gold reference rejecting a query).
+    /// A typed error of the core or of scene construction (unknown scene or backend name,
+    /// the gold reference rejecting a query).
     #[error(transparent)]
     Core(#[from] meshcolors::Error),
+    /// An OBJ file that cannot be read, parsed or turned into a scene; the error names the
+    /// file, the line and the element.
+    #[error(transparent)]
+    Obj(#[from] obj::ObjError),
     /// A file could not be written.
     #[error("{}: {source}", path.display())]
     Io {

@@ -24,9 +24,9 @@ struct Args {
     /// Run on this OBJ file instead of the canonical scenes.
     #[arg(long)]
     obj: Option<PathBuf>,
-    /// Per-face resolution for --obj (a power of two, 1..8192).
-    #[arg(long, default_value_t = 8)]
-    resolution: u32,
+    /// Per-face resolution for --obj (a power of two, 1..8192; default 8). Only with --obj.
+    #[arg(long, requires = "obj")]
+    resolution: Option<u32>,
     /// Output folder (default: target/conformance in the workspace, or $CARGO_TARGET_DIR/conformance;
     /// the self-test's default is its `self-test` subfolder).
     #[arg(long)]
@@ -42,29 +42,69 @@ struct Args {
     quiet: bool,
 }
 
+/// The resolution of an OBJ scene when `--resolution` is not given.
+const DEFAULT_OBJ_RESOLUTION: u32 = 8;
+
+/// The scene name of an OBJ file: `obj-` and its file stem.
+fn obj_scene_name(path: &std::path::Path) -> String {
+    let stem = path
+        .file_stem()
+        .map_or_else(|| "obj".into(), |s| s.to_string_lossy().into_owned());
+    format!("obj-{}", output::file_part(&stem))
+}
+
+/// Rejects a `--scene` or `--backend` that names nothing, and a bad `--resolution`, before
+/// any scene is built or file read, listing what there is.
+fn check_names(args: &Args) -> Result<(), HarnessError> {
+    if let Some(name) = &args.scene {
+        match &args.obj {
+            Some(path) => {
+                let obj = obj_scene_name(path);
+                if *name != obj {
+                    return Err(meshcolors::Error::Unsupported(format!(
+                        "--scene {name:?} with --obj: the OBJ's scene is {obj:?}"
+                    ))
+                    .into());
+                }
+            }
+            None if !scene::CANONICAL.contains(&name.as_str()) => {
+                return Err(meshcolors::Error::Unsupported(format!(
+                    "no scene named {name:?}; scenes: {}",
+                    scene::CANONICAL.join(", ")
+                ))
+                .into());
+            }
+            None => {}
+        }
+    }
+    if let Some(name) = &args.backend {
+        let names: Vec<&str> = backends::registry().iter().map(|e| e.name()).collect();
+        if !names.contains(&name.as_str()) {
+            return Err(meshcolors::Error::Unsupported(format!(
+                "no backend named {name:?}; backends: {}",
+                names.join(", ")
+            ))
+            .into());
+        }
+    }
+    if let Some(r) = args.resolution {
+        Resolution::new(r)?;
+    }
+    Ok(())
+}
+
 fn scenes(args: &Args) -> Result<Vec<Scene>, HarnessError> {
     if let Some(path) = &args.obj {
         let mesh = obj::load_obj(path)?;
         if mesh.dropped_degenerate > 0 {
             eprintln!(
-                "{}: dropped {} degenerate faces",
+                "{}: dropped {} degenerate triangles",
                 path.display(),
                 mesh.dropped_degenerate
             );
         }
-        let stem = path
-            .file_stem()
-            .map_or_else(|| "obj".into(), |s| s.to_string_lossy().into_owned());
-        let name = format!("obj-{}", output::file_part(&stem));
-        let sc = obj::obj_scene(&name, mesh, Resolution::new(args.resolution)?)?;
-        if args.scene.as_deref().is_some_and(|s| s != name) {
-            return Err(meshcolors::Error::Unsupported(format!(
-                "--scene {:?} with --obj: the OBJ's scene is {name:?}",
-                args.scene.as_deref().unwrap_or_default()
-            ))
-            .into());
-        }
-        return Ok(vec![sc]);
+        let r = Resolution::new(args.resolution.unwrap_or(DEFAULT_OBJ_RESOLUTION))?;
+        return Ok(vec![obj::obj_scene(&obj_scene_name(path), mesh, r)?]);
     }
     match &args.scene {
         Some(name) => Ok(vec![scene::canonical(name)?]),
@@ -102,6 +142,7 @@ fn main_inner(args: &Args) -> Result<bool, HarnessError> {
             d
         }
     });
+    check_names(args)?;
     let scenes = scenes(args)?;
     let opts = RunOptions {
         backend: args.backend.clone(),

@@ -20,7 +20,9 @@ struct Results<'a> {
 /// `results.json`: `{version, passed, gold, scenes, runs, unavailable, skipped, layouts}`, one
 /// record per run in `runs` (see [`crate::RunRecord`]; GPU hardware-path sample runs also
 /// carry `model`, `model_max_abs_error`, `model_pixels_over`, `model_pixels_differing` and
-/// `model_tolerance`, the diff against the CPU texture-unit model, `null` elsewhere), one per
+/// `model_tolerance`, the diff against the CPU texture-unit model, `null` elsewhere;
+/// `nothing_compared` is the reason a run could not have failed, `null` for a real
+/// comparison), one per
 /// hardware layout in `layouts`
 /// (see [`crate::cpu_texture_unit::LayoutRecord`]).
 pub fn to_json(report: &Report) -> String {
@@ -41,7 +43,8 @@ fn sci(x: f64) -> String {
 }
 
 /// The table printed at the end of a run: one line per run (columns as wide as their widest
-/// entry), then unavailable backends and skipped pairs, then a summary line.
+/// entry), then the runs that compared nothing (with the reason), unavailable backends and
+/// skipped pairs, then a summary line.
 pub fn table(report: &Report) -> String {
     let header = [
         "scene",
@@ -83,7 +86,14 @@ pub fn table(report: &Report) -> String {
                 model_cell(r),
                 sil,
                 format!("{:.3e}", r.samples_per_second),
-                if r.passed { "ok" } else { "FAIL" }.into(),
+                if r.passed {
+                    "ok"
+                } else if r.nothing_compared.is_some() {
+                    "FAIL (nothing compared)"
+                } else {
+                    "FAIL"
+                }
+                .into(),
                 r.detail.clone(),
             ]
         })
@@ -115,6 +125,23 @@ pub fn table(report: &Report) -> String {
     for row in &rows {
         let cells: Vec<&str> = row.iter().map(String::as_str).collect();
         line(&cells);
+    }
+    for r in &report.runs {
+        if let Some(why) = &r.nothing_compared {
+            let _ = writeln!(
+                s,
+                "nothing compared: {} {} {} {} {} {}: {why}",
+                r.scene,
+                r.backend,
+                match r.kind {
+                    RunKind::Sample => "sample",
+                    RunKind::Render => "render",
+                },
+                r.path,
+                r.format,
+                r.filter
+            );
+        }
     }
     for u in &report.unavailable {
         let _ = writeln!(s, "unavailable: {}: {}", u.backend, u.reason);
@@ -249,7 +276,11 @@ pub fn to_html(report: &Report) -> String {
             sil,
             r.samples_per_second,
             tol,
-            if r.passed { "ok" } else { "FAIL" },
+            match (&r.nothing_compared, r.passed) {
+                (_, true) => "ok".to_string(),
+                (Some(why), false) => format!("FAIL: nothing compared: {}", esc(why)),
+                (None, false) => "FAIL".to_string(),
+            },
             esc(&r.detail)
         );
     }

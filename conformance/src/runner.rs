@@ -96,8 +96,14 @@ pub struct RunRecord {
     pub model_pixels_differing: Option<usize>,
     /// The limit of the model diff (scene overrides do not apply: they are about the gold).
     pub model_tolerance: Option<AppliedTolerance>,
-    /// Whether `pixels_over <= tolerance.max_pixels`, the model diff (when there is one)
-    /// within `model_tolerance`, and the backend did not fail.
+    /// Why the comparison with the gold could not have failed, when it could not: no pixel
+    /// compared, or a tolerance not below the range of the gold values compared
+    /// ([`DiffStats::nothing_compared`]). Such a run fails: a suite that compares nothing
+    /// must not pass.
+    pub nothing_compared: Option<String>,
+    /// Whether `pixels_over <= tolerance.max_pixels`, something was compared
+    /// (`nothing_compared` is `null`), the model diff (when there is one) within
+    /// `model_tolerance`, and the backend did not fail.
     pub passed: bool,
     /// Samples (or pixels, for a render) computed.
     pub samples: usize,
@@ -501,6 +507,7 @@ fn record(
         model_pixels_over: None,
         model_pixels_differing: None,
         model_tolerance: None,
+        nothing_compared: None,
         passed: false,
         samples: o.samples,
         seconds: o.seconds,
@@ -544,7 +551,8 @@ fn record(
             );
             images.actual = save(ctx.opts, &format!("{base}_actual.png"), &act)?;
             images.mask = save(ctx.opts, &format!("{base}_mask.png"), &mask)?;
-            let gold_passed = stats.passes(&tol.tolerance);
+            rec.nothing_compared = stats.nothing_compared(&tol.tolerance);
+            let gold_passed = stats.passes(&tol.tolerance) && rec.nothing_compared.is_none();
             // The model verdict: `None` without a model, else `Ok(())` or why it failed.
             let model_verdict = o.model.map(|m| {
                 rec.model = Some(m.name.clone());
@@ -609,6 +617,12 @@ fn record(
                     stats.pixels_compared,
                     tol.tolerance.max_diff,
                     tol.tolerance.max_pixels
+                )
+            } else if let Some(why) = &rec.nothing_compared {
+                format!(
+                    "FAILED: nothing compared: {why}{model_note}; rerun: cargo run --release -p \
+                     meshcolors-conformance -- --scene {} --backend {}",
+                    o.scene.name, rec.backend
                 )
             } else if gold_passed {
                 format!(

@@ -342,9 +342,10 @@ fn icosphere_mixed() -> Result<Scene, Error> {
                 + ((p.y + 2.0) * 5.0).floor()
                 + ((p.z + 2.0) * 5.0).floor();
             let check = if cell as i32 % 2 == 0 { 0.9 } else { 0.15 };
+            // In f64 from the f64 sample position: the gold sees the field itself.
             Color::new(
-                0.5 + 0.5 * (9.0 * p.x + 2.0 * p.y).sin(),
-                0.5 + 0.45 * (31.0 * p.z - 3.0 * p.y).sin(),
+                (0.5 + 0.5 * (9.0 * p.x + 2.0 * p.y).sin()) as f32,
+                (0.5 + 0.45 * (31.0 * p.z - 3.0 * p.y).sin()) as f32,
                 check,
                 1.0,
             )
@@ -399,9 +400,9 @@ fn hdr_plane() -> Result<Scene, Error> {
                 Color::new(8.0, 6.0, 2.0, 1.0)
             } else {
                 Color::new(
-                    0.05 + 0.04 * (4.0 * p.z).sin(),
+                    (0.05 + 0.04 * (4.0 * p.z).sin()) as f32,
                     0.08,
-                    0.3 + 0.2 * (3.0 * p.x).cos(),
+                    (0.3 + 0.2 * (3.0 * p.x).cos()) as f32,
                     1.0,
                 )
             }

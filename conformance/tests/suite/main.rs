@@ -3,7 +3,9 @@
 mod cli;
 mod cpu;
 mod diff;
+mod fuzz_regressions;
 mod lod;
+mod nothing_compared;
 mod obj;
 mod plot;
 mod raster;
