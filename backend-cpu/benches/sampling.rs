@@ -63,7 +63,7 @@ fn mesh() -> MeshColors {
     let res = vec![Resolution::new(R).expect("power of two"); faces.len()];
     let mut rng = Rng(1);
     MeshColors::from_fn(topo, &res, &positions, |s| {
-        let p = s.position;
+        let p = s.position.as_vec3();
         Vec4::new(
             0.5 + 0.5 * (p.x * 0.37).sin(),
             0.5 + 0.5 * (p.y * 0.23).cos(),

@@ -53,7 +53,7 @@ fn chain(subdiv: u32, r: u32, colors: fn(Vec3) -> Color) -> MipChain {
     } = icosphere(subdiv);
     let topo = Topology::from_triangles(&f, p.len() as u32).expect("valid mesh");
     let rs = vec![Resolution::new(r).expect("power of two"); f.len()];
-    let mc = MeshColors::from_fn(topo, &rs, &p, |s| colors(s.position)).expect("finite");
+    let mc = MeshColors::from_fn(topo, &rs, &p, |s| colors(s.position.as_vec3())).expect("finite");
     MipChain::build(&mc)
 }
 

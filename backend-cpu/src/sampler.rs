@@ -82,7 +82,7 @@ impl CpuSampler {
         mode: Mode,
     ) -> Result<Self, Error> {
         if requirements.mips {
-            return Self::new(&MipChain::build(colors), requirements, mode);
+            return Self::new(&MipChain::try_build(colors)?, requirements, mode);
         }
         let topology = colors.shared_topology().clone();
         let levels: Vec<u8> = (0..topology.face_count())

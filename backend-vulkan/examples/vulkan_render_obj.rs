@@ -113,7 +113,8 @@ fn run() -> Result<(), String> {
     let (mut pos, faces) = match &a.obj {
         Some(p) => load_obj(p)?,
         None => {
-            let s = meshcolors::shapes::icosphere(a.subdiv);
+            let s = meshcolors::shapes::try_icosphere(a.subdiv, &meshcolors::Limits::DEFAULT)
+                .map_err(|e| e.to_string())?;
             (s.positions, s.faces)
         }
     };
@@ -133,9 +134,11 @@ fn run() -> Result<(), String> {
     let topo = Topology::from_triangles(&faces, pos.len() as u32).map_err(|e| e.to_string())?;
     let r = Resolution::new(a.res).map_err(|e| e.to_string())?;
     let res = vec![r; faces.len()];
-    let mc = MeshColors::from_fn(topo, &res, &pos, |s| scene::procedural(s.position))
-        .map_err(|e| e.to_string())?;
-    let chain = MipChain::build(&mc);
+    let mc = MeshColors::from_fn(topo, &res, &pos, |s| {
+        scene::procedural(s.position.as_vec3())
+    })
+    .map_err(|e| e.to_string())?;
+    let chain = MipChain::try_build(&mc).map_err(|e| e.to_string())?;
     let ctx = Context::new(&ContextDesc {
         validation: if a.validation {
             Validation::Required

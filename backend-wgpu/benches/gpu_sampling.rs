@@ -41,7 +41,7 @@ fn mesh() -> MipChain {
     let topo = Topology::from_triangles(&tris, pos.len() as u32).expect("valid grid");
     let res = vec![Resolution::new(32).expect("power of two"); tris.len()];
     let colors = MeshColors::from_fn(topo, &res, &pos, |s| {
-        let p = s.position;
+        let p = s.position.as_vec3();
         Vec4::new(
             0.5 + 0.5 * (20.0 * p.x).sin(),
             0.5 + 0.5 * (17.0 * p.y).cos(),

@@ -126,8 +126,8 @@ fn run(a: &Args) -> Result<(), Error> {
     let pos: Vec<Vec3> = pos.iter().map(|p| (*p - centre) / radius).collect();
     let topo = Topology::from_triangles(&faces, pos.len() as u32)?;
     let res = vec![Resolution::new(a.resolution)?; faces.len()];
-    let colors = MeshColors::from_fn(topo, &res, &pos, |s| procedural(s.position))?;
-    let chain = MipChain::build(&colors);
+    let colors = MeshColors::from_fn(topo, &res, &pos, |s| procedural(s.position.as_vec3()))?;
+    let chain = MipChain::try_build(&colors)?;
     let ctx = GpuContext::headless(&HeadlessOptions::default())?;
     let renderer = Renderer::new(
         &ctx,

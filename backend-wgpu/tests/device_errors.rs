@@ -15,7 +15,7 @@ fn chain() -> (Vec<Vec3>, MipChain) {
     let pos = vec![Vec3::ZERO, Vec3::X, Vec3::Y];
     let topo = Topology::from_triangles(&[[0, 1, 2]], 3).unwrap();
     let colors = MeshColors::from_fn(topo, &[Resolution::new(4).unwrap()], &pos, |s| {
-        s.position.extend(1.0)
+        s.position.as_vec3().extend(1.0)
     })
     .unwrap();
     (pos, MipChain::build(&colors))

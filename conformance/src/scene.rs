@@ -113,7 +113,7 @@ impl Scene {
             max_abs = max_abs.max(c.abs().max_element());
             c
         })?;
-        let chain = Arc::new(MipChain::build(&colors));
+        let chain = Arc::new(MipChain::try_build(&colors)?);
         let gbuffer = rasterize(
             &desc.mesh.positions,
             &desc.mesh.faces,

@@ -1,22 +1,27 @@
 //! The mesh colors themselves: one shared array per kind of element.
 
+use alloc::boxed::Box;
 use alloc::sync::Arc;
-use alloc::vec::Vec;
 
-use glam::Vec3;
+use glam::{DVec3, Vec3};
 
-use crate::lattice::{LatticePoint, Store, classify, interior_index};
+use crate::lattice::{LatticePoint, Levels, NO_LEVEL, Store, classify, interior_index};
+use crate::limits::{MAX_COLOR, check_color};
 use crate::{Color, Error, Resolution, Topology};
 
 /// Where a sample sits, as handed to the closure of [`MeshColors::from_fn`].
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct SampleSite {
-    /// A face that contains the sample (for a shared sample, the lowest-numbered such face).
+    /// A face that contains the sample (for a shared sample, the lowest-numbered face that
+    /// stores it at its own resolution).
     pub face: u32,
-    /// Barycentric weights of the sample on that face's `(v0, v1, v2)`.
+    /// Barycentric weights of the sample on that face's `(v0, v1, v2)`: `(R - i - j, i, j) / R`,
+    /// exact in `f32` (`R` is a power of two).
     pub bary: Vec3,
-    /// Its position, the same combination of the vertex positions.
-    pub position: Vec3,
+    /// Its position, the same combination of the vertex positions, computed in `f64` (from the
+    /// `f64` positions of [`MeshColors::from_fn_f64`], or the `f32` ones of
+    /// [`MeshColors::from_fn`] widened exactly).
+    pub position: DVec3,
     /// What the sample is: a vertex, an edge sample or a face-interior sample.
     pub point: LatticePoint,
 }
@@ -28,16 +33,46 @@ pub struct SampleSite {
 /// the edge rule in the crate docs of [`MipChain`](crate::MipChain)); a finer face reads its
 /// points on a coarser edge as the linear interpolation of that edge's samples.
 ///
-/// Colors are linear RGBA `f32`, straight alpha. Every color stored is finite: setting NaN or
-/// infinity is an error, so that no backend has to guess what a NaN texel filters to.
+/// Colors are linear RGBA `f32`, straight alpha. Every color stored is finite with channels of
+/// magnitude at most [`MAX_COLOR`]: anything else is an error, so that no backend has to guess
+/// what a NaN texel filters to, and no filter overflows.
+///
+/// # Memory
+/// [`MeshColors::heap_bytes`]: 16 bytes per stored color ([`MeshColors::stored_samples`]) plus
+/// 9 bytes per vertex, edge and face (its level and where its samples start). A vertex that no
+/// face uses holds no color. Checked against the topology's [`Limits`](crate::Limits) before
+/// anything is allocated ([`Error::TooLarge`]).
 #[derive(Debug, Clone, PartialEq)]
 pub struct MeshColors {
     topo: Arc<Topology>,
     pub(crate) store: Store,
 }
 
+/// `Ok` unless a channel of `c` is not finite or beyond [`MAX_COLOR`]; else
+/// [`Error::AtSample`] around the error of [`check_color`] for that channel.
+fn check_sample_color(face: u32, i: u32, j: u32, c: Color) -> Result<(), Error> {
+    if c.is_finite() && c.abs().max_element() <= MAX_COLOR {
+        return Ok(());
+    }
+    for (n, x) in c.to_array().into_iter().enumerate() {
+        check_color("color channel", n as u64, Color::splat(x)).map_err(|error| {
+            Error::AtSample {
+                face,
+                i,
+                j,
+                error: Box::new(error),
+            }
+        })?;
+    }
+    Ok(())
+}
+
 impl MeshColors {
     /// All samples zero (transparent black), face `f` at `resolutions[f]`.
+    ///
+    /// Errors: [`Error::LengthMismatch`], and [`Error::TooLarge`] when the colors would take
+    /// more bytes than the topology's [`Limits`](crate::Limits) allow (checked before
+    /// allocating; 200 faces at [`Resolution::MAX`] need 107 GB).
     pub fn new(topology: Topology, resolutions: &[Resolution]) -> Result<Self, Error> {
         Self::with_shared(Arc::new(topology), resolutions)
     }
@@ -52,9 +87,13 @@ impl MeshColors {
                 actual: resolutions.len(),
             });
         }
-        let face_k: Vec<u8> = resolutions.iter().map(|r| r.log2()).collect();
-        let mut edge_k = alloc::vec![u8::MAX; topology.edge_count() as usize];
-        let mut vertex_k = alloc::vec![u8::MAX; topology.vertex_count() as usize];
+        const WHAT: &str = "mesh colors (bytes)";
+        let limits = *topology.limits();
+        let mut face_k = limits.vec_with_capacity(WHAT, nf as u64)?;
+        face_k.extend(resolutions.iter().map(|r| r.log2()));
+        let mut edge_k = limits.vec_filled(WHAT, topology.edge_count().into(), u8::MAX)?;
+        // A vertex no face references keeps `NO_LEVEL` and holds nothing.
+        let mut vertex_k = limits.vec_filled(WHAT, topology.vertex_count().into(), NO_LEVEL)?;
         for (f, &k) in face_k.iter().enumerate() {
             for fe in topology.face_edges(f as u32) {
                 let e = &mut edge_k[fe.edge as usize];
@@ -65,13 +104,7 @@ impl MeshColors {
                 *e = (*e).min(k);
             }
         }
-        // A vertex no face references is never read; give it level 0.
-        for k in &mut vertex_k {
-            if *k == u8::MAX {
-                *k = 0;
-            }
-        }
-        let store = Store::allocate(face_k, edge_k, vertex_k, |ke, k| ke == k);
+        let store = Store::allocate(face_k, edge_k, vertex_k, Levels::Finest, &limits, WHAT)?;
         Ok(MeshColors {
             topo: topology,
             store,
@@ -79,38 +112,56 @@ impl MeshColors {
     }
 
     /// Evaluates `f` once at every stored sample. `positions` holds one position per vertex;
-    /// a sample's position is the barycentric combination of its face's vertex positions.
+    /// a sample's position is the barycentric combination of its face's vertex positions,
+    /// computed in `f64` ([`SampleSite::position`]).
     ///
-    /// Errors: a length mismatch, a non-finite position, or a non-finite color from `f`.
+    /// Errors: those of [`MeshColors::new`], a length mismatch, a non-finite position, and
+    /// [`Error::AtSample`] for a color from `f` that is not finite or beyond
+    /// [`MAX_COLOR`] (naming the face and sample).
     pub fn from_fn(
         topology: Topology,
         resolutions: &[Resolution],
         positions: &[Vec3],
+        f: impl FnMut(SampleSite) -> Color,
+    ) -> Result<Self, Error> {
+        check_positions(&topology, positions.len(), |v| positions[v].is_finite())?;
+        Self::fill(
+            Arc::new(topology),
+            resolutions,
+            |v| positions[v].as_dvec3(),
+            f,
+        )
+    }
+
+    /// [`MeshColors::from_fn`] with `f64` vertex positions, for a color function (a gold
+    /// reference) that needs positions beyond `f32` precision.
+    pub fn from_fn_f64(
+        topology: Topology,
+        resolutions: &[Resolution],
+        positions: &[DVec3],
+        f: impl FnMut(SampleSite) -> Color,
+    ) -> Result<Self, Error> {
+        check_positions(&topology, positions.len(), |v| positions[v].is_finite())?;
+        Self::fill(Arc::new(topology), resolutions, |v| positions[v], f)
+    }
+
+    /// Allocates, then sets every stored sample to `f` of its site; `position(v)` is vertex
+    /// `v`'s position.
+    fn fill(
+        topo: Arc<Topology>,
+        resolutions: &[Resolution],
+        position: impl Fn(usize) -> DVec3,
         mut f: impl FnMut(SampleSite) -> Color,
     ) -> Result<Self, Error> {
-        let nv = topology.vertex_count() as usize;
-        if positions.len() != nv {
-            return Err(Error::LengthMismatch {
-                what: "vertex positions",
-                expected: nv,
-                actual: positions.len(),
-            });
-        }
-        if let Some(i) = positions.iter().position(|p| !p.is_finite()) {
-            return Err(Error::NonFinite {
-                what: "vertex position",
-                index: i,
-            });
-        }
-        let mut mc = Self::new(topology, resolutions)?;
-        let topo = mc.topo.clone();
+        let mut mc = Self::with_shared(topo.clone(), resolutions)?;
         let mut visit = |face: u32, i: u32, j: u32, mc: &mut MeshColors| -> Result<(), Error> {
             let r = mc.resolution(face).get();
             let bary = Vec3::new((r - i - j) as f32, i as f32, j as f32) / r as f32;
+            let b = bary.as_dvec3();
             let v = topo.face(face);
-            let position = positions[v[0] as usize] * bary.x
-                + positions[v[1] as usize] * bary.y
-                + positions[v[2] as usize] * bary.z;
+            let position = position(v[0] as usize) * b.x
+                + position(v[1] as usize) * b.y
+                + position(v[2] as usize) * b.z;
             let point = classify(&topo, face, r, i, j);
             let c = f(SampleSite {
                 face,
@@ -122,8 +173,10 @@ impl MeshColors {
         };
         // Each stored sample is visited once, from the lowest face that stores it at its own
         // resolution: vertices and edges from a face of their (smallest) resolution.
-        let mut vertex_done = alloc::vec![false; nv];
-        let mut edge_done = alloc::vec![false; topo.edge_count() as usize];
+        let limits = *topo.limits();
+        let what = "mesh colors (bytes)";
+        let mut vertex_done = limits.vec_filled(what, topo.vertex_count().into(), false)?;
+        let mut edge_done = limits.vec_filled(what, topo.edge_count().into(), false)?;
         for face in 0..topo.face_count() {
             let kf = mc.store.face_k[face as usize];
             let r = 1u32 << kf;
@@ -165,6 +218,11 @@ impl MeshColors {
     /// wherever the mip filter sees a sample's whole, regular neighbourhood (every face of a
     /// regular grid that does not touch the boundary, tested in `tests/linear_field.rs`); on
     /// boundary vertices and edges the renormalised filter pulls samples towards the inside.
+    ///
+    /// Errors: those of [`MeshColors::new`], a length mismatch, and a vertex color that is not
+    /// finite ([`Error::NonFinite`]) or beyond [`MAX_COLOR`] ([`Error::ValueOutOfRange`]),
+    /// naming the vertex. (The interpolation of colors within the bound stays within it: the
+    /// weights are exact dyadic fractions summing to 1.)
     pub fn from_vertex_colors(
         topology: Topology,
         resolutions: &[Resolution],
@@ -178,20 +236,22 @@ impl MeshColors {
                 actual: colors.len(),
             });
         }
-        if let Some(i) = colors.iter().position(|c| !c.is_finite()) {
-            return Err(Error::NonFinite {
-                what: "vertex color",
-                index: i,
-            });
+        for (v, &c) in colors.iter().enumerate() {
+            check_color("vertex color", v as u64, c)?;
         }
-        let faces = topology.faces().to_vec();
-        let positions = alloc::vec![Vec3::ZERO; nv];
-        Self::from_fn(topology, resolutions, &positions, |s| {
-            let v = faces[s.face as usize];
-            colors[v[0] as usize] * s.bary.x
-                + colors[v[1] as usize] * s.bary.y
-                + colors[v[2] as usize] * s.bary.z
-        })
+        let topo = Arc::new(topology);
+        let faces = topo.clone();
+        Self::fill(
+            topo,
+            resolutions,
+            |_| DVec3::ZERO,
+            |s| {
+                let v = faces.face(s.face);
+                colors[v[0] as usize] * s.bary.x
+                    + colors[v[1] as usize] * s.bary.y
+                    + colors[v[2] as usize] * s.bary.z
+            },
+        )
     }
 
     /// The connectivity.
@@ -206,28 +266,40 @@ impl MeshColors {
         &self.topo
     }
 
-    /// A face's resolution. Panics if `face` is out of range.
+    /// A face's resolution.
+    ///
+    /// # Panics
+    /// If `face` is out of range; [`Topology::check_face`] says whether it is.
     #[inline]
     pub fn resolution(&self, face: u32) -> Resolution {
         self.store.face_resolution(face)
     }
 
     /// An edge's resolution: the smallest of its faces'.
+    ///
+    /// # Panics
+    /// If `edge` is out of range; [`Topology::check_edge`] says whether it is.
     #[inline]
     pub fn edge_resolution(&self, edge: u32) -> Resolution {
-        Resolution::from_log2(self.store.edge_k[edge as usize])
-            .expect("stored resolutions are valid")
+        // Every edge has a face, so its level is a face's: a valid exponent.
+        Resolution::from_log2(self.store.edge_k[edge as usize]).unwrap_or(Resolution::MAX)
     }
 
     /// The finest absolute level of any face.
     #[inline]
     pub fn max_level(&self) -> u8 {
-        (self.store.levels.len() - 1) as u8
+        self.store.max_level
     }
 
-    /// Number of colors stored (each shared sample once).
+    /// Number of colors stored (each shared sample once; a vertex no face uses has none).
     pub fn stored_samples(&self) -> u64 {
         self.store.stored_samples()
+    }
+
+    /// Bytes of heap memory these colors hold, not counting the shared [`Topology`]
+    /// ([`Topology::heap_bytes`]): 16 per stored color plus 9 per vertex, edge and face.
+    pub fn heap_bytes(&self) -> u64 {
+        self.store.heap_bytes()
     }
 
     fn check(&self, face: u32, i: u32, j: u32) -> Result<u32, Error> {
@@ -246,6 +318,8 @@ impl MeshColors {
 
     /// Sample `(i, j)` of `face` at its resolution, including points on a coarser edge (which are
     /// interpolated).
+    ///
+    /// Errors: [`Error::FaceOutOfRange`], [`Error::SampleOutOfRange`].
     pub fn get(&self, face: u32, i: u32, j: u32) -> Result<Color, Error> {
         self.check(face, i, j)?;
         let k = self.store.face_k[face as usize];
@@ -255,40 +329,60 @@ impl MeshColors {
     /// Sets sample `(i, j)` of `face`. A shared sample is stored once, so this changes it for
     /// every face around it.
     ///
-    /// Errors: out-of-range face or sample, a non-finite color, or a point on an edge coarser
-    /// than the face ([`Error::DerivedSample`]).
+    /// Errors: [`Error::FaceOutOfRange`], [`Error::SampleOutOfRange`], a point on an edge
+    /// coarser than the face ([`Error::DerivedSample`]), and [`Error::AtSample`] for a color
+    /// with a channel not finite or beyond [`MAX_COLOR`] (the inner error names the channel
+    /// and, when finite, its value). Nothing is written on error.
     pub fn set(&mut self, face: u32, i: u32, j: u32, color: Color) -> Result<(), Error> {
         let r = self.check(face, i, j)?;
-        if !color.is_finite() {
-            return Err(Error::NonFinite {
-                what: "color of face",
-                index: face as usize,
-            });
-        }
+        check_sample_color(face, i, j, color)?;
         let k = self.store.face_k[face as usize];
+        let st = &mut self.store;
         match classify(&self.topo, face, r, i, j) {
             LatticePoint::Vertex(v) => {
                 // A vertex is stored once, at its own (smallest) level, which every face
                 // around it reads for its corner.
-                let kv = self.store.vertex_k[v as usize];
-                self.store.levels[kv as usize].vertices[v as usize] = color;
+                let n = st.vertex_index(v, st.vertex_k[v as usize]);
+                st.vertices[n] = color;
             }
             LatticePoint::Edge { edge, index, .. } => {
-                let ke = self.store.edge_k[edge as usize];
+                let ke = st.edge_k[edge as usize];
                 let s = k - ke;
                 if index & ((1 << s) - 1) != 0 {
                     return Err(Error::DerivedSample { face, i, j });
                 }
-                let lvl = &mut self.store.levels[ke as usize];
-                let q = index >> s;
-                lvl.edges[(lvl.edge_offset[edge as usize] + q - 1) as usize] = color;
+                let n = st.edge_index(edge, ke) + ((index >> s) - 1) as usize;
+                st.edges[n] = color;
             }
             LatticePoint::Interior => {
-                let lvl = &mut self.store.levels[k as usize];
-                let n = lvl.face_offset[face as usize] + interior_index(r, i, j);
-                lvl.faces[n as usize] = color;
+                let n = st.face_index(face, k) + interior_index(r, i, j) as usize;
+                st.faces[n] = color;
             }
         }
         Ok(())
     }
+}
+
+/// [`Error::LengthMismatch`] unless there is one position per vertex, [`Error::NonFinite`] for
+/// the first position that `finite` rejects.
+fn check_positions(
+    topology: &Topology,
+    len: usize,
+    finite: impl Fn(usize) -> bool,
+) -> Result<(), Error> {
+    let nv = topology.vertex_count() as usize;
+    if len != nv {
+        return Err(Error::LengthMismatch {
+            what: "vertex positions",
+            expected: nv,
+            actual: len,
+        });
+    }
+    if let Some(i) = (0..nv).find(|&v| !finite(v)) {
+        return Err(Error::NonFinite {
+            what: "vertex position",
+            index: i,
+        });
+    }
+    Ok(())
 }

@@ -1,5 +1,6 @@
 //! The one error type of the crate and of every backend.
 
+use alloc::boxed::Box;
 use alloc::string::String;
 
 /// Everything that can go wrong, in the data model and in a backend.
@@ -48,6 +49,22 @@ pub enum Error {
         /// The length given.
         actual: usize,
     },
+    /// A resolution exponent above [`crate::Resolution::MAX_LOG2`].
+    #[error("invalid resolution 2^{log2}: the exponent is above {max}", max = crate::Resolution::MAX_LOG2)]
+    InvalidResolutionLog2 {
+        /// The exponent given.
+        log2: u8,
+    },
+    /// A level (a resolution exponent) above the finest level of the face it is asked of.
+    #[error("level {level} is above face {face}'s finest level {finest}")]
+    LevelOutOfRange {
+        /// The face.
+        face: u32,
+        /// The level asked for.
+        level: u8,
+        /// The face's finest level.
+        finest: u8,
+    },
     /// A face id not below the face count.
     #[error("face {face} is out of range: the mesh has {faces} faces")]
     FaceOutOfRange {
@@ -55,6 +72,22 @@ pub enum Error {
         face: u32,
         /// The number of faces.
         faces: u32,
+    },
+    /// An edge id not below the edge count.
+    #[error("edge {edge} is out of range: the mesh has {edges} edges")]
+    EdgeOutOfRange {
+        /// The edge id.
+        edge: u32,
+        /// The number of edges.
+        edges: u32,
+    },
+    /// A vertex id not below the vertex count.
+    #[error("vertex {vertex} is out of range: the mesh has {vertices} vertices")]
+    VertexIdOutOfRange {
+        /// The vertex id.
+        vertex: u32,
+        /// The number of vertices.
+        vertices: u32,
     },
     /// A lattice index `(i, j)` outside the face at its resolution (`i + j > R`).
     #[error("sample ({i}, {j}) is outside face {face} of resolution {resolution}")]
@@ -101,6 +134,21 @@ pub enum Error {
         value: f64,
         /// The largest magnitude accepted.
         limit: f64,
+    },
+    /// A value refused at one sample of a face: `error` says what is wrong with it (a color
+    /// channel not finite, [`Error::NonFinite`], or beyond
+    /// [`crate::limits::MAX_COLOR`], [`Error::ValueOutOfRange`], with the channel as index).
+    #[error("sample ({i}, {j}) of face {face}: {error}")]
+    AtSample {
+        /// The face.
+        face: u32,
+        /// First lattice index.
+        i: u32,
+        /// Second lattice index.
+        j: u32,
+        /// What is wrong with the value.
+        #[source]
+        error: Box<Error>,
     },
     /// A query that cannot be answered.
     #[error("query {index}: {reason}")]

@@ -125,8 +125,11 @@ pub struct DenseLattice {
 impl DenseLattice {
     /// Builds the dense layout of `chain`: all levels when `mips`, else each face's finest.
     ///
-    /// Errors: [`Error::TooLarge`] when the colors do not fit the shader's `u32` indices.
-    /// Check [`dense_len`] against the device's limits before calling this.
+    /// Errors: [`Error::TooLarge`] when the colors do not fit the shader's `u32` indices, or
+    /// their bytes (16 per color and per face) exceed the topology's
+    /// [`Limits`](crate::Limits), both checked before allocating; [`Error::Backend`] when the
+    /// allocator refuses memory under the limit. Check [`dense_len`] against the device's
+    /// limits before calling this.
     pub fn build(chain: &MipChain, mips: bool) -> Result<Self, Error> {
         let n = dense_len(chain, mips);
         if n > u64::from(u32::MAX) {
@@ -136,9 +139,12 @@ impl DenseLattice {
                 limit: u64::from(u32::MAX),
             });
         }
+        const WHAT: &str = "dense lattice (bytes)";
         let faces = chain.topology().face_count();
-        let mut colors: Vec<[f32; 4]> = Vec::with_capacity(n as usize);
-        let mut table = Vec::with_capacity(faces as usize);
+        let limits = chain.topology().limits();
+        limits.check(WHAT, n + u64::from(faces), COLOR_BYTES)?;
+        let mut colors: Vec<[f32; 4]> = limits.vec_with_capacity(WHAT, n)?;
+        let mut table = limits.vec_with_capacity(WHAT, u64::from(faces))?;
         for f in 0..faces {
             let kf = chain.face_level(f);
             let first = if mips { 0 } else { kf };
@@ -794,6 +800,28 @@ mod tests {
                 }
             }
         }
+    }
+
+    #[test]
+    fn dense_lattice_is_refused_over_the_limits() {
+        let mut chain = two_faces();
+        let n = dense_len(&chain, true);
+        let bytes = (n + 2) * COLOR_BYTES;
+        let mut topo = chain.topology().clone();
+        topo.set_limits(crate::Limits {
+            max_bytes: bytes - 1,
+        });
+        let c = MeshColors::new(topo, &[Resolution::new(4).unwrap(), Resolution::ONE]).unwrap();
+        chain = MipChain::build(&c);
+        assert_eq!(
+            DenseLattice::build(&chain, true),
+            Err(Error::TooLarge {
+                what: "dense lattice (bytes)",
+                size: bytes,
+                limit: bytes - 1
+            })
+        );
+        assert!(DenseLattice::build(&chain, false).is_ok());
     }
 
     #[test]

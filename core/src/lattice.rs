@@ -1,6 +1,16 @@
 //! Shared storage of samples by element (vertex, edge, face interior) and level, and reading a
 //! face's lattice from it.
 //!
+//! # Storage
+//! Element-major: each vertex, edge and face interior keeps its levels next to each other, in
+//! one array per kind of element, located by one `u64` start per element. Inside an element,
+//! level `m` starts at a closed-form offset (levels `0..m` hold `m` vertex colors, `2^m - 1 - m`
+//! edge samples and `sum (2^n - 1)(2^n - 2)/2` face-interior samples), so there are no
+//! per-level offset arrays, nothing is kept for elements absent at a level, and a vertex no
+//! face uses holds nothing. [`crate::MeshColors`] keeps each element's finest level only
+//! ([`Levels::Finest`]), [`crate::MipChain`] levels `0..=finest` ([`Levels::All`]). Offsets are
+//! `u64` throughout: a level past `2^32` samples does not wrap.
+//!
 //! # The edge rule (faces of different resolution)
 //! An edge is stored at the *smallest* resolution of the faces around it, and a vertex at the
 //! smallest resolution of the faces around it. A face finer than one of its edges reads its
@@ -15,9 +25,10 @@
 
 use alloc::vec::Vec;
 
-use crate::{Color, Topology};
+use crate::{Color, Error, Limits, Topology};
 
-pub(crate) const ABSENT: u32 = u32::MAX;
+/// The level of a vertex no face uses: it holds no color.
+pub(crate) const NO_LEVEL: u8 = u8::MAX;
 
 /// What a lattice point of a face is, in the shared storage.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -76,89 +87,179 @@ pub(crate) fn interior_index(r: u32, i: u32, j: u32) -> u32 {
     jm * (r - 1) - jm * (jm + 1) / 2 + (i - 1)
 }
 
-/// Samples of the elements present at one absolute level `k`.
-#[derive(Debug, Clone, PartialEq)]
-pub(crate) struct Level {
-    pub(crate) vertices: Vec<Color>,
-    pub(crate) vertex_present: Vec<bool>,
-    pub(crate) edge_offset: Vec<u32>,
-    pub(crate) edges: Vec<Color>,
-    pub(crate) face_offset: Vec<u32>,
-    pub(crate) faces: Vec<Color>,
+/// Samples strictly inside an edge at resolution `2^m`.
+#[inline]
+pub(crate) const fn edge_level_len(m: u8) -> u64 {
+    (1u64 << m) - 1
 }
 
-/// The samples of a mesh by element and absolute level, and the finest level of every element.
+/// Samples strictly inside a face at resolution `2^m`.
+#[inline]
+pub(crate) const fn face_level_len(m: u8) -> u64 {
+    let r = 1u64 << m;
+    if r < 3 { 0 } else { (r - 1) * (r - 2) / 2 }
+}
+
+/// Edge samples of levels `0..m`: `sum (2^n - 1) = 2^m - 1 - m`.
+pub(crate) const fn edge_levels_below(m: u8) -> u64 {
+    (1u64 << m) - 1 - m as u64
+}
+
+/// Face-interior samples of levels `0..m`: `sum (2^n - 1)(2^n - 2)/2 =
+/// ((4^m - 1)/3 + 2m - 3 (2^m - 1)) / 2`.
+pub(crate) const fn face_levels_below(m: u8) -> u64 {
+    let p2 = 1u64 << m;
+    let p4 = p2 * p2;
+    // Added before subtracting: every partial result stays non-negative.
+    ((p4 - 1) / 3 + 2 * m as u64 - 3 * (p2 - 1)) / 2
+}
+
+/// Entries of the offset tables: levels `0..=MAX_LOG2 + 1`, so that an element's length
+/// (`below(k + 1)`) is a lookup too.
+const TABLE: usize = crate::Resolution::MAX_LOG2 as usize + 2;
+
+/// `(edge_levels_below(m), face_levels_below(m))` for every `m` in the tables.
+const fn tables() -> [[u64; TABLE]; 2] {
+    let mut t = [[0u64; TABLE]; 2];
+    let mut m = 0;
+    while m < TABLE {
+        t[0][m] = edge_levels_below(m as u8);
+        t[1][m] = face_levels_below(m as u8);
+        m += 1;
+    }
+    t
+}
+
+static EDGE_BELOW: [u64; TABLE] = tables()[0];
+static FACE_BELOW: [u64; TABLE] = tables()[1];
+
+/// Which levels of each element a [`Store`] keeps.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) enum Levels {
+    /// Only the element's finest level (the mesh colors).
+    Finest,
+    /// Every level from 0 to the element's finest (the mip chain).
+    All,
+}
+
+impl Levels {
+    /// Colors a vertex of finest level `k` holds.
+    pub(crate) fn vertex_len(self, k: u8) -> u64 {
+        match (k, self) {
+            (NO_LEVEL, _) => 0,
+            (_, Levels::Finest) => 1,
+            (_, Levels::All) => u64::from(k) + 1,
+        }
+    }
+
+    /// Samples an edge of finest level `k` holds.
+    pub(crate) fn edge_len(self, k: u8) -> u64 {
+        match self {
+            Levels::Finest => edge_level_len(k),
+            Levels::All => edge_levels_below(k + 1),
+        }
+    }
+
+    /// Samples a face interior of finest level `k` holds.
+    pub(crate) fn face_len(self, k: u8) -> u64 {
+        match self {
+            Levels::Finest => face_level_len(k),
+            Levels::All => face_levels_below(k + 1),
+        }
+    }
+}
+
+/// Where each element's samples start when element `n` holds `len(ks[n])`: one `u64` per
+/// element, and the total. Sums in `u64` (at most `2^32` elements of fewer than `2^27` samples
+/// each, so no overflow).
+pub(crate) fn starts(
+    ks: &[u8],
+    len: impl Fn(u8) -> u64,
+    limits: &Limits,
+    what: &'static str,
+) -> Result<(Vec<u64>, u64), Error> {
+    let mut out = limits.vec_with_capacity(what, ks.len() as u64)?;
+    let mut n = 0u64;
+    for &k in ks {
+        out.push(n);
+        n += len(k);
+    }
+    Ok((out, n))
+}
+
+/// The samples of a mesh by element, and the finest level of every element.
 #[derive(Debug, Clone, PartialEq)]
 pub(crate) struct Store {
     pub(crate) face_k: Vec<u8>,
     pub(crate) edge_k: Vec<u8>,
+    /// [`NO_LEVEL`] for a vertex no face uses.
     pub(crate) vertex_k: Vec<u8>,
-    pub(crate) levels: Vec<Level>,
+    pub(crate) levels: Levels,
+    /// The finest level of any face.
+    pub(crate) max_level: u8,
+    vertex_start: Vec<u64>,
+    edge_start: Vec<u64>,
+    face_start: Vec<u64>,
+    pub(crate) vertices: Vec<Color>,
+    pub(crate) edges: Vec<Color>,
+    pub(crate) faces: Vec<Color>,
 }
 
+/// Bytes a [`Store`] keeps per element besides its samples: its finest level (`u8`) and its
+/// start (`u64`).
+pub(crate) const ELEMENT_OVERHEAD_BYTES: u64 = 9;
+
+/// Bytes of a stored color.
+pub(crate) const COLOR_BYTES: u64 = core::mem::size_of::<Color>() as u64;
+
 impl Store {
-    /// Allocates zeroed storage: level `k` holds every element whose finest level `ke`
-    /// satisfies `keep(ke, k)`.
+    /// Allocates zeroed storage of `levels` for elements of these finest levels, after checking
+    /// the whole structure's bytes (`what`) against `limits`.
     pub(crate) fn allocate(
         face_k: Vec<u8>,
         edge_k: Vec<u8>,
         vertex_k: Vec<u8>,
-        keep: impl Fn(u8, u8) -> bool,
-    ) -> Store {
-        let kmax = face_k.iter().copied().max().unwrap_or(0);
-        let mut levels = Vec::with_capacity(kmax as usize + 1);
-        for k in 0..=kmax {
-            let r = 1u32 << k;
-            let mut edge_offset = Vec::with_capacity(edge_k.len());
-            let mut n = 0u32;
-            for &ke in &edge_k {
-                if keep(ke, k) && r > 1 {
-                    edge_offset.push(n);
-                    n += r - 1;
-                } else {
-                    edge_offset.push(ABSENT);
-                }
-            }
-            let edges = alloc::vec![Color::ZERO; n as usize];
-            let interior = if r < 3 { 0 } else { (r - 1) * (r - 2) / 2 };
-            let mut face_offset = Vec::with_capacity(face_k.len());
-            let mut n = 0usize;
-            for &kf in &face_k {
-                if keep(kf, k) && interior > 0 {
-                    face_offset.push(n as u32);
-                    n += interior as usize;
-                } else {
-                    face_offset.push(ABSENT);
-                }
-            }
-            let faces = alloc::vec![Color::ZERO; n];
-            let vertex_present: Vec<bool> = vertex_k.iter().map(|&kv| keep(kv, k)).collect();
-            levels.push(Level {
-                vertices: alloc::vec![Color::ZERO; vertex_k.len()],
-                vertex_present,
-                edge_offset,
-                edges,
-                face_offset,
-                faces,
-            });
-        }
-        Store {
+        levels: Levels,
+        limits: &Limits,
+        what: &'static str,
+    ) -> Result<Store, Error> {
+        let elements = (face_k.len() + edge_k.len() + vertex_k.len()) as u64;
+        limits.check(what, elements, ELEMENT_OVERHEAD_BYTES)?;
+        let (vertex_start, nv) = starts(&vertex_k, |k| levels.vertex_len(k), limits, what)?;
+        let (edge_start, ne) = starts(&edge_k, |k| levels.edge_len(k), limits, what)?;
+        let (face_start, nf) = starts(&face_k, |k| levels.face_len(k), limits, what)?;
+        let samples = nv + ne + nf;
+        let total = samples
+            .saturating_mul(COLOR_BYTES)
+            .saturating_add(elements * ELEMENT_OVERHEAD_BYTES);
+        limits.check(what, total, 1)?;
+        Ok(Store {
+            max_level: face_k.iter().copied().max().unwrap_or(0),
             face_k,
             edge_k,
             vertex_k,
             levels,
-        }
+            vertex_start,
+            edge_start,
+            face_start,
+            vertices: limits.vec_filled(what, nv, Color::ZERO)?,
+            edges: limits.vec_filled(what, ne, Color::ZERO)?,
+            faces: limits.vec_filled(what, nf, Color::ZERO)?,
+        })
     }
 
     /// Colors held, each shared sample once per level it is present at.
     pub(crate) fn stored_samples(&self) -> u64 {
-        self.levels
-            .iter()
-            .map(|l| {
-                (l.vertex_present.iter().filter(|&&p| p).count() + l.edges.len() + l.faces.len())
-                    as u64
-            })
-            .sum()
+        (self.vertices.len() + self.edges.len() + self.faces.len()) as u64
+    }
+
+    /// Bytes of the heap memory held (capacities, not lengths).
+    pub(crate) fn heap_bytes(&self) -> u64 {
+        let k = self.face_k.capacity() + self.edge_k.capacity() + self.vertex_k.capacity();
+        let s =
+            self.vertex_start.capacity() + self.edge_start.capacity() + self.face_start.capacity();
+        let c = self.vertices.capacity() + self.edges.capacity() + self.faces.capacity();
+        k as u64 + 8 * s as u64 + COLOR_BYTES * c as u64
     }
 
     /// A face's finest resolution (`face` in range).
@@ -168,10 +269,41 @@ impl Store {
         crate::Resolution::from_log2(self.face_k[face as usize]).unwrap_or(crate::Resolution::MAX)
     }
 
+    /// Index in `vertices` of vertex `v` at level `m` (`m <= vertex_k[v]`, the finest for
+    /// [`Levels::Finest`]).
+    #[inline]
+    pub(crate) fn vertex_index(&self, v: u32, m: u8) -> usize {
+        let off = match self.levels {
+            Levels::Finest => 0,
+            Levels::All => u64::from(m),
+        };
+        (self.vertex_start[v as usize] + off) as usize
+    }
+
+    /// Index in `edges` of the first sample (`q = 1`) of `edge` at level `m`.
+    #[inline]
+    pub(crate) fn edge_index(&self, edge: u32, m: u8) -> usize {
+        let off = match self.levels {
+            Levels::Finest => 0,
+            Levels::All => EDGE_BELOW[m as usize],
+        };
+        (self.edge_start[edge as usize] + off) as usize
+    }
+
+    /// Index in `faces` of the first interior sample of `face` at level `m`.
+    #[inline]
+    pub(crate) fn face_index(&self, face: u32, m: u8) -> usize {
+        let off = match self.levels {
+            Levels::Finest => 0,
+            Levels::All => FACE_BELOW[m as usize],
+        };
+        (self.face_start[face as usize] + off) as usize
+    }
+
     #[inline]
     pub(crate) fn vertex(&self, v: u32, k: u8) -> Color {
         let k = k.min(self.vertex_k[v as usize]);
-        self.levels[k as usize].vertices[v as usize]
+        self.vertices[self.vertex_index(v, k)]
     }
 
     /// Point `q` (`0..=2^ke`, canonical) of `edge` at exactly level `ke <= edge_k`.
@@ -184,8 +316,7 @@ impl Store {
         if q == 1 << ke {
             return self.vertex(hi, ke);
         }
-        let lvl = &self.levels[ke as usize];
-        lvl.edges[(lvl.edge_offset[edge as usize] + q - 1) as usize]
+        self.edges[self.edge_index(edge, ke) + (q - 1) as usize]
     }
 
     /// Point `index` (canonical, `0..=2^k`) of `edge` as read by a face at level `k`.
@@ -216,8 +347,7 @@ impl Store {
             LatticePoint::Vertex(v) => self.vertex(v, k),
             LatticePoint::Edge { edge, index, .. } => self.edge_at(topo, edge, k, index),
             LatticePoint::Interior => {
-                let lvl = &self.levels[k as usize];
-                lvl.faces[(lvl.face_offset[face as usize] + interior_index(r, i, j)) as usize]
+                self.faces[self.face_index(face, k) + interior_index(r, i, j) as usize]
             }
         }
     }
@@ -239,5 +369,62 @@ mod tests {
             }
             assert_eq!(next, (r - 1) * (r - 2) / 2);
         }
+    }
+
+    #[test]
+    fn level_offsets_in_closed_form_are_the_running_sums() {
+        let (mut e, mut f) = (0u64, 0u64);
+        for m in 0..TABLE as u8 {
+            assert_eq!(
+                (edge_levels_below(m), face_levels_below(m)),
+                (e, f),
+                "level {m}"
+            );
+            assert_eq!((EDGE_BELOW[m as usize], FACE_BELOW[m as usize]), (e, f));
+            e += edge_level_len(m);
+            f += face_level_len(m);
+        }
+        // Level 13 is 8192: 8191 edge samples, (8191 * 8190) / 2 interior samples.
+        assert_eq!(edge_level_len(13), 8191);
+        assert_eq!(face_level_len(13), 33_542_145);
+        assert_eq!(Levels::All.face_len(13), FACE_BELOW[14]);
+        assert_eq!(Levels::All.vertex_len(13), 14);
+        assert_eq!(Levels::Finest.vertex_len(NO_LEVEL), 0);
+        assert_eq!(Levels::All.vertex_len(NO_LEVEL), 0);
+    }
+
+    /// Finding 3 of issue 8: with `u32` offsets, a level of more than `2^32` samples (129
+    /// faces at R = 8192) made later faces alias face 0. The starts are `u64` sums: every
+    /// face's range is its own, past `2^32` too.
+    #[test]
+    fn face_starts_do_not_wrap_past_2_pow_32_samples() {
+        let limits = Limits::ADDRESS_SPACE;
+        for levels in [Levels::Finest, Levels::All] {
+            let ks = [13u8; 200];
+            let (st, total) = starts(&ks, |k| levels.face_len(k), &limits, "t").unwrap();
+            let n = levels.face_len(13);
+            assert_eq!(total, 200 * n);
+            assert!(total > 3 << 31);
+            for (f, &s) in st.iter().enumerate() {
+                assert_eq!(s, f as u64 * n, "face {f}");
+            }
+            // Face 128's last sample lies past 2^32 at its own index, not face 0's.
+            let last = st[128] + n - 1;
+            assert!(last > u64::from(u32::MAX));
+            assert_eq!(last, 129 * n - 1);
+            if levels == Levels::Finest {
+                // Wrapped to 32 bits (the old arithmetic) it would be a sample of face 0.
+                assert!(u64::from(last as u32) < n);
+            }
+        }
+        // Mixed levels: each start is the sum of the lengths before it.
+        let ks = [13u8, 0, 5, 13, 1, 13];
+        let (st, total) = starts(&ks, |k| Levels::All.edge_len(k), &limits, "t").unwrap();
+        let mut n = 0;
+        for (e, &k) in ks.iter().enumerate() {
+            assert_eq!(st[e], n);
+            n += EDGE_BELOW[k as usize + 1];
+        }
+        assert_eq!(total, n);
     }
 }

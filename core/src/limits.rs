@@ -19,6 +19,9 @@
 //! `3 MAX_COLOR`, far from `f32::MAX` (about `2^128`). A color beyond it is refused with
 //! [`Error::ValueOutOfRange`]; the bound is far above any HDR use (`f16` ends at 65504).
 
+use alloc::format;
+use alloc::vec::Vec;
+
 use crate::Error;
 
 /// The largest magnitude of a stored color channel, `2^64` (about `1.8e19`).
@@ -45,12 +48,41 @@ impl Limits {
     /// space; else [`Error::TooLarge`] for `what`, with the size in bytes. Computed in `u64`
     /// without overflow (a product past `u64::MAX` reports `u64::MAX`).
     pub fn check(&self, what: &'static str, count: u64, element_bytes: u64) -> Result<(), Error> {
-        let size = count.checked_mul(element_bytes).unwrap_or(u64::MAX);
+        let size = count.saturating_mul(element_bytes);
         let limit = self.max_bytes.min(isize::MAX as u64);
         if size > limit {
             return Err(Error::TooLarge { what, size, limit });
         }
         Ok(())
+    }
+
+    /// An empty vector with room for `count` elements, after [`Limits::check`] of their bytes
+    /// for `what`. An allocator that refuses is [`Error::Backend`] ("out of memory") with the
+    /// byte count: never an abort.
+    pub fn vec_with_capacity<T>(&self, what: &'static str, count: u64) -> Result<Vec<T>, Error> {
+        let element = core::mem::size_of::<T>() as u64;
+        self.check(what, count, element)?;
+        let mut v = Vec::new();
+        // `check` bounded the bytes by `isize::MAX`, so the count fits `usize`.
+        v.try_reserve_exact(count as usize).map_err(|_| {
+            Error::Backend(format!(
+                "out of memory: {what} needs {} bytes",
+                count * element
+            ))
+        })?;
+        Ok(v)
+    }
+
+    /// `count` copies of `value`, allocated as by [`Limits::vec_with_capacity`].
+    pub fn vec_filled<T: Clone>(
+        &self,
+        what: &'static str,
+        count: u64,
+        value: T,
+    ) -> Result<Vec<T>, Error> {
+        let mut v = self.vec_with_capacity(what, count)?;
+        v.resize(count as usize, value);
+        Ok(v)
     }
 }
 
@@ -105,6 +137,29 @@ mod tests {
                 limit: isize::MAX as u64
             })
         );
+    }
+
+    #[test]
+    fn allocations_are_checked_and_a_refusal_is_an_error() {
+        let l = Limits { max_bytes: 64 };
+        assert_eq!(l.vec_filled("x", 8, 7u64), Ok(alloc::vec![7u64; 8]));
+        assert_eq!(
+            l.vec_with_capacity::<u64>("x", 9),
+            Err(Error::TooLarge {
+                what: "x",
+                size: 72,
+                limit: 64
+            })
+        );
+        // Under the limit but beyond any address space (2^63 - 16 bytes): no allocator grants
+        // it, and the refusal is an error carrying the size, not an abort.
+        let n = isize::MAX as u64 / 16;
+        match Limits::ADDRESS_SPACE.vec_with_capacity::<[f32; 4]>("samples", n) {
+            Err(Error::Backend(m)) => {
+                assert_eq!(m, format!("out of memory: samples needs {} bytes", n * 16));
+            }
+            other => panic!("{other:?}"),
+        }
     }
 
     #[test]

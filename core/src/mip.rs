@@ -18,10 +18,17 @@ use alloc::sync::Arc;
 
 use glam::DVec4;
 
-use crate::lattice::Store;
+use crate::lattice::{Levels, NO_LEVEL, Store, edge_level_len, face_level_len, interior_index};
 use crate::{Color, Error, MeshColors, Resolution, Topology};
 
 /// All levels of a [`MeshColors`], immutable; what samplers read.
+///
+/// # Memory
+/// Each element keeps its levels `0..=finest` next to each other: a face of resolution `R`
+/// about `2/3 R^2` interior samples (`4/3` of its finest level), an edge about `2R`, a vertex
+/// one color per level, and a vertex no face uses nothing. [`MipChain::heap_bytes`]: 16 bytes
+/// per stored color ([`MipChain::stored_samples`]) plus 9 per vertex, edge and face, checked
+/// against the topology's [`Limits`](crate::Limits) before allocating.
 #[derive(Debug, Clone, PartialEq)]
 pub struct MipChain {
     topo: Arc<Topology>,
@@ -41,44 +48,58 @@ fn hat(centre: Color, neighbours: impl Iterator<Item = Color>) -> Color {
 
 impl MipChain {
     /// Builds every level of `colors`.
-    pub fn build(colors: &MeshColors) -> MipChain {
+    ///
+    /// Errors: [`Error::TooLarge`] when the chain would take more bytes than the topology's
+    /// [`Limits`](crate::Limits) allow (checked before allocating), [`Error::Backend`] when
+    /// the allocator refuses memory under the limit.
+    pub fn try_build(colors: &MeshColors) -> Result<MipChain, Error> {
+        const WHAT: &str = "mip chain (bytes)";
         let topo = colors.shared_topology().clone();
+        let limits = *topo.limits();
         let src = &colors.store;
+        let copy = |ks: &[u8]| -> Result<alloc::vec::Vec<u8>, Error> {
+            let mut v = limits.vec_with_capacity(WHAT, ks.len() as u64)?;
+            v.extend_from_slice(ks);
+            Ok(v)
+        };
         let mut st = Store::allocate(
-            src.face_k.clone(),
-            src.edge_k.clone(),
-            src.vertex_k.clone(),
-            |ke, k| k <= ke,
-        );
+            copy(&src.face_k)?,
+            copy(&src.edge_k)?,
+            copy(&src.vertex_k)?,
+            Levels::All,
+            &limits,
+            WHAT,
+        )?;
         // The finest level of each element is copied as it is.
         for (v, &kv) in src.vertex_k.iter().enumerate() {
-            st.levels[kv as usize].vertices[v] = src.levels[kv as usize].vertices[v];
+            if kv != NO_LEVEL {
+                let (a, b) = (
+                    src.vertex_index(v as u32, kv),
+                    st.vertex_index(v as u32, kv),
+                );
+                st.vertices[b] = src.vertices[a];
+            }
         }
         for (e, &ke) in src.edge_k.iter().enumerate() {
-            let (s, d) = (&src.levels[ke as usize], &mut st.levels[ke as usize]);
-            if s.edge_offset[e] != crate::lattice::ABSENT {
-                let n = (1usize << ke) - 1;
-                let (a, b) = (s.edge_offset[e] as usize, d.edge_offset[e] as usize);
-                d.edges[b..b + n].copy_from_slice(&s.edges[a..a + n]);
-            }
+            let n = edge_level_len(ke) as usize;
+            let (a, b) = (src.edge_index(e as u32, ke), st.edge_index(e as u32, ke));
+            st.edges[b..b + n].copy_from_slice(&src.edges[a..a + n]);
         }
         for (f, &kf) in src.face_k.iter().enumerate() {
-            let (s, d) = (&src.levels[kf as usize], &mut st.levels[kf as usize]);
-            if s.face_offset[f] != crate::lattice::ABSENT {
-                let n = Resolution::from_log2(kf).map_or(0, |r| r.interior_samples()) as usize;
-                let (a, b) = (s.face_offset[f] as usize, d.face_offset[f] as usize);
-                d.faces[b..b + n].copy_from_slice(&s.faces[a..a + n]);
-            }
+            let n = face_level_len(kf) as usize;
+            let (a, b) = (src.face_index(f as u32, kf), st.face_index(f as u32, kf));
+            st.faces[b..b + n].copy_from_slice(&src.faces[a..a + n]);
         }
-        let kmax = st.levels.len() as u8 - 1;
-        for k in (0..kmax).rev() {
+        // Level k is computed from level k+1 only. A sample is written at level k only for
+        // elements finer than k, and those are read only at levels above k in this pass, so
+        // writing each result at once gives what collecting them first would.
+        for k in (0..st.max_level).rev() {
             let up = k + 1;
             let r2 = 1u32 << up;
             let r = 1u32 << k;
-            // Level k is computed from level k+1 only; collect, then write.
-            let mut vertices = alloc::vec::Vec::new();
             for v in 0..topo.vertex_count() {
-                if st.vertex_k[v as usize] <= k {
+                let kv = st.vertex_k[v as usize];
+                if kv == NO_LEVEL || kv <= k {
                     continue;
                 }
                 let c = st.vertex(v, up);
@@ -86,9 +107,10 @@ impl MipChain {
                     let q = if topo.edge(e)[0] == v { 1 } else { r2 - 1 };
                     st.edge_at(&topo, e, up, q)
                 });
-                vertices.push((v, hat(c, ns)));
+                let c = hat(c, ns);
+                let n = st.vertex_index(v, k);
+                st.vertices[n] = c;
             }
-            let mut edges = alloc::vec::Vec::new();
             for e in 0..topo.edge_count() {
                 if st.edge_k[e as usize] <= k {
                     continue;
@@ -113,10 +135,11 @@ impl MipChain {
                         ij.into_iter().map(move |(i, j)| (f, i, j))
                     });
                     let faces = faces.map(|(f, i, j)| st.point(&topo, f, up, i, j));
-                    edges.push((e, t, hat(c, along.chain(faces))));
+                    let c = hat(c, along.chain(faces));
+                    let n = st.edge_index(e, k) + (t - 1) as usize;
+                    st.edges[n] = c;
                 }
             }
-            let mut faces = alloc::vec::Vec::new();
             for f in 0..topo.face_count() {
                 if st.face_k[f as usize] <= k {
                     continue;
@@ -135,22 +158,28 @@ impl MipChain {
                         ]
                         .into_iter()
                         .map(|(i, j)| st.point(&topo, f, up, i, j));
-                        faces.push((f, crate::lattice::interior_index(r, i, j), hat(c, ns)));
+                        let c = hat(c, ns);
+                        let n = st.face_index(f, k) + interior_index(r, i, j) as usize;
+                        st.faces[n] = c;
                     }
                 }
             }
-            let lvl = &mut st.levels[k as usize];
-            for (v, c) in vertices {
-                lvl.vertices[v as usize] = c;
-            }
-            for (e, t, c) in edges {
-                lvl.edges[(lvl.edge_offset[e as usize] + t - 1) as usize] = c;
-            }
-            for (f, n, c) in faces {
-                lvl.faces[(lvl.face_offset[f as usize] + n) as usize] = c;
-            }
         }
-        MipChain { topo, store: st }
+        Ok(MipChain { topo, store: st })
+    }
+
+    /// [`MipChain::try_build`] for colors known to fit (tests, examples, meshes the program
+    /// made itself).
+    ///
+    /// # Panics
+    /// Where [`MipChain::try_build`] returns an error: a chain over the topology's
+    /// [`Limits`](crate::Limits), or memory refused. Code that builds from user input calls
+    /// [`MipChain::try_build`].
+    pub fn build(colors: &MeshColors) -> MipChain {
+        match Self::try_build(colors) {
+            Ok(c) => c,
+            Err(e) => panic!("MipChain::build: {e}"),
+        }
     }
 
     /// The connectivity.
@@ -165,13 +194,19 @@ impl MipChain {
         &self.topo
     }
 
-    /// A face's finest resolution. Panics if `face` is out of range.
+    /// A face's finest resolution.
+    ///
+    /// # Panics
+    /// If `face` is out of range; [`Topology::check_face`] says whether it is.
     #[inline]
     pub fn resolution(&self, face: u32) -> Resolution {
         self.store.face_resolution(face)
     }
 
-    /// A face's finest absolute level, `log2(R)`. Panics if `face` is out of range.
+    /// A face's finest absolute level, `log2(R)`.
+    ///
+    /// # Panics
+    /// If `face` is out of range; [`Topology::check_face`] says whether it is.
     #[inline]
     pub fn face_level(&self, face: u32) -> u8 {
         self.store.face_k[face as usize]
@@ -180,18 +215,22 @@ impl MipChain {
     /// The finest level of any face.
     #[inline]
     pub fn max_level(&self) -> u8 {
-        self.store.levels.len() as u8 - 1
+        self.store.max_level
     }
 
     /// Lattice point `(i, j)` of `face` at absolute level `level` (resolution `2^level`), which
     /// must not exceed the face's own level; `i + j <= 2^level`.
+    ///
+    /// Errors: [`Error::FaceOutOfRange`], [`Error::LevelOutOfRange`] (with the face's finest
+    /// level), [`Error::SampleOutOfRange`].
     pub fn get(&self, face: u32, level: u8, i: u32, j: u32) -> Result<Color, Error> {
         self.topo.check_face(face)?;
         let kf = self.face_level(face);
         if level > kf {
-            return Err(Error::InvalidResolution {
-                value: 1u32 << level.min(31),
-                reason: "level above the face's finest",
+            return Err(Error::LevelOutOfRange {
+                face,
+                level,
+                finest: kf,
             });
         }
         let r = 1u32 << level;
@@ -206,15 +245,27 @@ impl MipChain {
         Ok(self.point(face, level, i, j))
     }
 
-    /// Unchecked [`MipChain::get`]: the caller guarantees the face and point are in range
-    /// (misuse panics or returns an arbitrary sample, never undefined behaviour).
+    /// Unchecked [`MipChain::get`], for samplers' inner loops: the caller guarantees the face
+    /// and point are in range.
+    ///
+    /// # Panics
+    /// On a face, level or point out of range, unless it happens to land on another sample,
+    /// which is then returned: misuse is never undefined behaviour, but only
+    /// [`MipChain::get`] reports it.
     #[inline]
     pub fn point(&self, face: u32, level: u8, i: u32, j: u32) -> Color {
         self.store.point(&self.topo, face, level, i, j)
     }
 
-    /// Colors stored over all levels (each shared sample once per level).
+    /// Colors stored over all levels (each shared sample once per level; a vertex no face uses
+    /// has none).
     pub fn stored_samples(&self) -> u64 {
         self.store.stored_samples()
+    }
+
+    /// Bytes of heap memory the chain holds, not counting the shared [`Topology`]
+    /// ([`Topology::heap_bytes`]): 16 per stored color plus 9 per vertex, edge and face.
+    pub fn heap_bytes(&self) -> u64 {
+        self.store.heap_bytes()
     }
 }

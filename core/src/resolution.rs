@@ -42,13 +42,10 @@ impl Resolution {
         Ok(Resolution(k as u8))
     }
 
-    /// The resolution `2^k`.
+    /// The resolution `2^k`, `k <= 13`; else [`Error::InvalidResolutionLog2`] with `k`.
     pub fn from_log2(k: u8) -> Result<Self, Error> {
         if k > Self::MAX_LOG2 {
-            return Err(Error::InvalidResolution {
-                value: u32::MAX,
-                reason: "exponent above 13",
-            });
+            return Err(Error::InvalidResolutionLog2 { log2: k });
         }
         Ok(Resolution(k))
     }

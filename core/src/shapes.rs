@@ -14,12 +14,14 @@
 //! # Ok::<(), meshcolors::Error>(())
 //! ```
 
-use alloc::collections::BTreeMap;
 use alloc::vec::Vec;
 
 use glam::Vec3;
 
-use crate::math;
+use crate::{Error, Limits, math};
+
+/// The most faces a [`crate::Topology`] takes, which bounds every generator.
+const MAX_FACES: u64 = (u32::MAX / 3) as u64;
 
 /// A triangle mesh: vertex positions and counter-clockwise (seen from outside, for closed
 /// shapes) index triples into them.
@@ -90,34 +92,89 @@ const ICOSAHEDRON_FACES: [[u32; 3]; 20] = [
 /// the faces are visited, edges `ab`, `bc`, `ca` of face `[a, b, c]`. Face `[a, b, c]` becomes
 /// `[a, ab, ca], [b, bc, ab], [c, ca, bc], [ab, bc, ca]`.
 ///
-/// Subdivisions above 11 would pass 2^32 indices; keep `subdivisions` small (7 is already
-/// 327 680 faces).
+/// # Panics
+/// Where [`try_icosphere`] under [`Limits::DEFAULT`] fails: above 11 subdivisions (7 is
+/// already 327 680 faces). Take [`try_icosphere`] for a count from user input.
 pub fn icosphere(subdivisions: u32) -> Shape {
-    let mut positions: Vec<Vec3> = icosahedron_corners()
-        .iter()
-        .map(|&(x, y, z)| Vec3::new(x, y, z).normalize())
-        .collect();
-    let mut faces: Vec<[u32; 3]> = ICOSAHEDRON_FACES.to_vec();
+    try_icosphere(subdivisions, &Limits::DEFAULT).unwrap_or_else(|e| panic!("icosphere: {e}"))
+}
+
+/// [`icosphere`], or [`Error::TooLarge`] before allocating: above 13 subdivisions (more faces
+/// than a [`crate::Topology`] takes), or when the build (at most 27 bytes per final face and
+/// 12 per vertex) exceeds `limits`; [`Error::Backend`] when the allocator refuses.
+pub fn try_icosphere(subdivisions: u32, limits: &Limits) -> Result<Shape, Error> {
+    const WHAT: &str = "icosphere (bytes)";
+    let faces_after = |n: u32| {
+        n.checked_mul(2)
+            .and_then(|s| 1u64.checked_shl(s))
+            .map_or(u64::MAX, |p| p.saturating_mul(20))
+    };
+    let nf = faces_after(subdivisions);
+    if nf > MAX_FACES {
+        return Err(Error::TooLarge {
+            what: "face count",
+            size: nf,
+            limit: MAX_FACES,
+        });
+    }
+    let nv = nf / 2 + 2;
+    // The last subdivision holds the faces before and after (12 + 48 bytes per old face) and
+    // two entries per half-edge (12 + 4 bytes, three per old face): 27 bytes per new face.
+    limits.check(WHAT, 27 * nf + 12 * nv, 1)?;
+    let mut positions: Vec<Vec3> = limits.vec_with_capacity(WHAT, 12)?;
+    positions.extend(
+        icosahedron_corners()
+            .iter()
+            .map(|&(x, y, z)| Vec3::new(x, y, z).normalize()),
+    );
+    let mut faces: Vec<[u32; 3]> = limits.vec_with_capacity(WHAT, 20)?;
+    faces.extend_from_slice(&ICOSAHEDRON_FACES);
     for _ in 0..subdivisions {
-        // A midpoint's index depends only on when its edge is first met, not on the map's
-        // iteration order, so any map gives the same mesh.
-        let mut mid: BTreeMap<(u32, u32), u32> = BTreeMap::new();
-        let mut next = Vec::with_capacity(faces.len() * 4);
-        let mut midpoint = |a: u32, b: u32, positions: &mut Vec<Vec3>| -> u32 {
-            *mid.entry((a.min(b), a.max(b))).or_insert_with(|| {
+        // Half-edge `3 f + l` is edge `l` (`ab`, `bc`, `ca`) of face `f`. Sorted by endpoints,
+        // the lowest half-edge of each edge is where the face walk meets it first; midpoints
+        // are numbered in that order, as a map filled during the walk would number them.
+        let nh = faces.len() * 3;
+        let mut half: Vec<(u32, u32, u32)> = limits.vec_with_capacity(WHAT, nh as u64)?;
+        for (f, &[a, b, c]) in faces.iter().enumerate() {
+            for (l, (p, q)) in [(a, b), (b, c), (c, a)].into_iter().enumerate() {
+                half.push((p.min(q), p.max(q), (3 * f + l) as u32));
+            }
+        }
+        half.sort_unstable();
+        // `mid[h]`: first the lowest half-edge of `h`'s edge, then its midpoint's vertex.
+        let mut mid: Vec<u32> = limits.vec_filled(WHAT, nh as u64, 0)?;
+        let mut first = 0;
+        for (n, &(lo, hi, h)) in half.iter().enumerate() {
+            if n == 0 || (half[n - 1].0, half[n - 1].1) != (lo, hi) {
+                first = h;
+            }
+            mid[h as usize] = first;
+        }
+        drop(half);
+        let new = (0..nh).filter(|&h| mid[h] as usize == h).count();
+        let mut grown = limits.vec_with_capacity(WHAT, (positions.len() + new) as u64)?;
+        grown.extend_from_slice(&positions);
+        positions = grown;
+        for h in 0..nh {
+            let rep = mid[h] as usize;
+            mid[h] = if rep == h {
+                let f = faces[h / 3];
+                let (a, b) = (f[h % 3], f[(h + 1) % 3]);
                 positions.push(((positions[a as usize] + positions[b as usize]) * 0.5).normalize());
                 positions.len() as u32 - 1
-            })
-        };
-        for &[a, b, c] in &faces {
-            let ab = midpoint(a, b, &mut positions);
-            let bc = midpoint(b, c, &mut positions);
-            let ca = midpoint(c, a, &mut positions);
+            } else {
+                // `rep < h`: already replaced by its vertex.
+                mid[rep]
+            };
+        }
+        let mut next = limits.vec_with_capacity(WHAT, 4 * faces.len() as u64)?;
+        for (f, &[a, b, c]) in faces.iter().enumerate() {
+            let [ab, bc, ca] = [mid[3 * f], mid[3 * f + 1], mid[3 * f + 2]];
             next.extend([[a, ab, ca], [b, bc, ab], [c, ca, bc], [ab, bc, ca]]);
         }
         faces = next;
     }
-    Shape { positions, faces }
+    Ok(Shape { positions, faces })
 }
 
 /// An `n x n` grid of unit quads in the plane `z = 0`, two triangles each, every quad cut
@@ -128,9 +185,34 @@ pub fn icosphere(subdivisions: u32) -> Shape {
 /// row, `x` fastest) with corners `a = (x, y)`, `b = (x + 1, y)`, `c = (x, y + 1)`,
 /// `d = (x + 1, y + 1)` gives faces `[a, b, d]` and `[a, d, c]`, both counter-clockwise seen
 /// from `+z`. `n = 0` gives one vertex and no faces.
+///
+/// # Panics
+/// Where [`try_grid`] under [`Limits::DEFAULT`] fails (`n` above 26 754). Take [`try_grid`]
+/// for a size from user input.
 pub fn grid(n: u32) -> Shape {
+    try_grid(n, &Limits::DEFAULT).unwrap_or_else(|e| panic!("grid: {e}"))
+}
+
+/// [`grid`], or [`Error::TooLarge`] before allocating: more faces (`2 n^2`) than a
+/// [`crate::Topology`] takes, or more bytes (24 per face, 12 per vertex) than `limits`;
+/// [`Error::Backend`] when the allocator refuses.
+pub fn try_grid(n: u32, limits: &Limits) -> Result<Shape, Error> {
+    const WHAT: &str = "grid (bytes)";
+    let n64 = u64::from(n);
+    // `n^2 < 2^64`; twice that saturates.
+    let nf = (n64 * n64).saturating_mul(2);
+    if nf > MAX_FACES {
+        return Err(Error::TooLarge {
+            what: "face count",
+            size: nf,
+            limit: MAX_FACES,
+        });
+    }
+    // Under the face limit, `n + 1 <= 26 755`: the vertex indices fit `u32`.
+    let nv = (n64 + 1) * (n64 + 1);
+    limits.check(WHAT, 12 * nf + 12 * nv, 1)?;
     let v = |x: u32, y: u32| y * (n + 1) + x;
-    let mut faces = Vec::with_capacity(2 * (n as usize) * (n as usize));
+    let mut faces = limits.vec_with_capacity(WHAT, nf)?;
     for y in 0..n {
         for x in 0..n {
             let (a, b, c, d) = (v(x, y), v(x + 1, y), v(x, y + 1), v(x + 1, y + 1));
@@ -138,15 +220,17 @@ pub fn grid(n: u32) -> Shape {
             faces.push([a, d, c]);
         }
     }
-    let positions = (0..(n + 1) * (n + 1))
-        .map(|i| Vec3::new((i % (n + 1)) as f32, (i / (n + 1)) as f32, 0.0))
-        .collect();
-    Shape { positions, faces }
+    let mut positions = limits.vec_with_capacity(WHAT, nv)?;
+    positions.extend(
+        (0..(n + 1) * (n + 1)).map(|i| Vec3::new((i % (n + 1)) as f32, (i / (n + 1)) as f32, 0.0)),
+    );
+    Ok(Shape { positions, faces })
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use alloc::collections::BTreeMap;
 
     /// How many faces use each undirected edge, and whether any directed edge repeats.
     fn edge_uses(shape: &Shape) -> (BTreeMap<(u32, u32), u32>, bool) {
@@ -207,6 +291,101 @@ mod tests {
         assert_eq!(s1.positions[12], m);
         assert_eq!(s1.faces[0], [0, 12, 14]);
         assert_eq!(s1.faces[3], [12, 13, 14]);
+    }
+
+    /// The midpoint numbering of a map filled during the face walk, as the generator had it
+    /// before it sorted half-edges instead (to allocate with `try_reserve` only).
+    fn icosphere_by_map(subdivisions: u32) -> Shape {
+        let mut positions: Vec<Vec3> = icosahedron_corners()
+            .iter()
+            .map(|&(x, y, z)| Vec3::new(x, y, z).normalize())
+            .collect();
+        let mut faces: Vec<[u32; 3]> = ICOSAHEDRON_FACES.to_vec();
+        for _ in 0..subdivisions {
+            let mut mid: BTreeMap<(u32, u32), u32> = BTreeMap::new();
+            let mut next = Vec::new();
+            let mut midpoint = |a: u32, b: u32, positions: &mut Vec<Vec3>| -> u32 {
+                *mid.entry((a.min(b), a.max(b))).or_insert_with(|| {
+                    positions
+                        .push(((positions[a as usize] + positions[b as usize]) * 0.5).normalize());
+                    positions.len() as u32 - 1
+                })
+            };
+            for &[a, b, c] in &faces {
+                let ab = midpoint(a, b, &mut positions);
+                let bc = midpoint(b, c, &mut positions);
+                let ca = midpoint(c, a, &mut positions);
+                next.extend([[a, ab, ca], [b, bc, ab], [c, ca, bc], [ab, bc, ca]]);
+            }
+            faces = next;
+        }
+        Shape { positions, faces }
+    }
+
+    #[test]
+    fn icosphere_numbers_midpoints_in_face_walk_order() {
+        for n in 0..5 {
+            assert_eq!(icosphere(n), icosphere_by_map(n), "subdivisions {n}");
+        }
+    }
+
+    #[test]
+    fn generators_refuse_sizes_before_allocating() {
+        let d = Limits::DEFAULT;
+        assert_eq!(
+            try_icosphere(14, &d),
+            Err(Error::TooLarge {
+                what: "face count",
+                size: 20 << 28,
+                limit: MAX_FACES
+            })
+        );
+        assert!(matches!(
+            try_icosphere(u32::MAX, &d),
+            Err(Error::TooLarge { size: u64::MAX, .. })
+        ));
+        // 13 subdivisions fit a topology but not 8 GiB: 27 * 20 * 4^13 + 12 * (10 * 4^13 + 2).
+        let nf = 20u64 << 26;
+        assert_eq!(
+            try_icosphere(13, &d),
+            Err(Error::TooLarge {
+                what: "icosphere (bytes)",
+                size: 27 * nf + 12 * (nf / 2 + 2),
+                limit: d.max_bytes
+            })
+        );
+        let small = Limits { max_bytes: 1000 };
+        assert!(try_icosphere(0, &small).is_ok());
+        assert!(matches!(
+            try_icosphere(1, &small),
+            Err(Error::TooLarge {
+                what: "icosphere (bytes)",
+                ..
+            })
+        ));
+        assert_eq!(
+            try_grid(u32::MAX, &d),
+            Err(Error::TooLarge {
+                what: "face count",
+                size: u64::MAX,
+                limit: MAX_FACES
+            })
+        );
+        assert!(matches!(
+            try_grid(26_754, &d),
+            Err(Error::TooLarge {
+                what: "grid (bytes)",
+                ..
+            })
+        ));
+        assert!(matches!(
+            try_grid(26_755, &d),
+            Err(Error::TooLarge {
+                what: "face count",
+                ..
+            })
+        ));
+        assert_eq!(try_grid(3, &small).map(|g| g.faces.len()), Ok(18));
     }
 
     #[test]

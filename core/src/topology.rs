@@ -43,11 +43,40 @@ pub struct Topology {
 }
 
 impl Topology {
-    /// Builds the connectivity of `faces`, each three indices below `vertex_count`.
+    /// Builds the connectivity of `faces`, each three indices below `vertex_count`, under
+    /// [`Limits::DEFAULT`].
     ///
-    /// Errors: [`Error::EmptyMesh`], [`Error::VertexOutOfRange`], [`Error::RepeatedVertex`],
-    /// and [`Error::TooLarge`] past `u32::MAX / 3` faces.
+    /// Errors: [`Error::EmptyMesh`], [`Error::VertexOutOfRange`], [`Error::RepeatedVertex`];
+    /// [`Error::TooLarge`] past `u32::MAX / 3` faces, past `u32::MAX / 2` edges, or when the
+    /// build would allocate more than the limits allow (see [`Topology::with_limits`]).
     pub fn from_triangles(faces: &[[u32; 3]], vertex_count: u32) -> Result<Self, Error> {
+        Self::with_limits(faces, vertex_count, Limits::DEFAULT)
+    }
+
+    /// Bytes the build of `f` faces and `v` vertices allocates at most, temporaries included,
+    /// with the edge count at its bound `3f`: 168 per face and 8 per vertex (plus 8).
+    fn build_bytes(f: u64, v: u64) -> u64 {
+        let per_face = 12 // faces
+            + 24 // face_edges
+            + 3 * (8 + 4 + 8) // edges, edge_face_start, edge_faces
+            + 6 * 4 // vertex_edges
+            + 3 * 16; // the sorted half-edges
+        // vertex_edge_start and the fill cursor.
+        f * per_face + (v + 1) * 8
+    }
+
+    /// [`Topology::from_triangles`] under `limits` instead of [`Limits::DEFAULT`]; everything
+    /// built from this topology checks its sizes against them too.
+    ///
+    /// The build's memory (168 bytes per face and 8 per vertex at most, whether or not a face
+    /// uses the vertex) is checked against `limits` before anything is allocated:
+    /// `from_triangles(&[[0, 1, 2]], u32::MAX)` is [`Error::TooLarge`] under the default
+    /// limits, not an attempt at 32 GiB.
+    pub fn with_limits(
+        faces: &[[u32; 3]],
+        vertex_count: u32,
+        limits: Limits,
+    ) -> Result<Self, Error> {
         if faces.is_empty() {
             return Err(Error::EmptyMesh);
         }
@@ -76,9 +105,13 @@ impl Topology {
                 }
             }
         }
+        const WHAT: &str = "topology (bytes)";
+        let nf = faces.len() as u64;
+        let nv = u64::from(vertex_count);
+        limits.check(WHAT, Self::build_bytes(nf, nv), 1)?;
         // Sort the 3F half-edges by canonical key; equal keys are one edge. Sorting (not a hash
         // map) keeps edge ids deterministic and needs nothing beyond `alloc`.
-        let mut half: Vec<(u32, u32, u32, u8)> = Vec::with_capacity(faces.len() * 3);
+        let mut half: Vec<(u32, u32, u32, u8)> = limits.vec_with_capacity(WHAT, 3 * nf)?;
         for (f, tri) in faces.iter().enumerate() {
             for l in 0..3u8 {
                 let a = tri[l as usize];
@@ -87,12 +120,31 @@ impl Topology {
             }
         }
         half.sort_unstable();
-        let mut edges: Vec<[u32; 2]> = Vec::new();
-        let mut edge_face_start = Vec::new();
-        let mut edge_faces = Vec::with_capacity(half.len());
-        let mut face_edges = alloc::vec![[FaceEdge { edge: 0, reversed: false }; 3]; faces.len()];
+        let new_edge =
+            |n: usize| n == 0 || (half[n - 1].0, half[n - 1].1) != (half[n].0, half[n].1);
+        let ne = (0..half.len()).filter(|&n| new_edge(n)).count() as u64;
+        // Each edge appears twice in the vertex-edge lists, indexed by `u32`.
+        let edge_limit = u64::from(u32::MAX / 2);
+        if ne > edge_limit {
+            return Err(Error::TooLarge {
+                what: "edge count",
+                size: ne,
+                limit: edge_limit,
+            });
+        }
+        let mut edges: Vec<[u32; 2]> = limits.vec_with_capacity(WHAT, ne)?;
+        let mut edge_face_start: Vec<u32> = limits.vec_with_capacity(WHAT, ne + 1)?;
+        let mut edge_faces: Vec<(u32, u8)> = limits.vec_with_capacity(WHAT, 3 * nf)?;
+        let mut face_edges = limits.vec_filled(
+            WHAT,
+            nf,
+            [FaceEdge {
+                edge: 0,
+                reversed: false,
+            }; 3],
+        )?;
         for (n, &(lo, hi, f, l)) in half.iter().enumerate() {
-            if n == 0 || (half[n - 1].0, half[n - 1].1) != (lo, hi) {
+            if new_edge(n) {
                 edge_face_start.push(edge_faces.len() as u32);
                 edges.push([lo, hi]);
             }
@@ -105,26 +157,29 @@ impl Topology {
             };
         }
         edge_face_start.push(edge_faces.len() as u32);
+        drop(half);
 
-        let mut count = alloc::vec![0u32; vertex_count as usize + 1];
+        let mut vertex_edge_start = limits.vec_filled(WHAT, nv + 1, 0u32)?;
         for &[lo, hi] in &edges {
-            count[lo as usize + 1] += 1;
-            count[hi as usize + 1] += 1;
+            vertex_edge_start[lo as usize + 1] += 1;
+            vertex_edge_start[hi as usize + 1] += 1;
         }
         for v in 0..vertex_count as usize {
-            count[v + 1] += count[v];
+            vertex_edge_start[v + 1] += vertex_edge_start[v];
         }
-        let vertex_edge_start = count.clone();
-        let mut fill = count;
-        let mut vertex_edges = alloc::vec![0; edges.len() * 2];
+        let mut fill = limits.vec_with_capacity(WHAT, nv)?;
+        fill.extend_from_slice(&vertex_edge_start[..vertex_count as usize]);
+        let mut vertex_edges = limits.vec_filled(WHAT, 2 * ne, 0)?;
         for (e, &[lo, hi]) in edges.iter().enumerate() {
             for v in [lo, hi] {
                 vertex_edges[fill[v as usize] as usize] = e as u32;
                 fill[v as usize] += 1;
             }
         }
+        let mut own_faces = limits.vec_with_capacity(WHAT, nf)?;
+        own_faces.extend_from_slice(faces);
         Ok(Topology {
-            faces: faces.to_vec(),
+            faces: own_faces,
             vertex_count,
             face_edges,
             edges,
@@ -132,20 +187,8 @@ impl Topology {
             edge_faces,
             vertex_edge_start,
             vertex_edges,
-            limits: Limits::DEFAULT,
+            limits,
         })
-    }
-
-    /// [`Topology::from_triangles`] under `limits` instead of [`Limits::DEFAULT`]; everything
-    /// built from this topology checks its sizes against them.
-    pub fn with_limits(
-        faces: &[[u32; 3]],
-        vertex_count: u32,
-        limits: Limits,
-    ) -> Result<Self, Error> {
-        let mut t = Self::from_triangles(faces, vertex_count)?;
-        t.limits = limits;
-        Ok(t)
     }
 
     /// The memory limits that structures built from this topology are checked against.
@@ -157,6 +200,18 @@ impl Topology {
     /// Replaces the limits (for structures built from now on).
     pub fn set_limits(&mut self, limits: Limits) {
         self.limits = limits;
+    }
+
+    /// Bytes of heap memory the connectivity holds: about 100 per face and 4 per vertex.
+    pub fn heap_bytes(&self) -> u64 {
+        use core::mem::size_of;
+        (self.faces.capacity() * size_of::<[u32; 3]>()
+            + self.face_edges.capacity() * size_of::<[FaceEdge; 3]>()
+            + self.edges.capacity() * size_of::<[u32; 2]>()
+            + self.edge_face_start.capacity() * 4
+            + self.edge_faces.capacity() * size_of::<(u32, u8)>()
+            + self.vertex_edge_start.capacity() * 4
+            + self.vertex_edges.capacity() * 4) as u64
     }
 
     /// Number of faces.
@@ -183,20 +238,28 @@ impl Topology {
         &self.faces
     }
 
-    /// A face's vertices `(v0, v1, v2)`. Panics if `face` is out of range; see
-    /// [`Topology::check_face`].
+    /// A face's vertices `(v0, v1, v2)`.
+    ///
+    /// # Panics
+    /// If `face` is out of range; [`Topology::check_face`] says whether it is.
     #[inline]
     pub fn face(&self, face: u32) -> [u32; 3] {
         self.faces[face as usize]
     }
 
     /// A face's three edges, local edge `l` running from `v_l` to `v_(l+1 mod 3)`.
+    ///
+    /// # Panics
+    /// If `face` is out of range; [`Topology::check_face`] says whether it is.
     #[inline]
     pub fn face_edges(&self, face: u32) -> [FaceEdge; 3] {
         self.face_edges[face as usize]
     }
 
     /// An edge's endpoints in canonical order (`lo < hi`).
+    ///
+    /// # Panics
+    /// If `edge` is out of range; [`Topology::check_edge`] says whether it is.
     #[inline]
     pub fn edge(&self, edge: EdgeId) -> [u32; 2] {
         self.edges[edge as usize]
@@ -204,6 +267,9 @@ impl Topology {
 
     /// The faces around an edge, as `(face, local edge index)`; one for a boundary edge, three
     /// or more for a non-manifold one.
+    ///
+    /// # Panics
+    /// If `edge` is out of range; [`Topology::check_edge`] says whether it is.
     #[inline]
     pub fn edge_faces(&self, edge: EdgeId) -> &[(u32, u8)] {
         let s = self.edge_face_start[edge as usize] as usize;
@@ -211,7 +277,10 @@ impl Topology {
         &self.edge_faces[s..e]
     }
 
-    /// The edges around a vertex.
+    /// The edges around a vertex (none for a vertex no face uses).
+    ///
+    /// # Panics
+    /// If `vertex` is out of range; [`Topology::check_vertex`] says whether it is.
     #[inline]
     pub fn vertex_edges(&self, vertex: u32) -> &[EdgeId] {
         let s = self.vertex_edge_start[vertex as usize] as usize;
@@ -228,6 +297,32 @@ impl Topology {
             Err(Error::FaceOutOfRange {
                 face,
                 faces: self.face_count(),
+            })
+        }
+    }
+
+    /// [`Error::EdgeOutOfRange`] unless `edge` is an edge of this mesh.
+    #[inline]
+    pub fn check_edge(&self, edge: EdgeId) -> Result<(), Error> {
+        if edge < self.edge_count() {
+            Ok(())
+        } else {
+            Err(Error::EdgeOutOfRange {
+                edge,
+                edges: self.edge_count(),
+            })
+        }
+    }
+
+    /// [`Error::VertexIdOutOfRange`] unless `vertex` is below the vertex count.
+    #[inline]
+    pub fn check_vertex(&self, vertex: u32) -> Result<(), Error> {
+        if vertex < self.vertex_count {
+            Ok(())
+        } else {
+            Err(Error::VertexIdOutOfRange {
+                vertex,
+                vertices: self.vertex_count,
             })
         }
     }

@@ -25,10 +25,15 @@ fn invalid_resolutions() {
             "{r}"
         );
     }
-    assert!(matches!(
+    // The exponent is reported, not a resolution it cannot be (finding 10 of issue 8).
+    assert_eq!(
         Resolution::from_log2(14),
-        Err(Error::InvalidResolution { .. })
-    ));
+        Err(Error::InvalidResolutionLog2 { log2: 14 })
+    );
+    assert_eq!(
+        Resolution::from_log2(14).unwrap_err().to_string(),
+        "invalid resolution 2^14: the exponent is above 13"
+    );
     assert_eq!(Resolution::new(8192).unwrap(), Resolution::MAX);
 }
 
@@ -127,12 +132,32 @@ fn nan_and_infinite_colors_and_positions() {
                 Vec4::ONE
             }
         });
-        assert!(matches!(r, Err(Error::NonFinite { .. })), "{r:?}");
+        // The 7th sample visited is face 0's (3, 1): its vertices, local edge 0, then edge 1.
+        assert_eq!(
+            r,
+            Err(Error::AtSample {
+                face: 0,
+                i: 3,
+                j: 1,
+                error: Box::new(Error::NonFinite {
+                    what: "color channel",
+                    index: 1
+                })
+            })
+        );
         let mut mc = MeshColors::new(topo.clone(), &[res(4); 2]).unwrap();
-        assert!(matches!(
+        assert_eq!(
             mc.set(1, 1, 1, Vec4::new(bad, 0.0, 0.0, 0.0)),
-            Err(Error::NonFinite { .. })
-        ));
+            Err(Error::AtSample {
+                face: 1,
+                i: 1,
+                j: 1,
+                error: Box::new(Error::NonFinite {
+                    what: "color channel",
+                    index: 0
+                })
+            })
+        );
         // Nothing was written.
         assert_eq!(mc.get(1, 1, 1), Ok(Vec4::ZERO));
     }
@@ -178,18 +203,34 @@ fn out_of_range_faces_and_samples() {
         Err(Error::SampleOutOfRange { .. })
     ));
     let chain = MipChain::build(&mc);
-    assert!(matches!(
+    assert_eq!(
         chain.get(0, 4, 0, 0),
-        Err(Error::InvalidResolution { .. })
-    ));
-    assert!(matches!(
+        Err(Error::LevelOutOfRange {
+            face: 0,
+            level: 4,
+            finest: 3
+        })
+    );
+    assert_eq!(
         chain.get(1, 2, 0, 0),
-        Err(Error::InvalidResolution { .. })
-    ));
-    assert!(matches!(
+        Err(Error::LevelOutOfRange {
+            face: 1,
+            level: 2,
+            finest: 1
+        })
+    );
+    assert_eq!(
         chain.get(0, 255, 0, 0),
-        Err(Error::InvalidResolution { .. })
-    ));
+        Err(Error::LevelOutOfRange {
+            face: 0,
+            level: 255,
+            finest: 3
+        })
+    );
+    assert_eq!(
+        chain.get(0, 40, 0, 0).unwrap_err().to_string(),
+        "level 40 is above face 0's finest level 3"
+    );
     assert!(matches!(
         chain.get(0, 2, 4, 1),
         Err(Error::SampleOutOfRange { .. })

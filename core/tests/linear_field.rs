@@ -112,7 +112,8 @@ fn linear_field_from_fn_is_reproduced_at_every_level() {
         let mut rng = Rng(seed);
         let rs = resolutions(faces.len(), choices, &mut rng);
         let topo = Topology::from_triangles(&faces, nv).unwrap();
-        let colors = MeshColors::from_fn(topo, &rs, &positions, |s| field(s.position)).unwrap();
+        let colors =
+            MeshColors::from_fn(topo, &rs, &positions, |s| field(s.position.as_vec3())).unwrap();
         let worst = check(&colors, &positions, seed);
         eprintln!("linear field, resolutions {choices:?}: worst {worst:.2} ulps");
     }

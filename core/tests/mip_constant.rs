@@ -8,8 +8,10 @@ use meshcolors::{Filter, MeshColors, MipChain, Query, Topology, filter};
 
 fn constant_values() -> Vec<Vec4> {
     let mut out = Vec::new();
+    // The largest puts channel 2 at the stored-color bound `MAX_COLOR` (2^64).
+    let top = meshcolors::limits::MAX_COLOR / 4.0;
     for v in [
-        0.0f32, 1.0, 0.5, 0.1, 1e4, 1e-30, 1e-40, -7.5, 123.456, 3e30,
+        0.0f32, 1.0, 0.5, 0.1, 1e4, 1e-30, 1e-40, -7.5, 123.456, 3e18, top,
     ] {
         // Distinct channels, none of them -0 (which `c + 0` would turn into +0).
         out.push(Vec4::new(v, 0.25 * v, 4.0 * v, 1.0));

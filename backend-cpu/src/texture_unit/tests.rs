@@ -35,7 +35,7 @@ fn chain(n: u32, res: impl Fn(u32) -> u32) -> MipChain {
     let rs: Vec<Resolution> = (0..f.len() as u32)
         .map(|i| Resolution::new(res(i)).unwrap())
         .collect();
-    MipChain::build(&MeshColors::from_fn(topo, &rs, &p, |s| noisy(s.position)).unwrap())
+    MipChain::build(&MeshColors::from_fn(topo, &rs, &p, |s| noisy(s.position.as_vec3())).unwrap())
 }
 
 /// A small deterministic generator (splitmix64).

@@ -55,6 +55,8 @@ pub(crate) fn colored_sphere(subdivisions: u32, resolutions: &[u32]) -> Result<C
     let res: Vec<Resolution> = (0..f.len())
         .map(|i| Resolution::new(resolutions[i % resolutions.len()]))
         .collect::<Result<_, _>>()?;
-    let mc = MeshColors::from_fn(topo, &res, &v, |s: SampleSite| procedural(s.position))?;
+    let mc = MeshColors::from_fn(topo, &res, &v, |s: SampleSite| {
+        procedural(s.position.as_vec3())
+    })?;
     Ok((v, f, mc))
 }

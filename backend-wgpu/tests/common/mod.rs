@@ -91,7 +91,8 @@ pub(crate) fn grid_mesh(res: &[u32]) -> (Vec<Vec3>, Vec<[u32; 3]>, MipChain) {
     let rs: Vec<Resolution> = (0..tris.len())
         .map(|f| Resolution::new(res[f % res.len()]).unwrap())
         .collect();
-    let colors = MeshColors::from_fn(topo, &rs, &pos, |s| pattern(s.position * 1.3)).unwrap();
+    let colors =
+        MeshColors::from_fn(topo, &rs, &pos, |s| pattern(s.position.as_vec3() * 1.3)).unwrap();
     let chain = MipChain::build(&colors);
     (pos, tris, chain)
 }
