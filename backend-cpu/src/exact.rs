@@ -183,7 +183,7 @@ impl Lattice {
     fn linear_tap(&self, face: FaceBlock, k: u8, b: [f32; 3]) -> Tap {
         let r = 1u32 << k;
         let start = self.level_start(face, k);
-        let (i, j, fx, fy, kind) = locate_f32(r, b);
+        let (i, j, fx, fy, _, kind) = locate_f32(r, b);
         let row0 = start + row(r, j) + i as usize;
         if kind == Kind::Point {
             return Tap::point(row0);
@@ -207,11 +207,11 @@ impl Lattice {
     #[inline(always)]
     fn nearest_tap(&self, face: FaceBlock, k: u8, b: [f32; 3]) -> Tap {
         let r = 1u32 << k;
-        let (i, j, fx, fy, kind) = locate_f32(r, b);
+        let (i, j, fx, fy, g, kind) = locate_f32(r, b);
         let cell = match kind {
             Kind::Point => Cell::Point(i, j),
-            Kind::Up => Cell::Up(i, j, fx, fy),
-            Kind::Down => Cell::Down(i, j, fx, fy),
+            Kind::Up => Cell::Up(i, j, fx, fy, g),
+            Kind::Down => Cell::Down(i, j, fx, fy, g),
         };
         let (i, j) = filter::nearest(cell);
         Tap::point(self.level_start(face, k) + row(r, j) + i as usize)
@@ -365,11 +365,12 @@ enum Kind {
     Down,
 }
 
-/// [`filter::locate`] for `f32`: the same operations in the same order.
+/// [`filter::locate`] for `f32`: the same operations in the same order. Returns
+/// `(i, j, fx, fy, g, kind)`, `g` the third weight [`filter::nearest`] compares (unused, and
+/// optimised away, in the linear kernel).
 #[inline(always)]
-fn locate_f32(r: u32, b: [f32; 3]) -> (u32, u32, f32, f32, Kind) {
-    let clamp0 = |v: f32| if v > 0.0 { v } else { 0.0 };
-    let (b0, b1, b2) = (clamp0(b[0]), clamp0(b[1]), clamp0(b[2]));
+fn locate_f32(r: u32, b: [f32; 3]) -> (u32, u32, f32, f32, f32, Kind) {
+    let [b0, b1, b2] = filter::clamp_weights(b);
     let s = b0 + b1 + b2;
     let rr = r as f32;
     let mut x = rr * b1 / s;
@@ -381,7 +382,7 @@ fn locate_f32(r: u32, b: [f32; 3]) -> (u32, u32, f32, f32, Kind) {
     if y > ymax {
         y = ymax;
     }
-    // x and y are in [0, r] (not -0: clamp0 gives +0), where truncation is floor.
+    // x and y are in [0, r] (not -0: clamp_weights gives +0), where truncation is floor.
     let i = x as u32;
     let j = y as u32;
     let fx = x - i as f32;
@@ -389,12 +390,14 @@ fn locate_f32(r: u32, b: [f32; 3]) -> (u32, u32, f32, f32, Kind) {
     if i + j >= r || (fx == 0.0 && fy == 0.0) {
         // On a lattice point, or pushed onto the long edge past it by the rounding of `r - x`
         // (see `filter::locate`).
-        return (i, r.min(i + j) - i, 0.0, 0.0, Kind::Point);
+        return (i, r.min(i + j) - i, 0.0, 0.0, 0.0, Kind::Point);
     }
+    let x0 = rr * b0 / s;
+    let k = (r - 1 - i - j) as f32;
     if fx + fy > 1.0 && i + j + 2 <= r {
-        (i, j, fx, fy, Kind::Down)
+        (i, j, fx, fy, k - x0, Kind::Down)
     } else {
-        (i, j, fx, fy, Kind::Up)
+        (i, j, fx, fy, x0 - k, Kind::Up)
     }
 }
 

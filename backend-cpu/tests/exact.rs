@@ -311,7 +311,6 @@ fn bad_batches_give_the_errors_validate_batch_gives() {
         Query::new(0, [f32::NAN, 0.3, 0.4], 0.0),
         Query::new(0, [f32::INFINITY, 0.3, 0.4], 0.0),
         Query::new(0, [-1.0, -0.0, 0.0], 0.0),
-        Query::new(0, [f32::MAX, f32::MAX, 1.0], 0.0),
         Query::new(0, [0.3, 0.3, 0.4], f32::NAN),
     ];
     for b in bad {

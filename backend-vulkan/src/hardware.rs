@@ -131,10 +131,12 @@ impl HwData {
             },
         )?;
         let uploads = plan.uploads(&layout);
-        let blobs: Vec<_> = uploads
-            .iter()
-            .filter_map(|u| Some((u, layout.level_bytes(u.page, u.level)?)))
-            .collect();
+        let mut blobs = Vec::new();
+        for u in &uploads {
+            if let Some(data) = layout.level_bytes(u.page, u.level)? {
+                blobs.push((u, data));
+            }
+        }
         let regions: Vec<Region<'_>> = blobs
             .iter()
             .map(|(u, data)| Region {

@@ -70,7 +70,7 @@ impl PlainTextureSampler {
                     )
                 })
                 .collect();
-            let bytes = format.encode(&texels);
+            let bytes = format.encode(&texels)?;
             ctx.scoped("plain texture upload", || {
                 ctx.queue().write_texture(
                     wgpu::TexelCopyTextureInfo {

@@ -166,6 +166,7 @@ impl HwData {
         let frame_bytes = std::mem::size_of_val(layout.frames()) as u64;
         ctx.check_buffer("face frames (bytes)", frame_bytes, true)?;
         let (texture, frames, sampler) = ctx.scoped("hardware layout upload", || {
+            // Level by level: only one level's bytes are held at a time.
             let d = ctx.device();
             let texture = d.create_texture(&wgpu::TextureDescriptor {
                 label: Some("meshcolors layout"),
@@ -182,7 +183,7 @@ impl HwData {
                 view_formats: &[],
             });
             for u in plan.uploads(&layout) {
-                let Some(data) = layout.level_bytes(u.page, u.level) else {
+                let Some(data) = layout.level_bytes(u.page, u.level)? else {
                     continue;
                 };
                 ctx.queue().write_texture(
@@ -224,8 +225,8 @@ impl HwData {
                 mipmap_filter: wgpu::MipmapFilterMode::Nearest,
                 ..Default::default()
             });
-            (texture, frames, sampler)
-        })?;
+            Ok::<_, Error>((texture, frames, sampler))
+        })??;
         let view = texture.create_view(&wgpu::TextureViewDescriptor {
             dimension: Some(wgpu::TextureViewDimension::D2Array),
             ..Default::default()

@@ -7,11 +7,20 @@ use core::fmt;
 use crate::{Error, Filter, Resolution};
 
 /// Texel formats of the 2D texture layout (hardware path).
+///
+/// | format | [`TexelFormat::range`] | step |
+/// |---|---|---|
+/// | `Rgba8Unorm` | `[0, 1]` | 1/255 |
+/// | `Rgba16Float` | `+-65504` | 11 significant bits |
+/// | `Rgba32Float` | `+-f32::MAX` (every color the data model stores, `+-2^64`) | 24 bits |
+///
+/// A layout clamps what its format cannot hold to this range and counts it
+/// ([`crate::layout::LayoutStats`]).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
 pub enum TexelFormat {
     /// 8-bit unsigned normalised: `[0, 1]` only, quantised to 1/255.
     Rgba8Unorm,
-    /// IEEE half floats: HDR, 11 significant bits.
+    /// IEEE half floats: HDR up to 65504, 11 significant bits.
     Rgba16Float,
     /// IEEE single floats: HDR, 24 significant bits.
     Rgba32Float,
@@ -34,9 +43,18 @@ impl TexelFormat {
         }
     }
 
-    /// Whether values outside `[0, 1]` survive.
+    /// Whether values outside `[0, 1]` survive (within [`TexelFormat::range`]).
     pub const fn holds_hdr(self) -> bool {
         !matches!(self, TexelFormat::Rgba8Unorm)
+    }
+
+    /// The values a texel holds, `[lowest, highest]`; anything outside is clamped to it.
+    pub const fn range(self) -> [f32; 2] {
+        match self {
+            TexelFormat::Rgba8Unorm => [0.0, 1.0],
+            TexelFormat::Rgba16Float => [-crate::layout::F16_MAX, crate::layout::F16_MAX],
+            TexelFormat::Rgba32Float => [f32::MIN, f32::MAX],
+        }
     }
 
     /// The name, as wgpu spells it.
@@ -133,7 +151,8 @@ pub struct Capabilities {
     pub max_faces: u32,
     /// Whether it reads coarser levels (mipmaps).
     pub mips: bool,
-    /// Whether values outside `[0, 1]` come back unclamped.
+    /// Whether values outside `[0, 1]` come back unclamped, within
+    /// [`Capabilities::value_range`] (for `Rgba16Float`, `+-65504`).
     pub hdr: bool,
     /// Largest 2D texture dimension, for a path that builds textures; `None` otherwise.
     pub max_texture_dimension: Option<u32>,
@@ -153,11 +172,41 @@ pub struct Requirements {
     pub max_resolution: Resolution,
     /// Its number of faces.
     pub faces: u32,
-    /// Whether it holds values outside `[0, 1]` that must survive.
+    /// Whether it holds values outside `[0, 1]` that must survive. A scene that knows its
+    /// range checks it too, with [`Capabilities::check_values`]: `hdr` alone does not say how
+    /// far outside.
     pub hdr: bool,
 }
 
 impl Capabilities {
+    /// The values that come back unclamped, `[lowest, highest]`: `[0, 1]` without
+    /// [`Capabilities::hdr`]; with it, the narrowest [`TexelFormat::range`] of
+    /// [`Capabilities::formats`] within `+-`[`crate::limits::MAX_COLOR`] (what the data model
+    /// stores; an exact path with no formats holds all of that). `Rgba16Float`: `+-65504`.
+    pub fn value_range(&self) -> [f32; 2] {
+        if !self.hdr {
+            return [0.0, 1.0];
+        }
+        let m = crate::limits::MAX_COLOR;
+        self.formats.iter().fold([-m, m], |[lo, hi], f| {
+            let [a, b] = f.range();
+            [lo.max(a), hi.min(b)]
+        })
+    }
+
+    /// `Ok` when every value in `[lo, hi]` (a scene's color range, all channels) comes back
+    /// unclamped, else [`Error::Unsupported`] naming the range and what the sampler holds.
+    pub fn check_values(&self, lo: f32, hi: f32) -> Result<(), Error> {
+        let [a, b] = self.value_range();
+        // Written so that a NaN bound fails too.
+        if lo >= a && hi <= b {
+            return Ok(());
+        }
+        Err(Error::Unsupported(format!(
+            "values in [{lo:e}, {hi:e}] (this sampler holds [{a:e}, {b:e}])"
+        )))
+    }
+
     /// `Ok` when `req` can be met, else [`Error::Unsupported`] naming the first thing missing.
     pub fn check(&self, req: &Requirements) -> Result<(), Error> {
         if !self.filters.contains_all(req.filters) {

@@ -11,7 +11,11 @@
 //!
 //! This never forms `b0 = 1 - b1 - b2`. Robustness rules, so that the result is continuous and
 //! never reads outside the face:
-//! - negative weights are clamped to 0 and the weights divided by their sum;
+//! - negative weights are clamped to 0 and the weights divided by their sum; when the largest
+//!   clamped weight is at least `2^64` ([`WEIGHT_RESCALE_AT`]) all three are first multiplied
+//!   by `2^-64` (exact: a power of two), so that neither the sum nor `r b` overflows for any
+//!   finite weights ([`clamp_weights`]); every weight below `2^64` is used as it is, so the
+//!   rescaling changes no bit of an ordinary query;
 //! - `x` is clamped to `[0, r]` and `y` to `[0, r - x]`; when the rounding of `r - x` still
 //!   lets `floor x + floor y` reach `r`, the point is on the long edge within an ulp and is read
 //!   as the lattice point `(floor x, r - floor x)`;
@@ -19,8 +23,29 @@
 //! - on the face's long edge (`i + j = r - 1`) the downward triangle does not exist, and the
 //!   upward one is used even when rounding gives `fx + fy` a hair above 1.
 //!
+//! # Nearest
 //! Nearest picks the sample of the containing sub-triangle with the largest weight; ties go
-//! to the sample with the smaller `j`, then the smaller `i`.
+//! to the sample with the smaller `j`, then the smaller `i`. The three weights are formed so
+//! that a tie in the input is a tie in the arithmetic: with `x0 = r b0 / s` (formed like `x`
+//! and `y`, one rounding each) and `k = r - 1 - i - j`,
+//!
+//! | cell | sample | weight |
+//! |---|---|---|
+//! | up | `(i, j)` | `x0 - k` |
+//! | up | `(i+1, j)` | `x - i = fx` |
+//! | up | `(i, j+1)` | `y - j = fy` |
+//! | down | `(i+1, j)` | `(j+1) - y = 1 - fy` |
+//! | down | `(i, j+1)` | `(i+1) - x = 1 - fx` |
+//! | down | `(i+1, j+1)` | `k - x0` |
+//!
+//! Each is one rounded coordinate minus an integer (or an integer minus it), a subtraction
+//! that is exact by Sterbenz's lemma except `1 - t` for `t < 1/2`, which rounds but keeps the
+//! order and the ties of `t`. So equal input weights (`b0 = b1`, say) give bit-equal weights wherever the exact ones are
+//! equal, and dyadic inputs whose weights tie exactly tie exactly here. The former
+//! `1 - fx - fy` rounded twice and broke such ties (at `b = [0.3, 0.3, 0.4]`, `R = 8` it
+//! picked `(3, 3)` where the rule gives `(2, 3)`). What is left are *near* ties: exact
+//! weights closer than the coordinates' rounding (a few ulps of `r`), which `f32` and `f64`
+//! may decide differently (`core/tests/nearest_ties.rs` measures how often).
 //!
 //! # Across levels
 //! The query's `lod` is `log2` of the footprint in lattice spacings of the face's finest level
@@ -116,22 +141,59 @@ impl Real for f64 {
     }
 }
 
+/// The largest clamped weight at or above which [`clamp_weights`] rescales: `2^64`.
+pub const WEIGHT_RESCALE_AT: f32 = 18_446_744_073_709_551_616.0;
+
+/// The factor [`clamp_weights`] rescales by: `2^-64`.
+pub const WEIGHT_RESCALE: f32 = 1.0 / WEIGHT_RESCALE_AT;
+
+/// The weights [`locate`] (and [`crate::layout::TextureLayout::texel_coord`], and both WGSL
+/// shaders) divide by their sum: negatives clamped to `+0` (`v > 0 ? v : 0`, so `-0` becomes
+/// `+0`), then, when the largest is at least [`WEIGHT_RESCALE_AT`] (`2^64`), all three
+/// multiplied by [`WEIGHT_RESCALE`] (`2^-64`).
+///
+/// Why: `s = b0 + b1 + b2` overflows `f32` for weights near `f32::MAX`, and `r b` for weights
+/// above `f32::MAX / 2^13`; either turned a finite query into a wrong cell (`[1e38; 3]` read
+/// `v1`). After the rescale every weight is below `2^64`, so `s < 3 * 2^64` and `r b < 2^77`.
+/// Multiplying by a power of two is exact (but for weights that become subnormal, `2^126`
+/// times smaller than the largest, whose share of `r b / s` is below `2^-113` anyway), so the
+/// ratios `r b / s` are unchanged; weights below `2^64` are not touched at all.
+#[inline]
+pub fn clamp_weights<T: Real>(b: [T; 3]) -> [T; 3] {
+    let clamp0 = |v: T| if v > T::ZERO { v } else { T::ZERO };
+    let (b0, b1, b2) = (clamp0(b[0]), clamp0(b[1]), clamp0(b[2]));
+    let m01 = if b1 > b0 { b1 } else { b0 };
+    let m = if b2 > m01 { b2 } else { m01 };
+    if m >= T::from_f32(WEIGHT_RESCALE_AT) {
+        let k = T::from_f32(WEIGHT_RESCALE);
+        [b0 * k, b1 * k, b2 * k]
+    } else {
+        [b0, b1, b2]
+    }
+}
+
 /// Where a point falls in a level's lattice.
+///
+/// Besides the fractions `fx = x - i` and `fy = y - j`, a sub-triangle carries `g`, the weight
+/// of its third corner formed from `b0` (see the [module docs](self), "Nearest"): what
+/// [`nearest`] compares; [`linear`] needs only `fx` and `fy`.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Cell<T> {
     /// Exactly on sample `(i, j)`.
     Point(u32, u32),
-    /// In the upward sub-triangle of cell `(i, j)` with fractions `fx, fy`.
-    Up(u32, u32, T, T),
-    /// In the downward sub-triangle of cell `(i, j)` with fractions `fx, fy`.
-    Down(u32, u32, T, T),
+    /// In the upward sub-triangle of cell `(i, j)`: `(i, j, fx, fy, g)`, `g = x0 - k` the
+    /// weight of `(i, j)`.
+    Up(u32, u32, T, T, T),
+    /// In the downward sub-triangle of cell `(i, j)`: `(i, j, fx, fy, g)`, `g = k - x0` the
+    /// weight of `(i+1, j+1)`.
+    Down(u32, u32, T, T, T),
 }
 
-/// Locates barycentrics `b` (validated: finite, positive sum) in the lattice of resolution `r`.
+/// Locates barycentrics `b` (validated: finite, a positive weight) in the lattice of
+/// resolution `r`.
 #[inline]
 pub fn locate<T: Real>(r: u32, b: [T; 3]) -> Cell<T> {
-    let clamp0 = |v: T| if v > T::ZERO { v } else { T::ZERO };
-    let (b0, b1, b2) = (clamp0(b[0]), clamp0(b[1]), clamp0(b[2]));
+    let [b0, b1, b2] = clamp_weights(b);
     let s = b0 + b1 + b2;
     let rr = T::from_u32(r);
     // For weights that already sum to 1, `r * b / 1` is exact (r is a power of two).
@@ -157,23 +219,25 @@ pub fn locate<T: Real>(r: u32, b: [T; 3]) -> Cell<T> {
     if fx == T::ZERO && fy == T::ZERO {
         return Cell::Point(i, j);
     }
-    // Here i + j <= r - 1.
+    // Here i + j <= r - 1; only nearest reads `x0`.
+    let x0 = rr * b0 / s;
+    let k = T::from_u32(r - 1 - i - j);
     if fx + fy > T::ONE && i + j + 2 <= r {
-        Cell::Down(i, j, fx, fy)
+        Cell::Down(i, j, fx, fy, k - x0)
     } else {
-        Cell::Up(i, j, fx, fy)
+        Cell::Up(i, j, fx, fy, x0 - k)
     }
 }
 
-/// The sample nearest filtering picks in `cell`.
+/// The sample nearest filtering picks in `cell`: the largest weight, ties to the smaller `j`,
+/// then the smaller `i` (weights as in the [module docs](self), "Nearest").
 #[inline]
 pub fn nearest<T: Real>(cell: Cell<T>) -> (u32, u32) {
     match cell {
         Cell::Point(i, j) => (i, j),
-        Cell::Up(i, j, fx, fy) => {
-            let w0 = T::ONE - fx - fy;
-            // Candidates in tie order: smaller j, then smaller i.
-            let mut best = ((i, j), w0);
+        Cell::Up(i, j, fx, fy, g) => {
+            // Candidates in tie order: smaller j, then smaller i; a later one must be larger.
+            let mut best = ((i, j), g);
             if fx > best.1 {
                 best = ((i + 1, j), fx);
             }
@@ -182,17 +246,15 @@ pub fn nearest<T: Real>(cell: Cell<T>) -> (u32, u32) {
             }
             best.0
         }
-        Cell::Down(i, j, fx, fy) => {
-            let cands = [
-                ((i + 1, j), T::ONE - fy),
-                ((i, j + 1), T::ONE - fx),
-                ((i + 1, j + 1), fx + fy - T::ONE),
-            ];
-            let mut best = cands[0];
-            for c in &cands[1..] {
-                if c.1 > best.1 {
-                    best = *c;
-                }
+        Cell::Down(i, j, fx, fy, g) => {
+            // `1 - fy` is `(j + 1) - y` exactly (fy = y - j is exact), likewise `1 - fx`.
+            let mut best = ((i + 1, j), T::ONE - fy);
+            let w = T::ONE - fx;
+            if w > best.1 {
+                best = ((i, j + 1), w);
+            }
+            if g > best.1 {
+                best = ((i + 1, j + 1), g);
             }
             best.0
         }
@@ -204,11 +266,11 @@ pub fn nearest<T: Real>(cell: Cell<T>) -> (u32, u32) {
 pub fn linear<T: Real>(cell: Cell<T>, mut fetch: impl FnMut(u32, u32) -> [T; 4]) -> [T; 4] {
     match cell {
         Cell::Point(i, j) => fetch(i, j),
-        Cell::Up(i, j, fx, fy) => {
+        Cell::Up(i, j, fx, fy, _) => {
             let (c0, c1, c2) = (fetch(i, j), fetch(i + 1, j), fetch(i, j + 1));
             core::array::from_fn(|n| c0[n] + fx * (c1[n] - c0[n]) + fy * (c2[n] - c0[n]))
         }
-        Cell::Down(i, j, fx, fy) => {
+        Cell::Down(i, j, fx, fy, _) => {
             let (c3, c2, c1) = (fetch(i + 1, j + 1), fetch(i, j + 1), fetch(i + 1, j));
             let (gx, gy) = (T::ONE - fx, T::ONE - fy);
             core::array::from_fn(|n| c3[n] + gx * (c2[n] - c3[n]) + gy * (c1[n] - c3[n]))

@@ -11,7 +11,8 @@ use crate::{Error, Topology};
 ///
 /// - `bary`: weights on the face's `(v0, v1, v2)`. They need not sum to exactly 1: negative
 ///   weights are clamped to 0 and the rest divided by their sum, so a point a few ulps outside
-///   the face, or weights off by rounding, are read at the nearest point of the face.
+///   the face, or weights off by rounding, are read at the nearest point of the face. Any
+///   finite magnitude works (`[1e38; 3]` is the centroid).
 /// - `lod`: level of detail in lattice spacings of the face's *finest* level, `log2` of the
 ///   footprint (see [`crate::filter::lod_from_footprint`]): `0` or below reads the finest
 ///   level, `log2(R)` or above reads vertex colors. `-inf` and `+inf` are allowed (clamped).
@@ -33,8 +34,9 @@ impl Query {
         Query { face, bary, lod }
     }
 
-    /// Checks the query against `topology`: face in range, finite barycentrics with a positive
-    /// sum once negatives are clamped, `lod` not NaN. `index` names the query in the error.
+    /// Checks the query against `topology`: face in range, finite barycentrics of which at
+    /// least one is positive (any finite magnitude: [`crate::filter::clamp_weights`] keeps
+    /// their sum from overflowing), `lod` not NaN. `index` names the query in the error.
     pub fn validate(&self, index: usize, topology: &Topology) -> Result<(), Error> {
         if self.face >= topology.face_count() {
             return Err(Error::InvalidQuery {
@@ -42,18 +44,8 @@ impl Query {
                 reason: "face id out of range",
             });
         }
-        if !self.bary.iter().all(|b| b.is_finite()) {
-            return Err(Error::InvalidQuery {
-                index,
-                reason: "barycentrics are not finite",
-            });
-        }
-        let s: f32 = self.bary.iter().map(|b| b.max(0.0)).sum();
-        if s <= 0.0 || !s.is_finite() {
-            return Err(Error::InvalidQuery {
-                index,
-                reason: "barycentrics have no positive weight",
-            });
+        if let Err(reason) = check_bary(&self.bary) {
+            return Err(Error::InvalidQuery { index, reason });
         }
         if self.lod.is_nan() {
             return Err(Error::InvalidQuery {
@@ -63,4 +55,16 @@ impl Query {
         }
         Ok(())
     }
+}
+
+/// Whether barycentrics can be located: all finite, and at least one positive (the rest are
+/// clamped to 0). The reason otherwise, as [`Query::validate`] reports it.
+pub(crate) fn check_bary(bary: &[f32; 3]) -> Result<(), &'static str> {
+    if !bary.iter().all(|b| b.is_finite()) {
+        return Err("barycentrics are not finite");
+    }
+    if !bary.iter().any(|&b| b > 0.0) {
+        return Err("barycentrics have no positive weight");
+    }
+    Ok(())
 }

@@ -272,7 +272,7 @@ fn derived_samples_cannot_be_set() {
 fn bad_queries() {
     let chain = MipChain::build(&two_faces());
     let topo = chain.topology();
-    let cases: [(Query, &str); 8] = [
+    let cases: [(Query, &str); 7] = [
         (Query::new(2, [1.0, 0.0, 0.0], 0.0), "face id out of range"),
         (
             Query::new(u32::MAX, [1.0, 0.0, 0.0], 0.0),
@@ -292,10 +292,6 @@ fn bad_queries() {
         ),
         (
             Query::new(0, [0.0, -0.0, -1.0], 0.0),
-            "barycentrics have no positive weight",
-        ),
-        (
-            Query::new(0, [f32::MAX, f32::MAX, 0.0], 0.0),
             "barycentrics have no positive weight",
         ),
         (Query::new(0, [0.2, 0.3, 0.5], f32::NAN), "lod is NaN"),

@@ -484,7 +484,7 @@ fn memory_adds_up() {
         }
         assert_eq!(m.bytes(TexelFormat::Rgba16Float), m.allocated_texels * 8);
         assert!(m.allocated_texels >= m.level_texels.iter().sum::<u64>());
-        let b = lay.level_bytes(0, 2).unwrap();
+        let b = lay.level_bytes(0, 2).unwrap().unwrap();
         let [w, h] = lay.level_size(2).unwrap();
         assert_eq!(b.len() as u32, w * h * 4);
         for (c, t) in lay

@@ -196,36 +196,81 @@ struct Image {
 }
 
 impl Image {
-    fn new(format: TexelFormat, rule: WeightRule, w: u32, h: u32, texels: &[Color]) -> Image {
-        let enc = format.encode(texels);
-        let bpt = format.bytes_per_texel() as usize;
-        let texels = enc
-            .chunks_exact(bpt)
-            .map(|b| {
-                if format == TexelFormat::Rgba8Unorm {
-                    // The texture unit's own conversion, so that nearest matches it.
-                    [b[0], b[1], b[2], b[3]].map(|k| unorm_to_f32(rule, u64::from(k)))
-                } else {
-                    format
-                        .decode_texel(b)
-                        .expect("chunk has bytes_per_texel bytes")
-                        .to_array()
-                }
-            })
-            .collect();
-        let bytes = if format == TexelFormat::Rgba8Unorm {
-            enc.chunks_exact(4)
-                .map(|b| [b[0], b[1], b[2], b[3]])
-                .collect()
+    /// Bytes one texel takes in the model: the decoded texel, and for `Rgba8Unorm` its bytes.
+    fn texel_bytes(format: TexelFormat) -> u64 {
+        let decoded = std::mem::size_of::<[f32; 4]>() as u64;
+        if format == TexelFormat::Rgba8Unorm {
+            decoded + 4
         } else {
-            Vec::new()
+            decoded
+        }
+    }
+
+    /// A `w x h` image holding each `(offset, size, texels)` rectangle (a level, row-major)
+    /// at its offset and zero elsewhere, every texel encoded to `format`'s bytes and decoded
+    /// as the unit reads them. The caller checked the size against the limits; allocation
+    /// goes through `try_reserve`.
+    fn new(
+        format: TexelFormat,
+        rule: WeightRule,
+        [w, h]: [u32; 2],
+        rects: &[([u32; 2], [u32; 2], &[Color])],
+    ) -> Result<Image, Error> {
+        let n = w as usize * h as usize;
+        let unorm = format == TexelFormat::Rgba8Unorm;
+        let mut texels = Vec::new();
+        let mut bytes = Vec::new();
+        let oom = |_| {
+            Error::Backend(format!(
+                "out of memory for a texture-unit image ({w} x {h})"
+            ))
         };
-        Image {
+        texels.try_reserve_exact(n).map_err(oom)?;
+        if unorm {
+            bytes.try_reserve_exact(n).map_err(oom)?;
+        }
+        let mut buf = [0u8; 16];
+        let mut put = |c: Color, t: &mut [f32; 4], b: &mut [u8; 4]| {
+            format.encode_texel(c, &mut buf);
+            if unorm {
+                // The texture unit's own conversion, so that nearest matches it.
+                *b = [buf[0], buf[1], buf[2], buf[3]];
+                *t = b.map(|k| unorm_to_f32(rule, u64::from(k)));
+            } else {
+                *t = format
+                    .decode_texel(&buf)
+                    .expect("16 bytes hold any texel")
+                    .to_array();
+            }
+        };
+        let (mut t0, mut b0) = ([0.0f32; 4], [0u8; 4]);
+        put(Color::ZERO, &mut t0, &mut b0);
+        texels.resize(n, t0);
+        if unorm {
+            bytes.resize(n, b0);
+        }
+        for &([ox, oy], [rw, rh], src) in rects {
+            if rw == 0 {
+                continue;
+            }
+            for (y, row) in src.chunks_exact(rw as usize).take(rh as usize).enumerate() {
+                let s = (oy as usize + y) * w as usize + ox as usize;
+                for (x, c) in row.iter().enumerate() {
+                    let (mut t, mut b) = ([0.0f32; 4], [0u8; 4]);
+                    put(*c, &mut t, &mut b);
+                    texels[s + x] = t;
+                    if unorm {
+                        bytes[s + x] = b;
+                    }
+                }
+            }
+        }
+        Ok(Image {
             w,
             h,
             texels,
             bytes,
-        }
+        })
     }
 
     #[inline]
@@ -314,7 +359,10 @@ impl TextureUnitSampler {
     /// Lays `chain` out with `config.layout` and uploads it to the model.
     ///
     /// Errors: those of [`TextureLayout::build`] ([`Error::TooLarge`] for a block over the
-    /// device limit), and [`Error::Unsupported`] for precision bits above 16.
+    /// device limit or a layout over the topology's [`meshcolors::Limits`]),
+    /// [`Error::TooLarge`] when the model's images (16 bytes a texel, 20 for `Rgba8Unorm`)
+    /// exceed those limits (checked before allocating them), [`Error::Backend`] when the
+    /// allocator refuses them, and [`Error::Unsupported`] for precision bits above 16.
     pub fn new(chain: &MipChain, config: TextureUnitConfig) -> Result<Self, Error> {
         let p = config.precision;
         if p.sub_texel_bits > 16 || p.mipmap_bits > 16 {
@@ -326,24 +374,57 @@ impl TextureUnitSampler {
         let layout = TextureLayout::build(chain, config.layout)?;
         let format = config.layout.format;
         let levels = layout.level_count() as usize;
+        let per_page: u64 = match config.layout.placement {
+            LevelPlacement::Tight => {
+                let [w, h] = layout.page_size();
+                u64::from(w) * u64::from(h)
+            }
+            LevelPlacement::Halving => (0..levels as u8)
+                .filter_map(|l| layout.level_size(l))
+                .map(|[w, h]| u64::from(w) * u64::from(h))
+                .sum(),
+        };
+        chain.topology().limits().check(
+            "texture-unit model images (bytes)",
+            u64::from(layout.page_count()).saturating_mul(per_page),
+            Image::texel_bytes(format),
+        )?;
         let mut images = Vec::new();
         for page in 0..layout.page_count() {
+            let level = |l: u8| {
+                let size = layout.level_size(l).expect("level in range");
+                let texels = layout
+                    .level_texels(page, l)
+                    .expect("page and level in range");
+                (size, texels)
+            };
             match config.layout.placement {
                 LevelPlacement::Tight => {
-                    let [w, h] = layout.page_size();
-                    let t = layout
-                        .atlas_texels(page)
-                        .expect("tight layout, page in range");
-                    images.push(Image::new(format, config.weights, w, h, &t));
+                    // The atlas, assembled from the levels at their offsets (what a GPU backend
+                    // uploads), without a copy of the whole page first.
+                    let rects: Vec<_> = (0..levels as u8)
+                        .map(|l| {
+                            let (size, texels) = level(l);
+                            let offset = layout.level_offset(l).expect("level in range");
+                            (offset, size, texels)
+                        })
+                        .collect();
+                    images.push(Image::new(
+                        format,
+                        config.weights,
+                        layout.page_size(),
+                        &rects,
+                    )?);
                 }
                 LevelPlacement::Halving => {
                     for mip in 0..levels {
-                        let l = (levels - 1 - mip) as u8;
-                        let [w, h] = layout.level_size(l).expect("level in range");
-                        let t = layout
-                            .level_texels(page, l)
-                            .expect("page and level in range");
-                        images.push(Image::new(format, config.weights, w, h, t));
+                        let (size, texels) = level((levels - 1 - mip) as u8);
+                        images.push(Image::new(
+                            format,
+                            config.weights,
+                            size,
+                            &[([0, 0], size, texels)],
+                        )?);
                     }
                 }
             }

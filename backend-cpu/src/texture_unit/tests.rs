@@ -486,7 +486,17 @@ fn weight_rules_round_as_documented() {
         c.weights = rule;
         let s = TextureUnitSampler::new(&ch, c).unwrap();
         let to8 = |v: [f32; 4]| (v[0] * 255.0).round() as u8;
-        let img = super::Image::new(TexelFormat::Rgba8Unorm, rule, 2, 1, &t(&[0.0, 255.0]));
+        let image = |w: u32, h: u32, v: &[f32]| {
+            let texels = t(v);
+            super::Image::new(
+                TexelFormat::Rgba8Unorm,
+                rule,
+                [w, h],
+                &[([0, 0], [w, h], &texels)],
+            )
+            .unwrap()
+        };
+        let img = image(2, 1, &[0.0, 255.0]);
         let u = 0.5 + 130.5 / 256.0;
         assert_eq!(
             to8(s.bilinear(&img, [u, 0.5]).finish(rule)),
@@ -498,13 +508,7 @@ fn weight_rules_round_as_documented() {
             near,
             "{rule:?}"
         );
-        let img = super::Image::new(
-            TexelFormat::Rgba8Unorm,
-            rule,
-            2,
-            2,
-            &t(&[1.0, 2.0, 2.0, 3.0]),
-        );
+        let img = image(2, 2, &[1.0, 2.0, 2.0, 3.0]);
         assert_eq!(
             to8(s.bilinear(&img, [1.0, 1.0]).finish(rule)),
             centre,

@@ -41,7 +41,8 @@
 //!
 //! ```text
 //! l     = min(level, frame.max_level)         r = 2^l (exact)
-//! b     = max(bary, 0);  s = b0 + b1 + b2     (left to right)
+//! b     = max(bary, 0);  if max(b) >= 2^64 { b = b * 2^-64 }   (filter::clamp_weights)
+//! s     = b0 + b1 + b2                        (left to right)
 //! x     = r * b1 / s;    if x > r { x = r }
 //! y     = r * b2 / s;    if y > r - x { y = r - x }
 //! base  = (r * frame.u0 + frame.delta) + level_offset[l]      (exact: integers + 0.5)
@@ -105,7 +106,7 @@ use bytemuck::{Pod, Zeroable};
 
 pub use texel::{F16_MAX, f16_bits_to_f32, f32_to_f16_bits};
 
-use crate::{Color, Error, MipChain, TexelFormat, Topology};
+use crate::{Color, Error, Limits, MipChain, TexelFormat, Topology};
 use pack::Geometry;
 
 /// How faces share texel rectangles.
@@ -286,7 +287,10 @@ impl Decode {
     }
 }
 
-/// What building the layout did to the colors.
+/// What building the layout did to the colors. Every clamp to the format's
+/// [`TexelFormat::range`] is counted here: `Rgba8Unorm` outside `[0, 1]` (after the
+/// scale-bias encoding, if any), `Rgba16Float` beyond `+-65504`; `Rgba32Float` holds every
+/// color the data model stores, so it never clamps.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct LayoutStats {
     /// Correction texels written, all levels.
@@ -299,8 +303,24 @@ pub struct LayoutStats {
     pub samples_adjusted: u64,
     /// Largest move of a sample channel (in color units).
     pub max_adjustment: f32,
-    /// Sample channels outside what the format holds, clamped (HDR values in UNORM).
+    /// Sample channels (every copy, all levels) outside what the format holds, clamped: HDR
+    /// values in UNORM, values beyond 65504 in `Rgba16Float`.
     pub samples_clamped: u64,
+    /// Largest amount a sample channel was clamped by (in color units).
+    pub max_sample_clamp: f32,
+}
+
+impl LayoutStats {
+    /// Clamps `c` (in the encoded domain) to `format`'s range, counting the channels it moved
+    /// into `count` and the largest move, times `scale` (back in color units), into `max`.
+    fn clamp(format: TexelFormat, c: Color, scale: Color, count: &mut u64, max: &mut f32) -> Color {
+        let [lo, hi] = format.range();
+        let cl = c.clamp(Color::splat(lo), Color::splat(hi));
+        let d = (cl - c).abs() * scale;
+        *count += d.to_array().iter().filter(|&&x| x > 0.0).count() as u64;
+        *max = max.max(d.max_element());
+        cl
+    }
 }
 
 /// The memory a layout costs, next to the shared storage of the mesh colors.
@@ -371,6 +391,35 @@ pub struct TextureLayout {
     topo_faces: u32,
     /// Per face: whether its block has correction texels (not for the faces of a quad).
     corrected: Vec<bool>,
+    /// The topology's limits, for what the layout allocates later (atlas, bytes).
+    limits: Limits,
+}
+
+/// Bytes the layout's per-face tables take while it is built (order, slots, places, frames,
+/// flags, the quad matching): checked against [`Limits`] before any of them is allocated.
+const FACE_TABLE_BYTES: u64 = (size_of::<u32>()
+    + size_of::<([u32; 2], u8, u8, [u8; 2])>()
+    + 1
+    + size_of::<Option<(u32, u8, u8)>>()
+    + size_of::<Place>()
+    + 1
+    + size_of::<FaceFrame>()
+    + 1
+    + 1) as u64;
+
+/// A vector of `n` copies of `v`, allocated with `try_reserve_exact`: an allocator that refuses
+/// gives [`Error::Backend`] naming `what` and the bytes, not an abort. The caller has checked
+/// `n` against the [`Limits`].
+pub(crate) fn try_filled<T: Clone>(what: &str, n: usize, v: T) -> Result<Vec<T>, Error> {
+    let mut out = Vec::new();
+    out.try_reserve_exact(n).map_err(|_| {
+        Error::Backend(alloc::format!(
+            "out of memory for {what} ({} bytes)",
+            n as u64 * size_of::<T>() as u64
+        ))
+    })?;
+    out.resize(n, v);
+    Ok(out)
 }
 
 /// Integer placement of one face.
@@ -419,16 +468,30 @@ impl TextureLayout {
     /// Lays out every level of `chain`.
     ///
     /// Errors: [`Error::TooLarge`] when one block with its mip levels does not fit a page of
-    /// `options.max_dimension`, or the layout would need more than `u32::MAX` pages.
+    /// `options.max_dimension`, the layout would need more than `u32::MAX` pages, or its
+    /// per-face tables or its texels (16 bytes each, all pages and levels) exceed the
+    /// topology's [`Limits`] (checked before allocating them); [`Error::Backend`] when the
+    /// allocator refuses a size within the limits.
     pub fn build(chain: &MipChain, options: LayoutOptions) -> Result<Self, Error> {
         let topo = chain.topology();
+        let limits = *topo.limits();
         let nf = topo.face_count();
-        let mut order: Vec<u32> = (0..nf).collect();
+        let table_bytes = u64::from(nf) * FACE_TABLE_BYTES
+            + u64::from(topo.vertex_count())
+            + u64::from(topo.edge_count());
+        limits.check("texture layout tables (bytes)", table_bytes, 1)?;
+        let mut order = try_filled("texture layout face order", nf as usize, 0u32)?;
+        for (n, f) in order.iter_mut().enumerate() {
+            *f = n as u32;
+        }
         order.sort_by_key(|&f| (core::cmp::Reverse(chain.face_level(f)), f));
         // Slots: faces (one or two), how many, the slot's level, and for a quad the local edge
         // each face shares with the other.
         let mut slots: Vec<([u32; 2], u8, u8, [u8; 2])> = Vec::new();
-        let mut taken = alloc::vec![false; nf as usize];
+        slots
+            .try_reserve_exact(nf as usize)
+            .map_err(|_| Error::Backend("out of memory for the texture layout slots".into()))?;
+        let mut taken = try_filled("texture layout flags", nf as usize, false)?;
         let mate = if options.packing == Packing::Quad {
             quad_matching(chain, &order)
         } else {
@@ -476,19 +539,17 @@ impl TextureLayout {
             options.max_dimension,
         )?;
         let per_page = geom.cols * geom.rows;
-        let mut places = alloc::vec![
-            Place {
-                page: 0,
-                k: 0,
-                a: [0; 2],
-                b: [0; 2],
-                di: [0; 2],
-                dj: [0; 2],
-            };
-            nf as usize
-        ];
+        let unplaced = Place {
+            page: 0,
+            k: 0,
+            a: [0; 2],
+            b: [0; 2],
+            di: [0; 2],
+            dj: [0; 2],
+        };
+        let mut places = try_filled("texture layout places", nf as usize, unplaced)?;
         // 1 or 2 for the first or second face of a quad (no correction texels), else 0.
-        let mut quad = alloc::vec![0u8; nf as usize];
+        let mut quad = try_filled("texture layout quad flags", nf as usize, 0u8)?;
         for (s, &(faces, count, k, shared)) in slots.iter().enumerate() {
             let s = s as u32;
             let (page, t) = (s / per_page, s % per_page);
@@ -546,17 +607,18 @@ impl TextureLayout {
                 };
             }
         }
-        let frames: Vec<FaceFrame> = places
-            .iter()
-            .map(|p| FaceFrame {
-                u0: [p.a[0] as f32, p.a[1] as f32],
-                delta: [p.b[0] as f32 + 0.5, p.b[1] as f32 + 0.5],
-                axis_i: [p.di[0] as f32, p.di[1] as f32],
-                axis_j: [p.dj[0] as f32, p.dj[1] as f32],
-                page: p.page,
-                max_level: u32::from(p.k),
-            })
-            .collect();
+        let mut frames: Vec<FaceFrame> = Vec::new();
+        frames
+            .try_reserve_exact(places.len())
+            .map_err(|_| Error::Backend("out of memory for the texture layout frames".into()))?;
+        frames.extend(places.iter().map(|p| FaceFrame {
+            u0: [p.a[0] as f32, p.a[1] as f32],
+            delta: [p.b[0] as f32 + 0.5, p.b[1] as f32 + 0.5],
+            axis_i: [p.di[0] as f32, p.di[1] as f32],
+            axis_j: [p.dj[0] as f32, p.dj[1] as f32],
+            page: p.page,
+            max_level: u32::from(p.k),
+        }));
 
         let unorm = options.format == TexelFormat::Rgba8Unorm;
         let decode = if unorm && options.unorm == UnormStrategy::ScaleBias {
@@ -565,26 +627,30 @@ impl TextureLayout {
             Decode::IDENTITY
         };
         let levels = geom.level_size.len();
+        let level_texels: u64 = geom
+            .level_size
+            .iter()
+            .map(|s| u64::from(s[0]) * u64::from(s[1]))
+            .sum();
+        limits.check(
+            "texture layout texels (bytes)",
+            u64::from(geom.pages).saturating_mul(level_texels),
+            size_of::<Color>() as u64,
+        )?;
+        // Within the limit (at most isize::MAX bytes), so every count fits a usize.
         let mut images: Vec<Vec<Vec<Color>>> = Vec::new();
         for _ in 0..geom.pages {
             let mut page = Vec::with_capacity(levels);
             for sz in &geom.level_size {
                 let n = sz[0] as usize * sz[1] as usize;
-                // A layout too large for the address space is an error, not an abort.
-                let mut v: Vec<Color> = Vec::new();
-                v.try_reserve_exact(n).map_err(|_| Error::TooLarge {
-                    what: "layout texel memory (bytes)",
-                    size: n as u64 * 16,
-                    limit: isize::MAX as u64,
-                })?;
-                v.resize(n, Color::ZERO);
-                page.push(v);
+                page.push(try_filled("texture layout texels", n, Color::ZERO)?);
             }
             images.push(page);
         }
         let mut used = alloc::vec![0u64; levels];
         let mut stats = LayoutStats::default();
-        let inv_scale = Color::from_array(decode.scale).recip();
+        let scale = Color::from_array(decode.scale);
+        let inv_scale = scale.recip();
         let bias = Color::from_array(decode.bias);
         let format = options.format;
         // Scratch: one face's samples at one level, triangular, row j holds r + 1 - j.
@@ -600,15 +666,14 @@ impl TextureLayout {
                 for j in 0..=r {
                     for i in 0..=r - j {
                         let raw = (chain.point(f, l, i, j) - bias) * inv_scale;
-                        let q = format.quantize(raw);
-                        if unorm {
-                            stats.samples_clamped +=
-                                raw.to_array()
-                                    .iter()
-                                    .filter(|x| !(0.0..=1.0).contains(*x))
-                                    .count() as u64;
-                        }
-                        tri.push(q);
+                        let cl = LayoutStats::clamp(
+                            format,
+                            raw,
+                            scale,
+                            &mut stats.samples_clamped,
+                            &mut stats.max_sample_clamp,
+                        );
+                        tri.push(format.quantize(cl));
                     }
                 }
                 let at = |tri: &[Color], i: u32, j: u32| tri[row(j) + i as usize];
@@ -652,18 +717,14 @@ impl TextureLayout {
                 for i in 1..=r {
                     let j = r + 1 - i;
                     let c3 = at(&tri, i, j - 1) + at(&tri, i - 1, j) - at(&tri, i - 1, j - 1);
-                    let q = if unorm {
-                        let cl = c3.clamp(Color::ZERO, Color::ONE);
-                        let d = (cl - c3).abs() * Color::from_array(decode.scale);
-                        stats.corrections_clamped +=
-                            d.to_array().iter().filter(|&&x| x > 0.0).count() as u64;
-                        stats.max_correction_clamp =
-                            stats.max_correction_clamp.max(d.max_element());
-                        format.quantize(cl)
-                    } else {
-                        format.quantize(c3)
-                    };
-                    put(p.texel(l, i, j), q);
+                    let cl = LayoutStats::clamp(
+                        format,
+                        c3,
+                        scale,
+                        &mut stats.corrections_clamped,
+                        &mut stats.max_correction_clamp,
+                    );
+                    put(p.texel(l, i, j), format.quantize(cl));
                 }
                 stats.corrections += u64::from(r);
                 used[l as usize] += u64::from(r) + samples;
@@ -681,6 +742,7 @@ impl TextureLayout {
             shared_finest: shared_finest(chain),
             topo_faces: nf,
             corrected: quad.iter().map(|&q| q == 0).collect(),
+            limits,
         })
     }
 
@@ -762,22 +824,35 @@ impl TextureLayout {
             .map(|v| v.as_slice())
     }
 
-    /// Level `level` of `page` as the bytes of [`TextureLayout::format`].
-    pub fn level_bytes(&self, page: u32, level: u8) -> Option<Vec<u8>> {
+    /// Level `level` of `page` as the bytes of [`TextureLayout::format`]; `Ok(None)` for a
+    /// page or level out of range.
+    ///
+    /// Errors: [`Error::Backend`] when the allocator refuses the bytes (at most the level's
+    /// texels, which the build checked against the [`Limits`]).
+    pub fn level_bytes(&self, page: u32, level: u8) -> Result<Option<Vec<u8>>, Error> {
         self.level_texels(page, level)
             .map(|t| self.options.format.encode(t))
+            .transpose()
     }
 
     /// The whole page as one image of [`TextureLayout::page_size`] (tight levels: every level
-    /// at its offset, the rest zero). `None` for a halving chain (upload its levels as mips)
-    /// or a page out of range.
-    pub fn atlas_texels(&self, page: u32) -> Option<Vec<Color>> {
+    /// at its offset, the rest zero). `Ok(None)` for a halving chain (upload its levels as
+    /// mips) or a page out of range.
+    ///
+    /// Errors: [`Error::TooLarge`] when the page's texels (16 bytes each) exceed the
+    /// topology's [`Limits`], [`Error::Backend`] when the allocator refuses them.
+    pub fn atlas_texels(&self, page: u32) -> Result<Option<Vec<Color>>, Error> {
         if self.options.placement != LevelPlacement::Tight {
-            return None;
+            return Ok(None);
         }
-        let levels = self.images.get(page as usize)?;
+        let Some(levels) = self.images.get(page as usize) else {
+            return Ok(None);
+        };
         let [pw, ph] = self.geom.page_size;
-        let mut out = alloc::vec![Color::ZERO; pw as usize * ph as usize];
+        let n = u64::from(pw) * u64::from(ph);
+        self.limits
+            .check("texture atlas page (bytes)", n, size_of::<Color>() as u64)?;
+        let mut out = try_filled("texture atlas page", n as usize, Color::ZERO)?;
         for (l, img) in levels.iter().enumerate() {
             let [w, _] = self.geom.level_size[l];
             let [ox, oy] = self.geom.level_offset[l];
@@ -789,7 +864,7 @@ impl TextureLayout {
                 out[s..s + w as usize].copy_from_slice(row);
             }
         }
-        Some(out)
+        Ok(Some(out))
     }
 
     /// The per-face frames, indexed by face: upload as a storage buffer.
@@ -822,19 +897,8 @@ impl TextureLayout {
     /// that are not finite or have no positive weight.
     pub fn texel_coord(&self, face: u32, bary: [f32; 3], level: u8) -> Result<TexelCoord, Error> {
         let f = *self.frame(face)?;
-        if !bary.iter().all(|b| b.is_finite()) {
-            return Err(Error::InvalidQuery {
-                index: 0,
-                reason: "barycentrics are not finite",
-            });
-        }
-        let s: f32 = bary.iter().map(|b| b.max(0.0)).sum();
-        if s <= 0.0 || !s.is_finite() {
-            return Err(Error::InvalidQuery {
-                index: 0,
-                reason: "barycentrics have no positive weight",
-            });
-        }
+        crate::query::check_bary(&bary)
+            .map_err(|reason| Error::InvalidQuery { index: 0, reason })?;
         Ok(self.texel_coord_unchecked(&f, bary, level))
     }
 
@@ -843,7 +907,7 @@ impl TextureLayout {
     pub fn texel_coord_unchecked(&self, f: &FaceFrame, bary: [f32; 3], level: u8) -> TexelCoord {
         let l = level.min(f.max_level as u8);
         let r = (1u32 << l) as f32;
-        let b = bary.map(|v| if v > 0.0 { v } else { 0.0 });
+        let b = crate::filter::clamp_weights(bary);
         let s = b[0] + b[1] + b[2];
         let mut x = r * b[1] / s;
         if x > r {

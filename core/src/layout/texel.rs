@@ -5,12 +5,13 @@
 //!
 //! - [`TexelFormat::Rgba8Unorm`]: `round(clamp(c, 0, 1) * 255)`, rounding half up.
 //! - [`TexelFormat::Rgba16Float`]: IEEE binary16, rounded to nearest even; values beyond the
-//!   largest finite half (65504) are clamped to it, so that no texel filters to infinity.
+//!   largest finite half (65504) are clamped to it, so that no texel filters to infinity
+//!   ([`crate::layout::TextureLayout`] counts every such clamp in its `LayoutStats`).
 //! - [`TexelFormat::Rgba32Float`]: the `f32` bits as they are.
 
 use alloc::vec::Vec;
 
-use crate::{Color, TexelFormat, math};
+use crate::{Color, Error, Limits, TexelFormat, math};
 
 /// The largest finite `f16`, 65504.
 pub const F16_MAX: f32 = 65504.0;
@@ -161,13 +162,18 @@ impl TexelFormat {
     }
 
     /// The bytes of `texels`, row after row, as a GPU texture of this format holds them.
-    pub fn encode(self, texels: &[Color]) -> Vec<u8> {
+    ///
+    /// Errors: [`Error::TooLarge`] past the address space, [`Error::Backend`] when the
+    /// allocator refuses the bytes (never more than `texels` itself takes: at most 16 bytes a
+    /// texel).
+    pub fn encode(self, texels: &[Color]) -> Result<Vec<u8>, Error> {
         let bpt = self.bytes_per_texel() as usize;
-        let mut out = alloc::vec![0u8; texels.len() * bpt];
+        Limits::ADDRESS_SPACE.check("encoded texels (bytes)", texels.len() as u64, bpt as u64)?;
+        let mut out = super::try_filled("encoded texels", texels.len() * bpt, 0u8)?;
         for (c, o) in texels.iter().zip(out.chunks_exact_mut(bpt)) {
             self.encode_texel(*c, o);
         }
-        out
+        Ok(out)
     }
 
     /// Reads one texel from `bytes` (at least `bytes_per_texel` long); `None` if too short.

@@ -19,6 +19,19 @@ fn clamp0(v: f32) -> f32 {
     return select(0.0, v, v > 0.0);
 }
 
+// `filter::clamp_weights`: negatives to +0, then, when the largest is at least 2^64, all three
+// times 2^-64 (a power of two: exact), so that neither their sum nor r * b can overflow.
+// Weights below 2^64 are untouched: ordinary queries keep every bit.
+fn clamp_weights(b: vec3<f32>) -> vec3<f32> {
+    let c = vec3<f32>(clamp0(b.x), clamp0(b.y), clamp0(b.z));
+    let m01 = select(c.x, c.y, c.y > c.x);
+    let m = select(m01, c.z, c.z > m01);
+    if (m >= 0x1p64f) {
+        return c * 0x1p-64f;
+    }
+    return c;
+}
+
 // `filter::select_levels`: the finer absolute level read, and the weight of the next coarser.
 struct Blend {
     fine: u32,

@@ -57,24 +57,27 @@ struct Params {
 @group(0) @binding(2) var<uniform> params: Params;
 
 // Where a point falls in a level's lattice: kind 0 = on sample (i, j), 1 = upward sub-triangle
-// of cell (i, j), 2 = downward.
+// of cell (i, j), 2 = downward. g: the third weight nearest compares (`filter::Cell`): for up
+// x0 - k, the weight of (i, j); for down k - x0, the weight of (i+1, j+1); x0 = r b0 / s,
+// k = r - 1 - i - j.
 struct Cell {
     kind: u32,
     i: u32,
     j: u32,
     fx: f32,
     fy: f32,
+    g: f32,
 }
 
-fn locate(r: u32, b: vec3<f32>) -> Cell {
-    let b0 = clamp0(b.x);
-    let b1 = clamp0(b.y);
-    let b2 = clamp0(b.z);
-    let s = b0 + b1 + b2;
+fn locate(r: u32, bary: vec3<f32>) -> Cell {
+    let b = clamp_weights(bary);
+    let s = b.x + b.y + b.z;
     let rr = f32(r);
-    var x = rr * b1;
-    var y = rr * b2;
+    var x0 = rr * b.x;
+    var x = rr * b.y;
+    var y = rr * b.z;
     if (s != 1.0) {
+        x0 = x0 / s;
         x = x / s;
         y = y / s;
     }
@@ -89,23 +92,30 @@ fn locate(r: u32, b: vec3<f32>) -> Cell {
     let j = u32(floor(y));
     let fx = x - f32(i);
     let fy = y - f32(j);
+    if (i + j >= r) {
+        // `r - x` rounded up and let y reach r: on the long edge within rounding
+        // (`filter::locate`); the upward cell would read outside the face.
+        return Cell(0u, i, r - i, 0.0, 0.0, 0.0);
+    }
     if (fx == 0.0 && fy == 0.0) {
-        return Cell(0u, i, j, 0.0, 0.0);
+        return Cell(0u, i, j, 0.0, 0.0, 0.0);
     }
+    let k = f32(r - 1u - i - j);
     if (fx + fy > 1.0 && i + j + 2u <= r) {
-        return Cell(2u, i, j, fx, fy);
+        return Cell(2u, i, j, fx, fy, k - x0);
     }
-    return Cell(1u, i, j, fx, fy);
+    return Cell(1u, i, j, fx, fy, x0 - k);
 }
 
-// The sample nearest filtering picks; ties go to the smaller j, then the smaller i.
+// `filter::nearest`: the largest weight; ties go to the smaller j, then the smaller i (a later
+// candidate must be strictly larger).
 fn nearest(c: Cell) -> vec2<u32> {
     if (c.kind == 0u) {
         return vec2<u32>(c.i, c.j);
     }
     if (c.kind == 1u) {
         var best = vec2<u32>(c.i, c.j);
-        var w = 1.0 - c.fx - c.fy;
+        var w = c.g;
         if (c.fx > w) {
             best = vec2<u32>(c.i + 1u, c.j);
             w = c.fx;
@@ -122,8 +132,7 @@ fn nearest(c: Cell) -> vec2<u32> {
         best = vec2<u32>(c.i, c.j + 1u);
         w = w2;
     }
-    let w3 = c.fx + c.fy - 1.0;
-    if (w3 > w) {
+    if (c.g > w) {
         best = vec2<u32>(c.i + 1u, c.j + 1u);
     }
     return best;

@@ -6,7 +6,8 @@
 //
 // # Coordinates
 // `TextureLayout::texel_coord`, replicated in the same f32 order (see the layout's module docs):
-// level l = min(level, frame.max_level), r = 2^l, x = r b1 / s, y = r b2 / s (clamped as in
+// level l = min(level, frame.max_level), r = 2^l, b = clamp_weights(b) (common.wgsl),
+// x = r b1 / s, y = r b2 / s (clamped as in
 // `filter::locate`), base = (r u0 + delta) + level_offset[l], uv = (base + x axis_i) + y axis_j,
 // in texels with centres at +0.5. The texture unit gets uv / size (size = the page for tight
 // levels, the mip image for a halving chain) and reads mip `mip_of(l)` explicitly with
@@ -82,12 +83,10 @@ fn lookup(f: FaceFrame, l: u32, uv: vec2<f32>) -> vec4<f32> {
 // `TextureLayout::texel_coord_unchecked`'s uv, for validated barycentrics.
 fn query_uv(f: FaceFrame, l: u32, b: vec3<f32>) -> vec2<f32> {
     let r = f32(1u << l);
-    let b0 = clamp0(b.x);
-    let b1 = clamp0(b.y);
-    let b2 = clamp0(b.z);
-    let s = b0 + b1 + b2;
-    var x = r * b1;
-    var y = r * b2;
+    let c = clamp_weights(b);
+    let s = c.x + c.y + c.z;
+    var x = r * c.y;
+    var y = r * c.z;
     if (s != 1.0) {
         x = x / s;
         y = y / s;
