@@ -93,7 +93,8 @@ impl Default for Limits {
 }
 
 /// `Ok` unless a channel of `c` is not finite ([`Error::NonFinite`]) or beyond [`MAX_COLOR`]
-/// ([`Error::ValueOutOfRange`]); `what` and `index` name it in the error.
+/// ([`Error::ValueOutOfRange`] with the first such channel's value, sign included); `what` and
+/// `index` name it in the error.
 pub fn check_color(what: &'static str, index: u64, c: crate::Color) -> Result<(), Error> {
     if !c.is_finite() {
         return Err(Error::NonFinite {
@@ -101,12 +102,11 @@ pub fn check_color(what: &'static str, index: u64, c: crate::Color) -> Result<()
             index: index as usize,
         });
     }
-    let m = c.abs().max_element();
-    if m > MAX_COLOR {
+    if let Some(&x) = c.as_ref().iter().find(|x| x.abs() > MAX_COLOR) {
         return Err(Error::ValueOutOfRange {
             what,
             index,
-            value: f64::from(m),
+            value: f64::from(x),
             limit: f64::from(MAX_COLOR),
         });
     }

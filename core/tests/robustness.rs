@@ -248,6 +248,62 @@ fn small_chain() -> MipChain {
     MipChain::build(&random_grid(2, Split::Mixed, &[1, 2, 4, 8], 6))
 }
 
+/// Finding 8 of issue 8: the color function sees each sample's position as the `f64`
+/// barycentric combination of the vertex positions, not one rounded to `f32`. On a triangle
+/// near 10 (where an `f32` ulp is 9.5e-7) with a field of slope 10, rounding the position to
+/// `f32` moves the color by up to about 5e-6; from the `f64` position, the color is the field's
+/// value rounded once to `f32`.
+#[test]
+fn color_functions_see_f64_positions() {
+    use meshcolors::glam::DVec3;
+    let p = [
+        DVec3::new(10.0 + 1e-9, 10.0, 10.0),
+        DVec3::new(10.1, 10.0 + 3e-9, 9.9),
+        DVec3::new(10.03, 10.2, 10.0 + 7e-9),
+    ];
+    let field = |q: DVec3| (10.0 * (q.x + q.y + q.z)).sin();
+    let exact = |b: Vec3| {
+        let b = b.as_dvec3();
+        p[0] * b.x + p[1] * b.y + p[2] * b.z
+    };
+    let topo = Topology::from_triangles(&[[0, 1, 2]], 3).unwrap();
+    let r = res(64);
+    let mut worst_f32_positions = 0.0f64;
+    let mut sites = 0;
+    let mc = MeshColors::from_fn_f64(topo.clone(), &[r], &p, |s| {
+        assert_eq!(s.position, exact(s.bary), "{s:?}");
+        let rounded = s.position.as_vec3().as_dvec3();
+        worst_f32_positions = worst_f32_positions.max((field(rounded) - field(s.position)).abs());
+        sites += 1;
+        Vec4::new(field(s.position) as f32, 0.0, 0.0, 1.0)
+    })
+    .unwrap();
+    assert_eq!(sites, r.face_samples());
+    assert!(worst_f32_positions > 1e-6, "{worst_f32_positions}");
+    let n = r.get();
+    for j in 0..=n {
+        for i in 0..=n - j {
+            let b = Vec3::new((n - i - j) as f32, i as f32, j as f32) / n as f32;
+            let got = mc.get(0, i, j).unwrap().x;
+            // One rounding of a value in [-1, 1]: half an ulp of 1.
+            let err = (f64::from(got) - field(exact(b))).abs();
+            assert!(err <= f64::from(f32::EPSILON) / 2.0, "({i}, {j}): {err}");
+        }
+    }
+    // `f32` positions are widened exactly and combined in `f64` too.
+    let p32: Vec<Vec3> = p.iter().map(|q| q.as_vec3()).collect();
+    let mut finer = 0;
+    MeshColors::from_fn(topo, &[r], &p32, |s| {
+        let b = s.bary.as_dvec3();
+        let want = p32[0].as_dvec3() * b.x + p32[1].as_dvec3() * b.y + p32[2].as_dvec3() * b.z;
+        assert_eq!(s.position, want);
+        finer += usize::from(s.position != s.position.as_vec3().as_dvec3());
+        Vec4::ONE
+    })
+    .unwrap();
+    assert!(finer > 0);
+}
+
 proptest! {
     #![proptest_config(ProptestConfig::with_cases(2000))]
 
