@@ -7,7 +7,12 @@
 //! - [`Topology`]: unique edges and per-face edge ids and directions, from an index buffer.
 //! - [`MeshColors`]: the colors, stored once and shared (vertex, edge and face-interior arrays),
 //!   addressed by `(face, i, j)`, at a per-face [`Resolution`].
-//! - [`MipChain`]: every level from the finest down to vertex colors, seam-free.
+//! - [`MipChain`]: every level from the finest down to vertex colors, seam-free
+//!   ([`MipChain::try_build`] for colors from user input).
+//! - [`Limits`] ([`limits`]): every structure checks its size in bytes against the limits its
+//!   [`Topology`] carries before allocating, and every stored color is finite and within
+//!   [`limits::MAX_COLOR`]; ids out of range are typed errors, or documented panics beside a
+//!   check ([`Topology::check_face`], [`Topology::check_edge`], [`Topology::check_vertex`]).
 //! - [`filter`]: nearest, linear and trilinear filtering at a level of detail, and the level of
 //!   detail of a screen-space footprint.
 //! - [`layout`]: the 2D texture layout of the poster, for texture hardware to filter.
