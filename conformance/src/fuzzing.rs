@@ -7,7 +7,7 @@
 //! - [`mesh_colors`]: bytes decoded with [`arbitrary`] into a [`MeshCase`] (faces, a vertex
 //!   count, resolutions, colors, positions, edits, queries, a memory limit), then
 //!   [`Topology`], [`MeshColors`] (zeros, vertex colors or a function of the position),
-//!   [`MeshColors::set`], [`MipChain`], [`filter::sample`], [`filter::sample_f64`], the
+//!   [`MeshColors::set`], [`MipChain::try_build`], [`filter::sample`], [`filter::sample_f64`], the
 //!   [`CpuSampler`] and, when asked, the [`TextureUnitSampler`] (the texture-unit model of the
 //!   hardware path). Contracts: every call returns `Ok` or a typed error (no panic, no
 //!   abort: sizes are checked against [`Limits`] before allocating), every `Ok` color is
@@ -219,7 +219,10 @@ pub fn run_mesh_case(case: &MeshCase) {
             );
         }
     }
-    let chain = MipChain::build(&mc);
+    let chain = match MipChain::try_build(&mc) {
+        Ok(chain) => chain,
+        Err(e) => return drop(e.to_string()),
+    };
     let topo = chain.topology();
     let max_resolution = (0..topo.face_count())
         .map(|f| chain.resolution(f))

@@ -155,7 +155,7 @@ fn a_constant_scene_compares_nothing_at_any_tolerance() {
     .unwrap();
     let rep = run(
         &[sc],
-        &mut vec![Entry::Sampler(Box::new(CpuExact))],
+        &mut [Entry::Sampler(Box::new(CpuExact))],
         &RunOptions::default(),
     )
     .unwrap();
