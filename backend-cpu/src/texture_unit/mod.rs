@@ -17,10 +17,15 @@
 //! - **Nearest** is hardware nearest on the layout. Under [`WeightRule::Lavapipe`] it is texel
 //!   `floor(u)` of the `f32` coordinate (measured; nearest has no weights to quantise); under
 //!   [`WeightRule::FixedPoint`] `u - 0.5` is first rounded to the sub-texel grid. It picks the
-//!   nearest texel centre (square cells), not the exact filter's sub-triangle rule; at the
-//!   exact midpoint of a diagonal cell's diagonal the tie goes to the correction texel, and
-//!   with fixed-point coordinates every point within half a sub-texel step of that midpoint
-//!   rounds onto it.
+//!   nearest texel centre (square cells), not the exact filter's sub-triangle rule. Its ties:
+//!   a coordinate exactly between two texel centres (`u` an integer) goes to the texel with
+//!   the *larger* coordinate under both rules (`floor(u) = u`; the fixed-point rounding is
+//!   half up), in `x` and in `y`. Which sample that is depends on the face's axes (`i + 1`
+//!   where the `i` axis steps `+x`, `i` where it steps `-x`), so it is not the exact filter's
+//!   "smaller `j`, then smaller `i`" (tested by
+//!   `hardware_nearest_ties_go_to_the_larger_texel_coordinate`). At the exact midpoint of a
+//!   diagonal cell's diagonal the tie goes to the correction texel, and with fixed-point
+//!   coordinates every point within half a sub-texel step of that midpoint rounds onto it.
 //! - **Levels** follow [`meshcolors::filter::select_levels`], so a GPU shader can do the same.
 //!   [`TrilinearMode::TwoLookups`] is the seed's trilinear: two bilinear lookups at the two
 //!   levels' coordinates, each a finished (for UNORM: 8-bit) result, blended in `f32` with the
@@ -57,8 +62,8 @@ use meshcolors::filter::select_levels;
 use meshcolors::layout::{Decode, FaceFrame, TexelCoord, max_fitting_level};
 use meshcolors::{
     Capabilities, Color, Error, Filter, FilterPrecision, FilterSet, LayoutOptions, LevelPlacement,
-    MipChain, Path, Query, Resolution, Sampler, SamplerInfo, TexelFormat, TextureLayout, Topology,
-    math, validate_batch,
+    Limits, MipChain, Path, Query, Resolution, Sampler, SamplerInfo, TexelFormat, TextureLayout,
+    Topology, math, validate_batch,
 };
 
 /// How trilinear filtering reads two levels.
@@ -208,27 +213,21 @@ impl Image {
 
     /// A `w x h` image holding each `(offset, size, texels)` rectangle (a level, row-major)
     /// at its offset and zero elsewhere, every texel encoded to `format`'s bytes and decoded
-    /// as the unit reads them. The caller checked the size against the limits; allocation
-    /// goes through `try_reserve`.
+    /// as the unit reads them. Allocated through `limits` (checked, then `try_reserve`).
     fn new(
+        limits: &Limits,
         format: TexelFormat,
         rule: WeightRule,
         [w, h]: [u32; 2],
         rects: &[([u32; 2], [u32; 2], &[Color])],
     ) -> Result<Image, Error> {
-        let n = w as usize * h as usize;
+        let n = u64::from(w) * u64::from(h);
         let unorm = format == TexelFormat::Rgba8Unorm;
-        let mut texels = Vec::new();
-        let mut bytes = Vec::new();
-        let oom = |_| {
-            Error::Backend(format!(
-                "out of memory for a texture-unit image ({w} x {h})"
-            ))
-        };
-        texels.try_reserve_exact(n).map_err(oom)?;
-        if unorm {
-            bytes.try_reserve_exact(n).map_err(oom)?;
-        }
+        let mut texels = limits.vec_with_capacity("texture-unit image texels (bytes)", n)?;
+        let mut bytes = limits.vec_with_capacity(
+            "texture-unit image bytes (bytes)",
+            if unorm { n } else { 0 },
+        )?;
         let mut buf = [0u8; 16];
         let mut put = |c: Color, t: &mut [f32; 4], b: &mut [u8; 4]| {
             format.encode_texel(c, &mut buf);
@@ -245,9 +244,10 @@ impl Image {
         };
         let (mut t0, mut b0) = ([0.0f32; 4], [0u8; 4]);
         put(Color::ZERO, &mut t0, &mut b0);
-        texels.resize(n, t0);
+        // Reserved above: `n` fits a usize.
+        texels.resize(n as usize, t0);
         if unorm {
-            bytes.resize(n, b0);
+            bytes.resize(n as usize, b0);
         }
         for &([ox, oy], [rw, rh], src) in rects {
             if rw == 0 {
@@ -384,7 +384,8 @@ impl TextureUnitSampler {
                 .map(|[w, h]| u64::from(w) * u64::from(h))
                 .sum(),
         };
-        chain.topology().limits().check(
+        let limits = chain.topology().limits();
+        limits.check(
             "texture-unit model images (bytes)",
             u64::from(layout.page_count()).saturating_mul(per_page),
             Image::texel_bytes(format),
@@ -410,6 +411,7 @@ impl TextureUnitSampler {
                         })
                         .collect();
                     images.push(Image::new(
+                        limits,
                         format,
                         config.weights,
                         layout.page_size(),
@@ -420,6 +422,7 @@ impl TextureUnitSampler {
                     for mip in 0..levels {
                         let (size, texels) = level((levels - 1 - mip) as u8);
                         images.push(Image::new(
+                            limits,
                             format,
                             config.weights,
                             size,

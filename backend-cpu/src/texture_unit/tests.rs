@@ -489,6 +489,7 @@ fn weight_rules_round_as_documented() {
         let image = |w: u32, h: u32, v: &[f32]| {
             let texels = t(v);
             super::Image::new(
+                &meshcolors::Limits::DEFAULT,
                 TexelFormat::Rgba8Unorm,
                 rule,
                 [w, h],
@@ -515,4 +516,51 @@ fn weight_rules_round_as_documented() {
             "{rule:?}"
         );
     }
+}
+
+/// Hardware nearest's own tie rule (both weight rules): a coordinate exactly between two
+/// texel centres goes to the texel with the larger coordinate. In sample terms that is
+/// `i + 1` on a face whose `i` axis steps `+x` and `i` on one stepping `-x` (the second face
+/// of a paired rectangle). The exact filter breaks the same tie to the smaller `i`: they are
+/// different filters, and the model follows the hardware.
+#[test]
+fn hardware_nearest_ties_go_to_the_larger_texel_coordinate() {
+    let topo = Topology::from_triangles(&[[0, 1, 2], [2, 1, 3]], 4).unwrap();
+    let p = [Vec3::ZERO, Vec3::X, Vec3::Y, Vec3::new(1.0, 1.0, 0.0)];
+    let mc = MeshColors::from_fn(topo, &[Resolution::new(8).unwrap(); 2], &p, |s| {
+        noisy(s.position.as_vec3() * 7.0)
+    })
+    .unwrap();
+    let ch = MipChain::build(&mc);
+    let mut signs = Vec::new();
+    for rule in [WeightRule::Lavapipe, WeightRule::FixedPoint] {
+        let mut c = config(TexelFormat::Rgba32Float, UnormStrategy::Clamp);
+        c.weights = rule;
+        c.layout.packing = Packing::Paired;
+        let mut s = TextureUnitSampler::new(&ch, c).unwrap();
+        for face in 0..2 {
+            let axis = s.layout().frame(face).unwrap().axis_i[0];
+            signs.push(axis);
+            for (i0, j0) in [(0u32, 0u32), (3, 2), (6, 0), (2, 5)] {
+                // x = i0 + 1/2 exactly (dyadic weights summing to 1), y = j0: on the edge
+                // between samples (i0, j0) and (i0 + 1, j0), where both filters tie.
+                let (x, y) = (i0 as f32 + 0.5, j0 as f32);
+                let q = Query::new(face, [1.0 - (x + y) / 8.0, x / 8.0, y / 8.0], 0.0);
+                let uv = s.layout().texel_coord(face, q.bary, 3).unwrap().uv;
+                assert_eq!(uv[0].fract(), 0.0, "{uv:?}: not on a texel boundary");
+                let want_i = if axis > 0.0 { i0 + 1 } else { i0 };
+                assert_eq!(
+                    one(&mut s, Filter::Nearest, q),
+                    ch.point(face, 3, want_i, j0),
+                    "{rule:?} face {face} ({i0}, {j0})"
+                );
+                assert_eq!(
+                    filter::sample(&ch, Filter::Nearest, &q).unwrap(),
+                    ch.point(face, 3, i0, j0),
+                    "the exact rule: smaller i"
+                );
+            }
+        }
+    }
+    assert!(signs.contains(&1.0) && signs.contains(&-1.0), "{signs:?}");
 }

@@ -407,21 +407,6 @@ const FACE_TABLE_BYTES: u64 = (size_of::<u32>()
     + 1
     + 1) as u64;
 
-/// A vector of `n` copies of `v`, allocated with `try_reserve_exact`: an allocator that refuses
-/// gives [`Error::Backend`] naming `what` and the bytes, not an abort. The caller has checked
-/// `n` against the [`Limits`].
-pub(crate) fn try_filled<T: Clone>(what: &str, n: usize, v: T) -> Result<Vec<T>, Error> {
-    let mut out = Vec::new();
-    out.try_reserve_exact(n).map_err(|_| {
-        Error::Backend(alloc::format!(
-            "out of memory for {what} ({} bytes)",
-            n as u64 * size_of::<T>() as u64
-        ))
-    })?;
-    out.resize(n, v);
-    Ok(out)
-}
-
 /// Integer placement of one face.
 #[derive(Debug, Clone, Copy)]
 struct Place {
@@ -480,18 +465,17 @@ impl TextureLayout {
             + u64::from(topo.vertex_count())
             + u64::from(topo.edge_count());
         limits.check("texture layout tables (bytes)", table_bytes, 1)?;
-        let mut order = try_filled("texture layout face order", nf as usize, 0u32)?;
+        let mut order =
+            limits.vec_filled("texture layout face order (bytes)", u64::from(nf), 0u32)?;
         for (n, f) in order.iter_mut().enumerate() {
             *f = n as u32;
         }
         order.sort_by_key(|&f| (core::cmp::Reverse(chain.face_level(f)), f));
         // Slots: faces (one or two), how many, the slot's level, and for a quad the local edge
         // each face shares with the other.
-        let mut slots: Vec<([u32; 2], u8, u8, [u8; 2])> = Vec::new();
-        slots
-            .try_reserve_exact(nf as usize)
-            .map_err(|_| Error::Backend("out of memory for the texture layout slots".into()))?;
-        let mut taken = try_filled("texture layout flags", nf as usize, false)?;
+        let mut slots: Vec<([u32; 2], u8, u8, [u8; 2])> =
+            limits.vec_with_capacity("texture layout slots (bytes)", u64::from(nf))?;
+        let mut taken = limits.vec_filled("texture layout flags (bytes)", u64::from(nf), false)?;
         let mate = if options.packing == Packing::Quad {
             quad_matching(chain, &order)
         } else {
@@ -547,9 +531,11 @@ impl TextureLayout {
             di: [0; 2],
             dj: [0; 2],
         };
-        let mut places = try_filled("texture layout places", nf as usize, unplaced)?;
+        let mut places =
+            limits.vec_filled("texture layout places (bytes)", u64::from(nf), unplaced)?;
         // 1 or 2 for the first or second face of a quad (no correction texels), else 0.
-        let mut quad = try_filled("texture layout quad flags", nf as usize, 0u8)?;
+        let mut quad =
+            limits.vec_filled("texture layout quad flags (bytes)", u64::from(nf), 0u8)?;
         for (s, &(faces, count, k, shared)) in slots.iter().enumerate() {
             let s = s as u32;
             let (page, t) = (s / per_page, s % per_page);
@@ -607,10 +593,8 @@ impl TextureLayout {
                 };
             }
         }
-        let mut frames: Vec<FaceFrame> = Vec::new();
-        frames
-            .try_reserve_exact(places.len())
-            .map_err(|_| Error::Backend("out of memory for the texture layout frames".into()))?;
+        let mut frames: Vec<FaceFrame> =
+            limits.vec_with_capacity("texture layout frames (bytes)", u64::from(nf))?;
         frames.extend(places.iter().map(|p| FaceFrame {
             u0: [p.a[0] as f32, p.a[1] as f32],
             delta: [p.b[0] as f32 + 0.5, p.b[1] as f32 + 0.5],
@@ -637,13 +621,16 @@ impl TextureLayout {
             u64::from(geom.pages).saturating_mul(level_texels),
             size_of::<Color>() as u64,
         )?;
-        // Within the limit (at most isize::MAX bytes), so every count fits a usize.
         let mut images: Vec<Vec<Vec<Color>>> = Vec::new();
         for _ in 0..geom.pages {
             let mut page = Vec::with_capacity(levels);
             for sz in &geom.level_size {
-                let n = sz[0] as usize * sz[1] as usize;
-                page.push(try_filled("texture layout texels", n, Color::ZERO)?);
+                let n = u64::from(sz[0]) * u64::from(sz[1]);
+                page.push(limits.vec_filled(
+                    "texture layout level image (bytes)",
+                    n,
+                    Color::ZERO,
+                )?);
             }
             images.push(page);
         }
@@ -850,9 +837,9 @@ impl TextureLayout {
         };
         let [pw, ph] = self.geom.page_size;
         let n = u64::from(pw) * u64::from(ph);
-        self.limits
-            .check("texture atlas page (bytes)", n, size_of::<Color>() as u64)?;
-        let mut out = try_filled("texture atlas page", n as usize, Color::ZERO)?;
+        let mut out = self
+            .limits
+            .vec_filled("texture atlas page (bytes)", n, Color::ZERO)?;
         for (l, img) in levels.iter().enumerate() {
             let [w, _] = self.geom.level_size[l];
             let [ox, oy] = self.geom.level_offset[l];

@@ -168,8 +168,8 @@ impl TexelFormat {
     /// texel).
     pub fn encode(self, texels: &[Color]) -> Result<Vec<u8>, Error> {
         let bpt = self.bytes_per_texel() as usize;
-        Limits::ADDRESS_SPACE.check("encoded texels (bytes)", texels.len() as u64, bpt as u64)?;
-        let mut out = super::try_filled("encoded texels", texels.len() * bpt, 0u8)?;
+        let n = texels.len() as u64 * bpt as u64;
+        let mut out = Limits::ADDRESS_SPACE.vec_filled("encoded texels (bytes)", n, 0u8)?;
         for (c, o) in texels.iter().zip(out.chunks_exact_mut(bpt)) {
             self.encode_texel(*c, o);
         }

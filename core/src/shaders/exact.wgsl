@@ -29,10 +29,12 @@
 //                    `filter::lod_from_footprint`, then the same filter; writes location 0.
 //
 // # Arithmetic
-// The same f32 operations in the same order as `meshcolors::filter::sample`; the only allowed
-// differences are a GPU's fused multiply-adds and, when the weights do not sum to exactly 1,
-// its division (Vulkan allows 2.5 ulp). With weights summing to 1 the division is skipped:
-// x / 1 = x exactly, so the cell and the nearest sample are those of the CPU.
+// The same f32 operations in the same order as `meshcolors::filter::sample` (weights through
+// `clamp_weights`, nearest's third weight from x0 = r b0 / s); the only allowed differences are
+// a GPU's fused multiply-adds and, when the weights do not sum to exactly 1, its division
+// (Vulkan allows 2.5 ulp). With weights summing to 1 the division is skipped: x / 1 = x
+// exactly, so the cell and the nearest sample are those of the CPU. Measured on lavapipe:
+// bit-equal on every query tested, divisions included.
 
 struct FaceEntry {
     base: u32,
