@@ -334,3 +334,85 @@ fn layout_and_model_memory_is_checked_against_the_limits() {
         }
     }
 }
+
+mod property {
+    use super::*;
+    use proptest::prelude::*;
+
+    fn channel() -> impl Strategy<Value = f32> {
+        prop_oneof![
+            Just(MAX_COLOR),
+            Just(-MAX_COLOR),
+            (-1.0f32..=1.0).prop_map(|t| t * MAX_COLOR),
+            (-1.0f32..=1.0).prop_map(|t| t * 4.0 * 65504.0),
+            -2.0f32..2.0,
+        ]
+    }
+
+    /// Any finite weight: huge, tiny, subnormal, zero, negative.
+    fn weight() -> impl Strategy<Value = f32> {
+        prop_oneof![
+            prop::num::f32::POSITIVE
+                | prop::num::f32::NEGATIVE
+                | prop::num::f32::NORMAL
+                | prop::num::f32::SUBNORMAL
+                | prop::num::f32::ZERO,
+            Just(f32::MAX),
+            0.0f32..1.0,
+        ]
+    }
+
+    fn lod() -> impl Strategy<Value = f32> {
+        prop_oneof![
+            Just(f32::INFINITY),
+            Just(f32::NEG_INFINITY),
+            Just(f32::MAX),
+            -2.0f32..6.0,
+        ]
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(24))]
+
+        /// Finding 2 for the texture-unit model, as a property: colors anywhere within
+        /// `+-MAX_COLOR`, any finite weights, any lod: every configuration (format, UNORM
+        /// strategy, packing, placement, weight rule, trilinear mode) gives finite colors, and
+        /// `CpuSampler` gives the bits of `filter::sample`.
+        #[test]
+        fn finite_input_never_gives_nan_or_inf_in_the_model(
+            k in prop::collection::vec(0u32..=3, 2),
+            colors in prop::collection::vec(prop::array::uniform4(channel()), 1..24),
+            queries in prop::collection::vec((0u32..2, prop::array::uniform3(weight()), lod()), 1..24),
+        ) {
+            let chain = two_faces(1 << k[0], 1 << k[1], Limits::DEFAULT, |n| {
+                Color::from_array(colors[n as usize % colors.len()])
+            })
+            .unwrap();
+            let qs: Vec<Query> = queries
+                .iter()
+                .filter(|(_, b, _)| b.iter().any(|&v| v > 0.0))
+                .map(|&(f, b, l)| Query::new(f, b, l))
+                .collect();
+            let mut exact = CpuSampler::new(&chain, &req(2), Mode::Exact).unwrap();
+            for cfg in configs() {
+                let mut s = TextureUnitSampler::new(&chain, cfg).unwrap();
+                for filt in Filter::ALL {
+                    let mut out = vec![Color::ZERO; qs.len()];
+                    s.sample(filt, &qs, &mut out).unwrap();
+                    for (q, o) in qs.iter().zip(&out) {
+                        prop_assert!(o.is_finite(), "{} {filt:?} {q:?}: {o}", cfg.name());
+                    }
+                }
+            }
+            for filt in Filter::ALL {
+                let mut out = vec![Color::ZERO; qs.len()];
+                exact.sample(filt, &qs, &mut out).unwrap();
+                for (q, o) in qs.iter().zip(&out) {
+                    let want = filter::sample(&chain, filt, q).unwrap();
+                    prop_assert_eq!(bits(*o), bits(want));
+                    prop_assert!(o.is_finite());
+                }
+            }
+        }
+    }
+}
