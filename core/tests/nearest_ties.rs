@@ -361,57 +361,134 @@ fn adversarial(n: usize, seed: u64) -> Vec<(usize, u32, [f32; 3])> {
     out
 }
 
-/// 400 000 adversarial queries: counts the nearest picks where `f32` and the `f64` gold
-/// differ (former formula and current), checks that every current one is a near-tie (the
-/// exact hats of the two picks within the rounding bound), and, where the inputs allow the
-/// exact rational rule, which of the two it agrees with: a near-tie, or a tie that is exact in
-/// the input but not formed from equal weights (like `b0 = 4 b1` at `R = 2`, whose weights
-/// are coordinates of different magnitudes, rounded differently), can be decided wrongly by
-/// `f64` as well as by `f32`.
-#[test]
-fn f32_and_gold_differ_only_at_near_ties() {
-    let qs = adversarial(400_000, 2024);
-    let (mut now, mut former) = ([0u32; 5], [0u32; 5]);
-    let (mut f32_right, mut gold_right, mut neither, mut unknown) = (0u32, 0u32, 0u32, 0u32);
-    let mut worst = 0.0f64;
-    for &(kind, r, b) in &qs {
+/// What [`measure`] found: differences between `f32` and gold per kind of query, now and with
+/// the former formula, and which side the exact rule takes.
+#[derive(Debug, Default)]
+struct Disagreements {
+    now: [u32; 5],
+    former: [u32; 5],
+    f32_right: u32,
+    gold_right: u32,
+    neither: u32,
+    unknown: u32,
+    /// Largest hat gap between the two picks, in units of `r`.
+    worst: f64,
+}
+
+/// Counts the nearest picks where `f32` and the `f64` gold differ, checks that every one is a
+/// near-tie (the exact hats of the two picks within the rounding bound), and, where the
+/// inputs allow the exact rational rule, records which of the two it agrees with.
+fn measure(qs: &[(usize, u32, [f32; 3])]) -> Disagreements {
+    let mut d = Disagreements::default();
+    for &(kind, r, b) in qs {
         let g = pick_f64(r, b);
         if pick_f32_former(r, b) != g {
-            former[kind] += 1;
+            d.former[kind] += 1;
         }
         let p = pick_f32(r, b);
         if p == g {
             continue;
         }
-        now[kind] += 1;
+        d.now[kind] += 1;
         let bd = filter::clamp_weights(b.map(f64::from));
         let s = bd[0] + bd[1] + bd[2];
         let (x, y) = (f64::from(r) * bd[1] / s, f64::from(r) * bd[2] / s);
         let gap = (hat(x, y, g) - hat(x, y, p)).abs();
-        worst = worst.max(gap / f64::from(r));
+        d.worst = d.worst.max(gap / f64::from(r));
         assert!(
             gap <= near_tie_bound(r),
             "r={r} b={b:?}: f32 {p:?}, gold {g:?}, hat gap {gap:e} beyond {:e}",
             near_tie_bound(r)
         );
         match rule_rational(r, b) {
-            Some((want, _)) if want == p => f32_right += 1,
-            Some((want, _)) if want == g => gold_right += 1,
-            Some(_) => neither += 1,
-            None => unknown += 1,
+            Some((want, _)) if want == p => d.f32_right += 1,
+            Some((want, _)) if want == g => d.gold_right += 1,
+            Some(_) => d.neither += 1,
+            None => d.unknown += 1,
         }
     }
-    let (total, total_former) = (now.iter().sum::<u32>(), former.iter().sum::<u32>());
+    let (total, former) = (d.now.iter().sum::<u32>(), d.former.iter().sum::<u32>());
     eprintln!(
-        "nearest picks differing from gold in {} adversarial queries: {total} (former formula: \
-         {total_former}); by kind (tie line, equal weights, scaled, ulps off, lattice/edge): \
-         {now:?} (former {former:?}); the exact rule sides with f32 on {f32_right}, with gold on {gold_right}, \
-         with neither on {neither} (three-way ties), unknown (inputs outside [2^-40, 2]) on \
-         {unknown}; largest hat gap {worst:e} r",
-        qs.len()
+        "{} queries: {total} nearest picks differ from gold (former formula: {former}); by \
+         kind {:?} (former {:?}); the exact rule sides with f32 on {}, with gold on {}, with \
+         neither on {} (three-way ties), unknown (inputs outside [2^-40, 2]) on {}; largest \
+         hat gap {:e} r",
+        qs.len(),
+        d.now,
+        d.former,
+        d.f32_right,
+        d.gold_right,
+        d.neither,
+        d.unknown,
+        d.worst
     );
+    d
+}
+
+/// 400 000 queries built on tie lines (the hardest case there is: every one a near-tie, the
+/// kinds of [`adversarial`]): only near-ties differ, fewer than with the former formula. A
+/// near-tie, or a tie that is exact in the input but not formed from equal weights (like
+/// `b0 = 4 b1` at `R = 2`, whose weights are coordinates of different magnitudes, rounded
+/// differently), can be decided wrongly by `f64` as well as by `f32`.
+#[test]
+fn f32_and_gold_differ_only_at_near_ties() {
+    let d = measure(&adversarial(400_000, 2024));
+    let (total, former) = (d.now.iter().sum::<u32>(), d.former.iter().sum::<u32>());
+    assert!(total < former, "{total} differences now, {former} before");
+}
+
+/// 400 000 mixed hostile queries (kinds: 0 uniform points, 1 equal input weights with decimal
+/// values like 0.3, 2 lattice points a few ulps off, 3 points on edges, 4 weights not summing
+/// to 1, huge or tiny): the equal weights agree with gold now, and whatever still differs is a
+/// near-tie.
+#[test]
+fn mixed_hostile_queries_differ_from_gold_only_at_near_ties() {
+    let mut rng = Rng(77);
+    let mut qs = Vec::with_capacity(400_000);
+    while qs.len() < 400_000 {
+        let r = 1u32 << rng.below(14);
+        let kind = rng.below(5) as usize;
+        let b = match kind {
+            0 => rng.bary(),
+            1 => {
+                let m = 10u32.pow(1 + rng.below(4));
+                let a = (1 + rng.below(m / 2 - 1)) as f32 / m as f32;
+                let mut b = [a; 3];
+                b[rng.below(3) as usize] = 1.0 - 2.0 * a;
+                b
+            }
+            2 => {
+                let i = rng.below(r + 1);
+                let j = rng.below(r + 1 - i);
+                let rf = r as f32;
+                let mut b = [(r - i - j) as f32 / rf, i as f32 / rf, j as f32 / rf];
+                for v in &mut b {
+                    let k = rng.below(5) as i32 - 2;
+                    *v = f32::from_bits((v.to_bits() as i32 + k).max(0) as u32);
+                }
+                b
+            }
+            3 => {
+                let t = rng.unit();
+                let mut b = [0.0; 3];
+                let z = rng.below(3) as usize;
+                b[(z + 1) % 3] = t;
+                b[(z + 2) % 3] = 1.0 - t;
+                b
+            }
+            _ => {
+                let s = [0.37f32, 3.0, 1e-20, 1e30][rng.below(4) as usize];
+                rng.bary().map(|v| v * s)
+            }
+        };
+        if b.iter().any(|&v| v > 0.0) {
+            qs.push((kind, r, b));
+        }
+    }
+    let d = measure(&qs);
+    assert_eq!(d.now[1], 0, "equal input weights still differ: {d:?}");
     assert!(
-        total < total_former,
-        "{total} differences now, {total_former} before"
+        d.former[1] > 0,
+        "the former formula got every equal weight right: {d:?}"
     );
 }
