@@ -18,6 +18,30 @@
 //! fy (c2 - c0)` stays below `5 MAX_COLOR`, a correction texel `c1 + c2 - c0` below
 //! `3 MAX_COLOR`, far from `f32::MAX` (about `2^128`). A color beyond it is refused with
 //! [`Error::ValueOutOfRange`]; the bound is far above any HDR use (`f16` ends at 65504).
+//!
+//! # Limits and numerical bounds
+//! `u = 2^-24` is the unit roundoff of `f32`, `R` a face's resolution, `|c|` the largest color
+//! magnitude. Each row is asserted by a test (`tests/extremes.rs` unless named); "measured" is
+//! the worst case that test saw.
+//!
+//! | quantity | range | bound | measured worst |
+//! |---|---|---|---|
+//! | face resolution `R` | 1 ..= 8192 ([`Resolution::MAX`](crate::Resolution::MAX)) | larger: [`Error::InvalidResolution`] | - |
+//! | bytes per structure | [`Limits::max_bytes`], default 8 GiB | larger: [`Error::TooLarge`] before allocating | 200 faces at `R = 8192`: refused at 107 GB (`tests/storage_limits.rs`) |
+//! | color channel | finite, `|c| <= 2^64` | else [`Error::AtSample`](crate::Error::AtSample) / [`Error::ValueOutOfRange`] | - |
+//! | f32 filter vs the f64 gold | `R` = 1 ..= 8192, linear and trilinear | `u (8R + 6)` per level `+ 4u`, times `|c|` | 0.095 of the bound |
+//! | colors at `+-2^64` | every filter | finite; f32 vs gold as above | 0 non-finite; 0.0037 of the bound |
+//! | on a vertex | every level, filter, `R` | the stored vertex color, bit for bit | 0 differ |
+//! | one ulp inside a vertex | `R` = 1, 64, 8192 | `2 R ulp(1) + 4u` | 5.8e-4 (bound 9.8e-4) |
+//! | an edge read from both faces | `R = 8192` beside `R = 2` | `8u` | `2u` (1.2e-7) |
+//! | weights scaled by `s` | `s` = 1e-38 ..= `f32::MAX` | `48 u R + 8u` (`R = 256`: 7.3e-4) | 4.0e-5 |
+//! | weights past `2^64` | up to `[f32::MAX; 3]` | rescaled by `2^-64`, exact: the centroid | - |
+//! | lod | `+-inf`, `+-f32::MAX` | the clamped level, bit for bit | 0 differ |
+//! | footprint `d` | 0, `1e-45` (underflow), `f32::MAX`, inf, NaN | `-inf`, `-inf`, `+inf`, `+inf`, NaN (refused by the query) | exact |
+//! | lod of a footprint | `d` = 1e-18 ..= 1e18 | `log2(R d)` within `256u` | 2.7e-6 (bound 1.5e-5) |
+//! | positions (f64 at the color function) | scale 1e-20 ..= 1e20, offset 1e6 at scale 1 and 1e-3 | `u |c| + 16 (2^-53)(|o|/s + 1)` | 0.099 of the bound |
+//! | atlas at the device limit | max dimension = one page, and one less | every lattice point in its page, bit-equal | 0 wrong |
+//! | nearest, f32 vs gold | exact ties (equal weights, dyadic) | the documented sample in both | 0 differ (`tests/nearest_ties.rs`); 6 of 400 000 hostile queries differ, all near-ties within `10 u R` |
 
 use alloc::format;
 use alloc::vec::Vec;
