@@ -68,6 +68,14 @@ pub trait SamplerBackend: fmt::Debug {
     ) -> Option<crate::model_reference::ModelReference> {
         None
     }
+    /// Why runs of `config` with `filter` cannot be checked against the gold, if so: the
+    /// configuration has no error bound below the range of the colors a scene holds, so any
+    /// tolerance for it would compare nothing. The runner lists such (scene, configuration,
+    /// filter) triples as skipped, with this reason, instead of running them. `None` (the
+    /// default): every run is checked.
+    fn unchecked(&self, _config: &SamplerConfig, _filter: Filter) -> Option<String> {
+        None
+    }
 }
 
 /// A linear RGBA `f32` image, row-major, top row first.

@@ -151,6 +151,24 @@ impl SamplerBackend for CpuTextureUnit {
         )?))
     }
 
+    /// `Rgba8Unorm` with [`UnormStrategy::Adjust`], linear and trilinear: adjusting moves a
+    /// sample inside the face by up to the whole value range ([`meshcolors::layout::LayoutStats`]'s
+    /// `max_adjustment`: 0.75 on `triangle-r8-checker`, 0.65 on `icosphere-mixed`, measured
+    /// error 0.77 on noise colors), so no bound below the range of colors in `[0, 1]` holds
+    /// and a gold comparison would check nothing. Nearest is still checked (an adjusted sample
+    /// is read as stored, and counted in its pixel allowance).
+    fn unchecked(&self, config: &SamplerConfig, filter: Filter) -> Option<String> {
+        let c = self.find(config).ok()?;
+        (c.layout.format == TexelFormat::Rgba8Unorm
+            && c.layout.unorm == UnormStrategy::Adjust
+            && filter != Filter::Nearest)
+            .then(|| {
+                "not checked against the gold: adjusting moves samples inside a face by up to \
+                 the whole value range, so no tolerance below it holds"
+                    .to_string()
+            })
+    }
+
     fn tolerance(&self, config: &SamplerConfig, filter: Filter) -> NamedTolerance {
         let Ok(c) = self.find(config) else {
             return NamedTolerance {
@@ -178,8 +196,8 @@ impl SamplerBackend for CpuTextureUnit {
             _ if c.layout.format == TexelFormat::Rgba8Unorm
                 && c.layout.unorm == UnormStrategy::Adjust =>
             {
-                // Adjusting moves a sample inside the face by up to the whole range: only the
-                // trivial bound of colors in [0, 1] holds (measured 0.77 on noise colors).
+                // Only the trivial bound of colors in [0, 1] holds (see `unchecked`): not
+                // below the value range, so the runner does not run these against the gold.
                 NamedTolerance {
                     name: "adjusted samples (colors in [0, 1])",
                     tolerance: Tolerance::new(1.0 + q, 0),

@@ -106,7 +106,7 @@ pub struct MeshCase {
     pub vertices: Number,
     /// The index buffer.
     pub faces: Vec<[Number; 3]>,
-    /// Per-face resolutions; repeated to the face count when shorter (none: an empty slice).
+    /// Per-face resolutions, repeated (or cut) to the face count; none: every face at `R = 1`.
     pub resolutions: Vec<ResolutionInput>,
     /// How the colors are made.
     pub source: ColorSource,
@@ -124,8 +124,8 @@ pub struct MeshCase {
     pub texture_unit: Option<u8>,
 }
 
-/// Repeats `items` to `n` entries when `n` is moderate (at most 2^16); else, or when `items`
-/// is empty, returns them as they are (a length mismatch the API must report).
+/// Repeats (or cuts) `items` to `n` entries when `n` is moderate (at most 2^16); else, or when
+/// `items` is empty, returns them as they are (a length mismatch the API must report).
 fn repeat_to<T: Copy>(items: &[T], n: u32) -> Vec<T> {
     if items.is_empty() || n > 1 << 16 {
         return items.to_vec();
@@ -170,6 +170,10 @@ pub fn run_mesh_case(case: &MeshCase) {
             Ok(r) => resolutions.push(r),
             Err(e) => return drop(e.to_string()),
         }
+    }
+    // None given: every face at R = 1, so that most inputs get past this step.
+    if resolutions.is_empty() {
+        resolutions.push(Resolution::ONE);
     }
     let resolutions = repeat_to(&resolutions, topo.face_count());
     let colors: Vec<Color> = repeat_to(&case.colors, vertices)

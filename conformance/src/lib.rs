@@ -17,8 +17,15 @@
 //! cargo run --release -p meshcolors-conformance -- --obj bunny.obj --resolution 16
 //! cargo run --release -p meshcolors-conformance -- --self-test  # the harness catches bugs
 //! ```
-//! The exit code is non-zero when any run fails its tolerance (or the self-test does not
-//! catch every deliberate bug).
+//! The exit code is non-zero when any run fails its tolerance, or compares nothing (no pixel
+//! compared, or a tolerance not below the range of the gold values compared: such a run
+//! could not have failed, see [`diff::DiffStats::nothing_compared`]), or the self-test does
+//! not catch every deliberate bug.
+//!
+//! OBJ files are read by the suite's own parser ([`obj`]): every error names the file, the
+//! line and the element. [`fuzzing`] holds the hostile-input harnesses the `cargo fuzz`
+//! targets in `fuzz/` run, and that the tests replay on the inputs kept in
+//! `fuzz/regressions/`.
 //!
 //! ```
 //! use meshcolors_conformance::{RunOptions, backends, run, scene};

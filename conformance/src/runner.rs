@@ -129,16 +129,18 @@ pub struct Unavailable {
     pub reason: String,
 }
 
-/// A (scene, configuration) pair not run because the configuration lacks a requirement.
+/// A (scene, configuration) pair not run because the configuration lacks a requirement, or
+/// a (scene, configuration, filter) run that the gold cannot check
+/// ([`SamplerBackend::unchecked`](crate::backends::SamplerBackend::unchecked)).
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Skipped {
     /// Scene name.
     pub scene: String,
     /// Backend name.
     pub backend: String,
-    /// Path and format of the configuration.
+    /// Path and format of the configuration (and the filter, for an unchecked run).
     pub config: String,
-    /// What [`meshcolors::Capabilities::check`] said.
+    /// What [`meshcolors::Capabilities::check`] said, or why the run cannot be checked.
     pub reason: String,
 }
 
@@ -291,10 +293,13 @@ pub fn run(
         .collect();
     let mut total = 0;
     for s in scenes {
-        for cs in &configs {
+        for (e, cs) in active.iter().zip(&configs) {
             for c in cs {
                 if c.capabilities.check(&s.requirements).is_ok() {
-                    total += s.filters().count();
+                    total += s
+                        .filters()
+                        .filter(|&f| unchecked(e, c, f).is_none())
+                        .count();
                 }
             }
         }
@@ -349,6 +354,15 @@ pub fn run(
         report.layouts = crate::cpu_texture_unit::layout_records(scenes);
     }
     Ok(report)
+}
+
+/// Why `entry` cannot check runs of `config` with `filter` against the gold, if so
+/// ([`SamplerBackend::unchecked`]).
+fn unchecked(entry: &Entry, config: &SamplerConfig, filter: Filter) -> Option<String> {
+    match entry {
+        Entry::Sampler(b) => b.unchecked(config, filter),
+        Entry::Render(_) => None,
+    }
 }
 
 /// Removes the PNGs of an earlier run of a scene, so that a stale failure strip cannot be
@@ -674,6 +688,16 @@ fn sample_runs(
         .model_reference(config)
         .map(|m| (TextureUnitSampler::new(chain, m.config), m));
     for g in golds {
+        if let Some(reason) = backend.unchecked(config, g.filter) {
+            let (path, format) = config_label(config);
+            report.skipped.push(Skipped {
+                scene: scene.name.clone(),
+                backend: config.info.backend.clone(),
+                config: format!("{path} {format} {}", g.filter.name()),
+                reason,
+            });
+            continue;
+        }
         let label = format!(
             "{} {} {} {}",
             scene.name,

@@ -194,3 +194,38 @@ fn the_verdict_is_exact_at_the_boundaries() {
             .starts_with("0 pixels compared")
     );
 }
+
+/// A configuration whose only error bound is the trivial one (the adjust UNORM strategy:
+/// samples move by up to the value range) is not run against the gold for those filters: it
+/// is listed as skipped, with the reason, and its nearest runs are still checked.
+#[test]
+fn a_configuration_without_a_bound_below_the_range_is_skipped_with_the_reason() {
+    let opts = RunOptions {
+        backend: Some("cpu-texunit-adjust".into()),
+        ..RunOptions::default()
+    };
+    let sc = scene::canonical("triangle-r1").unwrap();
+    let rep = run(
+        &[sc],
+        &mut meshcolors_conformance::backends::registry(),
+        &opts,
+    )
+    .unwrap();
+    assert!(rep.passed());
+    let filters: Vec<&str> = rep.runs.iter().map(|r| r.filter.as_str()).collect();
+    assert_eq!(filters, ["nearest"]);
+    assert!(rep.runs[0].nothing_compared.is_none());
+    let skipped: Vec<&str> = rep.skipped.iter().map(|k| k.config.as_str()).collect();
+    assert_eq!(
+        skipped,
+        [
+            "hardware Rgba8Unorm linear",
+            "hardware Rgba8Unorm trilinear"
+        ]
+    );
+    assert!(
+        rep.skipped
+            .iter()
+            .all(|k| k.reason.starts_with("not checked against the gold"))
+    );
+}
