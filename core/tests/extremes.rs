@@ -11,7 +11,7 @@ mod common;
 
 use std::sync::OnceLock;
 
-use common::{Rng, bits, lattice_bary, max_diff, res};
+use common::{Rng, bits, edge_bary, lattice_bary, max_diff, res};
 use meshcolors::glam::{DVec3, DVec4, Vec3, Vec4};
 use meshcolors::layout::LayoutOptions;
 use meshcolors::limits::MAX_COLOR;
@@ -149,13 +149,7 @@ fn on_vertices_on_edges_and_one_ulp_inside() {
     // levels both have (the edge is stored at R = 2, so both interpolate the same 3 points;
     // each side rounds its own weights: 8u).
     let topo = chain.topology();
-    let edge_bary = |f: u32, t: f32| {
-        let v = topo.face(f);
-        let mut b = [0.0; 3];
-        b[v.iter().position(|&x| x == 1).unwrap()] = 1.0 - t;
-        b[v.iter().position(|&x| x == 2).unwrap()] = t;
-        b
-    };
+    let edge_bary = |f: u32, t: f32| edge_bary(topo, f, [1, 2], t);
     let mut worst = 0.0f32;
     let mut rng = Rng(30);
     for k in 0..=1u8 {

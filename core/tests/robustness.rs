@@ -3,7 +3,7 @@
 
 mod common;
 
-use common::{Rng, Split, bits, lattice_bary, max_diff, random_grid, res};
+use common::{Rng, Split, bits, edge_bary, lattice_bary, max_diff, random_grid, res};
 use meshcolors::glam::{Vec3, Vec4};
 use meshcolors::{Filter, MeshColors, MipChain, Query, Topology, filter};
 use proptest::prelude::*;
@@ -214,13 +214,7 @@ fn a_huge_face_is_continuous_and_in_range() {
     }
     // Across the shared edge the two faces agree at every level the small face has.
     let topo = chain.topology();
-    let edge_bary = |f: u32, t: f32| {
-        let v = topo.face(f);
-        let mut b = [0.0; 3];
-        b[v.iter().position(|&x| x == 1).unwrap()] = 1.0 - t;
-        b[v.iter().position(|&x| x == 2).unwrap()] = t;
-        b
-    };
+    let edge_bary = |f: u32, t: f32| edge_bary(topo, f, [1, 2], t);
     for k in 0..=1u8 {
         for m in 0..=256 {
             let t = m as f32 / 256.0;

@@ -107,6 +107,16 @@ pub(crate) fn lattice_bary(r: u32, i: u32, j: u32) -> [f32; 3] {
     [(r - i - j) as f32 / r_f, i as f32 / r_f, j as f32 / r_f]
 }
 
+/// Barycentrics on `face` of the point `(1 - t) a + t b` of its edge between vertices
+/// `a = edge[0]` and `b = edge[1]`. Panics if the face does not have both vertices.
+pub(crate) fn edge_bary(topo: &Topology, face: u32, edge: [u32; 2], t: f32) -> [f32; 3] {
+    let v = topo.face(face);
+    let mut b = [0.0; 3];
+    b[v.iter().position(|&x| x == edge[0]).unwrap()] = 1.0 - t;
+    b[v.iter().position(|&x| x == edge[1]).unwrap()] = t;
+    b
+}
+
 pub(crate) fn bits(c: Vec4) -> [u32; 4] {
     c.to_array().map(f32::to_bits)
 }
