@@ -209,7 +209,7 @@ fn sampling(c: &mut Criterion) {
         mips: true,
         max_resolution: Resolution::new(R).expect("power of two"),
         faces,
-        hdr: false,
+        values: Requirements::LDR,
     };
     let mut sampler = CpuSampler::from_colors(&colors, &req, Mode::Exact).expect("fits");
     let finest_req = Requirements {

@@ -27,7 +27,7 @@
 //!     mips: true,
 //!     max_resolution: Resolution::new(8)?,
 //!     faces: 2,
-//!     hdr: false,
+//!     values: Requirements::LDR,
 //! };
 //! let mut sampler = CpuSampler::new(&chain, &req, Mode::Exact)?;
 //! let queries = [Query::new(0, [0.5, 0.25, 0.25], 0.0), Query::new(1, [0.2, 0.3, 0.5], 1.3)];

@@ -120,7 +120,10 @@ fn req(faces: u32) -> Requirements {
         mips: true,
         max_resolution: Resolution::new(16).unwrap(),
         faces,
-        hdr: true,
+        values: [
+            -meshcolors::limits::MAX_COLOR,
+            meshcolors::limits::MAX_COLOR,
+        ],
     }
 }
 

@@ -207,7 +207,7 @@ fn unfilterable_formats_and_oversized_layouts_are_typed() {
                     mips: true,
                     max_resolution: meshcolors::Resolution::from_log2(k + 1).unwrap(),
                     faces: 1,
-                    hdr: false,
+                    values: meshcolors::Requirements::LDR,
                 };
                 assert!(matches!(caps.check(&req), Err(Error::Unsupported(_))));
             }

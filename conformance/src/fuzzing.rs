@@ -237,7 +237,10 @@ pub fn run_mesh_case(case: &MeshCase) {
         mips: true,
         max_resolution,
         faces: topo.face_count(),
-        hdr: true,
+        values: [
+            -meshcolors::limits::MAX_COLOR,
+            meshcolors::limits::MAX_COLOR,
+        ],
     };
     let mut cpu = CpuSampler::new(&chain, &requirements, Mode::Exact).ok();
     let mut unit = case.texture_unit.and_then(|f| {

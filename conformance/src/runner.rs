@@ -424,7 +424,7 @@ fn summary(scene: &Scene, gold_sps: f64) -> SceneSummary {
         max_resolution: scene.requirements.max_resolution.get(),
         filters: scene.filters().map(|f| f.name().to_string()).collect(),
         mips: scene.requirements.mips,
-        hdr: scene.requirements.hdr,
+        hdr: scene.requirements.hdr(),
         covered_pixels: scene.queries.len(),
         lod_range,
         gold_samples_per_second: gold_sps,

@@ -105,11 +105,15 @@ impl Scene {
         mut color: impl FnMut(SampleSite) -> Color,
     ) -> Result<Scene, Error> {
         let topo = Topology::from_triangles(&desc.mesh.faces, desc.mesh.positions.len() as u32)?;
-        let mut hdr = false;
+        // The range of every channel stored, which every sampler must return unclamped.
+        let mut values = [f32::INFINITY, f32::NEG_INFINITY];
         let mut max_abs = 0f32;
         let colors = MeshColors::from_fn(topo, &desc.resolutions, &desc.mesh.positions, |s| {
             let c = color(s);
-            hdr |= c.cmplt(Color::ZERO).any() || c.cmpgt(Color::ONE).any();
+            values = [
+                values[0].min(c.min_element()),
+                values[1].max(c.max_element()),
+            ];
             max_abs = max_abs.max(c.abs().max_element());
             c
         })?;
@@ -138,7 +142,7 @@ impl Scene {
                 .max()
                 .unwrap_or(Resolution::ONE),
             faces: desc.mesh.faces.len() as u32,
-            hdr,
+            values,
         };
         let mut overrides = desc.overrides;
         let r = requirements.max_resolution.get();

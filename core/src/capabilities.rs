@@ -172,10 +172,21 @@ pub struct Requirements {
     pub max_resolution: Resolution,
     /// Its number of faces.
     pub faces: u32,
-    /// Whether it holds values outside `[0, 1]` that must survive. A scene that knows its
-    /// range checks it too, with [`Capabilities::check_values`]: `hdr` alone does not say how
-    /// far outside.
-    pub hdr: bool,
+    /// The range `[lowest, highest]` of its color channels, which must come back unclamped:
+    /// [`Requirements::LDR`] (`[0, 1]`) for colors that fit 8-bit UNORM; anything wider is HDR
+    /// and is checked against [`Capabilities::value_range`] (so `Rgba16Float` refuses a scene
+    /// past `+-65504` instead of clamping it).
+    pub values: [f32; 2],
+}
+
+impl Requirements {
+    /// The value range of colors in `[0, 1]`.
+    pub const LDR: [f32; 2] = [0.0, 1.0];
+
+    /// Whether [`Requirements::values`] reaches outside `[0, 1]`.
+    pub fn hdr(&self) -> bool {
+        !(self.values[0] >= 0.0 && self.values[1] <= 1.0)
+    }
 }
 
 impl Capabilities {
@@ -234,9 +245,12 @@ impl Capabilities {
                 req.faces, self.max_faces
             )));
         }
-        if req.hdr && !self.hdr {
-            return Err(Error::Unsupported("HDR values (outside [0, 1])".into()));
+        if req.hdr() && !self.hdr {
+            return Err(Error::Unsupported(format!(
+                "HDR values (the scene holds [{:e}, {:e}], outside [0, 1])",
+                req.values[0], req.values[1]
+            )));
         }
-        Ok(())
+        self.check_values(req.values[0], req.values[1])
     }
 }

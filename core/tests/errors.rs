@@ -358,7 +358,7 @@ fn unsupported_capabilities_are_named() {
         mips: false,
         max_resolution: res(64),
         faces: 100,
-        hdr: false,
+        values: Requirements::LDR,
     };
     assert_eq!(caps.check(&ok), Ok(()));
     let unsupported = |r: Requirements| match caps.check(&r) {
@@ -395,7 +395,7 @@ fn unsupported_capabilities_are_named() {
     );
     assert!(
         unsupported(Requirements {
-            hdr: true,
+            values: [0.0, 8.0],
             ..ok.clone()
         })
         .contains("HDR")

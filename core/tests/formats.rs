@@ -5,8 +5,8 @@ use meshcolors::glam::Vec4;
 use meshcolors::layout::{F16_MAX, LayoutOptions, LevelPlacement, Packing, UnormStrategy};
 use meshcolors::limits::MAX_COLOR;
 use meshcolors::{
-    Capabilities, Error, FilterSet, MeshColors, MipChain, Resolution, TexelFormat, TextureLayout,
-    Topology,
+    Capabilities, Error, FilterSet, MeshColors, MipChain, Requirements, Resolution, TexelFormat,
+    TextureLayout, Topology,
 };
 
 /// One face of resolution 1: three samples (the vertices) and one correction texel
@@ -153,4 +153,21 @@ fn capabilities_report_the_range_they_hold() {
     assert!(unorm.check_values(0.0, 1.5).is_err());
     assert!(unorm.check_values(0.0, 1.0).is_ok());
     assert!(exact.check_values(f32::NAN, 0.0).is_err());
+    // A scene declares its range, and `check` holds it to the format (finding 5: an
+    // `Rgba16Float` sampler used to accept any HDR scene and clamp past 65504).
+    let req = |values| Requirements {
+        filters: FilterSet::ALL,
+        mips: true,
+        max_resolution: Resolution::new(8).unwrap(),
+        faces: 1,
+        values,
+    };
+    assert!(!req(Requirements::LDR).hdr() && req([-0.5, 1.0]).hdr());
+    assert_eq!(half.check(&req([-8.0, 8.0])), Ok(()));
+    assert!(half.check(&req([0.0, 1e5])).is_err());
+    assert_eq!(full.check(&req([0.0, 1e5])), Ok(()));
+    assert!(
+        matches!(unorm.check(&req([0.0, 8.0])), Err(Error::Unsupported(m)) if m.contains("HDR"))
+    );
+    assert_eq!(unorm.check(&req(Requirements::LDR)), Ok(()));
 }

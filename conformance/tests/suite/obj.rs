@@ -268,7 +268,7 @@ fn an_obj_scene_frames_the_mesh_and_passes_on_the_cpu() {
     let sc = obj_scene("obj-cube", m, Resolution::new(16).unwrap()).unwrap();
     assert_eq!(sc.requirements.faces, 13);
     assert_eq!(sc.requirements.max_resolution.get(), 16);
-    assert!(!sc.requirements.hdr);
+    assert!(!sc.requirements.hdr());
     // Framing: the whole mesh is in view, nothing dropped, a good part of the image covered.
     assert_eq!(
         sc.gbuffer.stats.culled_near + sc.gbuffer.stats.culled_guard_band,

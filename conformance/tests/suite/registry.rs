@@ -230,7 +230,7 @@ fn canonical_scenes_declare_what_they_need() {
     let by = |n: &str| s.iter().find(|x| x.name == n).unwrap();
     let a = by("triangle-r1");
     assert_eq!(a.requirements.max_resolution.get(), 1);
-    assert!(!a.requirements.mips && !a.requirements.hdr);
+    assert!(!a.requirements.mips && !a.requirements.hdr());
     let b = by("triangle-r8-checker");
     assert_eq!(
         b.requirements.filters,
@@ -238,7 +238,7 @@ fn canonical_scenes_declare_what_they_need() {
     );
     assert!(!b.requirements.mips);
     let c = by("icosphere-mixed");
-    assert!(c.requirements.mips && !c.requirements.hdr);
+    assert!(c.requirements.mips && !c.requirements.hdr());
     assert_eq!(c.requirements.max_resolution.get(), 32);
     // Both magnification and minification, with background above the horizon.
     assert!(c.queries.iter().any(|q| q.lod < -1.0));
@@ -254,7 +254,7 @@ fn canonical_scenes_declare_what_they_need() {
     rs.dedup();
     assert_eq!(rs, vec![4, 8, 16, 32]);
     let d = by("hdr-plane");
-    assert!(d.requirements.hdr && d.requirements.mips);
+    assert!(d.requirements.hdr() && d.requirements.mips);
     assert!(scene::canonical("nosuch").is_err());
 }
 
