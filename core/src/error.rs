@@ -186,4 +186,70 @@ pub enum Error {
     /// A backend failure a caller cannot foresee: no adapter, device lost, out of memory.
     #[error("backend error: {0}")]
     Backend(String),
+    /// A `.meshcolors` file that cannot be read or written (the `file` feature): the section
+    /// and the absolute byte offset in the file where the problem is, and what it is.
+    #[error("meshcolors file, {section} at byte {offset}: {problem}")]
+    File {
+        /// The part of the file: `"header"`, `"section table"`, or a section's name
+        /// (`"topology"`, `"resolutions"`, `"samples"`, `"positions"`, `"uvs"`, ...).
+        section: &'static str,
+        /// Byte offset from the start of the file.
+        offset: u64,
+        /// What is wrong.
+        problem: FileProblem,
+    },
+}
+
+/// What is wrong with a `.meshcolors` file ([`Error::File`]); the format is specified in
+/// `docs/file-format.md`. Defined without the `file` feature too, so that [`Error`] has the
+/// same shape whatever the features.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[non_exhaustive]
+pub enum FileProblem {
+    /// The first 8 bytes are not the format's magic.
+    #[error("not a meshcolors file (wrong magic)")]
+    WrongMagic,
+    /// A major version this reader does not know (newer, or 0).
+    #[error("format version {major}.{minor}, this reader reads major version {supported}")]
+    UnsupportedVersion {
+        /// The file's major version.
+        major: u16,
+        /// The file's minor version.
+        minor: u16,
+        /// The major version this reader reads.
+        supported: u16,
+    },
+    /// The file ends before the bytes its header declares.
+    #[error("truncated: {needed} more bytes expected, {available} available")]
+    Truncated {
+        /// Bytes still expected from this offset.
+        needed: u64,
+        /// Bytes there were.
+        available: u64,
+    },
+    /// Bytes after the last section the header declares.
+    #[error("{extra} bytes after the last section")]
+    TrailingBytes {
+        /// How many (at least).
+        extra: u64,
+    },
+    /// A stored CRC-32 differs from the one computed over the bytes it covers.
+    #[error("checksum mismatch: stored {stored:#010x}, computed {computed:#010x}")]
+    Checksum {
+        /// The CRC-32 in the file.
+        stored: u32,
+        /// The CRC-32 of the bytes read.
+        computed: u32,
+    },
+    /// A field with a value the format does not define, or that contradicts another field
+    /// (a count, a length, an encoding, a section order); the message says which.
+    #[error("{0}")]
+    Inconsistent(String),
+    /// The bytes are well formed but the data model refuses what they say (an index out of
+    /// range, a resolution exponent past 13, a NaN color, a size over the [`crate::Limits`]).
+    #[error("{0}")]
+    Invalid(#[source] Box<Error>),
+    /// The reader or writer failed (not an end of file: that is [`FileProblem::Truncated`]).
+    #[error("I/O error: {0}")]
+    Io(String),
 }

@@ -36,13 +36,15 @@
 //! # Features
 //! - `std` (default): implements `std::error::Error` for [`Error`]. Without it the crate is
 //!   `no_std` + `alloc`.
+//! - `file` (implies `std`): the `.meshcolors` file format, `file` (write to any
+//!   `std::io::Write`, read from any `std::io::Read`, specified in `docs/file-format.md`).
 //!
 //! # Current state
 //! Done: triangle meshes of any topology, per-face power-of-two resolution up to
 //! [`Resolution::MAX`] with the edge rule of [`MeshColors`], the seam-free mip chain, exact
 //! nearest/linear/trilinear filtering in `f32` and `f64`, the 2D texture layout in three
 //! formats with three UNORM strategies. Not yet: quads (the 2010 paper's quad faces),
-//! anisotropic filtering, I/O of mesh colors to a file format, editing a [`MipChain`] in
+//! anisotropic filtering, editing a [`MipChain`] in
 //! place (rebuild it after changing [`MeshColors`]).
 //!
 //! # Usage
@@ -67,6 +69,8 @@ extern crate alloc;
 mod capabilities;
 mod colors;
 mod error;
+#[cfg(feature = "file")]
+pub mod file;
 pub mod filter;
 pub mod gpu;
 mod lattice;
@@ -83,7 +87,7 @@ mod topology;
 
 pub use capabilities::{Capabilities, FilterPrecision, FilterSet, Requirements, TexelFormat};
 pub use colors::{MeshColors, SampleSite};
-pub use error::Error;
+pub use error::{Error, FileProblem};
 pub use filter::Filter;
 pub use lattice::LatticePoint;
 pub use layout::{LayoutOptions, LevelPlacement, Packing, TextureLayout, UnormStrategy};

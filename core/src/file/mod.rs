@@ -1,0 +1,260 @@
+//! The `.meshcolors` file format: mesh colors (topology, per-face resolutions, every stored
+//! sample) with optional vertex positions and per-corner UVs, written to any
+//! [`std::io::Write`] and read back from any [`std::io::Read`].
+//!
+//! The format is specified byte by byte in `docs/file-format.md` (in the repository); this
+//! module is its reference implementation. In short: an 8-byte magic, a version, a section
+//! table (kind, CRC-32, length per section) protected by its own CRC-32, then the sections
+//! back to back. Samples are stored in the order [`MeshColors`] keeps them (vertices, edges
+//! in canonical direction at their stored level, face interiors row by row), as `f32`
+//! (bit-exact), `f16` or UNORM8 sRGB ([`SampleEncoding`]).
+//!
+//! # Why a feature
+//! The crate is `no_std` + `alloc` so that it can run where there is no file system and no
+//! `std::io`. Reading and writing files needs `std::io`, so it lives behind the `file`
+//! feature (which turns on `std`): a `no_std` user compiles none of it, and the core gains no
+//! dependency (the CRC-32 and the sRGB curve are here, a few lines each). The error types it
+//! reports ([`Error::File`], [`FileProblem`]) are defined without the feature, so that
+//! [`Error`] has one shape.
+//!
+//! # Reading hostile files
+//! [`read`] checks every length against what the earlier bytes imply and against the
+//! [`Limits`] before allocating; [`read_with_len`] (and [`load`], which asks the file system)
+//! also checks the declared total against the file's size first, so a header that claims more
+//! than the file holds is refused before anything is read past the section table. Without a
+//! size, a section is read in chunks of at most 64 KiB, so the memory held never runs more
+//! than a chunk ahead of the bytes actually present. Every byte of a file is covered by a
+//! checksum or checked for an exact value: truncation, a flipped byte, a newer major version
+//! or a foreign file is an [`Error::File`] naming the section and the byte offset, never a
+//! panic.
+//!
+//! # Mip levels
+//! A file holds the finest samples only; the mip chain is a deterministic function of them
+//! ([`MipChain::try_build`], the same bits on every platform), rebuilt on load by
+//! [`MeshFile::mips`]. Version 1 defines no mip section (see the specification for why).
+//!
+//! # Memory
+//! The reader holds one section's bytes at a time besides what it builds: at most the largest
+//! section (the samples: 16, 8 or 4 bytes per stored sample) on top of the [`MeshColors`]
+//! (16 bytes per stored sample). The writer holds a 64 KiB buffer and encodes every section
+//! twice (once for its checksum, once to write it) instead of holding it.
+
+mod crc32;
+mod read;
+mod srgb;
+mod write;
+
+use std::path::Path;
+
+use glam::{DVec3, Vec2, Vec3};
+
+use crate::{Error, FileProblem, Limits, MeshColors, MipChain};
+
+pub use crc32::crc32;
+pub use read::{read, read_with_len};
+pub use srgb::{srgb_decode, srgb_encode};
+pub use write::write;
+
+/// The first 8 bytes of every file: `\x89 M C L \r \n \x1a \n`. The non-ASCII first byte and
+/// the line endings catch a file that went through a text-mode transfer.
+pub const MAGIC: [u8; 8] = *b"\x89MCL\r\n\x1a\n";
+
+/// The major version this module writes and reads. A reader refuses any other major version;
+/// a newer minor version only adds ancillary sections, which it skips.
+pub const VERSION_MAJOR: u16 = 1;
+
+/// The minor version this module writes.
+pub const VERSION_MINOR: u16 = 0;
+
+/// The most sections a file may declare (the table is read before anything is allocated).
+pub const MAX_SECTIONS: u32 = 64;
+
+/// Bytes before the section table: magic, major, minor, section count.
+pub const HEADER_BYTES: u64 = 16;
+
+/// Bytes of one section-table entry: kind, CRC-32, length.
+pub const ENTRY_BYTES: u64 = 16;
+
+/// Section kinds (four ASCII bytes). An uppercase first letter marks a critical section, one
+/// a reader must understand; a lowercase first letter (bit `0x20` set) an ancillary one, which
+/// a reader that does not know it skips after checking its checksum.
+pub mod kind {
+    /// Topology: vertex count, face count, index buffer.
+    pub const TOPOLOGY: [u8; 4] = *b"TOPO";
+    /// Per-face resolution exponents.
+    pub const RESOLUTIONS: [u8; 4] = *b"RESL";
+    /// The stored samples.
+    pub const SAMPLES: [u8; 4] = *b"SMPL";
+    /// Vertex positions (optional).
+    pub const POSITIONS: [u8; 4] = *b"POSN";
+    /// Per-corner UVs (optional).
+    pub const UVS: [u8; 4] = *b"UVCO";
+}
+
+/// How the samples are stored.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]
+pub enum SampleEncoding {
+    /// RGBA as IEEE binary32: bit-exact, 16 bytes a sample.
+    #[default]
+    F32,
+    /// RGBA as IEEE binary16, rounded to nearest even: 8 bytes a sample; error at most half
+    /// an `f16` ulp (`2^-11 |c|`, or `2^-25` below `2^-14`). Channels that round past 65504
+    /// are refused by the writer.
+    F16,
+    /// RGB through the sRGB transfer curve and alpha linearly, each rounded to 8 bits: 4 bytes
+    /// a sample; error at most half a code step through the curve. Channels outside `[0, 1]`
+    /// are refused by the writer.
+    Srgb8,
+}
+
+impl SampleEncoding {
+    /// Every encoding, in the order of their codes.
+    pub const ALL: [SampleEncoding; 3] = [
+        SampleEncoding::F32,
+        SampleEncoding::F16,
+        SampleEncoding::Srgb8,
+    ];
+
+    /// The code the file stores (`0`, `1`, `2`).
+    pub fn code(self) -> u32 {
+        match self {
+            SampleEncoding::F32 => 0,
+            SampleEncoding::F16 => 1,
+            SampleEncoding::Srgb8 => 2,
+        }
+    }
+
+    /// The encoding of a code, if the format defines it.
+    pub fn from_code(code: u32) -> Option<Self> {
+        Self::ALL.into_iter().find(|e| e.code() == code)
+    }
+
+    /// Bytes per stored sample (four channels).
+    pub fn sample_bytes(self) -> u64 {
+        match self {
+            SampleEncoding::F32 => 16,
+            SampleEncoding::F16 => 8,
+            SampleEncoding::Srgb8 => 4,
+        }
+    }
+}
+
+/// Vertex positions, one per vertex of the topology, at the precision the file stores.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Positions {
+    /// `f32` per coordinate (code 0).
+    F32(Vec<Vec3>),
+    /// `f64` per coordinate (code 1).
+    F64(Vec<DVec3>),
+}
+
+impl Positions {
+    /// The number of positions.
+    pub fn len(&self) -> usize {
+        match self {
+            Positions::F32(p) => p.len(),
+            Positions::F64(p) => p.len(),
+        }
+    }
+
+    /// Whether there are none.
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    /// The positions widened (or kept) to `f64`.
+    pub fn to_f64(&self) -> Vec<DVec3> {
+        match self {
+            Positions::F32(p) => p.iter().map(|v| v.as_dvec3()).collect(),
+            Positions::F64(p) => p.clone(),
+        }
+    }
+}
+
+/// What [`write`] stores besides the colors.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct WriteOptions<'a> {
+    /// How the samples are stored.
+    pub encoding: SampleEncoding,
+    /// Vertex positions, one per vertex (finite), or none.
+    pub positions: Option<&'a Positions>,
+    /// UVs per face corner (`[corner 0, 1, 2]` of each face, finite), or none. Per corner, not
+    /// per vertex, so that a UV seam (one vertex, different UVs on each side) is kept.
+    pub uvs: Option<&'a [[Vec2; 3]]>,
+}
+
+/// What [`read`] returns.
+#[derive(Debug, Clone, PartialEq)]
+pub struct MeshFile {
+    /// The colors, under the [`Limits`] given to the reader (in their topology).
+    pub colors: MeshColors,
+    /// How the file stored the samples.
+    pub encoding: SampleEncoding,
+    /// The vertex positions, if the file has them.
+    pub positions: Option<Positions>,
+    /// The per-corner UVs, if the file has them.
+    pub uvs: Option<Vec<[Vec2; 3]>>,
+    /// The file's version, `(major, minor)`.
+    pub version: (u16, u16),
+    /// The kinds of the ancillary sections the reader did not know and skipped (their
+    /// checksums were checked), in file order: nothing is dropped without a trace.
+    pub skipped: Vec<[u8; 4]>,
+}
+
+impl MeshFile {
+    /// The mip chain of the colors, rebuilt ([`MipChain::try_build`]): the same bits as the
+    /// writer's chain when the samples are `f32`.
+    pub fn mips(&self) -> Result<MipChain, Error> {
+        MipChain::try_build(&self.colors)
+    }
+}
+
+/// Writes `colors` to the file at `path` (created or truncated) through a buffer; returns the
+/// bytes written. Errors: those of [`write`], and [`Error::File`] with [`FileProblem::Io`]
+/// when the file cannot be created.
+pub fn save(
+    path: impl AsRef<Path>,
+    colors: &MeshColors,
+    options: &WriteOptions<'_>,
+) -> Result<u64, Error> {
+    let f = std::fs::File::create(path.as_ref()).map_err(|e| io_error("header", 0, &e))?;
+    let mut w = std::io::BufWriter::new(f);
+    let n = write(colors, options, &mut w)?;
+    std::io::Write::flush(&mut w).map_err(|e| io_error("header", n, &e))?;
+    Ok(n)
+}
+
+/// Reads the file at `path` under `limits`, checking the declared size against the file's
+/// size first ([`read_with_len`]).
+pub fn load(path: impl AsRef<Path>, limits: &Limits) -> Result<MeshFile, Error> {
+    let f = std::fs::File::open(path.as_ref()).map_err(|e| io_error("header", 0, &e))?;
+    let len = f.metadata().map_err(|e| io_error("header", 0, &e))?.len();
+    read_with_len(std::io::BufReader::new(f), len, limits)
+}
+
+/// An I/O failure at `offset` of `section`.
+pub(crate) fn io_error(section: &'static str, offset: u64, e: &std::io::Error) -> Error {
+    Error::File {
+        section,
+        offset,
+        problem: FileProblem::Io(format!("{:?}: {e}", e.kind())),
+    }
+}
+
+/// The name of a section kind in errors.
+pub(crate) fn section_name(kind: [u8; 4]) -> &'static str {
+    match kind {
+        kind::TOPOLOGY => "topology",
+        kind::RESOLUTIONS => "resolutions",
+        kind::SAMPLES => "samples",
+        kind::POSITIONS => "positions",
+        kind::UVS => "uvs",
+        k if is_ancillary(k) => "ancillary section",
+        _ => "unknown section",
+    }
+}
+
+/// Whether a kind is ancillary (lowercase first letter).
+pub(crate) fn is_ancillary(kind: [u8; 4]) -> bool {
+    kind[0].is_ascii_lowercase()
+}

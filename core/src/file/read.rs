@@ -1,0 +1,747 @@
+//! The reader: the header and section table first (fixed size, bounded by
+//! [`MAX_SECTIONS`]), then each section, its length checked against what the earlier sections
+//! imply, the file size (when known) and the [`Limits`] before its bytes are allocated, and its
+//! checksum before it is parsed.
+
+use std::io::Read;
+use std::sync::Arc;
+
+use glam::{DVec3, Vec2, Vec3};
+
+use super::crc32::Crc32;
+use super::{
+    ENTRY_BYTES, HEADER_BYTES, MAGIC, MAX_SECTIONS, MeshFile, Positions, SampleEncoding,
+    VERSION_MAJOR, is_ancillary, kind, section_name, srgb,
+};
+use crate::layout::f16_bits_to_f32;
+use crate::limits::check_color;
+use crate::{Color, Error, FileProblem, Limits, MeshColors, Resolution, Topology};
+
+/// What a section buffer counts against the limits as.
+const SECTION_WHAT: &str = "meshcolors file section (bytes)";
+
+/// Bytes read (and allocated) at a time.
+const CHUNK: u64 = 64 << 10;
+
+fn err(section: &'static str, offset: u64, problem: FileProblem) -> Error {
+    Error::File {
+        section,
+        offset,
+        problem,
+    }
+}
+
+fn inconsistent(section: &'static str, offset: u64, msg: String) -> Error {
+    err(section, offset, FileProblem::Inconsistent(msg))
+}
+
+fn invalid(section: &'static str, offset: u64, e: Error) -> Error {
+    err(section, offset, FileProblem::Invalid(Box::new(e)))
+}
+
+/// The input, with the offset of the next byte and the file's size when known.
+struct Input<R> {
+    r: R,
+    offset: u64,
+    len: Option<u64>,
+}
+
+impl<R: Read> Input<R> {
+    /// Fills `buf`, or [`FileProblem::Truncated`] with how much was missing.
+    fn fill(&mut self, section: &'static str, buf: &mut [u8]) -> Result<(), Error> {
+        let start = self.offset;
+        let mut got = 0;
+        while got < buf.len() {
+            match self.r.read(&mut buf[got..]) {
+                Ok(0) => {
+                    return Err(err(
+                        section,
+                        start,
+                        FileProblem::Truncated {
+                            needed: buf.len() as u64,
+                            available: got as u64,
+                        },
+                    ));
+                }
+                Ok(n) => got += n,
+                Err(e) if e.kind() == std::io::ErrorKind::Interrupted => {}
+                Err(e) => return Err(super::io_error(section, start + got as u64, &e)),
+            }
+        }
+        self.offset += got as u64;
+        Ok(())
+    }
+
+    /// Reads `len` bytes in chunks, each allocated only when the previous one arrived, and
+    /// checks their CRC-32 against `crc`. With `keep`, returns them; else drops them.
+    fn section(
+        &mut self,
+        name: &'static str,
+        len: u64,
+        crc: u32,
+        keep: bool,
+        limits: &Limits,
+    ) -> Result<Vec<u8>, Error> {
+        let start = self.offset;
+        if keep {
+            limits
+                .check(SECTION_WHAT, len, 1)
+                .map_err(|e| invalid(name, start, e))?;
+        }
+        let mut out = Vec::new();
+        // With the input's size known, the section was checked to fit it: reserve it at once.
+        // Without, grow as the bytes arrive (amortised doubling: at most twice what came).
+        let oom = |_| {
+            invalid(
+                name,
+                start,
+                Error::Backend(format!("out of memory: {SECTION_WHAT} needs {len} bytes")),
+            )
+        };
+        if keep && self.len.is_some() {
+            out.try_reserve_exact(len as usize).map_err(oom)?;
+        }
+        let mut scratch = Vec::new();
+        let mut c = Crc32::new();
+        let mut left = len;
+        while left > 0 {
+            let n = left.min(CHUNK) as usize;
+            let buf = if keep {
+                let at = out.len();
+                out.try_reserve(n).map_err(oom)?;
+                out.resize(at + n, 0);
+                &mut out[at..]
+            } else {
+                scratch.resize(n, 0);
+                &mut scratch[..]
+            };
+            if let Err(e) = self.fill(name, buf) {
+                // Report the whole section's shortfall, from its start.
+                return Err(match e {
+                    Error::File {
+                        problem: FileProblem::Truncated { available, .. },
+                        ..
+                    } => err(
+                        name,
+                        start,
+                        FileProblem::Truncated {
+                            needed: len,
+                            available: len - left + available,
+                        },
+                    ),
+                    e => e,
+                });
+            }
+            c.update(buf);
+            left -= n as u64;
+        }
+        let computed = c.finish();
+        if computed != crc {
+            return Err(err(
+                name,
+                start,
+                FileProblem::Checksum {
+                    stored: crc,
+                    computed,
+                },
+            ));
+        }
+        Ok(out)
+    }
+}
+
+/// Little-endian fields of a section already in memory (its length checked, so reads are in
+/// bounds by construction of the callers).
+struct Fields<'a> {
+    bytes: &'a [u8],
+    at: usize,
+}
+
+impl Fields<'_> {
+    fn u32(&mut self) -> u32 {
+        let v = u32::from_le_bytes(
+            self.bytes[self.at..self.at + 4]
+                .try_into()
+                .unwrap_or([0; 4]),
+        );
+        self.at += 4;
+        v
+    }
+    fn u64(&mut self) -> u64 {
+        let v = u64::from_le_bytes(
+            self.bytes[self.at..self.at + 8]
+                .try_into()
+                .unwrap_or([0; 8]),
+        );
+        self.at += 8;
+        v
+    }
+}
+
+fn f32_at(b: &[u8], at: usize) -> f32 {
+    f32::from_le_bytes([b[at], b[at + 1], b[at + 2], b[at + 3]])
+}
+
+fn f64_at(b: &[u8], at: usize) -> f64 {
+    let mut a = [0u8; 8];
+    a.copy_from_slice(&b[at..at + 8]);
+    f64::from_le_bytes(a)
+}
+
+/// One entry of the section table.
+#[derive(Clone, Copy)]
+struct Entry {
+    kind: [u8; 4],
+    crc: u32,
+    len: u64,
+}
+
+/// `Ok` when a section of kind `name` has `len == expected` bytes.
+fn expect_len(
+    name: &'static str,
+    at: u64,
+    len: u64,
+    expected: u64,
+    why: &str,
+) -> Result<(), Error> {
+    if len != expected {
+        return Err(inconsistent(
+            name,
+            at,
+            format!("section length {len}, but {why} make {expected} bytes"),
+        ));
+    }
+    Ok(())
+}
+
+/// Reads a `.meshcolors` file from `r` under `limits` (which the returned topology keeps).
+///
+/// The size of the input is not known, so each section is read in chunks (see the module
+/// docs); [`read_with_len`] refuses a header that claims more than the input holds before
+/// reading on. Errors: [`Error::File`] naming the section and byte offset, with the
+/// [`FileProblem`]; the data model's refusals (a vertex index out of range, a NaN sample, a
+/// size over `limits`) come as [`FileProblem::Invalid`] around the model's error.
+pub fn read(r: impl Read, limits: &Limits) -> Result<MeshFile, Error> {
+    read_input(
+        Input {
+            r,
+            offset: 0,
+            len: None,
+        },
+        limits,
+    )
+}
+
+/// [`read`] of an input of `len` bytes (a file's size, a slice's length): the declared total
+/// must be exactly `len`, checked after the section table, before any section is read.
+pub fn read_with_len(r: impl Read, len: u64, limits: &Limits) -> Result<MeshFile, Error> {
+    read_input(
+        Input {
+            r,
+            offset: 0,
+            len: Some(len),
+        },
+        limits,
+    )
+}
+
+fn read_input<R: Read>(mut inp: Input<R>, limits: &Limits) -> Result<MeshFile, Error> {
+    // Header: magic first, then the version (a newer major version may lay out the rest
+    // differently, so it is refused before anything else is interpreted).
+    let mut head = [0u8; HEADER_BYTES as usize];
+    inp.fill("header", &mut head)?;
+    if head[..8] != MAGIC {
+        return Err(err("header", 0, FileProblem::WrongMagic));
+    }
+    let major = u16::from_le_bytes([head[8], head[9]]);
+    let minor = u16::from_le_bytes([head[10], head[11]]);
+    if major != VERSION_MAJOR {
+        return Err(err(
+            "header",
+            8,
+            FileProblem::UnsupportedVersion {
+                major,
+                minor,
+                supported: VERSION_MAJOR,
+            },
+        ));
+    }
+    let count = u32::from_le_bytes([head[12], head[13], head[14], head[15]]);
+    if count == 0 || count > MAX_SECTIONS {
+        return Err(inconsistent(
+            "header",
+            12,
+            format!("section count {count}, the format allows 1 ..= {MAX_SECTIONS}"),
+        ));
+    }
+    let mut table = vec![0u8; (ENTRY_BYTES * u64::from(count)) as usize];
+    inp.fill("section table", &mut table)?;
+    let mut stored = [0u8; 4];
+    inp.fill("section table", &mut stored)?;
+    let stored = u32::from_le_bytes(stored);
+    let mut c = Crc32::new();
+    c.update(&head);
+    c.update(&table);
+    let computed = c.finish();
+    if computed != stored {
+        return Err(err(
+            "section table",
+            HEADER_BYTES,
+            FileProblem::Checksum { stored, computed },
+        ));
+    }
+    let entries: Vec<Entry> = table
+        .chunks_exact(ENTRY_BYTES as usize)
+        .map(|e| {
+            let mut f = Fields { bytes: e, at: 4 };
+            Entry {
+                kind: [e[0], e[1], e[2], e[3]],
+                crc: f.u32(),
+                len: f.u64(),
+            }
+        })
+        .collect();
+    check_order(&entries)?;
+
+    // The declared total against the input's size, before any section is read.
+    let payload_start = inp.offset;
+    let mut total = payload_start;
+    for e in &entries {
+        total = total.saturating_add(e.len);
+    }
+    if let Some(len) = inp.len {
+        if total > len {
+            return Err(err(
+                "section table",
+                HEADER_BYTES,
+                FileProblem::Truncated {
+                    needed: total - payload_start,
+                    available: len.saturating_sub(payload_start),
+                },
+            ));
+        }
+        if total < len {
+            return Err(err(
+                "section table",
+                HEADER_BYTES,
+                FileProblem::TrailingBytes { extra: len - total },
+            ));
+        }
+    }
+
+    let mut state = State::default();
+    let mut skipped = Vec::new();
+    for e in &entries {
+        let name = section_name(e.kind);
+        let at = inp.offset;
+        if is_ancillary(e.kind) {
+            inp.section(name, e.len, e.crc, false, limits)?;
+            skipped.push(e.kind);
+            continue;
+        }
+        // Lengths the earlier sections imply are checked before the bytes are allocated.
+        state.check_len(e, at)?;
+        let bytes = inp.section(name, e.len, e.crc, true, limits)?;
+        state.parse(e.kind, &bytes, at, limits)?;
+    }
+    // Nothing may follow the last section.
+    let mut probe = [0u8; 1];
+    loop {
+        match inp.r.read(&mut probe) {
+            Ok(0) => break,
+            Ok(_) => {
+                return Err(err(
+                    "end of file",
+                    inp.offset,
+                    FileProblem::TrailingBytes { extra: 1 },
+                ));
+            }
+            Err(e) if e.kind() == std::io::ErrorKind::Interrupted => {}
+            Err(e) => return Err(super::io_error("end of file", inp.offset, &e)),
+        }
+    }
+    let (Some(colors), Some(encoding)) = (state.colors, state.encoding) else {
+        // `check_order` demands topology, resolutions and samples.
+        return Err(inconsistent(
+            "section table",
+            HEADER_BYTES,
+            "no samples section".into(),
+        ));
+    };
+    Ok(MeshFile {
+        colors,
+        encoding,
+        positions: state.positions,
+        uvs: state.uvs,
+        version: (major, minor),
+        skipped,
+    })
+}
+
+/// The critical sections in the order the format requires; `true` for the required ones.
+const ORDER: [([u8; 4], bool); 5] = [
+    (kind::TOPOLOGY, true),
+    (kind::RESOLUTIONS, true),
+    (kind::SAMPLES, true),
+    (kind::POSITIONS, false),
+    (kind::UVS, false),
+];
+
+/// Critical sections known, in order, each at most once, the required ones present;
+/// ancillary ones anywhere.
+fn check_order(entries: &[Entry]) -> Result<(), Error> {
+    let mut next = 0;
+    for (n, e) in entries.iter().enumerate() {
+        let at = HEADER_BYTES + ENTRY_BYTES * n as u64;
+        if is_ancillary(e.kind) {
+            continue;
+        }
+        let Some(pos) = ORDER.iter().position(|(k, _)| *k == e.kind) else {
+            return Err(inconsistent(
+                "section table",
+                at,
+                format!(
+                    "unknown critical section kind {:?}",
+                    String::from_utf8_lossy(&e.kind)
+                ),
+            ));
+        };
+        if pos < next {
+            return Err(inconsistent(
+                "section table",
+                at,
+                format!(
+                    "section {:?} repeated or out of order (topology, resolutions, samples, positions, uvs)",
+                    String::from_utf8_lossy(&e.kind)
+                ),
+            ));
+        }
+        if let Some((k, _)) = ORDER[next..pos].iter().find(|(_, required)| *required) {
+            return Err(inconsistent(
+                "section table",
+                at,
+                format!(
+                    "required section {:?} missing before {:?}",
+                    String::from_utf8_lossy(k),
+                    String::from_utf8_lossy(&e.kind)
+                ),
+            ));
+        }
+        next = pos + 1;
+    }
+    if let Some((k, _)) = ORDER[next..].iter().find(|(_, required)| *required) {
+        return Err(inconsistent(
+            "section table",
+            HEADER_BYTES,
+            format!("required section {:?} missing", String::from_utf8_lossy(k)),
+        ));
+    }
+    Ok(())
+}
+
+/// What the critical sections read so far gave.
+#[derive(Default)]
+struct State {
+    topology: Option<Arc<Topology>>,
+    colors: Option<MeshColors>,
+    encoding: Option<SampleEncoding>,
+    positions: Option<Positions>,
+    uvs: Option<Vec<[Vec2; 3]>>,
+}
+
+impl State {
+    fn faces(&self) -> u64 {
+        self.topology.as_ref().map_or(0, |t| t.face_count().into())
+    }
+
+    fn vertices(&self) -> u64 {
+        self.topology
+            .as_ref()
+            .map_or(0, |t| t.vertex_count().into())
+    }
+
+    /// The section's length against what the sections before it imply (`check_order` put
+    /// topology first, so the counts are known for every later section).
+    fn check_len(&self, e: &Entry, at: u64) -> Result<(), Error> {
+        let name = section_name(e.kind);
+        let nf = self.faces();
+        match e.kind {
+            kind::TOPOLOGY => {
+                if e.len < 8 || !(e.len - 8).is_multiple_of(12) {
+                    return Err(inconsistent(
+                        name,
+                        at,
+                        format!("section length {}, not 8 + 12 n for n faces", e.len),
+                    ));
+                }
+                Ok(())
+            }
+            kind::RESOLUTIONS => expect_len(name, at, e.len, 4 + nf, &format!("{nf} faces")),
+            kind::SAMPLES => {
+                let n = self.colors.as_ref().map_or(0, |c| c.stored_samples());
+                let ok = SampleEncoding::ALL.iter().any(|enc| {
+                    n.checked_mul(enc.sample_bytes())
+                        .and_then(|b| b.checked_add(16))
+                        == Some(e.len)
+                });
+                if !ok {
+                    return Err(inconsistent(
+                        name,
+                        at,
+                        format!(
+                            "section length {}, but {n} stored samples make 16 + {n} x (16, 8 or 4) bytes",
+                            e.len
+                        ),
+                    ));
+                }
+                Ok(())
+            }
+            kind::POSITIONS => {
+                let nv = self.vertices();
+                if e.len != 8 + 12 * nv && e.len != 8 + 24 * nv {
+                    return Err(inconsistent(
+                        name,
+                        at,
+                        format!(
+                            "section length {}, but {nv} vertices make 8 + {nv} x (12 or 24) bytes",
+                            e.len
+                        ),
+                    ));
+                }
+                Ok(())
+            }
+            kind::UVS => expect_len(name, at, e.len, 4 + 24 * nf, &format!("{nf} faces")),
+            _ => Ok(()),
+        }
+    }
+
+    fn parse(&mut self, k: [u8; 4], b: &[u8], at: u64, limits: &Limits) -> Result<(), Error> {
+        let name = section_name(k);
+        let mut f = Fields { bytes: b, at: 0 };
+        match k {
+            kind::TOPOLOGY => {
+                let nv = f.u32();
+                let nf = f.u32();
+                let expected = 8 + 12 * u64::from(nf);
+                expect_len(name, at, b.len() as u64, expected, &format!("{nf} faces"))?;
+                let mut faces = limits
+                    .vec_with_capacity::<[u32; 3]>("topology (bytes)", nf.into())
+                    .map_err(|e| invalid(name, at, e))?;
+                faces.extend(b[8..].chunks_exact(12).map(|t| {
+                    let mut g = Fields { bytes: t, at: 0 };
+                    [g.u32(), g.u32(), g.u32()]
+                }));
+                let topo = Topology::with_limits(&faces, nv, *limits).map_err(|e| {
+                    // A face's error points at the face's indices.
+                    let face_at = match e {
+                        Error::VertexOutOfRange { face, .. }
+                        | Error::RepeatedVertex { face, .. } => at + 8 + 12 * u64::from(face),
+                        _ => at,
+                    };
+                    invalid(name, face_at, e)
+                })?;
+                self.topology = Some(Arc::new(topo));
+            }
+            kind::RESOLUTIONS => {
+                let n = f.u32();
+                let nf = self.faces();
+                if u64::from(n) != nf {
+                    return Err(inconsistent(
+                        name,
+                        at,
+                        format!("{n} resolutions for {nf} faces"),
+                    ));
+                }
+                let mut res = limits
+                    .vec_with_capacity::<Resolution>("face resolutions (bytes)", nf)
+                    .map_err(|e| invalid(name, at, e))?;
+                for (face, &k) in b[4..].iter().enumerate() {
+                    let r = Resolution::from_log2(k)
+                        .map_err(|e| invalid(name, at + 4 + face as u64, e))?;
+                    res.push(r);
+                }
+                let topo = self
+                    .topology
+                    .clone()
+                    .ok_or_else(|| inconsistent(name, at, "resolutions before topology".into()))?;
+                let mc = MeshColors::with_shared(topo, &res).map_err(|e| invalid(name, at, e))?;
+                self.colors = Some(mc);
+            }
+            kind::SAMPLES => {
+                let code = f.u32();
+                let reserved = f.u32();
+                let count = f.u64();
+                let Some(enc) = SampleEncoding::from_code(code) else {
+                    return Err(inconsistent(
+                        name,
+                        at,
+                        format!(
+                            "unknown sample encoding {code} (0 = f32, 1 = f16, 2 = sRGB 8-bit)"
+                        ),
+                    ));
+                };
+                if reserved != 0 {
+                    return Err(inconsistent(
+                        name,
+                        at + 4,
+                        format!("reserved field is {reserved}, must be 0"),
+                    ));
+                }
+                let Some(mc) = self.colors.as_mut() else {
+                    return Err(inconsistent(name, at, "samples before resolutions".into()));
+                };
+                let n = mc.stored_samples();
+                if count != n {
+                    return Err(inconsistent(
+                        name,
+                        at + 8,
+                        format!("{count} samples declared, the topology and resolutions store {n}"),
+                    ));
+                }
+                let bps = enc.sample_bytes();
+                expect_len(
+                    name,
+                    at,
+                    b.len() as u64,
+                    16 + n * bps,
+                    &format!("{n} samples of encoding {code}"),
+                )?;
+                let table = match enc {
+                    SampleEncoding::Srgb8 => srgb::decode_table(),
+                    _ => [0.0; 256],
+                };
+                let st = &mut mc.store;
+                let samples = st
+                    .vertices
+                    .iter_mut()
+                    .chain(st.edges.iter_mut())
+                    .chain(st.faces.iter_mut());
+                for (s, (slot, raw)) in samples.zip(b[16..].chunks_exact(bps as usize)).enumerate()
+                {
+                    let c = decode_sample(enc, raw, &table);
+                    check_color("sample", s as u64, c)
+                        .map_err(|e| invalid(name, at + 16 + s as u64 * bps, e))?;
+                    *slot = c;
+                }
+                self.encoding = Some(enc);
+            }
+            kind::POSITIONS => {
+                let precision = f.u32();
+                let n = f.u32();
+                let nv = self.vertices();
+                if u64::from(n) != nv {
+                    return Err(inconsistent(
+                        name,
+                        at + 4,
+                        format!("{n} positions for {nv} vertices"),
+                    ));
+                }
+                let p = match precision {
+                    0 => {
+                        expect_len(name, at, b.len() as u64, 8 + 12 * nv, "f32 positions")?;
+                        let mut p = limits
+                            .vec_with_capacity::<Vec3>("vertex positions (bytes)", nv)
+                            .map_err(|e| invalid(name, at, e))?;
+                        for (v, c) in b[8..].chunks_exact(12).enumerate() {
+                            let x = Vec3::new(f32_at(c, 0), f32_at(c, 4), f32_at(c, 8));
+                            if !x.is_finite() {
+                                return Err(invalid(
+                                    name,
+                                    at + 8 + 12 * v as u64,
+                                    Error::NonFinite {
+                                        what: "vertex position",
+                                        index: v,
+                                    },
+                                ));
+                            }
+                            p.push(x);
+                        }
+                        Positions::F32(p)
+                    }
+                    1 => {
+                        expect_len(name, at, b.len() as u64, 8 + 24 * nv, "f64 positions")?;
+                        let mut p = limits
+                            .vec_with_capacity::<DVec3>("vertex positions (bytes)", nv)
+                            .map_err(|e| invalid(name, at, e))?;
+                        for (v, c) in b[8..].chunks_exact(24).enumerate() {
+                            let x = DVec3::new(f64_at(c, 0), f64_at(c, 8), f64_at(c, 16));
+                            if !x.is_finite() {
+                                return Err(invalid(
+                                    name,
+                                    at + 8 + 24 * v as u64,
+                                    Error::NonFinite {
+                                        what: "vertex position",
+                                        index: v,
+                                    },
+                                ));
+                            }
+                            p.push(x);
+                        }
+                        Positions::F64(p)
+                    }
+                    other => {
+                        return Err(inconsistent(
+                            name,
+                            at,
+                            format!("unknown position precision {other} (0 = f32, 1 = f64)"),
+                        ));
+                    }
+                };
+                self.positions = Some(p);
+            }
+            kind::UVS => {
+                let n = f.u32();
+                let nf = self.faces();
+                if u64::from(n) != nf {
+                    return Err(inconsistent(
+                        name,
+                        at,
+                        format!("{n} UV triples for {nf} faces"),
+                    ));
+                }
+                let mut uvs = limits
+                    .vec_with_capacity::<[Vec2; 3]>("face-corner UVs (bytes)", nf)
+                    .map_err(|e| invalid(name, at, e))?;
+                for (face, c) in b[4..].chunks_exact(24).enumerate() {
+                    let t: [Vec2; 3] =
+                        core::array::from_fn(|k| Vec2::new(f32_at(c, 8 * k), f32_at(c, 8 * k + 4)));
+                    if !t.iter().all(|uv| uv.is_finite()) {
+                        return Err(invalid(
+                            name,
+                            at + 4 + 24 * face as u64,
+                            Error::NonFinite {
+                                what: "face-corner UVs of face",
+                                index: face,
+                            },
+                        ));
+                    }
+                    uvs.push(t);
+                }
+                self.uvs = Some(uvs);
+            }
+            _ => {}
+        }
+        Ok(())
+    }
+}
+
+/// One sample's bytes (`enc.sample_bytes()` of them) as a color.
+fn decode_sample(enc: SampleEncoding, raw: &[u8], srgb: &[f32; 256]) -> Color {
+    match enc {
+        SampleEncoding::F32 => Color::new(
+            f32_at(raw, 0),
+            f32_at(raw, 4),
+            f32_at(raw, 8),
+            f32_at(raw, 12),
+        ),
+        SampleEncoding::F16 => Color::from_array(core::array::from_fn(|k| {
+            f16_bits_to_f32(u16::from_le_bytes([raw[2 * k], raw[2 * k + 1]]))
+        })),
+        SampleEncoding::Srgb8 => Color::new(
+            srgb[raw[0] as usize],
+            srgb[raw[1] as usize],
+            srgb[raw[2] as usize],
+            f32::from(raw[3]) / 255.0,
+        ),
+    }
+}
