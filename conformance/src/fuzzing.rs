@@ -16,6 +16,12 @@
 //!   `Ok` or an [`crate::obj::ObjError`] naming the file; an `Ok` mesh has faces, every index
 //!   in range, no face repeating a vertex, finite positions, and the core accepts it
 //!   ([`Topology`], and [`MeshColors::from_fn`] with [`crate::obj::procedural_color`]).
+//! - [`file_reader`]: bytes as a `.meshcolors` file (as they are, and with their checksums
+//!   recomputed, [`fix_checksums`]) through [`meshcolors::file::read`] and
+//!   [`meshcolors::file::read_with_len`]. Contracts: both give `Ok` or both an error (a typed
+//!   [`meshcolors::Error`], whose message renders); both `Ok` give the same file; a version
+//!   1.0 file without ancillary sections is canonical: writing what was read gives the input's
+//!   bytes back; its mip chain builds or is a typed error.
 //!
 //! The memory limit of a case is at most [`MAX_FUZZ_BYTES`] per structure, so a fuzzer's
 //! memory limit (libFuzzer: 2 GiB) is only reached when a size check is missing.
@@ -338,5 +344,77 @@ pub fn obj_loader(data: &[u8]) {
     });
     if let Err(e) = colors {
         panic!("the procedural colors of a loaded mesh are refused: {e}");
+    }
+}
+
+/// `data` with every CRC-32 the format stores recomputed over the bytes it covers (as far as
+/// the section table and the data reach), or `None` when there is no complete table. Random
+/// mutations almost never keep a checksum right, so [`file_reader`] reads this copy too: it
+/// takes the fuzzer past the checksums into the section parsers.
+pub fn fix_checksums(data: &[u8]) -> Option<Vec<u8>> {
+    use meshcolors::file::{ENTRY_BYTES, HEADER_BYTES, MAX_SECTIONS, crc32};
+    let count = u32::from_le_bytes(data.get(12..16)?.try_into().ok()?);
+    if count > MAX_SECTIONS {
+        return None;
+    }
+    let table_end = (HEADER_BYTES + ENTRY_BYTES * u64::from(count)) as usize;
+    let mut out = data.to_vec();
+    let mut at = table_end.checked_add(4)?;
+    for e in 0..count as usize {
+        let entry = HEADER_BYTES as usize + ENTRY_BYTES as usize * e;
+        let len = u64::from_le_bytes(out.get(entry + 8..entry + 16)?.try_into().ok()?);
+        let end = (at as u64).saturating_add(len).min(out.len() as u64) as usize;
+        let c = crc32(out.get(at.min(end)..end)?);
+        out[entry + 4..entry + 8].copy_from_slice(&c.to_le_bytes());
+        at = end;
+    }
+    let c = crc32(out.get(..table_end)?);
+    out.get_mut(table_end..table_end + 4)?
+        .copy_from_slice(&c.to_le_bytes());
+    Some(out)
+}
+
+/// Runs the `.meshcolors` reader on `data`, and on `data` with its checksums recomputed
+/// ([`fix_checksums`]), see the [module docs](self). Panics only on a broken contract.
+pub fn file_reader(data: &[u8]) {
+    read_file_case(data);
+    if let Some(fixed) = fix_checksums(data) {
+        if fixed != data {
+            read_file_case(&fixed);
+        }
+    }
+}
+
+fn read_file_case(data: &[u8]) {
+    use meshcolors::file::{self, WriteOptions};
+    let limits = Limits {
+        max_bytes: MAX_FUZZ_BYTES,
+    };
+    let streamed = file::read(data, &limits);
+    let sized = file::read_with_len(data, data.len() as u64, &limits);
+    let f = match (streamed, sized) {
+        (Ok(a), Ok(b)) => {
+            assert_eq!(a, b, "read and read_with_len differ");
+            a
+        }
+        (Err(a), Err(b)) => {
+            drop((a.to_string(), b.to_string()));
+            return;
+        }
+        (a, b) => panic!("read and read_with_len disagree: {a:?} vs {b:?}"),
+    };
+    if f.version == (1, 0) && f.skipped.is_empty() {
+        let mut out = Vec::new();
+        let options = WriteOptions {
+            encoding: f.encoding,
+            positions: f.positions.as_ref(),
+            uvs: f.uvs.as_deref(),
+        };
+        file::write(&f.colors, &options, &mut out)
+            .unwrap_or_else(|e| panic!("what was read cannot be written: {e}"));
+        assert!(out == data, "rewriting a read file changes its bytes");
+    }
+    if let Err(e) = f.mips() {
+        drop(e.to_string());
     }
 }

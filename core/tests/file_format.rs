@@ -943,3 +943,64 @@ fn the_limits_travel_with_the_topology_read() {
     let f = file::read(&b[..], &limits).unwrap();
     assert_eq!(*f.colors.topology().limits(), limits);
 }
+
+/// The seeds of the `file_reader` fuzz target (`fuzz/regressions/file_reader/seed-*`): small
+/// valid files of each encoding and optional section. The committed bytes must be what the
+/// writer writes today: a change of the format's bytes shows here (and the seeds are
+/// regenerated with `MESHCOLORS_WRITE_SEEDS=1`).
+#[test]
+fn the_fuzz_seeds_are_the_writers_bytes() {
+    let (mc, small_f32) = small();
+    let grid = scene(2, &[1, 2, 4], 9, ldr);
+    let one = MeshColors::from_vertex_colors(
+        Topology::from_triangles(&[[0, 1, 2]], 3).unwrap(),
+        &[res(4)],
+        &[
+            Vec4::ONE,
+            -Vec4::X * 1e-6,
+            Vec4::new(65000.0, 0.5, 0.25, 1.0),
+        ],
+    )
+    .unwrap();
+    let p64 = Positions::F64(
+        (0..grid.topology().vertex_count())
+            .map(|v| DVec3::splat(f64::from(v) / 3.0))
+            .collect(),
+    );
+    let enc = |mc: &MeshColors, encoding, positions| {
+        write_vec(
+            mc,
+            &WriteOptions {
+                encoding,
+                positions,
+                uvs: None,
+            },
+        )
+    };
+    let seeds = [
+        ("seed-small-f32", small_f32),
+        ("seed-small-f16", enc(&mc, SampleEncoding::F16, None)),
+        (
+            "seed-grid-srgb8-f64",
+            enc(&grid, SampleEncoding::Srgb8, Some(&p64)),
+        ),
+        ("seed-one-face-f16", enc(&one, SampleEncoding::F16, None)),
+    ];
+    let dir =
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../fuzz/regressions/file_reader");
+    let write = std::env::var_os("MESHCOLORS_WRITE_SEEDS").is_some();
+    for (name, bytes) in seeds {
+        let path = dir.join(name);
+        if write {
+            std::fs::create_dir_all(&dir).unwrap();
+            std::fs::write(&path, &bytes).unwrap();
+        }
+        let kept = std::fs::read(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+        assert!(
+            kept == bytes,
+            "{} differs from the writer's bytes",
+            path.display()
+        );
+        read_ok(&kept);
+    }
+}

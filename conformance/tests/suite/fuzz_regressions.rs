@@ -49,3 +49,8 @@ fn mesh_colors_regressions_hold() {
 fn obj_loader_regressions_hold() {
     replay("obj_loader", fuzzing::obj_loader);
 }
+
+#[test]
+fn file_reader_regressions_hold() {
+    replay("file_reader", fuzzing::file_reader);
+}

@@ -18,7 +18,7 @@
 //! [`Error`] has one shape.
 //!
 //! # Reading hostile files
-//! [`read`] checks every length against what the earlier bytes imply and against the
+//! [`read()`] checks every length against what the earlier bytes imply and against the
 //! [`Limits`] before allocating; [`read_with_len`] (and [`load`], which asks the file system)
 //! also checks the declared total against the file's size first, so a header that claims more
 //! than the file holds is refused before anything is read past the section table. Without a
@@ -171,7 +171,7 @@ impl Positions {
     }
 }
 
-/// What [`write`] stores besides the colors.
+/// What [`write()`] stores besides the colors.
 #[derive(Debug, Clone, Copy, Default)]
 pub struct WriteOptions<'a> {
     /// How the samples are stored.
@@ -183,7 +183,7 @@ pub struct WriteOptions<'a> {
     pub uvs: Option<&'a [[Vec2; 3]]>,
 }
 
-/// What [`read`] returns.
+/// What [`read()`] returns.
 #[derive(Debug, Clone, PartialEq)]
 pub struct MeshFile {
     /// The colors, under the [`Limits`] given to the reader (in their topology).
@@ -210,7 +210,7 @@ impl MeshFile {
 }
 
 /// Writes `colors` to the file at `path` (created or truncated) through a buffer; returns the
-/// bytes written. Errors: those of [`write`], and [`Error::File`] with [`FileProblem::Io`]
+/// bytes written. Errors: those of [`write()`], and [`Error::File`] with [`FileProblem::Io`]
 /// when the file cannot be created.
 pub fn save(
     path: impl AsRef<Path>,

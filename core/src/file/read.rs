@@ -232,7 +232,7 @@ pub fn read(r: impl Read, limits: &Limits) -> Result<MeshFile, Error> {
     )
 }
 
-/// [`read`] of an input of `len` bytes (a file's size, a slice's length): the declared total
+/// [`read()`] of an input of `len` bytes (a file's size, a slice's length): the declared total
 /// must be exactly `len`, checked after the section table, before any section is read.
 pub fn read_with_len(r: impl Read, len: u64, limits: &Limits) -> Result<MeshFile, Error> {
     read_input(
