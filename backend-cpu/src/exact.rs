@@ -23,6 +23,8 @@ use meshcolors::filter::{self, Cell, LevelBlend};
 use meshcolors::glam::{DVec4, Vec4};
 use meshcolors::{Color, Error, Filter, Query, Resolution};
 
+use crate::huge_pages;
+
 /// Points in a level of absolute level `k` (resolution `2^k`): `(r+1)(r+2)/2`.
 pub(crate) const fn level_points(k: u8) -> usize {
     let r = 1usize << k;
@@ -64,7 +66,7 @@ fn pack(f: FaceBlock) -> u64 {
 }
 
 #[inline(always)]
-fn unpack(p: u64) -> FaceBlock {
+pub(crate) fn unpack(p: u64) -> FaceBlock {
     FaceBlock {
         base: (p >> 8) as usize,
         level: p as u8,
@@ -79,17 +81,21 @@ pub(crate) struct Lattice {
     pub(crate) colors: Vec<Vec4>,
     /// Whether blocks hold all levels (else the finest only).
     pub(crate) mips: bool,
+    /// Whether `colors` was advised for huge pages and the OS took the advice.
+    pub(crate) huge_pages: bool,
 }
 
 impl Lattice {
     /// Builds the lattice of `face_levels.len()` faces; `point(face, level, i, j)` gives the
-    /// color of a lattice point (`i + j <= 2^level`, `level <= face_levels[face]`).
+    /// color of a lattice point (`i + j <= 2^level`, `level <= face_levels[face]`). The
+    /// colors are advised for huge pages (or against them) before they are written.
     ///
     /// Errors: [`Error::TooLarge`] when the block sizes overflow the address space,
     /// [`Error::Backend`] when the allocation fails, and whatever `point` returns.
     pub(crate) fn build(
         face_levels: &[u8],
         mips: bool,
+        huge: bool,
         mut point: impl FnMut(u32, u8, u32, u32) -> Result<Color, Error>,
     ) -> Result<Lattice, Error> {
         let mut faces = Vec::new();
@@ -135,6 +141,7 @@ impl Lattice {
                 total as u64 * size_of::<Vec4>() as u64
             ))
         })?;
+        let huge_pages = huge_pages::advise(&colors, huge) && huge;
         for (f, &kf) in face_levels.iter().enumerate() {
             let levels = if mips { 0..=kf } else { kf..=kf };
             for k in levels {
@@ -151,7 +158,22 @@ impl Lattice {
             faces,
             colors,
             mips,
+            huge_pages,
         })
+    }
+
+    /// Moves the colors into a fresh allocation, advised for huge pages (`huge`) or against
+    /// them before it is written. Errors: [`Error::Backend`] when the allocation fails (the
+    /// lattice is then unchanged).
+    pub(crate) fn reback(&mut self, huge: bool) -> Result<(), Error> {
+        let mut colors = Vec::new();
+        colors
+            .try_reserve_exact(self.colors.len())
+            .map_err(|e| Error::Backend(format!("out of memory copying the lattice: {e}")))?;
+        self.huge_pages = huge_pages::advise(&colors, huge) && huge;
+        colors.extend_from_slice(&self.colors);
+        self.colors = colors;
+        Ok(())
     }
 
     /// Bytes held.
@@ -403,7 +425,7 @@ fn locate_f32(r: u32, b: [f32; 3]) -> (u32, u32, f32, f32, f32, Kind) {
 
 /// [`filter::select_levels`] with `floor` of a non-negative value as truncation.
 #[inline(always)]
-fn select_levels_f32(filter: Filter, face_level: u8, lod: f32) -> LevelBlend {
+pub(crate) fn select_levels_f32(filter: Filter, face_level: u8, lod: f32) -> LevelBlend {
     let kf = f32::from(face_level);
     let l = if lod > kf {
         kf

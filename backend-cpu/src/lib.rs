@@ -89,8 +89,11 @@
 //! [`Resolution::MAX`]: meshcolors::Resolution::MAX
 
 mod exact;
+mod huge_pages;
+mod pipeline;
+mod prefetch;
 mod sampler;
 pub mod texture_unit;
 
-pub use sampler::{CpuSampler, Mode};
+pub use sampler::{CpuSampler, Kernel, Mode};
 pub use texture_unit::{TextureUnitConfig, TextureUnitSampler, TrilinearMode, WeightRule};

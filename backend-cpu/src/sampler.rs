@@ -31,6 +31,33 @@ impl Mode {
     }
 }
 
+/// How [`Mode::Exact`] walks a batch. Every kernel gives the same bits for every query (each
+/// output is computed from its own query by the same operations); they differ only in how
+/// the loads of neighbouring queries overlap, that is in speed.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]
+pub enum Kernel {
+    /// Groups of 16 queries: every address of a group, then every load. The loads of a group
+    /// overlap, but the next group's misses start only as the last ones drain. Kept as the
+    /// baseline benchmarks compare with.
+    Grouped,
+    /// Software-pipelined (the default): the addresses of query `n + 16` are computed and
+    /// their cache lines prefetched while query `n` is filtered, so that a steady number of
+    /// misses is always in flight. The prefetch is `prefetcht0` on `x86_64` and nothing
+    /// elsewhere.
+    #[default]
+    Pipelined,
+}
+
+impl Kernel {
+    /// `"grouped"` or `"pipelined"`.
+    pub const fn name(self) -> &'static str {
+        match self {
+            Kernel::Grouped => "grouped",
+            Kernel::Pipelined => "pipelined",
+        }
+    }
+}
+
 /// Queries per parallel task: large enough that scheduling costs nothing next to the work,
 /// small enough to balance two to a few dozen threads on a million queries.
 #[cfg(feature = "parallel")]
@@ -51,6 +78,7 @@ pub struct CpuSampler {
     lattice: Lattice,
     capabilities: Capabilities,
     mode: Mode,
+    kernel: Kernel,
     parallel: bool,
 }
 
@@ -102,12 +130,13 @@ impl CpuSampler {
     ) -> Result<Self, Error> {
         let capabilities = Self::capabilities_for(requirements.mips);
         capabilities.check(requirements)?;
-        let lattice = Lattice::build(levels, requirements.mips, point)?;
+        let lattice = Lattice::build(levels, requirements.mips, true, point)?;
         Ok(CpuSampler {
             topology,
             lattice,
             capabilities,
             mode,
+            kernel: Kernel::default(),
             parallel: cfg!(feature = "parallel"),
         })
     }
@@ -134,6 +163,39 @@ impl CpuSampler {
     /// `rayon::ThreadPool::install`.
     pub fn set_parallel(&mut self, parallel: bool) {
         self.parallel = parallel && cfg!(feature = "parallel");
+    }
+
+    /// Chooses the [`Kernel`] of [`Mode::Exact`] (the results are the same bits with every
+    /// kernel; [`Mode::Gold`] is not affected).
+    pub fn set_kernel(&mut self, kernel: Kernel) {
+        self.kernel = kernel;
+    }
+
+    /// The [`Kernel`] of [`Mode::Exact`].
+    pub fn kernel(&self) -> Kernel {
+        self.kernel
+    }
+
+    /// Moves the expanded lattice into a fresh allocation advised for transparent huge pages
+    /// (`on`, what construction does) or against them, and returns whether the OS took the
+    /// advice. With huge pages a random query rarely misses the TLB (see the crate docs);
+    /// this is how a benchmark measures the difference. Only Linux takes the advice
+    /// (`madvise`, honoured when `/sys/kernel/mm/transparent_hugepage/enabled` is `always` or
+    /// `madvise`); only the 2 MiB-aligned part of the allocation is advised, so a lattice
+    /// under 4 MiB may get none. The lattice's contents, and so every result, are unchanged.
+    ///
+    /// Errors: [`Error::Backend`] when the new allocation fails (the sampler is then
+    /// unchanged). It needs the lattice's size again while it copies.
+    pub fn set_huge_pages(&mut self, on: bool) -> Result<bool, Error> {
+        self.lattice.reback(on)?;
+        Ok(self.lattice.huge_pages)
+    }
+
+    /// Whether the lattice was advised for huge pages and the OS took the advice (whether it
+    /// is actually backed by them is the kernel's choice: see `AnonHugePages` in
+    /// `/proc/self/smaps`).
+    pub fn huge_pages(&self) -> bool {
+        self.lattice.huge_pages
     }
 
     /// Whether batches run in parallel.
@@ -298,18 +360,27 @@ impl Sampler for CpuSampler {
     ) -> Result<(), Error> {
         self.check(filter, queries, out.len(), Some(out))?;
         let lattice = &self.lattice;
+        // One instance per filter and kernel, so that the per-query code has no branch on
+        // either.
+        macro_rules! each_filter {
+            ($kernel:ident) => {
+                match filter {
+                    Filter::Nearest => {
+                        self.run_chunks(queries, out, |q, o| lattice.$kernel(Filter::Nearest, q, o))
+                    }
+                    Filter::Linear => {
+                        self.run_chunks(queries, out, |q, o| lattice.$kernel(Filter::Linear, q, o))
+                    }
+                    Filter::Trilinear => self.run_chunks(queries, out, |q, o| {
+                        lattice.$kernel(Filter::Trilinear, q, o)
+                    }),
+                }
+            };
+        }
         match self.mode {
-            Mode::Exact => match filter {
-                // One instance per filter, so that the per-query code has no filter branch.
-                Filter::Nearest => self.run_chunks(queries, out, |q, o| {
-                    lattice.sample_f32(Filter::Nearest, q, o)
-                }),
-                Filter::Linear => self.run_chunks(queries, out, |q, o| {
-                    lattice.sample_f32(Filter::Linear, q, o)
-                }),
-                Filter::Trilinear => self.run_chunks(queries, out, |q, o| {
-                    lattice.sample_f32(Filter::Trilinear, q, o)
-                }),
+            Mode::Exact => match self.kernel {
+                Kernel::Grouped => each_filter!(sample_f32),
+                Kernel::Pipelined => each_filter!(sample_f32_pipelined),
             },
             Mode::Gold => self.run(queries, out, |q| lattice.sample_f64(filter, q).as_vec4()),
         }

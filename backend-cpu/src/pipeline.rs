@@ -1,0 +1,326 @@
+//! The pipelined kernel of [`Mode::Exact`](crate::Mode::Exact): blocks of [`LANES`] queries,
+//! their addresses computed lane by lane (vectorised across queries) and prefetched
+//! [`AHEAD`] blocks before their colors are filtered.
+//!
+//! # Why
+//! A random query costs two things: the arithmetic that finds its taps (a face-table load, the
+//! level selection, `locate`: three divisions, conversions, compares) and two or three cache
+//! misses. One query at a time the misses do not overlap, and the arithmetic of a query waits
+//! for nothing but is done with scalar instructions. Here:
+//! - the arithmetic of [`LANES`] queries is written as straight-line selects over arrays, one
+//!   lane a query, which the compiler turns into SIMD instructions (AVX2, 8 lanes, when the CPU
+//!   has it, detected at run time; SSE2 otherwise, or whatever the target offers);
+//! - the taps of block `n + AHEAD` are computed and their cache lines prefetched (see
+//!   [`crate::prefetch`]) before block `n` is filtered, so about `AHEAD * LANES` queries'
+//!   misses are in flight while the CPU works, instead of one group's that then drain.
+//!
+//! # Exactness
+//! Every lane performs, on its own query, the same IEEE operations in the same order as the
+//! scalar kernel ([`Lattice::sample_f32`], itself [`meshcolors::filter::sample`] specialised):
+//! `x = r b1 / s`, the clamps as selects, truncation of values in `[0, 2^13]` (as `i32` here,
+//! as `u32` there: the same integer), the same sub-triangle test and the same interpolation
+//! `a + (b - a) u + (c - a) v`. SIMD lanes are IEEE single operations (no fused multiply-add:
+//! Rust never contracts `a * b + c`, and FMA is not enabled), so the bits are the same; the
+//! tests compare every filter query by query with the core. Integer offsets inside a face
+//! block are `i32`: the largest, for a block of levels `0..=13`, is under `4.5 * 10^7`.
+
+use meshcolors::glam::Vec4;
+use meshcolors::{Color, Filter, Query, filter};
+
+use crate::exact::{Lattice, select_levels_f32, unpack};
+use crate::prefetch;
+
+/// Queries whose taps are computed together, one SIMD lane each (8 `f32` fill an AVX2
+/// register).
+const LANES: usize = 8;
+
+/// How many blocks ahead the taps are computed and prefetched: `AHEAD * LANES` queries, about
+/// 40 to 60 cache lines in flight, enough to keep the line fill buffers of a core busy and few
+/// enough that a prefetched line is still in L1 when its query is filtered.
+const AHEAD: usize = 2;
+
+/// One level's taps of a block, lane by lane: colors `a`, `b`, `c` blended
+/// `a + (b - a) u + (c - a) v`, or `a` alone where `point`.
+#[derive(Debug, Clone, Copy, Default)]
+struct Level {
+    a: [usize; LANES],
+    b: [usize; LANES],
+    c: [usize; LANES],
+    u: [f32; LANES],
+    v: [f32; LANES],
+    point: [bool; LANES],
+}
+
+/// A block's taps at both levels, blended `fine + (coarse - fine) t`; `t = 0` reads `fine`
+/// only (and `coarse` is then not meaningful).
+#[derive(Debug, Clone, Copy, Default)]
+struct Block {
+    fine: Level,
+    coarse: Level,
+    t: [f32; LANES],
+}
+
+/// `LEVEL_START[k]` in closed form, so that a lane computes it instead of gathering from a
+/// table: `sum_{m<k} (2^m+1)(2^m+2)/2 = ((4^k - 1)/3 + 3 (2^k - 1) + 2k) / 2`. `4^k - 1` is a
+/// multiple of 3, and exact division by 3 is multiplication by its inverse modulo 2^32.
+#[inline(always)]
+fn level_start(k: i32) -> i32 {
+    let third = ((1u32 << (2 * k)) - 1).wrapping_mul(0xAAAA_AAAB) as i32;
+    (third + 3 * ((1 << k) - 1) + 2 * k) / 2
+}
+
+/// Offset of row `j` in a level of resolution `r` (as `exact::row`, in `i32`).
+#[inline(always)]
+fn row(r: i32, j: i32) -> i32 {
+    j * (2 * r + 3 - j) / 2
+}
+
+impl Lattice {
+    /// Filters validated `queries` into `out` (same length) in `f32`, the same bits as
+    /// [`Lattice::sample_f32`] (see the module docs), with AVX2 when the CPU has it.
+    #[inline]
+    pub(crate) fn sample_f32_pipelined(
+        &self,
+        filter: Filter,
+        queries: &[Query],
+        out: &mut [Color],
+    ) {
+        #[cfg(target_arch = "x86_64")]
+        if std::is_x86_feature_detected!("avx2") {
+            // SAFETY: the CPU has AVX2, checked just above.
+            return unsafe { self.pipelined_avx2(filter, queries, out) };
+        }
+        self.pipelined(filter, queries, out)
+    }
+
+    /// [`Lattice::pipelined`] compiled for AVX2.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    fn pipelined_avx2(&self, filter: Filter, queries: &[Query], out: &mut [Color]) {
+        self.pipelined(filter, queries, out)
+    }
+
+    #[inline(always)]
+    fn pipelined(&self, filter: Filter, queries: &[Query], out: &mut [Color]) {
+        debug_assert_eq!(queries.len(), out.len());
+        let blocks = queries.len() / LANES;
+        let block = |n: usize| -> &[Query; LANES] {
+            queries[n * LANES..][..LANES]
+                .try_into()
+                .expect("a block is LANES queries")
+        };
+        // AHEAD blocks in flight plus the one being filtered.
+        let mut ring = [Block::default(); AHEAD + 1];
+        for (n, slot) in ring.iter_mut().enumerate().take(blocks.min(AHEAD)) {
+            *slot = self.block(filter, block(n));
+            self.prefetch(slot);
+        }
+        let (mut now, mut next) = (0, AHEAD);
+        for (n, os) in out.chunks_exact_mut(LANES).enumerate() {
+            if n + AHEAD < blocks {
+                ring[next] = self.block(filter, block(n + AHEAD));
+                self.prefetch(&ring[next]);
+                next = if next == AHEAD { 0 } else { next + 1 };
+            }
+            self.apply_block(&ring[now], os);
+            now = if now == AHEAD { 0 } else { now + 1 };
+        }
+        // Fewer than LANES queries left: the scalar kernel.
+        let done = blocks * LANES;
+        self.sample_f32(filter, &queries[done..], &mut out[done..]);
+    }
+
+    /// The taps of a block of validated queries.
+    #[inline(always)]
+    fn block(&self, filter: Filter, qs: &[Query; LANES]) -> Block {
+        let mut base = [0usize; LANES];
+        let mut fine = [0i32; LANES];
+        let mut t = [0f32; LANES];
+        let mut b = [[0f32; LANES]; 3];
+        for (l, q) in qs.iter().enumerate() {
+            let face = unpack(self.faces[q.face as usize]);
+            base[l] = face.base;
+            let blend = select_levels_f32(filter, face.level, q.lod);
+            fine[l] = i32::from(blend.fine);
+            t[l] = blend.t;
+            let [b0, b1, b2] = filter::clamp_weights(q.bary);
+            (b[0][l], b[1][l], b[2][l]) = (b0, b1, b2);
+        }
+        let nearest = filter == Filter::Nearest;
+        let fine_taps = self.level(nearest, &base, &fine, &b);
+        let coarse = if filter == Filter::Trilinear {
+            // Where t = 0 the coarse level is not read (and fine may be 0).
+            let k = fine.map(|k| (k - 1).max(0));
+            self.level(false, &base, &k, &b)
+        } else {
+            Level::default()
+        };
+        Block {
+            fine: fine_taps,
+            coarse,
+            t,
+        }
+    }
+
+    /// One level's taps, lane `l` at level `k[l]` of the face block at `base[l]`, with
+    /// clamped weights `b[..][l]`: `exact::locate_f32` and then the linear (or, with
+    /// `nearest`, the nearest) tap selection, as selects.
+    #[inline(always)]
+    fn level(
+        &self,
+        nearest: bool,
+        base: &[usize; LANES],
+        k: &[i32; LANES],
+        b: &[[f32; LANES]; 3],
+    ) -> Level {
+        let mut oa = [0i32; LANES];
+        let mut ob = [0i32; LANES];
+        let mut oc = [0i32; LANES];
+        let mut u = [0f32; LANES];
+        let mut v = [0f32; LANES];
+        let mut point = [false; LANES];
+        for l in 0..LANES {
+            let r = 1i32 << k[l];
+            let start = if self.mips { level_start(k[l]) } else { 0 };
+            let (b0, b1, b2) = (b[0][l], b[1][l], b[2][l]);
+            let s = b0 + b1 + b2;
+            let rr = r as f32;
+            let mut x = rr * b1 / s;
+            if x > rr {
+                x = rr;
+            }
+            let mut y = rr * b2 / s;
+            let ymax = rr - x;
+            if y > ymax {
+                y = ymax;
+            }
+            // In [0, r]: truncation is floor, and `as i32` is `as u32`.
+            let i = x as i32;
+            let j = y as i32;
+            let fx = x - i as f32;
+            let fy = y - j as f32;
+            let ij = i + j;
+            let is_point = ij >= r || (fx == 0.0 && fy == 0.0);
+            let jp = if is_point { r.min(ij) - i } else { j };
+            let x0 = rr * b0 / s;
+            let kk = (r - 1 - ij) as f32;
+            let down = !is_point && fx + fy > 1.0 && ij + 2 <= r;
+            let row0 = start + row(r, jp) + i;
+            let row1 = row0 + (r + 1 - jp);
+            point[l] = is_point;
+            if nearest {
+                // `filter::nearest`: candidates in tie order, a later one must be larger.
+                let g = if down { kk - x0 } else { x0 - kk };
+                let (up_i, up_j) = if fy > (if fx > g { fx } else { g }) {
+                    (0, 1)
+                } else if fx > g {
+                    (1, 0)
+                } else {
+                    (0, 0)
+                };
+                let w0 = 1.0 - fy;
+                let w1 = 1.0 - fx;
+                let best = if w1 > w0 { w1 } else { w0 };
+                let (dn_i, dn_j) = if g > best {
+                    (1, 1)
+                } else if w1 > w0 {
+                    (0, 1)
+                } else {
+                    (1, 0)
+                };
+                let (di, dj) = if is_point {
+                    (0, 0)
+                } else if down {
+                    (dn_i, dn_j)
+                } else {
+                    (up_i, up_j)
+                };
+                // Row j + 1 starts r + 1 - j points after row j.
+                oa[l] = row0 + di + dj * (r + 1 - jp);
+                point[l] = true;
+            } else {
+                oa[l] = if down { row1 + 1 } else { row0 };
+                ob[l] = if down { row1 } else { row0 + 1 };
+                oc[l] = if down { row0 + 1 } else { row1 };
+                u[l] = if down { 1.0 - fx } else { fx };
+                v[l] = if down { 1.0 - fy } else { fy };
+            }
+        }
+        let mut out = Level {
+            u,
+            v,
+            point,
+            ..Level::default()
+        };
+        for l in 0..LANES {
+            // A point reads `a` alone; `b` and `c` are kept in the block for the prefetch.
+            let (a, bb, c) = if out.point[l] {
+                (oa[l], oa[l], oa[l])
+            } else {
+                (oa[l], ob[l], oc[l])
+            };
+            out.a[l] = base[l] + a as usize;
+            out.b[l] = base[l] + bb as usize;
+            out.c[l] = base[l] + c as usize;
+        }
+        out
+    }
+
+    /// Asks for the cache lines of a block's taps.
+    #[inline(always)]
+    fn prefetch(&self, blk: &Block) {
+        // Addresses only, never dereferenced here (`wrapping_add` keeps this safe code).
+        let p = self.colors.as_ptr();
+        let level = |t: &Level, l: usize| {
+            prefetch::read(p.wrapping_add(t.a[l]));
+            if !t.point[l] {
+                prefetch::read(p.wrapping_add(t.b[l]));
+                prefetch::read(p.wrapping_add(t.c[l]));
+            }
+        };
+        for l in 0..LANES {
+            level(&blk.fine, l);
+            if blk.t[l] != 0.0 {
+                level(&blk.coarse, l);
+            }
+        }
+    }
+
+    /// One level's color of lane `l`: `exact::Lattice::apply_tap`.
+    #[inline(always)]
+    fn apply_level(&self, t: &Level, l: usize) -> Vec4 {
+        let ca = self.colors[t.a[l]];
+        if t.point[l] {
+            return ca;
+        }
+        let (cb, cc) = (self.colors[t.b[l]], self.colors[t.c[l]]);
+        ca + (cb - ca) * t.u[l] + (cc - ca) * t.v[l]
+    }
+
+    /// Filters a block into `out` (`LANES` colors): `exact::Lattice::apply`.
+    #[inline(always)]
+    fn apply_block(&self, blk: &Block, out: &mut [Color]) {
+        for (l, o) in out.iter_mut().enumerate() {
+            let a = self.apply_level(&blk.fine, l);
+            *o = if blk.t[l] == 0.0 {
+                a
+            } else {
+                let c = self.apply_level(&blk.coarse, l);
+                a + (c - a) * blk.t[l]
+            };
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::exact::LEVEL_START;
+
+    #[test]
+    fn level_start_in_closed_form_is_the_table() {
+        for (k, &s) in LEVEL_START.iter().enumerate() {
+            assert_eq!(level_start(k as i32) as usize, s, "k = {k}");
+        }
+    }
+}

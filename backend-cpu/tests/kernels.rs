@@ -1,0 +1,219 @@
+//! Every [`Kernel`] of [`CpuSampler`]'s exact path against `meshcolors::filter::sample`, bit
+//! for bit, on adversarial queries, for every filter, batch length and thread count.
+
+use meshcolors::glam::{Vec3, Vec4};
+use meshcolors::{
+    Filter, FilterSet, MeshColors, MipChain, Query, Requirements, Resolution, Sampler, Topology,
+    filter,
+};
+use meshcolors_cpu::{CpuSampler, Kernel, Mode};
+
+const KERNELS: [Kernel; 2] = [Kernel::Grouped, Kernel::Pipelined];
+
+/// SplitMix64: a deterministic stream, so failures reproduce.
+struct Rng(u64);
+
+impl Rng {
+    fn next(&mut self) -> u64 {
+        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        z ^ (z >> 31)
+    }
+    fn unit(&mut self) -> f32 {
+        (self.next() >> 40) as f32 / (1u64 << 24) as f32
+    }
+    fn below(&mut self, n: u32) -> u32 {
+        (self.next() % u64::from(n)) as u32
+    }
+}
+
+/// A strip of `n` quads (2n triangles) with resolutions drawn from `res`, signed HDR colors.
+fn strip(n: u32, res: &[u32], seed: u64) -> MeshColors {
+    let faces: Vec<[u32; 3]> = (0..n)
+        .flat_map(|x| {
+            let (a, b, c, d) = (x, x + 1, n + 1 + x, n + 2 + x);
+            [[a, b, c], [c, b, d]]
+        })
+        .collect();
+    let topo = Topology::from_triangles(&faces, 2 * (n + 1)).unwrap();
+    let mut rng = Rng(seed);
+    let resolutions: Vec<Resolution> = (0..topo.face_count())
+        .map(|_| Resolution::new(res[rng.below(res.len() as u32) as usize]).unwrap())
+        .collect();
+    let positions: Vec<Vec3> = (0..2 * (n + 1))
+        .map(|i| Vec3::new((i % (n + 1)) as f32, (i / (n + 1)) as f32, 0.0))
+        .collect();
+    MeshColors::from_fn(topo, &resolutions, &positions, |_| {
+        Vec4::new(
+            rng.unit() * 200.0 - 100.0,
+            -rng.unit(),
+            rng.unit() * 1e-30,
+            if rng.below(4) == 0 { -0.0 } else { rng.unit() },
+        )
+    })
+    .unwrap()
+}
+
+fn req(mips: bool, faces: u32) -> Requirements {
+    Requirements {
+        filters: FilterSet::ALL,
+        mips,
+        max_resolution: Resolution::new(32).unwrap(),
+        faces,
+        hdr: true,
+    }
+}
+
+/// `x` moved by `k` ulps (towards +inf for positive `k`, on the bit pattern of `|x|`), kept
+/// non-negative.
+fn ulps(x: f32, k: i32) -> f32 {
+    f32::from_bits((x.to_bits() as i64 + i64::from(k)).clamp(0, 0x7f7f_ffff) as u32)
+}
+
+/// Queries where rounding decides: lattice points of every level and one ulp either side of
+/// them, points on edges and vertices, huge and tiny (subnormal) weights, weights that do not
+/// sum to 1, and lods at and one ulp beside every level and half level, and +-inf.
+fn adversarial(faces: u32, n: usize, seed: u64, mips: bool) -> Vec<Query> {
+    let mut rng = Rng(seed);
+    let mut lods = vec![f32::NEG_INFINITY, f32::INFINITY, -0.0, 0.0, -1e30, 1e30];
+    for h in 0..=12 {
+        let x = h as f32 * 0.5;
+        lods.extend([x, ulps(x, -1), ulps(x, 1)]);
+    }
+    let mut out = Vec::with_capacity(n);
+    while out.len() < n {
+        let face = rng.below(faces);
+        let lod = if !mips {
+            // A sampler without mip levels reads the finest level only.
+            [f32::NEG_INFINITY, -1.0, -0.0, 0.0][rng.below(4) as usize]
+        } else if rng.below(2) == 0 {
+            lods[rng.below(lods.len() as u32) as usize]
+        } else {
+            rng.unit() * 8.0 - 1.0
+        };
+        let r = 1u32 << rng.below(7);
+        let i = rng.below(r + 1);
+        let j = rng.below(r + 1 - i);
+        let lattice = [
+            (r - i - j) as f32 / r as f32,
+            i as f32 / r as f32,
+            j as f32 / r as f32,
+        ];
+        let (mut b1, mut b2) = (rng.unit(), rng.unit());
+        if b1 + b2 > 1.0 {
+            (b1, b2) = (1.0 - b1, 1.0 - b2);
+        }
+        let scale =
+            [1.0, 1e30, f32::MAX, 3.0e38, 1.8446744e19, 1e-40, 1e-45][rng.below(7) as usize];
+        let bary = match rng.below(9) {
+            0 => lattice,
+            1 => lattice.map(|b| ulps(b, rng.below(3) as i32 - 1)),
+            2 => [1.0 - b1, b1, 0.0],
+            3 => [0.0, b1, ulps(1.0 - b1, rng.below(3) as i32 - 1)],
+            4 => [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]][rng.below(3) as usize],
+            5 => lattice.map(|b| b * scale),
+            6 => [1.0 - b1 - b2, b1, b2].map(|b| b * scale),
+            7 => [-1e-7, b1, 1.0 - b1 + 1e-7],
+            _ => [f32::MAX, f32::MAX * b1, 1e-45],
+        };
+        let q = Query::new(face, bary, lod);
+        // Products of huge weights may overflow: only queries the core accepts.
+        if bary.iter().all(|b| b.is_finite()) && bary.iter().any(|&b| b > 0.0) {
+            out.push(q);
+        }
+    }
+    out
+}
+
+fn bits(c: Vec4) -> [u32; 4] {
+    c.to_array().map(f32::to_bits)
+}
+
+/// Checks every kernel and filter on `qs`, sequential and on pools of 1, 2 and 4 threads.
+fn check(chain: &MipChain, s: &mut CpuSampler, qs: &[Query]) {
+    for f in Filter::ALL {
+        let want: Vec<[u32; 4]> = qs
+            .iter()
+            .map(|q| bits(filter::sample(chain, f, q).unwrap()))
+            .collect();
+        for kernel in KERNELS {
+            s.set_kernel(kernel);
+            assert_eq!(s.kernel(), kernel);
+            for threads in [0, 1, 2, 4] {
+                s.set_parallel(threads > 0);
+                let mut out = vec![Vec4::splat(f32::NAN); qs.len()];
+                if threads == 0 {
+                    s.sample(f, qs, &mut out).unwrap();
+                } else {
+                    rayon::ThreadPoolBuilder::new()
+                        .num_threads(threads)
+                        .build()
+                        .unwrap()
+                        .install(|| s.sample(f, qs, &mut out).unwrap());
+                }
+                for (n, (c, w)) in out.iter().zip(&want).enumerate() {
+                    assert_eq!(
+                        bits(*c),
+                        *w,
+                        "{f:?} {kernel:?} threads {threads}: query {n} {:?}",
+                        qs[n]
+                    );
+                }
+            }
+        }
+    }
+}
+
+#[test]
+fn every_kernel_gives_the_bits_of_filter_sample_on_adversarial_queries() {
+    let colors = strip(12, &[1, 2, 4, 8, 32], 11);
+    let chain = MipChain::build(&colors);
+    let faces = chain.topology().face_count();
+    let qs = adversarial(faces, 3 * 2048 + 13, 12, true);
+    let mut s = CpuSampler::new(&chain, &req(true, faces), Mode::Exact).unwrap();
+    check(&chain, &mut s, &qs);
+}
+
+#[test]
+fn every_kernel_gives_the_bits_of_filter_sample_without_mip_levels() {
+    let colors = strip(9, &[1, 4, 16, 32], 21);
+    let chain = MipChain::build(&colors);
+    let faces = chain.topology().face_count();
+    let qs = adversarial(faces, 4000, 22, false);
+    let mut s = CpuSampler::from_colors(&colors, &req(false, faces), Mode::Exact).unwrap();
+    check(&chain, &mut s, &qs);
+}
+
+#[test]
+fn every_batch_length_around_the_block_size_is_filtered_whole() {
+    // Blocks of 8, 2 blocks ahead, groups of 16: lengths on and beside every boundary, so
+    // that the prologue, the tail and an empty batch are all exercised.
+    let colors = strip(4, &[2, 8, 32], 31);
+    let chain = MipChain::build(&colors);
+    let faces = chain.topology().face_count();
+    let all = adversarial(faces, 80, 32, true);
+    let mut s = CpuSampler::new(&chain, &req(true, faces), Mode::Exact).unwrap();
+    for len in (0..=34).chain([47, 48, 49, 79, 80]) {
+        check(&chain, &mut s, &all[..len]);
+    }
+}
+
+#[test]
+fn huge_pages_keep_every_result() {
+    let colors = strip(6, &[8, 32], 41);
+    let chain = MipChain::build(&colors);
+    let faces = chain.topology().face_count();
+    let qs = adversarial(faces, 1000, 42, true);
+    let mut s = CpuSampler::new(&chain, &req(true, faces), Mode::Exact).unwrap();
+    let bytes = s.lattice_bytes();
+    for on in [false, true, false] {
+        let taken = s.set_huge_pages(on).unwrap();
+        // Advice against huge pages is never reported as huge pages.
+        assert!(on || !taken);
+        assert_eq!(s.huge_pages(), taken);
+        assert_eq!(s.lattice_bytes(), bytes);
+        check(&chain, &mut s, &qs);
+    }
+}
