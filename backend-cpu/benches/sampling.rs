@@ -19,8 +19,19 @@
 //!   sampler built with `Requirements::mips = false` (finest levels only: 561 colors a face
 //!   against 783 with mips and about 512 in the shared storage).
 //!
+//! - Ptex's query stream (`ptex/...`): SplitMix64 seeded `0x5eed0001`, three draws a query:
+//!   face `(r0 >> 32) % F`, `u = (r1 >> 40) 2^-24`, `v` likewise, folded into the triangle
+//!   (`u, v = 1 - u, 1 - v`) when `u + v > 1`, barycentrics `(1 - u - v, u, v)`. Lods, where
+//!   they are random, come from a second stream (seed `0x5eed0002`, uniform in `[0, log2 R]`)
+//!   so that faces and points are exactly Ptex's. Each of nearest, linear at the finest level,
+//!   linear at random lods and trilinear runs with both kernels: `grouped`, the scalar kernel
+//!   kept as the baseline, and `pipelined`, the default (see `meshcolors_cpu::Kernel`).
+//!
 //! Each variant runs single-threaded (`seq`) and over rayon's pool (`par`); throughput is in
-//! queries, so criterion prints the time per query directly.
+//! queries, so criterion prints the time per query directly. The paired ratios printed after
+//! criterion's runs (see `paired`) are the figures to quote on a shared machine: pipelined
+//! against grouped, trilinear against linear, two threads against one, huge pages against
+//! none, and a coherent stream (the same queries sorted by face) against the random one.
 //!
 //! `cargo bench -p meshcolors-cpu --bench sampling -- --warm-up-time 1 --measurement-time 3`
 
@@ -30,7 +41,7 @@ use meshcolors::shapes::{self, Shape};
 use meshcolors::{
     Filter, FilterSet, MeshColors, Query, Requirements, Resolution, Sampler, Topology,
 };
-use meshcolors_cpu::{CpuSampler, Mode};
+use meshcolors_cpu::{CpuSampler, Kernel, Mode};
 use rayon::prelude::*;
 use std::hint::black_box;
 use std::time::Instant;
@@ -84,6 +95,24 @@ fn mesh_queries(faces: u32, lod_max: f32, seed: u64) -> Vec<Query> {
                 (b1, b2) = (1.0 - b1, 1.0 - b2);
             }
             Query::new(face, [1.0 - b1 - b2, b1, b2], rng.unit() * lod_max)
+        })
+        .collect()
+}
+
+/// Ptex's query stream (see the module docs): `QUERIES` queries, lods uniform in `[0, lod_max]`
+/// from a second stream.
+fn ptex_queries(faces: u32, lod_max: f32) -> Vec<Query> {
+    let mut rng = Rng(0x5eed_0001);
+    let mut lods = Rng(0x5eed_0002);
+    let unit = |r: u64| (r >> 40) as f32 * (1.0 / (1u64 << 24) as f32);
+    (0..QUERIES)
+        .map(|_| {
+            let face = ((rng.next() >> 32) % u64::from(faces)) as u32;
+            let (mut u, mut v) = (unit(rng.next()), unit(rng.next()));
+            if u + v > 1.0 {
+                (u, v) = (1.0 - u, 1.0 - v);
+            }
+            Query::new(face, [1.0 - u - v, u, v], lods.unit() * lod_max)
         })
         .collect()
 }
@@ -223,6 +252,11 @@ fn sampling(c: &mut Criterion) {
     let lod_max = R.trailing_zeros() as f32;
     let q_lod0 = mesh_queries(faces, 0.0, 3);
     let q_rand = mesh_queries(faces, lod_max, 4);
+    let p_rand = ptex_queries(faces, lod_max);
+    let p_lod0: Vec<Query> = p_rand
+        .iter()
+        .map(|q| Query::new(q.face, q.bary, 0.0))
+        .collect();
     let mut rng = Rng(5);
     // The same lod distribution as the mesh queries, so that both sides read their finest
     // level, the next, ... with the same probabilities.
@@ -230,9 +264,12 @@ fn sampling(c: &mut Criterion) {
         .map(|_| [rng.unit(), rng.unit(), rng.unit() * lod_max])
         .collect();
     eprintln!(
-        "mesh: {faces} faces at R = {R}, lattice {} MiB; texture {} x {} = {} texels \
-         (mesh colors store {texels}), {} levels; {QUERIES} queries, {} threads",
+        "mesh: {faces} faces at R = {R}, lattice {} MiB (huge pages advised: {}, {}); \
+         texture {} x {} = {} texels (mesh colors store {texels}), {} levels; {QUERIES} \
+         queries, {} threads",
         sampler.lattice_bytes() >> 20,
+        sampler.huge_pages(),
+        anon_huge_pages(),
         texture.levels[0].w,
         texture.levels[0].h,
         texture.levels[0].w * texture.levels[0].h,
@@ -289,6 +326,27 @@ fn sampling(c: &mut Criterion) {
             });
         }
     }
+    sampler.set_parallel(false);
+    for (parallel, name) in [(false, "seq"), (true, "par")] {
+        sampler.set_parallel(parallel);
+        for kernel in [Kernel::Grouped, Kernel::Pipelined] {
+            sampler.set_kernel(kernel);
+            for (filter, qs, id) in [
+                (Filter::Nearest, &p_lod0, "nearest"),
+                (Filter::Linear, &p_lod0, "linear_lod0"),
+                (Filter::Linear, &p_rand, "linear"),
+                (Filter::Trilinear, &p_rand, "trilinear"),
+            ] {
+                group.bench_function(format!("ptex/{id}/{}/{name}", kernel.name()), |b| {
+                    b.iter(|| {
+                        sampler.sample(filter, qs, &mut out).expect("valid batch");
+                        black_box(&mut out);
+                    })
+                });
+            }
+        }
+    }
+    sampler.set_kernel(Kernel::default());
     group.finish();
 
     // Paired rounds: this machine may be shared, and load that comes and goes between two
@@ -296,6 +354,10 @@ fn sampling(c: &mut Criterion) {
     // the median of the per-round ratios cancels load that changes more slowly than a round.
     eprintln!("paired ratios (median of {ROUNDS} interleaved rounds of {BURST} queries each):");
     let out = &mut out[..BURST];
+    ptex_paired(&mut sampler, &p_lod0, &p_rand, &texture.levels[0], &tq, out);
+    if std::env::var_os("SAMPLING_PTEX_ONLY").is_some() {
+        return;
+    }
     for parallel in [false, true] {
         sampler.set_parallel(parallel);
         let name = if parallel { "par" } else { "seq" };
@@ -331,6 +393,180 @@ fn sampling(c: &mut Criterion) {
     }
 }
 
+/// The paired ratios of Ptex's stream: each line is the median over interleaved rounds of the
+/// time of the first side over the second's.
+fn ptex_paired(
+    sampler: &mut CpuSampler,
+    p_lod0: &[Query],
+    p_rand: &[Query],
+    base: &Level,
+    tq: &[[f32; 3]],
+    out: &mut [Vec4],
+) {
+    let setup = |s: &mut CpuSampler, kernel: Kernel, parallel: bool| {
+        s.set_kernel(kernel);
+        s.set_parallel(parallel);
+    };
+    let burst = |s: &mut CpuSampler, filter: Filter, qs: &[Query], o: &mut [Vec4]| {
+        s.sample(filter, &qs[..o.len()], o).expect("valid batch")
+    };
+    // The queries of a burst, in face order: a coherent stream with the same queries.
+    let mut sorted = p_rand[..out.len()].to_vec();
+    sorted.sort_by_key(|q| q.face);
+    let cell = std::cell::RefCell::new(sampler);
+    let filters = [
+        (Filter::Nearest, p_lod0, "nearest    "),
+        (Filter::Linear, p_lod0, "linear lod0"),
+        (Filter::Linear, p_rand, "linear     "),
+        (Filter::Trilinear, p_rand, "trilinear  "),
+    ];
+    eprintln!("ptex stream, paired (time of the first over the second):");
+    for parallel in [false, true] {
+        let name = if parallel { "par" } else { "seq" };
+        for (filter, qs, label) in filters {
+            let mut a = |o: &mut [Vec4]| {
+                let s = &mut *cell.borrow_mut();
+                setup(s, Kernel::Pipelined, parallel);
+                burst(s, filter, qs, o)
+            };
+            let mut b = |o: &mut [Vec4]| {
+                let s = &mut *cell.borrow_mut();
+                setup(s, Kernel::Grouped, parallel);
+                burst(s, filter, qs, o)
+            };
+            let (r, ta, tb) = paired(&mut a, &mut b, out);
+            eprintln!(
+                "  {name}: {label} pipelined {ta:6.1} ns/query, grouped {tb:6.1}: ratio {r:.2} \
+                 (speed-up {:.2}x)",
+                1.0 / r
+            );
+        }
+        let mut bilinear = |o: &mut [Vec4]| {
+            run_texture(&tq[..o.len()], o, parallel, |q| base.bilinear(q[0], q[1]))
+        };
+        for kernel in [Kernel::Pipelined, Kernel::Grouped] {
+            let mut a = |o: &mut [Vec4]| {
+                let s = &mut *cell.borrow_mut();
+                setup(s, kernel, parallel);
+                burst(s, Filter::Linear, p_lod0, o)
+            };
+            let (r, ta, tb) = paired(&mut a, &mut bilinear, out);
+            eprintln!(
+                "  {name}: linear lod0 {} {ta:6.1} ns/query against plain 2D bilinear {tb:6.1}: \
+                 ratio {r:.2}",
+                kernel.name()
+            );
+        }
+        for kernel in [Kernel::Pipelined, Kernel::Grouped] {
+            let mut tri = |o: &mut [Vec4]| {
+                let s = &mut *cell.borrow_mut();
+                setup(s, kernel, parallel);
+                burst(s, Filter::Trilinear, p_rand, o)
+            };
+            let mut lin = |o: &mut [Vec4]| {
+                let s = &mut *cell.borrow_mut();
+                setup(s, kernel, parallel);
+                burst(s, Filter::Linear, p_rand, o)
+            };
+            let (r, ta, tb) = paired(&mut tri, &mut lin, out);
+            eprintln!(
+                "  {name}: {} trilinear {ta:6.1} ns/query against linear {tb:6.1}: ratio {r:.2}",
+                kernel.name()
+            );
+        }
+        for (filter, label) in [
+            (Filter::Linear, "linear   "),
+            (Filter::Trilinear, "trilinear"),
+        ] {
+            let mut coherent = |o: &mut [Vec4]| {
+                let s = &mut *cell.borrow_mut();
+                setup(s, Kernel::Pipelined, parallel);
+                burst(s, filter, &sorted, o)
+            };
+            let mut random = |o: &mut [Vec4]| {
+                let s = &mut *cell.borrow_mut();
+                setup(s, Kernel::Pipelined, parallel);
+                burst(s, filter, p_rand, o)
+            };
+            let (r, ta, tb) = paired(&mut coherent, &mut random, out);
+            eprintln!(
+                "  {name}: {label} pipelined, sorted by face {ta:6.1} ns/query against random \
+                 {tb:6.1}: ratio {r:.2}"
+            );
+        }
+    }
+    for (filter, qs, label) in filters {
+        for kernel in [Kernel::Pipelined, Kernel::Grouped] {
+            let mut two = |o: &mut [Vec4]| {
+                let s = &mut *cell.borrow_mut();
+                setup(s, kernel, true);
+                burst(s, filter, qs, o)
+            };
+            let mut one = |o: &mut [Vec4]| {
+                let s = &mut *cell.borrow_mut();
+                setup(s, kernel, false);
+                burst(s, filter, qs, o)
+            };
+            let (r, ta, tb) = paired(&mut one, &mut two, out);
+            eprintln!(
+                "  {label} {}: one thread {ta:6.1} ns/query, {} threads {tb:6.1}: \
+                 speed-up {r:.2}x",
+                kernel.name(),
+                rayon::current_num_threads()
+            );
+        }
+    }
+    // Huge pages: the lattice is copied into an allocation advised against them, measured,
+    // and copied back; each side is measured in its own rounds (a copy between bursts would
+    // dominate), alternating.
+    let s = &mut *cell.borrow_mut();
+    setup(s, Kernel::Pipelined, false);
+    for kernel in [Kernel::Pipelined, Kernel::Grouped] {
+        s.set_kernel(kernel);
+        let mut with = Vec::new();
+        let mut without = Vec::new();
+        for n in 0..6 {
+            let on = n % 2 == 0;
+            let taken = s.set_huge_pages(on).expect("memory for a copy");
+            let t: Vec<f64> = (0..5)
+                .map(|_| time(&mut |o| burst(s, Filter::Linear, p_rand, o), out))
+                .collect();
+            let m = median(t);
+            if on {
+                with.push((m, taken, anon_huge_pages()));
+            } else {
+                without.push(m);
+            }
+        }
+        s.set_huge_pages(true).expect("memory for a copy");
+        eprintln!(
+            "  seq: linear {} with huge pages {:?} ns/query (advice taken, AnonHugePages), \
+             without {:?}",
+            kernel.name(),
+            with,
+            without
+        );
+    }
+    s.set_kernel(Kernel::default());
+}
+
+/// `AnonHugePages` of this process (Linux), or `"?"`.
+fn anon_huge_pages() -> String {
+    std::fs::read_to_string("/proc/self/smaps_rollup")
+        .ok()
+        .and_then(|s| {
+            s.lines()
+                .find(|l| l.starts_with("AnonHugePages"))
+                .map(|l| l.split_whitespace().skip(1).collect::<Vec<_>>().join(" "))
+        })
+        .unwrap_or_else(|| "?".into())
+}
+
+fn median(mut v: Vec<f64>) -> f64 {
+    v.sort_by(f64::total_cmp);
+    v[v.len() / 2]
+}
+
 const BURST: usize = 1 << 18;
 const ROUNDS: usize = 21;
 
@@ -362,10 +598,6 @@ fn paired(
         ta.push(x);
         tb.push(y);
     }
-    let median = |mut v: Vec<f64>| {
-        v.sort_by(f64::total_cmp);
-        v[v.len() / 2]
-    };
     (median(r), median(ta), median(tb))
 }
 

@@ -75,8 +75,20 @@
 //! between criterion medians; trilinear 1.7x to 2.3x (it reads two levels), and 0.6x to 0.7x
 //! a plain trilinear texture lookup with the same lod distribution. Both sides are
 //! memory-bound: a query's cost is its cache misses.
-//! Queries are processed in groups whose loads are issued together (see `exact.rs`); there is
-//! no SIMD across queries, each query uses 4-wide SIMD for its color.
+//!
+//! # Kernels
+//! [`Kernel`] picks how [`Mode::Exact`] walks a batch; every kernel gives the same bits (tested
+//! query by query against the core on adversarial queries, for 1, 2 and 4 threads):
+//! - [`Kernel::Pipelined`] (default): blocks of 8 queries whose addresses are computed lane by
+//!   lane (SIMD across queries: AVX2 when the CPU has it, detected at run time, else the
+//!   target's baseline), prefetched two blocks before their colors are filtered, with the
+//!   face-table entries prefetched further ahead. See `pipeline.rs`.
+//! - [`Kernel::Grouped`]: the scalar kernel, groups of 16 queries with every address of a
+//!   group computed before its loads; kept as the benchmarks' baseline.
+//!
+//! Each color is filtered with 4-wide SIMD (glam's `Vec4`). On Linux the lattice is advised
+//! for transparent huge pages ([`CpuSampler::set_huge_pages`]), so that random queries rarely
+//! miss the TLB.
 //!
 //! [`Path::Exact`]: meshcolors::Path::Exact
 //! [`Path::Hardware`]: meshcolors::Path::Hardware

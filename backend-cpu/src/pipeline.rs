@@ -39,6 +39,10 @@ const LANES: usize = 8;
 /// enough that a prefetched line is still in L1 when its query is filtered.
 const AHEAD: usize = 2;
 
+/// How many blocks ahead the face-table entries are prefetched: before the taps of their
+/// block are computed, `FACES_AHEAD - AHEAD` blocks later.
+const FACES_AHEAD: usize = 8 * AHEAD;
+
 /// One level's taps of a block, lane by lane: colors `a`, `b`, `c` blended
 /// `a + (b - a) u + (c - a) v`, or `a` alone where `point`.
 #[derive(Debug, Clone, Copy, Default)]
@@ -117,6 +121,14 @@ impl Lattice {
         }
         let (mut now, mut next) = (0, AHEAD);
         for (n, os) in out.chunks_exact_mut(LANES).enumerate() {
+            // The face-table entries of a later block: the table is small, but the stream of
+            // lattice lines evicts it from L1 and L2, and every tap address depends on it.
+            if let Some(qs) = queries.get((n + FACES_AHEAD) * LANES..(n + FACES_AHEAD + 1) * LANES)
+            {
+                for q in qs {
+                    prefetch::read(self.faces.as_ptr().wrapping_add(q.face as usize));
+                }
+            }
             if n + AHEAD < blocks {
                 ring[next] = self.block(filter, block(n + AHEAD));
                 self.prefetch(&ring[next]);
