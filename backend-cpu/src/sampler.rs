@@ -257,7 +257,18 @@ impl CpuSampler {
             }
         };
         if let (Some(out), false) = (out, self.parallel) {
-            validate_batch(&self.topology, &self.capabilities, filter, queries, out)?;
+            // Most batches are valid: a branch-free scan says so at a fraction of the cost of
+            // `validate_batch`'s early-exit loop; only a batch that fails it goes through
+            // `validate_batch`, which finds and reports the first bad query.
+            let faces = self.topology.face_count();
+            if out.len() != queries.len()
+                || !self.capabilities.filters.contains(filter)
+                || !queries
+                    .iter()
+                    .fold(true, |ok, q| ok & plainly_valid(q, faces))
+            {
+                validate_batch(&self.topology, &self.capabilities, filter, queries, out)?;
+            }
             if !self.lattice.mips {
                 for (n, q) in queries.iter().enumerate() {
                     mips(n, q)?;
@@ -278,6 +289,16 @@ impl CpuSampler {
         #[cfg(feature = "parallel")]
         if self.parallel {
             use rayon::prelude::*;
+            let faces = self.topology.face_count();
+            // The branch-free scan first, as in the sequential path; with mip levels every
+            // valid query reads levels the lattice holds.
+            if self.lattice.mips
+                && queries
+                    .par_chunks(CHUNK)
+                    .all(|c| c.iter().fold(true, |ok, q| ok & plainly_valid(q, faces)))
+            {
+                return Ok(());
+            }
             // `find_map_first` keeps the sequential answer: the lowest bad index.
             return match queries
                 .par_iter()
@@ -320,6 +341,19 @@ impl CpuSampler {
         }
         f(queries, out);
     }
+}
+
+/// [`Query::validate`] as a `bool`, without branches: the face is in range, every barycentric
+/// is finite and one is positive, the lod is not NaN. Exactly the queries `validate` accepts.
+#[inline(always)]
+fn plainly_valid(q: &Query, faces: u32) -> bool {
+    let [b0, b1, b2] = q.bary;
+    (q.face < faces)
+        & b0.is_finite()
+        & b1.is_finite()
+        & b2.is_finite()
+        & ((b0 > 0.0) | (b1 > 0.0) | (b2 > 0.0))
+        & !q.lod.is_nan()
 }
 
 impl Sampler for CpuSampler {
