@@ -27,7 +27,7 @@
 use meshcolors::glam::Vec4;
 use meshcolors::{Color, Filter, Query, filter};
 
-use crate::exact::{Lattice, select_levels_f32, unpack};
+use crate::exact::{Lattice, unpack};
 use crate::prefetch;
 
 /// Queries whose taps are computed together, one SIMD lane each (8 `f32` fill an AVX2
@@ -145,19 +145,44 @@ impl Lattice {
     /// The taps of a block of validated queries.
     #[inline(always)]
     fn block(&self, filter: Filter, qs: &[Query; LANES]) -> Block {
-        let mut base = [0usize; LANES];
+        // Loads first (a face-table entry and the query's fields), then the arithmetic lane by
+        // lane, so that the compiler can vectorise it.
+        let mut packed = [0u64; LANES];
+        let mut lod = [0f32; LANES];
+        let mut raw = [[0f32; LANES]; 3];
+        for (l, q) in qs.iter().enumerate() {
+            packed[l] = self.faces[q.face as usize];
+            lod[l] = q.lod;
+            (raw[0][l], raw[1][l], raw[2][l]) = (q.bary[0], q.bary[1], q.bary[2]);
+        }
         let mut fine = [0i32; LANES];
         let mut t = [0f32; LANES];
         let mut b = [[0f32; LANES]; 3];
-        for (l, q) in qs.iter().enumerate() {
-            let face = unpack(self.faces[q.face as usize]);
-            base[l] = face.base;
-            let blend = select_levels_f32(filter, face.level, q.lod);
-            fine[l] = i32::from(blend.fine);
-            t[l] = blend.t;
-            let [b0, b1, b2] = filter::clamp_weights(q.bary);
+        for l in 0..LANES {
+            // `exact::select_levels_f32`, in `i32` (every value is in [0, 13.5]).
+            let level = i32::from(packed[l] as u8);
+            let kf = level as f32;
+            let x = lod[l];
+            let x = if x > kf {
+                kf
+            } else if x > 0.0 {
+                x
+            } else {
+                0.0
+            };
+            if filter == Filter::Trilinear {
+                let m = x as i32;
+                let frac = x - m as f32;
+                let coarsest = m >= level;
+                fine[l] = if coarsest { 0 } else { level - m };
+                t[l] = if coarsest { 0.0 } else { frac };
+            } else {
+                fine[l] = level - ((x + 0.5) as i32).min(level);
+            }
+            let [b0, b1, b2] = filter::clamp_weights([raw[0][l], raw[1][l], raw[2][l]]);
             (b[0][l], b[1][l], b[2][l]) = (b0, b1, b2);
         }
+        let base = packed.map(|p| unpack(p).base);
         let nearest = filter == Filter::Nearest;
         let fine_taps = self.level(nearest, &base, &fine, &b);
         let coarse = if filter == Filter::Trilinear {
