@@ -90,6 +90,18 @@
 //! for transparent huge pages ([`CpuSampler::set_huge_pages`]), so that random queries rarely
 //! miss the TLB.
 //!
+//! Measured by the `sampling` bench on Ptex's query stream (20 000 faces at `R = 32`, a 239
+//! MiB lattice, random faces and points; paired interleaved rounds on a shared 2-core VM,
+//! three runs): one thread, the pipelined kernel has 1.4x to 1.8x the grouped kernel's
+//! throughput for linear filtering at random lods, 1.5x to 1.9x at the finest level, 1.8x to
+//! 2.3x for nearest and 1.7x to 1.8x for trilinear; trilinear takes 1.4x to 1.6x the time of
+//! linear. What bounds the rest: the arithmetic of a query alone (a lattice that stays in
+//! L2) is about 20 ns, and the misses, about 2.25 cache lines a linear query (a tap's two
+//! neighbours share a line three times in four, the third is a row away), 4.5 for trilinear,
+//! are capped by how many L1 misses a core keeps in flight (prefetching further ahead
+//! changes nothing) and by page walks (huge pages gain 5 % to 20 %; sorting the queries by
+//! face, so that neighbours share lines and pages, gains 1.2x to 1.6x).
+//!
 //! [`Path::Exact`]: meshcolors::Path::Exact
 //! [`Path::Hardware`]: meshcolors::Path::Hardware
 //! [`Sampler::sample`]: meshcolors::Sampler::sample
