@@ -75,8 +75,32 @@
 //! between criterion medians; trilinear 1.7x to 2.3x (it reads two levels), and 0.6x to 0.7x
 //! a plain trilinear texture lookup with the same lod distribution. Both sides are
 //! memory-bound: a query's cost is its cache misses.
-//! Queries are processed in groups whose loads are issued together (see `exact.rs`); there is
-//! no SIMD across queries, each query uses 4-wide SIMD for its color.
+//!
+//! # Kernels
+//! [`Kernel`] picks how [`Mode::Exact`] walks a batch; every kernel gives the same bits (tested
+//! query by query against the core on adversarial queries, for 1, 2 and 4 threads):
+//! - [`Kernel::Pipelined`] (default): blocks of 8 queries whose addresses are computed lane by
+//!   lane (SIMD across queries: AVX2 when the CPU has it, detected at run time, else the
+//!   target's baseline), prefetched two blocks before their colors are filtered, with the
+//!   face-table entries prefetched further ahead. See `pipeline.rs`.
+//! - [`Kernel::Grouped`]: the scalar kernel, groups of 16 queries with every address of a
+//!   group computed before its loads; kept as the benchmarks' baseline.
+//!
+//! Each color is filtered with 4-wide SIMD (glam's `Vec4`). On Linux the lattice is advised
+//! for transparent huge pages ([`CpuSampler::set_huge_pages`]), so that random queries rarely
+//! miss the TLB.
+//!
+//! Measured by the `sampling` bench on Ptex's query stream (20 000 faces at `R = 32`, a 239
+//! MiB lattice, random faces and points; paired interleaved rounds on a shared 2-core VM,
+//! three runs): one thread, the pipelined kernel has 1.4x to 1.8x the grouped kernel's
+//! throughput for linear filtering at random lods, 1.5x to 1.9x at the finest level, 1.8x to
+//! 2.3x for nearest and 1.7x to 1.8x for trilinear; trilinear takes 1.4x to 1.6x the time of
+//! linear. What bounds the rest: the arithmetic of a query alone (a lattice that stays in
+//! L2) is about 20 ns, and the misses, about 2.25 cache lines a linear query (a tap's two
+//! neighbours share a line three times in four, the third is a row away), 4.5 for trilinear,
+//! are capped by how many L1 misses a core keeps in flight (prefetching further ahead
+//! changes nothing) and by page walks (huge pages gain 5 % to 20 %; sorting the queries by
+//! face, so that neighbours share lines and pages, gains 1.2x to 1.6x).
 //!
 //! [`Path::Exact`]: meshcolors::Path::Exact
 //! [`Path::Hardware`]: meshcolors::Path::Hardware
@@ -89,8 +113,11 @@
 //! [`Resolution::MAX`]: meshcolors::Resolution::MAX
 
 mod exact;
+mod huge_pages;
+mod pipeline;
+mod prefetch;
 mod sampler;
 pub mod texture_unit;
 
-pub use sampler::{CpuSampler, Mode};
+pub use sampler::{CpuSampler, Kernel, Mode};
 pub use texture_unit::{TextureUnitConfig, TextureUnitSampler, TrilinearMode, WeightRule};
