@@ -62,7 +62,10 @@ fn req(mips: bool, faces: u32) -> Requirements {
         mips,
         max_resolution: Resolution::new(32).unwrap(),
         faces,
-        hdr: true,
+        values: [
+            -meshcolors::limits::MAX_COLOR,
+            meshcolors::limits::MAX_COLOR,
+        ],
     }
 }
 
