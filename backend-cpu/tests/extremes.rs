@@ -3,6 +3,10 @@
 //! `MAX_COLOR`; the texture-unit model normalises huge weights like the layout, stays finite
 //! at the color bound in every configuration, and checks its memory against the limits.
 
+mod common;
+
+use common::Rng;
+
 use meshcolors::glam::{Vec3, Vec4};
 use meshcolors::layout::{LayoutOptions, LevelPlacement, Packing, UnormStrategy};
 use meshcolors::limits::MAX_COLOR;
@@ -13,25 +17,6 @@ use meshcolors::{
 use meshcolors_cpu::{
     CpuSampler, Mode, TextureUnitConfig, TextureUnitSampler, TrilinearMode, WeightRule,
 };
-
-/// SplitMix64.
-struct Rng(u64);
-
-impl Rng {
-    fn next(&mut self) -> u64 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^ (z >> 31)
-    }
-    fn unit(&mut self) -> f32 {
-        (self.next() >> 40) as f32 / (1u64 << 24) as f32
-    }
-    fn below(&mut self, n: u32) -> u32 {
-        (self.next() % u64::from(n)) as u32
-    }
-}
 
 fn bits(c: Color) -> [u32; 4] {
     c.to_array().map(f32::to_bits)

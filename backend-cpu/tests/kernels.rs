@@ -1,6 +1,10 @@
 //! Every [`Kernel`] of [`CpuSampler`]'s exact path against `meshcolors::filter::sample`, bit
 //! for bit, on adversarial queries, for every filter, batch length and thread count.
 
+mod common;
+
+use common::Rng;
+
 use meshcolors::glam::{Vec3, Vec4};
 use meshcolors::{
     Filter, FilterSet, MeshColors, MipChain, Query, Requirements, Resolution, Sampler, Topology,
@@ -9,25 +13,6 @@ use meshcolors::{
 use meshcolors_cpu::{CpuSampler, Kernel, Mode};
 
 const KERNELS: [Kernel; 2] = [Kernel::Grouped, Kernel::Pipelined];
-
-/// SplitMix64: a deterministic stream, so failures reproduce.
-struct Rng(u64);
-
-impl Rng {
-    fn next(&mut self) -> u64 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^ (z >> 31)
-    }
-    fn unit(&mut self) -> f32 {
-        (self.next() >> 40) as f32 / (1u64 << 24) as f32
-    }
-    fn below(&mut self, n: u32) -> u32 {
-        (self.next() % u64::from(n)) as u32
-    }
-}
 
 /// A strip of `n` quads (2n triangles) with resolutions drawn from `res`, signed HDR colors.
 fn strip(n: u32, res: &[u32], seed: u64) -> MeshColors {
