@@ -23,10 +23,11 @@ pub struct DiffStats {
     pub pixels_compared: usize,
     /// Compared pixels with some channel over the tolerance's `max_diff`.
     pub pixels_over: usize,
-    /// The range of the expected values compared: the largest minus the smallest channel of
-    /// any compared pixel, all four channels together; 0 when none. A tolerance not below it
-    /// passes any result within the range, so it compares nothing (see
-    /// [`crate::RunRecord::nothing_compared`]).
+    /// The range of the expected values compared: per channel the largest minus the smallest
+    /// value of any compared pixel, and of those the widest; 0 when none. A tolerance not below
+    /// it passes any result within every channel's range, so it compares nothing (see
+    /// [`crate::RunRecord::nothing_compared`]). Per channel, not pooled: colors in `[0, 0.1]`
+    /// under an alpha of 1 have range 0.1, not 1.
     pub value_range: f64,
     /// Pixels excluded from the comparison (the silhouette allowance of a render run).
     pub pixels_excluded: usize,
@@ -119,7 +120,7 @@ pub fn diff(
         error: vec![0.0; expected.len()],
     };
     let mut sum_sq = 0.0f64;
-    let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
+    let (mut lo, mut hi) = ([f64::INFINITY; 4], [f64::NEG_INFINITY; 4]);
     for (n, (e, a)) in expected.iter().zip(actual).enumerate() {
         let d: [f64; 4] = core::array::from_fn(|c| {
             let av = f64::from(a[c]);
@@ -140,8 +141,10 @@ pub fn diff(
         }
         s.pixels_compared += 1;
         s.pixels_over += usize::from(over);
-        lo = lo.min(e.min_element());
-        hi = hi.max(e.max_element());
+        for c in 0..4 {
+            lo[c] = lo[c].min(e[c]);
+            hi[c] = hi[c].max(e[c]);
+        }
         for (m, &dc) in s.max_abs_error_channel.iter_mut().zip(&d) {
             *m = m.max(dc);
             sum_sq += dc * dc;
@@ -150,7 +153,7 @@ pub fn diff(
     }
     if s.pixels_compared > 0 {
         s.rms_error = (sum_sq / (4 * s.pixels_compared) as f64).sqrt();
-        s.value_range = hi - lo;
+        s.value_range = (0..4).map(|c| hi[c] - lo[c]).fold(0.0, f64::max);
     }
     Ok(s)
 }

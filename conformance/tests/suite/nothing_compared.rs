@@ -182,11 +182,16 @@ fn the_verdict_is_exact_at_the_boundaries() {
         "{why}"
     );
     assert_eq!(stats.nothing_compared(&Tolerance::new(0.0, 2)), None);
-    // The range spans channels, and excluded pixels do not count.
-    let expected = [DVec4::new(0.0, 0.5, 0.0, 1.0), DVec4::splat(9.0)];
+    // The range is the widest channel's, not pooled across channels (colors under an alpha
+    // of 1 do not make the range 1), and excluded pixels do not count.
+    let expected = [
+        DVec4::new(0.0, 0.5, 0.0, 1.0),
+        DVec4::new(0.125, 0.5, 0.25, 1.0),
+        DVec4::splat(9.0),
+    ];
     let actual: Vec<Vec4> = expected.iter().map(|c| c.as_vec4()).collect();
-    let stats = diff(&expected, &actual, 0.0, Some(&[false, true])).unwrap();
-    assert_eq!((stats.value_range, stats.pixels_compared), (1.0, 1));
+    let stats = diff(&expected, &actual, 0.0, Some(&[false, false, true])).unwrap();
+    assert_eq!((stats.value_range, stats.pixels_compared), (0.25, 2));
     let none = diff(&[], &[], 0.0, None).unwrap();
     assert!(
         none.nothing_compared(&Tolerance::EXACT)
