@@ -21,7 +21,7 @@
 
 use meshcolors::filter::{self, Cell, LevelBlend};
 use meshcolors::glam::{DVec4, Vec4};
-use meshcolors::{Color, Error, Filter, Query, Resolution};
+use meshcolors::{Color, Error, Filter, Limits, Query, Resolution};
 
 use crate::huge_pages;
 
@@ -90,14 +90,22 @@ impl Lattice {
     /// color of a lattice point (`i + j <= 2^level`, `level <= face_levels[face]`). The
     /// colors are advised for huge pages (or against them) before they are written.
     ///
-    /// Errors: [`Error::TooLarge`] when the block sizes overflow the address space,
-    /// [`Error::Backend`] when the allocation fails, and whatever `point` returns.
+    /// Errors: [`Error::TooLarge`] when the lattice would take more than `limits` allow (the
+    /// mesh's [`Topology::limits`](meshcolors::Topology::limits)) or overflow the address
+    /// space, checked before allocating; [`Error::Backend`] when the allocation fails, and
+    /// whatever `point` returns.
     pub(crate) fn build(
         face_levels: &[u8],
         mips: bool,
         huge: bool,
+        limits: &Limits,
         mut point: impl FnMut(u32, u8, u32, u32) -> Result<Color, Error>,
     ) -> Result<Lattice, Error> {
+        limits.check(
+            "CPU lattice face table (bytes)",
+            face_levels.len() as u64,
+            size_of::<u64>() as u64,
+        )?;
         let mut faces = Vec::new();
         faces
             .try_reserve_exact(face_levels.len())
@@ -105,10 +113,7 @@ impl Lattice {
         let mut total: usize = 0;
         for &k in face_levels {
             if k > Resolution::MAX_LOG2 {
-                return Err(Error::InvalidResolution {
-                    value: u32::MAX,
-                    reason: "exponent above 13",
-                });
+                return Err(Error::InvalidResolutionLog2 { log2: k });
             }
             faces.push(pack(FaceBlock {
                 base: total,
@@ -125,6 +130,11 @@ impl Lattice {
                 limit: usize::MAX as u64,
             })?;
         }
+        limits.check(
+            "CPU expanded lattice (bytes)",
+            total as u64,
+            size_of::<Vec4>() as u64,
+        )?;
         // The packed face table keeps 56 bits of offset.
         let limit = (isize::MAX as usize / size_of::<Vec4>()).min((1usize << 56) - 1);
         if total > limit {

@@ -130,7 +130,7 @@ impl CpuSampler {
     ) -> Result<Self, Error> {
         let capabilities = Self::capabilities_for(requirements.mips);
         capabilities.check(requirements)?;
-        let lattice = Lattice::build(levels, requirements.mips, true, point)?;
+        let lattice = Lattice::build(levels, requirements.mips, true, topology.limits(), point)?;
         Ok(CpuSampler {
             topology,
             lattice,

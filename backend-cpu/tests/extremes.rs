@@ -240,6 +240,34 @@ fn texture_unit_model_reads_the_centroid_of_huge_weights() {
 /// Finding 4, layout and model: sizes are checked against the topology's limits before
 /// anything is allocated, with an error naming what, the bytes and the limit.
 #[test]
+fn the_cpu_lattice_is_checked_against_the_limits() {
+    // With mips, face f's block holds every level 0..=k_f, each (r+1)(r+2)/2 points of 16
+    // bytes: one byte under that is refused before allocating, exactly that is accepted.
+    let points = |k: u32| -> u64 {
+        (0..=k)
+            .map(|m| ((1u64 << m) + 1) * ((1u64 << m) + 2) / 2)
+            .sum()
+    };
+    let bytes = 16 * (points(9) + points(8));
+    for (max_bytes, ok) in [(bytes - 1, false), (bytes, true)] {
+        let chain = two_faces(512, 256, Limits { max_bytes }, |_| Vec4::splat(0.5)).unwrap();
+        let got = CpuSampler::new(&chain, &req(2), Mode::Exact);
+        if ok {
+            assert!(got.is_ok(), "{:?}", got.err());
+        } else {
+            assert_eq!(
+                got.unwrap_err(),
+                Error::TooLarge {
+                    what: "CPU expanded lattice (bytes)",
+                    size: bytes,
+                    limit: bytes - 1
+                }
+            );
+        }
+    }
+}
+
+#[test]
 fn layout_and_model_memory_is_checked_against_the_limits() {
     let unorm = TextureUnitConfig {
         layout: LayoutOptions {
