@@ -196,6 +196,38 @@ struct Entry {
     len: u64,
 }
 
+/// The `nv` positions of a `POSN` payload `b`: 8 header bytes, then `stride` bytes a vertex
+/// (`why` names them in a length error), each decoded by `decode`, which gives `None` for a
+/// non-finite one.
+fn read_positions<T>(
+    name: &'static str,
+    at: u64,
+    b: &[u8],
+    nv: u64,
+    limits: &Limits,
+    (stride, why): (u64, &str),
+    decode: impl Fn(&[u8]) -> Option<T>,
+) -> Result<Vec<T>, Error> {
+    expect_len(name, at, b.len() as u64, 8 + stride * nv, why)?;
+    let mut p = limits
+        .vec_with_capacity::<T>("vertex positions (bytes)", nv)
+        .map_err(|e| invalid(name, at, e))?;
+    for (v, c) in b[8..].chunks_exact(stride as usize).enumerate() {
+        let Some(x) = decode(c) else {
+            return Err(invalid(
+                name,
+                at + 8 + stride * v as u64,
+                Error::NonFinite {
+                    what: "vertex position",
+                    index: v,
+                },
+            ));
+        };
+        p.push(x);
+    }
+    Ok(p)
+}
+
 /// `Ok` when a section of kind `name` has `len == expected` bytes.
 fn expect_len(
     name: &'static str,
@@ -637,48 +669,30 @@ impl State {
                     ));
                 }
                 let p = match precision {
-                    0 => {
-                        expect_len(name, at, b.len() as u64, 8 + 12 * nv, "f32 positions")?;
-                        let mut p = limits
-                            .vec_with_capacity::<Vec3>("vertex positions (bytes)", nv)
-                            .map_err(|e| invalid(name, at, e))?;
-                        for (v, c) in b[8..].chunks_exact(12).enumerate() {
+                    0 => Positions::F32(read_positions(
+                        name,
+                        at,
+                        b,
+                        nv,
+                        limits,
+                        (12, "f32 positions"),
+                        |c| {
                             let x = Vec3::new(f32_at(c, 0), f32_at(c, 4), f32_at(c, 8));
-                            if !x.is_finite() {
-                                return Err(invalid(
-                                    name,
-                                    at + 8 + 12 * v as u64,
-                                    Error::NonFinite {
-                                        what: "vertex position",
-                                        index: v,
-                                    },
-                                ));
-                            }
-                            p.push(x);
-                        }
-                        Positions::F32(p)
-                    }
-                    1 => {
-                        expect_len(name, at, b.len() as u64, 8 + 24 * nv, "f64 positions")?;
-                        let mut p = limits
-                            .vec_with_capacity::<DVec3>("vertex positions (bytes)", nv)
-                            .map_err(|e| invalid(name, at, e))?;
-                        for (v, c) in b[8..].chunks_exact(24).enumerate() {
+                            x.is_finite().then_some(x)
+                        },
+                    )?),
+                    1 => Positions::F64(read_positions(
+                        name,
+                        at,
+                        b,
+                        nv,
+                        limits,
+                        (24, "f64 positions"),
+                        |c| {
                             let x = DVec3::new(f64_at(c, 0), f64_at(c, 8), f64_at(c, 16));
-                            if !x.is_finite() {
-                                return Err(invalid(
-                                    name,
-                                    at + 8 + 24 * v as u64,
-                                    Error::NonFinite {
-                                        what: "vertex position",
-                                        index: v,
-                                    },
-                                ));
-                            }
-                            p.push(x);
-                        }
-                        Positions::F64(p)
-                    }
+                            x.is_finite().then_some(x)
+                        },
+                    )?),
                     other => {
                         return Err(inconsistent(
                             name,
