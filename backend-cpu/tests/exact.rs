@@ -2,12 +2,12 @@
 
 mod common;
 
-use common::Rng;
+use common::{Rng, req};
 
 use meshcolors::glam::{DVec4, Vec3, Vec4};
 use meshcolors::{
-    Error, Filter, FilterSet, MeshColors, MipChain, Query, Requirements, Resolution, Sampler,
-    Topology, filter, validate_batch,
+    Error, Filter, FilterSet, MeshColors, MipChain, Query, Resolution, Sampler, Topology, filter,
+    validate_batch,
 };
 use meshcolors_cpu::{CpuSampler, Mode};
 
@@ -50,19 +50,6 @@ fn grid(n: u32, res: &[u32], seed: u64) -> MeshColors {
         )
     })
     .unwrap()
-}
-
-fn req(mips: bool, faces: u32) -> Requirements {
-    Requirements {
-        filters: FilterSet::ALL,
-        mips,
-        max_resolution: Resolution::new(32).unwrap(),
-        faces,
-        values: [
-            -meshcolors::limits::MAX_COLOR,
-            meshcolors::limits::MAX_COLOR,
-        ],
-    }
 }
 
 /// Random queries plus the cases where rounding decides: lattice points at every level,

@@ -3,13 +3,10 @@
 
 mod common;
 
-use common::Rng;
+use common::{Rng, req};
 
 use meshcolors::glam::{Vec3, Vec4};
-use meshcolors::{
-    Filter, FilterSet, MeshColors, MipChain, Query, Requirements, Resolution, Sampler, Topology,
-    filter,
-};
+use meshcolors::{Filter, MeshColors, MipChain, Query, Resolution, Sampler, Topology, filter};
 use meshcolors_cpu::{CpuSampler, Kernel, Mode};
 
 const KERNELS: [Kernel; 2] = [Kernel::Grouped, Kernel::Pipelined];
@@ -39,19 +36,6 @@ fn strip(n: u32, res: &[u32], seed: u64) -> MeshColors {
         )
     })
     .unwrap()
-}
-
-fn req(mips: bool, faces: u32) -> Requirements {
-    Requirements {
-        filters: FilterSet::ALL,
-        mips,
-        max_resolution: Resolution::new(32).unwrap(),
-        faces,
-        values: [
-            -meshcolors::limits::MAX_COLOR,
-            meshcolors::limits::MAX_COLOR,
-        ],
-    }
 }
 
 /// `x` moved by `k` ulps (towards +inf for positive `k`, on the bit pattern of `|x|`), kept
