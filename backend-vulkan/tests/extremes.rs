@@ -13,10 +13,9 @@ use common::with_context;
 use meshcolors::glam::{Vec3, Vec4};
 use meshcolors::limits::MAX_COLOR;
 use meshcolors::{
-    Color, Filter, LayoutOptions, MeshColors, MipChain, Query, Resolution, Sampler, TexelFormat,
-    Topology, filter,
+    Color, Filter, MeshColors, MipChain, Query, Resolution, Sampler, TexelFormat, Topology, filter,
 };
-use meshcolors_cpu::{TextureUnitConfig, TextureUnitSampler, TrilinearMode, WeightRule};
+use meshcolors_cpu::TextureUnitSampler;
 use meshcolors_vulkan::{GpuPath, HardwareOptions, SamplerOptions, VulkanSampler};
 use scene::Rng;
 
@@ -216,18 +215,7 @@ fn hardware_path_huge_weights_and_extreme_colors_match_the_model() {
                         hardware: hw,
                     };
                     let mut gpu_s = VulkanSampler::new(ctx, &chain, opts).unwrap();
-                    let config = TextureUnitConfig {
-                        layout: LayoutOptions {
-                            packing: hw.packing,
-                            placement: hw.placement,
-                            format,
-                            unorm: hw.unorm,
-                            max_dimension: ctx.limits().max_image_dimension2_d,
-                        },
-                        trilinear: TrilinearMode::TwoLookups,
-                        precision: ctx.precision(),
-                        weights: WeightRule::Lavapipe,
-                    };
+                    let config = common::model_config(ctx, format, hw);
                     let mut model = TextureUnitSampler::new(&chain, config).unwrap();
                     for f in Filter::ALL {
                         let mut a = vec![Color::ZERO; qs.len()];

@@ -8,8 +8,8 @@ mod scene;
 
 use common::with_context;
 use meshcolors::layout::{LevelPlacement, Packing, UnormStrategy};
-use meshcolors::{Color, Error, Filter, LayoutOptions, MipChain, Query, Sampler, TexelFormat};
-use meshcolors_cpu::{TextureUnitConfig, TextureUnitSampler, TrilinearMode, WeightRule};
+use meshcolors::{Color, Error, Filter, MipChain, Query, Sampler, TexelFormat};
+use meshcolors_cpu::TextureUnitSampler;
 use meshcolors_vulkan::{
     Context, GpuPath, HardwareOptions, SamplerOptions, VulkanSampler, filterable_formats,
 };
@@ -71,18 +71,7 @@ fn compare(
     let caps = gpu.capabilities().clone();
     assert_eq!(caps.precision, Some(ctx.precision()));
     assert_eq!(caps.formats, vec![format]);
-    let config = TextureUnitConfig {
-        layout: LayoutOptions {
-            packing: hw.packing,
-            placement: hw.placement,
-            format,
-            unorm: hw.unorm,
-            max_dimension: ctx.limits().max_image_dimension2_d,
-        },
-        trilinear: TrilinearMode::TwoLookups,
-        precision: ctx.precision(),
-        weights: WeightRule::Lavapipe,
-    };
+    let config = common::model_config(ctx, format, hw);
     let mut model = TextureUnitSampler::new(chain, config)?;
     let lavapipe = ctx.info().name.starts_with("llvmpipe");
     let tol = tolerance(lavapipe, format, hw.unorm);

@@ -7,10 +7,9 @@ mod scene;
 use common::with_context;
 use meshcolors::glam::{Mat4, Vec3, Vec4};
 use meshcolors::{
-    Error, Filter, LayoutOptions, MeshColors, MipChain, Query, Resolution, Sampler, TexelFormat,
-    Topology, filter,
+    Error, Filter, MeshColors, MipChain, Query, Resolution, Sampler, TexelFormat, Topology, filter,
 };
-use meshcolors_cpu::{TextureUnitConfig, TextureUnitSampler, TrilinearMode, WeightRule};
+use meshcolors_cpu::TextureUnitSampler;
 use meshcolors_vulkan::{ColorFormat, GpuPath, RenderOptions, Renderer};
 use scene::{Rng, colored_sphere};
 
@@ -145,18 +144,7 @@ fn hardware_renderer_matches_the_texture_unit_model_per_pixel() {
                 let chain = random_triangle(res);
                 for format in meshcolors_vulkan::filterable_formats(ctx) {
                     let hw = meshcolors_vulkan::HardwareOptions::default();
-                    let config = TextureUnitConfig {
-                        layout: LayoutOptions {
-                            packing: hw.packing,
-                            placement: hw.placement,
-                            format,
-                            unorm: hw.unorm,
-                            max_dimension: ctx.limits().max_image_dimension2_d,
-                        },
-                        trilinear: TrilinearMode::TwoLookups,
-                        precision: ctx.precision(),
-                        weights: WeightRule::Lavapipe,
-                    };
+                    let config = common::model_config(ctx, format, hw);
                     let mut model = TextureUnitSampler::new(&chain, config).unwrap();
                     let (tol, allowed) = match format {
                         // One 8-bit step plus one sub-texel weight step of a full-range texel pair.

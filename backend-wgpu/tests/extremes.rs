@@ -7,14 +7,13 @@
 
 mod common;
 
-use common::{Rng, gpu};
+use common::{Rng, gpu, model_config};
 use meshcolors::glam::{Vec3, Vec4};
 use meshcolors::limits::MAX_COLOR;
 use meshcolors::{
-    Color, Filter, LayoutOptions, MeshColors, MipChain, Query, Resolution, Sampler, TexelFormat,
-    Topology, filter,
+    Color, Filter, MeshColors, MipChain, Query, Resolution, Sampler, TexelFormat, Topology, filter,
 };
-use meshcolors_cpu::{TextureUnitConfig, TextureUnitSampler, TrilinearMode, WeightRule};
+use meshcolors_cpu::TextureUnitSampler;
 use meshcolors_wgpu::{GpuPath, HardwareOptions, SamplerOptions, WgpuSampler};
 
 /// The exact path's declared tolerance against the CPU `f32` path, relative to the result's
@@ -215,18 +214,8 @@ fn hardware_path_huge_weights_and_extreme_colors_match_the_model() {
                 hardware: hw,
             };
             let mut gpu_s = WgpuSampler::new(ctx, &chain, opts).unwrap();
-            let config = TextureUnitConfig {
-                layout: LayoutOptions {
-                    packing: hw.packing,
-                    placement: hw.placement,
-                    format,
-                    unorm: hw.unorm,
-                    max_dimension: ctx.limits().max_texture_dimension_2d,
-                },
-                trilinear: TrilinearMode::TwoLookups,
-                precision: gpu_s.capabilities().precision.unwrap(),
-                weights: WeightRule::Lavapipe,
-            };
+            let precision = gpu_s.capabilities().precision.unwrap();
+            let config = model_config(ctx, format, hw, precision);
             let mut model = TextureUnitSampler::new(&chain, config).unwrap();
             for f in Filter::ALL {
                 let mut a = vec![Color::ZERO; qs.len()];

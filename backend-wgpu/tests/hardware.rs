@@ -3,12 +3,11 @@
 
 mod common;
 
-use common::{Rng, gpu, grid_mesh, random_queries};
+use common::{Rng, gpu, grid_mesh, model_config, random_queries};
 use meshcolors::{
-    Color, Error, Filter, LayoutOptions, LevelPlacement, Packing, Sampler, TexelFormat,
-    UnormStrategy,
+    Color, Error, Filter, LevelPlacement, Packing, Sampler, TexelFormat, UnormStrategy,
 };
-use meshcolors_cpu::{TextureUnitConfig, TextureUnitSampler, TrilinearMode, WeightRule};
+use meshcolors_cpu::TextureUnitSampler;
 use meshcolors_wgpu::{GpuContext, GpuPath, HardwareOptions, SamplerOptions, WgpuSampler};
 
 /// Largest difference to the CPU model (`WeightRule::Lavapipe`) allowed, in color units.
@@ -33,26 +32,6 @@ struct Measured {
     max: f32,
     /// Results whose bits differ.
     differing: usize,
-}
-
-fn model_config(
-    ctx: &GpuContext,
-    format: TexelFormat,
-    hw: HardwareOptions,
-    precision: meshcolors::FilterPrecision,
-) -> TextureUnitConfig {
-    TextureUnitConfig {
-        layout: LayoutOptions {
-            packing: hw.packing,
-            placement: hw.placement,
-            format,
-            unorm: hw.unorm,
-            max_dimension: ctx.limits().max_texture_dimension_2d,
-        },
-        trilinear: TrilinearMode::TwoLookups,
-        precision,
-        weights: WeightRule::Lavapipe,
-    }
 }
 
 fn compare(

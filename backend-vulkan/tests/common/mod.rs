@@ -4,7 +4,11 @@
 
 use std::sync::{Mutex, OnceLock};
 
-use meshcolors_vulkan::{Context, ContextDesc, InitError, Validation, ValidationMessage};
+use meshcolors::{LayoutOptions, TexelFormat};
+use meshcolors_cpu::{TextureUnitConfig, TrilinearMode, WeightRule};
+use meshcolors_vulkan::{
+    Context, ContextDesc, HardwareOptions, InitError, Validation, ValidationMessage,
+};
 
 static LOCK: OnceLock<Mutex<()>> = OnceLock::new();
 
@@ -69,4 +73,25 @@ pub(crate) fn with_context<R>(name: &str, f: impl FnOnce(&Context) -> R) -> Opti
         }
     );
     Some(out)
+}
+
+/// The CPU texture-unit model of a hardware-path sampler built with `format` and `hw` on
+/// `ctx`, at the device's precision bits, under lavapipe's measured weight rule.
+pub(crate) fn model_config(
+    ctx: &Context,
+    format: TexelFormat,
+    hw: HardwareOptions,
+) -> TextureUnitConfig {
+    TextureUnitConfig {
+        layout: LayoutOptions {
+            packing: hw.packing,
+            placement: hw.placement,
+            format,
+            unorm: hw.unorm,
+            max_dimension: ctx.limits().max_image_dimension2_d,
+        },
+        trilinear: TrilinearMode::TwoLookups,
+        precision: ctx.precision(),
+        weights: WeightRule::Lavapipe,
+    }
 }

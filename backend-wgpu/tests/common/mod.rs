@@ -5,8 +5,10 @@
 use std::sync::{Mutex, MutexGuard, OnceLock};
 
 use glam::{Vec3, Vec4};
+use meshcolors::{FilterPrecision, LayoutOptions, TexelFormat};
 use meshcolors::{MeshColors, MipChain, Query, Resolution, Topology};
-use meshcolors_wgpu::{GpuContext, HeadlessOptions};
+use meshcolors_cpu::{TextureUnitConfig, TrilinearMode, WeightRule};
+use meshcolors_wgpu::{GpuContext, HardwareOptions, HeadlessOptions};
 
 static GPU: OnceLock<Mutex<Result<GpuContext, String>>> = OnceLock::new();
 
@@ -145,4 +147,26 @@ pub(crate) fn random_queries(rng: &mut Rng, faces: u32, n: usize) -> Vec<Query> 
             Query::new(face, b, lod)
         })
         .collect()
+}
+
+/// The CPU texture-unit model of a hardware-path sampler built with `format` and `hw` on
+/// `ctx`, at the device's `precision`, under lavapipe's measured weight rule.
+pub(crate) fn model_config(
+    ctx: &GpuContext,
+    format: TexelFormat,
+    hw: HardwareOptions,
+    precision: FilterPrecision,
+) -> TextureUnitConfig {
+    TextureUnitConfig {
+        layout: LayoutOptions {
+            packing: hw.packing,
+            placement: hw.placement,
+            format,
+            unorm: hw.unorm,
+            max_dimension: ctx.limits().max_texture_dimension_2d,
+        },
+        trilinear: TrilinearMode::TwoLookups,
+        precision,
+        weights: WeightRule::Lavapipe,
+    }
 }
