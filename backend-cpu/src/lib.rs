@@ -112,12 +112,15 @@
 //! [`Requirements`]: meshcolors::Requirements
 //! [`Resolution::MAX`]: meshcolors::Resolution::MAX
 
+mod camera;
 mod exact;
 mod huge_pages;
 mod pipeline;
 mod prefetch;
 mod sampler;
+pub mod raster;
 pub mod texture_unit;
 
+pub use camera::Camera;
 pub use sampler::{CpuSampler, Kernel, Mode};
 pub use texture_unit::{TextureUnitConfig, TextureUnitSampler, TrilinearMode, WeightRule};

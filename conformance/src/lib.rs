@@ -53,7 +53,6 @@
 //! `meshcolors-cpu` in `f64`, checked bit for bit against `meshcolors::filter::sample_f64`.
 
 pub mod backends;
-mod camera;
 pub mod cpu_texture_unit;
 pub mod diff;
 pub mod fuzzing;
@@ -63,7 +62,8 @@ pub mod model_reference;
 pub mod obj;
 pub mod output;
 pub mod plot;
-pub mod raster;
+/// The CPU rasterizer, now in `meshcolors-cpu` (re-exported so the suite's paths stay).
+pub use meshcolors_cpu::raster;
 pub mod report;
 mod runner;
 pub mod scene;
@@ -74,7 +74,7 @@ pub mod vulkan_backend;
 #[cfg(feature = "wgpu")]
 pub mod wgpu_backend;
 
-pub use camera::Camera;
+pub use meshcolors_cpu::Camera;
 pub use runner::{
     Report, RunImages, RunKind, RunOptions, RunRecord, SceneSummary, Skipped, Unavailable,
     require_gpu, run,

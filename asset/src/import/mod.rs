@@ -1,0 +1,1 @@
+//! Importing OBJ and glTF files.

@@ -1,0 +1,134 @@
+//! What an import produces: one triangle mesh whose faces index shared positions (so a UV or
+//! normal seam does not split a vertex), with the per-corner attributes and materials that
+//! baking needs, and a summary of everything the import changed or left out.
+
+use glam::{Vec2, Vec3, Vec4};
+
+/// A triangle mesh read from a file, ready for mesh colors.
+///
+/// # Contract
+/// - `faces[f]` indexes `positions`; every position is used by some face and is finite.
+/// - Per-corner attributes (`uvs`, `colors`) are per face corner, `[corner 0, 1, 2]` of
+///   `faces[f]`, so that a vertex on a UV seam keeps both sides' UVs. Each is `None` when no face
+///   of the file has it; a face without it in a file where others have it gets `None` in
+///   `face_uvs` / `face_colors` (and the [`ImportSummary`] counts it).
+/// - `face_material[f]` indexes `materials`, or is `None` for the default material.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Asset {
+    /// The file it came from, as given, for messages.
+    pub source: String,
+    /// Vertex positions, after node transforms (glTF) and the optional weld.
+    pub positions: Vec<Vec3>,
+    /// Triangles: three indices into `positions` each.
+    pub faces: Vec<[u32; 3]>,
+    /// Texture coordinates per face corner (the material's base color set), if any.
+    pub face_uvs: Option<Vec<Option<[Vec2; 3]>>>,
+    /// Vertex colors per face corner, linear RGBA (glTF `COLOR_0`, OBJ `v x y z r g b`), if any.
+    pub face_colors: Option<Vec<Option<[Vec4; 3]>>>,
+    /// The material of each face.
+    pub face_material: Vec<Option<u32>>,
+    /// Materials.
+    pub materials: Vec<Material>,
+    /// Images the materials refer to, decoded.
+    pub images: Vec<Image>,
+    /// What the import changed or left out.
+    pub summary: ImportSummary,
+}
+
+/// The part of a material baking uses: the base color.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Material {
+    /// The material's name in the file (empty when it has none).
+    pub name: String,
+    /// Base color factor, linear RGBA (glTF `baseColorFactor`, OBJ `Kd` with alpha `d`).
+    pub base_color: Vec4,
+    /// The base color texture, multiplied by `base_color`, if any.
+    pub base_color_texture: Option<TextureRef>,
+}
+
+/// A material's use of an image.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TextureRef {
+    /// Index into [`Asset::images`].
+    pub image: u32,
+    /// How coordinates outside `[0, 1]` wrap, `[u, v]`.
+    pub wrap: [Wrap; 2],
+}
+
+/// Texture coordinate wrapping.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Wrap {
+    /// Repeat (the default of both OBJ and glTF).
+    #[default]
+    Repeat,
+    /// Mirrored repeat.
+    MirroredRepeat,
+    /// Clamp to the edge texel.
+    ClampToEdge,
+}
+
+/// A decoded image: 8-bit RGBA rows, top row first (`v = 0` at the top row as glTF and, after
+/// the flip the OBJ importer applies to `vt`, OBJ).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Image {
+    /// Where it came from (a path, or `"<embedded N>"`).
+    pub name: String,
+    /// Width in texels.
+    pub width: u32,
+    /// Height in texels.
+    pub height: u32,
+    /// `width * height` texels, RGBA8, row-major from the top row.
+    pub texels: Vec<[u8; 4]>,
+    /// Whether the RGB channels are sRGB-encoded (base color textures are; alpha is linear).
+    pub srgb: bool,
+}
+
+/// What an import changed or left out, so that nothing is lost silently.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct ImportSummary {
+    /// Triangles in the result.
+    pub triangles: usize,
+    /// Polygons with more than three corners, triangulated (OBJ fans; glTF strips and fans count
+    /// as converted primitives instead).
+    pub polygons_triangulated: usize,
+    /// glTF triangle strips and fans converted to triangle lists.
+    pub primitives_converted: usize,
+    /// Points dropped (OBJ `p`, glTF `POINTS` primitives: counted in points).
+    pub points_dropped: usize,
+    /// Line segments dropped (OBJ `l`, glTF `LINES`/`LINE_STRIP`/`LINE_LOOP`).
+    pub lines_dropped: usize,
+    /// Triangles dropped because they repeat a vertex (after the weld too).
+    pub degenerate_dropped: usize,
+    /// Positions merged into another by the weld.
+    pub welded: usize,
+    /// Positions defined in the file that no face uses (left out).
+    pub unused_vertices: usize,
+    /// Meshes / groups / primitives merged into the one mesh.
+    pub parts: usize,
+    /// Faces without UVs in a file where other faces have them.
+    pub faces_without_uvs: usize,
+    /// Anything else worth telling the user, one line each (a texture file that could not be
+    /// read and was replaced by its material's factor, an unsupported extension, ...).
+    pub notes: Vec<String>,
+}
+
+/// How to import.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ImportOptions {
+    /// Merge positions closer than this (absolute, in the file's units after transforms);
+    /// `None` merges only bit-identical positions (glTF files repeat positions per primitive
+    /// and per seam; OBJ files index shared positions already). Negative or non-finite is an
+    /// error.
+    pub weld_epsilon: Option<f32>,
+    /// Size limits for everything the import allocates.
+    pub limits: meshcolors::Limits,
+}
+
+impl Default for ImportOptions {
+    fn default() -> Self {
+        ImportOptions {
+            weld_epsilon: None,
+            limits: meshcolors::Limits::DEFAULT,
+        }
+    }
+}

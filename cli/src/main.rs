@@ -1,0 +1,2 @@
+//! The `meshcolors` command.
+fn main() {}
