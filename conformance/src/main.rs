@@ -27,7 +27,8 @@ struct Args {
     /// Per-face resolution for --obj (a power of two, 1..8192; default 8). Only with --obj.
     #[arg(long, requires = "obj")]
     resolution: Option<u32>,
-    /// Output folder (default: target/conformance in the workspace, or $CARGO_TARGET_DIR/conformance;
+    /// Output folder (default: $CARGO_TARGET_DIR/conformance, else target/conformance in the
+    /// workspace it was built in, else ./meshcolors-conformance for an installed binary;
     /// the self-test's default is its `self-test` subfolder).
     #[arg(long)]
     out: Option<PathBuf>,

@@ -154,16 +154,24 @@ pub fn file_part(s: &str) -> String {
         .collect()
 }
 
-/// The default output folder: `$CARGO_TARGET_DIR/conformance` when that is set, else
-/// `target/conformance` in the workspace root (the parent of this crate's manifest folder).
+/// The default output folder: `$CARGO_TARGET_DIR/conformance` when that is set; else
+/// `target/conformance` in the workspace root when the binary was built from this repository
+/// (the parent of this crate's manifest folder holds the workspace's `Cargo.toml`); else, for a
+/// binary from `cargo install` (whose manifest folder is in the cargo registry, not a place
+/// to write to), `meshcolors-conformance` in the current directory.
 pub fn default_out_dir() -> PathBuf {
     if let Some(t) = std::env::var_os("CARGO_TARGET_DIR") {
         return PathBuf::from(t).join("conformance");
     }
     let manifest = Path::new(env!("CARGO_MANIFEST_DIR"));
-    manifest
-        .parent()
-        .unwrap_or(manifest)
-        .join("target")
-        .join("conformance")
+    match manifest.parent() {
+        Some(root) if is_workspace_root(root) => root.join("target").join("conformance"),
+        _ => PathBuf::from("meshcolors-conformance"),
+    }
+}
+
+/// Whether `dir` holds a `Cargo.toml` with a `[workspace]` table.
+fn is_workspace_root(dir: &Path) -> bool {
+    std::fs::read_to_string(dir.join("Cargo.toml"))
+        .is_ok_and(|toml| toml.lines().any(|l| l.trim() == "[workspace]"))
 }
