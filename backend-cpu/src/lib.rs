@@ -22,13 +22,10 @@
 //! let res = [Resolution::new(8)?, Resolution::new(2)?];
 //! let colors = MeshColors::from_vertex_colors(topo, &res, &[Vec4::X, Vec4::Y, Vec4::Z, Vec4::W])?;
 //! let chain = MipChain::build(&colors);
-//! let req = Requirements {
-//!     filters: FilterSet::ALL,
-//!     mips: true,
-//!     max_resolution: Resolution::new(8)?,
-//!     faces: 2,
-//!     values: Requirements::LDR,
-//! };
+//! // What these colors need, read off them (faces, largest R, value range); trilinear brings
+//! // the coarser levels.
+//! let req = Requirements::for_colors(&colors, FilterSet::ALL);
+//! assert!(req.mips && req.faces == 2 && req.values == [0.0, 1.0]);
 //! let mut sampler = CpuSampler::new(&chain, &req, Mode::Exact)?;
 //! let queries = [Query::new(0, [0.5, 0.25, 0.25], 0.0), Query::new(1, [0.2, 0.3, 0.5], 1.3)];
 //! let mut out = [Vec4::ZERO; 2];
@@ -117,8 +114,8 @@ mod exact;
 mod huge_pages;
 mod pipeline;
 mod prefetch;
-mod sampler;
 pub mod raster;
+mod sampler;
 pub mod texture_unit;
 
 pub use camera::Camera;

@@ -183,6 +183,30 @@ impl Requirements {
     /// The value range of colors in `[0, 1]`.
     pub const LDR: [f32; 2] = [0.0, 1.0];
 
+    /// What sampling `colors` with `filters` needs: their face count, largest resolution and
+    /// [`MeshColors::value_range`](crate::MeshColors::value_range); coarser levels only when
+    /// `filters` has trilinear ([`Requirements::with_mips`] asks for them for nearest or linear
+    /// at a level of detail past 0): a sampler of the finest level builds nothing more.
+    pub fn for_colors(colors: &crate::MeshColors, filters: FilterSet) -> Requirements {
+        let topo = colors.topology();
+        let max_resolution = (0..topo.face_count())
+            .map(|f| colors.resolution(f))
+            .max()
+            .unwrap_or(Resolution::ONE);
+        Requirements {
+            filters,
+            mips: filters.contains(Filter::Trilinear),
+            max_resolution,
+            faces: topo.face_count(),
+            values: colors.value_range(),
+        }
+    }
+
+    /// The same requirements, reading coarser levels (minification, trilinear) or not.
+    pub fn with_mips(self, mips: bool) -> Requirements {
+        Requirements { mips, ..self }
+    }
+
     /// Whether [`Requirements::values`] reaches outside `[0, 1]`.
     pub fn hdr(&self) -> bool {
         !(self.values[0] >= 0.0 && self.values[1] <= 1.0)

@@ -285,6 +285,22 @@ impl MeshColors {
         Resolution::from_log2(self.store.edge_k[edge as usize]).unwrap_or(Resolution::MAX)
     }
 
+    /// The range `[lowest, highest]` of every channel of every stored sample (`[0, 0]` with
+    /// none), the `values` a [`Requirements`](crate::Requirements) for these colors declares.
+    /// Filtering stays inside it: every filter is a convex combination of stored samples (mip
+    /// levels are too).
+    pub fn value_range(&self) -> [f32; 2] {
+        let st = &self.store;
+        let mut it = st.vertices.iter().chain(&st.edges).chain(&st.faces);
+        let Some(first) = it.next() else {
+            return [0.0, 0.0];
+        };
+        let (lo, hi) = it.fold((first.min_element(), first.max_element()), |(lo, hi), c| {
+            (lo.min(c.min_element()), hi.max(c.max_element()))
+        });
+        [lo, hi]
+    }
+
     /// The finest absolute level of any face.
     #[inline]
     pub fn max_level(&self) -> u8 {
