@@ -700,11 +700,10 @@ fn pick_device(
         if props.api_version < vk::API_VERSION_1_1 {
             continue;
         }
-        if let Some(want) = &selector.name_contains {
-            if !name.to_lowercase().contains(&want.to_lowercase()) {
+        if let Some(want) = &selector.name_contains
+            && !name.to_lowercase().contains(&want.to_lowercase()) {
                 continue;
             }
-        }
         // SAFETY: as above.
         let families = unsafe { instance.get_physical_device_queue_family_properties(pd) };
         let need = vk::QueueFlags::GRAPHICS | vk::QueueFlags::COMPUTE;

@@ -674,25 +674,23 @@ impl GraphicsPipeline {
                 if self.has_inputs { "needs" } else { "takes no" }
             )));
         }
-        if let Some(v) = vertices {
-            if !v.usage.contains(vk::BufferUsageFlags::VERTEX_BUFFER) {
+        if let Some(v) = vertices
+            && !v.usage.contains(vk::BufferUsageFlags::VERTEX_BUFFER) {
                 return Err(Error::Backend(
                     "vertex buffer created without VERTEX_BUFFER usage".into(),
                 ));
             }
-        }
         if color.format != self.desc.color || depth.is_some() != self.desc.depth {
             return Err(Error::Backend(
                 "render target does not match the pipeline's target description".into(),
             ));
         }
-        if let Some(dimg) = depth {
-            if dimg.extent != color.extent || dimg.format != vk::Format::D32_SFLOAT {
+        if let Some(dimg) = depth
+            && (dimg.extent != color.extent || dimg.format != vk::Format::D32_SFLOAT) {
                 return Err(Error::Backend(
                     "depth image must be D32_SFLOAT of the color size".into(),
                 ));
             }
-        }
         let sh = &ctx.shared;
         let d = &sh.device;
         let mut views = vec![color.view];

@@ -183,11 +183,10 @@ impl GpuContext {
     /// [`Error::Backend`] when the device was lost or an error escaped the error scopes.
     pub fn check_health(&self) -> Result<(), Error> {
         // A non-blocking poll lets wgpu run a pending device-lost callback.
-        if let Err(e) = self.device.poll(wgpu::PollType::Poll) {
-            if let Ok(mut h) = self.health.lock() {
+        if let Err(e) = self.device.poll(wgpu::PollType::Poll)
+            && let Ok(mut h) = self.health.lock() {
                 h.lost.get_or_insert_with(|| e.to_string());
             }
-        }
         let mut h = self
             .health
             .lock()

@@ -129,6 +129,8 @@ struct HwData {
     levels: [LevelEntry; MAX_LEVELS],
     bytes: u64,
     allocated: u64,
+    /// One page, bound as a 2D texture ([`view_dimension`]).
+    single_page: bool,
     size: [u32; 2],
     mips: bool,
     format: TexelFormat,
@@ -165,6 +167,14 @@ impl HwData {
         ctx.check_texture("mesh-color layout texture", size[0], size[1])?;
         let frame_bytes = std::mem::size_of_val(layout.frames()) as u64;
         ctx.check_buffer("face frames (bytes)", frame_bytes, true)?;
+        // A one-page atlas is bound as a plain 2D texture (`shaders::hardware_single_page`):
+        // wgpu's GL backend makes a one-layer texture a `TEXTURE_2D`, which a 2D-array view
+        // cannot read. For the same reason, on GL a square array of a multiple of six layers
+        // (a cube map there) gets one more, unused layer.
+        let single_page = pages == 1;
+        let cube_guess =
+            ctx.adapter_info().backend == wgpu::Backend::Gl && pages % 6 == 0 && size[0] == size[1];
+        let layers = pages + u32::from(cube_guess);
         let (texture, frames, sampler) = ctx.scoped("hardware layout upload", || {
             // Level by level: only one level's bytes are held at a time.
             let d = ctx.device();
@@ -173,7 +183,7 @@ impl HwData {
                 size: wgpu::Extent3d {
                     width: size[0],
                     height: size[1],
-                    depth_or_array_layers: pages,
+                    depth_or_array_layers: layers,
                 },
                 mip_level_count: plan.mip_count,
                 sample_count: 1,
@@ -228,7 +238,8 @@ impl HwData {
             Ok::<_, Error>((texture, frames, sampler))
         })??;
         let view = texture.create_view(&wgpu::TextureViewDescriptor {
-            dimension: Some(wgpu::TextureViewDimension::D2Array),
+            dimension: Some(view_dimension(single_page)),
+            array_layer_count: Some(pages),
             ..Default::default()
         });
         Ok(HwData {
@@ -239,7 +250,8 @@ impl HwData {
             frames,
             levels: plan.levels,
             bytes: plan.texel_bytes + frame_bytes,
-            allocated: plan.allocated_bytes + frame_bytes,
+            allocated: plan.allocated_bytes / u64::from(pages) * u64::from(layers) + frame_bytes,
+            single_page,
             size,
             mips,
             format,
@@ -256,7 +268,25 @@ impl HwData {
     }
 }
 
-fn layout_entries(stage: wgpu::ShaderStages) -> [wgpu::BindGroupLayoutEntry; 4] {
+/// How the atlas is bound: 2D for one page, else a 2D array.
+fn view_dimension(single_page: bool) -> wgpu::TextureViewDimension {
+    if single_page {
+        wgpu::TextureViewDimension::D2
+    } else {
+        wgpu::TextureViewDimension::D2Array
+    }
+}
+
+/// The hardware shader for the atlas' binding ([`view_dimension`]).
+fn shader_source(single_page: bool) -> std::borrow::Cow<'static, str> {
+    if single_page {
+        meshcolors::shaders::hardware_single_page().into()
+    } else {
+        meshcolors::shaders::HARDWARE.into()
+    }
+}
+
+fn layout_entries(stage: wgpu::ShaderStages, single_page: bool) -> [wgpu::BindGroupLayoutEntry; 4] {
     use wgpu::BufferBindingType as B;
     [
         buffer_entry(0, stage, B::Storage { read_only: true }),
@@ -265,7 +295,7 @@ fn layout_entries(stage: wgpu::ShaderStages) -> [wgpu::BindGroupLayoutEntry; 4] 
             visibility: stage,
             ty: wgpu::BindingType::Texture {
                 sample_type: wgpu::TextureSampleType::Float { filterable: true },
-                view_dimension: wgpu::TextureViewDimension::D2Array,
+                view_dimension: view_dimension(single_page),
                 multisampled: false,
             },
             count: None,
@@ -317,11 +347,11 @@ impl HardwareKernel {
                 });
                 let module = d.create_shader_module(wgpu::ShaderModuleDescriptor {
                     label: Some("meshcolors hardware"),
-                    source: wgpu::ShaderSource::Wgsl(meshcolors::shaders::HARDWARE.into()),
+                    source: wgpu::ShaderSource::Wgsl(shader_source(data.single_page)),
                 });
                 use wgpu::BufferBindingType as B;
                 let c = wgpu::ShaderStages::COMPUTE;
-                let mut entries = layout_entries(c).to_vec();
+                let mut entries = layout_entries(c, data.single_page).to_vec();
                 entries.push(buffer_entry(4, c, B::Storage { read_only: true }));
                 entries.push(buffer_entry(5, c, B::Storage { read_only: false }));
                 let layout = d.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
@@ -515,9 +545,10 @@ impl HardwareScene {
                 );
                 let module = d.create_shader_module(wgpu::ShaderModuleDescriptor {
                     label: Some("meshcolors hardware"),
-                    source: wgpu::ShaderSource::Wgsl(meshcolors::shaders::HARDWARE.into()),
+                    source: wgpu::ShaderSource::Wgsl(shader_source(data.single_page)),
                 });
-                let mut entries = layout_entries(wgpu::ShaderStages::FRAGMENT).to_vec();
+                let mut entries =
+                    layout_entries(wgpu::ShaderStages::FRAGMENT, data.single_page).to_vec();
                 entries.push(buffer_entry(
                     6,
                     wgpu::ShaderStages::VERTEX,

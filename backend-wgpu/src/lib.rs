@@ -85,6 +85,9 @@ mod render;
 mod sampler;
 mod software;
 
+/// The wgpu this crate is built against, so that a caller's types match its major version.
+pub use wgpu;
+
 pub use baseline::PlainTextureSampler;
 pub use context::{GpuContext, HeadlessOptions, check_buffer_size, check_texture_size};
 pub use hardware::{HardwareOptions, check_filterable};

@@ -36,9 +36,8 @@ fn no_adapter_is_a_typed_error_with_the_remedy() {
     }
 }
 
-fn require_gpu() -> bool {
-    std::env::var("MESHCOLORS_REQUIRE_GPU").as_deref() == Ok("1")
-}
+mod common;
+use common::require_gpu;
 
 #[test]
 fn device_failures_are_typed_errors() {

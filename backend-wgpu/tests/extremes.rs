@@ -214,7 +214,7 @@ fn hardware_path_huge_weights_and_extreme_colors_match_the_model() {
                 hardware: hw,
             };
             let mut gpu_s = WgpuSampler::new(ctx, &chain, opts).unwrap();
-            let precision = gpu_s.capabilities().precision.unwrap();
+            let precision = gpu_s.capabilities().precision;
             let config = model_config(ctx, format, hw, precision);
             let mut model = TextureUnitSampler::new(&chain, config).unwrap();
             for f in Filter::ALL {

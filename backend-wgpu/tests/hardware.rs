@@ -48,10 +48,8 @@ fn compare(
         hardware: hw,
     };
     let mut gpu_s = WgpuSampler::new(ctx, chain, opts).unwrap();
-    let precision = gpu_s
-        .capabilities()
-        .precision
-        .expect("Vulkan reports its filter precision");
+    // Reported on Vulkan; GL reports none (the calibration finds it either way).
+    let precision = gpu_s.capabilities().precision;
     let mut cpu_s =
         TextureUnitSampler::new(chain, model_config(ctx, format, hw, precision)).unwrap();
     let mut a = vec![Color::ZERO; qs.len()];

@@ -2,13 +2,14 @@
 
 mod common;
 
-use common::{gpu, grid_mesh};
+use common::{gpu, grid_mesh, model_config};
 use glam::{Mat4, Vec2, Vec3, Vec4};
 use meshcolors::{Color, Error, Filter, MipChain, Query, filter::lod_from_footprint};
-use meshcolors::{LayoutOptions, Sampler, TexelFormat};
-use meshcolors_cpu::{TextureUnitConfig, TextureUnitSampler};
+use meshcolors::{Sampler, TexelFormat};
+use meshcolors_cpu::TextureUnitSampler;
 use meshcolors_wgpu::{
-    GpuContext, GpuPath, Image, RenderOptions, Renderer, SamplerOptions, WgpuSampler,
+    GpuContext, GpuPath, HardwareOptions, Image, RenderOptions, Renderer, SamplerOptions,
+    WgpuSampler,
 };
 
 /// The grid mesh seen face-on, scaled so that it leaves a border: clip = (0.8 x, 0.8 y, 0.5).
@@ -154,12 +155,34 @@ fn render(ctx: &GpuContext, chain: &MipChain, pos: &[Vec3], o: RenderOptions, w:
         .unwrap()
 }
 
+/// Whether the device renders to the `Rgba32Float` target these tests compare with `f32`
+/// references; prints `skipped: <test>: <reason>` when not (wgpu's GL backend on llvmpipe).
+/// Not a failure even with `MESHCOLORS_REQUIRE_GPU`: the device is there, and says what it
+/// cannot do.
+fn renders_f32(ctx: &GpuContext, test: &str) -> bool {
+    let target = wgpu::TextureFormat::Rgba32Float;
+    let ok = ctx
+        .format_features(target)
+        .allowed_usages
+        .contains(wgpu::TextureUsages::RENDER_ATTACHMENT);
+    if !ok {
+        eprintln!(
+            "skipped: {test}: {target:?} is not a render target on {}",
+            ctx.describe()
+        );
+    }
+    ok
+}
+
 #[test]
 fn software_renderer_matches_cpu_sampling_magnified_and_minified() {
     let Some(g) = gpu("software_renderer_matches_cpu_sampling") else {
         return;
     };
     let ctx = g.as_ref().unwrap();
+    if !renders_f32(ctx, "software_renderer_matches_cpu_sampling") {
+        return;
+    }
     let (pos, tris, chain) = grid_mesh(&[4, 8, 16, 32]);
     // 96 px: faces about 26 px, lod < 0 (magnified) everywhere; 40 px: faces about 11 px,
     // R = 16 and 32 minified (lod 0.6 and 1.6, away from the nearest-level boundaries).
@@ -191,6 +214,9 @@ fn renderer_without_mips_uploads_only_the_finest_level() {
         return;
     };
     let ctx = g.as_ref().unwrap();
+    if !renders_f32(ctx, "renderer_without_mips_uploads_only_the_finest_level") {
+        return;
+    }
     let (pos, tris, chain) = grid_mesh(&[8]);
     let o = RenderOptions {
         mips: false,
@@ -214,6 +240,9 @@ fn renderer_errors_are_typed() {
         return;
     };
     let ctx = g.as_ref().unwrap();
+    if !renders_f32(ctx, "renderer_errors_are_typed") {
+        return;
+    }
     let (mut pos, _, chain) = grid_mesh(&[4]);
     let o = RenderOptions::default();
     assert!(matches!(
@@ -261,10 +290,14 @@ fn hardware_renderer_matches_the_cpu_texture_unit_model() {
         return;
     };
     let ctx = g.as_ref().unwrap();
+    if !renders_f32(ctx, "hardware_renderer_matches_the_cpu_texture_unit_model") {
+        return;
+    }
     let (pos, tris, chain) = grid_mesh(&[4, 8, 16, 32]);
     let w = 96;
     for format in [TexelFormat::Rgba8Unorm, TexelFormat::Rgba32Float] {
-        // The model with the device's precision and limit, as the GPU sampler reports them.
+        // The model of the layout the renderer builds (the default), with the rule calibrated
+        // on the device.
         let caps = WgpuSampler::capabilities_for(
             ctx,
             SamplerOptions {
@@ -273,15 +306,7 @@ fn hardware_renderer_matches_the_cpu_texture_unit_model() {
             },
         )
         .unwrap();
-        let config = TextureUnitConfig {
-            layout: LayoutOptions {
-                format,
-                max_dimension: ctx.limits().max_texture_dimension_2d,
-                ..LayoutOptions::default()
-            },
-            precision: caps.precision.unwrap(),
-            ..TextureUnitConfig::default()
-        };
+        let config = model_config(ctx, format, HardwareOptions::default(), caps.precision);
         let mut model = TextureUnitSampler::new(&chain, config).unwrap();
         let f = Filter::Linear;
         let o = RenderOptions {

@@ -378,10 +378,10 @@ pub fn fix_checksums(data: &[u8]) -> Option<Vec<u8>> {
 /// ([`fix_checksums`]), see the [module docs](self). Panics only on a broken contract.
 pub fn file_reader(data: &[u8]) {
     read_file_case(data);
-    if let Some(fixed) = fix_checksums(data) {
-        if fixed != data {
-            read_file_case(&fixed);
-        }
+    if let Some(fixed) = fix_checksums(data)
+        && fixed != data
+    {
+        read_file_case(&fixed);
     }
 }
 

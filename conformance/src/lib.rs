@@ -76,8 +76,8 @@ pub mod wgpu_backend;
 
 pub use meshcolors_cpu::Camera;
 pub use runner::{
-    Report, RunImages, RunKind, RunOptions, RunRecord, SceneSummary, Skipped, Unavailable,
-    require_gpu, run,
+    Report, Required, RunImages, RunKind, RunOptions, RunRecord, SceneSummary, Skipped,
+    Unavailable, expect_adapter, required_backends, run,
 };
 pub use scene::{Mesh, Scene};
 pub use tolerance::{AppliedTolerance, NamedTolerance, Tolerance, ToleranceOverride};

@@ -7,7 +7,7 @@ use std::process::ExitCode;
 use clap::Parser;
 use meshcolors::Resolution;
 use meshcolors_conformance::{
-    HarnessError, RunOptions, Scene, backends, obj, output, report, require_gpu, run, scene,
+    HarnessError, RunOptions, Scene, backends, obj, output, report, required_backends, run, scene,
     selftest,
 };
 
@@ -175,11 +175,18 @@ fn main_inner(args: &Args) -> Result<bool, HarnessError> {
     print!("{}", report::table(&rep));
     report::write(&rep, &out_dir)?;
     println!("report: {}", out_dir.join("index.html").display());
-    let strict = require_gpu();
-    if strict && !rep.unavailable.is_empty() {
-        println!("FAILED: MESHCOLORS_REQUIRE_GPU=1 and some backends are unavailable");
+    let required = required_backends();
+    for u in rep
+        .unavailable
+        .iter()
+        .filter(|u| required.requires(&u.backend))
+    {
+        println!(
+            "FAILED: MESHCOLORS_REQUIRE_GPU requires {} but it is unavailable: {}",
+            u.backend, u.reason
+        );
     }
-    Ok(rep.passed_requiring(strict))
+    Ok(rep.passed_requiring(&required))
 }
 
 fn main() -> ExitCode {

@@ -1,19 +1,26 @@
 //! The second reference of a GPU hardware-path run: the CPU texture-unit model
-//! ([`meshcolors_cpu::TextureUnitSampler`]) built with the GPU's own configuration (texel
-//! format, UNORM strategy, packing, placement, device texture limit, and the
-//! `subTexelPrecisionBits`/`mipmapPrecisionBits` the device reports).
+//! ([`meshcolors_cpu::TextureUnitSampler`]) built with the GPU's own layout (texel format, UNORM
+//! strategy, packing, placement, device texture limit) and the filter rule *calibrated* on
+//! that device ([`meshcolors_cpu::texture_unit::calibrate`]): probes sampled through the
+//! backend itself, matched against every modelled rule. Never a default, never a device name.
 //!
 //! The gold diff of a hardware run measures what the user trades for speed (bilinear cells,
 //! 8-bit texels); its tolerance has to hold that trade (`max_diff` above 0.37), so it catches
 //! little. The model diff measures whether the GPU filtered the layout the way the model
-//! says a texture unit does, and its tolerance is tight: on lavapipe, whose rule the model
-//! implements ([`WeightRule::Lavapipe`]), it is zero on every format.
+//! says a texture unit does, and its tolerance is tight: zero where the calibration found a
+//! rule with the device's bits on every probe (lavapipe, llvmpipe GL: [`WeightRule::Lavapipe`]
+//! on every format), else the largest difference the calibration measured, named as such.
 //!
 //! Only sample runs get it: a render run rasterizes on the GPU, so its barycentrics and lods
 //! are not the suite's queries and a bit-level comparison does not apply.
 
-use meshcolors::{Filter, LayoutOptions, LevelPlacement, Packing, TexelFormat, UnormStrategy};
-use meshcolors_cpu::{TextureUnitConfig, TrilinearMode, WeightRule};
+use std::collections::HashMap;
+use std::sync::{Mutex, OnceLock};
+
+use meshcolors::{Filter, LayoutOptions, LevelPlacement, Packing, UnormStrategy};
+use meshcolors_cpu::TextureUnitConfig;
+pub use meshcolors_cpu::texture_unit::calibrate::DeviceSampling;
+use meshcolors_cpu::texture_unit::calibrate::{Calibration, calibrate};
 
 use crate::backends::SamplerConfig;
 use crate::tolerance::{NamedTolerance, Tolerance};
@@ -21,108 +28,115 @@ use crate::tolerance::{NamedTolerance, Tolerance};
 /// The model a hardware-path configuration is diffed against, and how close it must be.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ModelReference {
-    /// The model's configuration.
+    /// The model's configuration: the device's layout and its calibrated rule.
     pub config: TextureUnitConfig,
-    /// Whether the device is lavapipe, whose rule the model implements.
-    pub lavapipe: bool,
+    /// What the calibration found, or why it failed (then every model diff fails with it).
+    pub calibration: Result<Calibration, String>,
 }
 
 impl ModelReference {
-    /// The limit of the GPU's difference from the model with `filter`: [`LAVAPIPE_RULE`] on
-    /// lavapipe, else [`UNMEASURED_FLOAT`] or [`unmeasured`].
-    pub fn tolerance(&self, filter: Filter) -> NamedTolerance {
-        match (
-            self.lavapipe,
-            self.config.layout.format,
-            self.config.layout.unorm,
-        ) {
-            (true, _, _) => LAVAPIPE_RULE,
-            (false, TexelFormat::Rgba8Unorm, UnormStrategy::ScaleBias) => unmeasured(filter, 3.1),
-            (false, TexelFormat::Rgba8Unorm, _) => unmeasured(filter, 1.0),
-            (false, _, _) => UNMEASURED_FLOAT,
+    /// The limit of the GPU's difference from the model: [`CALIBRATED_RULE`] (bit-exact) when
+    /// the calibration matched, else [`UNMATCHED_RULE`] at the calibration's largest
+    /// difference.
+    pub fn tolerance(&self, _filter: Filter) -> NamedTolerance {
+        match &self.calibration {
+            Ok(c) if !c.matched => NamedTolerance {
+                tolerance: Tolerance::new(c.max_diff, 0),
+                ..UNMATCHED_RULE
+            },
+            _ => CALIBRATED_RULE,
+        }
+    }
+
+    /// The model's name in reports: its configuration, and `uncalibrated` when no rule
+    /// matched the device.
+    pub fn name(&self) -> String {
+        match &self.calibration {
+            Ok(c) if c.matched => self.config.name(),
+            Ok(_) => format!("{} (no rule matched)", self.config.name()),
+            Err(_) => format!("{} (calibration failed)", self.config.name()),
         }
     }
 }
 
+/// Calibrations done in this process, by backend, device and layout: probing a device once.
+type CalibrationCache = HashMap<(String, String, LayoutOptions), Result<Calibration, String>>;
+static CALIBRATIONS: OnceLock<Mutex<CalibrationCache>> = OnceLock::new();
+
 /// The model of a GPU's hardware-path configuration `config` laid out with `packing`,
-/// `placement` and `unorm` (what the backend uses). `lavapipe`: the device is lavapipe, whose
-/// filter rule the model implements, so the limit is bit-exactness; any other device gets
-/// [`unmeasured`] limits. `None` unless `config` is a hardware path with a texel format.
-///
-/// The weight rule is [`WeightRule::Lavapipe`] on every device: it is the only measured one.
+/// `placement` and `unorm` (what the backend uses), with the rule calibrated on `device`
+/// (`device_name` keys the cache; `device` samples through the backend). `None` unless
+/// `config` is a hardware path with a texel format.
 pub fn for_gpu(
     config: &SamplerConfig,
     packing: Packing,
     placement: LevelPlacement,
     unorm: UnormStrategy,
-    lavapipe: bool,
+    device_name: &str,
+    device: &mut DeviceSampling<'_>,
 ) -> Option<ModelReference> {
     if config.info.path != meshcolors::Path::Hardware {
         return None;
     }
     let format = config.info.format?;
     let caps = &config.capabilities;
-    let model = TextureUnitConfig {
-        layout: LayoutOptions {
-            packing,
-            placement,
-            format,
-            unorm,
-            max_dimension: caps
-                .max_texture_dimension
-                .unwrap_or(LayoutOptions::default().max_dimension),
-        },
-        // The GPU shaders blend two bilinear lookups in f32.
-        trilinear: TrilinearMode::TwoLookups,
-        precision: caps.precision.unwrap_or_default(),
-        weights: WeightRule::Lavapipe,
+    let layout = LayoutOptions {
+        packing,
+        placement,
+        format,
+        unorm,
+        max_dimension: caps
+            .max_texture_dimension
+            .unwrap_or(LayoutOptions::default().max_dimension),
+    };
+    // The precision the device reports is only the first candidate; GL reports none.
+    let reported = caps.precision.unwrap_or_default();
+    let key = (config.info.backend.clone(), device_name.to_string(), layout);
+    let cache = CALIBRATIONS.get_or_init(|| Mutex::new(HashMap::new()));
+    let known = cache.lock().ok().and_then(|c| c.get(&key).cloned());
+    let calibration = known.unwrap_or_else(|| {
+        let c = calibrate(layout, reported, device).map_err(|e| e.to_string());
+        if let Ok(mut m) = cache.lock() {
+            m.insert(key, c.clone());
+        }
+        c
+    });
+    let config = match &calibration {
+        Ok(c) => c.config,
+        // Reported as failed; the model is never used then.
+        Err(_) => meshcolors_cpu::texture_unit::calibrate::candidates(layout, reported)[0],
     };
     Some(ModelReference {
-        config: model,
-        lavapipe,
+        config,
+        calibration,
     })
 }
 
-/// On lavapipe: bit-exact, every format and filter. Measured with
-/// `cargo run --release -p meshcolors-conformance` on llvmpipe (LLVM 15.0.6, Mesa 22.3): all
-/// 60 wgpu and Vulkan hardware sample runs (every canonical scene, `Rgba8Unorm`,
-/// `Rgba16Float`, `Rgba32Float`, nearest, linear, trilinear) have the model's bits in every
-/// one of their 2 001 522 pixels; the backends' tests find the same over every packing,
-/// placement and UNORM strategy.
-pub const LAVAPIPE_RULE: NamedTolerance = NamedTolerance {
-    name: "lavapipe's measured filter rule: bit-exact",
+/// Every probe of the calibration had the device's bits: the model is the device's rule, so
+/// the limit is bit-exactness. Measured: lavapipe (Vulkan, Mesa 22.3.6) and llvmpipe through
+/// wgpu's GL backend calibrate to lavapipe's rule on every format, and then every pixel of
+/// every hardware sample run has the model's bits.
+pub const CALIBRATED_RULE: NamedTolerance = NamedTolerance {
+    name: "the device's calibrated filter rule: bit-exact",
     tolerance: Tolerance::EXACT,
 };
 
-/// Float formats on a device whose rule was not measured: the bilinear `f32` operations in
-/// another order or unfused, a few ulps of values up to 16 (`4 * 2^-23 * 16 = 7.6e-6`).
-pub const UNMEASURED_FLOAT: NamedTolerance = NamedTolerance {
-    name: "unmeasured device: f32 lerp order (4 ulps at |c| <= 16)",
-    tolerance: Tolerance::new(8.0e-6, 0),
+/// No modelled rule had the device's bits on every probe: the limit is the largest difference
+/// the calibration measured between the device and the closest rule (a measured device
+/// bound, not a model of why).
+pub const UNMATCHED_RULE: NamedTolerance = NamedTolerance {
+    name: "no modelled rule matches the device: within the calibration's largest difference",
+    tolerance: Tolerance::EXACT,
 };
-
-/// `Rgba8Unorm` on a device whose rule was not measured: a different rounding of the
-/// fixed-point sum moves a result by one 8-bit step (times `scale`, the scale-bias decode's
-/// largest scale); nearest may take the neighbouring texel within a rounding step of a texel
-/// edge, in at most 1% of a 256 x 256 frame.
-pub fn unmeasured(filter: Filter, scale: f32) -> NamedTolerance {
-    let step = scale / 255.0 + 1e-6;
-    match filter {
-        Filter::Nearest => NamedTolerance {
-            name: "unmeasured device: one 8-bit step; nearest texel edges (1% of 256x256)",
-            tolerance: Tolerance::new(step, 256 * 256 / 100),
-        },
-        _ => NamedTolerance {
-            name: "unmeasured device: one 8-bit step of another rounding order",
-            tolerance: Tolerance::new(step, 0),
-        },
-    }
-}
 
 #[cfg(test)]
 mod tests {
     use super::*;
-    use meshcolors::{Capabilities, FilterPrecision, FilterSet, Path, Resolution, SamplerInfo};
+    use meshcolors::{
+        Capabilities, Color, Error, FilterPrecision, FilterSet, MipChain, Path, Query, Resolution,
+        SamplerInfo, TexelFormat,
+    };
+    use meshcolors_cpu::WeightRule;
 
     fn gpu_config(path: Path, format: Option<TexelFormat>) -> SamplerConfig {
         SamplerConfig {
@@ -148,40 +162,61 @@ mod tests {
         }
     }
 
+    /// A device that is the model under `weights` at `bits` sub-texel bits.
+    fn modelled(
+        layout_of: TexelFormat,
+        weights: WeightRule,
+        bits: u8,
+    ) -> impl FnMut(&MipChain, Filter, &[Query], &mut [Color]) -> Result<(), Error> {
+        move |chain, f, q, out| {
+            let config = TextureUnitConfig {
+                layout: LayoutOptions {
+                    packing: Packing::Quad,
+                    placement: LevelPlacement::Halving,
+                    unorm: UnormStrategy::ScaleBias,
+                    format: layout_of,
+                    max_dimension: 1024,
+                },
+                precision: FilterPrecision {
+                    sub_texel_bits: bits,
+                    mipmap_bits: 6,
+                },
+                weights,
+                ..TextureUnitConfig::default()
+            };
+            meshcolors::Sampler::sample(
+                &mut meshcolors_cpu::TextureUnitSampler::new(chain, config)?,
+                f,
+                q,
+                out,
+            )
+        }
+    }
+
     #[test]
-    fn the_model_takes_the_devices_configuration() {
+    fn the_model_takes_the_devices_layout_and_its_calibrated_rule() {
         let c = gpu_config(Path::Hardware, Some(TexelFormat::Rgba8Unorm));
+        // The device reports 4 sub-texel bits but filters with 6 under the fixed-point rule.
+        let mut dev = modelled(TexelFormat::Rgba8Unorm, WeightRule::FixedPoint, 6);
         let m = for_gpu(
             &c,
             Packing::Quad,
             LevelPlacement::Halving,
             UnormStrategy::ScaleBias,
-            true,
+            "test device a",
+            &mut dev,
         )
         .unwrap();
         assert_eq!(m.config.layout.max_dimension, 1024);
         assert_eq!(m.config.layout.packing, Packing::Quad);
         assert_eq!(m.config.layout.placement, LevelPlacement::Halving);
         assert_eq!(m.config.layout.unorm, UnormStrategy::ScaleBias);
-        assert_eq!(m.config.precision.sub_texel_bits, 4);
-        assert_eq!(m.config.precision.mipmap_bits, 6);
-        assert_eq!(m.config.weights, WeightRule::Lavapipe);
+        assert_eq!(m.config.precision.sub_texel_bits, 6, "found, not reported");
+        assert_eq!(m.config.weights, WeightRule::FixedPoint);
+        assert!(m.calibration.as_ref().unwrap().matched);
         for f in Filter::ALL {
             assert_eq!(m.tolerance(f).tolerance, Tolerance::EXACT);
         }
-        let other = for_gpu(
-            &c,
-            Packing::Quad,
-            LevelPlacement::Halving,
-            UnormStrategy::ScaleBias,
-            false,
-        )
-        .unwrap();
-        let t = other.tolerance(Filter::Linear).tolerance;
-        assert!(
-            t.max_diff > 3.0 / 255.0 && t.max_diff < 4.0 / 255.0,
-            "{t:?}"
-        );
         // The exact path has no model.
         assert!(
             for_gpu(
@@ -189,10 +224,55 @@ mod tests {
                 Packing::Paired,
                 LevelPlacement::Tight,
                 UnormStrategy::Clamp,
-                true
+                "test device a",
+                &mut dev,
             )
             .is_none()
         );
+    }
+
+    #[test]
+    fn a_device_no_rule_matches_is_held_to_what_the_calibration_measured() {
+        let c = gpu_config(Path::Hardware, Some(TexelFormat::Rgba8Unorm));
+        let mut inner = modelled(TexelFormat::Rgba8Unorm, WeightRule::Lavapipe, 4);
+        // One result in 50 a last bit off.
+        let mut dev = |chain: &MipChain, f: Filter, q: &[Query], out: &mut [Color]| {
+            inner(chain, f, q, out)?;
+            for c in out.iter_mut().step_by(50) {
+                c.y = f32::from_bits(c.y.to_bits() ^ 1);
+            }
+            Ok(())
+        };
+        let m = for_gpu(
+            &c,
+            Packing::Quad,
+            LevelPlacement::Halving,
+            UnormStrategy::ScaleBias,
+            "test device b",
+            &mut dev,
+        )
+        .unwrap();
+        let cal = m.calibration.clone().unwrap();
+        assert!(!cal.matched && cal.mismatches > 0);
+        let t = m.tolerance(Filter::Linear);
+        assert_eq!(t.tolerance.max_diff, cal.max_diff);
+        assert!(t.tolerance.max_diff > 0.0 && t.tolerance.max_diff < 1e-6);
+        assert!(t.name.contains("no modelled rule"));
+        assert!(m.name().ends_with("(no rule matched)"));
+        // A failing device: the calibration error is kept, not replaced by a default.
+        let mut broken = |_: &MipChain, _: Filter, _: &[Query], _: &mut [Color]| {
+            Err(Error::Backend("device lost".into()))
+        };
+        let m = for_gpu(
+            &c,
+            Packing::Quad,
+            LevelPlacement::Halving,
+            UnormStrategy::ScaleBias,
+            "test device c",
+            &mut broken,
+        )
+        .unwrap();
+        assert!(m.calibration.unwrap_err().contains("device lost"));
     }
 
     /// A "GPU" that is the model with another weight rule: the generic single-rounding unit.
@@ -263,12 +343,18 @@ mod tests {
 
         fn model_reference(&self, config: &SamplerConfig) -> Option<ModelReference> {
             let d = LayoutOptions::default();
-            for_gpu(config, d.packing, d.placement, d.unorm, true)
+            let unit = self.unit();
+            let mut sample = |chain: &MipChain, f: Filter, q: &[Query], out: &mut [Color]| {
+                let mut s = meshcolors_cpu::TextureUnitSampler::new(chain, unit)?;
+                meshcolors::Sampler::sample(&mut s, f, q, out)
+            };
+            let name = format!("fake {}", self.0.name());
+            for_gpu(config, d.packing, d.placement, d.unorm, &name, &mut sample)
         }
     }
 
     #[test]
-    fn the_model_diff_catches_what_the_gold_diff_cannot() {
+    fn each_fake_device_is_compared_with_its_own_calibrated_rule() {
         let scenes = vec![crate::scene::canonical("triangle-r8-checker").unwrap()];
         let opts = crate::RunOptions::default();
         let mut reg = vec![
@@ -277,31 +363,23 @@ mod tests {
         ];
         let rep = crate::run(&scenes, &mut reg, &opts).unwrap();
         assert_eq!(rep.runs.len(), 2 * scenes[0].filters().count());
-        let gold_limit =
-            |r: &crate::RunRecord| r.pixels_over <= r.tolerance.tolerance.max_pixels as usize;
         for r in &rep.runs {
-            assert!(gold_limit(r), "{}", r.message);
-            assert!(r.model.as_deref().is_some_and(|m| m.ends_with("/lavapipe")));
-            let over = r.model_pixels_over.unwrap();
-            if r.detail.ends_with("/fixed-point") {
-                // Linear: a different rounding moves results by one 8-bit step. Nearest:
-                // rounding `u - 0.5` first lands on the other texel near texel edges.
-                assert!(over > 0, "{} {}", r.filter, r.message);
-                assert!(
-                    !r.passed && r.message.contains("CPU texture-unit model"),
-                    "{}",
-                    r.message
-                );
-                assert!(r.model_max_abs_error.unwrap() > 0.0);
-            } else {
-                assert_eq!(
-                    (over, r.model_pixels_differing),
-                    (0, Some(0)),
-                    "{}",
-                    r.message
-                );
-                assert!(r.passed, "{}", r.message);
-            }
+            // The model is the rule the fake device follows, found by calibration (a model
+            // with lavapipe's rule would differ from the fixed-point device by 8-bit steps).
+            let rule = r.detail.rsplit('/').next().unwrap();
+            assert!(
+                r.model.as_deref().is_some_and(|m| m.ends_with(rule)),
+                "{:?} for {}",
+                r.model,
+                r.detail
+            );
+            assert_eq!(
+                (r.model_pixels_over, r.model_pixels_differing),
+                (Some(0), Some(0)),
+                "{}",
+                r.message
+            );
+            assert!(r.passed, "{}", r.message);
         }
         let table = crate::report::table(&rep);
         assert!(table.contains("vs model"), "{table}");

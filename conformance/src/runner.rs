@@ -197,17 +197,72 @@ impl Report {
         self.runs.iter().filter(|r| !r.passed)
     }
 
-    /// [`Report::passed`], and, when `require_all_backends`, no backend unavailable: with
-    /// `MESHCOLORS_REQUIRE_GPU=1` ([`require_gpu`]) a missing adapter fails the suite instead
-    /// of silently running fewer backends.
-    pub fn passed_requiring(&self, require_all_backends: bool) -> bool {
-        self.passed() && (!require_all_backends || self.unavailable.is_empty())
+    /// [`Report::passed`], and no backend unavailable that `required` names: with
+    /// `MESHCOLORS_REQUIRE_GPU` set ([`required_backends`]) a missing adapter fails the suite
+    /// instead of silently running fewer backends.
+    pub fn passed_requiring(&self, required: &Required) -> bool {
+        self.passed()
+            && !self
+                .unavailable
+                .iter()
+                .any(|u| required.requires(&u.backend))
     }
 }
 
-/// Whether the environment asks for every backend to run (`MESHCOLORS_REQUIRE_GPU=1`).
-pub fn require_gpu() -> bool {
-    std::env::var_os("MESHCOLORS_REQUIRE_GPU").is_some_and(|v| v == "1")
+/// Which backends must be available, from `MESHCOLORS_REQUIRE_GPU`.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum Required {
+    /// Unset (or empty): an unavailable backend is listed, not a failure.
+    Nothing,
+    /// `1`: every backend.
+    Every,
+    /// A comma-separated list of backend names (`wgpu,vulkan,vulkan-render`): on a device that
+    /// some entries cannot use (GL only: no Vulkan driver, no `Rgba32Float` render target),
+    /// the others are required.
+    These(Vec<String>),
+}
+
+impl Required {
+    /// Parses the variable's value.
+    pub fn parse(value: &str) -> Required {
+        match value.trim() {
+            "" | "0" => Required::Nothing,
+            "1" => Required::Every,
+            list => Required::These(
+                list.split(',')
+                    .map(|n| n.trim().to_string())
+                    .filter(|n| !n.is_empty())
+                    .collect(),
+            ),
+        }
+    }
+
+    /// Whether backend `name` must be available.
+    pub fn requires(&self, name: &str) -> bool {
+        match self {
+            Required::Nothing => false,
+            Required::Every => true,
+            Required::These(names) => names.iter().any(|n| n == name),
+        }
+    }
+}
+
+/// `Ok` unless `MESHCOLORS_EXPECT_ADAPTER` is set and `description` (a GPU backend's device,
+/// as its reports name it) does not contain it: a CI pass meant for one device (`Gl`,
+/// `SwiftShader`) fails when wgpu or the loader picked another one instead of quietly testing
+/// the wrong device.
+pub fn expect_adapter(description: &str) -> Result<(), String> {
+    match std::env::var("MESHCOLORS_EXPECT_ADAPTER") {
+        Ok(want) if !want.is_empty() && !description.contains(want.as_str()) => Err(format!(
+            "the device is {description}, but MESHCOLORS_EXPECT_ADAPTER={want}"
+        )),
+        _ => Ok(()),
+    }
+}
+
+/// What the environment requires (`MESHCOLORS_REQUIRE_GPU`, see [`Required`]).
+pub fn required_backends() -> Required {
+    std::env::var("MESHCOLORS_REQUIRE_GPU").map_or(Required::Nothing, |v| Required::parse(&v))
 }
 
 fn config_label(c: &SamplerConfig) -> (String, String) {
@@ -684,9 +739,13 @@ fn sample_runs(
 ) -> Result<(), HarnessError> {
     let covered: Vec<bool> = scene.gbuffer.pixels.iter().map(Option::is_some).collect();
     let mut sampler = backend.build(config, chain, &scene.requirements);
-    let mut model = backend
-        .model_reference(config)
-        .map(|m| (TextureUnitSampler::new(chain, m.config), m));
+    let mut model = backend.model_reference(config).map(|m| {
+        let unit = match &m.calibration {
+            Ok(_) => TextureUnitSampler::new(chain, m.config),
+            Err(e) => Err(Error::Backend(format!("the calibration failed: {e}"))),
+        };
+        (unit, m)
+    });
     for g in golds {
         if let Some(reason) = backend.unchecked(config, g.filter) {
             let (path, format) = config_label(config);
@@ -811,7 +870,7 @@ fn diff_model(
         Err(e) => Err(e.to_string()),
     };
     ModelDiff {
-        name: m.config.name(),
+        name: m.name(),
         tolerance,
         result,
     }

@@ -11,7 +11,9 @@
 
 use std::sync::{Arc, Mutex, OnceLock};
 
-use meshcolors::{Error, Filter, MipChain, Requirements, Sampler, SamplerInfo, TexelFormat};
+use meshcolors::{
+    Color, Error, Filter, MipChain, Query, Requirements, Sampler, SamplerInfo, TexelFormat,
+};
 use meshcolors_vulkan::{
     Context, ContextDesc, GpuPath, RenderOptions, Renderer, SamplerOptions, VulkanSampler,
 };
@@ -25,9 +27,13 @@ static DEVICE: OnceLock<Mutex<Result<Context, String>>> = OnceLock::new();
 
 fn device() -> Result<Context, String> {
     let m = DEVICE.get_or_init(|| {
-        Mutex::new(Context::new(&ContextDesc::default()).map_err(|e| {
-            format!("{e} (lavapipe: `apt-get install mesa-vulkan-drivers libvulkan1`)")
-        }))
+        Mutex::new(
+            Context::new(&ContextDesc::default())
+                .map_err(|e| {
+                    format!("{e} (lavapipe: `apt-get install mesa-vulkan-drivers libvulkan1`)")
+                })
+                .and_then(|ctx| crate::expect_adapter(&ctx.info().name).map(|()| ctx)),
+        )
     });
     m.lock()
         .map_err(|_| "Vulkan device lock poisoned".to_string())?
@@ -118,11 +124,26 @@ impl SamplerBackend for VulkanSamplers {
         &self,
         config: &SamplerConfig,
     ) -> Option<crate::model_reference::ModelReference> {
-        // The layout `build` uses (the default), and whether the device is lavapipe, whose
-        // filter rule the model implements.
+        // The layout `build` uses (the default); the rule is calibrated on the device.
         let hw = meshcolors_vulkan::HardwareOptions::default();
-        let lavapipe = device().is_ok_and(|ctx| ctx.info().name.starts_with("llvmpipe"));
-        crate::model_reference::for_gpu(config, hw.packing, hw.placement, hw.unorm, lavapipe)
+        let ctx = device().ok()?;
+        let format = config.info.format?;
+        let mut sample = |chain: &MipChain, filter: Filter, qs: &[Query], out: &mut [Color]| {
+            let options = SamplerOptions {
+                path: GpuPath::Hardware(format),
+                mips: true,
+                hardware: hw,
+            };
+            VulkanSampler::new(&ctx, chain, options)?.sample(filter, qs, out)
+        };
+        crate::model_reference::for_gpu(
+            config,
+            hw.packing,
+            hw.placement,
+            hw.unorm,
+            &ctx.info().name,
+            &mut sample,
+        )
     }
 }
 

@@ -9,7 +9,9 @@
 
 use std::sync::{Arc, Mutex, OnceLock};
 
-use meshcolors::{Error, Filter, MipChain, Requirements, Sampler, SamplerInfo, TexelFormat};
+use meshcolors::{
+    Color, Error, Filter, MipChain, Query, Requirements, Sampler, SamplerInfo, TexelFormat,
+};
 use meshcolors_wgpu::{
     GpuContext, GpuPath, HeadlessOptions, RenderOptions, Renderer, SamplerOptions, WgpuSampler,
 };
@@ -25,7 +27,9 @@ fn device() -> Result<GpuContext, String> {
     let m = DEVICE.get_or_init(|| {
         Mutex::new(
             // The backend's error already says how to get lavapipe.
-            GpuContext::headless(&HeadlessOptions::default()).map_err(|e| e.to_string()),
+            GpuContext::headless(&HeadlessOptions::default())
+                .map_err(|e| e.to_string())
+                .and_then(|ctx| crate::expect_adapter(&ctx.describe()).map(|()| ctx)),
         )
     });
     m.lock()
@@ -119,11 +123,26 @@ impl SamplerBackend for WgpuSamplers {
         &self,
         config: &SamplerConfig,
     ) -> Option<crate::model_reference::ModelReference> {
-        // The layout `build` uses (the default), and whether the device is lavapipe, whose
-        // filter rule the model implements.
+        // The layout `build` uses (the default); the rule is calibrated on the device.
         let hw = meshcolors_wgpu::HardwareOptions::default();
-        let lavapipe = device().is_ok_and(|ctx| ctx.adapter_info().driver == "llvmpipe");
-        crate::model_reference::for_gpu(config, hw.packing, hw.placement, hw.unorm, lavapipe)
+        let ctx = device().ok()?;
+        let format = config.info.format?;
+        let mut sample = |chain: &MipChain, filter: Filter, qs: &[Query], out: &mut [Color]| {
+            let options = SamplerOptions {
+                path: GpuPath::Hardware(format),
+                mips: true,
+                hardware: hw,
+            };
+            WgpuSampler::new(&ctx, chain, options)?.sample(filter, qs, out)
+        };
+        crate::model_reference::for_gpu(
+            config,
+            hw.packing,
+            hw.placement,
+            hw.unorm,
+            &ctx.describe(),
+            &mut sample,
+        )
     }
 }
 
@@ -137,8 +156,20 @@ impl RenderBackend for WgpuRender {
         "wgpu-render"
     }
 
+    /// Needs the device and an `Rgba32Float` render target (the comparison is against `f32`
+    /// references; wgpu's GL backend on llvmpipe offers none, so there this entry is
+    /// unavailable with that reason rather than failing every render run).
     fn probe(&self) -> Result<(), String> {
-        device().map(|_| ())
+        let ctx = device()?;
+        let target = meshcolors_wgpu::wgpu::TextureFormat::Rgba32Float;
+        let usages = ctx.format_features(target).allowed_usages;
+        if !usages.contains(meshcolors_wgpu::wgpu::TextureUsages::RENDER_ATTACHMENT) {
+            return Err(format!(
+                "{target:?} is not a render target on {}: the render comparison needs f32 images",
+                ctx.describe()
+            ));
+        }
+        Ok(())
     }
 
     fn configs(&self) -> Vec<SamplerConfig> {

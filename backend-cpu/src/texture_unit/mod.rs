@@ -52,6 +52,7 @@
 //!
 //! [`UnormStrategy::ScaleBias`]: meshcolors::UnormStrategy::ScaleBias
 
+pub mod calibrate;
 #[cfg(test)]
 mod tests;
 

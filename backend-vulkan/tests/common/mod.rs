@@ -19,9 +19,11 @@ pub(crate) fn lock() -> std::sync::MutexGuard<'static, ()> {
         .unwrap_or_else(|p| p.into_inner())
 }
 
-/// Whether a missing loader or device must fail.
+/// Whether `MESHCOLORS_REQUIRE_GPU` requires this backend: `1` (every backend) or a
+/// comma-separated list naming `vulkan` (as the conformance suite reads it).
 pub(crate) fn require_gpu() -> bool {
-    std::env::var("MESHCOLORS_REQUIRE_GPU").is_ok_and(|v| v == "1")
+    std::env::var("MESHCOLORS_REQUIRE_GPU")
+        .is_ok_and(|v| v.trim() == "1" || v.split(',').any(|n| n.trim() == "vulkan"))
 }
 
 /// Whether the Khronos layer is installed (then every test runs under it), as the loader sees

@@ -5,10 +5,14 @@
 use std::sync::{Mutex, MutexGuard, OnceLock};
 
 use glam::{Vec3, Vec4};
+use meshcolors::{Color, Filter, Sampler};
 use meshcolors::{FilterPrecision, LayoutOptions, TexelFormat};
 use meshcolors::{MeshColors, MipChain, Query, Resolution, Topology};
-use meshcolors_cpu::{TextureUnitConfig, TrilinearMode, WeightRule};
-use meshcolors_wgpu::{GpuContext, HardwareOptions, HeadlessOptions};
+use meshcolors_cpu::TextureUnitConfig;
+use meshcolors_cpu::texture_unit::calibrate::calibrate;
+use meshcolors_wgpu::{
+    GpuContext, GpuPath, HardwareOptions, HeadlessOptions, SamplerOptions, WgpuSampler,
+};
 
 static GPU: OnceLock<Mutex<Result<GpuContext, String>>> = OnceLock::new();
 
@@ -22,17 +26,29 @@ pub(crate) fn gpu(test: &str) -> Option<MutexGuard<'static, Result<GpuContext, S
     // A test that panicked while holding the lock leaves the device usable.
     let g = m.lock().unwrap_or_else(|p| p.into_inner());
     if let Err(reason) = &*g {
-        if std::env::var("MESHCOLORS_REQUIRE_GPU").as_deref() == Ok("1") {
-            panic!("{test}: MESHCOLORS_REQUIRE_GPU=1 but no GPU: {reason}");
+        if require_gpu() {
+            panic!("{test}: MESHCOLORS_REQUIRE_GPU requires wgpu but there is no GPU: {reason}");
         }
         eprintln!("skipped: {test}: {reason}");
         return None;
     }
-    eprintln!(
-        "{test}: running on {}",
-        g.as_ref().map(|c| c.describe()).unwrap_or_default()
-    );
+    let device = g.as_ref().map(|c| c.describe()).unwrap_or_default();
+    // A CI pass meant for one device (the GL pass) fails if another was picked.
+    if let Ok(want) = std::env::var("MESHCOLORS_EXPECT_ADAPTER") {
+        assert!(
+            device.contains(want.as_str()),
+            "{test}: the device is {device}, but MESHCOLORS_EXPECT_ADAPTER={want}"
+        );
+    }
+    eprintln!("{test}: running on {device}");
     Some(g)
+}
+
+/// Whether `MESHCOLORS_REQUIRE_GPU` requires this backend: `1` (every backend) or a
+/// comma-separated list naming `wgpu` (as the conformance suite reads it).
+pub(crate) fn require_gpu() -> bool {
+    std::env::var("MESHCOLORS_REQUIRE_GPU")
+        .is_ok_and(|v| v.trim() == "1" || v.split(',').any(|n| n.trim() == "wgpu"))
 }
 
 /// Splitmix64: the same sequence everywhere.
@@ -150,23 +166,44 @@ pub(crate) fn random_queries(rng: &mut Rng, faces: u32, n: usize) -> Vec<Query> 
 }
 
 /// The CPU texture-unit model of a hardware-path sampler built with `format` and `hw` on
-/// `ctx`, at the device's `precision`, under lavapipe's measured weight rule.
+/// `ctx`: the layout it builds, and the filter rule calibrated on the device through that
+/// sampler (`meshcolors_cpu::texture_unit::calibrate`), never a default. `reported` is the
+/// precision the sampler reports (`None` on GL, which reports none). Panics (fails the test)
+/// when no modelled rule has the device's bits on every probe.
 pub(crate) fn model_config(
     ctx: &GpuContext,
     format: TexelFormat,
     hw: HardwareOptions,
-    precision: FilterPrecision,
+    reported: Option<FilterPrecision>,
 ) -> TextureUnitConfig {
-    TextureUnitConfig {
-        layout: LayoutOptions {
-            packing: hw.packing,
-            placement: hw.placement,
-            format,
-            unorm: hw.unorm,
-            max_dimension: ctx.limits().max_texture_dimension_2d,
-        },
-        trilinear: TrilinearMode::TwoLookups,
-        precision,
-        weights: WeightRule::Lavapipe,
-    }
+    let layout = LayoutOptions {
+        packing: hw.packing,
+        placement: hw.placement,
+        format,
+        unorm: hw.unorm,
+        max_dimension: ctx.limits().max_texture_dimension_2d,
+    };
+    // Calibrated with power-of-two extents: the rule belongs to the device, while the extra
+    // rounding of a non-power-of-two extent (`uv / size * size`) is not modelled (the
+    // `pow2_extent` test measures it).
+    let mut device = |chain: &MipChain, f: Filter, q: &[Query], out: &mut [Color]| {
+        let options = SamplerOptions {
+            path: GpuPath::Hardware(format),
+            mips: true,
+            hardware: HardwareOptions {
+                pow2_extent: true,
+                ..hw
+            },
+        };
+        WgpuSampler::new(ctx, chain, options)?.sample(f, q, out)
+    };
+    let c = calibrate(layout, reported.unwrap_or_default(), &mut device)
+        .unwrap_or_else(|e| panic!("calibration on {}: {e}", ctx.describe()));
+    assert!(
+        c.matched,
+        "{format:?} on {}: {}",
+        ctx.describe(),
+        c.describe()
+    );
+    c.config
 }

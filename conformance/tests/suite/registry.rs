@@ -8,7 +8,7 @@ use meshcolors_conformance::backends::{
     CoreExactSampler, CpuExact, CpuRaster, EXACT_F32, Entry, RenderBackend, RenderedImage,
     SamplerBackend, SamplerConfig, registry,
 };
-use meshcolors_conformance::{NamedTolerance, RunKind, RunOptions, Scene, run, scene};
+use meshcolors_conformance::{NamedTolerance, Required, RunKind, RunOptions, Scene, run, scene};
 
 /// The exact sampler, claiming only some filters, or unavailable.
 #[derive(Debug)]
@@ -93,8 +93,11 @@ fn an_unavailable_backend_is_listed_with_its_reason_and_not_run() {
     assert!(rep.unavailable[0].reason.contains("install"));
     assert!(rep.runs.iter().all(|r| r.backend == "cpu"));
     // All runs pass, but a run that requires every backend does not.
-    assert!(rep.passed() && rep.passed_requiring(false));
-    assert!(!rep.passed_requiring(true));
+    assert!(rep.passed() && rep.passed_requiring(&Required::Nothing));
+    assert!(!rep.passed_requiring(&Required::Every));
+    // A list requires the backends it names, no others.
+    assert!(!rep.passed_requiring(&Required::parse("cpu, limited")));
+    assert!(rep.passed_requiring(&Required::parse("wgpu")));
     // Three cpu configurations.
     assert_eq!(rep.runs.len(), 3 * (2 + 3));
 }
@@ -334,4 +337,14 @@ fn a_sampler_whose_repeated_calls_differ_fails() {
             r.error
         );
     }
+}
+
+#[test]
+fn a_required_list_names_the_backends_it_requires() {
+    let r = Required::parse("wgpu, vulkan-render");
+    assert!(r.requires("wgpu") && r.requires("vulkan-render"));
+    assert!(!r.requires("wgpu-render") && !r.requires("vulkan") && !r.requires("cpu"));
+    assert_eq!(Required::parse(""), Required::Nothing);
+    assert_eq!(Required::parse("0"), Required::Nothing);
+    assert_eq!(Required::parse("1"), Required::Every);
 }

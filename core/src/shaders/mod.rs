@@ -14,6 +14,44 @@ pub const EXACT: &str = concat!(include_str!("common.wgsl"), include_str!("exact
 /// array texture; entry points `cs_sample_hw` (compute), `vs_hw` and `fs_hw` (rendering).
 pub const HARDWARE: &str = concat!(include_str!("common.wgsl"), include_str!("hardware.wgsl"));
 
+/// The atlas declaration and lookup of [`HARDWARE`] that [`hardware_single_page`] rewrites.
+const ARRAY_DECL: &str = "var atlas: texture_2d_array<f32>;";
+const ARRAY_LOOKUP: &str = "textureSampleLevel(atlas, samp, coord, f.page, lv.mip.x)";
+
+/// [`HARDWARE`] for a layout of one page, with the atlas bound as a plain `texture_2d<f32>`
+/// (binding 1, view dimension 2D) instead of a 2D array of one layer. Same lookups, same bits.
+///
+/// Why: wgpu's GL backend decides a texture's GL target from its layer count when it is
+/// created (one layer: `TEXTURE_2D`; a multiple of six on a square: a cube map), so a one-page
+/// atlas viewed as a 2D array is an incomplete texture there and every lookup reads black
+/// (wgpu issues #1574, #1614, #2161). A 2D binding is what that target supports everywhere.
+pub fn hardware_single_page() -> alloc::string::String {
+    debug_assert_eq!(HARDWARE.matches(ARRAY_DECL).count(), 1);
+    debug_assert_eq!(HARDWARE.matches(ARRAY_LOOKUP).count(), 1);
+    HARDWARE
+        .replace(ARRAY_DECL, "var atlas: texture_2d<f32>;")
+        .replace(
+            ARRAY_LOOKUP,
+            "textureSampleLevel(atlas, samp, coord, lv.mip.x)",
+        )
+}
+
 /// Benchmark baseline: a plain mipmapped 2D texture sampled by the same kind of compute
 /// kernel (entry point `cs_sample_plain`), for throughput ratios.
 pub const PLAIN: &str = include_str!("plain.wgsl");
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn the_single_page_variant_binds_a_2d_texture_and_drops_the_layer() {
+        let s = super::hardware_single_page();
+        assert!(!s.contains(super::ARRAY_DECL), "still an array binding");
+        assert!(s.contains("var atlas: texture_2d<f32>;"));
+        assert!(!s.contains("f.page"), "the layer is still read");
+        // Only those two places differ.
+        assert_eq!(
+            super::HARDWARE.len() - s.len(),
+            super::ARRAY_DECL.len() - "var atlas: texture_2d<f32>;".len() + ", f.page".len()
+        );
+    }
+}
