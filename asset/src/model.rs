@@ -107,6 +107,12 @@ pub struct ImportSummary {
     pub parts: usize,
     /// Faces without UVs in a file where other faces have them.
     pub faces_without_uvs: usize,
+    /// Faces without vertex colors in a file where other faces have them (an OBJ face with a
+    /// corner whose `v` has no color, a glTF primitive without `COLOR_0`).
+    pub faces_without_colors: usize,
+    /// Vertex normals in the file (OBJ `vn` statements, glTF `NORMAL` elements of the
+    /// primitives imported): read for this count only, not stored (mesh colors need none).
+    pub normals: usize,
     /// Anything else worth telling the user, one line each (a texture file that could not be
     /// read and was replaced by its material's factor, an unsupported extension, ...).
     pub notes: Vec<String>,
