@@ -4,10 +4,12 @@
 
 use std::sync::{Mutex, OnceLock};
 
-use meshcolors::{LayoutOptions, TexelFormat};
-use meshcolors_cpu::{TextureUnitConfig, TrilinearMode, WeightRule};
+use meshcolors::{Color, Filter, LayoutOptions, MipChain, Query, Sampler, TexelFormat};
+use meshcolors_cpu::TextureUnitConfig;
+use meshcolors_cpu::texture_unit::calibrate::calibrate;
 use meshcolors_vulkan::{
-    Context, ContextDesc, HardwareOptions, InitError, Validation, ValidationMessage,
+    Context, ContextDesc, GpuPath, HardwareOptions, InitError, SamplerOptions, Validation,
+    ValidationMessage, VulkanSampler,
 };
 
 static LOCK: OnceLock<Mutex<()>> = OnceLock::new();
@@ -78,22 +80,41 @@ pub(crate) fn with_context<R>(name: &str, f: impl FnOnce(&Context) -> R) -> Opti
 }
 
 /// The CPU texture-unit model of a hardware-path sampler built with `format` and `hw` on
-/// `ctx`, at the device's precision bits, under lavapipe's measured weight rule.
+/// `ctx`: the layout it builds, and the filter rule calibrated on the device through that
+/// sampler (`meshcolors_cpu::texture_unit::calibrate`, starting from the precision the device
+/// reports), never a default. Calibrated with power-of-two extents: the rule belongs to the
+/// device; a non-power-of-two extent's extra rounding is not modelled. Panics (fails the
+/// test) when no modelled rule has the device's bits on every probe.
 pub(crate) fn model_config(
     ctx: &Context,
     format: TexelFormat,
     hw: HardwareOptions,
 ) -> TextureUnitConfig {
-    TextureUnitConfig {
-        layout: LayoutOptions {
-            packing: hw.packing,
-            placement: hw.placement,
-            format,
-            unorm: hw.unorm,
-            max_dimension: ctx.limits().max_image_dimension2_d,
-        },
-        trilinear: TrilinearMode::TwoLookups,
-        precision: ctx.precision(),
-        weights: WeightRule::Lavapipe,
-    }
+    let layout = LayoutOptions {
+        packing: hw.packing,
+        placement: hw.placement,
+        format,
+        unorm: hw.unorm,
+        max_dimension: ctx.limits().max_image_dimension2_d,
+    };
+    let mut device = |chain: &MipChain, f: Filter, q: &[Query], out: &mut [Color]| {
+        let options = SamplerOptions {
+            path: GpuPath::Hardware(format),
+            mips: true,
+            hardware: HardwareOptions {
+                pow2_extent: true,
+                ..hw
+            },
+        };
+        VulkanSampler::new(ctx, chain, options)?.sample(f, q, out)
+    };
+    let c = calibrate(layout, ctx.precision(), &mut device)
+        .unwrap_or_else(|e| panic!("calibration on {}: {e}", ctx.info().name));
+    assert!(
+        c.matched,
+        "{format:?} on {}: {}",
+        ctx.info().name,
+        c.describe()
+    );
+    c.config
 }
