@@ -1,7 +1,7 @@
 //! Renders a mesh with procedural mesh colors offscreen on Vulkan and writes a PNG.
 //!
 //! ```text
-//! cargo run -p meshcolors-vulkan --example vulkan_render_obj -- [--obj FILE.obj] [--out out.png]
+//! cargo run -p meshcolors-vulkan --example vulkan_render_obj -- [--obj FILE.obj|.gltf|.glb] [--out out.png]
 //!     [--size 512x512] [--res 16] [--subdiv 3] [--filter nearest|linear|trilinear]
 //!     [--path software|rgba8unorm|rgba16float|rgba32float] [--validation]
 //! ```
@@ -80,38 +80,22 @@ fn parse() -> Result<Args, String> {
     Ok(a)
 }
 
-fn load_obj(path: &str) -> Result<(Vec<Vec3>, Vec<[u32; 3]>), String> {
-    let opts = tobj::LoadOptions {
-        triangulate: true,
-        single_index: true,
-        ..tobj::LoadOptions::default()
-    };
-    let (models, _) = tobj::load_obj(path, &opts).map_err(|e| format!("{path}: {e}"))?;
-    let mut pos = Vec::new();
-    let mut faces = Vec::new();
-    for m in models {
-        let base = pos.len() as u32;
-        let p = &m.mesh.positions;
-        pos.extend(p.chunks_exact(3).map(|c| Vec3::new(c[0], c[1], c[2])));
-        faces.extend(
-            m.mesh
-                .indices
-                .chunks_exact(3)
-                // Degenerate triangles (a repeated index) are dropped: Topology refuses them.
-                .filter(|t| t[0] != t[1] && t[1] != t[2] && t[2] != t[0])
-                .map(|t| [base + t[0], base + t[1], base + t[2]]),
-        );
-    }
-    if faces.is_empty() {
-        return Err(format!("{path}: no triangles"));
-    }
-    Ok((pos, faces))
+/// The positions and triangles of an OBJ, glTF or GLB file, read by `meshcolors-asset`: faces
+/// index positions, so UV and normal seams do not split the surface (and its mesh colors), and
+/// degenerate triangles are already dropped (the summary counts them).
+fn load_mesh(path: &str) -> Result<(Vec<Vec3>, Vec<[u32; 3]>), String> {
+    let asset = meshcolors_asset::import::load(
+        std::path::Path::new(path),
+        &meshcolors_asset::ImportOptions::default(),
+    )
+    .map_err(|e| e.to_string())?;
+    Ok((asset.positions, asset.faces))
 }
 
 fn run() -> Result<(), String> {
     let a = parse()?;
     let (mut pos, faces) = match &a.obj {
-        Some(p) => load_obj(p)?,
+        Some(p) => load_mesh(p)?,
         None => {
             let s = meshcolors::shapes::try_icosphere(a.subdiv, &meshcolors::Limits::DEFAULT)
                 .map_err(|e| e.to_string())?;

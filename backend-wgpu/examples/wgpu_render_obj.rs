@@ -1,8 +1,8 @@
-//! Loads an OBJ (or, without a path, generates an icosphere), builds mesh colors from a
+//! Loads an OBJ, glTF or GLB file (or, without a path, generates an icosphere), builds mesh colors from a
 //! procedural function, draws them with wgpu offscreen and writes a PNG.
 //!
 //! ```text
-//! cargo run -p meshcolors-wgpu --example wgpu_render_obj -- [mesh.obj] [--out out.png]
+//! cargo run -p meshcolors-wgpu --example wgpu_render_obj -- [mesh.obj|.gltf|.glb] [--out out.png]
 //!     [--resolution 16] [--size 512] [--hardware Rgba8Unorm|Rgba16Float|Rgba32Float]
 //!     [--filter nearest|linear|trilinear]
 //! ```
@@ -61,37 +61,15 @@ fn parse() -> Result<Args, String> {
     Ok(a)
 }
 
-fn load_obj(path: &str) -> Result<(Vec<Vec3>, Vec<[u32; 3]>), Error> {
-    let (models, _) = tobj::load_obj(
-        path,
-        &tobj::LoadOptions {
-            triangulate: true,
-            single_index: true,
-            ..Default::default()
-        },
+/// The positions and triangles of an OBJ, glTF or GLB file, read by `meshcolors-asset`: faces
+/// index positions, so UV and normal seams do not split the surface (and its mesh colors).
+fn load_mesh(path: &str) -> Result<(Vec<Vec3>, Vec<[u32; 3]>), Error> {
+    let asset = meshcolors_asset::import::load(
+        std::path::Path::new(path),
+        &meshcolors_asset::ImportOptions::default(),
     )
-    .map_err(|e| Error::Malformed(format!("{path}: {e}")))?;
-    let mut pos = Vec::new();
-    let mut faces = Vec::new();
-    for m in models {
-        let base = pos.len() as u32;
-        pos.extend(
-            m.mesh
-                .positions
-                .chunks_exact(3)
-                .map(|p| Vec3::new(p[0], p[1], p[2])),
-        );
-        faces.extend(
-            m.mesh
-                .indices
-                .chunks_exact(3)
-                .map(|t| [base + t[0], base + t[1], base + t[2]]),
-        );
-    }
-    if faces.is_empty() {
-        return Err(Error::Malformed(format!("{path}: no triangles")));
-    }
-    Ok((pos, faces))
+    .map_err(|e| Error::Malformed(e.to_string()))?;
+    Ok((asset.positions, asset.faces))
 }
 
 fn procedural(p: Vec3) -> Vec4 {
@@ -107,7 +85,7 @@ fn procedural(p: Vec3) -> Vec4 {
 
 fn run(a: &Args) -> Result<(), Error> {
     let (pos, faces) = match &a.obj {
-        Some(p) => load_obj(p)?,
+        Some(p) => load_mesh(p)?,
         None => {
             let s = meshcolors::shapes::icosphere(2);
             (s.positions, s.faces)
