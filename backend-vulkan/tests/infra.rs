@@ -590,7 +590,10 @@ fn no_matching_device_and_no_loader_are_typed() {
     });
     match r {
         Err(InitError::NoDevice(m)) => eprintln!("{m}"),
-        Err(InitError::NoLoader(m)) => eprintln!("skipped: no loader: {m}"),
+        Err(InitError::NoLoader(m)) => common::skipped(
+            "no_matching_device_and_no_loader_are_typed",
+            &format!("no loader: {m}"),
+        ),
         other => panic!("expected NoDevice, got {other:?}"),
     }
 }
@@ -606,7 +609,10 @@ fn callers_device_is_borrowed_not_owned() {
         Ok(e) => e,
         Err(e) => {
             assert!(!common::require_gpu(), "MESHCOLORS_REQUIRE_GPU=1 but {e}");
-            eprintln!("skipped: no loader: {e}");
+            common::skipped(
+                "callers_device_is_borrowed_not_owned",
+                &format!("no loader: {e}"),
+            );
             return;
         }
     };
@@ -626,7 +632,10 @@ fn callers_device_is_borrowed_not_owned() {
         Ok(i) => i,
         Err(e) => {
             assert!(!common::require_gpu(), "MESHCOLORS_REQUIRE_GPU=1 but {e:?}");
-            eprintln!("skipped: no instance: {e:?}");
+            common::skipped(
+                "callers_device_is_borrowed_not_owned",
+                &format!("no instance: {e:?}"),
+            );
             return;
         }
     };
@@ -649,7 +658,7 @@ fn callers_device_is_borrowed_not_owned() {
             !common::require_gpu(),
             "MESHCOLORS_REQUIRE_GPU=1 but no device"
         );
-        eprintln!("skipped: no device");
+        common::skipped("callers_device_is_borrowed_not_owned", "no device");
         return;
     };
     let prio = [1.0f32];

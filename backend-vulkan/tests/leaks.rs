@@ -14,7 +14,7 @@ fn context() -> Option<Context> {
         Ok(c) => Some(c),
         Err(e) => {
             assert!(!common::require_gpu(), "MESHCOLORS_REQUIRE_GPU=1 but {e}");
-            eprintln!("skipped: {e}");
+            common::skipped("leaks_and_misuse_reach_the_log", &e.to_string());
             None
         }
     }
@@ -25,7 +25,10 @@ fn leaks_and_misuse_reach_the_log() {
     // One device at a time: the two checks run one after the other in this test.
     let Some(ctx) = context() else { return };
     if !common::layer_installed(&ctx) {
-        eprintln!("skipped: the validation layer is not installed");
+        common::skipped(
+            "leaks_and_misuse_reach_the_log",
+            "the validation layer is not installed",
+        );
         return;
     }
     assert!(ctx.validation_enabled());

@@ -64,7 +64,7 @@ fn run_wgpu(chain: &MipChain, pos: &[Vec3], qs: &[Query]) -> Option<Run> {
                 !common::require_gpu(),
                 "MESHCOLORS_REQUIRE_GPU=1 but wgpu: {e}"
             );
-            eprintln!("skipped: wgpu: {e}");
+            common::skipped("vulkan_and_wgpu_agree (wgpu side)", &format!("wgpu: {e}"));
             return None;
         }
     };

@@ -44,10 +44,19 @@ fn device_failures_are_typed_errors() {
     // One test, so its devices are made one after the other.
     let instance = wgpu::Instance::new(wgpu::InstanceDescriptor::new_without_display_handle());
     let Ok(adapter) = pollster::block_on(instance.request_adapter(&Default::default())) else {
-        assert!(!require_gpu(), "MESHCOLORS_REQUIRE_GPU=1 but no adapter");
-        eprintln!("skipped: device_failures_are_typed_errors: no adapter");
+        assert!(
+            !require_gpu(),
+            "MESHCOLORS_REQUIRE_GPU requires wgpu but no adapter"
+        );
+        common::skipped("device_failures_are_typed_errors", "no adapter");
         return;
     };
+    let info = adapter.get_info();
+    common::log_gpu_test(
+        "ran",
+        "device_failures_are_typed_errors",
+        &format!("{} ({}, {:?})", info.name, info.driver, info.backend),
+    );
     let (pos, chain) = chain();
 
     // 1. A device without FLOAT32_FILTERABLE: Rgba32Float is refused, never replaced.

@@ -177,13 +177,6 @@ fn pow2_extent_is_needed_for_bit_exact_unorm_lookups() {
         return;
     };
     let ctx = g.as_ref().unwrap();
-    if ctx.adapter_info().driver != "llvmpipe" {
-        eprintln!(
-            "skipped: the model's rule is lavapipe's; this is {}",
-            ctx.describe()
-        );
-        return;
-    }
     let (_, _, chain) = grid_mesh(&[1, 2, 4, 8, 16, 32]);
     let mut rng = Rng(5);
     let qs = random_queries(&mut rng, chain.topology().face_count(), 20_000);

@@ -166,10 +166,8 @@ fn renders_f32(ctx: &GpuContext, test: &str) -> bool {
         .allowed_usages
         .contains(wgpu::TextureUsages::RENDER_ATTACHMENT);
     if !ok {
-        eprintln!(
-            "skipped: {test}: {target:?} is not a render target on {}",
-            ctx.describe()
-        );
+        let reason = format!("{target:?} is not a render target on {}", ctx.describe());
+        common::skipped(test, &reason);
     }
     ok
 }

@@ -38,6 +38,31 @@ pub(crate) fn layer_installed(ctx: &Context) -> bool {
         .any(|l| l.layer_name_as_c_str() == Ok(meshcolors_vulkan::VALIDATION_LAYER))
 }
 
+/// Appends `<outcome>\tvulkan\t<test>\t<detail>` to the file `MESHCOLORS_GPU_TEST_LOG` names,
+/// if set: `.ci/run` counts the GPU tests that ran on each device from it
+/// (`scripts/check-gpu-tests.sh`), so a pass where fewer ran than expected fails.
+pub(crate) fn log_gpu_test(outcome: &str, test: &str, detail: &str) {
+    use std::io::Write as _;
+    let Some(path) = std::env::var_os("MESHCOLORS_GPU_TEST_LOG") else {
+        return;
+    };
+    let line = format!("{outcome}\tvulkan\t{test}\t{detail}\n");
+    let written = std::fs::OpenOptions::new()
+        .create(true)
+        .append(true)
+        .open(&path)
+        .and_then(|mut f| f.write_all(line.as_bytes()));
+    if let Err(e) = written {
+        panic!("{test}: cannot append to MESHCOLORS_GPU_TEST_LOG: {e}");
+    }
+}
+
+/// Records and prints that `test` was skipped, and why.
+pub(crate) fn skipped(test: &str, reason: &str) {
+    eprintln!("skipped: {test}: {reason}");
+    log_gpu_test("skipped", test, reason);
+}
+
 /// Runs `f` with a fresh context under the process-wide lock, destroys the context, and fails
 /// on any validation message. Returns `None` (after printing `skipped: ...`) when there is no
 /// Vulkan and `MESHCOLORS_REQUIRE_GPU` is not `1`.
@@ -51,11 +76,12 @@ pub(crate) fn with_context<R>(name: &str, f: impl FnOnce(&Context) -> R) -> Opti
         Ok(c) => c,
         Err(e @ (InitError::NoLoader(_) | InitError::NoDevice(_))) => {
             assert!(!require_gpu(), "{name}: MESHCOLORS_REQUIRE_GPU=1 but {e}");
-            eprintln!("skipped: {name}: {e}");
+            skipped(name, &e.to_string());
             return None;
         }
         Err(e) => panic!("{name}: context creation failed: {e}"),
     };
+    log_gpu_test("ran", name, &ctx.info().name);
     let layer = layer_installed(&ctx);
     if layer {
         assert!(

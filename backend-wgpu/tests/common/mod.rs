@@ -29,7 +29,7 @@ pub(crate) fn gpu(test: &str) -> Option<MutexGuard<'static, Result<GpuContext, S
         if require_gpu() {
             panic!("{test}: MESHCOLORS_REQUIRE_GPU requires wgpu but there is no GPU: {reason}");
         }
-        eprintln!("skipped: {test}: {reason}");
+        skipped(test, reason);
         return None;
     }
     let device = g.as_ref().map(|c| c.describe()).unwrap_or_default();
@@ -41,7 +41,33 @@ pub(crate) fn gpu(test: &str) -> Option<MutexGuard<'static, Result<GpuContext, S
         );
     }
     eprintln!("{test}: running on {device}");
+    log_gpu_test("ran", test, &device);
     Some(g)
+}
+
+/// Appends `<outcome>\twgpu\t<test>\t<detail>` to the file `MESHCOLORS_GPU_TEST_LOG` names,
+/// if set: `.ci/run` counts the GPU tests that ran on each device from it
+/// (`scripts/check-gpu-tests.sh`), so a pass where fewer ran than expected fails.
+pub(crate) fn log_gpu_test(outcome: &str, test: &str, detail: &str) {
+    use std::io::Write as _;
+    let Some(path) = std::env::var_os("MESHCOLORS_GPU_TEST_LOG") else {
+        return;
+    };
+    let line = format!("{outcome}\twgpu\t{test}\t{detail}\n");
+    let written = std::fs::OpenOptions::new()
+        .create(true)
+        .append(true)
+        .open(&path)
+        .and_then(|mut f| f.write_all(line.as_bytes()));
+    if let Err(e) = written {
+        panic!("{test}: cannot append to MESHCOLORS_GPU_TEST_LOG: {e}");
+    }
+}
+
+/// Records and prints that `test` was skipped, and why.
+pub(crate) fn skipped(test: &str, reason: &str) {
+    eprintln!("skipped: {test}: {reason}");
+    log_gpu_test("skipped", test, reason);
 }
 
 /// Whether `MESHCOLORS_REQUIRE_GPU` requires this backend: `1` (every backend) or a
