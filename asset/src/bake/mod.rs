@@ -50,7 +50,7 @@
 //! of faces (about a million samples) before they are stored.
 
 mod density;
-mod par;
+pub(crate) mod par;
 mod quadrature;
 pub mod texture;
 
