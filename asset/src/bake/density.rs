@@ -82,7 +82,8 @@ pub(crate) fn mesh_color_bytes(topo: &Topology, face_k: &[u8]) -> u64 {
 /// The level of a face whose UV triangle covers `texel_area` texels, at most `max_k`.
 pub(crate) fn density_level(texel_area: f64, max_k: u8) -> u8 {
     let r = (2.0 * texel_area).sqrt();
-    if !(r > 1.0) {
+    // NaN (and anything up to one texel) gets R = 1.
+    if r.is_nan() || r <= 1.0 {
         return 0;
     }
     // round(log2 r) = floor(log2 r + 0.5); log2 of a finite positive f64 is finite.

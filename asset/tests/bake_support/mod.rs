@@ -6,8 +6,11 @@
 use glam::{Vec2, Vec3, Vec4};
 use meshcolors_asset::{Asset, Image, ImportSummary, Material, TextureRef, Wrap};
 
+/// Positions, faces and per-face UVs.
+pub(crate) type Mesh = (Vec<Vec3>, Vec<[u32; 3]>, Vec<Option<[Vec2; 3]>>);
+
 /// A `w x h` image whose texel `(x, y)` is `f(x, y)`.
-pub fn image(w: u32, h: u32, srgb: bool, f: impl Fn(u32, u32) -> [u8; 4]) -> Image {
+pub(crate) fn image(w: u32, h: u32, srgb: bool, f: impl Fn(u32, u32) -> [u8; 4]) -> Image {
     let mut texels = Vec::with_capacity((w * h) as usize);
     for y in 0..h {
         for x in 0..w {
@@ -24,7 +27,7 @@ pub fn image(w: u32, h: u32, srgb: bool, f: impl Fn(u32, u32) -> [u8; 4]) -> Ima
 }
 
 /// One material: `factor` times image 0, read with `wrap`.
-pub fn material(factor: Vec4, wrap: Wrap) -> Material {
+pub(crate) fn material(factor: Vec4, wrap: Wrap) -> Material {
     Material {
         name: "m".into(),
         base_color: factor,
@@ -36,7 +39,7 @@ pub fn material(factor: Vec4, wrap: Wrap) -> Material {
 }
 
 /// An asset of `positions` and `faces`, with per-face UVs, every face of material 0.
-pub fn asset(
+pub(crate) fn asset(
     positions: Vec<Vec3>,
     faces: Vec<[u32; 3]>,
     uvs: Vec<Option<[Vec2; 3]>>,
@@ -60,11 +63,7 @@ pub fn asset(
 /// A planar `n x n` grid of unit cells in the `z = 0` plane, each cell cut along the same
 /// diagonal (so that the faces' lattices together form one regular lattice), with
 /// `uv = origin + scale * (x, y)`: one UV island, affine in position.
-pub fn grid(
-    n: u32,
-    origin: Vec2,
-    scale: f32,
-) -> (Vec<Vec3>, Vec<[u32; 3]>, Vec<Option<[Vec2; 3]>>) {
+pub(crate) fn grid(n: u32, origin: Vec2, scale: f32) -> Mesh {
     let mut positions = Vec::new();
     for y in 0..=n {
         for x in 0..=n {
@@ -91,7 +90,7 @@ pub fn grid(
 /// A cube `[-1, 1]^3` of 8 shared vertices and 12 faces, UVs in a cross layout on a 4 x 3
 /// grid of `cell` texels square each (texture `4 cell x 3 cell`): every edge of the cube
 /// but the cross's inner ones is a UV seam.
-pub fn cube(cell: f32, w: f32, h: f32) -> (Vec<Vec3>, Vec<[u32; 3]>, Vec<Option<[Vec2; 3]>>) {
+pub(crate) fn cube(cell: f32, w: f32, h: f32) -> Mesh {
     let positions: Vec<Vec3> = (0..8)
         .map(|i| {
             Vec3::new(
@@ -130,7 +129,7 @@ pub fn cube(cell: f32, w: f32, h: f32) -> (Vec<Vec3>, Vec<[u32; 3]>, Vec<Option<
 }
 
 /// Every lattice point of every face of `colors`, as `(face, i, j)`.
-pub fn lattice_points(colors: &meshcolors::MeshColors) -> Vec<(u32, u32, u32)> {
+pub(crate) fn lattice_points(colors: &meshcolors::MeshColors) -> Vec<(u32, u32, u32)> {
     let mut out = Vec::new();
     for f in 0..colors.topology().face_count() {
         let r = colors.resolution(f).get();
