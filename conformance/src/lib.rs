@@ -55,6 +55,7 @@
 pub mod backends;
 pub mod cpu_texture_unit;
 pub mod diff;
+pub mod expected;
 pub mod fuzzing;
 #[cfg(any(feature = "wgpu", feature = "vulkan"))]
 mod gpu_tolerance;

@@ -86,7 +86,9 @@ pub fn table(report: &Report) -> String {
                 model_cell(r),
                 sil,
                 format!("{:.3e}", r.samples_per_second),
-                if r.passed {
+                if r.expected_failure.is_some() {
+                    "xfail"
+                } else if r.passed {
                     "ok"
                 } else if r.nothing_compared.is_some() {
                     "FAIL (nothing compared)"
@@ -277,6 +279,10 @@ pub fn to_html(report: &Report) -> String {
             r.samples_per_second,
             tol,
             match (&r.nothing_compared, r.passed) {
+                _ if r.expected_failure.is_some() => format!(
+                    "expected failure, until {}",
+                    esc(r.expected_failure.as_deref().unwrap_or_default())
+                ),
                 (_, true) => "ok".to_string(),
                 (Some(why), false) => format!("FAIL: nothing compared: {}", esc(why)),
                 (None, false) => "FAIL".to_string(),

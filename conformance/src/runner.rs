@@ -118,6 +118,9 @@ pub struct RunRecord {
     pub images: RunImages,
     /// A one-line verdict; on failure it names the strip image.
     pub message: String,
+    /// Set when the run failed as declared for its device ([`crate::expected`]): what it
+    /// fails until. Such a run counts as passed; its `message` keeps the failure.
+    pub expected_failure: Option<String>,
 }
 
 /// A backend that cannot run here.
@@ -588,6 +591,7 @@ fn record(
         error: None,
         images: RunImages::default(),
         message: String::new(),
+        expected_failure: None,
     };
     match result {
         Err(e) => {
@@ -716,6 +720,22 @@ fn record(
         }
     }
     rec.images = images;
+    if let Some(e) =
+        crate::expected::expected_failure(&rec.detail, rec.kind, &rec.path, &rec.scene, &rec.filter)
+    {
+        if rec.passed {
+            rec.passed = false;
+            rec.message = format!(
+                "FAILED: unexpected pass: declared to fail on {} until {} (remove the \
+                 declaration in conformance/src/expected.rs)",
+                e.device, e.until
+            );
+        } else {
+            rec.passed = true;
+            rec.expected_failure = Some(e.until.to_string());
+            rec.message = format!("expected failure on {}: {}", e.device, rec.message);
+        }
+    }
     ctx.progress(&format!("{label}: {}", rec.message));
     report.runs.push(rec);
     Ok(())

@@ -3,6 +3,7 @@
 mod cli;
 mod cpu;
 mod diff;
+mod expected;
 mod fuzz_regressions;
 mod lod;
 mod nothing_compared;
