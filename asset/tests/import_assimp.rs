@@ -20,12 +20,14 @@ fn ok(dir: &Path, rel: &str) -> Asset {
     load(dir, rel).unwrap_or_else(|e| panic!("{rel}: {e}"))
 }
 
+/// An expected error: why, and a test of the kind.
+type Expected = (&'static str, fn(&ImportErrorKind) -> bool);
+
 /// The error each malformed (or unsupported) file must give, and why; `None`: it must load.
-fn expected_error(rel: &str) -> Option<(&'static str, fn(&ImportErrorKind) -> bool)> {
+fn expected_error(rel: &str) -> Option<Expected> {
     use ImportErrorKind as K;
-    let gltf: (&str, fn(&ImportErrorKind) -> bool) =
-        ("invalid glTF JSON or schema", |k| matches!(k, K::Gltf(_)));
-    let only: (&str, fn(&ImportErrorKind) -> bool) = ("only points or lines", |k| {
+    let gltf: Expected = ("invalid glTF JSON or schema", |k| matches!(k, K::Gltf(_)));
+    let only: Expected = ("only points or lines", |k| {
         matches!(k, K::OnlyPointsAndLines { .. })
     });
     Some(match rel {
