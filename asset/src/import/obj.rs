@@ -332,12 +332,17 @@ impl Parser<'_> {
                 Some(w) if w != vt.is_some() => {
                     return Err(bad(
                         self,
-                        format!(
-                            "corner {} {} a texture coordinate but corner 1 {}",
-                            n + 1,
-                            if w { "has no" } else { "has" },
-                            if w { "has one" } else { "has none" }
-                        ),
+                        if w {
+                            format!(
+                                "corner {} has no texture coordinate but corner 1 has one",
+                                n + 1
+                            )
+                        } else {
+                            format!(
+                                "corner {} has a texture coordinate but corner 1 has none",
+                                n + 1
+                            )
+                        },
                     ));
                 }
                 Some(_) => {}
