@@ -48,7 +48,8 @@ const WHAT: &str = "weld map";
 
 /// Welds `asset` in place (see the [module docs](self)) and adds the counts to its summary;
 /// also recounts [`ImportSummary::triangles`], [`ImportSummary::faces_without_uvs`] and
-/// [`ImportSummary::faces_without_colors`].
+/// [`ImportSummary::faces_without_colors`], and sets [`Asset::face_uvs`] /
+/// [`Asset::face_colors`] to `None` when no face is left with them.
 ///
 /// Errors: [`ImportErrorKind::BadOption`] for an `epsilon` that is negative or not finite,
 /// [`ImportErrorKind::Limit`] when the maps need more than `limits`, and
@@ -145,6 +146,21 @@ pub fn weld(
         unused: n - positions.len() - welded,
     };
     asset.positions = positions;
+    // The contract: `None` when no face has UVs (or colors), also after dropping faces.
+    if asset
+        .face_uvs
+        .as_ref()
+        .is_some_and(|u| u.iter().all(Option::is_none))
+    {
+        asset.face_uvs = None;
+    }
+    if asset
+        .face_colors
+        .as_ref()
+        .is_some_and(|c| c.iter().all(Option::is_none))
+    {
+        asset.face_colors = None;
+    }
     let s: &mut ImportSummary = &mut asset.summary;
     s.welded += counts.welded;
     s.degenerate_dropped += counts.degenerate;
