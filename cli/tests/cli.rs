@@ -44,7 +44,8 @@ fn stderr(o: &Output) -> String {
     String::from_utf8_lossy(&o.stderr).into_owned()
 }
 
-/// Asserts exit code `code` with exactly one line on stderr, `meshcolors: <subject>: ...`.
+/// Asserts exit code `code` with exactly one line on stderr, `meshcolors: <subject>: ...`
+/// (commands that print an import summary run with `-q` here, which leaves only errors).
 fn assert_fails(o: &Output, code: i32, subject: &str) {
     assert_eq!(o.status.code(), Some(code), "{}", stderr(o));
     let e = stderr(o);
@@ -484,5 +485,423 @@ fn render_on_gpus_matches_the_cpu_reference() {
             assert_render(&img, 80, 60);
             assert_matches_cpu(&img, &cpu);
         }
+    }
+}
+
+/// The texture of the asset fixture: 16 x 16 sRGB texels, red rising to the right, green
+/// downwards, blue constant.
+fn texel(x: u32, y: u32) -> [u8; 4] {
+    [(x * 16 + 8) as u8, (y * 16 + 8) as u8, 96, 255]
+}
+
+/// Writes an OBJ cube (8 shared positions, 12 triangles, every side mapped onto the whole
+/// texture, so every edge is a UV seam) with its MTL and a PNG texture into `dir`; returns the
+/// OBJ's path.
+fn write_asset(dir: &Path) -> PathBuf {
+    let tex = image::RgbaImage::from_fn(16, 16, |x, y| image::Rgba(texel(x, y)));
+    tex.save(dir.join("tex.png")).unwrap();
+    std::fs::write(
+        dir.join("cube.mtl"),
+        "newmtl skin\nKd 1 1 1\nmap_Kd tex.png\n",
+    )
+    .unwrap();
+    let mut obj = String::from("mtllib cube.mtl\nusemtl skin\n");
+    for k in 0..8 {
+        let c = |bit: u32| if k & bit == 0 { -1.0 } else { 1.0 };
+        obj += &format!("v {} {} {}\n", c(1), c(2), c(4));
+    }
+    obj += "vt 0 0\nvt 1 0\nvt 1 1\nvt 0 1\nvn 0 0 1\n";
+    // Each side as a quad of positions (1-based), counter-clockwise from outside.
+    for [a, b, c, d] in [
+        [1, 3, 4, 2],
+        [5, 6, 8, 7],
+        [1, 2, 6, 5],
+        [3, 7, 8, 4],
+        [1, 5, 7, 3],
+        [2, 4, 8, 6],
+    ] {
+        obj += &format!("f {a}/1/1 {b}/2/1 {c}/3/1\nf {a}/1/1 {c}/3/1 {d}/4/1\n");
+    }
+    let path = dir.join("cube.obj");
+    std::fs::write(&path, obj).unwrap();
+    path
+}
+
+/// The fixture imported and baked by the library, as `meshcolors bake` should.
+fn library_bake(
+    obj: &Path,
+    resolution: meshcolors_asset::bake::ResolutionChoice,
+) -> (meshcolors_asset::Asset, MeshColors) {
+    let asset =
+        meshcolors_asset::import::load(obj, &meshcolors_asset::ImportOptions::default()).unwrap();
+    let options = meshcolors_asset::bake::BakeOptions {
+        resolution,
+        ..Default::default()
+    };
+    let baked = meshcolors_asset::bake::bake(&asset, &options).unwrap();
+    (asset, baked.colors)
+}
+
+/// Every stored sample, read through the faces (the same order for equal topologies).
+fn samples(c: &MeshColors) -> Vec<[u32; 4]> {
+    let t = c.topology();
+    (0..t.face_count())
+        .flat_map(|f| {
+            let r = c.resolution(f).get();
+            (0..=r).flat_map(move |j| (0..=r - j).map(move |i| (f, i, j)))
+        })
+        .map(|(f, i, j)| c.get(f, i, j).unwrap().to_array().map(f32::to_bits))
+        .collect()
+}
+
+#[test]
+fn bake_writes_what_the_library_bakes_with_positions_and_uvs() {
+    let d = dir("bake");
+    let obj = write_asset(&d);
+    let out = d.join("cube.meshcolors");
+    let o = run(&["bake", s(&obj), "--resolution", "8", "-o", s(&out)]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let err = stderr(&o);
+    assert!(
+        !err.contains('\x1b') && !err.contains('\r'),
+        "no progress off a terminal"
+    );
+    // The import summary: 12 triangles on 8 shared positions (no seam splits a vertex).
+    assert!(
+        err.contains(&format!("import: {}: 12 triangles, 8 vertices", s(&obj))),
+        "{err}"
+    );
+    assert!(err.contains("1 normals read"), "{err}");
+    let file = meshcolors::file::load(&out, &meshcolors::Limits::DEFAULT).unwrap();
+    let (asset, colors) = library_bake(&obj, meshcolors_asset::bake::ResolutionChoice::Fixed(8));
+    assert_eq!(file.colors.topology().faces(), &asset.faces[..]);
+    assert_eq!(samples(&file.colors), samples(&colors), "f32: bit-exact");
+    assert_eq!(
+        file.positions,
+        Some(Positions::F32(asset.positions.clone()))
+    );
+    let uvs: Vec<[Vec2; 3]> = asset
+        .face_uvs
+        .unwrap()
+        .into_iter()
+        .map(Option::unwrap)
+        .collect();
+    assert_eq!(file.uvs, Some(uvs));
+    // The result line: faces, samples, bytes.
+    let line = String::from_utf8(o.stdout).unwrap();
+    let bytes = std::fs::metadata(&out).unwrap().len();
+    assert!(
+        line.starts_with(&format!(
+            "wrote {}: 12 faces, {} samples, {bytes} bytes (f32), baked in ",
+            s(&out),
+            colors.stored_samples()
+        )),
+        "{line}"
+    );
+    assert_eq!(line.lines().count(), 1);
+
+    // info on the baked file: its numbers.
+    let j: Value = serde_json::from_slice(&run(&["info", "--json", s(&out)]).stdout).unwrap();
+    assert_eq!(j["faces"], 12);
+    assert_eq!(j["vertices"], 8);
+    assert_eq!(j["edges"], 18);
+    assert_eq!(j["resolutions"], serde_json::json!([{"r": 8, "faces": 12}]));
+    assert_eq!(j["stored_samples"], colors.stored_samples());
+    assert_eq!(j["uvs"], true);
+    // Closed mesh at uniform R: V + E (R - 1) + F (R - 1)(R - 2) / 2.
+    assert_eq!(colors.stored_samples(), 8 + 18 * 7 + 12 * 21);
+}
+
+#[test]
+fn bake_options_reach_the_bake() {
+    let d = dir("bake-options");
+    let obj = write_asset(&d);
+    // Automatic density, capped.
+    let auto = d.join("auto.meshcolors");
+    let o = run(&[
+        "bake",
+        s(&obj),
+        "--density",
+        "auto",
+        "--max-resolution",
+        "4",
+        "-o",
+        s(&auto),
+    ]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let file = meshcolors::file::load(&auto, &meshcolors::Limits::DEFAULT).unwrap();
+    let (_, colors) = library_bake(
+        &obj,
+        meshcolors_asset::bake::ResolutionChoice::Auto {
+            max: 4,
+            budget_bytes: None,
+        },
+    );
+    assert_eq!(samples(&file.colors), samples(&colors));
+    // A 16-texel texture over each side: R = 16 by density, capped at 4.
+    assert!((0..12).all(|f| file.colors.resolution(f).get() == 4));
+    // sRGB 8-bit samples: 4 bytes each, named by info.
+    let srgb = d.join("srgb.meshcolors");
+    let o = run(&[
+        "bake",
+        s(&obj),
+        "--resolution",
+        "4",
+        "--encoding",
+        "srgb8",
+        "-o",
+        s(&srgb),
+        "-q",
+    ]);
+    assert_eq!(o.status.code(), Some(0));
+    assert!(o.stdout.is_empty() && o.stderr.is_empty(), "-q");
+    let j: Value = serde_json::from_slice(&run(&["info", "--json", s(&srgb)]).stdout).unwrap();
+    assert_eq!(j["encoding"], "srgb8");
+    assert_eq!(j["sample_bytes"], 4);
+    // A budget below every face at R = 1: the bake's typed error, exit 1.
+    let o = run(&[
+        "bake",
+        s(&obj),
+        "--budget",
+        "0.000001",
+        "-q",
+        "-o",
+        s(&d.join("b.meshcolors")),
+    ]);
+    assert_fails(&o, 1, s(&obj));
+    // Vertex colors from an asset that has none.
+    let o = run(&[
+        "bake",
+        s(&obj),
+        "--source",
+        "vertex-colors",
+        "-q",
+        "-o",
+        s(&d.join("v.meshcolors")),
+    ]);
+    assert_fails(&o, 1, s(&obj));
+    assert!(stderr(&o).contains("vertex colors"), "{}", stderr(&o));
+    // Options out of range are usage errors, before any work.
+    for args in [
+        ["--resolution", "3"],
+        ["--max-resolution", "0"],
+        ["--weld", "-1"],
+        ["--budget", "-5"],
+    ] {
+        let out = d.join("never.meshcolors");
+        let mut a = vec!["bake", s(&obj), "-o", s(&out)];
+        a.extend(args);
+        let o = run(&a);
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {}", stderr(&o));
+        assert!(!out.exists());
+    }
+}
+
+#[test]
+fn bake_of_a_bad_asset_names_the_file_and_line() {
+    let d = dir("bake-bad");
+    let obj = d.join("bad.obj");
+    std::fs::write(&obj, "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 7\n").unwrap();
+    let out = d.join("bad.meshcolors");
+    let o = run(&["bake", s(&obj), "-o", s(&out)]);
+    assert_fails(&o, 1, s(&obj));
+    assert!(stderr(&o).contains("line 4"), "{}", stderr(&o));
+    assert!(!out.exists());
+    let odd = d.join("model.fbx");
+    std::fs::write(&odd, "whatever").unwrap();
+    assert_fails(&run(&["bake", s(&odd), "-o", s(&out)]), 1, s(&odd));
+    let missing = d.join("missing.obj");
+    assert_fails(&run(&["bake", s(&missing), "-o", s(&out)]), 1, s(&missing));
+    // An unwritable output is found before the import.
+    let nowhere = d.join("no-such-dir").join("x.meshcolors");
+    assert_fails(&run(&["bake", s(&obj), "-o", s(&nowhere)]), 4, s(&nowhere));
+}
+
+#[test]
+fn render_of_an_asset_bakes_it_first() {
+    let d = dir("render-asset");
+    let obj = write_asset(&d);
+    let out = d.join("cube.png");
+    let o = run(&["render", s(&obj), "-o", s(&out), "--size", "64x48"]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("import: "),
+        "the import summary is printed"
+    );
+    let img = png(&out);
+    assert_eq!(img.dimensions(), (64, 48));
+    let cov = covered(&img);
+    assert!(cov.len() > 200, "{} pixels", cov.len());
+    let first = img.get_pixel(cov[0].0, cov[0].1);
+    assert!(cov.iter().any(|&(x, y)| img.get_pixel(x, y) != first));
+    // Blue is constant in the texture (sRGB 96): the bake and the render keep it, up to the
+    // 8-bit rounding of the way back.
+    for &(x, y) in &cov {
+        let b = img.get_pixel(x, y)[2];
+        assert!(b.abs_diff(96) <= 1, "({x}, {y}): blue {b}");
+    }
+}
+
+/// Reads a PNG's texels as RGBA8.
+fn png_bytes(path: &Path) -> Vec<u8> {
+    png(path).into_raw()
+}
+
+#[test]
+fn export_texture_writes_what_the_library_exports() {
+    let d = dir("export");
+    let obj = write_asset(&d);
+    let file = d.join("cube.meshcolors");
+    assert_eq!(
+        run(&["bake", s(&obj), "--resolution", "8", "-o", s(&file), "-q"])
+            .status
+            .code(),
+        Some(0)
+    );
+    // The UVs stored in the file.
+    let stored = d.join("stored.png");
+    let o = run(&[
+        "export-texture",
+        s(&file),
+        "--size",
+        "32",
+        "--gutter",
+        "2",
+        "-o",
+        s(&stored),
+    ]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let img = png(&stored);
+    assert_eq!(img.dimensions(), (32, 32));
+    let mf = meshcolors::file::load(&file, &meshcolors::Limits::DEFAULT).unwrap();
+    let uvs: Vec<Option<[Vec2; 3]>> = mf.uvs.clone().unwrap().into_iter().map(Some).collect();
+    let tex = meshcolors_asset::export::export_texture(
+        &mf.mips().unwrap(),
+        &uvs,
+        &meshcolors_asset::export::ExportOptions {
+            size: 32,
+            gutter: 2,
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    let expect: Vec<u8> = tex.to_srgb8().into_iter().flatten().collect();
+    assert_eq!(img.as_raw(), &expect);
+    // Every texel is covered (each side maps onto the whole square), and the texture comes
+    // back: red rises to the right, green downwards, blue stays.
+    assert!(img.pixels().all(|p| p[3] == 255));
+    assert!(img.get_pixel(28, 16)[0] > img.get_pixel(3, 16)[0] + 100);
+    assert!(img.get_pixel(16, 28)[1] > img.get_pixel(16, 3)[1] + 100);
+    assert!(img.pixels().all(|p| p[2].abs_diff(96) <= 1));
+    // The asset's UVs give the same texture.
+    let from_asset = d.join("asset.png");
+    let o = run(&[
+        "export-texture",
+        s(&file),
+        "--uv-from",
+        s(&obj),
+        "--size",
+        "32",
+        "--gutter",
+        "2",
+        "-o",
+        s(&from_asset),
+    ]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    assert_eq!(png_bytes(&from_asset), png_bytes(&stored));
+    // A file without UVs needs --uv-from.
+    let bare = d.join("bare.meshcolors");
+    write_fixture(&bare, true, false);
+    let o = run(&[
+        "export-texture",
+        s(&bare),
+        "--size",
+        "8",
+        "-o",
+        s(&d.join("x.png")),
+    ]);
+    assert_fails(&o, 1, s(&bare));
+    assert!(stderr(&o).contains("--uv-from"));
+    // UVs of another mesh do not fit.
+    let o = run(&[
+        "export-texture",
+        s(&bare),
+        "--uv-from",
+        s(&obj),
+        "--size",
+        "8",
+        "-q",
+        "-o",
+        s(&d.join("x.png")),
+    ]);
+    assert_fails(&o, 1, s(&obj));
+    assert!(!d.join("x.png").exists());
+    // Sizes out of range are usage errors.
+    let o = run(&[
+        "export-texture",
+        s(&file),
+        "--size",
+        "0",
+        "-o",
+        s(&d.join("x.png")),
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+}
+
+/// Debian's `assimp-testmodels` (or `MESHCOLORS_ASSIMP_MODELS`), or `None` after printing why;
+/// with `MESHCOLORS_REQUIRE_ASSETS=1` their absence fails the test.
+fn assimp_models(test: &str) -> Option<PathBuf> {
+    let dir = std::env::var_os("MESHCOLORS_ASSIMP_MODELS")
+        .map(PathBuf::from)
+        .unwrap_or_else(|| PathBuf::from("/usr/share/assimp/models"));
+    if dir.join("glTF2").is_dir() && dir.join("OBJ").is_dir() {
+        return Some(dir);
+    }
+    let reason = format!(
+        "{} has no OBJ and glTF2 folders (install assimp-testmodels or set \
+         MESHCOLORS_ASSIMP_MODELS)",
+        dir.display()
+    );
+    if std::env::var("MESHCOLORS_REQUIRE_ASSETS").as_deref() == Ok("1") {
+        panic!("{test}: MESHCOLORS_REQUIRE_ASSETS=1 but {reason}");
+    }
+    eprintln!("skipped: {test}: {reason}");
+    None
+}
+
+#[test]
+fn the_readme_workflow_on_assimp_models() {
+    let Some(models) = assimp_models("the_readme_workflow_on_assimp_models") else {
+        return;
+    };
+    let d = dir("readme");
+    for (asset, faces) in [
+        ("glTF2/BoxTextured-glTF/BoxTextured.gltf", 12),
+        ("glTF2/BoxTextured-glTF-Binary/BoxTextured.glb", 12),
+        ("OBJ/spider.obj", 1312),
+    ] {
+        let asset = models.join(asset);
+        let file = d.join("model.meshcolors");
+        let o = run(&["bake", s(&asset), "--resolution", "4", "-o", s(&file)]);
+        assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+        let j: Value = serde_json::from_slice(&run(&["info", "--json", s(&file)]).stdout).unwrap();
+        assert_eq!(j["faces"], faces);
+        assert_eq!(
+            j["resolutions"],
+            serde_json::json!([{"r": 4, "faces": faces}])
+        );
+        let out = d.join("model.png");
+        let o = run(&["render", s(&file), "-o", s(&out), "--size", "64x64"]);
+        assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+        let img = png(&out);
+        assert_eq!(img.dimensions(), (64, 64));
+        let cov = covered(&img);
+        assert!(!cov.is_empty());
+        let first = img.get_pixel(cov[0].0, cov[0].1);
+        assert!(
+            cov.iter().any(|&(x, y)| img.get_pixel(x, y) != first),
+            "{}",
+            s(&asset)
+        );
     }
 }
