@@ -39,9 +39,15 @@
 //! exporters omit and nothing here reads), after a check of the GLB header's length (gltf 1.4.1 computes
 //! `length - 12` unchecked, which overflows for a header that claims less than 12 bytes).
 //! A required extension other than `KHR_texture_transform` is
-//! [`ImportErrorKind::UnsupportedExtension`]. Buffers, accessors and URIs are then read by this
-//! module, not by `gltf::import` or the crate's accessor reader, which panic on some malformed
-//! input (see [`accessor`] and [`uri`]); every offset, stride, count and index is checked.
+//! [`ImportErrorKind::UnsupportedExtension`]. Buffers, accessors, images and URIs are then read
+//! by this module, not by `gltf::import`, the crate's accessor reader or `Image::source`, which
+//! panic on some malformed input (see [`accessor`] and [`uri`]); every offset, stride, count and
+//! index is checked. The panics found in gltf 1.4.1 / gltf-json 1.4.1, each avoided by a check
+//! here and shown by a test in `tests/import_gltf.rs` (the last two found by its mutation
+//! tests): a GLB header length below 12 (overflow), a relative URI whose percent-encoding is
+//! not UTF-8 (`unwrap`), a `POSITION` index past the accessors (validation indexes before it
+//! checks), an image with neither `uri` nor `bufferView` (`unwrap`). Nothing is wrapped in
+//! `catch_unwind`.
 
 mod accessor;
 mod uri;
@@ -123,7 +129,23 @@ fn validate(
     file: &str,
     notes: &mut Vec<String>,
 ) -> Result<Document, ImportErrorKind> {
-    use gltf::json::validation::{Error, Validate};
+    use gltf::json::validation::{Checked, Error, Validate};
+    // gltf-json 1.4.1's validation reads a primitive's POSITION accessor as
+    // `root.accessors[index]` before checking the index (a panic for an index past the
+    // accessors; `tests/import_gltf.rs` found it by mutating numbers): checked here first.
+    for (m, mesh) in root.meshes.iter().enumerate() {
+        for (p, prim) in mesh.primitives.iter().enumerate() {
+            let position = Checked::Valid(gltf::json::mesh::Semantic::Positions);
+            let bad = prim.attributes.get(&position).map(|i| i.value());
+            if let Some(index) = bad.filter(|&i| i >= root.accessors.len()) {
+                return Err(ImportErrorKind::Gltf(format!(
+                    "meshes[{m}].primitives[{p}].attributes[\"POSITION\"]: accessor {index} of \
+                     {}: Index out of bounds",
+                    root.accessors.len()
+                )));
+            }
+        }
+    }
     let mut errors = Vec::new();
     root.validate(&root, gltf::json::Path::new, &mut |path, error| {
         errors.push((path(), error))
@@ -301,33 +323,43 @@ impl Builder<'_> {
         if let Some(&i) = self.image_of.get(&index) {
             return Ok(i);
         }
-        let image = self
-            .doc
-            .images()
-            .nth(index)
-            .expect("image indices come from the validated document");
+        // Read from the JSON, not `Image::source`, which in gltf 1.4.1 unwraps a `uri` or a
+        // `mimeType` that validation does not require (a panic for an image with neither).
+        let json = &self.doc.as_json().images[index];
         let limits = *self.buffers.limits();
-        let (name, bytes): (String, Result<Vec<u8>, String>) = match image.source() {
-            gltf::image::Source::View { view, .. } => (
-                format!("<embedded {index}>"),
-                self.buffers
-                    .view(&view)
-                    .map(<[u8]>::to_vec)
-                    .map_err(|e| e.kind.to_string()),
-            ),
-            gltf::image::Source::Uri { uri: u, .. } => match uri::parse(u) {
-                Ok(uri::Uri::Data(b)) => (format!("<embedded {index}>"), Ok(b)),
-                Ok(uri::Uri::Relative(path)) => (
-                    path.clone(),
-                    match self.base_dir {
-                        Some(base) => read_file(&base.join(&path), "texture file", &limits)
-                            .map_err(|e| e.to_string()),
-                        None => Err("not read: the glTF was parsed without a folder".into()),
-                    },
+        let (name, bytes): (String, Result<Vec<u8>, String>) =
+            match (json.buffer_view, json.uri.as_deref()) {
+                (Some(view), _) => {
+                    let view = self
+                        .doc
+                        .views()
+                        .nth(view.value())
+                        .expect("view indices come from the validated document");
+                    (
+                        format!("<embedded {index}>"),
+                        self.buffers
+                            .view(&view)
+                            .map(<[u8]>::to_vec)
+                            .map_err(|e| e.kind.to_string()),
+                    )
+                }
+                (None, Some(u)) => match uri::parse(u) {
+                    Ok(uri::Uri::Data(b)) => (format!("<embedded {index}>"), Ok(b)),
+                    Ok(uri::Uri::Relative(path)) => (
+                        path.clone(),
+                        match self.base_dir {
+                            Some(base) => read_file(&base.join(&path), "texture file", &limits)
+                                .map_err(|e| e.to_string()),
+                            None => Err("not read: the glTF was parsed without a folder".into()),
+                        },
+                    ),
+                    Err(e) => (u.chars().take(64).collect(), Err(e)),
+                },
+                (None, None) => (
+                    format!("<image {index}>"),
+                    Err("the image has neither a uri nor a bufferView".into()),
                 ),
-                Err(e) => (u.chars().take(64).collect(), Err(e)),
-            },
-        };
+            };
         let decoded = bytes.and_then(|b| texture::decode(&b, name.clone(), &limits));
         let result = match decoded {
             Ok(img) => {
