@@ -857,3 +857,35 @@ proptest! {
         }
     }
 }
+
+/// The two panics of gltf 1.4.1 the mutation tests found, as plain cases: gltf-json's
+/// validation reads a POSITION accessor before checking its index, and `Image::source` unwraps
+/// a `uri` that validation does not require. Both are a typed error or a note here.
+#[test]
+fn a_position_index_past_the_accessors_and_an_image_without_a_source() {
+    let mut d = Doc::default();
+    let p = d.positions(&QUAD);
+    let i = d.indices(&[0, 1, 2]);
+    let (at, k) = error(&d.json(&format!(
+        r#""meshes":[{{"primitives":[{{"attributes":{{"POSITION":7}},"indices":{i}}}]}}],{ONE_NODE}"#
+    )));
+    assert_eq!(at, None);
+    assert!(
+        matches!(&k, ImportErrorKind::Gltf(m) if m.contains(r#"meshes[0].primitives[0].attributes["POSITION"]: accessor 7 of 2"#)),
+        "{k}"
+    );
+    let a = ok(&d.json(&format!(
+        r#""meshes":[{{"primitives":[{{"attributes":{{"POSITION":{p}}},"indices":{i},"material":0}}]}}],{ONE_NODE},
+        "materials":[{{"pbrMetallicRoughness":{{"baseColorTexture":{{"index":0}}}}}}],
+        "textures":[{{"source":0}}],"images":[{{"name":"nothing"}}]"#
+    )));
+    assert!(a.materials[0].base_color_texture.is_none());
+    assert!(
+        a.summary
+            .notes
+            .iter()
+            .any(|n| n.contains("neither a uri nor a bufferView")),
+        "{:?}",
+        a.summary.notes
+    );
+}

@@ -1,17 +1,5 @@
-//! MTL material libraries, for the base color only.
-//!
-//! Read: `newmtl NAME` (the rest of the line, trimmed: names may hold spaces), `Kd r [g b]`
-//! (one number is gray), `d [-halo] a` (alpha), `Tr t` (alpha `1 - t`, when no `d`), and
-//! `map_Kd [options] FILE` (the file name is the rest of the line after the options; `\` is
-//! read as `/`, for files written on Windows). Of `map_Kd`'s options, `-o u [v [w]]` and
-//! `-s u [v [w]]` (offset and scale of the texture coordinates) and `-clamp on` are honoured;
-//! the others (`-blendu`, `-blendv`, `-bm`, `-boost`, `-cc`, `-imfchan`, `-mm`, `-t`,
-//! `-texres`, `-type`) are skipped with a note. Every other statement (`Ka`, `Ks`, `Ns`,
-//! `illum`, other maps, ...) does not affect the base color and is skipped.
-//!
-//! `Kd` is taken as linear RGB. The MTL format does not say; renderers that read it (and
-//! exporters that write it from a linear shading parameter) treat it as linear, while
-//! `map_Kd` images are sRGB-encoded like every color image.
+//! MTL material libraries, for the base color only: what is read (and why `Kd` is taken as
+//! linear) is documented for users in the OBJ importer's module docs, section "MTL".
 
 use meshcolors::Limits;
 

@@ -23,10 +23,10 @@
 //!   face, and the UVs are kept per face corner. Polygons are triangulated as a fan from their
 //!   first corner (exact for convex polygons; a concave one gets overlapping triangles).
 //! - `usemtl NAME` and `mtllib FILE...`: materials from MTL files next to the OBJ (see
-//!   [`mtl`](super::mtl) for what of a material is read); `Kd` is taken as linear, `map_Kd`
-//!   images are decoded (PNG, JPEG) as sRGB. A library or texture that cannot be read is a
-//!   note in the summary, and its materials keep their `Kd`; a `usemtl` naming no material
-//!   gives its faces the default material (`None`), with a note.
+//!   [MTL](#mtl) for what of a material is read). A library or texture that cannot be read is
+//!   a note in the summary, and its materials keep their `Kd`; a `usemtl` naming no material
+//!   gives its faces the default material (`None`), with a note. Only the materials some face
+//!   uses are in the asset (and only their textures are decoded).
 //! - `o` and `g` start a new part ([`ImportSummary::parts`](crate::ImportSummary::parts):
 //!   those with faces); all parts are merged into one mesh.
 //! - `p` and `l`: counted as dropped points and line segments.
@@ -37,7 +37,24 @@
 //! starts with a UTF-16 byte order mark (and an ASCII character) is decoded as UTF-16 first. Names (materials, files)
 //! are read as UTF-8, invalid bytes replaced.
 //!
-//! Then the [`weld`](super::weld): equal positions are one vertex (some exporters repeat `v`
+//! # MTL
+//! Read: `newmtl NAME` (the rest of the line, trimmed: names may hold spaces), `Kd r [g b]`
+//! (one number is gray; 1 when absent), `d [-halo] a` (alpha), `Tr t` (alpha `1 - t`, when no
+//! `d`), and `map_Kd [options] FILE` (the file name is the rest of the line after the options,
+//! relative to the MTL file; `\` is read as `/`, for files written on Windows). Of `map_Kd`'s
+//! options, `-o u [v [w]]` and `-s u [v [w]]` (offset and scale of the texture coordinates:
+//! applied to the UVs of the material's faces, `uv' = o + s uv`, before the flip) and
+//! `-clamp on` are honoured; the others (`-blendu`, `-blendv`, `-bm`, `-boost`, `-cc`,
+//! `-imfchan`, `-mm`, `-t`, `-texres`, `-type`) are skipped with a note. Every other statement
+//! (`Ka`, `Ks`, `Ns`, `illum`, other maps, ...) does not affect the base color and is skipped.
+//! The texture is multiplied by `Kd`, as the format says.
+//!
+//! `Kd` is taken as linear RGB. The format does not say; renderers that read it, and
+//! exporters that write it from a linear shading parameter, treat it as linear, while `map_Kd`
+//! images are sRGB-encoded like every color image (decoded as PNG or JPEG into
+//! [`Image`]s with `srgb: true`).
+//!
+//! Then the [weld]: equal positions are one vertex (some exporters repeat `v`
 //! lines per group), triangles that repeat a vertex are dropped, positions no face uses are
 //! left out. Elements are numbered from 1 in messages, as OBJ indices are.
 //!

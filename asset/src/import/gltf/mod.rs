@@ -30,7 +30,7 @@
 //! the other way in glTF's `v`-down space): `u' = ox + c sx u + s sy v`,
 //! `v' = oy - s sx u + c sy v` with `c, s` the cosine and sine of the rotation.
 //!
-//! Then the [`weld`](super::weld): glTF repeats a position once per primitive and once per
+//! Then the [weld]: glTF repeats a position once per primitive and once per
 //! distinct attribute tuple (every UV or normal seam); equal positions are one vertex again.
 //!
 //! # Errors and robustness
@@ -41,7 +41,7 @@
 //! A required extension other than `KHR_texture_transform` is
 //! [`ImportErrorKind::UnsupportedExtension`]. Buffers, accessors, images and URIs are then read
 //! by this module, not by `gltf::import`, the crate's accessor reader or `Image::source`, which
-//! panic on some malformed input (see [`accessor`] and [`uri`]); every offset, stride, count and
+//! panic on some malformed input (see below); every offset, stride, count and
 //! index is checked. The panics found in gltf 1.4.1 / gltf-json 1.4.1, each avoided by a check
 //! here and shown by a test in `tests/import_gltf.rs` (the last two found by its mutation
 //! tests): a GLB header length below 12 (overflow), a relative URI whose percent-encoding is
