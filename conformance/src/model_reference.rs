@@ -35,17 +35,12 @@ pub struct ModelReference {
 }
 
 impl ModelReference {
-    /// The limit of the GPU's difference from the model: [`CALIBRATED_RULE`] (bit-exact) when
-    /// the calibration matched, else [`UNMATCHED_RULE`] at the calibration's largest
-    /// difference.
+    /// The limit of the GPU's difference from the model: [`CALIBRATED_RULE`], bit-exact. A
+    /// calibration that found no rule with the device's bits fails every model diff instead
+    /// (the runner does not build the model), because any looser limit would have to come
+    /// from the device's own output and would excuse a fault in the hardware path.
     pub fn tolerance(&self, _filter: Filter) -> NamedTolerance {
-        match &self.calibration {
-            Ok(c) if !c.matched => NamedTolerance {
-                tolerance: Tolerance::new(c.max_diff, 0),
-                ..UNMATCHED_RULE
-            },
-            _ => CALIBRATED_RULE,
-        }
+        CALIBRATED_RULE
     }
 
     /// The model's name in reports: its configuration, and `uncalibrated` when no rule
@@ -118,14 +113,6 @@ pub fn for_gpu(
 /// every hardware sample run has the model's bits.
 pub const CALIBRATED_RULE: NamedTolerance = NamedTolerance {
     name: "the device's calibrated filter rule: bit-exact",
-    tolerance: Tolerance::EXACT,
-};
-
-/// No modelled rule had the device's bits on every probe: the limit is the largest difference
-/// the calibration measured between the device and the closest rule (a measured device
-/// bound, not a model of why).
-pub const UNMATCHED_RULE: NamedTolerance = NamedTolerance {
-    name: "no modelled rule matches the device: within the calibration's largest difference",
     tolerance: Tolerance::EXACT,
 };
 
@@ -232,7 +219,7 @@ mod tests {
     }
 
     #[test]
-    fn a_device_no_rule_matches_is_held_to_what_the_calibration_measured() {
+    fn a_device_no_rule_matches_is_reported_as_such() {
         let c = gpu_config(Path::Hardware, Some(TexelFormat::Rgba8Unorm));
         let mut inner = modelled(TexelFormat::Rgba8Unorm, WeightRule::Lavapipe, 4);
         // One result in 50 a last bit off.
@@ -254,11 +241,10 @@ mod tests {
         .unwrap();
         let cal = m.calibration.clone().unwrap();
         assert!(!cal.matched && cal.mismatches > 0);
-        let t = m.tolerance(Filter::Linear);
-        assert_eq!(t.tolerance.max_diff, cal.max_diff);
-        assert!(t.tolerance.max_diff > 0.0 && t.tolerance.max_diff < 1e-6);
-        assert!(t.name.contains("no modelled rule"));
+        assert!(cal.max_diff > 0.0 && cal.max_diff < 1e-6);
         assert!(m.name().ends_with("(no rule matched)"));
+        // The limit stays bit-exactness: the runner fails such a model diff outright.
+        assert_eq!(m.tolerance(Filter::Linear).tolerance, Tolerance::EXACT);
         // A failing device: the calibration error is kept, not replaced by a default.
         let mut broken = |_: &MipChain, _: Filter, _: &[Query], _: &mut [Color]| {
             Err(Error::Backend("device lost".into()))

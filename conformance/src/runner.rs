@@ -187,6 +187,9 @@ pub struct Report {
     pub skipped: Vec<Skipped>,
     /// The hardware path's layout per scene (memory, seams), when a `cpu-texunit` backend ran.
     pub layouts: Vec<crate::cpu_texture_unit::LayoutRecord>,
+    /// The bake report ([`crate::bake_report`]), when it ran (the binary's default run);
+    /// empty otherwise.
+    pub bake: crate::bake_report::BakeReport,
 }
 
 impl Report {
@@ -374,6 +377,7 @@ pub fn run(
         unavailable,
         skipped: Vec::new(),
         layouts: Vec::new(),
+        bake: crate::bake_report::BakeReport::default(),
     };
     let texunit = active.iter().any(|e| e.name().starts_with("cpu-texunit"));
     for scene in scenes {
@@ -705,8 +709,8 @@ fn record(
                 )
             } else {
                 format!(
-                    "FAILED: {} pixels over {:e} (allowed {}), max error {:.3e}; see {} \
-                     (expected | mask | actual); rerun: cargo run --release -p \
+                    "FAILED: {} pixels over {:e} (allowed {}), max error {:.3e}{model_note}; \
+                     see {} (expected | mask | actual); rerun: cargo run --release -p \
                      meshcolors-conformance -- --scene {} --backend {}",
                     stats.pixels_over,
                     tol.tolerance.max_diff,
@@ -760,8 +764,12 @@ fn sample_runs(
     let covered: Vec<bool> = scene.gbuffer.pixels.iter().map(Option::is_some).collect();
     let mut sampler = backend.build(config, chain, &scene.requirements);
     let mut model = backend.model_reference(config).map(|m| {
+        // Without a rule that has the device's bits there is nothing tight to hold the
+        // device to (a fault in the hardware path would be calibrated in): the model diff
+        // fails, naming the closest rule, unless the device declares that failure.
         let unit = match &m.calibration {
-            Ok(_) => TextureUnitSampler::new(chain, m.config),
+            Ok(c) if c.matched => TextureUnitSampler::new(chain, m.config),
+            Ok(c) => Err(Error::Unsupported(c.describe())),
             Err(e) => Err(Error::Backend(format!("the calibration failed: {e}"))),
         };
         (unit, m)

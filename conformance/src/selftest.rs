@@ -1,15 +1,19 @@
-//! Testing the harness: deliberately wrong samplers that the diff must catch.
+//! Testing the harness: deliberately wrong samplers that the diff must catch, on the exact
+//! path ([`Fault`]) and on a hardware path ([`HwFault`]).
 
 use std::sync::Arc;
 
 use meshcolors::{
     Capabilities, Color, Error, Filter, MipChain, Query, Requirements, Sampler, SamplerInfo,
+    TexelFormat,
 };
+use meshcolors_cpu::{TextureUnitConfig, TextureUnitSampler};
 
 use crate::HarnessError;
 use crate::backends::{
     CoreExactSampler, CpuExact, EXACT_F32, Entry, SamplerBackend, SamplerConfig, exact_capabilities,
 };
+use crate::model_reference::ModelReference;
 use crate::runner::{Report, RunOptions, run};
 use crate::scene::Scene;
 use crate::tolerance::NamedTolerance;
@@ -118,24 +122,203 @@ impl SamplerBackend for Broken {
     }
 }
 
+/// A deliberate bug in a hardware path: a texture unit (the CPU model, with lavapipe's rule)
+/// reading the layout through a broken coordinate or level computation, as a shader bug
+/// would. The backend presents itself as a GPU: hardware path, calibrated through itself, so
+/// the suite has to catch it the way it would catch a real GPU's (the calibration finds no
+/// rule with its bits, so every model diff fails).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum HwFault {
+    /// The texel coordinate one sub-texel step (1/256 texel of the finest level) off along
+    /// the face's first edge: a weight one step off.
+    WeightStep,
+    /// The texel coordinate one texel of the finest level off (`u_l` one texel off).
+    TexelOff,
+    /// The mip blend a quarter level off (`lod + 0.25`): a wrong trilinear `t` and a level
+    /// switch a quarter level early.
+    MipBlend,
+}
+
+impl HwFault {
+    /// Every hardware fault.
+    pub const ALL: [HwFault; 3] = [HwFault::WeightStep, HwFault::TexelOff, HwFault::MipBlend];
+
+    /// The backend name of a hardware path with this fault.
+    pub const fn name(self) -> &'static str {
+        match self {
+            HwFault::WeightStep => "broken-hw-weight",
+            HwFault::TexelOff => "broken-hw-texel",
+            HwFault::MipBlend => "broken-hw-blend",
+        }
+    }
+
+    fn apply(self, chain: &MipChain, q: &Query) -> Query {
+        let r = chain.resolution(q.face.min(chain.topology().face_count().saturating_sub(1)));
+        let step = |texels: f32| {
+            let d = (texels / r.get() as f32).min(q.bary[0]);
+            Query::new(q.face, [q.bary[0] - d, q.bary[1] + d, q.bary[2]], q.lod)
+        };
+        match self {
+            HwFault::WeightStep => step(1.0 / 256.0),
+            HwFault::TexelOff => step(1.0),
+            HwFault::MipBlend => Query::new(q.face, q.bary, q.lod + 0.25),
+        }
+    }
+}
+
+/// A fake GPU hardware path: the CPU texture unit ([`TextureUnitConfig::default`] layout on
+/// `Rgba8Unorm`, lavapipe's rule) with `Some` fault, or without one as the reference that must
+/// pass (calibrated bit-exact to itself).
+#[derive(Debug, Clone, Copy)]
+pub struct FakeHardware(pub Option<HwFault>);
+
+impl FakeHardware {
+    fn unit() -> TextureUnitConfig {
+        TextureUnitConfig {
+            layout: meshcolors::LayoutOptions {
+                format: TexelFormat::Rgba8Unorm,
+                ..meshcolors::LayoutOptions::default()
+            },
+            ..TextureUnitConfig::default()
+        }
+    }
+
+    /// The name of the reference (no fault).
+    pub const REFERENCE: &'static str = "fake-hw";
+}
+
+#[derive(Debug)]
+struct FakeHwSampler<'a> {
+    inner: TextureUnitSampler,
+    chain: &'a MipChain,
+    fault: Option<HwFault>,
+    info: SamplerInfo,
+}
+
+impl Sampler for FakeHwSampler<'_> {
+    fn info(&self) -> SamplerInfo {
+        self.info.clone()
+    }
+
+    fn capabilities(&self) -> &Capabilities {
+        self.inner.capabilities()
+    }
+
+    fn sample(
+        &mut self,
+        filter: Filter,
+        queries: &[Query],
+        out: &mut [Color],
+    ) -> Result<(), Error> {
+        match self.fault {
+            None => self.inner.sample(filter, queries, out),
+            Some(f) => {
+                let moved: Vec<Query> = queries.iter().map(|q| f.apply(self.chain, q)).collect();
+                self.inner.sample(filter, &moved, out)
+            }
+        }
+    }
+}
+
+fn fake_hw_sampler<'a>(
+    chain: &'a MipChain,
+    fault: Option<HwFault>,
+    info: SamplerInfo,
+) -> Result<FakeHwSampler<'a>, Error> {
+    Ok(FakeHwSampler {
+        inner: TextureUnitSampler::new(chain, FakeHardware::unit())?,
+        chain,
+        fault,
+        info,
+    })
+}
+
+impl SamplerBackend for FakeHardware {
+    fn name(&self) -> &'static str {
+        self.0.map_or(Self::REFERENCE, HwFault::name)
+    }
+
+    fn probe(&self) -> Result<(), String> {
+        Ok(())
+    }
+
+    fn configs(&self) -> Vec<SamplerConfig> {
+        let c = Self::unit();
+        vec![SamplerConfig {
+            info: SamplerInfo {
+                backend: self.name().into(),
+                path: meshcolors::Path::Hardware,
+                format: Some(TexelFormat::Rgba8Unorm),
+                detail: c.name(),
+            },
+            capabilities: TextureUnitSampler::capabilities_for(&c),
+        }]
+    }
+
+    fn build<'a>(
+        &self,
+        config: &SamplerConfig,
+        chain: &'a Arc<MipChain>,
+        _requirements: &Requirements,
+    ) -> Result<Box<dyn Sampler + 'a>, Error> {
+        Ok(Box::new(fake_hw_sampler(
+            chain,
+            self.0,
+            config.info.clone(),
+        )?))
+    }
+
+    /// The plain texture unit's gold tolerance: the fault must be caught by the model diff,
+    /// which is the tight check of a hardware path.
+    fn tolerance(&self, config: &SamplerConfig, filter: Filter) -> NamedTolerance {
+        crate::cpu_texture_unit::backends()[0].tolerance(config, filter)
+    }
+
+    fn model_reference(&self, config: &SamplerConfig) -> Option<ModelReference> {
+        let c = Self::unit();
+        let fault = self.0;
+        let info = config.info.clone();
+        let mut device = |chain: &MipChain, f: Filter, q: &[Query], out: &mut [Color]| {
+            fake_hw_sampler(chain, fault, info.clone())?.sample(f, q, out)
+        };
+        crate::model_reference::for_gpu(
+            config,
+            c.layout.packing,
+            c.layout.placement,
+            c.layout.unorm,
+            self.name(),
+            &mut device,
+        )
+    }
+}
+
 /// What the self-test found.
 #[derive(Debug, Clone, PartialEq)]
 pub struct SelfTest {
-    /// The full report (the reference backend and every broken one).
+    /// The full report (the reference backends and every broken one).
     pub report: Report,
     /// Per fault: its backend name, failed runs, all runs.
     pub detected: Vec<(String, usize, usize)>,
-    /// Whether the reference passed every run and every fault failed at least one.
+    /// Whether the references passed every run and every fault failed at least one.
     pub passed: bool,
 }
 
-/// Runs the reference exact backend and one broken backend per [`Fault`] on `scenes`.
+/// Runs the reference exact backend and one broken backend per [`Fault`], and the reference
+/// fake hardware path and one broken one per [`HwFault`], on `scenes`.
 pub fn self_test(scenes: &[Scene], opts: &RunOptions) -> Result<SelfTest, HarnessError> {
-    let mut reg = vec![Entry::Sampler(Box::new(CpuExact))];
+    let mut reg = vec![
+        Entry::Sampler(Box::new(CpuExact)),
+        Entry::Sampler(Box::new(FakeHardware(None))),
+    ];
     reg.extend(
         Fault::ALL
             .iter()
             .map(|&f| Entry::Sampler(Box::new(Broken(f)) as Box<dyn SamplerBackend>)),
+    );
+    reg.extend(
+        HwFault::ALL
+            .iter()
+            .map(|&f| Entry::Sampler(Box::new(FakeHardware(Some(f))) as Box<dyn SamplerBackend>)),
     );
     let opts = RunOptions {
         backend: None,
@@ -145,18 +328,17 @@ pub fn self_test(scenes: &[Scene], opts: &RunOptions) -> Result<SelfTest, Harnes
     let reference_ok = report
         .runs
         .iter()
-        .filter(|r| r.backend == CpuExact.name())
+        .filter(|r| r.backend == CpuExact.name() || r.backend == FakeHardware::REFERENCE)
         .all(|r| r.passed);
-    let detected: Vec<(String, usize, usize)> = Fault::ALL
+    let names = Fault::ALL
         .iter()
-        .map(|f| {
-            let runs: Vec<_> = report
-                .runs
-                .iter()
-                .filter(|r| r.backend == f.name())
-                .collect();
+        .map(|f| f.name())
+        .chain(HwFault::ALL.iter().map(|f| f.name()));
+    let detected: Vec<(String, usize, usize)> = names
+        .map(|name| {
+            let runs: Vec<_> = report.runs.iter().filter(|r| r.backend == name).collect();
             let failed = runs.iter().filter(|r| !r.passed).count();
-            (f.name().to_string(), failed, runs.len())
+            (name.to_string(), failed, runs.len())
         })
         .collect();
     let passed = reference_ok && detected.iter().all(|&(_, failed, _)| failed > 0);

@@ -1,5 +1,5 @@
 use meshcolors_conformance::backends::Entry;
-use meshcolors_conformance::selftest::{Broken, Fault, self_test};
+use meshcolors_conformance::selftest::{Broken, FakeHardware, Fault, HwFault, self_test};
 use meshcolors_conformance::{RunOptions, run, scene};
 
 #[test]
@@ -22,6 +22,26 @@ fn deliberately_wrong_samplers_fail_the_diff() {
     for r in runs("broken-lod") {
         let magnified = r.scene.starts_with("triangle");
         assert_eq!(r.passed, magnified, "{} {}", r.scene, r.filter);
+    }
+    // The fake GPU without a fault calibrates to its own rule: bit-exact on every run.
+    assert!(runs(FakeHardware::REFERENCE).count() > 0);
+    for r in runs(FakeHardware::REFERENCE) {
+        assert!(r.passed, "{}", r.message);
+        assert_eq!(r.model_pixels_differing, Some(0), "{}", r.message);
+    }
+    // Each hardware fault is calibrated through the faulty path like a real GPU would be, so
+    // no modelled rule has its bits and every model diff fails, whatever the gold diff says.
+    for f in HwFault::ALL {
+        assert!(runs(f.name()).count() > 0);
+        for r in runs(f.name()) {
+            assert!(!r.passed, "{} {} {}", f.name(), r.scene, r.filter);
+            assert!(
+                r.message.contains("no modelled rule matches"),
+                "{}: {}",
+                f.name(),
+                r.message
+            );
+        }
     }
 }
 
