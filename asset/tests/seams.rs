@@ -104,13 +104,36 @@ struct Seams {
 /// at every pair of levels the rule in the [module docs](self) says must agree (`same_level`:
 /// only equal absolute levels, for meshes whose faces share no stored edge).
 fn read_seams(chain: &MipChain, positions: &[Vec3], same_level: bool) -> Seams {
-    let topo = chain.topology();
-    let edges = spatial_edges(positions, topo.faces());
-    let mut s = Seams {
-        edges: edges.len(),
-        ..Seams::default()
-    };
-    for faces in &edges {
+    let edges = spatial_edges(positions, chain.topology().faces());
+    // The edges in chunks over the cores; the results (counts, a maximum) do not depend on
+    // the split.
+    let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
+    let chunk = edges.len().div_ceil(threads).max(1);
+    let parts: Vec<Seams> = std::thread::scope(|scope| {
+        let jobs: Vec<_> = edges
+            .chunks(chunk)
+            .map(|part| scope.spawn(move || read_edges(chain, part, same_level)))
+            .collect();
+        jobs.into_iter().map(|j| j.join().unwrap()).collect()
+    });
+    parts.into_iter().fold(
+        Seams {
+            edges: edges.len(),
+            ..Seams::default()
+        },
+        |mut s, p| {
+            s.shared += p.shared;
+            s.compared += p.compared;
+            s.worst = s.worst.max(p.worst);
+            s
+        },
+    )
+}
+
+/// [`read_seams`] of some of the edges.
+fn read_edges(chain: &MipChain, edges: &[Vec<Side>], same_level: bool) -> Seams {
+    let mut s = Seams::default();
+    for faces in edges {
         if faces.len() < 2 {
             continue;
         }
