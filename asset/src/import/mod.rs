@@ -33,6 +33,7 @@ pub mod gltf;
 mod mtl;
 #[cfg(feature = "obj")]
 pub mod obj;
+#[cfg(any(feature = "obj", feature = "gltf"))]
 mod texture;
 pub mod weld;
 
@@ -64,6 +65,8 @@ pub fn load(path: &Path, options: &ImportOptions) -> Result<Asset, ImportError> 
             },
         )
     };
+    #[cfg(not(any(feature = "obj", feature = "gltf")))]
+    let _ = options;
     match extension.to_ascii_lowercase().as_str() {
         #[cfg(feature = "obj")]
         "obj" => obj::load(path, options),
@@ -96,6 +99,7 @@ pub fn to_topology_with(asset: &Asset, limits: Limits) -> Result<Topology, Error
     Topology::with_limits(&asset.faces, vertices, limits)
 }
 
+#[cfg(any(feature = "obj", feature = "gltf"))]
 /// Grows `v` by one element, checking the new length against `limits` first and reserving
 /// with `try_reserve` (at most doubling, never past the limit), so that a huge file is an
 /// [`Error::TooLarge`] naming `what`, not an abort.
@@ -126,6 +130,7 @@ pub(crate) fn push<T>(
     Ok(())
 }
 
+#[cfg(any(feature = "obj", feature = "gltf"))]
 /// The bytes of the file at `path`, after checking its size against `limits` (as `what`).
 pub(crate) fn read_file(
     path: &Path,
