@@ -22,22 +22,32 @@ pub(crate) struct Cli {
 /// The commands.
 #[derive(Debug, Subcommand)]
 pub(crate) enum Command {
-    /// Import an OBJ (+ MTL) or glTF 2.0 (.gltf, .glb) asset, bake mesh colors from its base
-    /// color texture (or vertex colors) and save them as a .meshcolors file with the vertex
-    /// positions and per-corner UVs.
+    /// Bake mesh colors from an OBJ or glTF asset into a .meshcolors file.
+    ///
+    /// Imports an OBJ (+ MTL) or glTF 2.0 (.gltf, .glb) asset (printing what the import
+    /// welded, converted, dropped and noted), bakes mesh colors from its base color texture
+    /// (or vertex colors) and saves them with the vertex positions and per-corner UVs.
     #[command(after_help = EXIT_CODES_HELP)]
     Bake(BakeArgs),
-    /// Describe a .meshcolors file: counts, resolution histogram, memory by mip level, value
-    /// bounds, encoding and the optional sections.
+    /// Describe a .meshcolors file.
+    ///
+    /// Faces, vertices, edges, faces per resolution, samples and bytes of every mip level,
+    /// per-channel value bounds, encoding, version, whether positions and UVs are stored, and
+    /// the sections the reader skipped.
     #[command(after_help = EXIT_CODES_HELP)]
     Info(InfoArgs),
-    /// Render a .meshcolors file (with positions) or an asset (baked first, with the defaults)
-    /// to a PNG. The PNG is sRGB-encoded: the renderer's linear colors go through the sRGB
-    /// transfer curve to 8 bits (alpha stays linear); the background is transparent.
+    /// Render a .meshcolors file or an asset to an sRGB PNG.
+    ///
+    /// The input is a .meshcolors file with positions, or an asset, baked with the default
+    /// options first. The model is framed unless --eye, --target or --fov say otherwise. The
+    /// PNG is sRGB-encoded: the renderer's linear colors go through the sRGB transfer curve to
+    /// 8 bits (alpha stays linear); the background is transparent.
     #[command(after_help = EXIT_CODES_HELP)]
     Render(RenderArgs),
-    /// Rasterize the mesh colors of a .meshcolors file into a UV texture (sRGB PNG), through
-    /// the UVs of an asset or those stored in the file.
+    /// Export the mesh colors of a .meshcolors file to a UV texture (sRGB PNG).
+    ///
+    /// Each face's UV triangle (the UVs the file stores, or those of --uv-from ASSET) is
+    /// rasterized with the exact filter, with conservative coverage and dilated gutters.
     #[command(name = "export-texture", after_help = EXIT_CODES_HELP)]
     ExportTexture(ExportArgs),
 }

@@ -87,9 +87,10 @@ pub(crate) fn run(a: &RenderArgs, v: Verbosity) -> Result<(), Failure> {
     };
     // Before any work: a backend compiled out fails at once.
     backend_available(a.backend)?;
+    let (w, h) = a.size;
+    check_image_memory(w, h)?;
     let out = Output::create(&a.output)?;
     let model = load_model(&a.input, v)?;
-    let (w, h) = a.size;
     let (lo, hi) = crate::camera::bounds(&model.positions);
     let cam = crate::camera::camera(lo, hi, a.eye, a.target, a.fov, w, h)?;
     let chain = MipChain::try_build(&model.colors).map_err(|e| Failure::input(&a.input, e))?;
@@ -124,6 +125,26 @@ pub(crate) fn run(a: &RenderArgs, v: Verbosity) -> Result<(), Failure> {
         model.colors.topology().face_count(),
     ));
     Ok(())
+}
+
+/// Bytes a pixel takes at most while rendering on the CPU: its fragment in the G-buffer, its
+/// query, the query's pixel index, the sampled color, the image's color and the PNG's bytes.
+const PIXEL_BYTES: u64 = (std::mem::size_of::<Option<raster::Fragment>>()
+    + std::mem::size_of::<meshcolors::Query>()
+    + std::mem::size_of::<u32>()
+    + 2 * std::mem::size_of::<Color>()
+    + 4) as u64;
+
+/// Fails (exit 2) when a `width x height` image would need more memory than the default
+/// [`Limits`](meshcolors::Limits) allow (checked before allocating, as the library does).
+fn check_image_memory(width: u32, height: u32) -> Result<(), Failure> {
+    meshcolors::Limits::DEFAULT
+        .check(
+            "render memory (bytes)",
+            u64::from(width) * u64::from(height),
+            PIXEL_BYTES,
+        )
+        .map_err(|e| Failure::usage("--size", e))
 }
 
 /// Fails (exit 3) when `backend` was compiled out.

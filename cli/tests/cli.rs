@@ -229,6 +229,11 @@ fn usage_errors_are_exit_2() {
     let o = run(&["render", s(&file), "-o", s(&out), "--format", "rgba8unorm"]);
     assert_fails(&o, 2, "--format");
     assert!(!out.exists());
+    // An image whose CPU render would need more than the library's default memory limit
+    // (16384^2 pixels at 100 bytes each): refused before anything is read or allocated.
+    let o = run(&["render", s(&file), "-o", s(&out), "--size", "16384x16384"]);
+    assert_fails(&o, 2, "--size");
+    assert!(!out.exists());
     // The eye at the target.
     let o = run(&[
         "render",
