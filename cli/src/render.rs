@@ -357,3 +357,37 @@ mod gpu {
         backend_available(Backend::Vulkan).map(|()| Vec::new())
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_backend_compiled_out_is_exit_3_on_one_line() {
+        for (backend, compiled) in [
+            (Backend::Cpu, true),
+            (Backend::Wgpu, cfg!(feature = "wgpu")),
+            (Backend::Vulkan, cfg!(feature = "vulkan")),
+        ] {
+            match backend_available(backend) {
+                Ok(()) => assert!(compiled, "{backend:?}"),
+                Err(f) => {
+                    assert!(!compiled, "{backend:?}");
+                    assert_eq!(f.exit.code(), 3);
+                    let line = f.to_string();
+                    assert!(line.starts_with(&format!("meshcolors: {}: ", backend.name())));
+                    assert!(line.contains("--features"), "{line}");
+                    assert_eq!(line.lines().count(), 1);
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn the_pixel_budget_counts_every_buffer() {
+        // 40-byte fragments, 20-byte queries, 4-byte indices, two 16-byte colors, 4 PNG bytes.
+        assert_eq!(PIXEL_BYTES, 100);
+        assert!(check_image_memory(8192, 8192).is_ok());
+        assert_eq!(check_image_memory(16384, 16384).unwrap_err().exit.code(), 2);
+    }
+}
