@@ -1,5 +1,6 @@
 #!/usr/bin/env bash
-# GPU report: on a machine with a real GPU (or lavapipe), runs the wgpu backend's GPU tests with
+# GPU report: on a machine with a real GPU (or lavapipe), calibrates the texture-unit rule of
+# every GPU backend and format (printed first), runs the wgpu backend's GPU tests with
 # a missing adapter made a failure, the conformance suite for the GPU backends, and the
 # sampling benchmark, then prints the figures: per path and format the measured difference to
 # the CPU references, and throughput as ratios to a plain 2D texture on the same device.
@@ -27,6 +28,10 @@ echo "== adapter"
 if command -v vulkaninfo >/dev/null; then
     vulkaninfo --summary 2>/dev/null | grep -E "deviceName|driverName|driverInfo|apiVersion" | tee "$out/adapter.txt"
 fi
+
+echo "== calibration: the texture-unit rule each GPU backend and format follows"
+cargo run --release -q -p meshcolors-conformance -- --calibrate 2>"$out/calibration.log" \
+    | grep -v "^cpu" | tee "$out/calibration.txt" || status=1
 
 echo "== wgpu backend tests (MESHCOLORS_REQUIRE_GPU=1)"
 cargo test --release -p meshcolors-wgpu -- --nocapture >"$out/tests.log" 2>&1 || status=1
