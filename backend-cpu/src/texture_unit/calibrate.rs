@@ -86,10 +86,13 @@ impl Calibration {
 const SUB_TEXEL_BITS: [u8; 7] = [8, 4, 6, 9, 10, 12, 16];
 
 /// The configurations [`calibrate`] tries for a hardware path laid out with `layout`, in
-/// order: each [`WeightRule`] (lavapipe's first: the only one measured on a device so far) at
-/// the `reported` precision, then at every other plausible sub-texel precision. Trilinear is
-/// always [`TrilinearMode::TwoLookups`] (the GPU shaders blend two lookups in `f32`), so the
-/// mipmap bits are not probed and are kept as reported.
+/// order: [`WeightRule::Lavapipe`] at the `reported` precision and then at every other
+/// plausible sub-texel precision, the same for [`WeightRule::FixedPoint`], then
+/// [`WeightRule::SwiftShader`] once,
+/// at the reported precision (its `f32` weights are not quantised, so the sub-texel bits do
+/// not change its results and one candidate stands for all). Trilinear is always
+/// [`TrilinearMode::TwoLookups`] (the GPU shaders blend two lookups in `f32`), so the mipmap
+/// bits are not probed and are kept as reported.
 pub fn candidates(layout: LayoutOptions, reported: FilterPrecision) -> Vec<TextureUnitConfig> {
     let mut bits = vec![reported.sub_texel_bits];
     bits.extend(
@@ -111,6 +114,12 @@ pub fn candidates(layout: LayoutOptions, reported: FilterPrecision) -> Vec<Textu
             });
         }
     }
+    out.push(TextureUnitConfig {
+        layout,
+        trilinear: TrilinearMode::TwoLookups,
+        precision: reported,
+        weights: WeightRule::SwiftShader,
+    });
     out
 }
 
@@ -307,7 +316,13 @@ mod tests {
             let c = calibrate(layout(TexelFormat::Rgba8Unorm), reported, &mut dev).unwrap();
             assert!(c.matched, "{}: {}", truth.name(), c.describe());
             // The probes separate every UNORM candidate, so the one found is the truth.
-            assert_eq!(c.config, truth, "found {} for {}", c.config.name(), truth.name());
+            assert_eq!(
+                c.config,
+                truth,
+                "found {} for {}",
+                c.config.name(),
+                truth.name()
+            );
         }
     }
 

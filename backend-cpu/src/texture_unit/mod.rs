@@ -9,17 +9,19 @@
 //! - **Coordinates** come from [`TextureLayout::texel_coord_unchecked`], the formula every GPU
 //!   shader replicates (non-normalised texels, centres at `+0.5`).
 //! - **Bilinear weights** follow [`WeightRule`]: [`WeightRule::Lavapipe`] is the rule measured
-//!   on lavapipe (bit-equal to its `Rgba8Unorm` results; see the rule's docs), and
+//!   on lavapipe (bit-equal to its `Rgba8Unorm` results; see the rule's docs),
+//!   [`WeightRule::SwiftShader`] the rule of SwiftShader as Chromium builds it (read from its
+//!   source, measured bit-equal: `f32` weights and lerps, no 8-bit rounding), and
 //!   [`WeightRule::FixedPoint`] a generic fixed-point unit (weights of `sub_texel_bits` bits,
 //!   the exact four-texel sum rounded once), which no device has been measured to follow.
 //! - **Addressing** clamps to the edge of the image (a weight-0 neighbour past a block's last
 //!   row or column reads the edge texel).
-//! - **Nearest** is hardware nearest on the layout. Under [`WeightRule::Lavapipe`] it is texel
-//!   `floor(u)` of the `f32` coordinate (measured; nearest has no weights to quantise); under
+//! - **Nearest** is hardware nearest on the layout. Under [`WeightRule::Lavapipe`] and
+//!   [`WeightRule::SwiftShader`] it is texel `floor(u)` of the `f32` coordinate (measured; nearest has no weights to quantise); under
 //!   [`WeightRule::FixedPoint`] `u - 0.5` is first rounded to the sub-texel grid. It picks the
 //!   nearest texel centre (square cells), not the exact filter's sub-triangle rule. Its ties:
 //!   a coordinate exactly between two texel centres (`u` an integer) goes to the texel with
-//!   the *larger* coordinate under both rules (`floor(u) = u`; the fixed-point rounding is
+//!   the *larger* coordinate under every rule (`floor(u) = u`; the fixed-point rounding is
 //!   half up), in `x` and in `y`. Which sample that is depends on the face's axes (`i + 1`
 //!   where the `i` axis steps `+x`, `i` where it steps `-x`), so it is not the exact filter's
 //!   "smaller `j`, then smaller `i`" (tested by
@@ -44,11 +46,12 @@
 //! in `texture_unit/tests.rs` (lattice read-back, seams, diagonal cells, single vs two
 //! lookups, sub-texel steps, pages, the weight rules' roundings) and measured by
 //! `examples/layout_report.rs`. Under [`WeightRule::Lavapipe`] it is bit-equal to lavapipe's
-//! hardware path through wgpu and Vulkan on every format. Not
+//! hardware path through wgpu and Vulkan on every format, and under
+//! [`WeightRule::SwiftShader`] to SwiftShader's (Chromium's build). Not
 //! modelled: anisotropic filtering, normalised coordinates (a GPU using them adds one
 //! rounding of `uv / size`, exact when the texture's extent is a power of two, which is why
 //! the GPU backends round it up), the rounding order of any filter unit other than
-//! lavapipe's (measured) and threads.
+//! lavapipe's and SwiftShader's (measured) and threads.
 //!
 //! [`UnormStrategy::ScaleBias`]: meshcolors::UnormStrategy::ScaleBias
 
@@ -92,8 +95,9 @@ impl TrilinearMode {
 
 /// How the texture unit weighs the texels it filters: the rounding rule of its filter.
 ///
-/// Only lavapipe (Mesa llvmpipe behind Vulkan, the GPU this project tests on) has been
-/// measured; [`WeightRule::FixedPoint`] is a generic fixed-point unit for other hardware.
+/// Two devices have been measured: lavapipe (Mesa llvmpipe behind Vulkan) and SwiftShader
+/// (Chromium's build); [`WeightRule::FixedPoint`] is a generic fixed-point unit for other
+/// hardware. The rule a device follows is found by [`calibrate`], never from its name.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
 pub enum WeightRule {
     /// lavapipe's rule, measured bit for bit (Mesa 22.3 llvmpipe; the wgpu and Vulkan
@@ -129,14 +133,40 @@ pub enum WeightRule {
     /// (desktop GPUs report 8 bits); it has not been measured on any device, so which GPU
     /// it matches, if any, is unknown.
     FixedPoint,
+    /// SwiftShader's rule (Google's Vulkan on the CPU) as Chromium builds it, with
+    /// `SWIFTSHADER_HIGH_PRECISION_FILTERING` (`src/Vulkan/BUILD.gn`, `build_with_chromium`):
+    /// every non-nearest lookup takes the 32-bit float filter (`SamplerCore::sampleTexture128`:
+    /// `force32BitFiltering`, then `sampleFloatFilter` and `sampleFloat2D`).
+    /// - Coordinates (`SamplerCore::address`, clamp to edge): the normalised coordinate is
+    ///   clamped to `[0, 1)`, times the extent, minus `0.5`, all in `f32`; `floor` picks the
+    ///   cell and the weight is the `f32` fraction `f = s - floor s`, not quantised: the
+    ///   sub-texel bits do not enter (the device reports 8).
+    /// - Each lerp is `t0 + f * (t1 - t0)`, a multiply and an add (not fused), x for both rows,
+    ///   then y (`sampleFloat2D`'s blend).
+    /// - `Rgba8Unorm`: a texel is read as the 16-bit value `k << 8` (`SamplerCore::sampleTexel`,
+    ///   `UnpackLow` with zero), converted to `f32` exactly, filtered as above, and the result
+    ///   multiplied by `f32(1 / 65280)` (`getComponentScale`: `0xFF00`). Scaling by 256 is exact
+    ///   throughout, so this is the lerp on the bytes `k` as `f32`, times `f32(1/255)`: the
+    ///   result is *not* rounded to 8 bits. Float formats: the same lerp on the `f32` texels.
+    /// - Nearest (every format): texel `floor(u)`, as [`WeightRule::Lavapipe`] (the `Rgba8Unorm`
+    ///   point sampler keeps the 16-bit path, whose 16-bit coordinate gives the same texel for
+    ///   power-of-two extents; `k << 8` times `f32(1/65280)` is `k * f32(1/255)`).
+    ///
+    /// Read from SwiftShader's `src/Pipeline/SamplerCore.cpp` (commit `7868bf37`, 2026-06-30)
+    /// and measured bit-equal on Debian's `chromium` 156.0.8078.149 SwiftShader (Vulkan 1.0.5
+    /// ICD) on every format and filter. A SwiftShader built without that define (the CMake
+    /// build) filters `Rgba8Unorm` in 16-bit fixed point instead (`bilinearInterpolate`), which
+    /// this rule does not model.
+    SwiftShader,
 }
 
 impl WeightRule {
-    /// `"lavapipe"` or `"fixed-point"`.
+    /// `"lavapipe"`, `"fixed-point"` or `"swiftshader"`.
     pub const fn name(self) -> &'static str {
         match self {
             WeightRule::Lavapipe => "lavapipe",
             WeightRule::FixedPoint => "fixed-point",
+            WeightRule::SwiftShader => "swiftshader",
         }
     }
 }
@@ -286,7 +316,7 @@ impl Image {
 #[inline]
 fn unorm_to_f32(rule: WeightRule, k: u64) -> f32 {
     match rule {
-        WeightRule::Lavapipe => k as f32 * (1.0 / 255.0),
+        WeightRule::Lavapipe | WeightRule::SwiftShader => k as f32 * (1.0 / 255.0),
         WeightRule::FixedPoint => k as f32 / 255.0,
     }
 }
@@ -543,6 +573,29 @@ impl TextureUnitSampler {
                     fy.mul_add(r1 - r0, r0)
                 }))
             }
+            (WeightRule::SwiftShader, unorm) => {
+                // SwiftShader's `address`: the f32 fraction of `u - 0.5` is the weight.
+                let (sx, sy) = (uv[0] - 0.5, uv[1] - 0.5);
+                let (ix, iy) = (math::floor(sx), math::floor(sy));
+                let (fx, fy) = (sx - ix, sy - iy);
+                let cell = Self::cell(img, ix as i64, iy as i64);
+                // Multiply, then add: Rust does not contract `a + b * c` into a fused
+                // multiply-add, and neither does SwiftShader's JIT.
+                let lerp = |t: [f32; 4]| {
+                    let r0 = t[0] + fx * (t[1] - t[0]);
+                    let r1 = t[2] + fx * (t[3] - t[2]);
+                    r0 + fy * (r1 - r0)
+                };
+                Raw::Float(std::array::from_fn(|n| {
+                    if unorm {
+                        // The bytes as f32 (SwiftShader's `k << 8`, scaled by 2^-8 exactly),
+                        // unrounded, times f32(1/255) (its f32(1/65280), scaled by 2^8).
+                        lerp(cell.map(|i| f32::from(img.bytes[i][n]))) * (1.0 / 255.0)
+                    } else {
+                        lerp(cell.map(|i| img.texels[i][n]))
+                    }
+                }))
+            }
             (WeightRule::FixedPoint, true) => {
                 let (qx, qy) = (self.quantise(uv[0]), self.quantise(uv[1]));
                 let (a, c) = ((qx & mask) as u64, (qy & mask) as u64);
@@ -578,7 +631,9 @@ impl TextureUnitSampler {
                 let q = |u| (self.quantise(u) + half) >> b;
                 (q(uv[0]), q(uv[1]))
             }
-            WeightRule::Lavapipe => (math::floor(uv[0]) as i64, math::floor(uv[1]) as i64),
+            WeightRule::Lavapipe | WeightRule::SwiftShader => {
+                (math::floor(uv[0]) as i64, math::floor(uv[1]) as i64)
+            }
         };
         img.texels[img.index(x, y)]
     }

@@ -518,7 +518,81 @@ fn weight_rules_round_as_documented() {
     }
 }
 
-/// Hardware nearest's own tie rule (both weight rules): a coordinate exactly between two
+/// [`WeightRule::SwiftShader`] on hand-computed cells (SwiftShader's `sampleFloat2D`: `f32`
+/// weights, `t0 + f (t1 - t0)` unfused, no 8-bit rounding), where each other rule differs:
+/// - `Rgba8Unorm` texels 0, 255 at `u = 0.5 + 261/512` (weight `w = 261/512`, x only):
+///   `0 + w * 255 = 66555/512` exactly in `f32` (17 significant bits), then one rounding of
+///   its product with `f32(1/255)` (exact in `f64`: 17 + 24 bits), about `129.99 / 255`: not an
+///   8-bit value. lavapipe rounds the weight to `130.5/256 -> 130/256` (8 bits, ties to even)
+///   and gets `129 / 255`; the generic unit's single rounding gives `130 / 255`.
+/// - `Rgba8Unorm` texels 1, 2 over 2, 3 at the cell's centre: `1.5` and `2.5`, then `2.0`,
+///   exactly `2 * f32(1/255)` (lavapipe's per-lerp rounding gives 3).
+/// - `Rgba32Float` texels 1, `f32(1.1)` at weight `37/64`: `37/64 * (f32(1.1) - 1)` rounds
+///   (down) before the add, so the result is `0x3f87_6666`; the fused lerp (lavapipe's) rounds
+///   once, to `0x3f87_6667`, one ulp up (both found by evaluating the two expressions).
+/// - Nearest at `u = 1 - 2^-10` is texel `floor(u) = 0`, as lavapipe's.
+#[test]
+fn swiftshader_rule_lerps_in_f32_unfused_and_unrounded() {
+    let ch = chain(0, |_| 4);
+    let image = |format: TexelFormat, w: u32, h: u32, v: &[f32]| {
+        let texels: Vec<Color> = v.iter().map(|&x| Vec4::splat(x)).collect();
+        super::Image::new(
+            &meshcolors::Limits::DEFAULT,
+            format,
+            WeightRule::SwiftShader,
+            [w, h],
+            &[([0, 0], [w, h], &texels)],
+        )
+        .unwrap()
+    };
+    let sampler = |format: TexelFormat, rule: WeightRule| {
+        let mut c = config(format, UnormStrategy::Clamp);
+        c.weights = rule;
+        TextureUnitSampler::new(&ch, c).unwrap()
+    };
+    let red = |s: &TextureUnitSampler, rule: WeightRule, img: &super::Image, uv: [f32; 2]| {
+        s.bilinear(img, uv).finish(rule)[0]
+    };
+    let u8n = TexelFormat::Rgba8Unorm;
+    let ss = sampler(u8n, WeightRule::SwiftShader);
+    let ramp = image(u8n, 2, 1, &[0.0, 1.0]);
+    let u = [0.5 + 261.0 / 512.0, 0.5];
+    let want = (66555.0f64 / 512.0 * f64::from(1.0f32 / 255.0)) as f32;
+    assert_eq!(red(&ss, WeightRule::SwiftShader, &ramp, u), want);
+    assert!(
+        ((want * 255.0) - 66555.0 / 512.0).abs() < 1e-4,
+        "{}",
+        want * 255.0
+    );
+    for (rule, k) in [(WeightRule::Lavapipe, 129u8), (WeightRule::FixedPoint, 130)] {
+        let s = sampler(u8n, rule);
+        let got = red(&s, rule, &ramp, u);
+        assert_eq!((got * 255.0).round() as u8, k, "{rule:?}");
+        assert_ne!(got, want, "{rule:?}");
+    }
+    let cell = image(u8n, 2, 2, &[1.0, 2.0, 2.0, 3.0].map(|k| k / 255.0));
+    assert_eq!(
+        red(&ss, WeightRule::SwiftShader, &cell, [1.0, 1.0]),
+        2.0 * (1.0 / 255.0)
+    );
+    assert_eq!(
+        ss.nearest(&ramp, [1.0 - 1.0 / 1024.0, 0.5])[0],
+        0.0,
+        "nearest: floor(u)"
+    );
+
+    let f32x = TexelFormat::Rgba32Float;
+    let ramp = image(f32x, 2, 1, &[1.0, 1.1]);
+    let u = [0.5 + 37.0 / 64.0, 0.5];
+    let ss = sampler(f32x, WeightRule::SwiftShader);
+    let got = red(&ss, WeightRule::SwiftShader, &ramp, u);
+    assert_eq!(got.to_bits(), 0x3f87_6666, "{got:e}");
+    let lp = sampler(f32x, WeightRule::Lavapipe);
+    let fused = red(&lp, WeightRule::Lavapipe, &ramp, u);
+    assert_eq!(fused.to_bits(), 0x3f87_6667, "{fused:e}");
+}
+
+/// Hardware nearest's own tie rule (every weight rule): a coordinate exactly between two
 /// texel centres goes to the texel with the larger coordinate. In sample terms that is
 /// `i + 1` on a face whose `i` axis steps `+x` and `i` on one stepping `-x` (the second face
 /// of a paired rectangle). The exact filter breaks the same tie to the smaller `i`: they are
@@ -533,7 +607,11 @@ fn hardware_nearest_ties_go_to_the_larger_texel_coordinate() {
     .unwrap();
     let ch = MipChain::build(&mc);
     let mut signs = Vec::new();
-    for rule in [WeightRule::Lavapipe, WeightRule::FixedPoint] {
+    for rule in [
+        WeightRule::Lavapipe,
+        WeightRule::FixedPoint,
+        WeightRule::SwiftShader,
+    ] {
         let mut c = config(TexelFormat::Rgba32Float, UnormStrategy::Clamp);
         c.weights = rule;
         c.layout.packing = Packing::Paired;
