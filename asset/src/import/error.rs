@@ -43,6 +43,15 @@ impl ImportError {
     }
 }
 
+/// What `axis` of a vertex names: a position coordinate or a color channel.
+fn component(axis: char) -> &'static str {
+    if matches!(axis, 'x' | 'y' | 'z' | 'w') {
+        "coordinate"
+    } else {
+        "color channel"
+    }
+}
+
 /// What is wrong with a file. Elements are numbered as their format numbers them in messages:
 /// OBJ vertices, faces and lines from 1, glTF indices from 0.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -102,7 +111,7 @@ pub enum ImportErrorKind {
     },
     /// A position coordinate or a vertex color channel that is NaN or infinite (OBJ: as
     /// written, e.g. `nan`, `inf`; glTF: the float read).
-    #[error("vertex {vertex}: coordinate {axis} is {value}, not finite")]
+    #[error("vertex {vertex}: {} {axis} is {value}, not finite", component(*axis))]
     NonFinite {
         /// The vertex (OBJ: from 1; glTF: the element of the accessor, from 0).
         vertex: usize,
@@ -114,7 +123,8 @@ pub enum ImportErrorKind {
     /// A finite coordinate that rounds past the `f32` range (about `+-3.4e38`), as written
     /// (OBJ) or after the node transforms (glTF).
     #[error(
-        "vertex {vertex}: coordinate {axis} is {value:e}, beyond the f32 range of +-{:e}",
+        "vertex {vertex}: {} {axis} is {value:e}, beyond the f32 range of +-{:e}",
+        component(*axis),
         f32::MAX
     )]
     OutOfRange {

@@ -149,7 +149,7 @@ impl Parser<'_> {
     fn number(&self, vertex: usize, axis: char, token: &[u8]) -> Result<f32, ImportError> {
         let s = utf8(token)
             .map_err(|reason| self.err(ImportErrorKind::BadVertex { vertex, reason }))?;
-        let what = if matches!(axis, 'x' | 'y' | 'z') {
+        let what = if matches!(axis, 'x' | 'y' | 'z' | 'w') {
             "coordinate"
         } else {
             "color channel"
