@@ -54,6 +54,15 @@ struct Job<'a> {
     v: Verbosity,
 }
 
+/// What a backend drew.
+#[derive(Debug, Default)]
+struct Frame {
+    /// Linear colors, row-major from the top row.
+    pixels: Vec<Color>,
+    /// The device, for GPU backends.
+    device: Option<String>,
+}
+
 /// Which filtering path, as the backends name it.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub(crate) enum RenderPath {
@@ -104,24 +113,28 @@ pub(crate) fn run(a: &RenderArgs, v: Verbosity) -> Result<(), Failure> {
         cam: &cam,
         v,
     };
-    let pixels = match a.backend {
+    let frame = match a.backend {
         Backend::Cpu => {
             // Coarser levels are read whenever the model is minified, whatever the filter.
             let req =
                 Requirements::for_colors(&model.colors, FilterSet::of(&[filter])).with_mips(true);
-            render_cpu(&a.input, &job, &req)?
+            Frame {
+                pixels: render_cpu(&a.input, &job, &req)?,
+                device: None,
+            }
         }
         Backend::Wgpu => gpu::wgpu(&job)?,
         Backend::Vulkan => gpu::vulkan(&job)?,
     };
-    let covered = pixels.iter().filter(|c| **c != BACKGROUND).count();
-    png::write_linear(out, w, h, &pixels)?;
+    let covered = frame.pixels.iter().filter(|c| **c != BACKGROUND).count();
+    png::write_linear(out, w, h, &frame.pixels)?;
     v.note(format!(
-        "wrote {}: {w}x{h}, {} {} {}, {} faces, {covered} pixels not background",
+        "wrote {}: {w}x{h}, {} {} {}{}, {} faces, {covered} pixels not background",
         a.output.display(),
         a.backend.name(),
         path.describe(),
         filter.name(),
+        frame.device.map(|d| format!(" on {d}")).unwrap_or_default(),
         model.colors.topology().face_count(),
     ));
     Ok(())
@@ -281,9 +294,13 @@ mod gpu {
     use super::*;
 
     /// The wgpu renderer (exact: WGSL from storage buffers; hardware: the 2D layout through a
-    /// linear sampler), into an `Rgba32Float` target read back.
+    /// linear sampler), into an `Rgba32Float` target read back, or `Rgba16Float` where the
+    /// device cannot render to `Rgba32Float` (GL): its 11 significant bits are finer than
+    /// the 8-bit sRGB steps of the PNG everywhere (a code step is at least 0.9% of the value).
     #[cfg(feature = "wgpu")]
-    pub(super) fn wgpu(job: &Job<'_>) -> Result<Vec<Color>, Failure> {
+    pub(super) fn wgpu(job: &Job<'_>) -> Result<Frame, Failure> {
+        use meshcolors_wgpu::wgpu::{TextureFormat, TextureUsages};
+        use meshcolors_wgpu::{GpuContext, GpuPath, HeadlessOptions, RenderOptions, Renderer};
         let Job {
             chain,
             positions,
@@ -292,10 +309,18 @@ mod gpu {
             cam,
             v,
         } = *job;
-        use meshcolors_wgpu::{GpuContext, GpuPath, HeadlessOptions, RenderOptions, Renderer};
         let fail = |e: meshcolors::Error| Failure::new(Exit::Backend, "wgpu", e);
         let _spin = v.spinner("rendering (wgpu)");
         let ctx = GpuContext::headless(&HeadlessOptions::default()).map_err(fail)?;
+        let renders = |f: TextureFormat| {
+            ctx.format_features(f)
+                .allowed_usages
+                .contains(TextureUsages::RENDER_ATTACHMENT)
+        };
+        let color_format = [TextureFormat::Rgba32Float, TextureFormat::Rgba16Float]
+            .into_iter()
+            .find(|&f| renders(f))
+            .unwrap_or(TextureFormat::Rgba32Float);
         let options = RenderOptions {
             path: match path {
                 RenderPath::Exact => GpuPath::Software,
@@ -303,25 +328,30 @@ mod gpu {
             },
             filter,
             mips: true,
+            color_format,
             ..RenderOptions::default()
         };
         let r = Renderer::new(&ctx, chain, positions, options).map_err(fail)?;
         let img = r
             .render_offscreen(cam.width, cam.height, cam.view_proj_f32(), BACKGROUND)
             .map_err(fail)?;
-        Ok(img.pixels)
+        Ok(Frame {
+            pixels: img.pixels,
+            device: Some(ctx.describe()),
+        })
     }
 
     /// Without the `wgpu` feature: refused before any work by `backend_available`.
     #[cfg(not(feature = "wgpu"))]
-    pub(super) fn wgpu(_: &Job<'_>) -> Result<Vec<Color>, Failure> {
-        backend_available(Backend::Wgpu).map(|()| Vec::new())
+    pub(super) fn wgpu(_: &Job<'_>) -> Result<Frame, Failure> {
+        backend_available(Backend::Wgpu).map(|()| Frame::default())
     }
 
     /// The Vulkan renderer (the same WGSL through naga), into an `R32G32B32A32_SFLOAT`
     /// target read back.
     #[cfg(feature = "vulkan")]
-    pub(super) fn vulkan(job: &Job<'_>) -> Result<Vec<Color>, Failure> {
+    pub(super) fn vulkan(job: &Job<'_>) -> Result<Frame, Failure> {
+        use meshcolors_vulkan::{Context, ContextDesc, GpuPath, RenderOptions, Renderer};
         let Job {
             chain,
             positions,
@@ -330,7 +360,6 @@ mod gpu {
             cam,
             v,
         } = *job;
-        use meshcolors_vulkan::{Context, ContextDesc, GpuPath, RenderOptions, Renderer};
         let fail = |e: meshcolors::Error| Failure::new(Exit::Backend, "vulkan", e);
         let _spin = v.spinner("rendering (vulkan)");
         let ctx = Context::new(&ContextDesc::default())
@@ -348,13 +377,17 @@ mod gpu {
         let frame = r
             .render_offscreen(cam.width, cam.height, cam.view_proj_f32(), BACKGROUND)
             .map_err(fail)?;
-        Ok(frame.pixels)
+        let info = ctx.info();
+        Ok(Frame {
+            pixels: frame.pixels,
+            device: Some(format!("{} ({})", info.name, info.device_type)),
+        })
     }
 
     /// Without the `vulkan` feature: refused before any work by `backend_available`.
     #[cfg(not(feature = "vulkan"))]
-    pub(super) fn vulkan(_: &Job<'_>) -> Result<Vec<Color>, Failure> {
-        backend_available(Backend::Vulkan).map(|()| Vec::new())
+    pub(super) fn vulkan(_: &Job<'_>) -> Result<Frame, Failure> {
+        backend_available(Backend::Vulkan).map(|()| Frame::default())
     }
 }
 

@@ -393,25 +393,71 @@ fn render_on_the_cpu_writes_the_requested_png() {
     assert_eq!(std::fs::read(&out).unwrap(), std::fs::read(&again).unwrap());
 }
 
-/// Renders with a GPU backend, or returns `None` (after printing why) when the backend is
-/// unavailable (exit 3) and `MESHCOLORS_REQUIRE_GPU` is not `1`.
-fn gpu_render(backend: &str, args: &[&str]) -> Option<Output> {
+/// Whether `MESHCOLORS_REQUIRE_GPU` requires `backend`: `1` (every backend) or a
+/// comma-separated list naming it (as the GPU crates' tests read it).
+fn require_gpu(backend: &str) -> bool {
+    std::env::var("MESHCOLORS_REQUIRE_GPU")
+        .is_ok_and(|v| v.trim() == "1" || v.split(',').any(|n| n.trim() == backend))
+}
+
+/// Appends `<outcome>\tcli\t<test>\t<detail>` to `MESHCOLORS_GPU_TEST_LOG`, if set (the log
+/// `scripts/check-gpu-tests.sh` counts and whose skips it prints).
+fn log_gpu_test(outcome: &str, test: &str, detail: &str) {
+    use std::io::Write as _;
+    let Some(path) = std::env::var_os("MESHCOLORS_GPU_TEST_LOG") else {
+        return;
+    };
+    let line = format!("{outcome}\tcli\t{test}\t{detail}\n");
+    std::fs::OpenOptions::new()
+        .create(true)
+        .append(true)
+        .open(&path)
+        .and_then(|mut f| f.write_all(line.as_bytes()))
+        .unwrap_or_else(|e| panic!("{test}: cannot append to MESHCOLORS_GPU_TEST_LOG: {e}"));
+}
+
+/// Renders with a GPU backend, or returns `None` (after printing and logging why) when the
+/// backend is unavailable (exit 3) and `MESHCOLORS_REQUIRE_GPU` does not require it. The
+/// device the command names must contain `MESHCOLORS_EXPECT_ADAPTER`, when set.
+fn gpu_render(test: &str, backend: &str, args: &[&str]) -> Option<Output> {
     let mut all = args.to_vec();
     all.extend(["--backend", backend]);
     let o = run(&all);
+    let test = format!("{test}/{backend}");
     if o.status.code() == Some(3) {
         let reason = stderr(&o);
-        assert_eq!(reason.lines().count(), 1, "{reason}");
+        let line = reason
+            .lines()
+            .last()
+            .expect("a reason on stderr")
+            .to_owned();
         assert!(
-            reason.starts_with(&format!("meshcolors: {backend}: ")),
+            line.starts_with(&format!("meshcolors: {backend}: ")),
             "{reason}"
         );
-        if std::env::var("MESHCOLORS_REQUIRE_GPU").as_deref() == Ok("1") {
-            panic!("MESHCOLORS_REQUIRE_GPU=1 but {backend} is unavailable: {reason}");
-        }
-        eprintln!("skipped: {backend}: {reason}");
+        assert!(
+            !require_gpu(backend),
+            "{test}: MESHCOLORS_REQUIRE_GPU requires {backend}, but it is unavailable: {line}"
+        );
+        eprintln!("skipped: {test}: {line}");
+        log_gpu_test("skipped", &test, &line);
         return None;
     }
+    let note = stderr(&o);
+    let device = note
+        .lines()
+        .find_map(|l| l.split_once(" on ").map(|(_, d)| d))
+        // `... on <device>, <n> faces, <m> pixels not background`
+        .and_then(|d| d.rsplitn(3, ", ").last())
+        .map(str::to_owned)
+        .unwrap_or_default();
+    if let Ok(want) = std::env::var("MESHCOLORS_EXPECT_ADAPTER") {
+        assert!(
+            device.contains(want.as_str()),
+            "{test}: the device is {device:?}, but MESHCOLORS_EXPECT_ADAPTER={want}"
+        );
+    }
+    log_gpu_test("ran", &test, &device);
     Some(o)
 }
 
@@ -482,7 +528,8 @@ fn render_on_gpus_matches_the_cpu_reference() {
             let out = d.join(format!("{backend}-{path}.png"));
             let mut a = args.clone();
             a.extend(["-o", s(&out)]);
-            let Some(o) = gpu_render(backend, &a) else {
+            let test = format!("render_on_gpus_matches_the_cpu_reference/{path}");
+            let Some(o) = gpu_render(&test, backend, &a) else {
                 continue;
             };
             assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
