@@ -97,7 +97,8 @@ impl TrilinearMode {
 ///
 /// Two devices have been measured: lavapipe (Mesa llvmpipe behind Vulkan) and SwiftShader
 /// (Chromium's build); [`WeightRule::FixedPoint`] is a generic fixed-point unit for other
-/// hardware. The rule a device follows is found by [`calibrate`], never from its name.
+/// hardware. The rule a device follows is found by [`calibrate::calibrate`], never from its
+/// name.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
 pub enum WeightRule {
     /// lavapipe's rule, measured bit for bit (Mesa 22.3 llvmpipe; the wgpu and Vulkan
@@ -152,11 +153,19 @@ pub enum WeightRule {
     ///   point sampler keeps the 16-bit path, whose 16-bit coordinate gives the same texel for
     ///   power-of-two extents; `k << 8` times `f32(1/65280)` is `k * f32(1/255)`).
     ///
-    /// Read from SwiftShader's `src/Pipeline/SamplerCore.cpp` (commit `7868bf37`, 2026-06-30)
-    /// and measured bit-equal on Debian's `chromium` 156.0.8078.149 SwiftShader (Vulkan 1.0.5
-    /// ICD) on every format and filter. A SwiftShader built without that define (the CMake
-    /// build) filters `Rgba8Unorm` in 16-bit fixed point instead (`bilinearInterpolate`), which
-    /// this rule does not model.
+    /// Read from SwiftShader's `src/Pipeline/SamplerCore.cpp` (upstream commit `7868bf37`,
+    /// 2026-06-30; the revision inside a given Chromium may differ) and measured bit-equal on
+    /// the SwiftShader of Debian's `chromium` 156.0.8078.149 ("SwiftShader Device (Subzero)",
+    /// whose JIT does not contract multiply-adds) on every format, filter (nearest, linear,
+    /// trilinear as two lookups), packing, placement and UNORM strategy: 20 000 queries each
+    /// through wgpu and 6 000 through Vulkan (`backend-wgpu/tests/hardware.rs`,
+    /// `backend-vulkan/tests/hardware.rs`), with power-of-two extents. Before this rule, the
+    /// closest candidate ([`WeightRule::Lavapipe`] at 12 sub-texel bits) was up to about one
+    /// 8-bit step off on many `Rgba8Unorm` results and its fused lerps 1-8 ulps off on the
+    /// float formats (issue 11). A
+    /// SwiftShader built without that define (the CMake build) filters `Rgba8Unorm` in 16-bit
+    /// fixed point instead (`sampleQuad2D`, `bilinearInterpolate`: 16-bit weights from
+    /// `MulHigh`), which this rule does not model and which has not been measured.
     SwiftShader,
 }
 
