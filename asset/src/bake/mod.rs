@@ -63,8 +63,13 @@ use crate::Asset;
 use quadrature::{FaceSource, FaceSums, integrate, micro_pattern};
 use texture::LinearTexture;
 
-/// The default of [`BakeOptions::supersampling`].
-pub const DEFAULT_SUPERSAMPLING: u32 = 4;
+/// The default of [`BakeOptions::supersampling`]: 4 reads per sub-triangle, 2 per side.
+///
+/// Why 2: micro-triangles are then half a lattice spacing wide, and the rule that raises `S`
+/// on faces wider than their lattice keeps them within a texel. On the conformance bake report
+/// (a globe, BoxTextured, the spider) `S = 4` changed no PSNR by more than 0.5 dB and took 2 to
+/// 3.5 times as long.
+pub const DEFAULT_SUPERSAMPLING: u32 = 2;
 
 /// The default of [`BakeOptions::max_supersampling`].
 pub const DEFAULT_MAX_SUPERSAMPLING: u32 = 32;

@@ -75,6 +75,18 @@ pub fn linear_to_unorm8(linear: f32) -> u8 {
     (x * 255.0 + 0.5).floor() as u8
 }
 
+/// `x.floor()` without a call into libm on targets without a rounding instruction (the
+/// x86-64 baseline): exact for every finite `x` (beyond `2^52` every `f64` is an integer).
+#[inline]
+fn floor(x: f64) -> f64 {
+    if x.abs() < 4_503_599_627_370_496.0 {
+        let t = x as i64 as f64;
+        if t > x { t - 1.0 } else { t }
+    } else {
+        x
+    }
+}
+
 /// One texture coordinate wrapped onto `0..n` texels.
 #[inline]
 fn wrap_index(wrap: Wrap, x: f64, n: u32) -> usize {
@@ -220,12 +232,21 @@ impl LinearTexture {
     pub fn bilinear_texels(&self, p: DVec2) -> DVec4 {
         let x = p.x - 0.5;
         let y = p.y - 0.5;
-        let (x0, y0) = (x.floor(), y.floor());
+        let (x0, y0) = (floor(x), floor(y));
         let (fx, fy) = (x - x0, y - y0);
-        let t = |dx: f64, dy: f64| self.texel(x0 + dx, y0 + dy).as_dvec4();
+        let (w, h) = (f64::from(self.width), f64::from(self.height));
+        let [t00, t10, t01, t11] = if x0 >= 0.0 && y0 >= 0.0 && x0 + 1.0 < w && y0 + 1.0 < h {
+            // All four texels inside: no wrapping (the common case).
+            let n = y0 as usize * self.width as usize + x0 as usize;
+            let row = self.width as usize;
+            [n, n + 1, n + row, n + row + 1].map(|i| self.texels[i])
+        } else {
+            [(0.0, 0.0), (1.0, 0.0), (0.0, 1.0), (1.0, 1.0)]
+                .map(|(dx, dy)| self.texel(x0 + dx, y0 + dy))
+        };
         let lerp = |a: DVec4, b: DVec4, t: f64| a + (b - a) * t;
-        let top = lerp(t(0.0, 0.0), t(1.0, 0.0), fx);
-        let bottom = lerp(t(0.0, 1.0), t(1.0, 1.0), fx);
+        let top = lerp(t00.as_dvec4(), t10.as_dvec4(), fx);
+        let bottom = lerp(t01.as_dvec4(), t11.as_dvec4(), fx);
         lerp(top, bottom, fy)
     }
 
@@ -350,6 +371,28 @@ mod tests {
                     "code {c}: {x} is near the rounding boundary {b}"
                 );
             }
+        }
+    }
+
+    #[test]
+    fn floor_matches_std_everywhere() {
+        for x in [
+            0.0,
+            -0.0,
+            0.5,
+            -0.5,
+            1.0,
+            -1.0,
+            2.999,
+            -2.999,
+            1e15 + 0.5,
+            -1e15 - 0.5,
+            4.6e18,
+            -4.6e18,
+            1e300,
+            -1e300,
+        ] {
+            assert_eq!(floor(x), x.floor(), "{x}");
         }
     }
 
