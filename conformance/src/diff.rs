@@ -42,15 +42,15 @@ pub struct DiffStats {
 }
 
 impl DiffStats {
-    /// Whether the run meets `tolerance`: at most `max_pixels` compared pixels over. This
-    /// alone does not make a run pass: see [`DiffStats::nothing_compared`].
+    /// Whether the run meets `tolerance`: at most [`Tolerance::allowed`] of the compared
+    /// pixels over. This alone does not make a run pass: see [`DiffStats::nothing_compared`].
     pub fn passes(&self, tolerance: &Tolerance) -> bool {
-        self.pixels_over <= tolerance.max_pixels as usize
+        self.pixels_over <= tolerance.allowed(self.pixels_compared)
     }
 
     /// Why a comparison under `tolerance` could not have failed, if it could not: no pixel
     /// compared; a `max_diff` not below [`DiffStats::value_range`] (any result within the
-    /// range of the expected values passes); or `max_pixels` not below the pixels compared
+    /// range of the expected values passes); or an allowance not below the pixels compared
     /// (every pixel may be wrong). `None` when the comparison tests something.
     pub fn nothing_compared(&self, tolerance: &Tolerance) -> Option<String> {
         if self.pixels_compared == 0 {
@@ -68,11 +68,12 @@ impl DiffStats {
                 self.value_range, self.pixels_compared
             ));
         }
-        if tolerance.max_pixels as usize >= self.pixels_compared {
+        let allowed = tolerance.allowed(self.pixels_compared);
+        if allowed >= self.pixels_compared {
             return Some(format!(
-                "{} pixels are allowed over the tolerance, of {} compared: every pixel could \
-                 be wrong",
-                tolerance.max_pixels, self.pixels_compared
+                "{allowed} pixels are allowed over the tolerance, of {} compared: every pixel \
+                 could be wrong",
+                self.pixels_compared
             ));
         }
         None

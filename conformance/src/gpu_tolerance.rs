@@ -41,8 +41,8 @@ pub(crate) fn hardware_tolerance(config: &SamplerConfig, filter: Filter) -> Name
     match (config.info.path, filter) {
         (Path::Exact, _) => EXACT_F32,
         (Path::Hardware, Filter::Nearest) => NamedTolerance {
-            name: "hardware nearest: square cells, 1/6 of each cell differs (20% of 256x256)",
-            tolerance: Tolerance::new(q, 256 * 256 / 5),
+            name: "hardware nearest: square cells, 1/6 of each cell differs (20% of the pixels)",
+            tolerance: Tolerance::share(q, 0.2),
         },
         (Path::Hardware, _) => NamedTolerance {
             name: "bilinear cells: |c0 + c3 - c1 - c2| / 4 <= 0.5 for colors in [0, 1]",

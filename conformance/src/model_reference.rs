@@ -318,7 +318,7 @@ mod tests {
             match filter {
                 Filter::Nearest => NamedTolerance {
                     name: "square cells",
-                    tolerance: Tolerance::new(1.0 / 255.0, 256 * 256 / 5),
+                    tolerance: Tolerance::share(1.0 / 255.0, 0.2),
                 },
                 _ => NamedTolerance {
                     name: "bilinear cells",

@@ -17,14 +17,15 @@ struct Results<'a> {
     report: &'a Report,
 }
 
-/// `results.json`: `{version, passed, gold, scenes, runs, unavailable, skipped, layouts}`, one
+/// `results.json`: `{version, passed, gold, scenes, runs, unavailable, skipped, layouts, bake}`, one
 /// record per run in `runs` (see [`crate::RunRecord`]; GPU hardware-path sample runs also
 /// carry `model`, `model_max_abs_error`, `model_pixels_over`, `model_pixels_differing` and
 /// `model_tolerance`, the diff against the CPU texture-unit model, `null` elsewhere;
 /// `nothing_compared` is the reason a run could not have failed, `null` for a real
 /// comparison), one per
 /// hardware layout in `layouts`
-/// (see [`crate::cpu_texture_unit::LayoutRecord`]).
+/// (see [`crate::cpu_texture_unit::LayoutRecord`]), and the bake report in `bake`
+/// (`{records, skipped}`, see [`crate::bake_report::BakeRecord`]; empty when it did not run).
 pub fn to_json(report: &Report) -> String {
     serde_json::to_string_pretty(&Results {
         version: RESULTS_VERSION,
@@ -82,7 +83,11 @@ pub fn table(report: &Report) -> String {
                 r.format.clone(),
                 sci(r.max_abs_error),
                 sci(r.rms_error),
-                format!("{}/{}", r.pixels_over, r.tolerance.tolerance.max_pixels),
+                format!(
+                    "{}/{}",
+                    r.pixels_over,
+                    r.tolerance.tolerance.allowed(r.pixels_compared)
+                ),
                 model_cell(r),
                 sil,
                 format!("{:.3e}", r.samples_per_second),
@@ -155,6 +160,7 @@ pub fn table(report: &Report) -> String {
             k.scene, k.backend, k.config, k.reason
         );
     }
+    s.push_str(&crate::bake_report::table(&report.bake));
     let failed = report.failures().count();
     let _ = writeln!(
         s,
@@ -177,7 +183,7 @@ fn model_cell(r: &crate::RunRecord) -> String {
     ) {
         (None, ..) => "-".into(),
         (Some(_), Some(m), Some(o), Some(t)) => {
-            format!("{} {o}/{}", sci(m), t.tolerance.max_pixels)
+            format!("{} {o}/{}", sci(m), t.tolerance.allowed(r.pixels_compared))
         }
         (Some(_), ..) => "error".into(),
     }
@@ -271,7 +277,7 @@ pub fn to_html(report: &Report) -> String {
             sci(r.max_abs_error),
             sci(r.rms_error),
             r.pixels_over,
-            r.tolerance.tolerance.max_pixels,
+            r.tolerance.tolerance.allowed(r.pixels_compared),
             r.tolerance.tolerance.max_diff,
             esc(&model_title(r)),
             esc(&model_html(r)),
@@ -314,6 +320,7 @@ pub fn to_html(report: &Report) -> String {
     }
     h.push_str(&crate::plot::html(report));
     h.push_str(&crate::cpu_texture_unit::html(&report.layouts));
+    h.push_str(&crate::bake_report::html(&report.bake));
     h.push_str("<h2>Images</h2><p>Mask: black background, gray ramp = error up to the tolerance, red = over; blue = silhouette allowance (light blue: differs).</p>");
     for (n, r) in report.runs.iter().enumerate() {
         let _ = write!(

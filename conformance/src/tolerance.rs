@@ -9,14 +9,18 @@
 use meshcolors::{Filter, Path, SamplerInfo, TexelFormat};
 use serde::Serialize;
 
-/// Per-channel maximum difference, and the number of pixels allowed over it.
+/// Per-channel maximum difference, and the number of pixels allowed over it: a count, plus a
+/// fraction of the pixels the run compares (so an allowance derived as "this share of the
+/// surface may differ" holds for any image size or coverage, and never reaches every pixel).
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize)]
 pub struct Tolerance {
     /// The largest absolute difference of any channel (RGBA, linear) that still counts as
     /// equal.
     pub max_diff: f32,
-    /// How many pixels may exceed `max_diff`.
+    /// How many pixels may exceed `max_diff`, besides `fraction` of those compared.
     pub max_pixels: u32,
+    /// The share of the pixels compared that may exceed `max_diff`, in `[0, 1)`.
+    pub fraction: f32,
 }
 
 impl Tolerance {
@@ -24,14 +28,32 @@ impl Tolerance {
     pub const EXACT: Tolerance = Tolerance {
         max_diff: 0.0,
         max_pixels: 0,
+        fraction: 0.0,
     };
 
-    /// A tolerance.
+    /// A tolerance with a count of pixels allowed over it.
     pub const fn new(max_diff: f32, max_pixels: u32) -> Tolerance {
         Tolerance {
             max_diff,
             max_pixels,
+            fraction: 0.0,
         }
+    }
+
+    /// A tolerance with a share of the pixels compared allowed over it.
+    pub const fn share(max_diff: f32, fraction: f32) -> Tolerance {
+        Tolerance {
+            max_diff,
+            max_pixels: 0,
+            fraction,
+        }
+    }
+
+    /// The pixels allowed over `max_diff` when `compared` pixels are compared:
+    /// `max_pixels + ceil(fraction * compared)`.
+    pub fn allowed(&self, compared: usize) -> usize {
+        let share = (f64::from(self.fraction) * compared as f64).ceil();
+        (self.max_pixels as usize).saturating_add(share as usize)
     }
 }
 
@@ -41,6 +63,7 @@ impl core::ops::Add for Tolerance {
         Tolerance {
             max_diff: self.max_diff + o.max_diff,
             max_pixels: self.max_pixels.saturating_add(o.max_pixels),
+            fraction: self.fraction + o.fraction,
         }
     }
 }

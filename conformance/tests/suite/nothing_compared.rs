@@ -216,14 +216,14 @@ fn a_configuration_without_a_bound_below_the_range_is_skipped_with_the_reason() 
         &opts,
     )
     .unwrap();
-    assert!(rep.passed());
-    let filters: Vec<&str> = rep.runs.iter().map(|r| r.filter.as_str()).collect();
-    assert_eq!(filters, ["nearest"]);
-    assert!(rep.runs[0].nothing_compared.is_none());
+    // Every filter of the adjusted layout is skipped with the reason (nearest too: the share
+    // of pixels reading an adjusted sample is not bounded), and nothing runs.
+    assert!(rep.runs.is_empty());
     let skipped: Vec<&str> = rep.skipped.iter().map(|k| k.config.as_str()).collect();
     assert_eq!(
         skipped,
         [
+            "hardware Rgba8Unorm nearest",
             "hardware Rgba8Unorm linear",
             "hardware Rgba8Unorm trilinear"
         ]
