@@ -101,7 +101,7 @@ pub struct RunRecord {
     /// ([`DiffStats::nothing_compared`]). Such a run fails: a suite that compares nothing
     /// must not pass.
     pub nothing_compared: Option<String>,
-    /// Whether `pixels_over <= tolerance.max_pixels`, something was compared
+    /// Whether `pixels_over <= tolerance.allowed(pixels_compared)`, something was compared
     /// (`nothing_compared` is `null`), the model diff (when there is one) within
     /// `model_tolerance`, and the backend did not fail.
     pub passed: bool,
@@ -648,7 +648,7 @@ fn record(
                                 ms.pixels_over,
                                 m.name,
                                 m.tolerance.tolerance.max_diff,
-                                m.tolerance.tolerance.max_pixels,
+                                m.tolerance.tolerance.allowed(ms.pixels_compared),
                                 ms.max_abs_error
                             ))
                         }
@@ -693,7 +693,7 @@ fn record(
                     stats.pixels_over,
                     stats.pixels_compared,
                     tol.tolerance.max_diff,
-                    tol.tolerance.max_pixels
+                    tol.tolerance.allowed(stats.pixels_compared)
                 )
             } else if let Some(why) = &rec.nothing_compared {
                 format!(
@@ -714,7 +714,7 @@ fn record(
                      meshcolors-conformance -- --scene {} --backend {}",
                     stats.pixels_over,
                     tol.tolerance.max_diff,
-                    tol.tolerance.max_pixels,
+                    tol.tolerance.allowed(stats.pixels_compared),
                     stats.max_abs_error,
                     images.strip.as_deref().unwrap_or("(no images written)"),
                     o.scene.name,
