@@ -78,11 +78,41 @@ mod tests {
         let covers = |detail: &str, kind, path: &str, scene: &str, filter: &str| {
             expected_failure(detail, kind, path, scene, filter).is_some()
         };
-        assert!(covers(d, RunKind::Render, "exact", "icosphere-mixed", "linear"));
-        assert!(!covers(d, RunKind::Sample, "exact", "icosphere-mixed", "linear"));
-        assert!(!covers(d, RunKind::Render, "hardware", "icosphere-mixed", "linear"));
-        assert!(!covers(d, RunKind::Render, "exact", "triangle-r1", "linear"));
+        assert!(covers(
+            d,
+            RunKind::Render,
+            "exact",
+            "icosphere-mixed",
+            "linear"
+        ));
+        assert!(!covers(
+            d,
+            RunKind::Sample,
+            "exact",
+            "icosphere-mixed",
+            "linear"
+        ));
+        assert!(!covers(
+            d,
+            RunKind::Render,
+            "hardware",
+            "icosphere-mixed",
+            "linear"
+        ));
+        assert!(!covers(
+            d,
+            RunKind::Render,
+            "exact",
+            "triangle-r1",
+            "linear"
+        ));
         let lavapipe = "f32 storage buffers on llvmpipe (LLVM 15.0.6, 256 bits) (Vulkan 1.3.230)";
-        assert!(!covers(lavapipe, RunKind::Render, "exact", "icosphere-mixed", "linear"));
+        assert!(!covers(
+            lavapipe,
+            RunKind::Render,
+            "exact",
+            "icosphere-mixed",
+            "linear"
+        ));
     }
 }
