@@ -146,7 +146,11 @@ fn configs() -> Vec<TextureUnitConfig> {
             }
             for packing in Packing::ALL {
                 for placement in LevelPlacement::ALL {
-                    for weights in [WeightRule::Lavapipe, WeightRule::FixedPoint] {
+                    for weights in [
+                        WeightRule::Lavapipe,
+                        WeightRule::FixedPoint,
+                        WeightRule::SwiftShader,
+                    ] {
                         for trilinear in TrilinearMode::ALL {
                             v.push(TextureUnitConfig {
                                 layout: LayoutOptions {
