@@ -53,6 +53,7 @@
 //! `meshcolors-cpu` in `f64`, checked bit for bit against `meshcolors::filter::sample_f64`.
 
 pub mod backends;
+pub mod bake_report;
 pub mod cpu_texture_unit;
 pub mod diff;
 pub mod expected;
@@ -104,6 +105,9 @@ pub enum HarnessError {
         /// The cause.
         source: std::io::Error,
     },
+    /// A bake of the bake report failed ([`bake_report`]).
+    #[error(transparent)]
+    Bake(#[from] meshcolors_asset::bake::BakeError),
     /// A PNG could not be encoded or written.
     #[error("{}: {message}", path.display())]
     Image {

@@ -7,8 +7,8 @@ use std::process::ExitCode;
 use clap::Parser;
 use meshcolors::Resolution;
 use meshcolors_conformance::{
-    HarnessError, RunOptions, Scene, backends, obj, output, report, required_backends, run, scene,
-    selftest,
+    HarnessError, RunOptions, Scene, backends, bake_report, obj, output, report, required_backends,
+    run, scene, selftest,
 };
 
 /// Conformance suite for mesh colors backends.
@@ -38,9 +38,21 @@ struct Args {
     /// List the scenes and backends (with their availability) and exit.
     #[arg(long)]
     list: bool,
+    /// Calibrate every available GPU backend's hardware path per texel format (probes sampled
+    /// through the device, matched against the modelled texture-unit rules), print the rule
+    /// found for each, and exit; fails when one matches no rule.
+    #[arg(long)]
+    calibrate: bool,
     /// No progress lines on stderr.
     #[arg(long, short)]
     quiet: bool,
+    /// Leave out the bake report (textured models baked and compared; it runs in the default
+    /// run only, without --scene, --backend or --obj).
+    #[arg(long)]
+    no_bake: bool,
+    /// Run only the bake report (no scenes, no backends).
+    #[arg(long, conflicts_with_all = ["no_bake", "scene", "backend", "obj", "self_test"])]
+    bake_only: bool,
 }
 
 /// The resolution of an OBJ scene when `--resolution` is not given.
@@ -129,10 +141,45 @@ fn list() -> Result<(), HarnessError> {
     Ok(())
 }
 
+/// `--calibrate`: one line per GPU backend and format; `false` when a rule is missing.
+fn calibrate() -> bool {
+    let mut all = true;
+    for e in backends::registry() {
+        let backends::Entry::Sampler(b) = &e else {
+            continue;
+        };
+        if let Err(reason) = b.probe() {
+            println!("{}: unavailable: {reason}", b.name());
+            continue;
+        }
+        for c in b.configs() {
+            let Some(m) = b.model_reference(&c) else {
+                continue;
+            };
+            let format = c.info.format.map_or("-", |f| f.name());
+            let found = match &m.calibration {
+                Ok(cal) => {
+                    all &= cal.matched;
+                    cal.describe()
+                }
+                Err(e) => {
+                    all = false;
+                    format!("calibration failed: {e}")
+                }
+            };
+            println!("{} {format} ({}): {found}", b.name(), c.info.detail);
+        }
+    }
+    all
+}
+
 fn main_inner(args: &Args) -> Result<bool, HarnessError> {
     if args.list {
         list()?;
         return Ok(true);
+    }
+    if args.calibrate {
+        return Ok(calibrate());
     }
     // The self-test writes its own report beside, not over, the last real run's.
     let out_dir = args.out.clone().unwrap_or_else(|| {
@@ -171,7 +218,17 @@ fn main_inner(args: &Args) -> Result<bool, HarnessError> {
         );
         return Ok(st.passed);
     }
-    let rep = run(&scenes, &mut backends::registry(), &opts)?;
+    let mut rep = if args.bake_only {
+        run(&[], &mut [], &opts)?
+    } else {
+        run(&scenes, &mut backends::registry(), &opts)?
+    };
+    if !args.no_bake && args.scene.is_none() && args.backend.is_none() && args.obj.is_none() {
+        rep.bake = bake_report::run(&bake_report::BakeReportOptions {
+            out_dir: Some(out_dir.clone()),
+            progress: !args.quiet,
+        })?;
+    }
     print!("{}", report::table(&rep));
     report::write(&rep, &out_dir)?;
     println!("report: {}", out_dir.join("index.html").display());
