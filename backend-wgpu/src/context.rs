@@ -4,15 +4,27 @@
 //! wgpu reports most failures asynchronously (validation errors, out of memory, device loss).
 //! To turn every one of them into a typed [`Error`] instead of a panic, a [`GpuContext`]
 //! - installs a device-lost callback and an uncaptured-error handler that record the failure,
-//! - wraps every creation and submission in error scopes ([`GpuContext::scoped`]) and returns
-//!   what they caught as [`Error::Backend`],
+//! - wraps every creation and submission in error scopes ([`GpuContext::scoped_async`]) and
+//!   returns what they caught as [`Error::Backend`],
 //! - checks buffer and texture sizes against [`wgpu::Device::limits`] *before* creating them
 //!   ([`Error::TooLarge`]), because an over-limit creation is a validation error that would
 //!   otherwise only show up later.
+//!
+//! # Async, and the blocking wrappers
+//! Popping an error scope, mapping a buffer and waiting for a submission are futures in wgpu.
+//! Every operation that waits for one is an `async fn` here (`*_async`), awaiting the future
+//! or a one-shot completion that wgpu's callback completes (`completion.rs`); nothing in them
+//! blocks in a browser, where the page's event loop completes the WebGPU promises. On native
+//! the blocking versions (same names without `_async`) are those futures run by
+//! `pollster::block_on`, and the async ones wait for the GPU in `Device::poll` (native wgpu
+//! completes maps and submissions only inside a poll). The blocking versions do not exist on
+//! wasm32.
 
 use std::sync::{Arc, Mutex};
 
 use meshcolors::Error;
+
+use crate::completion::completion;
 
 /// Where failures reported by wgpu callbacks are kept until the next operation looks.
 #[derive(Debug, Default)]
@@ -65,38 +77,58 @@ fn backend_err(what: &str, e: impl std::fmt::Display) -> Error {
 
 impl GpuContext {
     /// Opens the first adapter wgpu offers (no window) and a device with the adapter's own
-    /// limits and the optional features this crate uses (`FLOAT32_FILTERABLE`), blocking.
+    /// limits and the optional features this crate uses (`FLOAT32_FILTERABLE`), blocking:
+    /// [`GpuContext::headless_async`] run to completion (native only; in a browser await
+    /// the async one).
     ///
     /// No adapter is [`Error::Backend`] whose message says how to get a software one
     /// (lavapipe: `apt-get install mesa-vulkan-drivers`).
+    #[cfg(not(target_arch = "wasm32"))]
     pub fn headless(options: &HeadlessOptions) -> Result<GpuContext, Error> {
+        pollster::block_on(Self::headless_async(options))
+    }
+
+    /// [`GpuContext::headless`] without blocking: the adapter and device requests are
+    /// awaited. In a browser (wasm32, wgpu's WebGPU backend) this is the way to get a
+    /// context; no adapter there (no `navigator.gpu`, or WebGPU disabled) is
+    /// [`Error::Backend`].
+    pub async fn headless_async(options: &HeadlessOptions) -> Result<GpuContext, Error> {
         let mut desc = wgpu::InstanceDescriptor::new_without_display_handle();
         desc.backends = options.backends;
         desc.flags = options.flags;
         let instance = wgpu::Instance::new(desc);
-        let adapter = pollster::block_on(instance.request_adapter(&wgpu::RequestAdapterOptions {
-            power_preference: wgpu::PowerPreference::HighPerformance,
-            force_fallback_adapter: options.force_fallback_adapter,
-            compatible_surface: None,
-            apply_limit_buckets: false,
-        }))
-        .map_err(|e| {
-            Error::Backend(format!(
-                "no GPU adapter ({e}); for a software Vulkan device install lavapipe: \
-                 `apt-get install mesa-vulkan-drivers`"
-            ))
-        })?;
+        let adapter = instance
+            .request_adapter(&wgpu::RequestAdapterOptions {
+                power_preference: wgpu::PowerPreference::HighPerformance,
+                force_fallback_adapter: options.force_fallback_adapter,
+                compatible_surface: None,
+                apply_limit_buckets: false,
+            })
+            .await
+            .map_err(|e| {
+                Error::Backend(format!(
+                    "no GPU adapter ({e}); {}",
+                    if cfg!(target_arch = "wasm32") {
+                        "in a browser, WebGPU must be enabled (navigator.gpu)"
+                    } else {
+                        "for a software Vulkan device install lavapipe: \
+                         `apt-get install mesa-vulkan-drivers`"
+                    }
+                ))
+            })?;
         let wanted = wgpu::Features::FLOAT32_FILTERABLE;
         let features = adapter.features() & wanted;
-        let (device, queue) = pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor {
-            label: Some("meshcolors-wgpu"),
-            required_features: features,
-            required_limits: adapter.limits(),
-            experimental_features: wgpu::ExperimentalFeatures::disabled(),
-            memory_hints: wgpu::MemoryHints::Performance,
-            trace: wgpu::Trace::Off,
-        }))
-        .map_err(|e| backend_err("request_device", e))?;
+        let (device, queue) = adapter
+            .request_device(&wgpu::DeviceDescriptor {
+                label: Some("meshcolors-wgpu"),
+                required_features: features,
+                required_limits: adapter.limits(),
+                experimental_features: wgpu::ExperimentalFeatures::disabled(),
+                memory_hints: wgpu::MemoryHints::Performance,
+                trace: wgpu::Trace::Off,
+            })
+            .await
+            .map_err(|e| backend_err("request_device", e))?;
         Ok(Self::build(adapter, device, queue))
     }
 
@@ -184,9 +216,10 @@ impl GpuContext {
     pub fn check_health(&self) -> Result<(), Error> {
         // A non-blocking poll lets wgpu run a pending device-lost callback.
         if let Err(e) = self.device.poll(wgpu::PollType::Poll)
-            && let Ok(mut h) = self.health.lock() {
-                h.lost.get_or_insert_with(|| e.to_string());
-            }
+            && let Ok(mut h) = self.health.lock()
+        {
+            h.lost.get_or_insert_with(|| e.to_string());
+        }
         let mut h = self
             .health
             .lock()
@@ -203,17 +236,27 @@ impl GpuContext {
     }
 
     /// Runs `f` inside validation, out-of-memory and internal error scopes and returns what
-    /// they caught as [`Error::Backend`] naming `what`.
+    /// they caught as [`Error::Backend`] naming `what`, blocking on the scopes
+    /// ([`GpuContext::scoped_async`] run to completion; native only).
+    #[cfg(not(target_arch = "wasm32"))]
     pub fn scoped<T>(&self, what: &str, f: impl FnOnce() -> T) -> Result<T, Error> {
+        pollster::block_on(self.scoped_async(what, f))
+    }
+
+    /// [`GpuContext::scoped`] without blocking: `f` runs at the first poll, then the three
+    /// scopes are popped (in reverse order of the pushes) and their results awaited.
+    pub async fn scoped_async<T>(&self, what: &str, f: impl FnOnce() -> T) -> Result<T, Error> {
         self.check_health()?;
         let internal = self.device.push_error_scope(wgpu::ErrorFilter::Internal);
         let oom = self.device.push_error_scope(wgpu::ErrorFilter::OutOfMemory);
         let validation = self.device.push_error_scope(wgpu::ErrorFilter::Validation);
         let v = f();
-        // Pop in reverse order of the pushes.
-        let e1 = pollster::block_on(validation.pop());
-        let e2 = pollster::block_on(oom.pop());
-        let e3 = pollster::block_on(internal.pop());
+        // Pop in reverse order of the pushes, all before the first await: the scope stack is
+        // the device's, and nothing else may push or pop between these.
+        let (p1, p2, p3) = (validation.pop(), oom.pop(), internal.pop());
+        let e1 = p1.await;
+        let e2 = p2.await;
+        let e3 = p3.await;
         if let Some(e) = e1.or(e2).or(e3) {
             return Err(backend_err(what, e));
         }
@@ -232,35 +275,74 @@ impl GpuContext {
         check_texture_size(&self.limits, what, width, height)
     }
 
-    /// Submits `encoder`, waits for the GPU, and reports errors and device loss.
+    /// Submits `encoder`, waits for the GPU, and reports errors and device loss, blocking
+    /// ([`GpuContext::submit_and_wait_async`] run to completion; native only).
+    #[cfg(not(target_arch = "wasm32"))]
     pub fn submit_and_wait(&self, what: &str, encoder: wgpu::CommandEncoder) -> Result<(), Error> {
-        let idx = self.scoped(what, || self.queue.submit([encoder.finish()]))?;
+        pollster::block_on(self.submit_and_wait_async(what, encoder))
+    }
+
+    /// [`GpuContext::submit_and_wait`] without blocking where the platform allows: in a
+    /// browser it awaits the queue's `onSubmittedWorkDone`; on native wgpu has no thread of
+    /// its own that would complete the wait, so this waits in `Device::poll` (the calling
+    /// thread blocks until the GPU is done, as the blocking version does).
+    pub async fn submit_and_wait_async(
+        &self,
+        what: &str,
+        encoder: wgpu::CommandEncoder,
+    ) -> Result<(), Error> {
+        let idx = self
+            .scoped_async(what, || self.queue.submit([encoder.finish()]))
+            .await?;
+        #[cfg(not(target_arch = "wasm32"))]
         self.device
             .poll(wgpu::PollType::Wait {
                 submission_index: Some(idx),
                 timeout: None,
             })
             .map_err(|e| backend_err(what, e))?;
+        #[cfg(target_arch = "wasm32")]
+        {
+            // The browser polls the device itself; wait for this queue's work.
+            let _ = idx;
+            let (done, finished) = completion::<()>();
+            self.queue.on_submitted_work_done(move || done.complete(()));
+            if finished.await.is_none() {
+                return Err(Error::Backend(format!(
+                    "{what}: the queue dropped its completion callback"
+                )));
+            }
+        }
         self.check_health()
     }
 
     /// Maps `buffer` (MAP_READ, already filled and waited for), copies its first `len` bytes
-    /// out, and unmaps it.
+    /// out, and unmaps it, blocking ([`GpuContext::read_buffer_async`] run to completion;
+    /// native only).
+    #[cfg(not(target_arch = "wasm32"))]
     pub fn read_buffer(&self, buffer: &wgpu::Buffer, len: u64) -> Result<Vec<u8>, Error> {
+        pollster::block_on(self.read_buffer_async(buffer, len))
+    }
+
+    /// [`GpuContext::read_buffer`] awaiting the map: in a browser the map completes with the
+    /// WebGPU promise; on native `Device::poll` completes it (the calling thread waits in it).
+    pub async fn read_buffer_async(
+        &self,
+        buffer: &wgpu::Buffer,
+        len: u64,
+    ) -> Result<Vec<u8>, Error> {
         let slice = buffer.slice(..len);
-        let (tx, rx) = std::sync::mpsc::channel();
-        slice.map_async(wgpu::MapMode::Read, move |r| {
-            // The receiver outlives the poll below; a send error cannot happen.
-            let _ = tx.send(r);
-        });
+        let (mapped, map) = completion();
+        slice.map_async(wgpu::MapMode::Read, move |r| mapped.complete(r));
+        #[cfg(not(target_arch = "wasm32"))]
         self.device
             .poll(wgpu::PollType::Wait {
                 submission_index: None,
                 timeout: None,
             })
             .map_err(|e| backend_err("map readback", e))?;
-        rx.recv()
-            .map_err(|e| backend_err("map readback", e))?
+        map.await
+            .ok_or_else(|| Error::Backend("map readback: the map callback was dropped".into()))?
             .map_err(|e| backend_err("map readback", e))?;
         let bytes = slice
             .get_mapped_range()
@@ -273,7 +355,7 @@ impl GpuContext {
 
     /// A buffer holding `data` (`COPY_DST` is added to `usage`). Not
     /// `DeviceExt::create_buffer_init`: that maps at creation and panics when the device is
-    /// lost; a queue write reports it as an error instead. Call inside [`GpuContext::scoped`].
+    /// lost; a queue write reports it as an error instead. Call inside [`GpuContext::scoped_async`].
     pub fn buffer_with_data(
         &self,
         label: &str,

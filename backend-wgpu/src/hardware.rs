@@ -138,7 +138,7 @@ struct HwData {
 }
 
 impl HwData {
-    fn new(
+    async fn new(
         ctx: &GpuContext,
         chain: &MipChain,
         format: TexelFormat,
@@ -175,68 +175,70 @@ impl HwData {
         let cube_guess =
             ctx.adapter_info().backend == wgpu::Backend::Gl && pages % 6 == 0 && size[0] == size[1];
         let layers = pages + u32::from(cube_guess);
-        let (texture, frames, sampler) = ctx.scoped("hardware layout upload", || {
-            // Level by level: only one level's bytes are held at a time.
-            let d = ctx.device();
-            let texture = d.create_texture(&wgpu::TextureDescriptor {
-                label: Some("meshcolors layout"),
-                size: wgpu::Extent3d {
-                    width: size[0],
-                    height: size[1],
-                    depth_or_array_layers: layers,
-                },
-                mip_level_count: plan.mip_count,
-                sample_count: 1,
-                dimension: wgpu::TextureDimension::D2,
-                format: wgpu_format(format),
-                usage: wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_DST,
-                view_formats: &[],
-            });
-            for u in plan.uploads(&layout) {
-                let Some(data) = layout.level_bytes(u.page, u.level)? else {
-                    continue;
-                };
-                ctx.queue().write_texture(
-                    wgpu::TexelCopyTextureInfo {
-                        texture: &texture,
-                        mip_level: u.mip,
-                        origin: wgpu::Origin3d {
-                            x: u.offset[0],
-                            y: u.offset[1],
-                            z: u.page,
+        let (texture, frames, sampler) = ctx
+            .scoped_async("hardware layout upload", || {
+                // Level by level: only one level's bytes are held at a time.
+                let d = ctx.device();
+                let texture = d.create_texture(&wgpu::TextureDescriptor {
+                    label: Some("meshcolors layout"),
+                    size: wgpu::Extent3d {
+                        width: size[0],
+                        height: size[1],
+                        depth_or_array_layers: layers,
+                    },
+                    mip_level_count: plan.mip_count,
+                    sample_count: 1,
+                    dimension: wgpu::TextureDimension::D2,
+                    format: wgpu_format(format),
+                    usage: wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_DST,
+                    view_formats: &[],
+                });
+                for u in plan.uploads(&layout) {
+                    let Some(data) = layout.level_bytes(u.page, u.level)? else {
+                        continue;
+                    };
+                    ctx.queue().write_texture(
+                        wgpu::TexelCopyTextureInfo {
+                            texture: &texture,
+                            mip_level: u.mip,
+                            origin: wgpu::Origin3d {
+                                x: u.offset[0],
+                                y: u.offset[1],
+                                z: u.page,
+                            },
+                            aspect: wgpu::TextureAspect::All,
                         },
-                        aspect: wgpu::TextureAspect::All,
-                    },
-                    &data,
-                    wgpu::TexelCopyBufferLayout {
-                        offset: 0,
-                        bytes_per_row: Some(u.extent[0] * format.bytes_per_texel()),
-                        rows_per_image: Some(u.extent[1]),
-                    },
-                    wgpu::Extent3d {
-                        width: u.extent[0],
-                        height: u.extent[1],
-                        depth_or_array_layers: 1,
-                    },
+                        &data,
+                        wgpu::TexelCopyBufferLayout {
+                            offset: 0,
+                            bytes_per_row: Some(u.extent[0] * format.bytes_per_texel()),
+                            rows_per_image: Some(u.extent[1]),
+                        },
+                        wgpu::Extent3d {
+                            width: u.extent[0],
+                            height: u.extent[1],
+                            depth_or_array_layers: 1,
+                        },
+                    );
+                }
+                let frames = ctx.buffer_with_data(
+                    "meshcolors face frames",
+                    bytemuck::cast_slice(layout.frames()),
+                    wgpu::BufferUsages::STORAGE,
                 );
-            }
-            let frames = ctx.buffer_with_data(
-                "meshcolors face frames",
-                bytemuck::cast_slice(layout.frames()),
-                wgpu::BufferUsages::STORAGE,
-            );
-            let sampler = d.create_sampler(&wgpu::SamplerDescriptor {
-                label: Some("meshcolors layout sampler"),
-                address_mode_u: wgpu::AddressMode::ClampToEdge,
-                address_mode_v: wgpu::AddressMode::ClampToEdge,
-                address_mode_w: wgpu::AddressMode::ClampToEdge,
-                mag_filter: filter_mode,
-                min_filter: filter_mode,
-                mipmap_filter: wgpu::MipmapFilterMode::Nearest,
-                ..Default::default()
-            });
-            Ok::<_, Error>((texture, frames, sampler))
-        })??;
+                let sampler = d.create_sampler(&wgpu::SamplerDescriptor {
+                    label: Some("meshcolors layout sampler"),
+                    address_mode_u: wgpu::AddressMode::ClampToEdge,
+                    address_mode_v: wgpu::AddressMode::ClampToEdge,
+                    address_mode_w: wgpu::AddressMode::ClampToEdge,
+                    mag_filter: filter_mode,
+                    min_filter: filter_mode,
+                    mipmap_filter: wgpu::MipmapFilterMode::Nearest,
+                    ..Default::default()
+                });
+                Ok::<_, Error>((texture, frames, sampler))
+            })
+            .await??;
         let view = texture.create_view(&wgpu::TextureViewDescriptor {
             dimension: Some(view_dimension(single_page)),
             array_layer_count: Some(pages),
@@ -330,16 +332,16 @@ pub(crate) struct HardwareKernel {
 }
 
 impl HardwareKernel {
-    pub(crate) fn new(
+    pub(crate) async fn new(
         ctx: &GpuContext,
         chain: &MipChain,
         format: TexelFormat,
         options: HardwareOptions,
         mips: bool,
     ) -> Result<Self, Error> {
-        let data = HwData::new(ctx, chain, format, options, wgpu::FilterMode::Linear, mips)?;
-        let (nearest, pipeline, layout, params) =
-            ctx.scoped("hardware compute pipeline", || {
+        let data = HwData::new(ctx, chain, format, options, wgpu::FilterMode::Linear, mips).await?;
+        let (nearest, pipeline, layout, params) = ctx
+            .scoped_async("hardware compute pipeline", || {
                 let d = ctx.device();
                 let nearest = d.create_sampler(&wgpu::SamplerDescriptor {
                     label: Some("meshcolors layout sampler (nearest)"),
@@ -378,7 +380,8 @@ impl HardwareKernel {
                     mapped_at_creation: false,
                 });
                 (nearest, pipeline, layout, params)
-            })?;
+            })
+            .await?;
         Ok(HardwareKernel {
             data,
             nearest,
@@ -419,7 +422,7 @@ impl HardwareKernel {
         &self.data.layout
     }
 
-    pub(crate) fn run(
+    pub(crate) async fn run(
         &self,
         ctx: &GpuContext,
         batch: &BatchBuffers,
@@ -432,40 +435,43 @@ impl HardwareKernel {
             Filter::Nearest => &self.nearest,
             _ => &self.data.sampler,
         };
-        let encoder = ctx.scoped("hardware dispatch", || {
-            let q = ctx.queue();
-            q.write_buffer(&self.params, 0, bytemuck::bytes_of(&params));
-            q.write_buffer(&batch.queries, 0, bytemuck::cast_slice(qs));
-            let d = ctx.device();
-            let bind_group = d.create_bind_group(&wgpu::BindGroupDescriptor {
-                label: Some("meshcolors hardware compute"),
-                layout: &self.layout,
-                entries: &[
-                    bind(0, &self.data.frames),
-                    wgpu::BindGroupEntry {
-                        binding: 1,
-                        resource: wgpu::BindingResource::TextureView(&self.data.view),
-                    },
-                    wgpu::BindGroupEntry {
-                        binding: 2,
-                        resource: wgpu::BindingResource::Sampler(sampler),
-                    },
-                    bind(3, &self.params),
-                    bind(4, &batch.queries),
-                    bind(5, &batch.out),
-                ],
-            });
-            let mut enc = d.create_command_encoder(&Default::default());
-            {
-                let mut pass = enc.begin_compute_pass(&Default::default());
-                pass.set_pipeline(&self.pipeline);
-                pass.set_bind_group(0, &bind_group, &[]);
-                pass.dispatch_workgroups(n.div_ceil(64), 1, 1);
-            }
-            enc.copy_buffer_to_buffer(&batch.out, 0, &batch.readback, 0, u64::from(n) * 16);
-            enc
-        })?;
-        ctx.submit_and_wait("hardware sampling", encoder)
+        let encoder = ctx
+            .scoped_async("hardware dispatch", || {
+                let q = ctx.queue();
+                q.write_buffer(&self.params, 0, bytemuck::bytes_of(&params));
+                q.write_buffer(&batch.queries, 0, bytemuck::cast_slice(qs));
+                let d = ctx.device();
+                let bind_group = d.create_bind_group(&wgpu::BindGroupDescriptor {
+                    label: Some("meshcolors hardware compute"),
+                    layout: &self.layout,
+                    entries: &[
+                        bind(0, &self.data.frames),
+                        wgpu::BindGroupEntry {
+                            binding: 1,
+                            resource: wgpu::BindingResource::TextureView(&self.data.view),
+                        },
+                        wgpu::BindGroupEntry {
+                            binding: 2,
+                            resource: wgpu::BindingResource::Sampler(sampler),
+                        },
+                        bind(3, &self.params),
+                        bind(4, &batch.queries),
+                        bind(5, &batch.out),
+                    ],
+                });
+                let mut enc = d.create_command_encoder(&Default::default());
+                {
+                    let mut pass = enc.begin_compute_pass(&Default::default());
+                    pass.set_pipeline(&self.pipeline);
+                    pass.set_bind_group(0, &bind_group, &[]);
+                    pass.dispatch_workgroups(n.div_ceil(64), 1, 1);
+                }
+                enc.copy_buffer_to_buffer(&batch.out, 0, &batch.readback, 0, u64::from(n) * 16);
+                enc
+            })
+            .await?;
+        ctx.submit_and_wait_async("hardware sampling", encoder)
+            .await
     }
 }
 
@@ -490,7 +496,7 @@ pub(crate) struct HardwareScene {
 }
 
 impl HardwareScene {
-    pub(crate) fn new(
+    pub(crate) async fn new(
         ctx: &GpuContext,
         chain: &MipChain,
         positions: &[Vec3],
@@ -505,7 +511,8 @@ impl HardwareScene {
             options.hardware,
             sampler_mode(options.filter),
             options.mips,
-        )?;
+        )
+        .await?;
         let topo = chain.topology();
         let faces = topo.face_count();
         let vertex_count = u64::from(faces) * 3;
@@ -530,8 +537,8 @@ impl HardwareScene {
             }
         }
         let params = data.params(0, options.filter);
-        let (vertices, params_buf, bind_group, pipeline) =
-            ctx.scoped("hardware render pipeline", || {
+        let (vertices, params_buf, bind_group, pipeline) = ctx
+            .scoped_async("hardware render pipeline", || {
                 let d = ctx.device();
                 let vertices = ctx.buffer_with_data(
                     "meshcolors hardware vertices",
@@ -589,7 +596,8 @@ impl HardwareScene {
                     options,
                 );
                 (vertices, params_buf, bind_group, pipeline)
-            })?;
+            })
+            .await?;
         Ok(HardwareScene {
             pipeline,
             bind_group,

@@ -79,6 +79,7 @@
 //!   measured per whole batch, upload and readback included).
 
 mod baseline;
+mod completion;
 mod context;
 mod hardware;
 mod render;

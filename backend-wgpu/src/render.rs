@@ -165,12 +165,25 @@ pub(crate) fn color_target_check(
 
 impl Renderer {
     /// Uploads what `options` needs of `chain`, with one position per vertex, and builds the
-    /// one pipeline of `options.path`.
+    /// one pipeline of `options.path`, blocking ([`Renderer::new_async`] run to completion;
+    /// native only).
     ///
     /// Errors: [`Error::LengthMismatch`] / [`Error::NonFinite`] for bad positions,
     /// [`Error::TooLarge`] over a device limit, [`Error::Unsupported`] for a format the
     /// device cannot render to or filter, [`Error::Backend`] for device failures.
+    #[cfg(not(target_arch = "wasm32"))]
     pub fn new(
+        ctx: &GpuContext,
+        chain: &MipChain,
+        positions: &[Vec3],
+        options: RenderOptions,
+    ) -> Result<Self, Error> {
+        pollster::block_on(Self::new_async(ctx, chain, positions, options))
+    }
+
+    /// [`Renderer::new`] without blocking on the error scopes: the way to build one in a
+    /// browser. Same errors.
+    pub async fn new_async(
         ctx: &GpuContext,
         chain: &MipChain,
         positions: &[Vec3],
@@ -178,18 +191,21 @@ impl Renderer {
     ) -> Result<Self, Error> {
         check_positions(chain, positions)?;
         color_target_check(ctx, options.color_format)?;
-        let camera = ctx.scoped("camera buffer", || {
-            ctx.device().create_buffer(&wgpu::BufferDescriptor {
-                label: Some("meshcolors camera"),
-                size: 64,
-                usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
-                mapped_at_creation: false,
+        let camera = ctx
+            .scoped_async("camera buffer", || {
+                ctx.device().create_buffer(&wgpu::BufferDescriptor {
+                    label: Some("meshcolors camera"),
+                    size: 64,
+                    usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+                    mapped_at_creation: false,
+                })
             })
-        })?;
+            .await?;
         match options.path {
-            GpuPath::Software => Self::new_exact(ctx, chain, positions, options, camera),
+            GpuPath::Software => Self::new_exact(ctx, chain, positions, options, camera).await,
             GpuPath::Hardware(format) => {
-                let hw = HardwareScene::new(ctx, chain, positions, format, &options, &camera)?;
+                let hw =
+                    HardwareScene::new(ctx, chain, positions, format, &options, &camera).await?;
                 Ok(Renderer {
                     ctx: ctx.clone(),
                     pipeline: hw.pipeline.clone(),
@@ -204,7 +220,7 @@ impl Renderer {
         }
     }
 
-    fn new_exact(
+    async fn new_exact(
         ctx: &GpuContext,
         chain: &MipChain,
         positions: &[Vec3],
@@ -223,7 +239,7 @@ impl Renderer {
                 limit: u64::from(u32::MAX),
             });
         }
-        let dense = DenseBuffers::upload(ctx, chain, options.mips)?;
+        let dense = DenseBuffers::upload(ctx, chain, options.mips).await?;
         let bary = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
         let verts: Vec<ExactVertex> = (0..faces)
             .flat_map(|f| {
@@ -242,58 +258,60 @@ impl Renderer {
             face_count: faces,
             mips: u32::from(options.mips),
         };
-        let built = ctx.scoped("exact render pipeline", || {
-            let d = ctx.device();
-            let vertices = ctx.buffer_with_data(
-                "meshcolors exact vertices",
-                bytemuck::cast_slice(&verts),
-                wgpu::BufferUsages::VERTEX,
-            );
-            let params_buf = ctx.buffer_with_data(
-                "meshcolors render params",
-                bytemuck::bytes_of(&params),
-                wgpu::BufferUsages::UNIFORM,
-            );
-            let module = d.create_shader_module(wgpu::ShaderModuleDescriptor {
-                label: Some("meshcolors exact"),
-                source: wgpu::ShaderSource::Wgsl(meshcolors::shaders::EXACT.into()),
-            });
-            use wgpu::BufferBindingType as B;
-            use wgpu::ShaderStages as S;
-            let layout = d.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
-                label: Some("meshcolors exact render"),
-                entries: &[
-                    buffer_entry(0, S::FRAGMENT, B::Storage { read_only: true }),
-                    buffer_entry(1, S::FRAGMENT, B::Storage { read_only: true }),
-                    buffer_entry(2, S::FRAGMENT, B::Uniform),
-                    buffer_entry(5, S::VERTEX, B::Uniform),
-                ],
-            });
-            let bind_group = d.create_bind_group(&wgpu::BindGroupDescriptor {
-                label: Some("meshcolors exact render"),
-                layout: &layout,
-                entries: &[
-                    bind(0, &dense.colors),
-                    bind(1, &dense.faces),
-                    bind(2, &params_buf),
-                    bind(5, &camera),
-                ],
-            });
-            let attrs = wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32x3, 2 => Uint32];
-            let pipeline = make_pipeline(
-                d,
-                &layout,
-                &module,
-                ("vs_exact", "fs_exact"),
-                &[Some(wgpu::VertexBufferLayout {
-                    array_stride: std::mem::size_of::<ExactVertex>() as u64,
-                    step_mode: wgpu::VertexStepMode::Vertex,
-                    attributes: &attrs,
-                })],
-                &options,
-            );
-            (vertices, params_buf, bind_group, pipeline)
-        })?;
+        let built = ctx
+            .scoped_async("exact render pipeline", || {
+                let d = ctx.device();
+                let vertices = ctx.buffer_with_data(
+                    "meshcolors exact vertices",
+                    bytemuck::cast_slice(&verts),
+                    wgpu::BufferUsages::VERTEX,
+                );
+                let params_buf = ctx.buffer_with_data(
+                    "meshcolors render params",
+                    bytemuck::bytes_of(&params),
+                    wgpu::BufferUsages::UNIFORM,
+                );
+                let module = d.create_shader_module(wgpu::ShaderModuleDescriptor {
+                    label: Some("meshcolors exact"),
+                    source: wgpu::ShaderSource::Wgsl(meshcolors::shaders::EXACT.into()),
+                });
+                use wgpu::BufferBindingType as B;
+                use wgpu::ShaderStages as S;
+                let layout = d.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+                    label: Some("meshcolors exact render"),
+                    entries: &[
+                        buffer_entry(0, S::FRAGMENT, B::Storage { read_only: true }),
+                        buffer_entry(1, S::FRAGMENT, B::Storage { read_only: true }),
+                        buffer_entry(2, S::FRAGMENT, B::Uniform),
+                        buffer_entry(5, S::VERTEX, B::Uniform),
+                    ],
+                });
+                let bind_group = d.create_bind_group(&wgpu::BindGroupDescriptor {
+                    label: Some("meshcolors exact render"),
+                    layout: &layout,
+                    entries: &[
+                        bind(0, &dense.colors),
+                        bind(1, &dense.faces),
+                        bind(2, &params_buf),
+                        bind(5, &camera),
+                    ],
+                });
+                let attrs = wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32x3, 2 => Uint32];
+                let pipeline = make_pipeline(
+                    d,
+                    &layout,
+                    &module,
+                    ("vs_exact", "fs_exact"),
+                    &[Some(wgpu::VertexBufferLayout {
+                        array_stride: std::mem::size_of::<ExactVertex>() as u64,
+                        step_mode: wgpu::VertexStepMode::Vertex,
+                        attributes: &attrs,
+                    })],
+                    &options,
+                );
+                (vertices, params_buf, bind_group, pipeline)
+            })
+            .await?;
         let (vertices, params_buf, bind_group, pipeline) = built;
         Ok(Renderer {
             ctx: ctx.clone(),
@@ -348,8 +366,22 @@ impl Renderer {
     }
 
     /// Renders into a new `width x height` target of `options.color_format` cleared to
-    /// `clear`, and reads it back.
+    /// `clear`, and reads it back, blocking ([`Renderer::render_offscreen_async`] run to
+    /// completion; native only).
+    #[cfg(not(target_arch = "wasm32"))]
     pub fn render_offscreen(
+        &self,
+        width: u32,
+        height: u32,
+        view_proj: Mat4,
+        clear: Color,
+    ) -> Result<Image, Error> {
+        pollster::block_on(self.render_offscreen_async(width, height, view_proj, clear))
+    }
+
+    /// [`Renderer::render_offscreen`] awaiting the submission and the readback. Same
+    /// errors, same image.
+    pub async fn render_offscreen_async(
         &self,
         width: u32,
         height: u32,
@@ -369,89 +401,91 @@ impl Renderer {
             height,
             depth_or_array_layers: 1,
         };
-        let encoder = ctx.scoped("offscreen render", || {
-            let d = ctx.device();
-            let target = d.create_texture(&wgpu::TextureDescriptor {
-                label: Some("meshcolors offscreen"),
-                size,
-                mip_level_count: 1,
-                sample_count: 1,
-                dimension: wgpu::TextureDimension::D2,
-                format,
-                usage: wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC,
-                view_formats: &[],
-            });
-            let view = target.create_view(&Default::default());
-            let depth = self.options.depth_format.map(|df| {
-                d.create_texture(&wgpu::TextureDescriptor {
-                    label: Some("meshcolors offscreen depth"),
+        let encoder = ctx
+            .scoped_async("offscreen render", || {
+                let d = ctx.device();
+                let target = d.create_texture(&wgpu::TextureDescriptor {
+                    label: Some("meshcolors offscreen"),
                     size,
                     mip_level_count: 1,
                     sample_count: 1,
                     dimension: wgpu::TextureDimension::D2,
-                    format: df,
-                    usage: wgpu::TextureUsages::RENDER_ATTACHMENT,
+                    format,
+                    usage: wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC,
                     view_formats: &[],
-                })
-                .create_view(&Default::default())
-            });
-            let readback = d.create_buffer(&wgpu::BufferDescriptor {
-                label: Some("meshcolors offscreen readback"),
-                size: readback_size,
-                usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
-                mapped_at_creation: false,
-            });
-            let mut enc = d.create_command_encoder(&Default::default());
-            {
-                let mut pass = enc.begin_render_pass(&wgpu::RenderPassDescriptor {
-                    label: Some("meshcolors offscreen"),
-                    color_attachments: &[Some(wgpu::RenderPassColorAttachment {
-                        view: &view,
-                        depth_slice: None,
-                        resolve_target: None,
-                        ops: wgpu::Operations {
-                            load: wgpu::LoadOp::Clear(wgpu::Color {
-                                r: f64::from(clear.x),
-                                g: f64::from(clear.y),
-                                b: f64::from(clear.z),
-                                a: f64::from(clear.w),
-                            }),
-                            store: wgpu::StoreOp::Store,
-                        },
-                    })],
-                    depth_stencil_attachment: depth.as_ref().map(|v| {
-                        wgpu::RenderPassDepthStencilAttachment {
-                            view: v,
-                            depth_ops: Some(wgpu::Operations {
-                                load: wgpu::LoadOp::Clear(1.0),
-                                store: wgpu::StoreOp::Discard,
-                            }),
-                            stencil_ops: None,
-                        }
-                    }),
-                    timestamp_writes: None,
-                    occlusion_query_set: None,
-                    multiview_mask: None,
                 });
-                self.draw(&mut pass);
-            }
-            enc.copy_texture_to_buffer(
-                target.as_image_copy(),
-                wgpu::TexelCopyBufferInfo {
-                    buffer: &readback,
-                    layout: wgpu::TexelCopyBufferLayout {
-                        offset: 0,
-                        bytes_per_row: Some(row),
-                        rows_per_image: Some(height),
+                let view = target.create_view(&Default::default());
+                let depth = self.options.depth_format.map(|df| {
+                    d.create_texture(&wgpu::TextureDescriptor {
+                        label: Some("meshcolors offscreen depth"),
+                        size,
+                        mip_level_count: 1,
+                        sample_count: 1,
+                        dimension: wgpu::TextureDimension::D2,
+                        format: df,
+                        usage: wgpu::TextureUsages::RENDER_ATTACHMENT,
+                        view_formats: &[],
+                    })
+                    .create_view(&Default::default())
+                });
+                let readback = d.create_buffer(&wgpu::BufferDescriptor {
+                    label: Some("meshcolors offscreen readback"),
+                    size: readback_size,
+                    usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
+                    mapped_at_creation: false,
+                });
+                let mut enc = d.create_command_encoder(&Default::default());
+                {
+                    let mut pass = enc.begin_render_pass(&wgpu::RenderPassDescriptor {
+                        label: Some("meshcolors offscreen"),
+                        color_attachments: &[Some(wgpu::RenderPassColorAttachment {
+                            view: &view,
+                            depth_slice: None,
+                            resolve_target: None,
+                            ops: wgpu::Operations {
+                                load: wgpu::LoadOp::Clear(wgpu::Color {
+                                    r: f64::from(clear.x),
+                                    g: f64::from(clear.y),
+                                    b: f64::from(clear.z),
+                                    a: f64::from(clear.w),
+                                }),
+                                store: wgpu::StoreOp::Store,
+                            },
+                        })],
+                        depth_stencil_attachment: depth.as_ref().map(|v| {
+                            wgpu::RenderPassDepthStencilAttachment {
+                                view: v,
+                                depth_ops: Some(wgpu::Operations {
+                                    load: wgpu::LoadOp::Clear(1.0),
+                                    store: wgpu::StoreOp::Discard,
+                                }),
+                                stencil_ops: None,
+                            }
+                        }),
+                        timestamp_writes: None,
+                        occlusion_query_set: None,
+                        multiview_mask: None,
+                    });
+                    self.draw(&mut pass);
+                }
+                enc.copy_texture_to_buffer(
+                    target.as_image_copy(),
+                    wgpu::TexelCopyBufferInfo {
+                        buffer: &readback,
+                        layout: wgpu::TexelCopyBufferLayout {
+                            offset: 0,
+                            bytes_per_row: Some(row),
+                            rows_per_image: Some(height),
+                        },
                     },
-                },
-                size,
-            );
-            (enc, readback)
-        })?;
+                    size,
+                );
+                (enc, readback)
+            })
+            .await?;
         let (enc, readback) = encoder;
-        ctx.submit_and_wait("offscreen render", enc)?;
-        let bytes = ctx.read_buffer(&readback, readback_size)?;
+        ctx.submit_and_wait_async("offscreen render", enc).await?;
+        let bytes = ctx.read_buffer_async(&readback, readback_size).await?;
         let mut pixels = Vec::with_capacity((width * height) as usize);
         for y in 0..height {
             let r = &bytes[(y * row) as usize..][..(width * bpp) as usize];

@@ -11,9 +11,11 @@ use std::sync::Arc;
 
 use meshcolors::gpu::{QUERY_BYTES, WORKGROUP, check_levels, finite_lods, software_capabilities};
 use meshcolors::{
-    Capabilities, Color, Error, Filter, MipChain, Query, Sampler, SamplerInfo, Topology,
-    validate_batch,
+    Capabilities, Color, Error, Filter, MipChain, Query, SamplerInfo, Topology, validate_batch,
 };
+
+#[cfg(not(target_arch = "wasm32"))]
+use meshcolors::Sampler;
 
 use crate::GpuContext;
 use crate::hardware::{HardwareKernel, hardware_capabilities_for};
@@ -51,41 +53,43 @@ struct ExactKernel {
 }
 
 impl ExactKernel {
-    fn new(ctx: &GpuContext, chain: &MipChain, mips: bool) -> Result<Self, Error> {
-        let dense = DenseBuffers::upload(ctx, chain, mips)?;
-        let (pipeline, layout) = ctx.scoped("exact compute pipeline", || {
-            let d = ctx.device();
-            let module = d.create_shader_module(wgpu::ShaderModuleDescriptor {
-                label: Some("meshcolors exact"),
-                source: wgpu::ShaderSource::Wgsl(meshcolors::shaders::EXACT.into()),
-            });
-            use wgpu::BufferBindingType as B;
-            let c = wgpu::ShaderStages::COMPUTE;
-            let layout = d.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
-                label: Some("meshcolors exact compute"),
-                entries: &[
-                    buffer_entry(0, c, B::Storage { read_only: true }),
-                    buffer_entry(1, c, B::Storage { read_only: true }),
-                    buffer_entry(2, c, B::Uniform),
-                    buffer_entry(3, c, B::Storage { read_only: true }),
-                    buffer_entry(4, c, B::Storage { read_only: false }),
-                ],
-            });
-            let pl = d.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
-                label: Some("meshcolors exact compute"),
-                bind_group_layouts: &[Some(&layout)],
-                immediate_size: 0,
-            });
-            let pipeline = d.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
-                label: Some("meshcolors exact compute"),
-                layout: Some(&pl),
-                module: &module,
-                entry_point: Some("cs_sample_exact"),
-                compilation_options: Default::default(),
-                cache: None,
-            });
-            (pipeline, layout)
-        })?;
+    async fn new(ctx: &GpuContext, chain: &MipChain, mips: bool) -> Result<Self, Error> {
+        let dense = DenseBuffers::upload(ctx, chain, mips).await?;
+        let (pipeline, layout) = ctx
+            .scoped_async("exact compute pipeline", || {
+                let d = ctx.device();
+                let module = d.create_shader_module(wgpu::ShaderModuleDescriptor {
+                    label: Some("meshcolors exact"),
+                    source: wgpu::ShaderSource::Wgsl(meshcolors::shaders::EXACT.into()),
+                });
+                use wgpu::BufferBindingType as B;
+                let c = wgpu::ShaderStages::COMPUTE;
+                let layout = d.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+                    label: Some("meshcolors exact compute"),
+                    entries: &[
+                        buffer_entry(0, c, B::Storage { read_only: true }),
+                        buffer_entry(1, c, B::Storage { read_only: true }),
+                        buffer_entry(2, c, B::Uniform),
+                        buffer_entry(3, c, B::Storage { read_only: true }),
+                        buffer_entry(4, c, B::Storage { read_only: false }),
+                    ],
+                });
+                let pl = d.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+                    label: Some("meshcolors exact compute"),
+                    bind_group_layouts: &[Some(&layout)],
+                    immediate_size: 0,
+                });
+                let pipeline = d.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+                    label: Some("meshcolors exact compute"),
+                    layout: Some(&pl),
+                    module: &module,
+                    entry_point: Some("cs_sample_exact"),
+                    compilation_options: Default::default(),
+                    cache: None,
+                });
+                (pipeline, layout)
+            })
+            .await?;
         Ok(ExactKernel {
             pipeline,
             layout,
@@ -105,10 +109,14 @@ pub(crate) struct BatchBuffers {
 }
 
 impl BatchBuffers {
-    pub(crate) fn new(ctx: &GpuContext, capacity: u64, query_bytes: u64) -> Result<Self, Error> {
+    pub(crate) async fn new(
+        ctx: &GpuContext,
+        capacity: u64,
+        query_bytes: u64,
+    ) -> Result<Self, Error> {
         ctx.check_buffer("query chunk (bytes)", capacity * query_bytes, true)?;
         ctx.check_buffer("result chunk (bytes)", capacity * 16, true)?;
-        ctx.scoped("batch buffers", || {
+        ctx.scoped_async("batch buffers", || {
             let d = ctx.device();
             let mk = |label, size, usage| {
                 d.create_buffer(&wgpu::BufferDescriptor {
@@ -139,6 +147,7 @@ impl BatchBuffers {
                 capacity,
             }
         })
+        .await
     }
 }
 
@@ -175,24 +184,37 @@ impl WgpuSampler {
         }
     }
 
-    /// Uploads `chain` for `options.path` and compiles only that path's kernel.
+    /// Uploads `chain` for `options.path` and compiles only that path's kernel, blocking
+    /// ([`WgpuSampler::new_async`] run to completion; native only).
     ///
     /// Errors: [`Error::TooLarge`] when the data exceeds the device's buffer or texture limits,
     /// [`Error::Unsupported`] when the device cannot filter the hardware path's format,
     /// [`Error::Backend`] for device failures.
+    #[cfg(not(target_arch = "wasm32"))]
     pub fn new(ctx: &GpuContext, chain: &MipChain, options: SamplerOptions) -> Result<Self, Error> {
+        pollster::block_on(Self::new_async(ctx, chain, options))
+    }
+
+    /// [`WgpuSampler::new`] without blocking on the error scopes: the way to build one in a
+    /// browser. Same errors.
+    pub async fn new_async(
+        ctx: &GpuContext,
+        chain: &MipChain,
+        options: SamplerOptions,
+    ) -> Result<Self, Error> {
         let topo = chain.shared_topology().clone();
         let faces = topo.face_count();
         let face_levels: Vec<u8> = (0..faces).map(|f| chain.face_level(f)).collect();
         let (kernel, caps, uploaded) = match options.path {
             GpuPath::Software => {
-                let k = ExactKernel::new(ctx, chain, options.mips)?;
+                let k = ExactKernel::new(ctx, chain, options.mips).await?;
                 let caps = software_caps(ctx, options.mips);
                 let bytes = k.dense.bytes;
                 (Kernel::Exact(k), caps, bytes)
             }
             GpuPath::Hardware(format) => {
-                let k = HardwareKernel::new(ctx, chain, format, options.hardware, options.mips)?;
+                let k =
+                    HardwareKernel::new(ctx, chain, format, options.hardware, options.mips).await?;
                 let caps = k.capabilities(ctx);
                 let bytes = k.bytes();
                 (Kernel::Hardware(Box::new(k)), caps, bytes)
@@ -208,6 +230,75 @@ impl WgpuSampler {
             batch: None,
             uploaded,
         })
+    }
+
+    /// Who this sampler is ([`meshcolors::Sampler::info`], which on native returns the same; available
+    /// on every target).
+    pub fn info(&self) -> SamplerInfo {
+        let detail = match &self.kernel {
+            Kernel::Exact(_) => format!("f32 storage buffers on {}", self.ctx.describe()),
+            Kernel::Hardware(k) => format!("{} on {}", k.detail(), self.ctx.describe()),
+        };
+        SamplerInfo {
+            backend: "wgpu".into(),
+            path: self.options.path.path(),
+            format: self.options.path.format(),
+            detail,
+        }
+    }
+
+    /// What it can do ([`meshcolors::Sampler::capabilities`], on every target).
+    pub fn capabilities(&self) -> &Capabilities {
+        &self.caps
+    }
+
+    /// Filters `queries` into `out` ([`meshcolors::Sampler::sample`] without blocking: each chunk's
+    /// submission and readback are awaited). The way to sample in a browser; same checks and
+    /// errors, same results.
+    pub async fn sample_async(
+        &mut self,
+        filter: Filter,
+        queries: &[Query],
+        out: &mut [Color],
+    ) -> Result<(), Error> {
+        validate_batch(&self.topo, &self.caps, filter, queries, out)?;
+        check_levels(&self.face_levels, self.options.mips, filter, queries)?;
+        if queries.is_empty() {
+            return Ok(());
+        }
+        // Both kernels read raw `Query`s.
+        let query_bytes = QUERY_BYTES;
+        let cap = chunk_capacity(self.ctx.limits(), query_bytes);
+        let need = (queries.len() as u64).min(cap);
+        if self.batch.as_ref().is_none_or(|b| b.capacity < need) {
+            self.batch = Some(BatchBuffers::new(&self.ctx, need, query_bytes).await?);
+        }
+        let Some(batch) = self.batch.as_ref() else {
+            return Err(Error::Backend("batch buffers missing".into()));
+        };
+        let faces = self.topo.face_count();
+        for (qs, os) in queries
+            .chunks(cap as usize)
+            .zip(out.chunks_mut(cap as usize))
+        {
+            let n = qs.len() as u32;
+            match &self.kernel {
+                Kernel::Exact(k) => {
+                    let qs = finite_lods(qs);
+                    run_exact(&self.ctx, k, batch, filter, &qs, faces, self.options.mips).await?;
+                }
+                Kernel::Hardware(k) => k.run(&self.ctx, batch, filter, qs).await?,
+            }
+            let bytes = self
+                .ctx
+                .read_buffer_async(&batch.readback, u64::from(n) * 16)
+                .await?;
+            let colors: &[[f32; 4]] = bytemuck::cast_slice(&bytes);
+            for (o, c) in os.iter_mut().zip(colors) {
+                *o = Color::from_array(*c);
+            }
+        }
+        Ok(())
     }
 
     /// The options it was built with.
@@ -253,22 +344,16 @@ impl WgpuSampler {
     }
 }
 
+/// Blocking: [`WgpuSampler::sample_async`] run to completion. Native only: a browser cannot
+/// block, and there the inherent `info`, `capabilities` and `sample_async` stand in.
+#[cfg(not(target_arch = "wasm32"))]
 impl Sampler for WgpuSampler {
     fn info(&self) -> SamplerInfo {
-        let detail = match &self.kernel {
-            Kernel::Exact(_) => format!("f32 storage buffers on {}", self.ctx.describe()),
-            Kernel::Hardware(k) => format!("{} on {}", k.detail(), self.ctx.describe()),
-        };
-        SamplerInfo {
-            backend: "wgpu".into(),
-            path: self.options.path.path(),
-            format: self.options.path.format(),
-            detail,
-        }
+        WgpuSampler::info(self)
     }
 
     fn capabilities(&self) -> &Capabilities {
-        &self.caps
+        WgpuSampler::capabilities(self)
     }
 
     fn sample(
@@ -277,45 +362,11 @@ impl Sampler for WgpuSampler {
         queries: &[Query],
         out: &mut [Color],
     ) -> Result<(), Error> {
-        validate_batch(&self.topo, &self.caps, filter, queries, out)?;
-        check_levels(&self.face_levels, self.options.mips, filter, queries)?;
-        if queries.is_empty() {
-            return Ok(());
-        }
-        // Both kernels read raw `Query`s.
-        let query_bytes = QUERY_BYTES;
-        let cap = chunk_capacity(self.ctx.limits(), query_bytes);
-        let need = (queries.len() as u64).min(cap);
-        if self.batch.as_ref().is_none_or(|b| b.capacity < need) {
-            self.batch = Some(BatchBuffers::new(&self.ctx, need, query_bytes)?);
-        }
-        let Some(batch) = self.batch.as_ref() else {
-            return Err(Error::Backend("batch buffers missing".into()));
-        };
-        let faces = self.topo.face_count();
-        for (qs, os) in queries
-            .chunks(cap as usize)
-            .zip(out.chunks_mut(cap as usize))
-        {
-            let n = qs.len() as u32;
-            match &self.kernel {
-                Kernel::Exact(k) => {
-                    let qs = finite_lods(qs);
-                    run_exact(&self.ctx, k, batch, filter, &qs, faces, self.options.mips)?;
-                }
-                Kernel::Hardware(k) => k.run(&self.ctx, batch, filter, qs)?,
-            }
-            let bytes = self.ctx.read_buffer(&batch.readback, u64::from(n) * 16)?;
-            let colors: &[[f32; 4]] = bytemuck::cast_slice(&bytes);
-            for (o, c) in os.iter_mut().zip(colors) {
-                *o = Color::from_array(*c);
-            }
-        }
-        Ok(())
+        pollster::block_on(self.sample_async(filter, queries, out))
     }
 }
 
-fn run_exact(
+async fn run_exact(
     ctx: &GpuContext,
     k: &ExactKernel,
     batch: &BatchBuffers,
@@ -326,33 +377,35 @@ fn run_exact(
 ) -> Result<(), Error> {
     let n = qs.len() as u32;
     let params = Params::new(n, filter, faces, mips);
-    let encoder = ctx.scoped("exact dispatch", || {
-        let q = ctx.queue();
-        q.write_buffer(&batch.params, 0, bytemuck::bytes_of(&params));
-        q.write_buffer(&batch.queries, 0, bytemuck::cast_slice(qs));
-        let d = ctx.device();
-        let bind = d.create_bind_group(&wgpu::BindGroupDescriptor {
-            label: Some("meshcolors exact compute"),
-            layout: &k.layout,
-            entries: &[
-                bind(0, &k.dense.colors),
-                bind(1, &k.dense.faces),
-                bind(2, &batch.params),
-                bind(3, &batch.queries),
-                bind(4, &batch.out),
-            ],
-        });
-        let mut enc = d.create_command_encoder(&Default::default());
-        {
-            let mut pass = enc.begin_compute_pass(&Default::default());
-            pass.set_pipeline(&k.pipeline);
-            pass.set_bind_group(0, &bind, &[]);
-            pass.dispatch_workgroups(n.div_ceil(WORKGROUP), 1, 1);
-        }
-        enc.copy_buffer_to_buffer(&batch.out, 0, &batch.readback, 0, u64::from(n) * 16);
-        enc
-    })?;
-    ctx.submit_and_wait("exact sampling", encoder)
+    let encoder = ctx
+        .scoped_async("exact dispatch", || {
+            let q = ctx.queue();
+            q.write_buffer(&batch.params, 0, bytemuck::bytes_of(&params));
+            q.write_buffer(&batch.queries, 0, bytemuck::cast_slice(qs));
+            let d = ctx.device();
+            let bind = d.create_bind_group(&wgpu::BindGroupDescriptor {
+                label: Some("meshcolors exact compute"),
+                layout: &k.layout,
+                entries: &[
+                    bind(0, &k.dense.colors),
+                    bind(1, &k.dense.faces),
+                    bind(2, &batch.params),
+                    bind(3, &batch.queries),
+                    bind(4, &batch.out),
+                ],
+            });
+            let mut enc = d.create_command_encoder(&Default::default());
+            {
+                let mut pass = enc.begin_compute_pass(&Default::default());
+                pass.set_pipeline(&k.pipeline);
+                pass.set_bind_group(0, &bind, &[]);
+                pass.dispatch_workgroups(n.div_ceil(WORKGROUP), 1, 1);
+            }
+            enc.copy_buffer_to_buffer(&batch.out, 0, &batch.readback, 0, u64::from(n) * 16);
+            enc
+        })
+        .await?;
+    ctx.submit_and_wait_async("exact sampling", encoder).await
 }
 
 /// A whole-buffer binding.

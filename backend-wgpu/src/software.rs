@@ -21,7 +21,11 @@ pub(crate) struct DenseBuffers {
 impl DenseBuffers {
     /// Builds and uploads the dense layout of `chain`, all levels when `mips`, else only each
     /// face's finest. Sizes are checked against the device limits first.
-    pub(crate) fn upload(ctx: &GpuContext, chain: &MipChain, mips: bool) -> Result<Self, Error> {
+    pub(crate) async fn upload(
+        ctx: &GpuContext,
+        chain: &MipChain,
+        mips: bool,
+    ) -> Result<Self, Error> {
         let n = dense_len(chain, mips);
         let color_bytes = n * COLOR_BYTES;
         ctx.check_buffer("dense mesh-color buffer (bytes)", color_bytes, true)?;
@@ -30,20 +34,22 @@ impl DenseBuffers {
         // Indices are u32 in the shader; the binding limit (at most 4 GiB) keeps n * 16 in
         // range, but a device could report a larger one: `build` refuses more than u32::MAX.
         let lattice = DenseLattice::build(chain, mips)?;
-        let (colors, faces) = ctx.scoped("upload dense mesh colors", || {
-            (
-                ctx.buffer_with_data(
-                    "meshcolors dense colors",
-                    bytemuck::cast_slice(&lattice.colors),
-                    wgpu::BufferUsages::STORAGE,
-                ),
-                ctx.buffer_with_data(
-                    "meshcolors face table",
-                    bytemuck::cast_slice(&lattice.faces),
-                    wgpu::BufferUsages::STORAGE,
-                ),
-            )
-        })?;
+        let (colors, faces) = ctx
+            .scoped_async("upload dense mesh colors", || {
+                (
+                    ctx.buffer_with_data(
+                        "meshcolors dense colors",
+                        bytemuck::cast_slice(&lattice.colors),
+                        wgpu::BufferUsages::STORAGE,
+                    ),
+                    ctx.buffer_with_data(
+                        "meshcolors face table",
+                        bytemuck::cast_slice(&lattice.faces),
+                        wgpu::BufferUsages::STORAGE,
+                    ),
+                )
+            })
+            .await?;
         Ok(DenseBuffers {
             colors,
             faces,
