@@ -300,8 +300,9 @@ fn compute_round_trip_is_exact() {
 }
 
 /// The 2-texel ramp of gpu-on-cpu.md: a linear sampler between two texel centres, on every
-/// format the device can filter. UNORM gets `2^subTexelPrecisionBits` steps at most (the
-/// weight is fixed point); float formats at least as many steps as positions up to 2^16.
+/// format the device can filter. UNORM resolves at least `2^subTexelPrecisionBits` weight
+/// steps (the reported precision is a minimum); float formats at least as many steps as
+/// positions up to 2^16.
 #[test]
 fn linear_sampler_ramp_matches_the_precision_model() {
     with_context("linear_sampler_ramp_matches_the_precision_model", |ctx| {
@@ -407,7 +408,11 @@ fn linear_sampler_ramp_matches_the_precision_model() {
             assert_eq!(got[xs.len() - 1][0], 1.0);
             assert!(got.iter().all(|c| c[3] == 1.0));
             if format == vk::Format::R8G8B8A8_UNORM {
-                assert!(distinct.len() <= (1usize << bits) + 1, "{}", distinct.len());
+                // subTexelPrecisionBits is a minimum: the ramp resolves at least that many
+                // weight steps (lavapipe: exactly 2^8 + 1 outputs, its weights are 8-bit;
+                // SwiftShader as Chromium builds it filters UNORM with f32 weights and resolves
+                // every position), each within one step of the weight and one 8-bit step.
+                assert!(distinct.len() > 1usize << bits, "{}", distinct.len());
                 assert!(max_err <= 1.0 / (1u32 << bits) as f32 + 1.0 / 255.0);
             } else {
                 assert!(
