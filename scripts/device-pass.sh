@@ -20,7 +20,7 @@ case "$pass" in
     export MESHCOLORS_REQUIRE_GPU=wgpu
     ;;
   swiftshader)
-    icd=$(dpkg -L chromium 2>/dev/null | grep 'vk_swiftshader_icd.json$' | head -1 || true)
+    icd=$(dpkg -L chromium chromium-common 2>/dev/null | grep 'vk_swiftshader_icd.json$' | head -1 || true)
     [ -n "$icd" ] || { echo "device-pass: no vk_swiftshader_icd.json (apt-get install chromium)"; exit 1; }
     export VK_ICD_FILENAMES="$icd"
     export MESHCOLORS_EXPECT_ADAPTER=SwiftShader
@@ -43,14 +43,22 @@ done < <(grep -v '^#' .ci/known-failures | sed '/^\s*$/d')
 
 echo "== $pass: GPU tests"
 cargo test -p meshcolors-wgpu -p meshcolors-vulkan -- "${skips[@]}"
+bash scripts/check-gpu-tests.sh "$log" "$pass"
 for k in "${known[@]}"; do
   read -r crate test <<<"$k"
   echo "== $pass: known failure $crate::$test (must fail)"
-  if cargo test -q -p "meshcolors-$crate" -- --exact "$test" >/dev/null 2>&1; then
-    echo "FAILED: $crate::$test passes on $pass: remove it from .ci/known-failures"
+  # Not logged: the count is of the tests that must pass. It must fail as a test (its
+  # `... FAILED` line), not by failing to build or by not existing.
+  out=$(env -u MESHCOLORS_GPU_TEST_LOG cargo test -p "meshcolors-$crate" -- --exact "$test" 2>&1 || true)
+  if ! grep -q "^test $test \.\.\. FAILED" <<<"$out"; then
+    if grep -q "^test $test \.\.\. ok" <<<"$out"; then
+      echo "FAILED: $crate::$test passes on $pass: remove it from .ci/known-failures"
+    else
+      echo "FAILED: $crate::$test did not run on $pass:"
+      tail -20 <<<"$out"
+    fi
     exit 1
   fi
 done
-bash scripts/check-gpu-tests.sh "$log" "$pass"
 echo "== $pass: conformance suite"
 cargo run --release -p meshcolors-conformance -- -q --out "$target/conformance-$pass"
