@@ -27,6 +27,10 @@
 //! - **finest** (`psnr_finest_db`): both at their finest level (texels bilinearly, mesh colors
 //!   linearly): the bake's fidelity alone.
 //!
+//! Where every face reads one square texture (the globe, BoxTextured), the record also has the
+//! **round trip** texture -> mesh colors -> texture ([`RoundTrip`]): the mesh colors exported
+//! at the source's size through the asset's UVs, against the source over covered texels.
+//!
 //! Differences come from the lattice's resolution (detail finer than a lattice spacing is
 //! averaged out), from the bake's footprint filter (a sample is the mean over its hat, then
 //! linear filtering spreads it over its hat again), and, at UV seams, from the textured render
@@ -47,6 +51,7 @@ use glam::{DVec4, Vec2, Vec3, Vec4};
 use meshcolors::{Filter, MipChain, filter};
 use meshcolors_asset::bake::texture::{LinearTexture, MipTexture, linear_to_srgb8};
 use meshcolors_asset::bake::{BakeOptions, ResolutionChoice, bake};
+use meshcolors_asset::export::{ExportFilter, ExportOptions, export_texture};
 use meshcolors_asset::{Asset, Image, ImportSummary, Material, TextureRef, Wrap};
 use serde::Serialize;
 
@@ -107,8 +112,31 @@ pub struct BakeRecord {
     pub max_finest: f64,
     /// [`BakeRecord::psnr_db`] at the finest level.
     pub psnr_finest_db: f64,
+    /// The round trip texture -> mesh colors -> texture, for an asset whose faces all read
+    /// one square texture: `null` otherwise.
+    pub round_trip: Option<RoundTrip>,
     /// The renders and the difference image, relative to the output folder.
     pub images: BakeImages,
+}
+
+/// The round trip of one [`BakeRecord`]: the mesh colors exported back into a texture of the
+/// source's size through the asset's UVs ([`meshcolors_asset::export::export_texture`], its
+/// default filter (the finest level), no gutter), compared with the source over the texels a
+/// face covers.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct RoundTrip {
+    /// The texture's side.
+    pub size: u32,
+    /// Texels compared.
+    pub texels: u64,
+    /// RMS of the RGB differences, linear.
+    pub rms: f64,
+    /// Largest RGB difference, linear.
+    pub max: f64,
+    /// PSNR, dB (peak 1).
+    pub psnr_db: f64,
+    /// The exported texture, relative to the output folder.
+    pub image: Option<String>,
 }
 
 /// The images of one [`BakeRecord`], relative to the output folder.
@@ -180,7 +208,7 @@ pub fn default_cases() -> (Vec<BakeCase>, Vec<BakeSkipped>) {
     };
     let mut cases = vec![BakeCase {
         name: "globe".into(),
-        asset: globe(24, 12, 256, 128),
+        asset: globe(24, 12, 256, 256),
         from: Vec3::new(1.0, 0.45, 0.55),
         zoom: 1.0 / 3f32.sqrt(),
         choices: vec![
@@ -282,6 +310,10 @@ pub fn measure(cases: &[BakeCase], opts: &BakeReportOptions) -> Result<BakeRepor
                 ResolutionChoice::Auto { max, .. } => format!("auto<={max}"),
             };
             let stem = format!("{}_{}", file_part(&case.name), file_part(&label));
+            let round_trip = match single_square_texture(&case.asset) {
+                Some(image) => Some(round_trip(&case.asset, image, &chain, opts, &stem)?),
+                None => None,
+            };
             let images = BakeImages {
                 baked: save(opts, &format!("{stem}_baked.png"), &picture(&image))?,
                 textured: textured_file.clone(),
@@ -326,6 +358,7 @@ pub fn measure(cases: &[BakeCase], opts: &BakeReportOptions) -> Result<BakeRepor
                 rms_finest: cmp_finest.rms,
                 max_finest: cmp_finest.max,
                 psnr_finest_db: cmp_finest.psnr,
+                round_trip,
                 images,
             };
             if opts.progress {
@@ -539,6 +572,69 @@ fn clear_pngs(dir: &Path) -> Result<(), HarnessError> {
     Ok(())
 }
 
+/// The image every face of `asset` reads, when there is one and it is square, and every face
+/// has UVs and a material with that texture.
+fn single_square_texture(asset: &Asset) -> Option<u32> {
+    let uvs = asset.face_uvs.as_ref()?;
+    let mut image = None;
+    for (f, m) in asset.face_material.iter().enumerate() {
+        let t = asset.materials.get((*m)? as usize)?.base_color_texture?;
+        uvs[f]?;
+        match image {
+            None => image = Some(t.image),
+            Some(i) if i != t.image => return None,
+            Some(_) => {}
+        }
+    }
+    let img = asset.images.get(image? as usize)?;
+    (img.width == img.height).then_some(image?)
+}
+
+/// Exports `chain` at the size of `asset`'s image `image` and compares it with the image.
+fn round_trip(
+    asset: &Asset,
+    image: u32,
+    chain: &MipChain,
+    opts: &BakeReportOptions,
+    stem: &str,
+) -> Result<RoundTrip, HarnessError> {
+    let img = &asset.images[image as usize];
+    let uvs = asset.face_uvs.as_deref().unwrap_or(&[]);
+    let o = ExportOptions {
+        size: img.width,
+        gutter: 0,
+        filter: ExportFilter::Finest,
+        ..ExportOptions::default()
+    };
+    let out = export_texture(chain, uvs, &o)?;
+    let reference =
+        LinearTexture::from_image(img, [Wrap::ClampToEdge; 2], &meshcolors::Limits::DEFAULT)?;
+    let e = out.error_against(&reference)?;
+    let file = match &opts.out_dir {
+        Some(dir) => {
+            let rel = format!("bake/{stem}_export.png");
+            let path = dir.join(&rel);
+            if let Some(parent) = path.parent() {
+                std::fs::create_dir_all(parent).map_err(|source| HarnessError::Io {
+                    path: parent.to_path_buf(),
+                    source,
+                })?;
+            }
+            out.save_png(&path)?;
+            Some(rel)
+        }
+        None => None,
+    };
+    Ok(RoundTrip {
+        size: img.width,
+        texels: e.texels,
+        rms: e.rms,
+        max: e.max,
+        psnr_db: e.psnr_db,
+        image: file,
+    })
+}
+
 /// A UV sphere of radius 1 with `segments` meridians and `rings` parallels, textured with a
 /// `w x h` sRGB latitude-longitude map: continents, oceans and a 30 degree grid, defined on
 /// the sphere so that the texture matches itself across the `u = 0 / 1` seam and at the poles.
@@ -676,7 +772,7 @@ pub fn table(report: &BakeReport) -> String {
     );
     let _ = writeln!(
         s,
-        "  {:<13} {:<9} {:>9} {:>8} {:>8} {:>9} {:>9} {:>11} {:>8} {:>9}  R histogram",
+        "  {:<13} {:<9} {:>9} {:>8} {:>8} {:>9} {:>9} {:>11} {:>9} {:>8} {:>9}  R histogram",
         "asset",
         "R",
         "samples",
@@ -685,6 +781,7 @@ pub fn table(report: &BakeReport) -> String {
         "PSNR dB",
         "sRGB dB",
         "finest dB",
+        "trip dB",
         "memory",
         "s/M smp"
     );
@@ -696,7 +793,7 @@ pub fn table(report: &BakeReport) -> String {
             .collect();
         let _ = writeln!(
             s,
-            "  {:<13} {:<9} {:>9} {:>8.2e} {:>8.2e} {:>9.2} {:>9.2} {:>11.2} {:>8.3} {:>9.3}  {}",
+            "  {:<13} {:<9} {:>9} {:>8.2e} {:>8.2e} {:>9.2} {:>9.2} {:>11.2} {:>9} {:>8.3} {:>9.3}  {}",
             r.asset,
             r.resolution,
             r.samples,
@@ -705,6 +802,9 @@ pub fn table(report: &BakeReport) -> String {
             r.psnr_db,
             r.psnr_srgb_db,
             r.psnr_finest_db,
+            r.round_trip
+                .as_ref()
+                .map_or_else(|| "-".to_string(), |t| format!("{:.2}", t.psnr_db)),
             r.memory_ratio,
             r.seconds_per_million_samples,
             hist.join(" ")
@@ -728,7 +828,7 @@ pub fn html(report: &BakeReport) -> String {
     if report.records.is_empty() && report.skipped.is_empty() {
         return h;
     }
-    h.push_str("<h2>Bake report</h2><p>Each asset baked to mesh colors and rendered by the CPU rasterizer, against the UV-textured mesh (trilinear texture reads at the UV footprint) from the same camera. Errors over covered pixels, RGB, linear, both read at the pixel footprint (as renderers do), and both at their finest level (the bake's fidelity alone); memory: the mesh colors as 8-bit RGBA over the source texture's bytes; bake time per million stored samples (wall time).</p><table><tr><th>asset</th><th>R</th><th>faces by R</th><th>samples</th><th>seam samples</th><th>rms</th><th>max</th><th>PSNR dB</th><th>PSNR sRGB dB</th><th>finest: max</th><th>finest: PSNR dB</th><th>mesh colors (f32) bytes</th><th>texture bytes</th><th>memory ratio (8-bit)</th><th>bake s</th><th>s / M samples</th></tr>");
+    h.push_str("<h2>Bake report</h2><p>Each asset baked to mesh colors and rendered by the CPU rasterizer, against the UV-textured mesh (trilinear texture reads at the UV footprint) from the same camera. Errors over covered pixels, RGB, linear, both read at the pixel footprint (as renderers do), and both at their finest level (the bake's fidelity alone); round trip: the mesh colors exported back to a texture of the source's size through the asset's UVs, against the source over covered texels; memory: the mesh colors as 8-bit RGBA over the source texture's bytes; bake time per million stored samples (wall time).</p><table><tr><th>asset</th><th>R</th><th>faces by R</th><th>samples</th><th>seam samples</th><th>rms</th><th>max</th><th>PSNR dB</th><th>PSNR sRGB dB</th><th>finest: max</th><th>finest: PSNR dB</th><th>round trip: PSNR dB</th><th>mesh colors (f32) bytes</th><th>texture bytes</th><th>memory ratio (8-bit)</th><th>bake s</th><th>s / M samples</th></tr>");
     for r in &report.records {
         let hist: Vec<String> = r
             .faces_by_resolution
@@ -737,7 +837,7 @@ pub fn html(report: &BakeReport) -> String {
             .collect();
         let _ = write!(
             h,
-            "<tr><td>{}</td><td>{}</td><td>{}</td><td class=n>{}</td><td class=n>{}</td><td class=n>{:.2e}</td><td class=n>{:.2e}</td><td class=n>{:.2}</td><td class=n>{:.2}</td><td class=n>{:.2e}</td><td class=n>{:.2}</td><td class=n>{}</td><td class=n>{}</td><td class=n>{:.3}</td><td class=n>{:.3}</td><td class=n>{:.3}</td></tr>",
+            "<tr><td>{}</td><td>{}</td><td>{}</td><td class=n>{}</td><td class=n>{}</td><td class=n>{:.2e}</td><td class=n>{:.2e}</td><td class=n>{:.2}</td><td class=n>{:.2}</td><td class=n>{:.2e}</td><td class=n>{:.2}</td><td class=n>{}</td><td class=n>{}</td><td class=n>{}</td><td class=n>{:.3}</td><td class=n>{:.3}</td><td class=n>{:.3}</td></tr>",
             esc(&r.asset),
             esc(&r.resolution),
             hist.join(", "),
@@ -749,6 +849,9 @@ pub fn html(report: &BakeReport) -> String {
             r.psnr_srgb_db,
             r.max_finest,
             r.psnr_finest_db,
+            r.round_trip
+                .as_ref()
+                .map_or_else(|| "-".to_string(), |t| format!("{:.2}", t.psnr_db)),
             r.mesh_color_bytes,
             r.texture_bytes,
             r.memory_ratio,
@@ -767,10 +870,12 @@ pub fn html(report: &BakeReport) -> String {
             esc(&r.asset),
             esc(&r.resolution)
         );
+        let export = r.round_trip.as_ref().and_then(|t| t.image.clone());
         for (cap, img) in [
             ("baked", &r.images.baked),
             ("textured", &r.images.textured),
             ("difference x8", &r.images.diff),
+            ("exported texture", &export),
         ] {
             if let Some(f) = img {
                 let _ = write!(

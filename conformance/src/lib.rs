@@ -108,6 +108,9 @@ pub enum HarnessError {
     /// A bake of the bake report failed ([`bake_report`]).
     #[error(transparent)]
     Bake(#[from] meshcolors_asset::bake::BakeError),
+    /// An export of the bake report's round trip failed ([`bake_report::RoundTrip`]).
+    #[error(transparent)]
+    Export(#[from] meshcolors_asset::export::ExportError),
     /// A PNG could not be encoded or written.
     #[error("{}: {message}", path.display())]
     Image {

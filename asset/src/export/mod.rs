@@ -9,11 +9,18 @@
 //!   nearest to its centre (the one containing it, if any; ties to the lower face).
 //! - **The value is the exact filter** ([`meshcolors::filter::sample`]) at the centre's
 //!   barycentrics, or, for a centre outside the face, at the face's point closest to the
-//!   centre (the barycentrics clamped into the face). [`ExportFilter::Footprint`] (the
-//!   default) filters trilinearly at the level of detail of the texel's footprint on the face
-//!   (`lod_from_footprint` of the barycentrics' derivatives per texel, constant on a face): a
-//!   texture coarser than the mesh colors gets the mip levels a renderer would read.
-//!   [`ExportFilter::Finest`] reads the finest level linearly.
+//!   centre (the barycentrics clamped into the face). [`ExportFilter::Finest`] (the default)
+//!   reads the finest level linearly. [`ExportFilter::Footprint`] filters trilinearly at the
+//!   level of detail of the texel's footprint on the face (`lod_from_footprint` of the
+//!   barycentrics' derivatives per texel, constant on a face), the mip levels a renderer would
+//!   read: for a texture much coarser than the mesh colors, where reading the finest level
+//!   would alias.
+//!
+//!   Why the finest level by default: the footprint's level is isotropic in the lattice and
+//!   takes the texel's longer side, and each mip level is hat-filtered, so it blurs more than
+//!   a texture of that size needs. Measured on the conformance bake report's globe (mesh
+//!   colors at R = 64 baked from a 256 x 256 texture, exported at 256 x 256): PSNR 34.7 dB
+//!   against the source with the finest level, 21.6 dB with the footprint's.
 //! - **Gutters**: `gutter` passes of dilation outwards, each giving every empty texel with a
 //!   written 8-neighbour the mean of those neighbours, so that bilinear and mip reads across a
 //!   UV island's border blend with the island's own colors, not the background.
@@ -50,9 +57,9 @@ const BYTES_PER_TEXEL: u64 = 16 + 1 + 1 + 4 + 12 + 8 + 1;
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum ExportFilter {
     /// Linear, at the finest level.
+    #[default]
     Finest,
     /// Trilinear, at the level of detail of the texel's footprint on the face.
-    #[default]
     Footprint,
 }
 
@@ -63,7 +70,7 @@ pub struct ExportOptions {
     pub size: u32,
     /// Texels of dilation around every UV island. Default 4.
     pub gutter: u32,
-    /// How covered texels read the mesh colors. Default [`ExportFilter::Footprint`].
+    /// How covered texels read the mesh colors. Default [`ExportFilter::Finest`].
     pub filter: ExportFilter,
     /// Threads (`0`: the machine's available parallelism); the result does not depend on it.
     pub threads: usize,
