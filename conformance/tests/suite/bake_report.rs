@@ -11,7 +11,7 @@ use meshcolors_conformance::report;
 
 /// A small globe (120 faces: 12 caps and 48 quads) for debug-build tests.
 fn small_globe() -> Asset {
-    globe(12, 6, 64, 32)
+    globe(12, 6, 64, 64)
 }
 
 /// The globe with every texel the same sRGB code.
@@ -70,7 +70,7 @@ fn a_wrong_bake_is_off_by_exactly_its_error() {
     assert_eq!(d.max, want);
     assert!((d.rms - want / 3f64.sqrt()).abs() < 1e-12, "{d:?}");
     // Different geometry cannot be compared.
-    assert!(difference(&small_globe(), &globe(8, 4, 64, 32), FROM, ZOOM, &fixed(4)).is_err());
+    assert!(difference(&small_globe(), &globe(8, 4, 64, 64), FROM, ZOOM, &fixed(4)).is_err());
 }
 
 /// The real texture: a finer lattice reproduces it better, in both comparisons; the records
@@ -105,15 +105,30 @@ fn the_report_improves_with_resolution_and_writes_records_and_images() {
         (r2.resolution.as_str(), auto.resolution.as_str()),
         ("R=2", "auto<=64")
     );
-    // 64 x 32 texels over 12 x 6 cells: legs of 5.3 texels, R = 4 everywhere.
-    assert_eq!(auto.faces_by_resolution, vec![(4, 120)]);
+    // 64 x 64 texels over 12 x 6 cells: legs of 5.3 and 10.7 texels, sqrt(2 A) = 7.5, R = 8
+    // everywhere (the caps' triangles have the same base and height).
+    assert_eq!(auto.faces_by_resolution, vec![(8, 120)]);
+    // The round trip (one square texture): better at R = 8 than at R = 2.
+    let (t2, t8) = (
+        r2.round_trip.as_ref().unwrap(),
+        r8.round_trip.as_ref().unwrap(),
+    );
+    assert!(t8.psnr_db > t2.psnr_db, "{} vs {}", t8.psnr_db, t2.psnr_db);
+    assert_eq!((t2.size, t2.texels), (64, t8.texels));
+    assert!(
+        t2.texels > 64 * 64 / 2 && t2.texels <= 64 * 64,
+        "{}",
+        t2.texels
+    );
+    let f = t8.image.as_ref().unwrap();
+    assert_eq!(image::image_dimensions(dir.join(f)).unwrap(), (64, 64));
     for r in &rep.records {
         assert_eq!(r.faces, 120);
-        assert_eq!(r.texture_bytes, 64 * 32 * 4);
+        assert_eq!(r.texture_bytes, 64 * 64 * 4);
         assert_eq!(r.mesh_color_bytes_rgba8, 4 * r.samples);
         assert_eq!(
             r.memory_ratio,
-            (4 * r.samples) as f64 / (64 * 32 * 4) as f64
+            (4 * r.samples) as f64 / (64 * 64 * 4) as f64
         );
         // The seam meridian (6 edges, 5 inner vertices) and the two poles.
         assert!(r.seam_samples >= 7, "{}", r.seam_samples);
@@ -176,6 +191,7 @@ fn the_bake_report_is_in_results_json_and_the_html() {
         assert!(rec[key].is_number(), "{key} in {rec}");
     }
     assert_eq!(rec["samples"], rep.bake.records[0].samples);
+    assert!(rec["round_trip"]["psnr_db"].is_number(), "{rec}");
     // Without an output folder no image is written.
     assert!(rec["images"]["baked"].is_null());
     let html = std::fs::read_to_string(dir.join("index.html")).unwrap();
