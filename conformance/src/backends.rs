@@ -59,6 +59,17 @@ pub trait SamplerBackend: fmt::Debug {
     ) -> Result<Box<dyn Sampler + 'a>, Error>;
     /// The default tolerance of `config` with `filter`.
     fn tolerance(&self, config: &SamplerConfig, filter: Filter) -> NamedTolerance;
+    /// The default tolerance of `config` with `filter` on `scene`: [`SamplerBackend::tolerance`]
+    /// unless the backend derives a tighter one from the scene's own colors (the hardware
+    /// paths: [`crate::scene::Scene::hardware_bounds`]).
+    fn scene_tolerance(
+        &self,
+        config: &SamplerConfig,
+        filter: Filter,
+        _scene: &crate::Scene,
+    ) -> NamedTolerance {
+        self.tolerance(config, filter)
+    }
     /// The second reference of a GPU hardware-path configuration: the CPU texture-unit model
     /// with the same configuration, and the tight limit of the difference from it
     /// ([`crate::model_reference`]). `None` (the default): diffed against the gold only.
@@ -114,6 +125,16 @@ pub trait RenderBackend: fmt::Debug {
     ) -> Result<RenderedImage, Error>;
     /// The default tolerance of `config` with `filter`, outside the silhouette allowance.
     fn tolerance(&self, config: &SamplerConfig, filter: Filter) -> NamedTolerance;
+    /// The default tolerance on `scene`: [`RenderBackend::tolerance`] unless the backend
+    /// derives a tighter one from the scene's colors (the hardware path).
+    fn scene_tolerance(
+        &self,
+        config: &SamplerConfig,
+        filter: Filter,
+        _scene: &crate::Scene,
+    ) -> NamedTolerance {
+        self.tolerance(config, filter)
+    }
 }
 
 /// One registry entry.

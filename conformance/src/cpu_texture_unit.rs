@@ -115,6 +115,19 @@ fn quantisation(c: &TextureUnitConfig) -> f32 {
     }
 }
 
+/// [`quantisation`] of a filtered (linear, trilinear) `Rgba8Unorm` result, in 8-bit steps
+/// times the decode scale: half a step for each texel's rounding, half for each of the (up
+/// to three) roundings of the result (lavapipe rounds after each lerp), and half a step per
+/// axis for 8-bit sub-texel weights (a weight off by `2^-9` times a texel difference of at
+/// most 255 steps): 3 steps. Float formats: [`quantisation`].
+fn filtered_quantisation(c: &TextureUnitConfig) -> f32 {
+    match (c.layout.format, c.layout.unorm) {
+        (TexelFormat::Rgba8Unorm, UnormStrategy::ScaleBias) => 3.0 * 3.1 * 1.02 / 255.0,
+        (TexelFormat::Rgba8Unorm, _) => 3.0 / 255.0,
+        _ => quantisation(c),
+    }
+}
+
 impl SamplerBackend for CpuTextureUnit {
     fn name(&self) -> &'static str {
         self.name
@@ -168,6 +181,30 @@ impl SamplerBackend for CpuTextureUnit {
                  the whole value range, so no tolerance below it holds"
                     .to_string()
             })
+    }
+
+    /// Linear and trilinear on a float format, or on `Rgba8Unorm` with the clamp or
+    /// scale-bias strategy: [`crate::tolerance::bilinear_cells`] of the scene, with this
+    /// configuration's quantisation. Otherwise [`SamplerBackend::tolerance`].
+    fn scene_tolerance(
+        &self,
+        config: &SamplerConfig,
+        filter: Filter,
+        scene: &Scene,
+    ) -> NamedTolerance {
+        let Ok(c) = self.find(config) else {
+            return self.tolerance(config, filter);
+        };
+        let unorm = c.layout.format == TexelFormat::Rgba8Unorm;
+        if filter == Filter::Nearest || (unorm && c.layout.unorm == UnormStrategy::Adjust) {
+            return self.tolerance(config, filter);
+        }
+        let clamps = unorm && c.layout.unorm == UnormStrategy::Clamp;
+        crate::tolerance::bilinear_cells(
+            &scene.hardware_bounds(),
+            clamps,
+            filtered_quantisation(&c),
+        )
     }
 
     fn tolerance(&self, config: &SamplerConfig, filter: Filter) -> NamedTolerance {

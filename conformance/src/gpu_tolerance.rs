@@ -75,3 +75,44 @@ pub(crate) fn render_tolerance(config: &SamplerConfig, filter: Filter) -> NamedT
         Path::Hardware => hardware_tolerance(config, filter),
     }
 }
+
+/// [`hardware_tolerance`] on `scene`: linear and trilinear on the hardware path are held to
+/// [`crate::tolerance::bilinear_cells`] of the scene's colors (the backends' default layout
+/// clamps `Rgba8Unorm` corrections), with the format's quantum.
+pub(crate) fn hardware_scene_tolerance(
+    config: &SamplerConfig,
+    filter: Filter,
+    scene: &crate::Scene,
+) -> NamedTolerance {
+    if config.info.path != Path::Hardware || filter == Filter::Nearest {
+        return hardware_tolerance(config, filter);
+    }
+    let unorm = config.info.format == Some(TexelFormat::Rgba8Unorm);
+    // A filtered UNORM result: three 8-bit steps (texel rounding, result roundings, 8-bit
+    // weights; see `cpu_texture_unit::filtered_quantisation`).
+    let q = if unorm {
+        3.0 / 255.0
+    } else {
+        quantum(config.info.format)
+    };
+    crate::tolerance::bilinear_cells(&scene.hardware_bounds(), unorm, q)
+}
+
+/// [`render_tolerance`] on `scene`: the hardware path's linear and trilinear renders are held
+/// to [`hardware_scene_tolerance`] plus [`RENDER_EXACT`] (the rasterizers' interpolation
+/// difference, with its pixel allowance for lod ties).
+pub(crate) fn render_scene_tolerance(
+    config: &SamplerConfig,
+    filter: Filter,
+    scene: &crate::Scene,
+) -> NamedTolerance {
+    if config.info.path != Path::Hardware || filter == Filter::Nearest {
+        return render_tolerance(config, filter);
+    }
+    let t = hardware_scene_tolerance(config, filter, scene);
+    NamedTolerance {
+        name: "this scene's bilinear cells (derived from its colors), quantisation, and the \
+               rasterizers' f32 interpolation",
+        tolerance: t.tolerance + RENDER_EXACT.tolerance,
+    }
+}

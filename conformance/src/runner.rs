@@ -826,7 +826,7 @@ fn sample_runs(
                 break;
             }
         }
-        let default = backend.tolerance(config, g.filter);
+        let default = backend.scene_tolerance(config, g.filter, scene);
         let tol = AppliedTolerance::resolve(&default, &scene.overrides, &config.info, g.filter);
         let model_diff = match (&res, &mut model) {
             (Ok(()), Some((unit, m))) => Some(diff_model(unit, m, scene, g.filter, &out)),
@@ -924,7 +924,7 @@ fn render_runs(
         let t = Instant::now();
         let res = backend.render(config, scene, g.filter);
         let seconds = t.elapsed().as_secs_f64();
-        let default = backend.tolerance(config, g.filter);
+        let default = backend.scene_tolerance(config, g.filter, scene);
         let tol = AppliedTolerance::resolve(&default, &scene.overrides, &config.info, g.filter);
         let result = res.map_err(|e| e.to_string()).and_then(|img| {
             if (img.width, img.height) != (scene.gbuffer.width, scene.gbuffer.height) {

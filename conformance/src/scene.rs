@@ -75,6 +75,20 @@ pub struct Scene {
     pub query_pixels: Vec<u32>,
 }
 
+/// The error bounds of the seed's hardware path on one scene, derived from its colors: the
+/// largest `|c00 + c11 - c10 - c01| / 4` of any square of lattice samples read (a texture cell
+/// inside a face, filtered bilinearly instead of as two triangles), and the largest
+/// `max(0, c3 - 1, -c3) / 4` of any diagonal cell's correction texel `c3` (what clamping it to
+/// `Rgba8Unorm`'s `[0, 1]` costs, under the `Clamp` strategy). Over every level the scene
+/// reads (all of them when it minifies), every channel. Texel quantisation comes on top.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct HardwareBounds {
+    /// The bilinear cell bound.
+    pub cell: f32,
+    /// The correction clamp bound of `Rgba8Unorm` with the `Clamp` strategy.
+    pub unorm_clamp: f32,
+}
+
 /// What [`Scene::build`] needs.
 #[derive(Debug)]
 pub struct SceneDesc<'a> {
@@ -95,6 +109,43 @@ pub struct SceneDesc<'a> {
 }
 
 impl Scene {
+    /// What the seed's hardware filtering can cost on this scene's own colors, from the math
+    /// of the layout, per channel (see [`HardwareBounds`]).
+    pub fn hardware_bounds(&self) -> HardwareBounds {
+        let chain = &self.chain;
+        let (mut cell, mut clamp) = (0.0f64, 0.0f64);
+        for f in 0..chain.topology().face_count() {
+            let top = chain.face_level(f);
+            let lowest = if self.requirements.mips { 0 } else { top };
+            for l in lowest..=top {
+                let r = 1u32 << l;
+                let c = |i, j| chain.point(f, l, i, j).as_dvec4();
+                for j in 0..r {
+                    for i in 0..r - j {
+                        let (c00, c10, c01) = (c(i, j), c(i + 1, j), c(i, j + 1));
+                        if i + j + 2 <= r {
+                            // A square of four lattice samples: bilinear is the exact (linear
+                            // on each triangle) filter plus `u v (c00 + c11 - c10 - c01)`,
+                            // `u v <= 1/4` on either triangle.
+                            let d = c00 + c(i + 1, j + 1) - c10 - c01;
+                            cell = cell.max(d.abs().max_element() / 4.0);
+                        } else {
+                            // On the diagonal: the correction texel `c10 + c01 - c00` makes
+                            // bilinear exact, unless an 8-bit texel clamps it into [0, 1].
+                            let c3 = c10 + c01 - c00;
+                            let over = (c3 - glam::DVec4::ONE).max(-c3).max(glam::DVec4::ZERO);
+                            clamp = clamp.max(over.max_element() / 4.0);
+                        }
+                    }
+                }
+            }
+        }
+        HardwareBounds {
+            cell: cell as f32,
+            unorm_clamp: clamp as f32,
+        }
+    }
+
     /// Builds the colors (`color` is evaluated once per stored sample), the mip chain, the
     /// rasterized view and the queries, and derives the requirements.
     ///
@@ -382,19 +433,9 @@ fn hdr_plane() -> Result<Scene, Error> {
                 20.0,
             ),
             filters: FilterSet::ALL,
-            overrides: [Filter::Linear, Filter::Trilinear]
-                .into_iter()
-                .map(|f| ToleranceOverride {
-                    backend: None,
-                    path: Some(Path::Hardware),
-                    format: None,
-                    filter: Some(f),
-                    add: Tolerance::new(3.5, 0),
-                    reason: "hardware path: bilinear cells differ from the two-triangle rule by up to \
-                             |c0 + c3 - c1 - c2| / 4 = 4 for values up to 8 (the default assumes [0, 1])"
-                        .into(),
-                })
-                .collect(),
+            // The hardware path's bound is derived from the plane's own colors (up to 8):
+            // `Scene::hardware_bounds`, so no override.
+            overrides: Vec::new(),
         },
         |s| {
             let i = (s.bary.y * r).round() as u32;

@@ -274,6 +274,15 @@ impl SamplerBackend for FakeHardware {
         crate::cpu_texture_unit::backends()[0].tolerance(config, filter)
     }
 
+    fn scene_tolerance(
+        &self,
+        config: &SamplerConfig,
+        filter: Filter,
+        scene: &Scene,
+    ) -> NamedTolerance {
+        crate::cpu_texture_unit::backends()[0].scene_tolerance(config, filter, scene)
+    }
+
     fn model_reference(&self, config: &SamplerConfig) -> Option<ModelReference> {
         let c = Self::unit();
         let fault = self.0;

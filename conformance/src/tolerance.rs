@@ -150,3 +150,32 @@ impl AppliedTolerance {
         }
     }
 }
+
+/// The seed's hardware path on one scene, linear or trilinear, derived from the scene's colors
+/// ([`crate::scene::HardwareBounds`]): the bilinear cell bound, or the clamped corrections'
+/// where `unorm_clamp` (an `Rgba8Unorm` layout with the `Clamp` strategy), plus `quantisation`
+/// (the backend's bound of texel and result rounding). No pixel allowance: the bound holds at
+/// every pixel.
+pub fn bilinear_cells(
+    bounds: &crate::scene::HardwareBounds,
+    unorm_clamp: bool,
+    quantisation: f32,
+) -> NamedTolerance {
+    let (name, bound) = if unorm_clamp {
+        (
+            "this scene's bilinear cells and clamped corrections, derived from its colors \
+             (max |c00 + c11 - c10 - c01| / 4, max clamp / 4), plus quantisation",
+            bounds.cell.max(bounds.unorm_clamp),
+        )
+    } else {
+        (
+            "this scene's bilinear cells, derived from its colors \
+             (max |c00 + c11 - c10 - c01| / 4), plus quantisation",
+            bounds.cell,
+        )
+    };
+    NamedTolerance {
+        name,
+        tolerance: Tolerance::new(bound + quantisation, 0),
+    }
+}

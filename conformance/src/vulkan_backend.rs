@@ -19,7 +19,10 @@ use meshcolors_vulkan::{
 };
 
 use crate::backends::{RenderBackend, RenderedImage, SamplerBackend, SamplerConfig};
-use crate::gpu_tolerance::{gpu_path, hardware_tolerance, render_tolerance};
+use crate::gpu_tolerance::{
+    gpu_path, hardware_scene_tolerance, hardware_tolerance, render_scene_tolerance,
+    render_tolerance,
+};
 use crate::scene::{BACKGROUND, Scene};
 use crate::tolerance::NamedTolerance;
 
@@ -120,6 +123,15 @@ impl SamplerBackend for VulkanSamplers {
         hardware_tolerance(config, filter)
     }
 
+    fn scene_tolerance(
+        &self,
+        config: &SamplerConfig,
+        filter: Filter,
+        scene: &Scene,
+    ) -> NamedTolerance {
+        hardware_scene_tolerance(config, filter, scene)
+    }
+
     fn model_reference(
         &self,
         config: &SamplerConfig,
@@ -194,5 +206,14 @@ impl RenderBackend for VulkanRender {
 
     fn tolerance(&self, config: &SamplerConfig, filter: Filter) -> NamedTolerance {
         render_tolerance(config, filter)
+    }
+
+    fn scene_tolerance(
+        &self,
+        config: &SamplerConfig,
+        filter: Filter,
+        scene: &Scene,
+    ) -> NamedTolerance {
+        render_scene_tolerance(config, filter, scene)
     }
 }

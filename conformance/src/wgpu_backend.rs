@@ -17,7 +17,10 @@ use meshcolors_wgpu::{
 };
 
 use crate::backends::{RenderBackend, RenderedImage, SamplerBackend, SamplerConfig};
-use crate::gpu_tolerance::{gpu_path, hardware_tolerance, render_tolerance};
+use crate::gpu_tolerance::{
+    gpu_path, hardware_scene_tolerance, hardware_tolerance, render_scene_tolerance,
+    render_tolerance,
+};
 use crate::scene::{BACKGROUND, Scene};
 use crate::tolerance::NamedTolerance;
 
@@ -119,6 +122,15 @@ impl SamplerBackend for WgpuSamplers {
         hardware_tolerance(config, filter)
     }
 
+    fn scene_tolerance(
+        &self,
+        config: &SamplerConfig,
+        filter: Filter,
+        scene: &Scene,
+    ) -> NamedTolerance {
+        hardware_scene_tolerance(config, filter, scene)
+    }
+
     fn model_reference(
         &self,
         config: &SamplerConfig,
@@ -205,5 +217,14 @@ impl RenderBackend for WgpuRender {
 
     fn tolerance(&self, config: &SamplerConfig, filter: Filter) -> NamedTolerance {
         render_tolerance(config, filter)
+    }
+
+    fn scene_tolerance(
+        &self,
+        config: &SamplerConfig,
+        filter: Filter,
+        scene: &Scene,
+    ) -> NamedTolerance {
+        render_scene_tolerance(config, filter, scene)
     }
 }

@@ -5,6 +5,7 @@ mod cli;
 mod cpu;
 mod diff;
 mod expected;
+mod hardware_bounds;
 mod fuzz_regressions;
 mod lod;
 mod nothing_compared;
