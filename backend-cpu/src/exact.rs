@@ -135,8 +135,10 @@ impl Lattice {
             total as u64,
             size_of::<Vec4>() as u64,
         )?;
-        // The packed face table keeps 56 bits of offset.
-        let limit = (isize::MAX as usize / size_of::<Vec4>()).min((1usize << 56) - 1);
+        // The packed face table keeps 56 bits of offset (in u64: a 32-bit usize, as on wasm32,
+        // is the smaller bound then).
+        let limit =
+            ((isize::MAX as usize / size_of::<Vec4>()) as u64).min((1u64 << 56) - 1) as usize;
         if total > limit {
             return Err(Error::TooLarge {
                 what: "expanded lattice colors",
