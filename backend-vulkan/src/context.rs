@@ -701,9 +701,10 @@ fn pick_device(
             continue;
         }
         if let Some(want) = &selector.name_contains
-            && !name.to_lowercase().contains(&want.to_lowercase()) {
-                continue;
-            }
+            && !name.to_lowercase().contains(&want.to_lowercase())
+        {
+            continue;
+        }
         // SAFETY: as above.
         let families = unsafe { instance.get_physical_device_queue_family_properties(pd) };
         let need = vk::QueueFlags::GRAPHICS | vk::QueueFlags::COMPUTE;

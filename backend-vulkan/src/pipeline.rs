@@ -675,22 +675,24 @@ impl GraphicsPipeline {
             )));
         }
         if let Some(v) = vertices
-            && !v.usage.contains(vk::BufferUsageFlags::VERTEX_BUFFER) {
-                return Err(Error::Backend(
-                    "vertex buffer created without VERTEX_BUFFER usage".into(),
-                ));
-            }
+            && !v.usage.contains(vk::BufferUsageFlags::VERTEX_BUFFER)
+        {
+            return Err(Error::Backend(
+                "vertex buffer created without VERTEX_BUFFER usage".into(),
+            ));
+        }
         if color.format != self.desc.color || depth.is_some() != self.desc.depth {
             return Err(Error::Backend(
                 "render target does not match the pipeline's target description".into(),
             ));
         }
         if let Some(dimg) = depth
-            && (dimg.extent != color.extent || dimg.format != vk::Format::D32_SFLOAT) {
-                return Err(Error::Backend(
-                    "depth image must be D32_SFLOAT of the color size".into(),
-                ));
-            }
+            && (dimg.extent != color.extent || dimg.format != vk::Format::D32_SFLOAT)
+        {
+            return Err(Error::Backend(
+                "depth image must be D32_SFLOAT of the color size".into(),
+            ));
+        }
         let sh = &ctx.shared;
         let d = &sh.device;
         let mut views = vec![color.view];
