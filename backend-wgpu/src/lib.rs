@@ -35,6 +35,12 @@
 //! sampler.sample(Filter::Trilinear, &queries, &mut out)?;
 //! # Ok(()) }
 //! ```
+//! In a browser (wasm32, wgpu's WebGPU backend) nothing may block, so only the async API
+//! exists there: [`GpuContext::headless_async`], [`WgpuSampler::new_async`],
+//! [`WgpuSampler::sample_async`], [`Renderer::new_async`],
+//! [`Renderer::render_offscreen_async`] (the same checks, errors and results). On native both
+//! exist, the blocking functions being the async ones run by `pollster::block_on`.
+//!
 //! Rendering: [`Renderer::new`] with the vertex positions and [`RenderOptions`], then
 //! [`Renderer::set_camera`] + [`Renderer::draw`] into your render pass, or
 //! [`Renderer::render_offscreen`] for an [`Image`]. Only what the options need is uploaded
