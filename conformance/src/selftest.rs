@@ -56,14 +56,23 @@ impl Fault {
 #[derive(Debug, Clone, Copy)]
 pub struct Broken(pub Fault);
 
-#[derive(Debug)]
-struct BrokenSampler<'a> {
-    inner: CoreExactSampler<'a>,
-    fault: Fault,
+/// A sampler that moves every query before `inner` filters it: how each fault is injected.
+struct Perturbed<'a, S> {
+    inner: S,
+    perturb: Box<dyn Fn(&Query) -> Query + 'a>,
     info: SamplerInfo,
 }
 
-impl Sampler for BrokenSampler<'_> {
+impl<S: std::fmt::Debug> std::fmt::Debug for Perturbed<'_, S> {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Perturbed")
+            .field("inner", &self.inner)
+            .field("info", &self.info)
+            .finish_non_exhaustive()
+    }
+}
+
+impl<S: Sampler> Sampler for Perturbed<'_, S> {
     fn info(&self) -> SamplerInfo {
         self.info.clone()
     }
@@ -78,7 +87,7 @@ impl Sampler for BrokenSampler<'_> {
         queries: &[Query],
         out: &mut [Color],
     ) -> Result<(), Error> {
-        let moved: Vec<Query> = queries.iter().map(|q| self.fault.apply(q)).collect();
+        let moved: Vec<Query> = queries.iter().map(|q| (self.perturb)(q)).collect();
         self.inner.sample(filter, &moved, out)
     }
 }
@@ -110,9 +119,10 @@ impl SamplerBackend for Broken {
         chain: &'a Arc<MipChain>,
         _requirements: &Requirements,
     ) -> Result<Box<dyn Sampler + 'a>, Error> {
-        Ok(Box::new(BrokenSampler {
+        let fault = self.0;
+        Ok(Box::new(Perturbed {
             inner: CoreExactSampler::new(chain),
-            fault: self.0,
+            perturb: Box::new(move |q| fault.apply(q)),
             info: config.info.clone(),
         }))
     }
@@ -187,48 +197,15 @@ impl FakeHardware {
     pub const REFERENCE: &'static str = "fake-hw";
 }
 
-#[derive(Debug)]
-struct FakeHwSampler<'a> {
-    inner: TextureUnitSampler,
-    chain: &'a MipChain,
-    fault: Option<HwFault>,
-    info: SamplerInfo,
-}
-
-impl Sampler for FakeHwSampler<'_> {
-    fn info(&self) -> SamplerInfo {
-        self.info.clone()
-    }
-
-    fn capabilities(&self) -> &Capabilities {
-        self.inner.capabilities()
-    }
-
-    fn sample(
-        &mut self,
-        filter: Filter,
-        queries: &[Query],
-        out: &mut [Color],
-    ) -> Result<(), Error> {
-        match self.fault {
-            None => self.inner.sample(filter, queries, out),
-            Some(f) => {
-                let moved: Vec<Query> = queries.iter().map(|q| f.apply(self.chain, q)).collect();
-                self.inner.sample(filter, &moved, out)
-            }
-        }
-    }
-}
-
+/// The fake GPU's sampler: the texture unit, its queries moved by the fault (if any).
 fn fake_hw_sampler<'a>(
     chain: &'a MipChain,
     fault: Option<HwFault>,
     info: SamplerInfo,
-) -> Result<FakeHwSampler<'a>, Error> {
-    Ok(FakeHwSampler {
+) -> Result<Perturbed<'a, TextureUnitSampler>, Error> {
+    Ok(Perturbed {
         inner: TextureUnitSampler::new(chain, FakeHardware::unit())?,
-        chain,
-        fault,
+        perturb: Box::new(move |q| fault.map_or(*q, |f| f.apply(chain, q))),
         info,
     })
 }
