@@ -7,9 +7,10 @@
 //! The gold diff of a hardware run measures what the user trades for speed (bilinear cells,
 //! 8-bit texels); its tolerance has to hold that trade (`max_diff` above 0.37), so it catches
 //! little. The model diff measures whether the GPU filtered the layout the way the model
-//! says a texture unit does, and its tolerance is tight: zero where the calibration found a
-//! rule with the device's bits on every probe (lavapipe, llvmpipe GL: [`WeightRule::Lavapipe`]
-//! on every format), else the largest difference the calibration measured, named as such.
+//! says a texture unit does, and its tolerance is tight: zero, with the rule the calibration
+//! found to have the device's bits on every probe (lavapipe and llvmpipe GL:
+//! [`meshcolors_cpu::WeightRule::Lavapipe`]; SwiftShader: [`meshcolors_cpu::WeightRule::SwiftShader`]).
+//! A device no modelled rule matches fails every model diff, naming the closest rule.
 //!
 //! Only sample runs get it: a render run rasterizes on the GPU, so its barycentrics and lods
 //! are not the suite's queries and a bit-level comparison does not apply.
