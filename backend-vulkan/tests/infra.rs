@@ -408,11 +408,13 @@ fn linear_sampler_ramp_matches_the_precision_model() {
             assert_eq!(got[xs.len() - 1][0], 1.0);
             assert!(got.iter().all(|c| c[3] == 1.0));
             if format == vk::Format::R8G8B8A8_UNORM {
-                // subTexelPrecisionBits is a minimum: the ramp resolves at least that many
-                // weight steps (lavapipe: exactly 2^8 + 1 outputs, its weights are 8-bit;
-                // SwiftShader as Chromium builds it filters UNORM with f32 weights and resolves
-                // every position), each within one step of the weight and one 8-bit step.
-                assert!(distinct.len() > 1usize << bits, "{}", distinct.len());
+                // subTexelPrecisionBits is a minimum: the ramp resolves at least its 2^bits + 1
+                // weights, as far as an 8-bit result can tell them apart (256 values): lavapipe
+                // gives exactly 256 (8-bit weights, 8-bit results); SwiftShader as Chromium
+                // builds it filters UNORM with f32 weights and resolves every position. Each
+                // result is within one weight step and one 8-bit step of the ramp.
+                let resolvable = ((1usize << bits) + 1).min(256);
+                assert!(distinct.len() >= resolvable, "{}", distinct.len());
                 assert!(max_err <= 1.0 / (1u32 << bits) as f32 + 1.0 / 255.0);
             } else {
                 assert!(
