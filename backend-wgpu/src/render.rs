@@ -12,7 +12,7 @@
 //!   [`crate::hardware`]).
 
 use glam::{Mat4, Vec3};
-use meshcolors::{Color, Error, Filter, MipChain};
+use meshcolors::{Color, Error, Filter, MipChain, Query};
 
 use crate::hardware::{HardwareOptions, HardwareScene};
 use crate::software::{DenseBuffers, Params, buffer_entry, filter_code};
@@ -50,6 +50,18 @@ impl Default for RenderOptions {
             hardware: HardwareOptions::default(),
         }
     }
+}
+
+/// Per pixel, the query the exact path filtered there, or `None` where no face was drawn:
+/// [`Renderer::render_queries_offscreen`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct QueryImage {
+    /// Width in pixels.
+    pub width: u32,
+    /// Height in pixels.
+    pub height: u32,
+    /// Row-major from the top row.
+    pub pixels: Vec<Option<Query>>,
 }
 
 /// An image read back from the GPU: row-major, top row first, linear RGBA.
@@ -97,6 +109,10 @@ enum Scene {
     Exact {
         _dense: DenseBuffers,
         _params: wgpu::Buffer,
+        /// For [`Renderer::render_queries_offscreen`]: the draw's shader and bind group
+        /// layout, so that its query pipelines share every other piece of state.
+        module: wgpu::ShaderModule,
+        layout: wgpu::BindGroupLayout,
     },
     // Boxed: the hardware scene carries its layout.
     Hardware(Box<HardwareScene>),
@@ -309,10 +325,10 @@ impl Renderer {
                     })],
                     &options,
                 );
-                (vertices, params_buf, bind_group, pipeline)
+                (vertices, params_buf, bind_group, pipeline, module, layout)
             })
             .await?;
-        let (vertices, params_buf, bind_group, pipeline) = built;
+        let (vertices, params_buf, bind_group, pipeline, module, layout) = built;
         Ok(Renderer {
             ctx: ctx.clone(),
             options,
@@ -324,6 +340,8 @@ impl Renderer {
             scene: Scene::Exact {
                 _dense: dense,
                 _params: params_buf,
+                module,
+                layout,
             },
         })
     }
@@ -388,9 +406,97 @@ impl Renderer {
         view_proj: Mat4,
         clear: Color,
     ) -> Result<Image, Error> {
+        let format = self.options.color_format;
+        self.offscreen(&self.pipeline, format, width, height, view_proj, clear)
+            .await
+    }
+
+    /// What the exact path filters at each pixel of a `width x height` render: the face, the
+    /// interpolated barycentrics and the lod that `fs_exact` computes, from two more draws of
+    /// the same mesh with the same state into `Rgba32Float` targets (`fs_exact_query`,
+    /// `fs_exact_face`: the same fragments), blocking ([`Renderer::render_queries_offscreen_async`]
+    /// run to completion; native only). Feeding these queries to the CPU reference checks the
+    /// render's sampling apart from its rasterization.
+    ///
+    /// Errors: [`Error::Unsupported`] on the hardware path (its fragments filter a 4D texture
+    /// coordinate, not barycentrics) or without an `Rgba32Float` render target; those of
+    /// [`Renderer::render_offscreen`].
+    #[cfg(not(target_arch = "wasm32"))]
+    pub fn render_queries_offscreen(
+        &self,
+        width: u32,
+        height: u32,
+        view_proj: Mat4,
+    ) -> Result<QueryImage, Error> {
+        pollster::block_on(self.render_queries_offscreen_async(width, height, view_proj))
+    }
+
+    /// [`Renderer::render_queries_offscreen`] awaiting the submissions and readbacks.
+    pub async fn render_queries_offscreen_async(
+        &self,
+        width: u32,
+        height: u32,
+        view_proj: Mat4,
+    ) -> Result<QueryImage, Error> {
+        let Scene::Exact { module, layout, .. } = &self.scene else {
+            return Err(Error::Unsupported(
+                "queries of a hardware-path render (it filters a 4D texture coordinate)".into(),
+            ));
+        };
+        let format = wgpu::TextureFormat::Rgba32Float;
+        color_target_check(&self.ctx, format)?;
+        let options = RenderOptions {
+            color_format: format,
+            ..self.options.clone()
+        };
+        let attrs = wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32x3, 2 => Uint32];
+        let buffers = [Some(wgpu::VertexBufferLayout {
+            array_stride: std::mem::size_of::<ExactVertex>() as u64,
+            step_mode: wgpu::VertexStepMode::Vertex,
+            attributes: &attrs,
+        })];
+        let pipelines = self
+            .ctx
+            .scoped_async("exact query pipelines", || {
+                let d = self.ctx.device();
+                ["fs_exact_query", "fs_exact_face"].map(|fs| {
+                    make_pipeline(d, layout, module, ("vs_exact", fs), &buffers, &options)
+                })
+            })
+            .await?;
+        // A face id that no face has marks a pixel no fragment wrote.
+        let none = Color::new(0.0, 0.0, 0.0, -1.0);
+        let q = self
+            .offscreen(&pipelines[0], format, width, height, view_proj, none)
+            .await?;
+        let f = self
+            .offscreen(&pipelines[1], format, width, height, view_proj, none)
+            .await?;
+        let pixels = q
+            .pixels
+            .iter()
+            .zip(&f.pixels)
+            .map(|(q, f)| (f.w == 1.0).then(|| Query::new(f.x as u32, [q.x, q.y, q.z], q.w)))
+            .collect();
+        Ok(QueryImage {
+            width,
+            height,
+            pixels,
+        })
+    }
+
+    /// Draws with `pipeline` into a new `format` target cleared to `clear` and reads it back.
+    async fn offscreen(
+        &self,
+        pipeline: &wgpu::RenderPipeline,
+        format: wgpu::TextureFormat,
+        width: u32,
+        height: u32,
+        view_proj: Mat4,
+        clear: Color,
+    ) -> Result<Image, Error> {
         let ctx = &self.ctx;
         ctx.check_texture("offscreen target", width, height)?;
-        let format = self.options.color_format;
         let bpp = readable(format)?;
         let row = (width * bpp).next_multiple_of(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT);
         let readback_size = u64::from(row) * u64::from(height);
@@ -466,7 +572,10 @@ impl Renderer {
                         occlusion_query_set: None,
                         multiview_mask: None,
                     });
-                    self.draw(&mut pass);
+                    pass.set_pipeline(pipeline);
+                    pass.set_bind_group(0, &self.bind_group, &[]);
+                    pass.set_vertex_buffer(0, self.vertices.slice(..));
+                    pass.draw(0..self.vertex_count, 0..1);
                 }
                 enc.copy_texture_to_buffer(
                     target.as_image_copy(),

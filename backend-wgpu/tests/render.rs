@@ -335,3 +335,58 @@ fn hardware_renderer_matches_the_cpu_texture_unit_model() {
         assert_eq!(over, 0, "{format}: {over} pixels over tolerance");
     }
 }
+
+/// The render's sampling apart from its rasterization: the queries the GPU's fragments filter
+/// (its own face, interpolated barycentrics and lod), fed to the CPU reference, give the
+/// rendered colors bit for bit, on any device: the GPU's rasterizer may differ from the
+/// suite's, its exact filter may not.
+#[test]
+fn rendered_colors_are_the_cpu_filter_of_the_renders_own_queries() {
+    let Some(g) = gpu("rendered_colors_are_the_cpu_filter_of_the_renders_own_queries") else {
+        return;
+    };
+    let ctx = g.as_ref().unwrap();
+    if !renders_f32(ctx, "rendered_colors_are_the_cpu_filter_of_the_renders_own_queries") {
+        return;
+    }
+    let (pos, _, chain) = grid_mesh(&[2, 4, 8, 16]);
+    let w = 96;
+    for f in Filter::ALL {
+        let o = RenderOptions {
+            filter: f,
+            ..RenderOptions::default()
+        };
+        let r = Renderer::new(ctx, &chain, &pos, o).unwrap();
+        // A tilted camera, so that lods vary across the image.
+        let cam = Mat4::perspective_rh(0.9, 1.0, 0.1, 10.0)
+            * Mat4::look_at_rh(Vec3::new(0.3, -1.6, 1.4), Vec3::ZERO, Vec3::Z);
+        let img = r.render_offscreen(w, w, cam, Color::ZERO).unwrap();
+        let qs = r.render_queries_offscreen(w, w, cam).unwrap();
+        assert_eq!((qs.width, qs.height), (w, w));
+        let mut drawn = 0;
+        for (q, c) in qs.pixels.iter().zip(&img.pixels) {
+            let Some(q) = q else {
+                assert_eq!(*c, Color::ZERO, "a pixel without a query was drawn");
+                continue;
+            };
+            drawn += 1;
+            let want = meshcolors::filter::sample(&chain, f, q).unwrap();
+            assert_eq!(
+                want.to_array().map(f32::to_bits),
+                c.to_array().map(f32::to_bits),
+                "{f:?} at {q:?}"
+            );
+        }
+        assert!(drawn > (w * w / 4) as usize, "{drawn} pixels drawn");
+    }
+    // The hardware path filters a 4D coordinate, not barycentrics: refused, typed.
+    let o = RenderOptions {
+        path: GpuPath::Hardware(TexelFormat::Rgba16Float),
+        ..RenderOptions::default()
+    };
+    let r = Renderer::new(ctx, &chain, &pos, o).unwrap();
+    assert!(matches!(
+        r.render_queries_offscreen(8, 8, camera()),
+        Err(Error::Unsupported(_))
+    ));
+}

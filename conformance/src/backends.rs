@@ -125,6 +125,18 @@ pub trait RenderBackend: fmt::Debug {
     ) -> Result<RenderedImage, Error>;
     /// The default tolerance of `config` with `filter`, outside the silhouette allowance.
     fn tolerance(&self, config: &SamplerConfig, filter: Filter) -> NamedTolerance;
+    /// The query the backend's own rasterization filtered at each pixel of `scene` with
+    /// `config` (its face, barycentrics and lod), row-major, `None` where it drew nothing:
+    /// for checking the render's sampling apart from its rasterization
+    /// ([`crate::raster_split`]). `None` (the default) when the backend cannot report them.
+    fn render_queries(
+        &mut self,
+        _config: &SamplerConfig,
+        _scene: &crate::Scene,
+        _filter: Filter,
+    ) -> Option<Result<Vec<Option<meshcolors::Query>>, Error>> {
+        None
+    }
     /// The default tolerance on `scene`: [`RenderBackend::tolerance`] unless the backend
     /// derives a tighter one from the scene's colors (the hardware path).
     fn scene_tolerance(

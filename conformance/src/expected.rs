@@ -43,16 +43,18 @@ impl ExpectedFailure {
 
 /// Every declared failure.
 pub const EXPECTED_FAILURES: &[ExpectedFailure] = &[ExpectedFailure {
-    device: "SwiftShader",
+    device: "SwiftShader Device (Subzero) (Vulkan 1.3.0)",
     kind: RunKind::Render,
     path: "exact",
     scenes: &["triangle-r8-checker", "icosphere-mixed", "hdr-plane"],
     filters: &["nearest", "linear", "trilinear"],
-    until: "renders check rasterization apart from sampling (issue 11, item 4): SwiftShader \
-            (Chromium 156's) rasterizes and interpolates barycentrics differently from the \
-            suite's rasterizer, so nearest picks another sample at 38-182 pixels and linear \
-            differs by 1.5e-3 to 0.67 at 6 700-20 000 pixels, while the same exact filter \
-            passes bit-exact on the suite's own queries in compute",
+    until: "the Vulkan renderer reports the queries its fragments filter, as the wgpu renderer \
+            does (`Renderer::render_queries_offscreen`), so that its render is checked for \
+            rasterization apart from sampling (crate::raster_split): SwiftShader (Chromium \
+            156's) interpolates barycentrics up to 0.052 pixel from the suite's rasterizer \
+            (4 sub-pixel bits), so nearest picks another sample at 38-182 pixels and linear \
+            differs by 1.5e-3 to 0.67 at 6 700-20 000 pixels; through wgpu the same device \
+            passes the split checks (colors bit-exact to the CPU filter of its own queries)",
 }];
 
 /// The declaration covering a run, if any.
@@ -104,6 +106,16 @@ mod tests {
             RunKind::Render,
             "exact",
             "triangle-r1",
+            "linear"
+        ));
+        // Through wgpu the same device reports its queries and is checked by the split.
+        let wgpu =
+            "f32 storage buffers on SwiftShader Device (Subzero) (SwiftShader driver, Vulkan)";
+        assert!(!covers(
+            wgpu,
+            RunKind::Render,
+            "exact",
+            "icosphere-mixed",
             "linear"
         ));
         let lavapipe = "f32 storage buffers on llvmpipe (LLVM 15.0.6, 256 bits) (Vulkan 1.3.230)";

@@ -64,6 +64,7 @@ pub mod model_reference;
 pub mod obj;
 pub mod output;
 pub mod plot;
+pub mod raster_split;
 /// The CPU rasterizer, now in `meshcolors-cpu` (re-exported so the suite's paths stay).
 pub use meshcolors_cpu::raster;
 pub mod report;

@@ -121,6 +121,9 @@ pub struct RunRecord {
     /// Set when the run failed as declared for its device ([`crate::expected`]): what it
     /// fails until. Such a run counts as passed; its `message` keeps the failure.
     pub expected_failure: Option<String>,
+    /// A render whose backend reported the queries its fragments filtered: the sampling and
+    /// rasterization checks ([`crate::raster_split`]).
+    pub raster: Option<crate::raster_split::RasterSplit>,
 }
 
 /// A backend that cannot run here.
@@ -512,6 +515,9 @@ struct Outcome<'a> {
     samples: usize,
     seconds: f64,
     model: Option<ModelDiff>,
+    /// A render's split into sampling and rasterization, when the backend reports its
+    /// queries ([`crate::raster_split`]).
+    raster: Option<Result<crate::raster_split::RasterSplit, String>>,
 }
 
 /// A run's diff against the CPU texture-unit model ([`crate::model_reference`]).
@@ -596,6 +602,7 @@ fn record(
         images: RunImages::default(),
         message: String::new(),
         expected_failure: None,
+        raster: None,
     };
     match result {
         Err(e) => {
@@ -660,6 +667,29 @@ fn record(
                 }
             });
             rec.passed = gold_passed && !matches!(model_verdict, Some(Err(_)));
+            // A render split into sampling and rasterization: its colors must be the CPU
+            // filter of its own queries bit for bit, and then an image that differs from the
+            // suite's only where the rasterizers disagree (another face within a pixel of an
+            // edge, other barycentrics or lods) is the right image for that rasterization.
+            let mut raster_note = String::new();
+            let mut by_split = false;
+            match o.raster {
+                Some(Ok(sp)) => {
+                    raster_note = format!("; {}", sp.describe());
+                    if sp.sampling_differing > 0 || !sp.within_bounds() {
+                        rec.passed = false;
+                    } else if !gold_passed && rec.nothing_compared.is_none() {
+                        rec.passed = true;
+                        by_split = true;
+                    }
+                    rec.raster = Some(sp);
+                }
+                Some(Err(e)) => {
+                    rec.passed = false;
+                    raster_note = format!("; the render's queries could not be checked: {e}");
+                }
+                None => {}
+            }
             if !rec.passed {
                 let lin: Vec<Vec4> = o.gold.image.iter().map(|c| c.as_vec4()).collect();
                 let exp = Picture::from_linear(w, h, &lin);
@@ -686,9 +716,18 @@ fn record(
                 ),
                 _ => String::new(),
             };
-            rec.message = if rec.passed {
+            rec.message = if by_split {
                 format!(
-                    "ok: max error {:.3e}, {} of {} pixels over {:e} (allowed {}){model_note}",
+                    "ok: the image differs from the suite rasterizer's ({} of {} pixels over \
+                     {:e}, max error {:.3e}) only where the rasterizations differ{raster_note}",
+                    stats.pixels_over,
+                    stats.pixels_compared,
+                    tol.tolerance.max_diff,
+                    stats.max_abs_error
+                )
+            } else if rec.passed {
+                format!(
+                    "ok: max error {:.3e}, {} of {} pixels over {:e} (allowed {}){model_note}{raster_note}",
                     stats.max_abs_error,
                     stats.pixels_over,
                     stats.pixels_compared,
@@ -703,14 +742,14 @@ fn record(
                 )
             } else if gold_passed {
                 format!(
-                    "FAILED{model_note}; rerun: cargo run --release -p meshcolors-conformance \
-                     -- --scene {} --backend {}",
+                    "FAILED{model_note}{raster_note}; rerun: cargo run --release -p \
+                     meshcolors-conformance -- --scene {} --backend {}",
                     o.scene.name, rec.backend
                 )
             } else {
                 format!(
-                    "FAILED: {} pixels over {:e} (allowed {}), max error {:.3e}{model_note}; \
-                     see {} (expected | mask | actual); rerun: cargo run --release -p \
+                    "FAILED: {} pixels over {:e} (allowed {}), max error {:.3e}{model_note}\
+                     {raster_note}; see {} (expected | mask | actual); rerun: cargo run --release -p \
                      meshcolors-conformance -- --scene {} --backend {}",
                     stats.pixels_over,
                     tol.tolerance.max_diff,
@@ -848,6 +887,7 @@ fn sample_runs(
                 samples: scene.queries.len(),
                 seconds,
                 model: model_diff,
+                raster: None,
             },
             result,
             &covered,
@@ -942,6 +982,15 @@ fn render_runs(
             .map_err(|e| e.to_string())?;
             Ok((stats, img.pixels))
         });
+        // The render's own queries, where the backend reports them: its sampling checked
+        // apart from its rasterization.
+        let raster = match &result {
+            Ok((_, pixels)) => backend.render_queries(config, scene, g.filter).map(|qs| {
+                qs.and_then(|qs| crate::raster_split::split(scene, g.filter, &qs, pixels))
+                    .map_err(|e| e.to_string())
+            }),
+            Err(_) => None,
+        };
         record(
             Outcome {
                 scene,
@@ -952,6 +1001,7 @@ fn render_runs(
                 samples: scene.gbuffer.len(),
                 seconds,
                 model: None,
+                raster,
             },
             result,
             &covered,

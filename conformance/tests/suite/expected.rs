@@ -23,7 +23,8 @@ impl RenderBackend for LooksLikeSwiftShader {
         let mut c = self.0.configs();
         for c in &mut c {
             c.info.backend = self.name().into();
-            c.info.detail = "f32 storage buffers on SwiftShader Device (Subzero) (fake)".into();
+            c.info.detail =
+                "f32 storage buffers on SwiftShader Device (Subzero) (Vulkan 1.3.0)".into();
         }
         c
     }

@@ -12,6 +12,7 @@ mod nothing_compared;
 mod obj;
 mod plot;
 mod raster;
+mod raster_split;
 mod registry;
 mod results;
 mod selftest;

@@ -27,6 +27,8 @@
 //                    location 2 face id (u32, flat).
 //   fs_exact         fragment: lod from the screen derivatives of (b1, b2) times R, as
 //                    `filter::lod_from_footprint`, then the same filter; writes location 0.
+//   fs_exact_query   fragment: the query fs_exact filters, (b0, b1, b2, lod), to location 0.
+//   fs_exact_face    fragment: the face as f32 (exact below 2^24), to location 0.
 //
 // # Arithmetic
 // The same f32 operations in the same order as `meshcolors::filter::sample` (weights through
@@ -244,18 +246,39 @@ fn vs_exact(
     return o;
 }
 
-@fragment
-fn fs_exact(v: VsOut) -> @location(0) vec4<f32> {
-    // Derivatives first, in uniform control flow.
+// The level of detail of a fragment, `filter::lod_from_footprint` of the 2x2-quad derivatives.
+// Call from uniform control flow (it takes derivatives).
+fn fragment_lod(v: VsOut, face: u32) -> f32 {
     let dx = dpdxFine(v.bary.yz);
     let dy = dpdyFine(v.bary.yz);
-    let face = min(v.face, params.face_count - 1u);
     let kf = faces[face].level;
     // `filter::lod_from_footprint`: 0.5 log2(max |db/dx|^2, |db/dy|^2) + log2(R).
     let lx = dx.x * dx.x + dx.y * dx.y;
     let ly = dy.x * dy.x + dy.y * dy.y;
     // The floor keeps log2 finite (WGSL lets an implementation assume no infinities); any lod
     // below 0 reads the finest level, so the result is that of a zero footprint.
-    let lod = 0.5 * log2(max(max(lx, ly), 1e-30)) + f32(kf);
+    return 0.5 * log2(max(max(lx, ly), 1e-30)) + f32(kf);
+}
+
+@fragment
+fn fs_exact(v: VsOut) -> @location(0) vec4<f32> {
+    let face = min(v.face, params.face_count - 1u);
+    let lod = fragment_lod(v, face);
     return sample_exact(face, v.bary, lod, params.mode);
+}
+
+// The query `fs_exact` filters at a fragment, so that a render can be checked for its
+// rasterization apart from its sampling: the interpolated barycentrics and the lod, and, from
+// `fs_exact_face` (a second draw with the same state, so the same fragments), the face as an
+// `f32` (exact below 2^24 faces).
+@fragment
+fn fs_exact_query(v: VsOut) -> @location(0) vec4<f32> {
+    let face = min(v.face, params.face_count - 1u);
+    let lod = fragment_lod(v, face);
+    return vec4<f32>(v.bary, lod);
+}
+
+@fragment
+fn fs_exact_face(v: VsOut) -> @location(0) vec4<f32> {
+    return vec4<f32>(f32(min(v.face, params.face_count - 1u)), 0.0, 0.0, 1.0);
 }

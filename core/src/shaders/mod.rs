@@ -7,7 +7,9 @@
 
 /// Exact filtering (the software path): the dense per-face per-level lattice in storage
 /// buffers; entry points `cs_sample_exact` (compute, a batch of [`crate::Query`]s), `vs_exact`
-/// and `fs_exact` (rendering). A port of [`crate::filter::sample`].
+/// and `fs_exact` (rendering; `fs_exact_query` and `fs_exact_face` write the query it filters,
+/// for checking a render's rasterization apart from its sampling). A port of
+/// [`crate::filter::sample`].
 pub const EXACT: &str = concat!(include_str!("common.wgsl"), include_str!("exact.wgsl"));
 
 /// Hardware filtering (the hardware path): the 2D texture layout of [`crate::layout`] in a 2D

@@ -1,0 +1,155 @@
+//! Renders checked for rasterization apart from sampling (`raster_split`).
+
+use meshcolors::{Error, Filter, Query};
+use meshcolors_conformance::backends::{
+    CpuRaster, Entry, RenderBackend, RenderedImage, SamplerConfig,
+};
+use meshcolors_conformance::raster_split::{SHIFT_BOUND_PX, split};
+use meshcolors_conformance::{NamedTolerance, RunKind, RunOptions, Scene, run, scene};
+
+/// The scene's own queries, per pixel.
+fn own_queries(scene: &Scene) -> Vec<Option<Query>> {
+    let mut q = vec![None; scene.gbuffer.len()];
+    for (c, &p) in scene.queries.iter().zip(&scene.query_pixels) {
+        q[p as usize] = Some(*c);
+    }
+    q
+}
+
+#[test]
+fn the_suites_own_render_splits_into_nothing() {
+    let sc = scene::canonical("icosphere-mixed").unwrap();
+    let img = sc.to_image(
+        &sc.queries
+            .iter()
+            .map(|q| meshcolors::filter::sample(&sc.chain, Filter::Linear, q).unwrap())
+            .collect::<Vec<_>>(),
+        glam::Vec4::ZERO,
+    );
+    let s = split(&sc, Filter::Linear, &own_queries(&sc), &img).unwrap();
+    assert_eq!(s.drawn, sc.queries.len());
+    assert_eq!(
+        (s.sampling_differing, s.coverage_differs, s.face_differs),
+        (0, 0, 0)
+    );
+    assert_eq!(
+        (s.max_bary_diff, s.max_shift_px, s.max_lod_diff),
+        (0.0, 0.0, 0.0)
+    );
+    assert!(s.within_bounds());
+    // Wrong sizes are typed errors.
+    assert!(matches!(
+        split(&sc, Filter::Linear, &own_queries(&sc)[1..], &img),
+        Err(Error::LengthMismatch { .. })
+    ));
+}
+
+/// The suite's rasterizer, reporting its queries moved by `shift` (in pixels, along the
+/// scene's own per-pixel barycentric change) and, when `wrong_color`, a color off by one bit.
+#[derive(Debug)]
+struct Reporting {
+    shift_px: f32,
+    wrong_color: bool,
+}
+
+impl RenderBackend for Reporting {
+    fn name(&self) -> &'static str {
+        "reporting-render"
+    }
+    fn probe(&self) -> Result<(), String> {
+        Ok(())
+    }
+    fn configs(&self) -> Vec<SamplerConfig> {
+        let mut c = CpuRaster.configs();
+        for c in &mut c {
+            c.info.backend = self.name().into();
+        }
+        c
+    }
+    fn render(
+        &mut self,
+        config: &SamplerConfig,
+        scene: &Scene,
+        filter: Filter,
+    ) -> Result<RenderedImage, Error> {
+        // The colors of the (moved) queries, as a GPU filtering its own queries would give.
+        let qs = self.render_queries(config, scene, filter).unwrap()?;
+        let mut img = CpuRaster.render(config, scene, filter)?;
+        for (p, q) in img.pixels.iter_mut().zip(&qs) {
+            if let Some(q) = q {
+                *p = meshcolors::filter::sample(&scene.chain, filter, q)?;
+            }
+        }
+        if self.wrong_color {
+            let k = scene.query_pixels[scene.query_pixels.len() / 2] as usize;
+            img.pixels[k].x = f32::from_bits(img.pixels[k].x.to_bits() ^ 1);
+        }
+        Ok(img)
+    }
+    fn render_queries(
+        &mut self,
+        _config: &SamplerConfig,
+        scene: &Scene,
+        _filter: Filter,
+    ) -> Option<Result<Vec<Option<Query>>, Error>> {
+        let mut q = own_queries(scene);
+        for (p, q) in q.iter_mut().enumerate() {
+            if let (Some(q), Some(f)) = (q, &scene.gbuffer.pixels[p]) {
+                // Move along x by `shift_px` pixels of barycentric change.
+                let (d1, d2) = (f.db_dx[0] * self.shift_px, f.db_dx[1] * self.shift_px);
+                q.bary = [q.bary[0] - d1 - d2, q.bary[1] + d1, q.bary[2] + d2];
+            }
+        }
+        Some(Ok(q))
+    }
+    fn tolerance(&self, config: &SamplerConfig, filter: Filter) -> NamedTolerance {
+        CpuRaster.tolerance(config, filter)
+    }
+}
+
+fn render_verdicts(b: Reporting) -> Vec<(bool, String)> {
+    let scenes = vec![scene::canonical("triangle-r8-checker").unwrap()];
+    let mut reg = vec![Entry::Render(Box::new(b))];
+    let rep = run(&scenes, &mut reg, &RunOptions::default()).unwrap();
+    rep.runs
+        .iter()
+        .filter(|r| r.kind == RunKind::Render)
+        .map(|r| (r.passed, r.message.clone()))
+        .collect()
+}
+
+#[test]
+fn a_rasterization_within_the_bound_passes_by_its_own_queries() {
+    // A shift of a fifth of the bound changes the image (the gold diff alone fails it) but
+    // is a rasterization a conformant device may have.
+    let v = render_verdicts(Reporting {
+        shift_px: (SHIFT_BOUND_PX / 5.0) as f32,
+        wrong_color: false,
+    });
+    assert!(!v.is_empty());
+    for (passed, msg) in &v {
+        assert!(passed, "{msg}");
+    }
+    assert!(
+        v.iter()
+            .any(|(_, m)| m.contains("only where the rasterizations differ"))
+    );
+}
+
+#[test]
+fn a_shift_past_the_bound_or_one_wrong_bit_fails() {
+    for (passed, msg) in render_verdicts(Reporting {
+        shift_px: (SHIFT_BOUND_PX * 2.0) as f32,
+        wrong_color: false,
+    }) {
+        assert!(!passed, "{msg}");
+        assert!(msg.contains("pixels)"), "{msg}");
+    }
+    for (passed, msg) in render_verdicts(Reporting {
+        shift_px: 0.0,
+        wrong_color: true,
+    }) {
+        assert!(!passed, "{msg}");
+        assert!(msg.contains("1 of"), "{msg}");
+    }
+}
