@@ -15,7 +15,7 @@
 
 use ash::vk;
 use glam::{Mat4, Vec3};
-use meshcolors::{Color, Error, Filter, MipChain};
+use meshcolors::{Color, Error, Filter, MipChain, Query};
 
 use crate::dense::{DenseBuffers, Params, filter_code};
 use crate::hardware::{HardwareOptions, HwData};
@@ -75,6 +75,18 @@ impl Default for RenderOptions {
             hardware: HardwareOptions::default(),
         }
     }
+}
+
+/// Per pixel, the query the exact path filtered there, or `None` where no face was drawn:
+/// [`Renderer::render_queries_offscreen`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct QueryFrame {
+    /// Width in pixels.
+    pub width: u32,
+    /// Height in pixels.
+    pub height: u32,
+    /// Row-major from the top row.
+    pub pixels: Vec<Option<Query>>,
 }
 
 /// An image read back from the device: row-major, top row first, linear RGBA.
@@ -300,6 +312,82 @@ impl Renderer {
         view_proj: Mat4,
         clear: Color,
     ) -> Result<Frame, Error> {
+        self.offscreen(
+            &self.pipeline,
+            self.options.color_format,
+            width,
+            height,
+            view_proj,
+            clear,
+        )
+    }
+
+    /// What the exact path filters at each pixel of a `width x height` render: the face, the
+    /// interpolated barycentrics and the lod `fs_exact` computes, from two more draws of the
+    /// same mesh with the same state into `R32G32B32A32_SFLOAT` targets (`fs_exact_query`,
+    /// `fs_exact_face`: the same fragments). Feeding these queries to the CPU reference checks
+    /// the render's sampling apart from its rasterization.
+    ///
+    /// Errors: [`Error::Unsupported`] on the hardware path (its fragments filter a 4D texture
+    /// coordinate, not barycentrics) or without an `R32G32B32A32_SFLOAT` render target; those
+    /// of [`Renderer::render_offscreen`].
+    pub fn render_queries_offscreen(
+        &self,
+        width: u32,
+        height: u32,
+        view_proj: Mat4,
+    ) -> Result<QueryFrame, Error> {
+        if !matches!(self.scene, Scene::Exact(_)) {
+            return Err(Error::Unsupported(
+                "queries of a hardware-path render (it filters a 4D texture coordinate)".into(),
+            ));
+        }
+        let format = ColorFormat::Rgba32Float;
+        let need = vk::FormatFeatureFlags::COLOR_ATTACHMENT;
+        if !self.ctx.format_features(format.vk()).contains(need) {
+            return Err(Error::Unsupported(format!(
+                "{:?} is not a render target here",
+                format.vk()
+            )));
+        }
+        let src = meshcolors::shaders::EXACT;
+        let vs = compile(src, "vs_exact", Stage::Vertex)?;
+        let target = TargetDesc {
+            color: format.vk(),
+            depth: self.options.depth,
+            cull_back: self.options.cull_back,
+        };
+        // A face id that no face has marks a pixel no fragment wrote.
+        let none = Color::new(0.0, 0.0, 0.0, -1.0);
+        let mut frames = Vec::with_capacity(2);
+        for fs in ["fs_exact_query", "fs_exact_face"] {
+            let fs = compile(src, fs, Stage::Fragment)?;
+            let pipeline = GraphicsPipeline::new(&self.ctx, &vs, &fs, target)?;
+            frames.push(self.offscreen(&pipeline, format, width, height, view_proj, none)?);
+        }
+        let pixels = frames[0]
+            .pixels
+            .iter()
+            .zip(&frames[1].pixels)
+            .map(|(q, f)| (f.w == 1.0).then(|| Query::new(f.x as u32, [q.x, q.y, q.z], q.w)))
+            .collect();
+        Ok(QueryFrame {
+            width,
+            height,
+            pixels,
+        })
+    }
+
+    /// Draws with `pipeline` into a new `format` target cleared to `clear` and reads it back.
+    fn offscreen(
+        &self,
+        pipeline: &GraphicsPipeline,
+        color_format: ColorFormat,
+        width: u32,
+        height: u32,
+        view_proj: Mat4,
+        clear: Color,
+    ) -> Result<Frame, Error> {
         if !view_proj.is_finite() {
             return Err(Error::NonFinite {
                 what: "view-projection matrix",
@@ -307,7 +395,7 @@ impl Renderer {
             });
         }
         let ctx = &self.ctx;
-        let format = self.options.color_format.vk();
+        let format = color_format.vk();
         let target = Image::new(
             ctx,
             width,
@@ -342,7 +430,7 @@ impl Renderer {
                 Bind::new(0, 6, Resource::Buffer(&self.camera)),
             ],
         };
-        self.pipeline.draw(
+        pipeline.draw(
             ctx,
             &target,
             depth.as_ref(),
@@ -352,7 +440,7 @@ impl Renderer {
             self.vertex_count,
         )?;
         let raw = target.read(ctx, vk::ImageLayout::TRANSFER_SRC_OPTIMAL)?;
-        let pixels: Vec<Color> = match self.options.color_format {
+        let pixels: Vec<Color> = match color_format {
             ColorFormat::Rgba32Float => raw
                 .chunks_exact(16)
                 .map(|c| {

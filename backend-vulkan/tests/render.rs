@@ -215,3 +215,55 @@ fn sphere_renders_and_bad_input_is_typed() {
         assert!(matches!(e, Error::TooLarge { .. }), "{e}");
     });
 }
+
+/// The render's sampling apart from its rasterization: the queries the device's fragments
+/// filter (its own face, interpolated barycentrics and lod), fed to the CPU reference, give
+/// the rendered colors bit for bit, on any device.
+#[test]
+fn rendered_colors_are_the_cpu_filter_of_the_renders_own_queries() {
+    with_context(
+        "rendered_colors_are_the_cpu_filter_of_the_renders_own_queries",
+        |ctx| {
+            let chain = random_triangle(16);
+            let w = 64;
+            // A tilted camera, so that lods vary across the image.
+            let cam = Mat4::perspective_rh(0.9, 1.0, 0.1, 10.0)
+                * Mat4::look_at_rh(Vec3::new(0.3, -1.2, 1.6), Vec3::new(0.0, 0.0, 0.5), Vec3::Z);
+            for f in Filter::ALL {
+                let o = RenderOptions {
+                    filter: f,
+                    color_format: ColorFormat::Rgba32Float,
+                    ..RenderOptions::default()
+                };
+                let r = Renderer::new(ctx, &chain, &TRI, o).unwrap();
+                let img = r.render_offscreen(w, w, cam, Vec4::ZERO).unwrap();
+                let qs = r.render_queries_offscreen(w, w, cam).unwrap();
+                assert_eq!((qs.width, qs.height), (w, w));
+                let mut drawn = 0;
+                for (q, c) in qs.pixels.iter().zip(&img.pixels) {
+                    let Some(q) = q else {
+                        assert_eq!(*c, Vec4::ZERO, "a pixel without a query was drawn");
+                        continue;
+                    };
+                    drawn += 1;
+                    let want = filter::sample(&chain, f, q).unwrap();
+                    assert_eq!(
+                        want.to_array().map(f32::to_bits),
+                        c.to_array().map(f32::to_bits),
+                        "{f:?} at {q:?}"
+                    );
+                }
+                assert!(drawn > (w * w / 8) as usize, "{drawn} pixels drawn");
+            }
+            let o = RenderOptions {
+                path: GpuPath::Hardware(TexelFormat::Rgba16Float),
+                ..RenderOptions::default()
+            };
+            let r = Renderer::new(ctx, &chain, &TRI, o).unwrap();
+            assert!(matches!(
+                r.render_queries_offscreen(8, 8, Mat4::IDENTITY),
+                Err(Error::Unsupported(_))
+            ));
+        },
+    );
+}

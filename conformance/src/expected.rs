@@ -42,30 +42,20 @@ impl ExpectedFailure {
 }
 
 /// Every declared failure.
-pub const EXPECTED_FAILURES: &[ExpectedFailure] = &[ExpectedFailure {
-    device: "SwiftShader Device (Subzero) (Vulkan 1.3.0)",
-    kind: RunKind::Render,
-    path: "exact",
-    scenes: &["triangle-r8-checker", "icosphere-mixed", "hdr-plane"],
-    filters: &["nearest", "linear", "trilinear"],
-    until: "the Vulkan renderer reports the queries its fragments filter, as the wgpu renderer \
-            does (`Renderer::render_queries_offscreen`), so that its render is checked for \
-            rasterization apart from sampling (crate::raster_split): SwiftShader (Chromium \
-            156's) interpolates barycentrics up to 0.052 pixel from the suite's rasterizer \
-            (4 sub-pixel bits), so nearest picks another sample at 38-182 pixels and linear \
-            differs by 1.5e-3 to 0.67 at 6 700-20 000 pixels; through wgpu the same device \
-            passes the split checks (colors bit-exact to the CPU filter of its own queries)",
-}];
+/// None today: SwiftShader's exact renders, declared here until renders were checked for
+/// rasterization apart from sampling, now pass by [`crate::raster_split`].
+pub const EXPECTED_FAILURES: &[ExpectedFailure] = &[];
 
-/// The declaration covering a run, if any.
-pub fn expected_failure(
+/// The declaration of `declared` covering a run, if any.
+pub fn expected_failure<'a>(
+    declared: &'a [ExpectedFailure],
     detail: &str,
     kind: RunKind,
     path: &str,
     scene: &str,
     filter: &str,
-) -> Option<&'static ExpectedFailure> {
-    EXPECTED_FAILURES
+) -> Option<&'a ExpectedFailure> {
+    declared
         .iter()
         .find(|e| e.covers(detail, kind, path, scene, filter))
 }
@@ -74,11 +64,21 @@ pub fn expected_failure(
 mod tests {
     use super::*;
 
+    /// What SwiftShader's Vulkan renders were declared as before renders were split.
+    const EXAMPLE: ExpectedFailure = ExpectedFailure {
+        device: "SwiftShader Device (Subzero) (Vulkan 1.3.0)",
+        kind: RunKind::Render,
+        path: "exact",
+        scenes: &["triangle-r8-checker", "icosphere-mixed", "hdr-plane"],
+        filters: &["nearest", "linear", "trilinear"],
+        until: "an example",
+    };
+
     #[test]
     fn a_declaration_covers_only_its_device_kind_path_scenes_and_filters() {
         let d = "f32 storage buffers on SwiftShader Device (Subzero) (Vulkan 1.3.0)";
         let covers = |detail: &str, kind, path: &str, scene: &str, filter: &str| {
-            expected_failure(detail, kind, path, scene, filter).is_some()
+            expected_failure(&[EXAMPLE], detail, kind, path, scene, filter).is_some()
         };
         assert!(covers(
             d,
@@ -108,7 +108,6 @@ mod tests {
             "triangle-r1",
             "linear"
         ));
-        // Through wgpu the same device reports its queries and is checked by the split.
         let wgpu =
             "f32 storage buffers on SwiftShader Device (Subzero) (SwiftShader driver, Vulkan)";
         assert!(!covers(

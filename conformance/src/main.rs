@@ -196,6 +196,7 @@ fn main_inner(args: &Args) -> Result<bool, HarnessError> {
         backend: args.backend.clone(),
         out_dir: Some(out_dir.clone()),
         progress: !args.quiet,
+        ..RunOptions::default()
     };
     if args.self_test {
         let st = selftest::self_test(&scenes, &opts)?;

@@ -18,7 +18,7 @@ use crate::scene::{BACKGROUND, Scene};
 use crate::tolerance::{AppliedTolerance, NamedTolerance};
 
 /// What to run and where to write.
-#[derive(Debug, Clone, Default)]
+#[derive(Debug, Clone)]
 pub struct RunOptions {
     /// Only the backend of this name (`None`: every backend).
     pub backend: Option<String>,
@@ -26,6 +26,20 @@ pub struct RunOptions {
     pub out_dir: Option<PathBuf>,
     /// Print progress to stderr.
     pub progress: bool,
+    /// The failures declared per device ([`crate::expected`]; default: its
+    /// [`EXPECTED_FAILURES`](crate::expected::EXPECTED_FAILURES)).
+    pub expected_failures: &'static [crate::expected::ExpectedFailure],
+}
+
+impl Default for RunOptions {
+    fn default() -> Self {
+        RunOptions {
+            backend: None,
+            out_dir: None,
+            progress: false,
+            expected_failures: crate::expected::EXPECTED_FAILURES,
+        }
+    }
 }
 
 /// Whether a run fed queries to a sampler or had a backend render the scene.
@@ -763,9 +777,14 @@ fn record(
         }
     }
     rec.images = images;
-    if let Some(e) =
-        crate::expected::expected_failure(&rec.detail, rec.kind, &rec.path, &rec.scene, &rec.filter)
-    {
+    if let Some(e) = crate::expected::expected_failure(
+        ctx.opts.expected_failures,
+        &rec.detail,
+        rec.kind,
+        &rec.path,
+        &rec.scene,
+        &rec.filter,
+    ) {
         if rec.passed {
             rec.passed = false;
             rec.message = format!(

@@ -216,4 +216,34 @@ impl RenderBackend for VulkanRender {
     ) -> NamedTolerance {
         render_scene_tolerance(config, filter, scene)
     }
+
+    /// The exact path's queries ([`Renderer::render_queries_offscreen`]); the hardware path
+    /// filters a 4D coordinate and reports none.
+    fn render_queries(
+        &mut self,
+        config: &SamplerConfig,
+        scene: &Scene,
+        filter: Filter,
+    ) -> Option<Result<Vec<Option<Query>>, Error>> {
+        let path = gpu_path(config, self.name()).ok()?;
+        if path != GpuPath::Software {
+            return None;
+        }
+        Some((|| {
+            let ctx = device().map_err(Error::Backend)?;
+            let options = RenderOptions {
+                path,
+                filter,
+                mips: scene.requirements.mips,
+                ..RenderOptions::default()
+            };
+            let r = Renderer::new(&ctx, &scene.chain, &scene.mesh.positions, options)?;
+            let img = r.render_queries_offscreen(
+                scene.camera.width,
+                scene.camera.height,
+                scene.camera.view_proj_f32(),
+            )?;
+            Ok(img.pixels)
+        })())
+    }
 }

@@ -4,17 +4,28 @@ use meshcolors::{Error, Filter};
 use meshcolors_conformance::backends::{
     CpuRaster, Entry, RenderBackend, RenderedImage, SamplerConfig,
 };
+use meshcolors_conformance::expected::ExpectedFailure;
 use meshcolors_conformance::{NamedTolerance, RunKind, RunOptions, Scene, run, scene};
 
-/// The suite's own rasterizer, but reporting itself as running on a device that has a
-/// declared exact-render failure (`SwiftShader`): it passes, so each covered run must fail as
-/// an unexpected pass, and every other run must pass as usual.
-#[derive(Debug)]
-struct LooksLikeSwiftShader(CpuRaster);
+/// A declaration for the test: the exact renders of one scene on a device named "TestDevice".
+static DECLARED: [ExpectedFailure; 1] = [ExpectedFailure {
+    device: "TestDevice",
+    kind: RunKind::Render,
+    path: "exact",
+    scenes: &["triangle-r8-checker"],
+    filters: &["nearest", "linear", "trilinear"],
+    until: "the test ends",
+}];
 
-impl RenderBackend for LooksLikeSwiftShader {
+/// The suite's own rasterizer, but reporting itself as running on a device with a declared
+/// exact-render failure ([`DECLARED`]): it passes, so each covered run must fail as an
+/// unexpected pass, and every other run must pass as usual.
+#[derive(Debug)]
+struct OnTestDevice(CpuRaster);
+
+impl RenderBackend for OnTestDevice {
     fn name(&self) -> &'static str {
-        "fake-swiftshader-render"
+        "test-device-render"
     }
     fn probe(&self) -> Result<(), String> {
         Ok(())
@@ -23,8 +34,7 @@ impl RenderBackend for LooksLikeSwiftShader {
         let mut c = self.0.configs();
         for c in &mut c {
             c.info.backend = self.name().into();
-            c.info.detail =
-                "f32 storage buffers on SwiftShader Device (Subzero) (Vulkan 1.3.0)".into();
+            c.info.detail = "f32 storage buffers on TestDevice".into();
         }
         c
     }
@@ -47,8 +57,12 @@ fn a_declared_failure_that_passes_fails_as_an_unexpected_pass() {
         scene::canonical("triangle-r1").unwrap(),
         scene::canonical("triangle-r8-checker").unwrap(),
     ];
-    let mut reg = vec![Entry::Render(Box::new(LooksLikeSwiftShader(CpuRaster)))];
-    let rep = run(&scenes, &mut reg, &RunOptions::default()).unwrap();
+    let mut reg = vec![Entry::Render(Box::new(OnTestDevice(CpuRaster)))];
+    let opts = RunOptions {
+        expected_failures: &DECLARED,
+        ..RunOptions::default()
+    };
+    let rep = run(&scenes, &mut reg, &opts).unwrap();
     let renders: Vec<_> = rep
         .runs
         .iter()

@@ -24,6 +24,7 @@ fn cpu_report() -> Report {
         backend: None,
         out_dir: None,
         progress: false,
+        ..RunOptions::default()
     };
     run(&scenes, &mut reg, &opts).unwrap()
 }

@@ -14,6 +14,7 @@ fn results_json_has_one_record_per_run_with_the_documented_fields() {
         backend: None,
         out_dir: Some(dir.clone()),
         progress: false,
+        ..RunOptions::default()
     };
     // The CPU entries only: the schema is the suite's, and GPU backends have their own tests.
     let mut reg = vec![
@@ -90,6 +91,7 @@ fn pngs_decode_at_the_image_size() {
         backend: Some("cpu".into()),
         out_dir: Some(dir.clone()),
         progress: false,
+        ..RunOptions::default()
     };
     let rep = run(&scenes, &mut registry(), &opts).unwrap();
     let r = &rep.runs[0];
@@ -107,6 +109,7 @@ fn every_run_has_its_own_image_files() {
         backend: Some("cpu".into()),
         out_dir: Some(dir),
         progress: false,
+        ..RunOptions::default()
     };
     let rep = run(&scenes, &mut registry(), &opts).unwrap();
     let mut files: Vec<&str> = rep

@@ -54,6 +54,7 @@ fn a_failure_writes_a_strip_and_names_it() {
         backend: None,
         out_dir: Some(dir.clone()),
         progress: false,
+        ..RunOptions::default()
     };
     let rep = run(&scenes, &mut reg, &opts).unwrap();
     assert!(!rep.passed());
