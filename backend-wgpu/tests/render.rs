@@ -346,7 +346,10 @@ fn rendered_colors_are_the_cpu_filter_of_the_renders_own_queries() {
         return;
     };
     let ctx = g.as_ref().unwrap();
-    if !renders_f32(ctx, "rendered_colors_are_the_cpu_filter_of_the_renders_own_queries") {
+    if !renders_f32(
+        ctx,
+        "rendered_colors_are_the_cpu_filter_of_the_renders_own_queries",
+    ) {
         return;
     }
     let (pos, _, chain) = grid_mesh(&[2, 4, 8, 16]);
