@@ -120,4 +120,4 @@ pub mod texture_unit;
 
 pub use camera::Camera;
 pub use sampler::{CpuSampler, Kernel, Mode};
-pub use texture_unit::{TextureUnitConfig, TextureUnitSampler, TrilinearMode, WeightRule};
+pub use texture_unit::{Fault, TextureUnitConfig, TextureUnitSampler, TrilinearMode, WeightRule};

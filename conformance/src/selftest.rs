@@ -147,11 +147,23 @@ pub enum HwFault {
     /// The mip blend a quarter level off (`lod + 0.25`): a wrong trilinear `t` and a level
     /// switch a quarter level early.
     MipBlend,
+    /// The correction texels beyond the diagonals (and the duplicated edge and vertex
+    /// texels) never written: they read zero ([`meshcolors_cpu::Fault::MissingExtraTexels`]).
+    MissingCorrection,
+    /// Every lookup in the next layer of the texture ([`meshcolors_cpu::Fault::WrongPage`]),
+    /// on a device whose texture limit of 16 texels splits the layout into pages.
+    WrongPage,
 }
 
 impl HwFault {
     /// Every hardware fault.
-    pub const ALL: [HwFault; 3] = [HwFault::WeightStep, HwFault::TexelOff, HwFault::MipBlend];
+    pub const ALL: [HwFault; 5] = [
+        HwFault::WeightStep,
+        HwFault::TexelOff,
+        HwFault::MipBlend,
+        HwFault::MissingCorrection,
+        HwFault::WrongPage,
+    ];
 
     /// The backend name of a hardware path with this fault.
     pub const fn name(self) -> &'static str {
@@ -159,6 +171,8 @@ impl HwFault {
             HwFault::WeightStep => "broken-hw-weight",
             HwFault::TexelOff => "broken-hw-texel",
             HwFault::MipBlend => "broken-hw-blend",
+            HwFault::MissingCorrection => "broken-hw-correction",
+            HwFault::WrongPage => "broken-hw-page",
         }
     }
 
@@ -172,6 +186,8 @@ impl HwFault {
             HwFault::WeightStep => step(1.0 / 256.0),
             HwFault::TexelOff => step(1.0),
             HwFault::MipBlend => Query::new(q.face, q.bary, q.lod + 0.25),
+            // In the texture unit, not the queries.
+            HwFault::MissingCorrection | HwFault::WrongPage => *q,
         }
     }
 }
@@ -183,10 +199,18 @@ impl HwFault {
 pub struct FakeHardware(pub Option<HwFault>);
 
 impl FakeHardware {
-    fn unit() -> TextureUnitConfig {
+    /// The fake device's texture unit: the default layout, with a texture limit of 16 texels
+    /// for [`HwFault::WrongPage`] (so that there is another page to read).
+    fn unit(fault: Option<HwFault>) -> TextureUnitConfig {
+        let max_dimension = if fault == Some(HwFault::WrongPage) {
+            16
+        } else {
+            meshcolors::LayoutOptions::default().max_dimension
+        };
         TextureUnitConfig {
             layout: meshcolors::LayoutOptions {
                 format: TexelFormat::Rgba8Unorm,
+                max_dimension,
                 ..meshcolors::LayoutOptions::default()
             },
             ..TextureUnitConfig::default()
@@ -203,8 +227,18 @@ fn fake_hw_sampler<'a>(
     fault: Option<HwFault>,
     info: SamplerInfo,
 ) -> Result<Perturbed<'a, TextureUnitSampler>, Error> {
+    let unit = FakeHardware::unit(fault);
+    let inner = match fault {
+        Some(HwFault::MissingCorrection) => {
+            TextureUnitSampler::with_fault(chain, unit, meshcolors_cpu::Fault::MissingExtraTexels)?
+        }
+        Some(HwFault::WrongPage) => {
+            TextureUnitSampler::with_fault(chain, unit, meshcolors_cpu::Fault::WrongPage)?
+        }
+        _ => TextureUnitSampler::new(chain, unit)?,
+    };
     Ok(Perturbed {
-        inner: TextureUnitSampler::new(chain, FakeHardware::unit())?,
+        inner,
         perturb: Box::new(move |q| fault.map_or(*q, |f| f.apply(chain, q))),
         info,
     })
@@ -220,7 +254,7 @@ impl SamplerBackend for FakeHardware {
     }
 
     fn configs(&self) -> Vec<SamplerConfig> {
-        let c = Self::unit();
+        let c = Self::unit(self.0);
         vec![SamplerConfig {
             info: SamplerInfo {
                 backend: self.name().into(),
@@ -261,7 +295,7 @@ impl SamplerBackend for FakeHardware {
     }
 
     fn model_reference(&self, config: &SamplerConfig) -> Option<ModelReference> {
-        let c = Self::unit();
+        let c = Self::unit(self.0);
         let fault = self.0;
         let info = config.info.clone();
         let mut device = |chain: &MipChain, f: Filter, q: &[Query], out: &mut [Color]| {

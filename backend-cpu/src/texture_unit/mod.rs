@@ -393,6 +393,21 @@ pub struct TextureUnitSampler {
     levels: usize,
     decode: Decode,
     identity_decode: bool,
+    /// A deliberate bug ([`TextureUnitSampler::with_fault`]), or none.
+    fault: Option<Fault>,
+}
+
+/// A deliberate bug in a texture unit, for test harnesses that must show they catch one
+/// (the conformance suite's self-test): behind the `faults` feature, never in a real sampler.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum Fault {
+    /// Every texel that is not some face's own lattice sample (the correction texel beyond
+    /// each diagonal, the duplicated edge and vertex texels) reads as zero: a layout whose
+    /// extra texels were never written.
+    MissingExtraTexels,
+    /// Every lookup reads the next page (array layer) of the texture, the same place: a wrong
+    /// layer index. Visible only on a layout of more than one page.
+    WrongPage,
 }
 
 impl TextureUnitSampler {
@@ -483,7 +498,67 @@ impl TextureUnitSampler {
             caps,
             images,
             levels,
+            fault: None,
         })
+    }
+
+    /// [`TextureUnitSampler::new`] with a deliberate bug ([`Fault`]), for a harness that must
+    /// catch it. Errors: those of [`TextureUnitSampler::new`].
+    #[cfg(feature = "faults")]
+    pub fn with_fault(
+        chain: &MipChain,
+        config: TextureUnitConfig,
+        fault: Fault,
+    ) -> Result<Self, Error> {
+        let mut s = Self::new(chain, config)?;
+        if fault == Fault::MissingExtraTexels {
+            s.clear_extra_texels(chain)?;
+        }
+        s.fault = Some(fault);
+        Ok(s)
+    }
+
+    /// Zeroes every texel that no face's lattice sample maps to ([`Fault::MissingExtraTexels`]).
+    #[cfg(feature = "faults")]
+    fn clear_extra_texels(&mut self, chain: &MipChain) -> Result<(), Error> {
+        let mut keep: Vec<Vec<bool>> = self
+            .images
+            .iter()
+            .map(|img| vec![false; img.texels.len()])
+            .collect();
+        for f in 0..chain.topology().face_count() {
+            for l in 0..=chain.face_level(f) {
+                let r = 1u32 << l;
+                for j in 0..=r {
+                    for i in 0..=r - j {
+                        let (page, [x, y]) = self.layout.sample_texel(f, l, i, j)?;
+                        let (n, [ox, oy]) = match self.config.layout.placement {
+                            LevelPlacement::Tight => {
+                                (page as usize, self.layout.level_offset(l).unwrap_or([0, 0]))
+                            }
+                            LevelPlacement::Halving => (
+                                page as usize * self.levels + self.layout.mip_of(l) as usize,
+                                [0, 0],
+                            ),
+                        };
+                        let img = &self.images[n];
+                        let k = img.index(i64::from(x + ox), i64::from(y + oy));
+                        keep[n][k] = true;
+                    }
+                }
+            }
+        }
+        for (img, keep) in self.images.iter_mut().zip(keep) {
+            for (k, keep) in keep.into_iter().enumerate() {
+                if !keep {
+                    img.texels[k] = [0.0; 4];
+                    if let Some(b) = img.bytes.get_mut(k) {
+                        *b = [0; 4];
+                    }
+                }
+            }
+        }
+        Ok(())
     }
 
     /// What a sampler of `config` can do, before it is built: every filter, mips, the one
@@ -518,9 +593,13 @@ impl TextureUnitSampler {
     }
 
     fn image(&self, t: &TexelCoord) -> &Image {
+        let mut page = t.page as usize;
+        if self.fault == Some(Fault::WrongPage) {
+            page = (page + 1) % self.layout.page_count() as usize;
+        }
         let n = match self.config.layout.placement {
-            LevelPlacement::Tight => t.page as usize,
-            LevelPlacement::Halving => t.page as usize * self.levels + t.mip as usize,
+            LevelPlacement::Tight => page,
+            LevelPlacement::Halving => page * self.levels + t.mip as usize,
         };
         &self.images[n]
     }

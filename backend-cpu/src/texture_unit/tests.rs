@@ -642,3 +642,93 @@ fn hardware_nearest_ties_go_to_the_larger_texel_coordinate() {
     }
     assert!(signs.contains(&1.0) && signs.contains(&-1.0), "{signs:?}");
 }
+
+/// The deliberate faults change what they say and nothing else: lattice points (a texel
+/// centre, weight 1 on the sample's own texel) read back through a unit missing its extra
+/// texels; a wrong page is invisible on one page and visible on several.
+#[cfg(feature = "faults")]
+#[test]
+fn faults_break_only_what_they_name() {
+    use super::Fault;
+    let ch = chain(2, |f| [4, 8][f as usize % 2]);
+    let cfg = config(TexelFormat::Rgba32Float, UnormStrategy::Clamp);
+    let mut good = TextureUnitSampler::new(&ch, cfg).unwrap();
+    let mut missing = TextureUnitSampler::with_fault(&ch, cfg, Fault::MissingExtraTexels).unwrap();
+    let (mut same_lattice, mut differ_inside) = (0, 0);
+    for f in 0..ch.topology().face_count() {
+        let r = ch.resolution(f).get();
+        for j in 0..=r {
+            for i in 0..=r - j {
+                let b = [
+                    1.0 - (i + j) as f32 / r as f32,
+                    i as f32 / r as f32,
+                    j as f32 / r as f32,
+                ];
+                let q = Query::new(f, b, 0.0);
+                let (a, m) = (
+                    one(&mut good, Filter::Linear, q),
+                    one(&mut missing, Filter::Linear, q),
+                );
+                same_lattice += usize::from(a == m);
+                // A point inside a diagonal cell reads the correction texel.
+                if i + j + 1 == r {
+                    let (x, y) = ((i as f32 + 0.6) / r as f32, (j as f32 + 0.35) / r as f32);
+                    let q = Query::new(f, [1.0 - x - y, x, y], 0.0);
+                    let (a, m) = (
+                        one(&mut good, Filter::Linear, q),
+                        one(&mut missing, Filter::Linear, q),
+                    );
+                    differ_inside += usize::from(a != m);
+                }
+            }
+        }
+    }
+    let lattice: u32 = (0..ch.topology().face_count())
+        .map(|f| {
+            let r = ch.resolution(f).get();
+            (r + 1) * (r + 2) / 2
+        })
+        .sum();
+    assert_eq!(
+        same_lattice as u32, lattice,
+        "lattice points read their own texel"
+    );
+    assert!(
+        differ_inside > 0,
+        "the corrections are read inside diagonal cells"
+    );
+
+    // One page: the next page is the same page.
+    let mut wrong = TextureUnitSampler::with_fault(&ch, cfg, Fault::WrongPage).unwrap();
+    assert_eq!(wrong.layout().page_count(), 1);
+    let q = Query::new(0, [0.3, 0.3, 0.4], 0.0);
+    assert_eq!(
+        one(&mut good, Filter::Linear, q),
+        one(&mut wrong, Filter::Linear, q)
+    );
+    // Several pages (a 16-texel limit): another face's texels.
+    let small = TextureUnitConfig {
+        layout: meshcolors::LayoutOptions {
+            max_dimension: 16,
+            ..cfg.layout
+        },
+        ..cfg
+    };
+    let mut good = TextureUnitSampler::new(&ch, small).unwrap();
+    let mut wrong = TextureUnitSampler::with_fault(&ch, small, Fault::WrongPage).unwrap();
+    assert!(good.layout().page_count() > 1);
+    let differ = (0..ch.topology().face_count())
+        .filter(|&f| {
+            one(
+                &mut good,
+                Filter::Linear,
+                Query::new(f, [0.3, 0.3, 0.4], 0.0),
+            ) != one(
+                &mut wrong,
+                Filter::Linear,
+                Query::new(f, [0.3, 0.3, 0.4], 0.0),
+            )
+        })
+        .count();
+    assert!(differ > 0);
+}
