@@ -151,7 +151,8 @@ pub enum HwFault {
     /// texels) never written: they read zero ([`meshcolors_cpu::Fault::MissingExtraTexels`]).
     MissingCorrection,
     /// Every lookup in the next layer of the texture ([`meshcolors_cpu::Fault::WrongPage`]),
-    /// on a device whose texture limit of 16 texels splits the layout into pages.
+    /// on a device whose texture limit of 64 texels splits a large layout into pages (the
+    /// icosphere's; a scene of one page cannot show it).
     WrongPage,
 }
 
@@ -199,11 +200,12 @@ impl HwFault {
 pub struct FakeHardware(pub Option<HwFault>);
 
 impl FakeHardware {
-    /// The fake device's texture unit: the default layout, with a texture limit of 16 texels
-    /// for [`HwFault::WrongPage`] (so that there is another page to read).
+    /// The fake device's texture unit: the default layout, with a texture limit of 64 texels
+    /// for [`HwFault::WrongPage`] (so that there is another page to read; every canonical
+    /// scene's faces still fit).
     fn unit(fault: Option<HwFault>) -> TextureUnitConfig {
         let max_dimension = if fault == Some(HwFault::WrongPage) {
-            16
+            64
         } else {
             meshcolors::LayoutOptions::default().max_dimension
         };

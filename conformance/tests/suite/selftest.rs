@@ -31,7 +31,10 @@ fn deliberately_wrong_samplers_fail_the_diff() {
     }
     // Each hardware fault is calibrated through the faulty path like a real GPU would be, so
     // no modelled rule has its bits and every model diff fails, whatever the gold diff says.
-    for f in HwFault::ALL {
+    for f in HwFault::ALL
+        .into_iter()
+        .filter(|&f| f != HwFault::WrongPage)
+    {
         assert!(runs(f.name()).count() > 0);
         for r in runs(f.name()) {
             assert!(!r.passed, "{} {} {}", f.name(), r.scene, r.filter);
@@ -39,6 +42,19 @@ fn deliberately_wrong_samplers_fail_the_diff() {
                 r.message.contains("no modelled rule matches"),
                 "{}: {}",
                 f.name(),
+                r.message
+            );
+        }
+    }
+    // A wrong page shows only where there is another page: the calibration probes fit one
+    // (so it calibrates clean), the icosphere does not, and there the model diff fails.
+    for r in runs(HwFault::WrongPage.name()) {
+        let paged = r.scene == "icosphere-mixed";
+        assert_eq!(r.passed, !paged, "{} {}: {}", r.scene, r.filter, r.message);
+        if paged {
+            assert!(
+                r.message.contains("differ from the CPU texture-unit model"),
+                "{}",
                 r.message
             );
         }
