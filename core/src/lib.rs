@@ -90,7 +90,9 @@ pub use colors::{MeshColors, SampleSite};
 pub use error::{Error, FileProblem};
 pub use filter::Filter;
 pub use lattice::LatticePoint;
-pub use layout::{LayoutOptions, LevelPlacement, Packing, TextureLayout, UnormStrategy};
+pub use layout::{
+    CoordQuery, LayoutOptions, LevelPlacement, Packing, TextureLayout, UnormStrategy,
+};
 pub use limits::Limits;
 pub use mip::MipChain;
 pub use query::Query;

@@ -65,9 +65,9 @@ use std::sync::Arc;
 use meshcolors::filter::select_levels;
 use meshcolors::layout::{Decode, FaceFrame, TexelCoord, max_fitting_level};
 use meshcolors::{
-    Capabilities, Color, Error, Filter, FilterPrecision, FilterSet, LayoutOptions, LevelPlacement,
-    Limits, MipChain, Path, Query, Resolution, Sampler, SamplerInfo, TexelFormat, TextureLayout,
-    Topology, math, validate_batch,
+    Capabilities, Color, CoordQuery, Error, Filter, FilterPrecision, FilterSet, LayoutOptions,
+    LevelPlacement, Limits, MipChain, Path, Query, Resolution, Sampler, SamplerInfo, TexelFormat,
+    TextureLayout, Topology, math, validate_batch,
 };
 
 /// How trilinear filtering reads two levels.
@@ -592,6 +592,41 @@ impl TextureUnitSampler {
         &self.config
     }
 
+    /// Filters hardware-render fragments' own queries ([`CoordQuery`]: face, interpolated 4D
+    /// coordinate, lod) the way `fs_hw` does: level `l` read at `(2^l u0 + u_delta) + offset`
+    /// ([`TextureLayout::coord_texel`]), the levels chosen from the query's lod, then the same
+    /// texture-unit rule as [`Sampler::sample`]. With a GPU hardware render read back by
+    /// `fs_hw_query` / `fs_hw_face`, this checks the render's sampling apart from its
+    /// rasterization, bit for bit on a device whose rule the model has.
+    ///
+    /// Errors: [`Error::OutputLength`] for `out` of another length, [`Error::InvalidQuery`]
+    /// ([`CoordQuery::validate`]), [`Error::Unsupported`] for a filter the configuration does
+    /// not offer.
+    pub fn sample_coords(
+        &self,
+        filter: Filter,
+        queries: &[CoordQuery],
+        out: &mut [Color],
+    ) -> Result<(), Error> {
+        if queries.len() != out.len() {
+            return Err(Error::OutputLength {
+                expected: queries.len(),
+                actual: out.len(),
+            });
+        }
+        if !self.caps.filters.contains(filter) {
+            return Err(Error::Unsupported(format!("filter {}", filter.name())));
+        }
+        for (i, q) in queries.iter().enumerate() {
+            q.validate(i, &self.layout)?;
+        }
+        for (q, o) in queries.iter().zip(out.iter_mut()) {
+            let f = &self.layout.frames()[q.face as usize];
+            *o = self.filter_at(filter, f, q.lod, |l| self.layout.coord_texel(f, q.coord, l));
+        }
+        Ok(())
+    }
+
     fn image(&self, t: &TexelCoord) -> &Image {
         let mut page = t.page as usize;
         if self.fault == Some(Fault::WrongPage) {
@@ -726,9 +761,8 @@ impl TextureUnitSampler {
         img.texels[img.index(x, y)]
     }
 
-    fn lookup(&self, f: &FaceFrame, bary: [f32; 3], level: u8) -> Raw {
-        let t = self.layout.texel_coord_unchecked(f, bary, level);
-        self.bilinear(self.image(&t), t.uv)
+    fn lookup(&self, t: &TexelCoord) -> Raw {
+        self.bilinear(self.image(t), t.uv)
     }
 
     fn decode(&self, c: [f32; 4]) -> Color {
@@ -743,25 +777,33 @@ impl TextureUnitSampler {
     /// Filters one validated query.
     fn sample_one(&self, filter: Filter, q: &Query) -> Color {
         let f = &self.layout.frames()[q.face as usize];
-        let blend = select_levels(filter, f.max_level as u8, q.lod);
+        self.filter_at(filter, f, q.lod, |l| {
+            self.layout.texel_coord_unchecked(f, q.bary, l)
+        })
+    }
+
+    /// Filters with `filter` at the levels `lod` selects on face frame `f`, reading level `l`
+    /// at `at(l)`: the query's barycentrics mapped by the layout, or a fragment's 4D coordinate.
+    fn filter_at(
+        &self,
+        filter: Filter,
+        f: &FaceFrame,
+        lod: f32,
+        at: impl Fn(u8) -> TexelCoord,
+    ) -> Color {
+        let blend = select_levels(filter, f.max_level as u8, lod);
         match filter {
             Filter::Nearest => {
-                let t = self.layout.texel_coord_unchecked(f, q.bary, blend.fine);
+                let t = at(blend.fine);
                 self.decode(self.nearest(self.image(&t), t.uv))
             }
-            Filter::Linear => self.decode(
-                self.lookup(f, q.bary, blend.fine)
-                    .finish(self.config.weights),
-            ),
+            Filter::Linear => self.decode(self.lookup(&at(blend.fine)).finish(self.config.weights)),
             Filter::Trilinear => {
                 if blend.t == 0.0 {
-                    return self.decode(
-                        self.lookup(f, q.bary, blend.fine)
-                            .finish(self.config.weights),
-                    );
+                    return self.decode(self.lookup(&at(blend.fine)).finish(self.config.weights));
                 }
-                let fine = self.lookup(f, q.bary, blend.fine);
-                let coarse = self.lookup(f, q.bary, blend.fine - 1);
+                let fine = self.lookup(&at(blend.fine));
+                let coarse = self.lookup(&at(blend.fine - 1));
                 match self.config.trilinear {
                     TrilinearMode::TwoLookups => {
                         let (a, c) = (

@@ -249,6 +249,39 @@ pub struct FaceFrame {
     pub max_level: u32,
 }
 
+/// What a hardware-path fragment filters: its face, the 4D coordinate `(u0, u_delta)` the
+/// rasterizer interpolated from the face's [`TextureLayout::corner_coords`], and the lod the
+/// fragment computed. The query of a hardware render, as the GPU backends read it back
+/// (`fs_hw_query` / `fs_hw_face`) and the CPU texture-unit model filters it, so that a render's
+/// sampling can be checked apart from its rasterization.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CoordQuery {
+    /// The face.
+    pub face: u32,
+    /// `[u0.x, u0.y, u_delta.x, u_delta.y]`: level `l` reads `2^l u0 + u_delta` plus the
+    /// level's offset.
+    pub coord: [f32; 4],
+    /// The level of detail, as in [`crate::Query::lod`].
+    pub lod: f32,
+}
+
+impl CoordQuery {
+    /// Checks the query against `layout`: a face it holds, a finite coordinate, a lod that is
+    /// not NaN. Errors: [`Error::InvalidQuery`] with `index` and the reason.
+    pub fn validate(&self, index: usize, layout: &TextureLayout) -> Result<(), Error> {
+        let reason = if self.face as usize >= layout.frames().len() {
+            "face id out of range"
+        } else if !self.coord.iter().all(|c| c.is_finite()) {
+            "4D coordinate is not finite"
+        } else if self.lod.is_nan() {
+            "lod is NaN"
+        } else {
+            return Ok(());
+        };
+        Err(Error::InvalidQuery { index, reason })
+    }
+}
+
 /// A point's place in the layout, from [`TextureLayout::texel_coord`].
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct TexelCoord {
@@ -915,6 +948,44 @@ impl TextureLayout {
             mip: self.mip_of(l),
             uv,
         }
+    }
+
+    /// The texel coordinate a hardware fragment reads at absolute level `level` (clamped to
+    /// the face's finest) from its interpolated 4D coordinate: `(2^l u0 + u_delta) + offset`,
+    /// in `f32` in that order, as `fs_hw` forms it. For a validated [`CoordQuery`] of a face
+    /// of this layout.
+    #[inline]
+    pub fn coord_texel(&self, f: &FaceFrame, coord: [f32; 4], level: u8) -> TexelCoord {
+        let l = level.min(f.max_level as u8);
+        let r = (1u32 << l) as f32;
+        let off = self.geom.level_offset[l as usize];
+        TexelCoord {
+            page: f.page,
+            level: l,
+            mip: self.mip_of(l),
+            uv: [
+                (r * coord[0] + coord[2]) + off[0] as f32,
+                (r * coord[1] + coord[3]) + off[1] as f32,
+            ],
+        }
+    }
+
+    /// The barycentrics of `face` whose interpolated corner coordinates are `coord`'s `u0`, in
+    /// `f64` (the inverse of the interpolation of [`TextureLayout::corner_coords`]; `u_delta`
+    /// is the same at every corner and does not enter). For comparing a hardware render's
+    /// rasterization with another's barycentrics. Errors: [`Error::FaceOutOfRange`].
+    pub fn coord_bary(&self, face: u32, coord: [f32; 4]) -> Result<[f64; 3], Error> {
+        let f = self.frame(face)?;
+        let d = [
+            f64::from(coord[0]) - f64::from(f.u0[0]),
+            f64::from(coord[1]) - f64::from(f.u0[1]),
+        ];
+        let (a, b) = (f.axis_i.map(f64::from), f.axis_j.map(f64::from));
+        // d = b1 a + b2 b; the axes are independent unit steps, so the determinant is +-1.
+        let det = a[0] * b[1] - a[1] * b[0];
+        let b1 = (d[0] * b[1] - d[1] * b[0]) / det;
+        let b2 = (a[0] * d[1] - a[1] * d[0]) / det;
+        Ok([1.0 - b1 - b2, b1, b2])
     }
 
     /// The texel holding sample `(i, j)` of `face` at `level`, as `(page, [x, y])` in the

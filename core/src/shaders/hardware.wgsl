@@ -38,6 +38,8 @@
 //   fs_hw         fragment: lod from the screen derivatives of u0 (texels of level 0 per level
 //                 step; |d u0| = |d(b1, b2)| because the axes are perpendicular unit steps) times R,
 //                 as `filter::lod_from_footprint`; level l read at 2^l u0 + delta + offset.
+//   fs_hw_query   fragment: the interpolated 4D coordinate, for checking a render's sampling.
+//   fs_hw_face    fragment: (face, lod, 0, 1) of the same fragments.
 
 struct FaceFrame {
     u0: vec2<f32>,
@@ -160,15 +162,22 @@ fn frag_uv(v: VsOut, l: u32) -> vec2<f32> {
     return (r * v.coord.xy + v.coord.zw) + params.levels[l].offset_size.xy;
 }
 
-@fragment
-fn fs_hw(v: VsOut) -> @location(0) vec4<f32> {
+// The level of detail of a fragment: `filter::lod_from_footprint` of the 2x2-quad derivatives
+// of u0 (texels of level 0 per level step, so |d u0| = |d(b1, b2)|). Call from uniform control
+// flow (it takes derivatives).
+fn frag_lod(v: VsOut, f: FaceFrame) -> f32 {
     let dx = dpdxFine(v.coord.xy);
     let dy = dpdyFine(v.coord.xy);
-    let face = min(v.face, params.face_count - 1u);
-    let f = frames[face];
     let lx = dx.x * dx.x + dx.y * dx.y;
     let ly = dy.x * dy.x + dy.y * dy.y;
-    let lod = 0.5 * log2(max(max(lx, ly), 1e-30)) + f32(f.max_level);
+    return 0.5 * log2(max(max(lx, ly), 1e-30)) + f32(f.max_level);
+}
+
+@fragment
+fn fs_hw(v: VsOut) -> @location(0) vec4<f32> {
+    let face = min(v.face, params.face_count - 1u);
+    let f = frames[face];
+    let lod = frag_lod(v, f);
     var blend = select_levels(params.mode, f.max_level, lod);
     if (params.mips == 0u) {
         blend = Blend(f.max_level, 0.0);
@@ -179,4 +188,21 @@ fn fs_hw(v: VsOut) -> @location(0) vec4<f32> {
     }
     let c = lookup(f, blend.fine - 1u, frag_uv(v, blend.fine - 1u));
     return decode(a + (c - a) * blend.t);
+}
+
+// What `fs_hw` filters at a fragment, so that a hardware render can be checked for its
+// rasterization apart from its sampling: the interpolated 4D coordinate (`fs_hw_query`) and,
+// from a second draw with the same state (so the same fragments), the face as an `f32` (exact
+// below 2^24 faces) and the lod (`fs_hw_face`). `TextureUnitSampler::sample_coords` filters
+// these the way `fs_hw` does.
+@fragment
+fn fs_hw_query(v: VsOut) -> @location(0) vec4<f32> {
+    return v.coord;
+}
+
+@fragment
+fn fs_hw_face(v: VsOut) -> @location(0) vec4<f32> {
+    let face = min(v.face, params.face_count - 1u);
+    let lod = frag_lod(v, frames[face]);
+    return vec4<f32>(f32(face), lod, 0.0, 1.0);
 }

@@ -13,7 +13,8 @@
 pub const EXACT: &str = concat!(include_str!("common.wgsl"), include_str!("exact.wgsl"));
 
 /// Hardware filtering (the hardware path): the 2D texture layout of [`crate::layout`] in a 2D
-/// array texture; entry points `cs_sample_hw` (compute), `vs_hw` and `fs_hw` (rendering).
+/// array texture; entry points `cs_sample_hw` (compute), `vs_hw` and `fs_hw` (rendering;
+/// `fs_hw_query` and `fs_hw_face` write the [`crate::layout::CoordQuery`] it filters).
 pub const HARDWARE: &str = concat!(include_str!("common.wgsl"), include_str!("hardware.wgsl"));
 
 /// The atlas declaration and lookup of [`HARDWARE`] that [`hardware_single_page`] rewrites.
