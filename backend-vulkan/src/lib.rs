@@ -83,5 +83,5 @@ pub use context::{
 pub use hardware::{HardwareOptions, check_filterable, filterable_formats};
 pub use memory::{Buffer, Image, ImageDesc, Location, Region, TextureSampler};
 pub use pipeline::{Bind, ComputePipeline, GraphicsPipeline, Resource, TargetDesc};
-pub use render::{ColorFormat, Frame, QueryFrame, RenderOptions, Renderer};
+pub use render::{ColorFormat, CoordFrame, Frame, QueryFrame, RenderOptions, Renderer};
 pub use sampler::{GpuPath, SamplerOptions, VulkanSampler};

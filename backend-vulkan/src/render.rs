@@ -15,7 +15,7 @@
 
 use ash::vk;
 use glam::{Mat4, Vec3};
-use meshcolors::{Color, Error, Filter, MipChain, Query};
+use meshcolors::{Color, CoordQuery, Error, Filter, MipChain, Query};
 
 use crate::dense::{DenseBuffers, Params, filter_code};
 use crate::hardware::{HardwareOptions, HwData};
@@ -87,6 +87,18 @@ pub struct QueryFrame {
     pub height: u32,
     /// Row-major from the top row.
     pub pixels: Vec<Option<Query>>,
+}
+
+/// Per pixel, what the hardware path filtered there (the face, the interpolated 4D coordinate
+/// and the lod), or `None` where no face was drawn: [`Renderer::render_coords_offscreen`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct CoordFrame {
+    /// Width in pixels.
+    pub width: u32,
+    /// Height in pixels.
+    pub height: u32,
+    /// Row-major from the top row.
+    pub pixels: Vec<Option<CoordQuery>>,
 }
 
 /// An image read back from the device: row-major, top row first, linear RGBA.
@@ -329,8 +341,8 @@ impl Renderer {
     /// the render's sampling apart from its rasterization.
     ///
     /// Errors: [`Error::Unsupported`] on the hardware path (its fragments filter a 4D texture
-    /// coordinate, not barycentrics) or without an `R32G32B32A32_SFLOAT` render target; those
-    /// of [`Renderer::render_offscreen`].
+    /// coordinate, not barycentrics: [`Renderer::render_coords_offscreen`]) or without an
+    /// `R32G32B32A32_SFLOAT` render target; those of [`Renderer::render_offscreen`].
     pub fn render_queries_offscreen(
         &self,
         width: u32,
@@ -339,9 +351,94 @@ impl Renderer {
     ) -> Result<QueryFrame, Error> {
         if !matches!(self.scene, Scene::Exact(_)) {
             return Err(Error::Unsupported(
-                "queries of a hardware-path render (it filters a 4D texture coordinate)".into(),
+                "barycentric queries of a hardware-path render (it filters a 4D texture \
+                 coordinate: Renderer::render_coords_offscreen)"
+                    .into(),
             ));
         }
+        let [q, f] = self.query_draws(
+            meshcolors::shaders::EXACT,
+            ("vs_exact", ["fs_exact_query", "fs_exact_face"]),
+            width,
+            height,
+            view_proj,
+        )?;
+        let pixels = q
+            .pixels
+            .iter()
+            .zip(&f.pixels)
+            .map(|(q, f)| (f.w == 1.0).then(|| Query::new(f.x as u32, [q.x, q.y, q.z], q.w)))
+            .collect();
+        Ok(QueryFrame {
+            width,
+            height,
+            pixels,
+        })
+    }
+
+    /// What the hardware path filters at each pixel of a `width x height` render: the face,
+    /// the interpolated 4D coordinate and the lod `fs_hw` computes, from two more draws of the
+    /// same mesh with the same state into `R32G32B32A32_SFLOAT` targets (`fs_hw_query`,
+    /// `fs_hw_face`: the same fragments). Without mips ([`RenderOptions::mips`] off) every
+    /// fragment reads its face's finest level, which a lod of `-inf` selects, so that is the
+    /// lod reported. Feeding these to the CPU texture-unit model
+    /// (`meshcolors_cpu::TextureUnitSampler::sample_coords`) checks the render's sampling apart
+    /// from its rasterization.
+    ///
+    /// Errors: [`Error::Unsupported`] on the exact path (use
+    /// [`Renderer::render_queries_offscreen`]) or without an `R32G32B32A32_SFLOAT` render
+    /// target; those of [`Renderer::render_offscreen`].
+    pub fn render_coords_offscreen(
+        &self,
+        width: u32,
+        height: u32,
+        view_proj: Mat4,
+    ) -> Result<CoordFrame, Error> {
+        if !matches!(self.scene, Scene::Hardware(_)) {
+            return Err(Error::Unsupported(
+                "4D coordinates of an exact-path render (it filters barycentrics: \
+                 Renderer::render_queries_offscreen)"
+                    .into(),
+            ));
+        }
+        let [q, f] = self.query_draws(
+            meshcolors::shaders::HARDWARE,
+            ("vs_hw", ["fs_hw_query", "fs_hw_face"]),
+            width,
+            height,
+            view_proj,
+        )?;
+        let mips = self.options.mips;
+        let pixels = q
+            .pixels
+            .iter()
+            .zip(&f.pixels)
+            .map(|(q, f)| {
+                (f.w == 1.0).then(|| CoordQuery {
+                    face: f.x as u32,
+                    coord: q.to_array(),
+                    lod: if mips { f.y } else { f32::NEG_INFINITY },
+                })
+            })
+            .collect();
+        Ok(CoordFrame {
+            width,
+            height,
+            pixels,
+        })
+    }
+
+    /// Two draws of the mesh with the render's state but the fragment entries `fs` of `src`
+    /// into `R32G32B32A32_SFLOAT` targets cleared to `(0, 0, 0, -1)` (no fragment writes
+    /// `w = -1`).
+    fn query_draws(
+        &self,
+        src: &str,
+        (vs, fs): (&str, [&str; 2]),
+        width: u32,
+        height: u32,
+        view_proj: Mat4,
+    ) -> Result<[Frame; 2], Error> {
         let format = ColorFormat::Rgba32Float;
         let need = vk::FormatFeatureFlags::COLOR_ATTACHMENT;
         if !self.ctx.format_features(format.vk()).contains(need) {
@@ -350,32 +447,19 @@ impl Renderer {
                 format.vk()
             )));
         }
-        let src = meshcolors::shaders::EXACT;
-        let vs = compile(src, "vs_exact", Stage::Vertex)?;
+        let vs = compile(src, vs, Stage::Vertex)?;
         let target = TargetDesc {
             color: format.vk(),
             depth: self.options.depth,
             cull_back: self.options.cull_back,
         };
-        // A face id that no face has marks a pixel no fragment wrote.
         let none = Color::new(0.0, 0.0, 0.0, -1.0);
-        let mut frames = Vec::with_capacity(2);
-        for fs in ["fs_exact_query", "fs_exact_face"] {
+        let draw = |fs: &str| -> Result<Frame, Error> {
             let fs = compile(src, fs, Stage::Fragment)?;
             let pipeline = GraphicsPipeline::new(&self.ctx, &vs, &fs, target)?;
-            frames.push(self.offscreen(&pipeline, format, width, height, view_proj, none)?);
-        }
-        let pixels = frames[0]
-            .pixels
-            .iter()
-            .zip(&frames[1].pixels)
-            .map(|(q, f)| (f.w == 1.0).then(|| Query::new(f.x as u32, [q.x, q.y, q.z], q.w)))
-            .collect();
-        Ok(QueryFrame {
-            width,
-            height,
-            pixels,
-        })
+            self.offscreen(&pipeline, format, width, height, view_proj, none)
+        };
+        Ok([draw(fs[0])?, draw(fs[1])?])
     }
 
     /// Draws with `pipeline` into a new `format` target cleared to `clear` and reads it back.

@@ -477,7 +477,7 @@ impl HardwareKernel {
 
 #[repr(C)]
 #[derive(Debug, Clone, Copy, Pod, Zeroable)]
-struct HwVertex {
+pub(crate) struct HwVertex {
     position: [f32; 3],
     coord: [f32; 4],
     face: u32,
@@ -491,6 +491,10 @@ pub(crate) struct HardwareScene {
     pub(crate) vertices: wgpu::Buffer,
     pub(crate) vertex_count: u32,
     pub(crate) bytes: u64,
+    /// For [`crate::Renderer::render_coords_offscreen`]: the draw's shader and bind group
+    /// layout, so that its query pipelines share every other piece of state.
+    pub(crate) module: wgpu::ShaderModule,
+    pub(crate) layout: wgpu::BindGroupLayout,
     _data: HwData,
     _params: wgpu::Buffer,
 }
@@ -537,7 +541,7 @@ impl HardwareScene {
             }
         }
         let params = data.params(0, options.filter);
-        let (vertices, params_buf, bind_group, pipeline) = ctx
+        let (vertices, params_buf, bind_group, pipeline, module, layout) = ctx
             .scoped_async("hardware render pipeline", || {
                 let d = ctx.device();
                 let vertices = ctx.buffer_with_data(
@@ -595,7 +599,7 @@ impl HardwareScene {
                     })],
                     options,
                 );
-                (vertices, params_buf, bind_group, pipeline)
+                (vertices, params_buf, bind_group, pipeline, module, layout)
             })
             .await?;
         Ok(HardwareScene {
@@ -604,6 +608,8 @@ impl HardwareScene {
             vertices,
             vertex_count: vertex_count as u32,
             bytes: data.bytes,
+            module,
+            layout,
             _data: data,
             _params: params_buf,
         })

@@ -98,5 +98,5 @@ pub use wgpu;
 pub use baseline::PlainTextureSampler;
 pub use context::{GpuContext, HeadlessOptions, check_buffer_size, check_texture_size};
 pub use hardware::{HardwareOptions, check_filterable};
-pub use render::{Image, QueryImage, RenderOptions, Renderer};
+pub use render::{CoordImage, Image, QueryImage, RenderOptions, Renderer};
 pub use sampler::{GpuPath, SamplerOptions, WgpuSampler};

@@ -12,9 +12,9 @@
 //!   [`crate::hardware`]).
 
 use glam::{Mat4, Vec3};
-use meshcolors::{Color, Error, Filter, MipChain, Query};
+use meshcolors::{Color, CoordQuery, Error, Filter, MipChain, Query};
 
-use crate::hardware::{HardwareOptions, HardwareScene};
+use crate::hardware::{HardwareOptions, HardwareScene, HwVertex};
 use crate::software::{DenseBuffers, Params, buffer_entry, filter_code};
 use crate::{GpuContext, GpuPath, sampler::bind};
 
@@ -62,6 +62,18 @@ pub struct QueryImage {
     pub height: u32,
     /// Row-major from the top row.
     pub pixels: Vec<Option<Query>>,
+}
+
+/// Per pixel, what the hardware path filtered there (the face, the interpolated 4D coordinate
+/// and the lod), or `None` where no face was drawn: [`Renderer::render_coords_offscreen`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct CoordImage {
+    /// Width in pixels.
+    pub width: u32,
+    /// Height in pixels.
+    pub height: u32,
+    /// Row-major from the top row.
+    pub pixels: Vec<Option<CoordQuery>>,
 }
 
 /// An image read back from the GPU: row-major, top row first, linear RGBA.
@@ -419,8 +431,8 @@ impl Renderer {
     /// render's sampling apart from its rasterization.
     ///
     /// Errors: [`Error::Unsupported`] on the hardware path (its fragments filter a 4D texture
-    /// coordinate, not barycentrics) or without an `Rgba32Float` render target; those of
-    /// [`Renderer::render_offscreen`].
+    /// coordinate, not barycentrics: [`Renderer::render_coords_offscreen`]) or without an
+    /// `Rgba32Float` render target; those of [`Renderer::render_offscreen`].
     #[cfg(not(target_arch = "wasm32"))]
     pub fn render_queries_offscreen(
         &self,
@@ -440,37 +452,18 @@ impl Renderer {
     ) -> Result<QueryImage, Error> {
         let Scene::Exact { module, layout, .. } = &self.scene else {
             return Err(Error::Unsupported(
-                "queries of a hardware-path render (it filters a 4D texture coordinate)".into(),
+                "barycentric queries of a hardware-path render (it filters a 4D texture \
+                 coordinate: Renderer::render_coords_offscreen)"
+                    .into(),
             ));
         };
-        let format = wgpu::TextureFormat::Rgba32Float;
-        color_target_check(&self.ctx, format)?;
-        let options = RenderOptions {
-            color_format: format,
-            ..self.options.clone()
-        };
         let attrs = wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32x3, 2 => Uint32];
-        let buffers = [Some(wgpu::VertexBufferLayout {
-            array_stride: std::mem::size_of::<ExactVertex>() as u64,
-            step_mode: wgpu::VertexStepMode::Vertex,
-            attributes: &attrs,
-        })];
-        let pipelines = self
-            .ctx
-            .scoped_async("exact query pipelines", || {
-                let d = self.ctx.device();
-                ["fs_exact_query", "fs_exact_face"].map(|fs| {
-                    make_pipeline(d, layout, module, ("vs_exact", fs), &buffers, &options)
-                })
-            })
-            .await?;
-        // A face id that no face has marks a pixel no fragment wrote.
-        let none = Color::new(0.0, 0.0, 0.0, -1.0);
-        let q = self
-            .offscreen(&pipelines[0], format, width, height, view_proj, none)
-            .await?;
-        let f = self
-            .offscreen(&pipelines[1], format, width, height, view_proj, none)
+        let stride = std::mem::size_of::<ExactVertex>() as u64;
+        let entries = ("vs_exact", ["fs_exact_query", "fs_exact_face"]);
+        let [q, f] = self
+            .query_draws(
+                module, layout, entries, &attrs, stride, width, height, view_proj,
+            )
             .await?;
         let pixels = q
             .pixels
@@ -483,6 +476,115 @@ impl Renderer {
             height,
             pixels,
         })
+    }
+
+    /// What the hardware path filters at each pixel of a `width x height` render: the face,
+    /// the interpolated 4D coordinate and the lod that `fs_hw` computes, from two more draws
+    /// of the same mesh with the same state into `Rgba32Float` targets (`fs_hw_query`,
+    /// `fs_hw_face`: the same fragments), blocking (native only). Without mips
+    /// ([`RenderOptions::mips`] off) every fragment reads its face's finest level, which a lod
+    /// of `-inf` selects, so that is the lod reported. Feeding these to the CPU texture-unit
+    /// model (`meshcolors_cpu::TextureUnitSampler::sample_coords`) checks the render's sampling
+    /// apart from its rasterization.
+    ///
+    /// Errors: [`Error::Unsupported`] on the exact path (use
+    /// [`Renderer::render_queries_offscreen`]) or without an `Rgba32Float` render target;
+    /// those of [`Renderer::render_offscreen`].
+    #[cfg(not(target_arch = "wasm32"))]
+    pub fn render_coords_offscreen(
+        &self,
+        width: u32,
+        height: u32,
+        view_proj: Mat4,
+    ) -> Result<CoordImage, Error> {
+        pollster::block_on(self.render_coords_offscreen_async(width, height, view_proj))
+    }
+
+    /// [`Renderer::render_coords_offscreen`] awaiting the submissions and readbacks.
+    pub async fn render_coords_offscreen_async(
+        &self,
+        width: u32,
+        height: u32,
+        view_proj: Mat4,
+    ) -> Result<CoordImage, Error> {
+        let Scene::Hardware(hw) = &self.scene else {
+            return Err(Error::Unsupported(
+                "4D coordinates of an exact-path render (it filters barycentrics: \
+                 Renderer::render_queries_offscreen)"
+                    .into(),
+            ));
+        };
+        let attrs = wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32x4, 2 => Uint32];
+        let stride = std::mem::size_of::<HwVertex>() as u64;
+        let entries = ("vs_hw", ["fs_hw_query", "fs_hw_face"]);
+        let [q, f] = self
+            .query_draws(
+                &hw.module, &hw.layout, entries, &attrs, stride, width, height, view_proj,
+            )
+            .await?;
+        let mips = self.options.mips;
+        let pixels = q
+            .pixels
+            .iter()
+            .zip(&f.pixels)
+            .map(|(q, f)| {
+                (f.w == 1.0).then(|| CoordQuery {
+                    face: f.x as u32,
+                    coord: q.to_array(),
+                    lod: if mips { f.y } else { f32::NEG_INFINITY },
+                })
+            })
+            .collect();
+        Ok(CoordImage {
+            width,
+            height,
+            pixels,
+        })
+    }
+
+    /// Two draws of the mesh with the render's state but the fragment entries `fs` into
+    /// `Rgba32Float` targets cleared to `(0, 0, 0, -1)` (no fragment writes `w = -1`).
+    #[allow(
+        clippy::too_many_arguments,
+        reason = "private: the two query readbacks"
+    )]
+    async fn query_draws(
+        &self,
+        module: &wgpu::ShaderModule,
+        layout: &wgpu::BindGroupLayout,
+        (vs, fs): (&str, [&str; 2]),
+        attrs: &[wgpu::VertexAttribute],
+        stride: u64,
+        width: u32,
+        height: u32,
+        view_proj: Mat4,
+    ) -> Result<[Image; 2], Error> {
+        let format = wgpu::TextureFormat::Rgba32Float;
+        color_target_check(&self.ctx, format)?;
+        let options = RenderOptions {
+            color_format: format,
+            ..self.options.clone()
+        };
+        let buffers = [Some(wgpu::VertexBufferLayout {
+            array_stride: stride,
+            step_mode: wgpu::VertexStepMode::Vertex,
+            attributes: attrs,
+        })];
+        let pipelines = self
+            .ctx
+            .scoped_async("render query pipelines", || {
+                let d = self.ctx.device();
+                fs.map(|fs| make_pipeline(d, layout, module, (vs, fs), &buffers, &options))
+            })
+            .await?;
+        let none = Color::new(0.0, 0.0, 0.0, -1.0);
+        let q = self
+            .offscreen(&pipelines[0], format, width, height, view_proj, none)
+            .await?;
+        let f = self
+            .offscreen(&pipelines[1], format, width, height, view_proj, none)
+            .await?;
+        Ok([q, f])
     }
 
     /// Draws with `pipeline` into a new `format` target cleared to `clear` and reads it back.
