@@ -115,6 +115,7 @@ mod huge_pages;
 mod pipeline;
 mod prefetch;
 pub mod raster;
+pub mod render_split;
 mod sampler;
 pub mod texture_unit;
 

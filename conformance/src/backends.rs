@@ -100,6 +100,21 @@ pub struct RenderedImage {
     pub pixels: Vec<Color>,
 }
 
+/// What a render's fragments filtered ([`RenderBackend::render_queries`]).
+#[derive(Debug, Clone)]
+pub enum RenderedQueries {
+    /// The exact path: each fragment's barycentric query.
+    Exact(Vec<Option<meshcolors::Query>>),
+    /// The hardware path: each fragment's face, interpolated 4D coordinate and lod, and the
+    /// texture-unit model of the device (calibrated there) that filters them.
+    Hardware {
+        /// Per pixel.
+        coords: Vec<Option<meshcolors::CoordQuery>>,
+        /// The model of the device's layout and filtering rule.
+        model: crate::model_reference::ModelReference,
+    },
+}
+
 /// A backend that renders a scene itself.
 ///
 /// # Contract
@@ -125,8 +140,9 @@ pub trait RenderBackend: fmt::Debug {
     ) -> Result<RenderedImage, Error>;
     /// The default tolerance of `config` with `filter`, outside the silhouette allowance.
     fn tolerance(&self, config: &SamplerConfig, filter: Filter) -> NamedTolerance;
-    /// The query the backend's own rasterization filtered at each pixel of `scene` with
-    /// `config` (its face, barycentrics and lod), row-major, `None` where it drew nothing:
+    /// What the backend's own rasterization filtered at each pixel of `scene` with `config`,
+    /// row-major, `None` where it drew nothing: the exact path's queries (face, barycentrics,
+    /// lod), or the hardware path's 4D coordinates with the texture-unit model to filter them;
     /// for checking the render's sampling apart from its rasterization
     /// ([`crate::raster_split`]). `None` (the default) when the backend cannot report them.
     fn render_queries(
@@ -134,7 +150,7 @@ pub trait RenderBackend: fmt::Debug {
         _config: &SamplerConfig,
         _scene: &crate::Scene,
         _filter: Filter,
-    ) -> Option<Result<Vec<Option<meshcolors::Query>>, Error>> {
+    ) -> Option<Result<RenderedQueries, Error>> {
         None
     }
     /// The default tolerance on `scene`: [`RenderBackend::tolerance`] unless the backend

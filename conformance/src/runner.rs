@@ -963,6 +963,43 @@ fn diff_model(
     }
 }
 
+/// A render's split into sampling and rasterization ([`crate::raster_split`]): exact-path
+/// queries against the CPU exact filter, hardware-path coordinates against the device's
+/// texture-unit model (which, as for sample runs, must have matched the device's bits in the
+/// calibration: else the split fails with the calibration's finding).
+fn split_render(
+    scene: &Scene,
+    filter: Filter,
+    queries: Result<crate::backends::RenderedQueries, Error>,
+    pixels: &[Vec4],
+) -> Result<crate::raster_split::RasterSplit, String> {
+    use crate::backends::RenderedQueries;
+    match queries.map_err(|e| e.to_string())? {
+        RenderedQueries::Exact(qs) => crate::raster_split::split(scene, filter, &qs, pixels),
+        RenderedQueries::Hardware { coords, model } => {
+            let unit = match &model.calibration {
+                Ok(c) if c.matched => TextureUnitSampler::new(&scene.chain, model.config)
+                    .map_err(|e| e.to_string())?,
+                Ok(c) => return Err(format!("no texture-unit model: {}", c.describe())),
+                Err(e) => {
+                    return Err(format!(
+                        "no texture-unit model: the calibration failed: {e}"
+                    ));
+                }
+            };
+            crate::raster_split::split_hardware(
+                scene,
+                filter,
+                &unit,
+                &model.name(),
+                &coords,
+                pixels,
+            )
+        }
+    }
+    .map_err(|e| e.to_string())
+}
+
 fn render_runs(
     scene: &Scene,
     backend: &mut dyn RenderBackend,
@@ -1004,10 +1041,9 @@ fn render_runs(
         // The render's own queries, where the backend reports them: its sampling checked
         // apart from its rasterization.
         let raster = match &result {
-            Ok((_, pixels)) => backend.render_queries(config, scene, g.filter).map(|qs| {
-                qs.and_then(|qs| crate::raster_split::split(scene, g.filter, &qs, pixels))
-                    .map_err(|e| e.to_string())
-            }),
+            Ok((_, pixels)) => backend
+                .render_queries(config, scene, g.filter)
+                .map(|qs| split_render(scene, g.filter, qs, pixels)),
             Err(_) => None,
         };
         record(

@@ -18,7 +18,9 @@ use meshcolors_vulkan::{
     Context, ContextDesc, GpuPath, RenderOptions, Renderer, SamplerOptions, VulkanSampler,
 };
 
-use crate::backends::{RenderBackend, RenderedImage, SamplerBackend, SamplerConfig};
+use crate::backends::{
+    RenderBackend, RenderedImage, RenderedQueries, SamplerBackend, SamplerConfig,
+};
 use crate::gpu_tolerance::{
     gpu_path, hardware_scene_tolerance, hardware_tolerance, render_scene_tolerance,
     render_tolerance,
@@ -136,27 +138,34 @@ impl SamplerBackend for VulkanSamplers {
         &self,
         config: &SamplerConfig,
     ) -> Option<crate::model_reference::ModelReference> {
-        // The layout `build` uses (the default); the rule is calibrated on the device.
-        let hw = meshcolors_vulkan::HardwareOptions::default();
-        let ctx = device().ok()?;
-        let format = config.info.format?;
-        let mut sample = |chain: &MipChain, filter: Filter, qs: &[Query], out: &mut [Color]| {
-            let options = SamplerOptions {
-                path: GpuPath::Hardware(format),
-                mips: true,
-                hardware: hw,
-            };
-            VulkanSampler::new(&ctx, chain, options)?.sample(filter, qs, out)
-        };
-        crate::model_reference::for_gpu(
-            config,
-            hw.packing,
-            hw.placement,
-            hw.unorm,
-            &ctx.info().name,
-            &mut sample,
-        )
+        hardware_model(config)
     }
+}
+
+/// The texture-unit model of `config`'s hardware path on this device: the layout the
+/// backends build by default, and the filtering rule calibrated through the device's sampler
+/// (the render entry samples with the same texture unit).
+fn hardware_model(config: &SamplerConfig) -> Option<crate::model_reference::ModelReference> {
+    // The layout `build` uses (the default); the rule is calibrated on the device.
+    let hw = meshcolors_vulkan::HardwareOptions::default();
+    let ctx = device().ok()?;
+    let format = config.info.format?;
+    let mut sample = |chain: &MipChain, filter: Filter, qs: &[Query], out: &mut [Color]| {
+        let options = SamplerOptions {
+            path: GpuPath::Hardware(format),
+            mips: true,
+            hardware: hw,
+        };
+        VulkanSampler::new(&ctx, chain, options)?.sample(filter, qs, out)
+    };
+    crate::model_reference::for_gpu(
+        config,
+        hw.packing,
+        hw.placement,
+        hw.unorm,
+        &ctx.info().name,
+        &mut sample,
+    )
 }
 
 /// The `vulkan-render` entry: the scene drawn by [`Renderer`] into an offscreen
@@ -217,18 +226,19 @@ impl RenderBackend for VulkanRender {
         render_scene_tolerance(config, filter, scene)
     }
 
-    /// The exact path's queries ([`Renderer::render_queries_offscreen`]); the hardware path
-    /// filters a 4D coordinate and reports none.
+    /// The exact path's queries ([`Renderer::render_queries_offscreen`]), the hardware path's
+    /// 4D coordinates ([`Renderer::render_coords_offscreen`]) with the device's model.
     fn render_queries(
         &mut self,
         config: &SamplerConfig,
         scene: &Scene,
         filter: Filter,
-    ) -> Option<Result<Vec<Option<Query>>, Error>> {
+    ) -> Option<Result<RenderedQueries, Error>> {
         let path = gpu_path(config, self.name()).ok()?;
-        if path != GpuPath::Software {
-            return None;
-        }
+        let model = match path {
+            GpuPath::Software => None,
+            GpuPath::Hardware(_) => Some(hardware_model(config)?),
+        };
         Some((|| {
             let ctx = device().map_err(Error::Backend)?;
             let options = RenderOptions {
@@ -238,12 +248,18 @@ impl RenderBackend for VulkanRender {
                 ..RenderOptions::default()
             };
             let r = Renderer::new(&ctx, &scene.chain, &scene.mesh.positions, options)?;
-            let img = r.render_queries_offscreen(
+            let (w, h, vp) = (
                 scene.camera.width,
                 scene.camera.height,
                 scene.camera.view_proj_f32(),
-            )?;
-            Ok(img.pixels)
+            );
+            Ok(match model {
+                None => RenderedQueries::Exact(r.render_queries_offscreen(w, h, vp)?.pixels),
+                Some(model) => RenderedQueries::Hardware {
+                    coords: r.render_coords_offscreen(w, h, vp)?.pixels,
+                    model,
+                },
+            })
         })())
     }
 }

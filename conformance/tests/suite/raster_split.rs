@@ -2,7 +2,7 @@
 
 use meshcolors::{Error, Filter, Query};
 use meshcolors_conformance::backends::{
-    CpuRaster, Entry, RenderBackend, RenderedImage, SamplerConfig,
+    CpuRaster, Entry, RenderBackend, RenderedImage, RenderedQueries, SamplerConfig,
 };
 use meshcolors_conformance::raster_split::{SHIFT_BOUND_PX, split};
 use meshcolors_conformance::{NamedTolerance, RunKind, RunOptions, Scene, run, scene};
@@ -73,7 +73,10 @@ impl RenderBackend for Reporting {
         filter: Filter,
     ) -> Result<RenderedImage, Error> {
         // The colors of the (moved) queries, as a GPU filtering its own queries would give.
-        let qs = self.render_queries(config, scene, filter).unwrap()?;
+        let Some(Ok(RenderedQueries::Exact(qs))) = self.render_queries(config, scene, filter)
+        else {
+            unreachable!("this backend reports exact queries");
+        };
         let mut img = CpuRaster.render(config, scene, filter)?;
         for (p, q) in img.pixels.iter_mut().zip(&qs) {
             if let Some(q) = q {
@@ -91,7 +94,7 @@ impl RenderBackend for Reporting {
         _config: &SamplerConfig,
         scene: &Scene,
         _filter: Filter,
-    ) -> Option<Result<Vec<Option<Query>>, Error>> {
+    ) -> Option<Result<RenderedQueries, Error>> {
         let mut q = own_queries(scene);
         for (p, q) in q.iter_mut().enumerate() {
             if let (Some(q), Some(f)) = (q, &scene.gbuffer.pixels[p]) {
@@ -100,7 +103,7 @@ impl RenderBackend for Reporting {
                 q.bary = [q.bary[0] - d1 - d2, q.bary[1] + d1, q.bary[2] + d2];
             }
         }
-        Some(Ok(q))
+        Some(Ok(RenderedQueries::Exact(q)))
     }
     fn tolerance(&self, config: &SamplerConfig, filter: Filter) -> NamedTolerance {
         CpuRaster.tolerance(config, filter)
@@ -143,7 +146,7 @@ fn a_shift_past_the_bound_or_one_wrong_bit_fails() {
         wrong_color: false,
     }) {
         assert!(!passed, "{msg}");
-        assert!(msg.contains("pixels)"), "{msg}");
+        assert!(msg.contains("pixels, bound"), "{msg}");
     }
     for (passed, msg) in render_verdicts(Reporting {
         shift_px: 0.0,

@@ -1,0 +1,245 @@
+//! A GPU render checked for its rasterization apart from its sampling.
+//!
+//! A GPU render mixes two things: which face, sample point and level of detail its rasterizer
+//! gives each pixel, and how its shader filters there. An image diff against this crate's
+//! rasterizer ([`crate::raster`]) compares the sum, so a device that rasterizes a little
+//! differently (another fill-rule tie, other interpolation roundings, fewer sub-pixel bits)
+//! fails it without any sampling fault. A renderer that reports what its fragments filtered
+//! (the exact path's barycentric [`Query`]s, the hardware path's [`CoordQuery`]s) gets two
+//! checks instead, which [`split`] makes:
+//! - **sampling**: each drawn pixel's color against the CPU reference of the GPU's *own*
+//!   query, bit for bit (the caller says which reference: the exact filter, or the
+//!   texture-unit model of the device);
+//! - **rasterization**: those sample points against this crate's rasterizer's, per pixel:
+//!   coverage and face, which may differ only within a pixel of an edge (fill-rule ties and
+//!   snapping), the barycentric shift, at most [`SHIFT_BOUND_PX`], and the lod, at most
+//!   [`lod_bound`] apart.
+//!
+//! # The shift bound
+//! A rasterizer snaps vertices to `2^-b` pixel (`subPixelPrecisionBits`, at least 4 in
+//! Vulkan, `GL_SUBPIXEL_BITS` at least 4 in GL), moving each by at most `2^-(b+1)` per axis,
+//! `|delta| <= 2^-(b+1) sqrt 2`. Barycentrics are affine in screen space with weights summing
+//! to 1, so moving the vertices by at most `|delta|` moves every `b_k` at a pixel by at most
+//! `|grad b_k| |delta|`; with `|grad b_k| <= 2 sqrt 2 g` (`g` the largest per-pixel change of
+//! `b1` or `b2` in x or y, `b0 = 1 - b1 - b2`), the difference is at most `2^(1-b) g`: a
+//! shift of `2^(1-b)` pixels. At the API's minimum `b = 4`: [`SHIFT_BOUND_PX`] = 1/8 pixel,
+//! for any conformant device (a device's own `b` is tighter: measured 0.052 pixel on
+//! SwiftShader, which reports 4; 5e-4 on lavapipe, which reports 8).
+//!
+//! # The lod bound
+//! Both rasterizers take the lod from the 2x2-quad differences of their barycentrics. If each
+//! component of the GPU's barycentrics is within `s = SHIFT_BOUND_PX g` of ours at both pixels
+//! of a difference, each component of the difference is within `2 s`, the 2-vector within
+//! `2 sqrt 2 s`, and the vector itself is at least `g` long (its largest component), so its
+//! length changes by a factor in `[1 - 2 sqrt 2 SHIFT_BOUND_PX, 1 + ...]`: the lod (its
+//! `log2`) by at most `-log2(1 - 2 sqrt 2 SHIFT_BOUND_PX)` = 0.630 ([`lod_bound`]). Loose, but
+//! it follows from the shift bound alone, for any device, and it catches a wrong level (a
+//! whole level off is 1.0).
+
+use meshcolors::{CoordQuery, Error, MipChain, Query, TextureLayout};
+
+use crate::raster::GBuffer;
+
+/// The largest barycentric shift, in pixels, two conformant rasterizers may disagree by
+/// ([module docs](self)): `2^(1-4)`.
+pub const SHIFT_BOUND_PX: f64 = 0.125;
+
+/// The largest lod difference the shift bound allows ([module docs](self)):
+/// `-log2(1 - 2 sqrt 2 SHIFT_BOUND_PX)`.
+pub fn lod_bound() -> f64 {
+    -(1.0 - 2.0 * core::f64::consts::SQRT_2 * SHIFT_BOUND_PX).log2()
+}
+
+/// Where a GPU fragment sampled: its face, its barycentrics on that face (`f64`, so that a
+/// hardware fragment's 4D coordinate maps back without another rounding) and its lod.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RenderedPoint {
+    /// The face.
+    pub face: u32,
+    /// Barycentrics on the face's `(v0, v1, v2)`.
+    pub bary: [f64; 3],
+    /// The lod the fragment filtered with.
+    pub lod: f32,
+}
+
+impl From<&Query> for RenderedPoint {
+    fn from(q: &Query) -> Self {
+        RenderedPoint {
+            face: q.face,
+            bary: q.bary.map(f64::from),
+            lod: q.lod,
+        }
+    }
+}
+
+impl RenderedPoint {
+    /// A hardware fragment's point: its 4D coordinate mapped back to barycentrics by
+    /// `layout` ([`TextureLayout::coord_bary`]). Errors: [`Error::FaceOutOfRange`].
+    pub fn of_coord(layout: &TextureLayout, q: &CoordQuery) -> Result<Self, Error> {
+        Ok(RenderedPoint {
+            face: q.face,
+            bary: layout.coord_bary(q.face, q.coord)?,
+            lod: q.lod,
+        })
+    }
+}
+
+/// What [`split`] found for one render.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Split {
+    /// Pixels where the GPU drew a face.
+    pub drawn: usize,
+    /// Drawn pixels whose color is not the reference of the GPU's own query, bit for bit.
+    pub sampling_differing: usize,
+    /// Pixels covered by one rasterizer and not the other.
+    pub coverage_differs: usize,
+    /// Of those, the ones not within a pixel of an edge of our image
+    /// ([`GBuffer::edge_mask`]).
+    pub coverage_differs_off_edges: usize,
+    /// Pixels both cover, with another face.
+    pub face_differs: usize,
+    /// Of those, the ones not within a pixel of an edge of our image.
+    pub face_differs_off_edges: usize,
+    /// The largest barycentric difference where both show the same face.
+    pub max_bary_diff: f64,
+    /// The largest lod difference where both show the same face (finite lods).
+    pub max_lod_diff: f64,
+    /// The largest barycentric difference in pixels: `|delta b|` over our barycentric change
+    /// per pixel (`max(|db/dx|, |db/dy|)`) at that pixel, so how far, in pixels, the GPU's
+    /// sample point or attribute plane sits from ours.
+    pub max_shift_px: f64,
+}
+
+impl Split {
+    /// Whether the rasterization differs from ours only as conformant rasterizers may:
+    /// coverage and face only within a pixel of an edge, barycentrics by at most
+    /// [`SHIFT_BOUND_PX`], lods by at most [`lod_bound`].
+    pub fn rasterization_within_bounds(&self) -> bool {
+        self.coverage_differs_off_edges == 0
+            && self.face_differs_off_edges == 0
+            && self.max_shift_px <= SHIFT_BOUND_PX
+            && self.max_lod_diff <= lod_bound()
+    }
+
+    /// Both checks: every drawn pixel the reference of its own query, and the rasterization
+    /// within bounds.
+    pub fn passes(&self) -> bool {
+        self.sampling_differing == 0 && self.rasterization_within_bounds()
+    }
+
+    /// One line for reports.
+    pub fn describe(&self) -> String {
+        format!(
+            "sampling: {} of {} drawn pixels differ from the reference of the GPU's own \
+             queries; rasterization: {} pixels covered differently, {} with another face ({} \
+             off edges), max barycentric difference {:.2e} ({:.2e} pixels, bound {}), max lod \
+             difference {:.2e} (bound {:.3})",
+            self.sampling_differing,
+            self.drawn,
+            self.coverage_differs,
+            self.face_differs,
+            self.face_differs_off_edges,
+            self.max_bary_diff,
+            self.max_shift_px,
+            SHIFT_BOUND_PX,
+            self.max_lod_diff,
+            lod_bound()
+        )
+    }
+}
+
+/// Splits a render whose fragments sampled at `points` (row-major, `None` where the GPU drew
+/// nothing) against our rasterization `ours` of the same mesh and camera, with `chain` for the
+/// lods ([`GBuffer::queries`]). `same_bits(k)` says whether drawn pixel `k`'s color is the
+/// reference of `points[k]` bit for bit.
+///
+/// Errors: [`Error::LengthMismatch`] for `points` of another size than `ours`; those of
+/// [`GBuffer::queries`] and of `same_bits`.
+pub fn split(
+    ours: &GBuffer,
+    chain: &MipChain,
+    points: &[Option<RenderedPoint>],
+    mut same_bits: impl FnMut(usize) -> Result<bool, Error>,
+) -> Result<Split, Error> {
+    let n = ours.len();
+    if points.len() != n {
+        return Err(Error::LengthMismatch {
+            what: "render queries",
+            expected: n,
+            actual: points.len(),
+        });
+    }
+    let edges = ours.edge_mask();
+    let (queries, pixels) = ours.queries(chain)?;
+    let mut cpu: Vec<Option<Query>> = vec![None; n];
+    for (q, &p) in queries.iter().zip(&pixels) {
+        cpu[p as usize] = Some(*q);
+    }
+    let mut s = Split {
+        drawn: 0,
+        sampling_differing: 0,
+        coverage_differs: 0,
+        coverage_differs_off_edges: 0,
+        face_differs: 0,
+        face_differs_off_edges: 0,
+        max_bary_diff: 0.0,
+        max_lod_diff: 0.0,
+        max_shift_px: 0.0,
+    };
+    for (k, (gpu, cpu)) in points.iter().zip(&cpu).enumerate() {
+        if gpu.is_some() {
+            s.drawn += 1;
+            if !same_bits(k)? {
+                s.sampling_differing += 1;
+            }
+        }
+        match (gpu, cpu) {
+            (Some(g), Some(c)) if g.face == c.face => {
+                let d = g
+                    .bary
+                    .iter()
+                    .zip(&c.bary)
+                    .map(|(a, &b)| (a - f64::from(b)).abs())
+                    .fold(0.0, f64::max);
+                s.max_bary_diff = s.max_bary_diff.max(d);
+                if let Some(f) = &ours.pixels[k] {
+                    let per_px = f
+                        .db_dx
+                        .iter()
+                        .chain(&f.db_dy)
+                        .map(|x| f64::from(x.abs()))
+                        .fold(0.0, f64::max);
+                    if per_px > 0.0 {
+                        s.max_shift_px = s.max_shift_px.max(d / per_px);
+                    }
+                }
+                if g.lod.is_finite() && c.lod.is_finite() {
+                    s.max_lod_diff = s.max_lod_diff.max(f64::from((g.lod - c.lod).abs()));
+                }
+            }
+            (Some(_), Some(_)) => {
+                s.face_differs += 1;
+                s.face_differs_off_edges += usize::from(!edges[k]);
+            }
+            (None, None) => {}
+            _ => {
+                s.coverage_differs += 1;
+                s.coverage_differs_off_edges += usize::from(!edges[k]);
+            }
+        }
+    }
+    Ok(s)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_lod_bound_is_the_formula() {
+        let b = lod_bound();
+        assert!((b - 0.6295).abs() < 1e-3, "{b}");
+        // A whole level off is caught.
+        assert!(b < 1.0);
+    }
+}
