@@ -198,6 +198,20 @@ pub enum Error {
         /// What is wrong.
         problem: FileProblem,
     },
+    /// A render triangle mapped onto a color mesh
+    /// ([`RenderMesh::map_onto`](crate::render_mesh::RenderMesh::map_onto)) that the color
+    /// faces searched do not cover exactly once: `covered` is the fraction of its area the
+    /// pieces cut from them cover (below 1: part of it maps to no face searched; above 1:
+    /// regions of folded faces overlap).
+    #[error(
+        "render triangle {triangle}: the color faces searched cover {covered} of its area, not all of it once"
+    )]
+    NotCovered {
+        /// The render triangle.
+        triangle: u32,
+        /// The fraction of its area covered.
+        covered: f64,
+    },
 }
 
 /// What is wrong with a `.meshcolors` file ([`Error::File`]); the format is specified in

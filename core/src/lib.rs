@@ -15,6 +15,7 @@
 //!   check ([`Topology::check_face`], [`Topology::check_edge`], [`Topology::check_vertex`]).
 //! - [`filter`]: nearest, linear and trilinear filtering at a level of detail, and the level of
 //!   detail of a screen-space footprint.
+//! - [`anisotropic`]: exact anisotropic filtering of a footprint, probes walking across edges.
 //! - [`layout`]: the 2D texture layout of the poster, for texture hardware to filter.
 //! - [`shapes`]: procedural meshes (icosphere, grid) for tests, examples and benches.
 //! - [`gpu`]: the host-side data of the GPU paths (buffer structs matching the WGSL in
@@ -66,6 +67,7 @@
 
 extern crate alloc;
 
+pub mod anisotropic;
 mod capabilities;
 mod colors;
 mod error;
@@ -79,6 +81,7 @@ pub mod limits;
 pub mod math;
 mod mip;
 mod query;
+pub mod render_mesh;
 mod resolution;
 mod sampler;
 pub mod shaders;
