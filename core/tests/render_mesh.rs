@@ -74,14 +74,14 @@ fn subdivided_corners_lie_on_their_face_wound_as_it() {
     let mut area_per_face = vec![0.0f64; s.faces.len()];
     for tri in m.triangles() {
         let p = tri.vertices.map(|v| m.positions()[v as usize]);
-        for c in 0..3 {
+        for (pc, bc) in p.iter().zip(&tri.bary) {
             // The positions are the f64 barycentric combination rounded once to f32: within
             // half an ulp of each coordinate (|p| <= 1, so 2^-25).
-            let want = color_point(&s, tri.face, tri.bary[c]);
-            let d = (p[c].as_dvec3() - want).abs().max_element();
+            let want = color_point(&s, tri.face, *bc);
+            let d = (pc.as_dvec3() - want).abs().max_element();
             assert!(d <= 2f64.powi(-25), "corner off its face by {d}");
             // Exact dyadic barycentrics (2^-3 steps).
-            for &b in &tri.bary[c] {
+            for &b in bc {
                 assert_eq!(b * 8.0, (b * 8.0).round());
             }
         }
