@@ -36,8 +36,9 @@
 //! it follows from the shift bound alone, for any device, and it catches a wrong level (a
 //! whole level off is 1.0).
 
-use meshcolors::{CoordQuery, Error, MipChain, Query, TextureLayout};
+use meshcolors::{Color, CoordQuery, Error, Filter, MipChain, Query, TextureLayout};
 
+use crate::TextureUnitSampler;
 use crate::raster::GBuffer;
 
 /// The largest barycentric shift, in pixels, two conformant rasterizers may disagree by
@@ -229,6 +230,82 @@ pub fn split(
         }
     }
     Ok(s)
+}
+
+fn check_image(ours: &GBuffer, image: &[Color]) -> Result<(), Error> {
+    if image.len() != ours.len() {
+        return Err(Error::LengthMismatch {
+            what: "render image",
+            expected: ours.len(),
+            actual: image.len(),
+        });
+    }
+    Ok(())
+}
+
+fn same_bits(a: Color, b: Color) -> bool {
+    a.to_array().map(f32::to_bits) == b.to_array().map(f32::to_bits)
+}
+
+/// [`split`] of an exact-path render with `filter` whose pixels are `image` and whose
+/// fragments filtered `queries` (both row-major, `ours`'s size): the colors held to the CPU
+/// exact filter ([`meshcolors::filter::sample`]) of those queries.
+///
+/// Errors: [`Error::LengthMismatch`] for another size; a query the core refuses (a face out
+/// of range) is [`Error::FaceOutOfRange`] or [`Error::InvalidQuery`].
+pub fn split_exact(
+    ours: &GBuffer,
+    chain: &MipChain,
+    filter: Filter,
+    queries: &[Option<Query>],
+    image: &[Color],
+) -> Result<Split, Error> {
+    check_image(ours, image)?;
+    let points: Vec<Option<RenderedPoint>> =
+        queries.iter().map(|q| q.as_ref().map(Into::into)).collect();
+    split(ours, chain, &points, |k| {
+        // `split` asks only for drawn pixels, which have a query.
+        let Some(q) = &queries[k] else {
+            return Ok(false);
+        };
+        Ok(same_bits(
+            meshcolors::filter::sample(chain, filter, q)?,
+            image[k],
+        ))
+    })
+}
+
+/// [`split`] of a hardware-path render whose fragments filtered `coords`: the colors held to
+/// `model` (the texture-unit model of the device's layout and rule) filtering those
+/// coordinates ([`TextureUnitSampler::sample_coords`]); the points are the coordinates mapped
+/// back to barycentrics by the model's layout, which must be the render's.
+///
+/// Errors: as [`split_exact`]; a coordinate the model refuses is [`Error::InvalidQuery`].
+pub fn split_hardware(
+    ours: &GBuffer,
+    chain: &MipChain,
+    model: &TextureUnitSampler,
+    filter: Filter,
+    coords: &[Option<CoordQuery>],
+    image: &[Color],
+) -> Result<Split, Error> {
+    check_image(ours, image)?;
+    let points = coords
+        .iter()
+        .map(|c| {
+            c.as_ref()
+                .map(|c| RenderedPoint::of_coord(model.layout(), c))
+                .transpose()
+        })
+        .collect::<Result<Vec<_>, Error>>()?;
+    split(ours, chain, &points, |k| {
+        let Some(c) = coords[k] else {
+            return Ok(false);
+        };
+        let mut out = [Color::ZERO];
+        model.sample_coords(filter, &[c], &mut out)?;
+        Ok(same_bits(out[0], image[k]))
+    })
 }
 
 #[cfg(test)]

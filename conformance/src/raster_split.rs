@@ -15,9 +15,9 @@
 //!   [`lod_bound`].
 
 use glam::Vec4;
-use meshcolors::{Color, CoordQuery, Error, Filter, Query};
+use meshcolors::{CoordQuery, Error, Filter, Query};
 use meshcolors_cpu::TextureUnitSampler;
-use meshcolors_cpu::render_split::{RenderedPoint, Split};
+use meshcolors_cpu::render_split::{self, Split};
 pub use meshcolors_cpu::render_split::{SHIFT_BOUND_PX, lod_bound};
 use serde::Serialize;
 
@@ -79,24 +79,9 @@ impl RasterSplit {
     }
 }
 
-fn check_image(scene: &Scene, image: &[Vec4]) -> Result<(), Error> {
-    if image.len() != scene.gbuffer.len() {
-        return Err(Error::LengthMismatch {
-            what: "render image",
-            expected: scene.gbuffer.len(),
-            actual: image.len(),
-        });
-    }
-    Ok(())
-}
-
-fn same_bits(a: Color, b: Vec4) -> bool {
-    a.to_array().map(f32::to_bits) == b.to_array().map(f32::to_bits)
-}
-
 /// Splits an exact-path render of `scene` with `filter` whose pixels are `image` and whose
 /// fragments filtered `queries` (both row-major, the scene's image size); the colors are held
-/// to the CPU exact filter of those queries.
+/// to the CPU exact filter of those queries ([`meshcolors_cpu::render_split::split_exact`]).
 ///
 /// Errors: [`Error::LengthMismatch`] for images of another size; a query the core refuses
 /// (a face out of range) is [`Error::FaceOutOfRange`] or [`Error::InvalidQuery`].
@@ -106,25 +91,13 @@ pub fn split(
     queries: &[Option<Query>],
     image: &[Vec4],
 ) -> Result<RasterSplit, Error> {
-    check_image(scene, image)?;
-    let points: Vec<Option<RenderedPoint>> =
-        queries.iter().map(|q| q.as_ref().map(Into::into)).collect();
-    let s = meshcolors_cpu::render_split::split(&scene.gbuffer, &scene.chain, &points, |k| {
-        // `split` asks only for drawn pixels, which have a query.
-        let Some(q) = &queries[k] else {
-            return Ok(false);
-        };
-        Ok(same_bits(
-            meshcolors::filter::sample(&scene.chain, filter, q)?,
-            image[k],
-        ))
-    })?;
+    let s = render_split::split_exact(&scene.gbuffer, &scene.chain, filter, queries, image)?;
     Ok(RasterSplit::new("CPU exact filter".into(), s))
 }
 
 /// Splits a hardware-path render whose fragments filtered `coords`; the colors are held to
 /// `model` (the texture-unit model of the device, named `model_name`) filtering those
-/// coordinates.
+/// coordinates ([`meshcolors_cpu::render_split::split_hardware`]).
 ///
 /// Errors: as [`split`]; a coordinate the model refuses is [`Error::InvalidQuery`].
 pub fn split_hardware(
@@ -135,22 +108,7 @@ pub fn split_hardware(
     coords: &[Option<CoordQuery>],
     image: &[Vec4],
 ) -> Result<RasterSplit, Error> {
-    check_image(scene, image)?;
-    let points = coords
-        .iter()
-        .map(|c| {
-            c.as_ref()
-                .map(|c| RenderedPoint::of_coord(model.layout(), c))
-                .transpose()
-        })
-        .collect::<Result<Vec<_>, Error>>()?;
-    let s = meshcolors_cpu::render_split::split(&scene.gbuffer, &scene.chain, &points, |k| {
-        let Some(c) = coords[k] else {
-            return Ok(false);
-        };
-        let mut out = [Color::ZERO];
-        model.sample_coords(filter, &[c], &mut out)?;
-        Ok(same_bits(out[0], image[k]))
-    })?;
+    let s =
+        render_split::split_hardware(&scene.gbuffer, &scene.chain, model, filter, coords, image)?;
     Ok(RasterSplit::new(model_name.to_string(), s))
 }
