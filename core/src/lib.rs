@@ -43,9 +43,10 @@
 //! # Current state
 //! Done: triangle meshes of any topology, per-face power-of-two resolution up to
 //! [`Resolution::MAX`] with the edge rule of [`MeshColors`], the seam-free mip chain, exact
-//! nearest/linear/trilinear filtering in `f32` and `f64`, the 2D texture layout in three
+//! nearest/linear/trilinear filtering in `f32` and `f64`, exact anisotropic filtering
+//! ([`anisotropic`]), the 2D texture layout in three
 //! formats with three UNORM strategies, the `.meshcolors` file format (feature `file`). Not
-//! yet: quads (the 2010 paper's quad faces), anisotropic filtering, editing a [`MipChain`] in
+//! yet: quads (the 2010 paper's quad faces), editing a [`MipChain`] in
 //! place (rebuild it after changing [`MeshColors`]).
 //!
 //! # Usage
