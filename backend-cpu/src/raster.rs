@@ -34,6 +34,7 @@
 //!     a few hundredths of a level.
 
 use glam::{DMat4, DVec4, Vec3};
+use meshcolors::render_mesh::{RenderMesh, RenderTriangle};
 use meshcolors::{Error, MipChain, Query, filter};
 
 /// Bits of sub-pixel precision of snapped vertex positions.
@@ -381,6 +382,71 @@ pub fn rasterize_mode(
         pixels,
         stats,
     })
+}
+
+/// Rasterizes a [`RenderMesh`] (a finer mesh drawn with the colors of a coarser one) into a
+/// [`GBuffer`] of color-mesh fragments, so that [`GBuffer::queries`] reads the coarse colors
+/// unchanged: per fragment of render triangle `t`, the face is `t.face`, the barycentrics are
+/// the render barycentrics `w` mapped by [`RenderMesh::map_bary`] (`sum_c w_c t.bary[c]`, in
+/// `f64`, rounded once) and the derivatives are mapped by the same linear map (with
+/// `dw0 = -(dw1 + dw2)`), as a GPU interpolating the corners' color barycentrics computes them.
+/// Depth test and derivatives as [`rasterize_mode`]; [`RasterStats`] count render triangles.
+///
+/// A render mesh of the color mesh itself ([`RenderMesh::subdivide`] at level 0) gives the
+/// [`rasterize_mode`] of the color mesh bit for bit: the map is the identity on every value.
+///
+/// Errors: those of [`rasterize_with`].
+pub fn rasterize_render_mesh(
+    mesh: &RenderMesh,
+    view_proj: &DMat4,
+    width: u32,
+    height: u32,
+    mode: Derivatives,
+) -> Result<GBuffer, Error> {
+    check_size(width, height)?;
+    let faces: Vec<[u32; 3]> = mesh.indices().collect();
+    let tris = mesh.triangles();
+    let mut pixels: Vec<Option<Fragment>> = vec![None; width as usize * height as usize];
+    let visit = |x: u32, y: u32, frag: &Fragment| {
+        let slot = &mut pixels[y as usize * width as usize + x as usize];
+        if slot.is_none_or(|old| frag.depth < old.depth) {
+            *slot = Some(map_fragment(&tris[frag.face as usize], frag));
+        }
+    };
+    let stats = rasterize_with_mode(
+        mesh.positions(),
+        &faces,
+        view_proj,
+        width,
+        height,
+        mode,
+        visit,
+    )?;
+    Ok(GBuffer {
+        width,
+        height,
+        pixels,
+        stats,
+    })
+}
+
+/// A render triangle's fragment as a fragment of its color face (see
+/// [`rasterize_render_mesh`]); `depth` stays the render depth.
+fn map_fragment(tri: &RenderTriangle, frag: &Fragment) -> Fragment {
+    let w = frag.bary.map(f64::from);
+    let bary = RenderMesh::map_bary(tri, w).map(|b| b as f32);
+    let d = |d: [f32; 2]| {
+        let (d1, d2) = (f64::from(d[0]), f64::from(d[1]));
+        let m = RenderMesh::map_bary(tri, [-(d1 + d2), d1, d2]);
+        [m[1] as f32, m[2] as f32]
+    };
+    Fragment {
+        face: tri.face,
+        bary,
+        db_dx: d(frag.db_dx),
+        db_dy: d(frag.db_dy),
+        depth: frag.depth,
+    }
 }
 
 impl GBuffer {
