@@ -5,11 +5,11 @@ mod common;
 mod scene;
 
 use common::with_context;
-use meshcolors::glam::{Mat4, Vec3, Vec4};
-use meshcolors::{
-    Error, Filter, MeshColors, MipChain, Query, Resolution, Sampler, TexelFormat, Topology, filter,
-};
+use meshcolors::glam::{DMat4, Mat4, Vec3, Vec4};
+use meshcolors::{Error, Filter, MeshColors, MipChain, Resolution, TexelFormat, Topology, filter};
 use meshcolors_cpu::TextureUnitSampler;
+use meshcolors_cpu::raster::rasterize;
+use meshcolors_cpu::render_split::{self, Split};
 use meshcolors_vulkan::{ColorFormat, GpuPath, RenderOptions, Renderer};
 use scene::{Rng, colored_sphere};
 
@@ -32,24 +32,19 @@ fn random_triangle(res: u32) -> MipChain {
     MipChain::build(&mc)
 }
 
-struct Stats {
-    max: f32,
-    checked: usize,
-    over: usize,
-    background: usize,
-}
-
-/// Renders `chain` on `TRI` with `path` and `filter` and compares each interior pixel with
-/// `reference(query)`; nearest also accepts the pick at a point 1e-5 away (a pixel centre
-/// within rounding of a tie may pick either sample).
+/// Renders `chain` on `TRI` with `path` and `filter` at 96x80 and splits the image into
+/// sampling and rasterization (`meshcolors_cpu::render_split`): every drawn pixel the CPU
+/// reference of the fragment's own query bit for bit (the exact filter of its barycentric
+/// query; the texture-unit `model` of its 4D coordinate on the hardware path), and the
+/// fragments' sample points within the bounds any conformant rasterizer meets against
+/// `meshcolors_cpu::raster`'s. Also: the background is untouched where nothing was drawn.
 fn flat_triangle(
     ctx: &meshcolors_vulkan::Context,
     chain: &MipChain,
     path: GpuPath,
     f: Filter,
-    tol: f32,
-    reference: &mut dyn FnMut(&Query) -> Vec4,
-) -> Stats {
+    model: Option<&TextureUnitSampler>,
+) -> Split {
     let (w, h) = (96u32, 80u32);
     let opts = RenderOptions {
         filter: f,
@@ -57,61 +52,38 @@ fn flat_triangle(
         ..RenderOptions::default()
     };
     let rend = Renderer::new(ctx, chain, &TRI, opts).unwrap();
-    let img = rend
-        .render_offscreen(w, h, Mat4::IDENTITY, Vec4::new(0.0, 0.0, 0.0, 0.0))
-        .unwrap();
-    // b1 grows with x, b2 with y (NDC): x = -0.9 + 1.8 b1, y = -0.9 + 1.8 b2.
-    let (db1_dx, db2_dy) = (2.0 / w as f32 / 1.8, -2.0 / h as f32 / 1.8);
-    let lod = filter::lod_from_footprint(chain.resolution(0), [db1_dx, 0.0], [0.0, db2_dy]);
-    let mut st = Stats {
-        max: 0.0,
-        checked: 0,
-        over: 0,
-        background: 0,
-    };
-    let margin = 1.5 * 2.0 / w.min(h) as f32 / 1.8;
-    for y in 0..h {
-        for x in 0..w {
-            let nx = 2.0 * (x as f32 + 0.5) / w as f32 - 1.0;
-            let ny = 1.0 - 2.0 * (y as f32 + 0.5) / h as f32;
-            let b1 = (nx + 0.9) / 1.8;
-            let b2 = (ny + 0.9) / 1.8;
-            let b0 = 1.0 - b1 - b2;
-            let got = img.get(x, y).unwrap();
-            if b0 < -margin || b1 < -margin || b2 < -margin {
-                st.background += usize::from(got == Vec4::ZERO);
-                continue;
-            }
-            if b0 < margin || b1 < margin || b2 < margin {
-                continue;
-            }
-            let mut d = (got - reference(&Query::new(0, [b0, b1, b2], lod)))
-                .abs()
-                .max_element();
-            if f == Filter::Nearest && d > tol {
-                let e = 1e-5;
-                for (d1, d2) in [(e, 0.0), (-e, 0.0), (0.0, e), (0.0, -e), (e, -e), (-e, e)] {
-                    let q = Query::new(0, [b0 - d1 - d2, b1 + d1, b2 + d2], lod);
-                    d = d.min((got - reference(&q)).abs().max_element());
-                }
-            }
-            st.max = st.max.max(d);
-            st.checked += 1;
-            st.over += usize::from(d > tol);
+    let clear = Vec4::ZERO;
+    let img = rend.render_offscreen(w, h, Mat4::IDENTITY, clear).unwrap();
+    let ours = rasterize(&TRI, &[[0, 1, 2]], &DMat4::IDENTITY, w, h).unwrap();
+    let (s, drawn): (Split, Vec<bool>) = match (path, model) {
+        (GpuPath::Software, None) => {
+            let qs = rend.render_queries_offscreen(w, h, Mat4::IDENTITY).unwrap();
+            let s = render_split::split_exact(&ours, chain, f, &qs.pixels, &img.pixels);
+            (s.unwrap(), qs.pixels.iter().map(Option::is_some).collect())
         }
-    }
+        (GpuPath::Hardware(_), Some(model)) => {
+            let cs = rend.render_coords_offscreen(w, h, Mat4::IDENTITY).unwrap();
+            let s = render_split::split_hardware(&ours, chain, model, f, &cs.pixels, &img.pixels);
+            (s.unwrap(), cs.pixels.iter().map(Option::is_some).collect())
+        }
+        _ => panic!("the hardware path needs its model, the exact path none"),
+    };
     eprintln!(
-        "{path:?} R={} {}: lod {lod:.3}, {} pixels checked, max |diff| {:e}, over {tol:e}: {}, background ok {}",
+        "{path:?} R={} {}: {}",
         chain.resolution(0).get(),
         f.name(),
-        st.checked,
-        st.max,
-        st.over,
-        st.background
+        s.describe()
     );
-    assert!(st.checked > 2000);
-    assert!(st.background > 2000);
-    st
+    let background = drawn
+        .iter()
+        .zip(&img.pixels)
+        .filter(|(d, c)| !**d && **c == clear)
+        .count();
+    assert_eq!(background, drawn.iter().filter(|d| !**d).count());
+    // The triangle covers half the NDC square at 0.9 of its side: 0.405 of the frame.
+    assert!(s.drawn > (w * h) as usize * 2 / 5, "{} drawn", s.drawn);
+    assert!(background > 2000);
+    s
 }
 
 #[test]
@@ -121,20 +93,15 @@ fn flat_triangle_matches_the_cpu_model_per_pixel() {
         for res in [16, 256] {
             let chain = random_triangle(res);
             for f in Filter::ALL {
-                // Barycentrics interpolated by the rasterizer differ from ours by rounding: a
-                // few ulps of position times the colors' slope.
-                let st = flat_triangle(ctx, &chain, GpuPath::Software, f, 1e-5, &mut |q| {
-                    filter::sample(&chain, f, q).unwrap()
-                });
-                assert_eq!(st.over, 0);
+                let s = flat_triangle(ctx, &chain, GpuPath::Software, f, None);
+                assert!(s.passes(), "{}", s.describe());
             }
         }
     });
 }
 
-/// The hardware renderer against the CPU texture-unit model. The rasterizer interpolates the
-/// corners' layout coordinates; the model forms them from the barycentrics: the two differ by
-/// rounding, so a UNORM result may land one 8-bit step (or one sub-texel weight step) away.
+/// The hardware renderer against the CPU texture-unit model (the layout it builds, the rule
+/// calibrated on the device) of each fragment's own 4D coordinate and lod, bit for bit.
 #[test]
 fn hardware_renderer_matches_the_texture_unit_model_per_pixel() {
     with_context(
@@ -145,31 +112,11 @@ fn hardware_renderer_matches_the_texture_unit_model_per_pixel() {
                 for format in meshcolors_vulkan::filterable_formats(ctx) {
                     let hw = meshcolors_vulkan::HardwareOptions::default();
                     let config = common::model_config(ctx, format, hw);
-                    let mut model = TextureUnitSampler::new(&chain, config).unwrap();
-                    let (tol, allowed) = match format {
-                        // One 8-bit step plus one sub-texel weight step of a full-range texel pair.
-                        TexelFormat::Rgba8Unorm => (2.0 / 255.0 + 1e-6, 0),
-                        _ => (2e-4, 0),
-                    };
+                    let model = TextureUnitSampler::new(&chain, config).unwrap();
                     for f in Filter::ALL {
-                        let st = flat_triangle(
-                            ctx,
-                            &chain,
-                            GpuPath::Hardware(format),
-                            f,
-                            tol,
-                            &mut |q| {
-                                let mut o = [Vec4::ZERO];
-                                model.sample(f, std::slice::from_ref(q), &mut o).unwrap();
-                                o[0]
-                            },
-                        );
-                        assert!(
-                            st.over <= allowed,
-                            "{format} {}: {} over",
-                            f.name(),
-                            st.over
-                        );
+                        let path = GpuPath::Hardware(format);
+                        let s = flat_triangle(ctx, &chain, path, f, Some(&model));
+                        assert!(s.passes(), "{format} {}: {}", f.name(), s.describe());
                     }
                 }
             }
