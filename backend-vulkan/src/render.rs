@@ -24,6 +24,10 @@ use crate::{
     Bind, Buffer, Context, GpuPath, GraphicsPipeline, Image, Location, Resource, TargetDesc,
 };
 
+// `Renderer::with_render_mesh`: a child module, so that it sets the vertex buffer.
+#[path = "render_mesh.rs"]
+mod render_mesh;
+
 /// Color formats [`Renderer`] renders into and reads back.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub enum ColorFormat {

@@ -500,6 +500,11 @@ pub(crate) struct HardwareScene {
 }
 
 impl HardwareScene {
+    /// The layout the scene samples (for `render_mesh`'s per-corner 4D coordinates).
+    pub(crate) fn layout(&self) -> &TextureLayout {
+        &self._data.layout
+    }
+
     pub(crate) async fn new(
         ctx: &GpuContext,
         chain: &MipChain,

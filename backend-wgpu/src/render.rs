@@ -18,6 +18,10 @@ use crate::hardware::{HardwareOptions, HardwareScene, HwVertex};
 use crate::software::{DenseBuffers, Params, buffer_entry, filter_code};
 use crate::{GpuContext, GpuPath, sampler::bind};
 
+// `Renderer::with_render_mesh`: a child module, so that it sets the vertex buffer.
+#[path = "render_mesh.rs"]
+mod render_mesh;
+
 /// How to build a [`Renderer`].
 #[derive(Debug, Clone, PartialEq)]
 pub struct RenderOptions {
