@@ -30,6 +30,12 @@ use meshcolors::{Color, Filter, Query, filter};
 use crate::exact::{Lattice, unpack};
 use crate::prefetch;
 
+#[cfg(target_arch = "x86_64")]
+mod avx2;
+
+#[cfg(target_arch = "x86_64")]
+pub(crate) use avx2::all_valid as all_valid_avx2;
+
 /// Queries whose taps are computed together, one SIMD lane each (8 `f32` fill an AVX2
 /// register).
 const LANES: usize = 8;
@@ -92,15 +98,8 @@ impl Lattice {
         #[cfg(target_arch = "x86_64")]
         if std::is_x86_feature_detected!("avx2") {
             // SAFETY: the CPU has AVX2, checked just above.
-            return unsafe { self.pipelined_avx2(filter, queries, out) };
+            return unsafe { avx2::sample(self, filter, queries, out) };
         }
-        self.pipelined(filter, queries, out)
-    }
-
-    /// [`Lattice::pipelined`] compiled for AVX2.
-    #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx2")]
-    fn pipelined_avx2(&self, filter: Filter, queries: &[Query], out: &mut [Color]) {
         self.pipelined(filter, queries, out)
     }
 
@@ -358,6 +357,132 @@ mod tests {
     fn level_start_in_closed_form_is_the_table() {
         for (k, &s) in LEVEL_START.iter().enumerate() {
             assert_eq!(level_start(k as i32) as usize, s, "k = {k}");
+        }
+    }
+
+    /// SplitMix64.
+    fn next(state: &mut u64) -> u64 {
+        *state = state.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = *state;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        z ^ (z >> 31)
+    }
+
+    /// A lattice of `levels.len()` faces with random signed colors (some `-0`), and queries on
+    /// lattice points, edges and vertices, with huge, tiny and unnormalised weights and lods
+    /// at and beside every half level.
+    fn lattice_and_queries(levels: &[u8], mips: bool, n: usize) -> (Lattice, Vec<Query>) {
+        let mut rng = 5u64;
+        let lattice = Lattice::build(
+            levels,
+            mips,
+            false,
+            &meshcolors::Limits::DEFAULT,
+            |_, _, _, _| {
+                let r = next(&mut rng);
+                let c = (r >> 40) as f32 / (1u64 << 24) as f32 * 64.0 - 32.0;
+                Ok(Vec4::new(
+                    c,
+                    -c,
+                    if r & 3 == 0 { -0.0 } else { c * 1e-30 },
+                    1.0,
+                ))
+            },
+        )
+        .unwrap();
+        let mut qs = Vec::with_capacity(n);
+        while qs.len() < n {
+            let r = next(&mut rng);
+            let face = (r % levels.len() as u64) as u32;
+            let k = if mips { (r >> 8) % 14 } else { 13 };
+            let res = 1u32 << ((r >> 16) % 7);
+            let i = (next(&mut rng) % u64::from(res + 1)) as u32;
+            let j = (next(&mut rng) % u64::from(res + 1 - i)) as u32;
+            let p = [(res - i - j) as f32, i as f32, j as f32].map(|w| w / res as f32);
+            let u = (next(&mut rng) >> 40) as f32 / (1u64 << 24) as f32;
+            let scale = [1.0, 1e30, 3.0e38, 1.8446744e19, 1e-40][(r >> 24) as usize % 5];
+            let bary = match (r >> 32) % 6 {
+                0 => p,
+                1 => p.map(|w| f32::from_bits(w.to_bits().saturating_add(1))),
+                2 => [1.0 - u, u, 0.0],
+                3 => p.map(|w| w * scale),
+                4 => [-1e-7, u, 1.0 - u + 1e-7],
+                _ => [f32::MAX, f32::MAX * u, 1e-45],
+            };
+            let lod = match k {
+                13 => [f32::NEG_INFINITY, -0.0][(r >> 40) as usize % 2],
+                _ => {
+                    let x = k as f32 * 0.5;
+                    [
+                        x,
+                        f32::from_bits(x.to_bits().wrapping_sub(1)),
+                        f32::INFINITY,
+                    ][(r >> 40) as usize % 3]
+                }
+            };
+            let q = Query::new(face, bary, lod);
+            if q.bary.iter().all(|b| b.is_finite()) && q.bary.iter().any(|&b| b > 0.0) {
+                qs.push(q);
+            }
+        }
+        (lattice, qs)
+    }
+
+    /// The portable pipelined kernel (the fallback off AVX2) and the AVX2 one give the scalar
+    /// kernel's bits (that one is compared with the core by the integration tests).
+    #[test]
+    fn portable_and_avx2_kernels_give_the_scalar_bits() {
+        for mips in [true, false] {
+            let (lattice, qs) = lattice_and_queries(&[0, 1, 3, 5, 6, 2, 5, 4, 10], mips, 5003);
+            for filter in Filter::ALL {
+                let mut want = vec![Vec4::ZERO; qs.len()];
+                lattice.sample_f32(filter, &qs, &mut want);
+                let bits = |v: &[Vec4]| -> Vec<[u32; 4]> {
+                    v.iter().map(|c| c.to_array().map(f32::to_bits)).collect()
+                };
+                let mut got = vec![Vec4::NAN; qs.len()];
+                lattice.pipelined(filter, &qs, &mut got);
+                assert_eq!(bits(&got), bits(&want), "portable {filter:?} mips {mips}");
+                #[cfg(target_arch = "x86_64")]
+                if std::is_x86_feature_detected!("avx2") {
+                    let mut got = vec![Vec4::NAN; qs.len()];
+                    // SAFETY: the CPU has AVX2.
+                    unsafe { avx2::sample(&lattice, filter, &qs, &mut got) };
+                    assert_eq!(bits(&got), bits(&want), "avx2 {filter:?} mips {mips}");
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn the_avx2_validation_is_plainly_valid() {
+        #[cfg(target_arch = "x86_64")]
+        if std::is_x86_feature_detected!("avx2") {
+            let good = Query::new(2, [0.0, 0.0, 1e-45], f32::NEG_INFINITY);
+            let bad = [
+                Query::new(3, [1.0, 0.0, 0.0], 0.0),
+                Query::new(u32::MAX, [1.0, 0.0, 0.0], 0.0),
+                Query::new(0, [0.0, -0.0, -1.0], 0.0),
+                Query::new(0, [f32::INFINITY, 1.0, 0.0], 0.0),
+                Query::new(0, [1.0, f32::NAN, 0.0], 0.0),
+                Query::new(0, [1.0, 0.0, f32::NEG_INFINITY], 0.0),
+                Query::new(0, [1.0, 0.0, 0.0], f32::NAN),
+            ];
+            for len in [0, 1, 7, 8, 9, 16, 23] {
+                let mut qs = vec![good; len];
+                // SAFETY: the CPU has AVX2.
+                assert!(unsafe { all_valid_avx2(&qs, 3) });
+                assert_eq!(unsafe { all_valid_avx2(&qs, 0) }, len == 0);
+                for at in 0..len {
+                    for b in bad {
+                        qs[at] = b;
+                        assert!(!crate::sampler::plainly_valid(&b, 3));
+                        assert!(!unsafe { all_valid_avx2(&qs, 3) }, "{b:?} at {at} of {len}");
+                        qs[at] = good;
+                    }
+                }
+            }
         }
     }
 }

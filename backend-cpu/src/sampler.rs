@@ -263,9 +263,7 @@ impl CpuSampler {
             let faces = self.topology.face_count();
             if out.len() != queries.len()
                 || !self.capabilities.filters.contains(filter)
-                || !queries
-                    .iter()
-                    .fold(true, |ok, q| ok & plainly_valid(q, faces))
+                || !all_plainly_valid(queries, faces)
             {
                 validate_batch(&self.topology, &self.capabilities, filter, queries, out)?;
             }
@@ -295,7 +293,7 @@ impl CpuSampler {
             if self.lattice.mips
                 && queries
                     .par_chunks(CHUNK)
-                    .all(|c| c.iter().fold(true, |ok, q| ok & plainly_valid(q, faces)))
+                    .all(|c| all_plainly_valid(c, faces))
             {
                 return Ok(());
             }
@@ -346,7 +344,7 @@ impl CpuSampler {
 /// [`Query::validate`] as a `bool`, without branches: the face is in range, every barycentric
 /// is finite and one is positive, the lod is not NaN. Exactly the queries `validate` accepts.
 #[inline(always)]
-fn plainly_valid(q: &Query, faces: u32) -> bool {
+pub(crate) fn plainly_valid(q: &Query, faces: u32) -> bool {
     let [b0, b1, b2] = q.bary;
     (q.face < faces)
         & b0.is_finite()
@@ -354,6 +352,18 @@ fn plainly_valid(q: &Query, faces: u32) -> bool {
         & b2.is_finite()
         & ((b0 > 0.0) | (b1 > 0.0) | (b2 > 0.0))
         & !q.lod.is_nan()
+}
+
+/// Whether every query is [`plainly_valid`]: 8 at a time with AVX2 when the CPU has it.
+fn all_plainly_valid(queries: &[Query], faces: u32) -> bool {
+    #[cfg(target_arch = "x86_64")]
+    if std::is_x86_feature_detected!("avx2") {
+        // SAFETY: the CPU has AVX2, checked just above.
+        return unsafe { crate::pipeline::all_valid_avx2(queries, faces) };
+    }
+    queries
+        .iter()
+        .fold(true, |ok, q| ok & plainly_valid(q, faces))
 }
 
 impl Sampler for CpuSampler {

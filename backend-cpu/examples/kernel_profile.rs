@@ -1,0 +1,300 @@
+//! One kernel on Ptex's query stream, for profilers: what the `sampling` bench times, in a
+//! process small enough to run under `valgrind --tool=cachegrind`, plus two probes of the
+//! memory system the kernels are bound by.
+//!
+//! `kernel_profile FILTER KERNEL [FACES] [QUERIES] [REPS]`
+//! - `FILTER`: `nearest`, `linear0` (linear, finest level), `linear` (random lods), `trilinear`;
+//! - `KERNEL`: `grouped`, `pipelined`, or `none` (builds everything, filters nothing: the
+//!   baseline a profile subtracts);
+//! - `FACES` (default 20 000) faces at `R = 32` on a grid, as in the bench; `QUERIES` (default
+//!   2^20) queries of Ptex's stream; `REPS` (default 5) batches, the median printed.
+//!
+//! `kernel_profile chase BYTES CHAINS`: `CHAINS` independent random pointer chases through a
+//! huge-page-advised buffer of `BYTES`, one cache line a step: the latency of one miss
+//! (`CHAINS = 1`) and how many misses a core overlaps (the time a line as `CHAINS` grows).
+//!
+//! Cachegrind: the difference between a kernel's run and `none`'s, over the queries filtered,
+//! is that kernel's instructions and simulated cache misses a query.
+
+use meshcolors::glam::Vec4;
+use meshcolors::shapes::{self, Shape};
+use meshcolors::{
+    Filter, FilterSet, MeshColors, Query, Requirements, Resolution, Sampler, Topology,
+};
+use meshcolors_cpu::{CpuSampler, Kernel, Mode};
+use std::hint::black_box;
+
+const R: u32 = 32;
+
+/// SplitMix64.
+struct Rng(u64);
+
+impl Rng {
+    fn next(&mut self) -> u64 {
+        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        z ^ (z >> 31)
+    }
+}
+
+/// Ptex's stream, as in the bench: faces and points from seed `0x5eed0001`, lods uniform in
+/// `[0, lod_max]` from seed `0x5eed0002`.
+fn ptex_queries(faces: u32, n: usize, lod_max: f32) -> Vec<Query> {
+    let mut rng = Rng(0x5eed_0001);
+    let mut lods = Rng(0x5eed_0002);
+    let unit = |r: u64| (r >> 40) as f32 * (1.0 / (1u64 << 24) as f32);
+    (0..n)
+        .map(|_| {
+            let face = ((rng.next() >> 32) % u64::from(faces)) as u32;
+            let (mut u, mut v) = (unit(rng.next()), unit(rng.next()));
+            if u + v > 1.0 {
+                (u, v) = (1.0 - u, 1.0 - v);
+            }
+            Query::new(face, [1.0 - u - v, u, v], unit(lods.next()) * lod_max)
+        })
+        .collect()
+}
+
+/// This thread's CPU time in seconds: unlike the wall clock, not stretched when another
+/// process shares the core (a shared machine), though its cache and memory traffic still
+/// count.
+fn cpu_time() -> f64 {
+    #[cfg(target_os = "linux")]
+    {
+        let mut t = libc::timespec {
+            tv_sec: 0,
+            tv_nsec: 0,
+        };
+        // SAFETY: `t` is a valid timespec to write.
+        unsafe { libc::clock_gettime(libc::CLOCK_THREAD_CPUTIME_ID, &mut t) };
+        t.tv_sec as f64 + t.tv_nsec as f64 * 1e-9
+    }
+    #[cfg(not(target_os = "linux"))]
+    {
+        std::time::UNIX_EPOCH
+            .elapsed()
+            .map_or(0.0, |d| d.as_secs_f64())
+    }
+}
+
+/// `AnonHugePages` of this process (Linux), or `"?"`.
+fn anon_huge_pages() -> String {
+    std::fs::read_to_string("/proc/self/smaps_rollup")
+        .ok()
+        .and_then(|s| {
+            s.lines()
+                .find(|l| l.starts_with("AnonHugePages"))
+                .map(|l| l.split_whitespace().skip(1).collect::<Vec<_>>().join(" "))
+        })
+        .unwrap_or_else(|| "?".into())
+}
+
+fn median(mut v: Vec<f64>) -> f64 {
+    v.sort_by(f64::total_cmp);
+    v[v.len() / 2]
+}
+
+fn chase(bytes: usize, chains: usize) {
+    const LINE: usize = 64;
+    let lines = bytes / LINE;
+    // One `usize` a line (the rest of the line is padding): a random cyclic permutation.
+    let mut next: Vec<usize> = Vec::with_capacity(lines * (LINE / size_of::<usize>()));
+    #[cfg(target_os = "linux")]
+    {
+        let start = (next.as_ptr() as usize).next_multiple_of(2 << 20);
+        let end = (next.as_ptr() as usize + bytes) / (2 << 20) * (2 << 20);
+        if end > start {
+            // SAFETY: inside the allocation; the advice only picks the page size.
+            unsafe { libc::madvise(start as *mut libc::c_void, end - start, libc::MADV_HUGEPAGE) };
+        }
+    }
+    next.resize(lines * (LINE / size_of::<usize>()), 0);
+    let mut order: Vec<usize> = (0..lines).collect();
+    let mut rng = Rng(7);
+    for n in (1..lines).rev() {
+        order.swap(n, (rng.next() % (n as u64 + 1)) as usize);
+    }
+    for w in 0..lines {
+        next[order[w] * 8] = order[(w + 1) % lines] * 8;
+    }
+    let steps = 1 << 22;
+    let mut at: Vec<usize> = (0..chains).map(|c| order[c * lines / chains] * 8).collect();
+    let mut times = Vec::new();
+    for _ in 0..5 {
+        let t = cpu_time();
+        for _ in 0..steps / chains {
+            for a in at.iter_mut() {
+                *a = next[*a];
+            }
+        }
+        black_box(&at);
+        times.push((cpu_time() - t) * 1e9 / steps as f64);
+    }
+    println!("AnonHugePages {}", anon_huge_pages());
+    println!(
+        "chase: {} MiB, {chains} chains: {:.2} ns a line ({:.1} ns a step of one chain)",
+        bytes >> 20,
+        median(times.clone()),
+        median(times) * chains as f64
+    );
+}
+
+/// Random lines of a `bytes` buffer read through a software prefetch `ahead` lines before
+/// each load (`hint`: 0 for `prefetcht0`, 1 for `prefetcht1`, 2 for `prefetcht2`, 3 for
+/// `prefetchnta`): the most lines a second one core fetches when the addresses are known
+/// early, as the pipelined kernel's are.
+fn prefetched(bytes: usize, ahead: usize, hint: usize) {
+    let lines = bytes / 64;
+    let mut buf: Vec<Vec4> = Vec::with_capacity(lines * 4);
+    #[cfg(target_os = "linux")]
+    {
+        let start = (buf.as_ptr() as usize).next_multiple_of(2 << 20);
+        let end = (buf.as_ptr() as usize + bytes) / (2 << 20) * (2 << 20);
+        if end > start {
+            // SAFETY: inside the allocation; the advice only picks the page size.
+            unsafe { libc::madvise(start as *mut libc::c_void, end - start, libc::MADV_HUGEPAGE) };
+        }
+    }
+    buf.resize(lines * 4, Vec4::ONE);
+    let mut rng = Rng(9);
+    let n = 1 << 22;
+    let idx: Vec<u32> = (0..n)
+        .map(|_| (rng.next() % lines as u64) as u32 * 4)
+        .collect();
+    let mut times = Vec::new();
+    for _ in 0..5 {
+        let t = cpu_time();
+        let mut acc = Vec4::ZERO;
+        for k in 0..n {
+            #[cfg(target_arch = "x86_64")]
+            if let Some(&a) = idx.get(k + ahead) {
+                use core::arch::x86_64::*;
+                let p = buf.as_ptr().wrapping_add(a as usize).cast::<i8>();
+                // SAFETY: prefetches never fault.
+                unsafe {
+                    match hint {
+                        0 => _mm_prefetch::<_MM_HINT_T0>(p),
+                        1 => _mm_prefetch::<_MM_HINT_T1>(p),
+                        2 => _mm_prefetch::<_MM_HINT_T2>(p),
+                        _ => _mm_prefetch::<_MM_HINT_NTA>(p),
+                    }
+                }
+            }
+            acc += buf[idx[k] as usize];
+        }
+        black_box(acc);
+        times.push((cpu_time() - t) * 1e9 / n as f64);
+    }
+    println!("AnonHugePages {}", anon_huge_pages());
+    println!(
+        "prefetched: {} MiB, {ahead} lines ahead, hint {hint}: {:.2} ns a line",
+        bytes >> 20,
+        median(times)
+    );
+}
+
+fn main() {
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    let arg = |n: usize, d: usize| args.get(n).map_or(d, |s| s.parse().expect("a number"));
+    if args.first().map(String::as_str) == Some("chase") {
+        return chase(arg(1, 256 << 20), arg(2, 1));
+    }
+    if args.first().map(String::as_str) == Some("prefetched") {
+        return prefetched(arg(1, 256 << 20), arg(2, 32), arg(3, 0));
+    }
+    let (filter, lod0) = match args.first().map(String::as_str) {
+        Some("nearest") => (Filter::Nearest, true),
+        Some("linear0") => (Filter::Linear, true),
+        Some("linear") => (Filter::Linear, false),
+        Some("trilinear") => (Filter::Trilinear, false),
+        _ => panic!("FILTER: nearest, linear0, linear or trilinear"),
+    };
+    let kernel = match args.get(1).map(String::as_str) {
+        Some("grouped") => Some(Kernel::Grouped),
+        Some("pipelined") => Some(Kernel::Pipelined),
+        Some("none") => None,
+        Some("paired") => Some(Kernel::Grouped),
+        _ => panic!("KERNEL: grouped, pipelined, paired or none"),
+    };
+    let faces = arg(2, 20_000);
+    let queries = arg(3, 1 << 20);
+    let reps = arg(4, 5);
+    // A grid of n x n quads has 2 n^2 faces: the smallest grid with at least `faces`.
+    let n = ((faces as f64 / 2.0).sqrt().ceil() as u32).max(1);
+    let Shape { positions, faces } = shapes::grid(n);
+    let topo = Topology::from_triangles(&faces, (n + 1) * (n + 1)).expect("valid grid");
+    let res = vec![Resolution::new(R).expect("power of two"); faces.len()];
+    let mut rng = Rng(1);
+    let colors = MeshColors::from_fn(topo, &res, &positions, |s| {
+        let p = s.position.as_vec3();
+        let noise = (rng.next() >> 40) as f32 / (1u64 << 24) as f32;
+        Vec4::new(p.x.sin(), p.y.cos(), noise, 1.0)
+    })
+    .expect("finite colors");
+    let faces = colors.topology().face_count();
+    let req = Requirements {
+        filters: FilterSet::ALL,
+        mips: true,
+        max_resolution: Resolution::new(R).expect("power of two"),
+        faces,
+        values: Requirements::LDR,
+    };
+    let mut sampler = CpuSampler::from_colors(&colors, &req, Mode::Exact).expect("fits");
+    drop(colors);
+    sampler.set_parallel(false);
+    println!(
+        "huge pages advised: {}, AnonHugePages {}",
+        sampler.huge_pages(),
+        anon_huge_pages()
+    );
+    let lod_max = if lod0 { 0.0 } else { R.trailing_zeros() as f32 };
+    let qs = ptex_queries(faces, queries, lod_max);
+    let mut out = vec![Vec4::ZERO; qs.len()];
+    let Some(kernel) = kernel else {
+        println!("{faces} faces, {queries} queries: built, nothing filtered");
+        return;
+    };
+    if args.get(1).map(String::as_str) == Some("paired") {
+        // Grouped and pipelined batches alternated, the median of the per-round ratios.
+        let (mut g, mut p, mut r) = (Vec::new(), Vec::new(), Vec::new());
+        for _ in 0..reps {
+            let mut one = |k: Kernel| {
+                sampler.set_kernel(k);
+                let t = cpu_time();
+                sampler.sample(filter, &qs, &mut out).expect("valid batch");
+                black_box(&mut out);
+                (cpu_time() - t) * 1e9 / qs.len() as f64
+            };
+            let (a, b) = (one(Kernel::Grouped), one(Kernel::Pipelined));
+            g.push(a);
+            p.push(b);
+            r.push(a / b);
+        }
+        println!(
+            "{faces} faces ({} MiB), {queries} queries, {filter:?}: grouped {:.2} ns, pipelined \
+             {:.2} ns a query, speed-up {:.2}x (paired, median of {reps})",
+            sampler.lattice_bytes() >> 20,
+            median(g),
+            median(p),
+            median(r)
+        );
+        return;
+    }
+    sampler.set_kernel(kernel);
+    let times: Vec<f64> = (0..reps)
+        .map(|_| {
+            let t = cpu_time();
+            sampler.sample(filter, &qs, &mut out).expect("valid batch");
+            black_box(&mut out);
+            (cpu_time() - t) * 1e9 / qs.len() as f64
+        })
+        .collect();
+    println!(
+        "{faces} faces ({} MiB), {queries} queries, {filter:?} {}: {:.2} ns a query (thread CPU time, median of {reps})",
+        sampler.lattice_bytes() >> 20,
+        kernel.name(),
+        median(times)
+    );
+}
