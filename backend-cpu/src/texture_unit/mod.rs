@@ -47,14 +47,17 @@
 //! lookups, sub-texel steps, pages, the weight rules' roundings) and measured by
 //! `examples/layout_report.rs`. Under [`WeightRule::Lavapipe`] it is bit-equal to lavapipe's
 //! hardware path through wgpu and Vulkan on every format, and under
-//! [`WeightRule::SwiftShader`] to SwiftShader's (Chromium's build). Not
-//! modelled: anisotropic filtering, normalised coordinates (a GPU using them adds one
+//! [`WeightRule::SwiftShader`] to SwiftShader's (Chromium's build). Anisotropic filtering
+//! under the Vulkan specification's reference scheme, with and without the seed's proposed
+//! probe clamp, is in [`anisotropic`] (a documented rule, not a measured device). Not
+//! modelled: normalised coordinates (a GPU using them adds one
 //! rounding of `uv / size`, exact when the texture's extent is a power of two, which is why
 //! the GPU backends round it up), the rounding order of any filter unit other than
 //! lavapipe's and SwiftShader's (measured) and threads.
 //!
 //! [`UnormStrategy::ScaleBias`]: meshcolors::UnormStrategy::ScaleBias
 
+pub mod anisotropic;
 pub mod calibrate;
 #[cfg(test)]
 mod tests;
@@ -762,7 +765,22 @@ impl TextureUnitSampler {
     }
 
     fn lookup(&self, t: &TexelCoord) -> Raw {
-        self.bilinear(self.image(t), t.uv)
+        self.bilinear(self.image(t), self.clamp_to_level(t))
+    }
+
+    /// `t.uv` clamped to the centres of its level's outermost texels, as the hardware shader's
+    /// `lookup` does: a coordinate a rounding outside the level's rectangle (a rendered
+    /// fragment's extrapolated attribute) reads the border texel, not the GPU texture's
+    /// padding. Inside a face it changes nothing.
+    #[inline]
+    fn clamp_to_level(&self, t: &TexelCoord) -> [f32; 2] {
+        let o = self.layout.level_offset(t.level).unwrap_or([0, 0]);
+        let s = self.layout.level_size(t.level).unwrap_or([1, 1]);
+        core::array::from_fn(|n| {
+            let lo = o[n] as f32 + 0.5;
+            let hi = (o[n] + s[n]) as f32 - 0.5;
+            t.uv[n].clamp(lo, hi.max(lo))
+        })
     }
 
     fn decode(&self, c: [f32; 4]) -> Color {
@@ -795,7 +813,7 @@ impl TextureUnitSampler {
         match filter {
             Filter::Nearest => {
                 let t = at(blend.fine);
-                self.decode(self.nearest(self.image(&t), t.uv))
+                self.decode(self.nearest(self.image(&t), self.clamp_to_level(&t)))
             }
             Filter::Linear => self.decode(self.lookup(&at(blend.fine)).finish(self.config.weights)),
             Filter::Trilinear => {
