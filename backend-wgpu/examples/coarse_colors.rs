@@ -8,8 +8,10 @@
 //!
 //! ```text
 //! cargo run --release -p meshcolors-wgpu --example coarse_colors -- [--out coarse_colors.png]
-//!     [--size 512] [--levels 3] [--resolution 64] [--frames 20]
+//!     [--size 512] [--levels 3] [--resolution 64] [--frames 20] [--cpu]
 //! ```
+//!
+//! `--cpu` draws with the CPU reference even where there is a GPU.
 
 use std::process::ExitCode;
 use std::time::Instant;
@@ -48,17 +50,31 @@ fn arg(args: &[String], name: &str, default: u32) -> Result<u32, String> {
     }
 }
 
-/// Median seconds of `frames` calls of `f`.
-fn median(frames: u32, mut f: impl FnMut() -> Result<(), Error>) -> Result<f64, Error> {
-    f()?;
-    let mut t: Vec<f64> = (0..frames.max(1))
-        .map(|_| {
-            let s = Instant::now();
-            f().map(|()| s.elapsed().as_secs_f64())
-        })
-        .collect::<Result<_, _>>()?;
-    t.sort_by(f64::total_cmp);
-    Ok(t[t.len() / 2])
+/// Median seconds of `frames` calls each of `a` and `b`, alternated (`a`, `b`, `a`, ...) so
+/// that both see the same machine load, and the median of the per-pair ratios `a / b`.
+fn paired(
+    frames: u32,
+    mut a: impl FnMut() -> Result<(), Error>,
+    mut b: impl FnMut() -> Result<(), Error>,
+) -> Result<(f64, f64, f64), Error> {
+    a()?;
+    b()?;
+    let time = |f: &mut dyn FnMut() -> Result<(), Error>| {
+        let s = Instant::now();
+        f().map(|()| s.elapsed().as_secs_f64())
+    };
+    let (mut ta, mut tb, mut r) = (Vec::new(), Vec::new(), Vec::new());
+    for _ in 0..frames.max(1) {
+        let (x, y) = (time(&mut a)?, time(&mut b)?);
+        ta.push(x);
+        tb.push(y);
+        r.push(x / y);
+    }
+    let med = |mut v: Vec<f64>| {
+        v.sort_by(f64::total_cmp);
+        v[v.len() / 2]
+    };
+    Ok((med(ta), med(tb), med(r)))
 }
 
 fn run() -> Result<(), String> {
@@ -152,7 +168,12 @@ fn run() -> Result<(), String> {
     let eye = Vec3::new(0.9, 0.7, 2.6);
     let cam =
         Mat4::perspective_rh(0.75, 1.0, 0.5, 10.0) * Mat4::look_at_rh(eye, Vec3::ZERO, Vec3::Y);
-    match GpuContext::headless(&HeadlessOptions::default()) {
+    let gpu = if args.iter().any(|a| a == "--cpu") {
+        Err("--cpu".to_string())
+    } else {
+        GpuContext::headless(&HeadlessOptions::default()).map_err(|e| e.to_string())
+    };
+    match gpu {
         Ok(ctx) => {
             println!("device: {}", ctx.describe());
             for path in [
@@ -167,19 +188,16 @@ fn run() -> Result<(), String> {
                     Renderer::with_render_mesh(&ctx, &coarse_chain, &mesh, o.clone()).map_err(e)?;
                 let b =
                     Renderer::with_render_mesh(&ctx, &fine_chain, &fine_render, o).map_err(e)?;
-                let ta = median(frames, || {
-                    a.render_offscreen(size, size, cam, Color::ZERO).map(drop)
-                })
-                .map_err(e)?;
-                let tb = median(frames, || {
-                    b.render_offscreen(size, size, cam, Color::ZERO).map(drop)
-                })
+                let (ta, tb, ratio) = paired(
+                    frames,
+                    || a.render_offscreen(size, size, cam, Color::ZERO).map(drop),
+                    || b.render_offscreen(size, size, cam, Color::ZERO).map(drop),
+                )
                 .map_err(e)?;
                 println!(
-                    "{path:?}: {size}x{size} render with readback, median of {frames}: coarse colors {:.3} ms, render-mesh colors {:.3} ms, ratio {:.3}",
+                    "{path:?}: {size}x{size} render with readback, median of {frames} alternated: coarse colors {:.3} ms, render-mesh colors {:.3} ms, median ratio {ratio:.3}",
                     ta * 1e3,
                     tb * 1e3,
-                    ta / tb
                 );
                 if path == GpuPath::Software {
                     let img = a
@@ -222,16 +240,16 @@ fn run() -> Result<(), String> {
                 s.sample(Filter::Trilinear, &q, &mut c)?;
                 Ok::<_, Error>((q, idx, c))
             };
-            let ta = median(frames, || draw(&mesh, &coarse_chain, &mut sa).map(drop)).map_err(e)?;
-            let tb = median(frames, || {
-                draw(&fine_render, &fine_chain, &mut sb).map(drop)
-            })
+            let (ta, tb, ratio) = paired(
+                frames,
+                || draw(&mesh, &coarse_chain, &mut sa).map(drop),
+                || draw(&fine_render, &fine_chain, &mut sb).map(drop),
+            )
             .map_err(e)?;
             println!(
-                "CPU {size}x{size} raster + exact trilinear, median of {frames}: coarse colors {:.3} ms, render-mesh colors {:.3} ms, ratio {:.3}",
+                "CPU {size}x{size} raster + exact trilinear, median of {frames} alternated: coarse colors {:.3} ms, render-mesh colors {:.3} ms, median ratio {ratio:.3}",
                 ta * 1e3,
                 tb * 1e3,
-                ta / tb
             );
             let (q, idx, c) = draw(&mesh, &coarse_chain, &mut sa).map_err(e)?;
             let mut px = vec![0u8; (size * size * 4) as usize];
