@@ -454,3 +454,63 @@ fn a_triangle_reaching_past_the_boundary_is_not_covered() {
         Err(Error::EmptyMesh)
     );
 }
+
+#[test]
+fn hardware_coordinates_are_the_layouts_at_the_corner_barycentrics() {
+    use meshcolors::{LayoutOptions, MeshColors, MipChain, Resolution, TextureLayout};
+    let s = shapes::grid(4);
+    let t = topo(&s);
+    let res = vec![Resolution::new(16).unwrap(); s.faces.len()];
+    let mc = MeshColors::new(t.clone(), &res).unwrap();
+    let layout = TextureLayout::build(&MipChain::build(&mc), LayoutOptions::default()).unwrap();
+    // At the color corners: corner_coords, bit for bit.
+    let m0 = RenderMesh::subdivide(&t, &s.positions, 0).unwrap();
+    for (n, c) in m0.corners().enumerate() {
+        let want = layout.corner_coords(c.face).unwrap()[n % 3];
+        let got = RenderMesh::hardware_coord(&layout, &c).unwrap();
+        assert_eq!(got.map(f32::to_bits), want.map(f32::to_bits), "corner {n}");
+    }
+    // Inside: the layout maps the coordinate back to the corner's barycentrics, up to the f32
+    // rounding of the two coordinates (half an ulp of the largest, `u`, each), which the unit,
+    // perpendicular axes carry into the barycentrics at most doubled.
+    // Corners of pieces cut from a rotated grid: barycentrics that are not dyadic.
+    let mut render = shapes::grid(3);
+    for p in &mut render.positions {
+        *p = Vec3::new(
+            0.8 * p.x + 0.3 * p.y + 0.2,
+            -0.3 * p.x + 0.8 * p.y + 1.1,
+            0.0,
+        );
+    }
+    let m = RenderMesh::map_onto(&t, &s.positions, &render.positions, &render.faces).unwrap();
+    let coords: Vec<_> = m
+        .corners()
+        .map(|c| (c, RenderMesh::hardware_coord(&layout, &c).unwrap()))
+        .collect();
+    let u = coords
+        .iter()
+        .flat_map(|(_, x)| [x[0].abs(), x[1].abs()])
+        .fold(0.0f32, f32::max);
+    let bound = 2.0 * f64::from(u) * 2f64.powi(-24);
+    let mut worst = 0.0f64;
+    for (c, coord) in &coords {
+        let b = layout.coord_bary(c.face, *coord).unwrap();
+        for (x, y) in b.iter().zip(c.bary) {
+            worst = worst.max((x - f64::from(y)).abs());
+        }
+    }
+    assert!(worst <= bound, "{worst} > {bound}");
+    assert!(worst > 0.0, "the coordinates round");
+    let bad = meshcolors::render_mesh::RenderCorner {
+        position: Vec3::ZERO,
+        face: 32,
+        bary: [1.0, 0.0, 0.0],
+    };
+    assert_eq!(
+        RenderMesh::hardware_coord(&layout, &bad),
+        Err(Error::FaceOutOfRange {
+            face: 32,
+            faces: 32
+        })
+    );
+}
