@@ -183,7 +183,9 @@ pub struct LevelEntry {
     /// Texel offset `x, y` of the level, then the width and height coordinates are
     /// normalised by (the texture's, or for halving levels its mip's).
     pub offset_size: [f32; 4],
-    /// `x`: the mip the level lives in; the rest is padding.
+    /// `x`: the mip the level lives in; `y, z`: the level's width and height in texels, so
+    /// that a lookup clamps its coordinate into the level's rectangle (see the shader's
+    /// `lookup`); `w` is padding.
     pub mip: [f32; 4],
 }
 
@@ -470,7 +472,7 @@ impl HardwarePlan {
             if let Some(e) = levels.get_mut(l as usize) {
                 *e = LevelEntry {
                     offset_size: [o[0] as f32, o[1] as f32, norm[0] as f32, norm[1] as f32],
-                    mip: [f32::from(layout.mip_of(l)), 0.0, 0.0, 0.0],
+                    mip: [f32::from(layout.mip_of(l)), s[0] as f32, s[1] as f32, 0.0],
                 };
             }
             if needed(l) {

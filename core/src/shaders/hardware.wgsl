@@ -53,7 +53,7 @@ struct FaceFrame {
 struct Level {
     // xy: the level's offset on the page (texels); zw: the size uv is divided by.
     offset_size: vec4<f32>,
-    // x: the hardware mip holding the level.
+    // x: the hardware mip holding the level; yz: the level's size in texels.
     mip: vec4<f32>,
 }
 
@@ -76,9 +76,15 @@ struct HwParams {
 @group(0) @binding(3) var<uniform> params: HwParams;
 
 // One lookup at level l of face f, at texel coordinate uv (in the level's frame, offset added).
+// uv is first clamped to the centres of the level's outermost texels: a fragment a rounding
+// outside its face at the level's border (rasterizers extrapolate attributes there) reads the
+// border texel, never the texture's padding beyond the layout (a power-of-two extent), which
+// holds zeros. Inside a face the clamp changes nothing. `TextureUnitSampler` clamps alike.
 fn lookup(f: FaceFrame, l: u32, uv: vec2<f32>) -> vec4<f32> {
     let lv = params.levels[l];
-    let coord = uv / lv.offset_size.zw;
+    let lo = lv.offset_size.xy + vec2<f32>(0.5);
+    let hi = lv.offset_size.xy + lv.mip.yz - vec2<f32>(0.5);
+    let coord = clamp(uv, lo, hi) / lv.offset_size.zw;
     return textureSampleLevel(atlas, samp, coord, f.page, lv.mip.x);
 }
 
