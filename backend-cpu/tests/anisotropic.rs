@@ -480,6 +480,7 @@ fn grazing_planes_error_against_the_exact_path() {
                 "hw anisotropic",
                 "proposed, clamped",
                 "proposed, discard",
+                "exact, in-face",
                 "exact f32",
             ];
             // [path] x [near edges, away, all]
@@ -492,6 +493,7 @@ fn grazing_planes_error_against_the_exact_path() {
                 let gold = anisotropic::sample_f64(&s.chain, q, &exact_opts).unwrap();
                 let exact = anisotropic::sample(&s.chain, q, &exact_opts).unwrap();
                 let set = anisotropic::probes(&s.chain, q, &exact_opts).unwrap();
+                let in_face = exact_in_face(&s.chain, q, &set);
                 exact_probes += set.len() as u64;
                 crossings += u64::from(set.crossings());
                 // Cost in level reads (a bilinear lookup on the model, a linear read of one
@@ -525,7 +527,7 @@ fn grazing_planes_error_against_the_exact_path() {
                         outside_range[p] += usize::from(out);
                     }
                 }
-                let paths = [tri[k], hw[0][k], hw[1][k], hw[2][k], exact];
+                let paths = [tri[k], hw[0][k], hw[1][k], hw[2][k], in_face, exact];
                 for (path, c) in paths.into_iter().enumerate() {
                     st[path][usize::from(!near)].add(c, gold);
                     st[path][2].add(c, gold);
@@ -585,6 +587,37 @@ fn grazing_planes_error_against_the_exact_path() {
             assert!(st[1][1].rms() < st[0][1].rms(), "{}", s.name);
         }
     }
+}
+
+/// The exact path's kernel with the proposed change's clamp instead of the walk: every probe
+/// at `p + o_k a` in the pixel's own face, its barycentrics clamped to the face as the model's
+/// clamped probes are. What the proposed change could reach with the exact kernel: the part of
+/// the error near edges that comes from not reading the neighbouring faces at all.
+fn exact_in_face(chain: &MipChain, q: &FootprintQuery, set: &anisotropic::ProbeSet) -> Vec4 {
+    let n = set.len();
+    let el = set.ellipse;
+    let m = if n > 1 {
+        el.major / set.ratio
+    } else {
+        el.major
+    };
+    let b = q.bary.map(f64::from);
+    let s = b[0] + b[1] + b[2];
+    let mut acc = meshcolors::glam::DVec4::ZERO;
+    for (k, p) in set.as_slice().iter().enumerate() {
+        let bary = if n == 1 {
+            q.bary
+        } else {
+            let o = (k as f64 / (n - 1) as f64 - 0.5) * (el.major - m) / el.major;
+            std::array::from_fn(|c| (b[c] / s + o * el.axis[c]) as f32)
+        };
+        // The same absolute level in the pixel's face (filter clamps the weights).
+        let lod = p.query.lod - f32::from(chain.face_level(p.query.face))
+            + f32::from(chain.face_level(q.face));
+        let probe = Query::new(q.face, bary, lod);
+        acc += filter::sample_f64(chain, Filter::Trilinear, &probe).unwrap();
+    }
+    (acc / n as f64).as_vec4()
 }
 
 fn scene((chain, positions, faces): (MipChain, Vec<Vec3>, Vec<[u32; 3]>)) -> Scene {
