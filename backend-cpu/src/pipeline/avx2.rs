@@ -36,7 +36,7 @@ use crate::exact::Lattice;
 const LANES: usize = 8;
 
 /// How many blocks ahead the taps are computed and their lines prefetched into L2.
-const AHEAD: usize = 8;
+const AHEAD: usize = 6;
 
 /// How many blocks ahead the face-table entries are prefetched.
 const FACES_AHEAD: usize = 2 * AHEAD;
