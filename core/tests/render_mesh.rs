@@ -514,3 +514,43 @@ fn hardware_coordinates_are_the_layouts_at_the_corner_barycentrics() {
         })
     );
 }
+
+#[test]
+fn subdivision_shares_vertices_under_any_winding_and_topology() {
+    // A grid with every third face flipped, plus a fin: a third face on an interior edge
+    // (non-manifold), and an isolated vertex.
+    let mut s = shapes::grid(3);
+    for (n, f) in s.faces.iter_mut().enumerate() {
+        if n % 3 == 0 {
+            f.swap(1, 2);
+        }
+    }
+    s.positions.push(Vec3::new(1.5, 1.5, 1.0));
+    s.faces.push([5, 10, 16]);
+    s.positions.push(Vec3::new(9.0, 9.0, 9.0));
+    let t = topo(&s);
+    let k = 2;
+    let m = RenderMesh::subdivide(&t, &s.positions, k).unwrap();
+    let n = 1u64 << k;
+    let expect = u64::from(t.vertex_count())
+        + u64::from(t.edge_count()) * (n - 1)
+        + u64::from(t.face_count()) * (n - 1) * (n - 2) / 2;
+    assert_eq!(m.positions().len() as u64, expect);
+    // Each render vertex has one position; every corner using it is the point its own face's
+    // barycentrics give (up to the rounding to f32: half an ulp of coordinates below 4,
+    // 2^-23), so faces agree on shared vertices whatever their direction.
+    for tri in m.triangles() {
+        for (c, &v) in tri.vertices.iter().enumerate() {
+            let want = color_point(&s, tri.face, tri.bary[c]);
+            let got = m.positions()[v as usize].as_dvec3();
+            assert!(
+                (got - want).abs().max_element() <= 2f64.powi(-22),
+                "vertex {v}"
+            );
+        }
+    }
+    // The isolated vertex keeps its place and no triangle uses it.
+    let iso = s.positions.len() as u32 - 1;
+    assert_eq!(m.positions()[iso as usize], Vec3::new(9.0, 9.0, 9.0));
+    assert!(m.triangles().iter().all(|t| !t.vertices.contains(&iso)));
+}
