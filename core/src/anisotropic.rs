@@ -22,13 +22,12 @@
 //! - it is the metric in which the mip chain's filter is round: the hat of [`crate::MipChain`]
 //!   weighs the six lattice neighbours alike, and they are the six unit vectors of this metric.
 //!
-//! Along the axes `b1` and `b2` it agrees with the `(b1, b2)` metric; along the third lattice
-//! direction `(1, -1)` (the edge `v1 v2`) it is `1/sqrt(2)` of it. So for a footprint along one
-//! of the face's legs the level of detail is that of [`crate::filter::lod_from_footprint`];
-//! otherwise the two differ by at most `log2(sqrt(2)) = 0.5` level (lattice metric finer) and
-//! `log2(sqrt(2/3)) = -0.29` (coarser). Which metric is physically right depends on the shape
-//! of the triangles in 3D (equilateral: this one; right isosceles: the texel one), which the
-//! mesh-colors data does not know.
+//! Along the axes `b1` and `b2` it agrees with the `(b1, b2)` metric; in other directions a
+//! length differs by a factor from `1/sqrt(2)` (along `(1, -1)`, the edge `v1 v2`) to
+//! `sqrt(3/2)` (along `(1, 1)`), so a level of detail taken in one metric is up to 0.5 level
+//! below or 0.29 level above the other's. Which metric is physically right depends on the
+//! shape of the triangles in 3D (equilateral: this one; right isosceles: the texel one),
+//! which the mesh-colors data does not know.
 //!
 //! # Kernel
 //! With `sigma1 >= sigma2` the semi-axes of the ellipse in the lattice metric (the singular
@@ -275,7 +274,12 @@ pub struct WalkEnd {
 
 /// Walks from the point `start` of `face` (barycentrics, non-negative, summing to 1) along the
 /// barycentric displacement `delta` (summing to 0), across edges by parallelogram unfolding
-/// (see the [module docs](self), "Crossing edges"). `face` must be in range.
+/// (see the [module docs](self), "Crossing edges"). Inputs off those rules (weights that
+/// do not sum to 1, a displacement that does not sum to 0) are walked as given, without a
+/// panic, to a point that means nothing.
+///
+/// # Panics
+/// If `face` is out of range; [`Topology::check_face`] says whether it is.
 pub fn walk(topo: &Topology, face: u32, start: [f64; 3], delta: [f64; 3]) -> WalkEnd {
     let (mut f, mut p, mut d) = (face, start, delta);
     let mut crossings = 0;

@@ -628,3 +628,31 @@ fn the_boundary_clamps_probes_onto_the_edge() {
     let c = anisotropic::sample(&chain, &q, &AnisotropicOptions::default()).unwrap();
     assert!(c.is_finite());
 }
+
+#[test]
+fn walks_cross_non_manifold_edges_into_the_first_other_face() {
+    // Edge (0, 1) has three faces; from face 1 a walk across it goes into face 0 (the first
+    // other face listed), from face 0 into face 1.
+    let topo = Topology::from_triangles(&[[0, 1, 2], [1, 0, 3], [0, 1, 4]], 5).unwrap();
+    let e = topo.face_edges(0)[0].edge;
+    assert_eq!(
+        topo.edge_faces(e)
+            .iter()
+            .map(|&(f, _)| f)
+            .collect::<Vec<_>>(),
+        [0, 1, 2]
+    );
+    // In face 1 = (1, 0, 3): from the middle of its edge (1, 0) away from vertex 3.
+    let end = anisotropic::walk(&topo, 1, [0.4, 0.4, 0.2], [0.2, 0.2, -0.4]);
+    assert_eq!(end.face, 0);
+    assert_eq!(end.crossings, 1);
+    // Unfolded: (w1, w0, w3) = (0.6, 0.6, -0.2) becomes 0.4, 0.4 on the edge and 0.2 on
+    // vertex 2.
+    for (got, want) in end.bary.iter().zip([0.4, 0.4, 0.2]) {
+        assert!((got - want).abs() < 1e-12, "{:?}", end.bary);
+    }
+    let end = anisotropic::walk(&topo, 2, [0.4, 0.4, 0.2], [0.2, 0.2, -0.4]);
+    assert_eq!(end.face, 0);
+    let end = anisotropic::walk(&topo, 0, [0.4, 0.4, 0.2], [0.2, 0.2, -0.4]);
+    assert_eq!(end.face, 1);
+}

@@ -57,6 +57,18 @@
 //! under every placement, so they differ only where a probe leaves the face, and a
 //! footprint of one probe is bit-equal to the model's trilinear path at `lambda'` (tested).
 //!
+//! # Measured
+//! `backend-cpu/tests/anisotropic.rs` renders grazing planes (every pixel counted is seen at
+//! 80 degrees or more from the normal; unit faces at `R = 16`, `max_anisotropy` 16) and
+//! compares each path with the exact path's `f64` gold. Away from face edges anisotropic
+//! hardware is within 0.005 RMS of the exact path (trilinear: 0.12). Near edges (about half
+//! the pixels: some probe leaves the face) plain hardware is 0.08 RMS off on a square grid,
+//! and the proposed change does not remove that: clamped 0.08, discarding 0.11; on an
+//! equilateral grid 0.076, 0.059 and 0.10. The exact kernel itself, clamped to the pixel's
+//! face, is as far off (0.086 and 0.058): the error near edges is the part of the footprint
+//! that lies in the neighbouring faces, which no placement inside the shaded triangle reads.
+//! Cost: about 10.6 probes per pixel, 7.7 times trilinear's bilinear lookups.
+//!
 //! # Input rules
 //! As [`meshcolors::anisotropic`]: NaN derivatives are [`Error::InvalidQuery`]; a footprint
 //! whose squared texel length overflows `f32` (a derivative above about `1.8e19`, or
