@@ -23,6 +23,9 @@ use serde::Serialize;
 
 use crate::Scene;
 
+/// [`RasterSplit::reference`] of an exact-path render.
+const EXACT_REFERENCE: &str = "CPU exact filter";
+
 /// What the split found for one render ([`meshcolors_cpu::render_split::Split`], for reports).
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct RasterSplit {
@@ -73,6 +76,11 @@ impl RasterSplit {
         self.split.rasterization_within_bounds()
     }
 
+    /// Whether the colors were held to a texture-unit model (a hardware-path render).
+    pub fn is_model(&self) -> bool {
+        self.reference != EXACT_REFERENCE
+    }
+
     /// One line for reports.
     pub fn describe(&self) -> String {
         format!("{} (reference: {})", self.split.describe(), self.reference)
@@ -92,7 +100,7 @@ pub fn split(
     image: &[Vec4],
 ) -> Result<RasterSplit, Error> {
     let s = render_split::split_exact(&scene.gbuffer, &scene.chain, filter, queries, image)?;
-    Ok(RasterSplit::new("CPU exact filter".into(), s))
+    Ok(RasterSplit::new(EXACT_REFERENCE.into(), s))
 }
 
 /// Splits a hardware-path render whose fragments filtered `coords`; the colors are held to

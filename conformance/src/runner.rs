@@ -690,6 +690,12 @@ fn record(
             match o.raster {
                 Some(Ok(sp)) => {
                     raster_note = format!("; {}", sp.describe());
+                    if sp.is_model() {
+                        // A hardware render's sampling is its model diff: each pixel against
+                        // the model of the fragment's own coordinate, bit for bit.
+                        rec.model = Some(sp.reference.clone());
+                        rec.model_pixels_differing = Some(sp.sampling_differing);
+                    }
                     if sp.sampling_differing > 0 || !sp.within_bounds() {
                         rec.passed = false;
                     } else if !gold_passed && rec.nothing_compared.is_none() {
