@@ -12,8 +12,10 @@
 //! [`meshcolors_cpu::WeightRule::Lavapipe`]; SwiftShader: [`meshcolors_cpu::WeightRule::SwiftShader`]).
 //! A device no modelled rule matches fails every model diff, naming the closest rule.
 //!
-//! Only sample runs get it: a render run rasterizes on the GPU, so its barycentrics and lods
-//! are not the suite's queries and a bit-level comparison does not apply.
+//! Sample runs are diffed against the model at the suite's queries. A render run rasterizes on
+//! the GPU, so its sample points are not the suite's: its hardware-path renders read back each
+//! fragment's own 4D coordinate and lod instead, and the model filters those
+//! ([`crate::raster_split::split_hardware`]), bit for bit as well.
 
 use std::collections::HashMap;
 use std::sync::{Mutex, OnceLock};
