@@ -19,8 +19,8 @@ use std::time::Instant;
 use glam::{Mat4, Vec3, Vec4};
 use meshcolors::render_mesh::{Normals, RenderMesh};
 use meshcolors::{
-    Color, Error, Filter, FilterSet, LayoutOptions, MeshColors, MipChain, Requirements, Resolution,
-    Sampler, TexelFormat, TextureLayout, Topology, filter, shapes,
+    Color, Error, Filter, FilterSet, LayoutOptions, LevelPlacement, MeshColors, MipChain, Packing,
+    Requirements, Resolution, Sampler, TexelFormat, TextureLayout, Topology, filter, shapes,
 };
 use meshcolors_cpu::raster::{Derivatives, rasterize_render_mesh};
 use meshcolors_cpu::{CpuSampler, Mode};
@@ -131,39 +131,49 @@ fn run() -> Result<(), String> {
         coarse.faces.len(),
         mesh.triangle_count()
     );
-    println!(
-        "| colors on | samples (all levels) | MeshColors bytes | layout bytes (Rgba8Unorm, paired, tight) |"
-    );
-    println!("|---|---|---|---|");
-    let mut layout_bytes = [0u64; 2];
-    for (n, (name, chain, mc)) in [
+    println!("| colors on | samples (all levels) | MeshColors bytes |");
+    println!("|---|---|---|");
+    for (name, chain, mc) in [
         ("coarse mesh", &coarse_chain, &coarse_colors),
         ("render mesh", &fine_chain, &fine_colors),
-    ]
-    .into_iter()
-    .enumerate()
-    {
-        let format = TexelFormat::Rgba8Unorm;
-        let layout = TextureLayout::build(
-            chain,
-            LayoutOptions {
-                format,
-                ..LayoutOptions::default()
-            },
-        )
-        .map_err(e)?;
-        let bytes = layout.memory().bytes(format);
-        layout_bytes[n] = bytes;
+    ] {
         println!(
-            "| {name} | {} | {} | {bytes} |",
+            "| {name} | {} | {} |",
             chain.stored_samples(),
             mc.heap_bytes()
         );
     }
+    // The layout duplicates each face's edge and vertex samples (and adds corrections), so it
+    // grows with the face count at a fixed sample count: the seed's reason for coarse colors.
     println!(
-        "layout memory, render mesh / coarse mesh: {:.2}",
-        layout_bytes[1] as f64 / layout_bytes[0] as f64
+        "| layout (Rgba8Unorm) | allocated bytes, coarse | allocated bytes, render | render / coarse | used texels, coarse | used texels, render | render / coarse |"
     );
+    println!("|---|---|---|---|---|---|---|");
+    for packing in [Packing::Block, Packing::Paired, Packing::Quad] {
+        for placement in LevelPlacement::ALL {
+            let format = TexelFormat::Rgba8Unorm;
+            let options = LayoutOptions {
+                packing,
+                placement,
+                format,
+                ..LayoutOptions::default()
+            };
+            // Allocated bytes, and texels holding a sample or a correction (all levels).
+            let measure = |chain: &MipChain| {
+                TextureLayout::build(chain, options.clone()).map(|l| {
+                    let m = l.memory();
+                    (m.bytes(format), m.used_texels.iter().sum::<u64>())
+                })
+            };
+            let (a, ua) = measure(&coarse_chain).map_err(e)?;
+            let (b, ub) = measure(&fine_chain).map_err(e)?;
+            println!(
+                "| {packing:?}, {placement:?} | {a} | {b} | {:.2} | {ua} | {ub} | {:.2} |",
+                b as f64 / a as f64,
+                ub as f64 / ua as f64
+            );
+        }
+    }
 
     let eye = Vec3::new(0.9, 0.7, 2.6);
     let cam =
