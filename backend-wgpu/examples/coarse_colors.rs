@@ -160,7 +160,7 @@ fn run() -> Result<(), String> {
             };
             // Allocated bytes, and texels holding a sample or a correction (all levels).
             let measure = |chain: &MipChain| {
-                TextureLayout::build(chain, options.clone()).map(|l| {
+                TextureLayout::build(chain, options).map(|l| {
                     let m = l.memory();
                     (m.bytes(format), m.used_texels.iter().sum::<u64>())
                 })
