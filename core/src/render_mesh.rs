@@ -269,8 +269,8 @@ impl RenderMesh {
     /// [`Error::NonFinite`] for a displacement (index: the render vertex) or a displaced
     /// position that is not finite; [`Error::TooLarge`] past [`MAX_SUBDIVISION_LEVELS`],
     /// [`MAX_TRIANGLES`], `u32::MAX` render vertices or the color topology's limits (12 bytes
-    /// per render vertex, 52 per triangle, 1 per vertex while building, plus 24 per color
-    /// vertex for [`Normals::Interpolated`]).
+    /// per render vertex, 52 per triangle, and while building 1 per render vertex and 24 per
+    /// color vertex, 48 with [`Normals::Interpolated`]).
     pub fn subdivide_displaced(
         color: &Topology,
         positions: &[Vec3],
@@ -313,12 +313,14 @@ impl RenderMesh {
         }
         const WHAT: &str = "render mesh (bytes)";
         let limits: Limits = *topo.limits();
+        // The color positions in f64, and the vertex normals.
         let normal_bytes = if matches!(displace, Some((Normals::Interpolated, _))) {
             24 * nv
         } else {
             0
         };
-        let bytes = triangles * TRIANGLE_BYTES + vertices * (VERTEX_BYTES + 1) + normal_bytes;
+        let bytes =
+            triangles * TRIANGLE_BYTES + vertices * (VERTEX_BYTES + 1) + 24 * nv + normal_bytes;
         limits.check(WHAT, bytes, 1)?;
 
         let p64: Vec<DVec3> = positions.iter().map(|p| p.as_dvec3()).collect();
