@@ -54,8 +54,8 @@ impl Renderer {
     ) -> Result<Self, Error> {
         mesh.check_colors(chain.topology())?;
         let corners = u64::from(mesh.triangle_count()) * 3;
-        // Both vertex kinds are 32 bytes.
-        let stride = std::mem::size_of::<ExactVertex>() as u64;
+        // The larger of the two vertex kinds (28 bytes exact, 32 hardware).
+        let stride = std::mem::size_of::<HwCornerVertex>() as u64;
         ctx.check_buffer("vertex buffer (bytes)", corners * stride, false)?;
         // The color mesh's vertex buffer is built (96 bytes per color face, on the coarse
         // mesh), then replaced; a hardware scene keeps it alive.
@@ -114,6 +114,6 @@ mod tests {
             std::mem::size_of::<crate::hardware::HwVertex>()
         );
         assert_eq!(std::mem::size_of::<HwCornerVertex>(), 32);
-        assert_eq!(std::mem::size_of::<ExactVertex>(), 32);
+        assert!(std::mem::size_of::<ExactVertex>() <= 32);
     }
 }
