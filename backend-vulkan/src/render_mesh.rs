@@ -32,7 +32,7 @@ impl Renderer {
         options: RenderOptions,
     ) -> Result<Self, Error> {
         mesh.check_colors(chain.topology())?;
-        // The color mesh's vertex buffer is built (96 bytes per color face, on the coarse
+        // The color mesh's vertex buffer is built (84 or 96 bytes per color face, on the coarse
         // mesh), then replaced.
         let placeholder = vec![Vec3::ZERO; chain.topology().vertex_count() as usize];
         let mut renderer = Self::new(ctx, chain, &placeholder, options)?;

@@ -57,7 +57,7 @@ impl Renderer {
         // The larger of the two vertex kinds (28 bytes exact, 32 hardware).
         let stride = std::mem::size_of::<HwCornerVertex>() as u64;
         ctx.check_buffer("vertex buffer (bytes)", corners * stride, false)?;
-        // The color mesh's vertex buffer is built (96 bytes per color face, on the coarse
+        // The color mesh's vertex buffer is built (84 or 96 bytes per color face, on the coarse
         // mesh), then replaced; a hardware scene keeps it alive.
         let placeholder = vec![Vec3::ZERO; chain.topology().vertex_count() as usize];
         let mut renderer = Self::new_async(ctx, chain, &placeholder, options).await?;
