@@ -27,10 +27,13 @@
 //!
 //! # Renders
 //! The renderer runs in the browser too ([`render_checks`]: [`Renderer::new_async`],
-//! [`Renderer::render_offscreen_async`]), but a render compared pixel for pixel mixes the
-//! device's rasterization with its sampling (issue 11, item 4), so its check is coverage away
-//! from edges; its colors' difference from the suite's render is reported, not held to a
-//! limit.
+//! [`Renderer::render_offscreen_async`]). Its coverage away from edges must be the suite's;
+//! then the render is split into sampling and rasterization
+//! ([`meshcolors_conformance::raster_split`], as the suite does): each drawn pixel is the CPU
+//! reference of what the fragment filtered (its barycentric query, or on the hardware path its
+//! 4D coordinate through the calibrated model), bit for bit, and the fragments' sample points
+//! are a conformant rasterization of the scene. The colors' difference from the suite's own
+//! image is reported, not held to a limit: it mixes the two rasterizations.
 
 use std::sync::Arc;
 
@@ -40,6 +43,7 @@ use meshcolors::{
     filter,
 };
 use meshcolors_conformance::diff::diff;
+use meshcolors_conformance::raster_split::{self, RasterSplit};
 use meshcolors_conformance::scene::Scene;
 use meshcolors_conformance::tolerance::{AppliedTolerance, NamedTolerance, Tolerance};
 use meshcolors_cpu::TextureUnitSampler;
@@ -398,15 +402,26 @@ pub struct RenderCheck {
     pub max_error: f64,
     /// Compared pixels over [`RENDER_REPORT_DIFF`]: reported only.
     pub over: usize,
+    /// The render split into sampling and rasterization
+    /// ([`meshcolors_conformance::raster_split`]): each drawn pixel the CPU reference of the
+    /// fragment's own query (exact path) or 4D coordinate (hardware path, the model under the
+    /// rule calibrated on the device), bit for bit, and the rasterization within the bounds of
+    /// any conformant device. `Err` says why there is none (no modelled rule matched the
+    /// device: then the colors are only reported).
+    pub split: Result<RasterSplit, String>,
 }
 
 impl RenderCheck {
-    /// Whether the device covered exactly the pixels the suite's rasterizer covers, away from
-    /// edges. Colors are not held to a limit: a render mixes the device's rasterization
-    /// (barycentrics, derivatives, lod) with its sampling, and separating the two is issue 11,
-    /// item 4; the sample runs check the sampling alone, bit for bit.
+    /// Whether the device covered exactly the pixels the suite's rasterizer covers away from
+    /// edges and, where there is a split, its sampling is bit-exact and its rasterization
+    /// within bounds. Without a split (no model of the device's filtering) the colors are
+    /// reported, not held to a limit.
     pub fn passed(&self) -> bool {
-        self.compared > 0 && self.coverage_mismatch == 0
+        let split_ok = match &self.split {
+            Ok(s) => s.sampling_differing == 0 && s.within_bounds() && s.drawn > 0,
+            Err(_) => true,
+        };
+        self.compared > 0 && self.coverage_mismatch == 0 && split_ok
     }
 
     /// One line for the log.
@@ -416,9 +431,13 @@ impl RenderCheck {
             GpuPath::Hardware(f) => format!("hardware {f}"),
         };
         let verdict = if self.passed() { "ok" } else { "FAILED" };
+        let split = match &self.split {
+            Ok(s) => s.describe(),
+            Err(e) => format!("no split: {e}; colors reported, not checked"),
+        };
         format!(
             "{} render {path} {}: {verdict}: {} of {} pixels away from edges covered \
-             differently; colors (reported, not checked): max error {:.3e}, {} pixels over {:e}",
+             differently; against the suite's image: max error {:.3e}, {} pixels over {:e}; {split}",
             self.scene,
             self.filter.name(),
             self.coverage_mismatch,
@@ -481,15 +500,41 @@ pub async fn render_checks(
                 meshcolors_conformance::scene::BACKGROUND,
             )
             .await?;
-        let mut want = vec![Color::ZERO; scene.queries.len()];
-        match calibration {
-            Some(c) if c.matched => {
-                TextureUnitSampler::new(&scene.chain, c.config)?.sample(
-                    filter,
-                    &scene.queries,
-                    &mut want,
-                )?;
+        let (w, h, vp) = (
+            scene.camera.width,
+            scene.camera.height,
+            scene.camera.view_proj_f32(),
+        );
+        let mut model = match calibration {
+            Some(c) if c.matched => Some(TextureUnitSampler::new(&scene.chain, c.config)?),
+            _ => None,
+        };
+        let split = match (path, &model, calibration) {
+            (GpuPath::Software, _, _) => {
+                let qs = r.render_queries_offscreen_async(w, h, vp).await?;
+                Ok(raster_split::split(scene, filter, &qs.pixels, &img.pixels)?)
             }
+            (GpuPath::Hardware(_), Some(m), Some(c)) => {
+                let cs = r.render_coords_offscreen_async(w, h, vp).await?;
+                let name = c.config.name();
+                Ok(raster_split::split_hardware(
+                    scene,
+                    filter,
+                    m,
+                    &name,
+                    &cs.pixels,
+                    &img.pixels,
+                )?)
+            }
+            (GpuPath::Hardware(_), _, c) => Err(format!(
+                "no modelled rule matches the device{}",
+                c.map(|c| format!(" ({})", c.describe()))
+                    .unwrap_or_default()
+            )),
+        };
+        let mut want = vec![Color::ZERO; scene.queries.len()];
+        match model.as_mut() {
+            Some(m) => m.sample(filter, &scene.queries, &mut want)?,
             _ => {
                 for (w, q) in want.iter_mut().zip(&scene.queries) {
                     *w = filter::sample(&scene.chain, filter, q)?;
@@ -505,6 +550,7 @@ pub async fn render_checks(
             coverage_mismatch: 0,
             max_error: 0.0,
             over: 0,
+            split,
         };
         for ((cpu, gpu), (&edge, frag)) in want
             .iter()
@@ -580,9 +626,10 @@ mod tests {
             filter: Filter::Nearest,
             compared: 10,
             coverage_mismatch: 0,
-            // Colors are reported, not checked.
+            // Colors against the suite's image are reported, not checked.
             max_error: 0.9,
             over: 10,
+            split: Err("no model".into()),
         };
         assert!(r.passed());
         r.coverage_mismatch = 1;
