@@ -1,18 +1,27 @@
 //! The pipelined kernel of [`Mode::Exact`](crate::Mode::Exact): blocks of [`LANES`] queries,
-//! their addresses computed lane by lane (vectorised across queries) and prefetched
-//! [`AHEAD`] blocks before their colors are filtered.
+//! their addresses computed lane by lane (vectorised across queries) and prefetched blocks
+//! before their colors are filtered.
 //!
 //! # Why
 //! A random query costs two things: the arithmetic that finds its taps (a face-table load, the
 //! level selection, `locate`: three divisions, conversions, compares) and two or three cache
 //! misses. One query at a time the misses do not overlap, and the arithmetic of a query waits
-//! for nothing but is done with scalar instructions. Here:
-//! - the arithmetic of [`LANES`] queries is written as straight-line selects over arrays, one
-//!   lane a query, which the compiler turns into SIMD instructions (AVX2, 8 lanes, when the CPU
-//!   has it, detected at run time; SSE2 otherwise, or whatever the target offers);
-//! - the taps of block `n + AHEAD` are computed and their cache lines prefetched (see
-//!   [`crate::prefetch`]) before block `n` is filtered, so about `AHEAD * LANES` queries'
-//!   misses are in flight while the CPU works, instead of one group's that then drain.
+//! for nothing but is done with scalar instructions. Here the taps of block `n + AHEAD` are
+//! computed and their cache lines prefetched (see [`crate::prefetch`]) before block `n` is
+//! filtered, so that a steady number of misses is in flight while the CPU works, instead of
+//! one group's that then drain.
+//!
+//! # Two implementations
+//! - `avx2` (`x86_64` with AVX2, detected at run time; the one measured): intrinsics for every
+//!   step, from gathering a block's queries and face-table entries to storing two colors a
+//!   256-bit register; taps prefetched into L2 (`prefetcht1`) 6 blocks (48 queries, about 100
+//!   lines) ahead, which keeps more misses in flight than L1's fill buffers allow; loads
+//!   unchecked behind unsigned clamps that keep them in bounds for any input. It also
+//!   validates batches 8 queries at a time ([`all_valid_avx2`]). See its module docs.
+//! - portable (below; every other target): the lane arithmetic written as straight-line
+//!   selects over arrays for the compiler to vectorise, prefetched [`AHEAD`] blocks ahead into
+//!   L1. Measured on `x86_64` the compiler vectorised little of it (372 scalar float compares in
+//!   the AVX2 build): 203 instructions a linear query against 74 for `avx2` (cachegrind).
 //!
 //! # Exactness
 //! Every lane performs, on its own query, the same IEEE operations in the same order as the
@@ -21,8 +30,9 @@
 //! as `u32` there: the same integer), the same sub-triangle test and the same interpolation
 //! `a + (b - a) u + (c - a) v`. SIMD lanes are IEEE single operations (no fused multiply-add:
 //! Rust never contracts `a * b + c`, and FMA is not enabled), so the bits are the same; the
-//! tests compare every filter query by query with the core. Integer offsets inside a face
-//! block are `i32`: the largest, for a block of levels `0..=13`, is under `4.5 * 10^7`.
+//! tests compare every filter query by query with the core, and both implementations with the
+//! scalar kernel. Integer offsets inside a face block are `i32`: the largest, for a block of
+//! levels `0..=13`, is under `4.5 * 10^7`.
 
 use meshcolors::glam::Vec4;
 use meshcolors::{Color, Filter, Query, filter};

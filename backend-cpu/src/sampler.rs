@@ -40,9 +40,10 @@ pub enum Kernel {
     /// overlap, but the next group's misses start only as the last ones drain. Kept as the
     /// baseline benchmarks compare with.
     Grouped,
-    /// Software-pipelined (the default): the addresses of query `n + 16` are computed and
-    /// their cache lines prefetched while query `n` is filtered, so that a steady number of
-    /// misses is always in flight. The prefetch is `prefetcht0` on `x86_64` and nothing
+    /// Software-pipelined (the default): blocks of 8 queries, vectorised across queries (AVX2
+    /// when the CPU has it); the addresses of block `n + 6` are computed and their cache
+    /// lines prefetched into L2 while block `n` is filtered, so that a steady number of
+    /// misses is always in flight. The prefetch is `prefetcht1` on `x86_64` and nothing
     /// elsewhere.
     #[default]
     Pipelined,

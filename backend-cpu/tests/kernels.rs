@@ -6,7 +6,9 @@ mod common;
 use common::{Rng, req};
 
 use meshcolors::glam::{Vec3, Vec4};
-use meshcolors::{Filter, MeshColors, MipChain, Query, Resolution, Sampler, Topology, filter};
+use meshcolors::{
+    Filter, MeshColors, MipChain, Query, Requirements, Resolution, Sampler, Topology, filter,
+};
 use meshcolors_cpu::{CpuSampler, Kernel, Mode};
 
 const KERNELS: [Kernel; 2] = [Kernel::Grouped, Kernel::Pipelined];
@@ -50,7 +52,8 @@ fn ulps(x: f32, k: i32) -> f32 {
 fn adversarial(faces: u32, n: usize, seed: u64, mips: bool) -> Vec<Query> {
     let mut rng = Rng(seed);
     let mut lods = vec![f32::NEG_INFINITY, f32::INFINITY, -0.0, 0.0, -1e30, 1e30];
-    for h in 0..=12 {
+    // Every half level up to past the largest R the tests use (1024).
+    for h in 0..=24 {
         let x = h as f32 * 0.5;
         lods.extend([x, ulps(x, -1), ulps(x, 1)]);
     }
@@ -63,9 +66,9 @@ fn adversarial(faces: u32, n: usize, seed: u64, mips: bool) -> Vec<Query> {
         } else if rng.below(2) == 0 {
             lods[rng.below(lods.len() as u32) as usize]
         } else {
-            rng.unit() * 8.0 - 1.0
+            rng.unit() * 12.0 - 1.0
         };
-        let r = 1u32 << rng.below(7);
+        let r = 1u32 << rng.below(11);
         let i = rng.below(r + 1);
         let j = rng.below(r + 1 - i);
         let lattice = [
@@ -187,5 +190,53 @@ fn huge_pages_keep_every_result() {
         assert_eq!(s.huge_pages(), taken);
         assert_eq!(s.lattice_bytes(), bytes);
         check(&chain, &mut s, &qs);
+    }
+}
+
+#[test]
+fn every_kernel_gives_the_bits_of_filter_sample_at_high_resolution() {
+    // Faces up to R = 1024: offsets, rows and level starts far past those of the small
+    // meshes (the kernels' integer arithmetic is 32-bit), beside faces of R = 1 and 8.
+    let colors = strip(2, &[1024, 8, 1], 51);
+    let chain = MipChain::build(&colors);
+    let faces = chain.topology().face_count();
+    let req = Requirements {
+        max_resolution: Resolution::new(1024).unwrap(),
+        ..req(true, faces)
+    };
+    let qs = adversarial(faces, 2 * 2048 + 5, 52, true);
+    let mut s = CpuSampler::new(&chain, &req, Mode::Exact).unwrap();
+    check(&chain, &mut s, &qs);
+}
+
+#[test]
+fn batches_at_any_alignment_are_filtered_whole() {
+    // Queries and colors that start 1 to 3 elements into their allocations: the vector
+    // kernels gather and store at any address.
+    let colors = strip(4, &[2, 8, 32], 61);
+    let chain = MipChain::build(&colors);
+    let faces = chain.topology().face_count();
+    let all = adversarial(faces, 300, 62, true);
+    let mut s = CpuSampler::new(&chain, &req(true, faces), Mode::Exact).unwrap();
+    for f in Filter::ALL {
+        for kernel in KERNELS {
+            s.set_kernel(kernel);
+            for (q0, o0) in [(1, 0), (0, 1), (3, 2), (2, 3)] {
+                let qs = &all[q0..];
+                let mut out = vec![Vec4::splat(f32::NAN); o0 + qs.len() + 1];
+                s.sample(f, qs, &mut out[o0..o0 + qs.len()]).unwrap();
+                for (n, q) in qs.iter().enumerate() {
+                    let want = bits(filter::sample(&chain, f, q).unwrap());
+                    assert_eq!(bits(out[o0 + n]), want, "{f:?} {kernel:?} query {n} {q:?}");
+                }
+                // Nothing written outside the output.
+                assert!(
+                    out[..o0]
+                        .iter()
+                        .chain(&out[o0 + qs.len()..])
+                        .all(|c| c.x.is_nan())
+                );
+            }
+        }
     }
 }
