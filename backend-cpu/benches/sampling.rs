@@ -444,6 +444,18 @@ fn ptex_paired(
         let mut bilinear = |o: &mut [Vec4]| {
             run_texture(&tq[..o.len()], o, parallel, |q| base.bilinear(q[0], q[1]))
         };
+        for (filter, qs, label) in filters {
+            let mut a = |o: &mut [Vec4]| {
+                let s = &mut *cell.borrow_mut();
+                setup(s, Kernel::Pipelined, parallel);
+                burst(s, filter, qs, o)
+            };
+            let (r, ta, tb) = paired(&mut a, &mut bilinear, out);
+            eprintln!(
+                "  {name}: {label} pipelined {ta:6.1} ns/query against plain 2D bilinear \
+                 {tb:6.1}: ratio {r:.2}"
+            );
+        }
         for kernel in [Kernel::Pipelined, Kernel::Grouped] {
             let mut a = |o: &mut [Vec4]| {
                 let s = &mut *cell.borrow_mut();
@@ -508,11 +520,18 @@ fn ptex_paired(
                 burst(s, filter, qs, o)
             };
             let (r, ta, tb) = paired(&mut one, &mut two, out);
+            // The process's CPU time a query, summed over its threads: on a machine whose
+            // other cores are busy the wall-clock speed-up says how much core time the pool
+            // got; this says how much the threads slow each other down (sharing the memory
+            // system), and `threads * one / many` what the speed-up would be on free cores.
+            let (c1, cn) = cpu_per_query(&mut one, &mut two, out);
+            let threads = rayon::current_num_threads();
             eprintln!(
-                "  {label} {}: one thread {ta:6.1} ns/query, {} threads {tb:6.1}: \
-                 speed-up {r:.2}x",
+                "  {label} {}: one thread {ta:6.1} ns/query, {threads} threads {tb:6.1}: \
+                 speed-up {r:.2}x; CPU time {c1:6.1} and {cn:6.1} ns/query, so {:.2}x on \
+                 {threads} free cores",
                 kernel.name(),
-                rayon::current_num_threads()
+                threads as f64 * c1 / cn
             );
         }
     }
@@ -576,6 +595,40 @@ fn time(f: &mut dyn FnMut(&mut [Vec4]), out: &mut [Vec4]) -> f64 {
     f(out);
     black_box(&mut *out);
     t.elapsed().as_secs_f64() * 1e9 / out.len() as f64
+}
+
+/// CPU time of this process (every thread, user and system), in seconds; 0 where unknown.
+fn cpu_seconds() -> f64 {
+    #[cfg(target_os = "linux")]
+    {
+        // SAFETY: `getrusage` writes the struct it is given.
+        let mut u: libc::rusage = unsafe { std::mem::zeroed() };
+        if unsafe { libc::getrusage(libc::RUSAGE_SELF, &mut u) } == 0 {
+            let t = |v: libc::timeval| v.tv_sec as f64 + v.tv_usec as f64 * 1e-6;
+            return t(u.ru_utime) + t(u.ru_stime);
+        }
+    }
+    0.0
+}
+
+/// Medians over interleaved rounds of the CPU time a query (all threads) of `a` and `b`.
+fn cpu_per_query(
+    a: &mut dyn FnMut(&mut [Vec4]),
+    b: &mut dyn FnMut(&mut [Vec4]),
+    out: &mut [Vec4],
+) -> (f64, f64) {
+    let (mut ca, mut cb) = (Vec::new(), Vec::new());
+    let one = |f: &mut dyn FnMut(&mut [Vec4]), out: &mut [Vec4]| {
+        let t = cpu_seconds();
+        f(out);
+        black_box(&mut *out);
+        (cpu_seconds() - t) * 1e9 / out.len() as f64
+    };
+    for _ in 0..ROUNDS {
+        ca.push(one(a, out));
+        cb.push(one(b, out));
+    }
+    (median(ca), median(cb))
 }
 
 /// Median over interleaved rounds of `a / b`, and the medians of `a` and `b` (ns per query).
