@@ -58,11 +58,6 @@ pub const BARY_SUM_TOLERANCE: f64 = 1.0 / (1u64 << 21) as f64;
 /// between color faces' regions is far above it.
 pub const COVERAGE_TOLERANCE: f64 = 1.0 / (1u64 << 30) as f64;
 
-/// The most vertex-face pairs the closest-point search of [`RenderMesh::map_onto`] evaluates
-/// (`2^32`, tens of seconds): it tests every render vertex against every color face. More is
-/// [`Error::TooLarge`].
-pub const MAX_SEARCH_PAIRS: u64 = 1 << 32;
-
 /// Bytes of one render triangle.
 const TRIANGLE_BYTES: u64 = core::mem::size_of::<RenderTriangle>() as u64;
 /// Bytes of one render vertex.
@@ -574,4 +569,5 @@ fn check_corner(index: usize, b: &[f32; 3]) -> Result<(), Error> {
     Ok(())
 }
 
+mod closest;
 mod map;

@@ -5,9 +5,10 @@ use alloc::vec::Vec;
 
 use glam::{DVec3, Vec3};
 
+use super::closest::{self, Closest};
 use super::{
-    MAX_SEARCH_PAIRS, RenderMesh, RenderTriangle, TRIANGLE_BYTES, VERTEX_BYTES,
-    check_color_positions, check_finite, check_triangle_count, oom, unit_or_zero,
+    RenderMesh, RenderTriangle, TRIANGLE_BYTES, VERTEX_BYTES, check_color_positions, check_finite,
+    check_triangle_count, oom, unit_or_zero,
 };
 use crate::{Error, Topology};
 
@@ -90,39 +91,6 @@ fn area_fraction(poly: &[ClipVertex]) -> f64 {
         a += p.t[1] * q.t[2] - q.t[1] * p.t[2];
     }
     a
-}
-
-/// The closest point to `p` on the triangle `abc` (Ericson, Real-Time Collision Detection,
-/// 5.1.5), as its squared distance.
-fn distance2_to_triangle(p: DVec3, [a, b, c]: [DVec3; 3]) -> f64 {
-    let (ab, ac, ap) = (b - a, c - a, p - a);
-    let (d1, d2) = (ab.dot(ap), ac.dot(ap));
-    let q = if d1 <= 0.0 && d2 <= 0.0 {
-        a
-    } else {
-        let bp = p - b;
-        let (d3, d4) = (ab.dot(bp), ac.dot(bp));
-        let cp = p - c;
-        let (d5, d6) = (ab.dot(cp), ac.dot(cp));
-        let vc = d1 * d4 - d3 * d2;
-        let vb = d5 * d2 - d1 * d6;
-        let va = d3 * d6 - d5 * d4;
-        if d3 >= 0.0 && d4 <= d3 {
-            b
-        } else if vc <= 0.0 && d1 >= 0.0 && d3 <= 0.0 {
-            a + ab * (d1 / (d1 - d3))
-        } else if d6 >= 0.0 && d5 <= d6 {
-            c
-        } else if vb <= 0.0 && d2 >= 0.0 && d6 <= 0.0 {
-            a + ac * (d2 / (d2 - d6))
-        } else if va <= 0.0 && (d4 - d3) >= 0.0 && (d5 - d6) >= 0.0 {
-            b + (c - b) * ((d4 - d3) / ((d4 - d3) + (d5 - d6)))
-        } else {
-            let denom = 1.0 / (va + vb + vc);
-            a + ab * (vb * denom) + ac * (vc * denom)
-        }
-    };
-    (p - q).length_squared()
 }
 
 /// The regions of every color face. Plane `l` of face `f` goes through its local edge `l`:
@@ -252,8 +220,8 @@ impl RenderMesh {
     /// face. Degenerate (zero-area) color faces are never mapped onto.
     ///
     /// # Candidates and splitting
-    /// Each render vertex's closest color face is found by testing every color face (ties go
-    /// to the lower face id). The *candidates* for a render triangle are the faces sharing a
+    /// Each render vertex's closest color face (ties go to the lower face id) is found in a
+    /// bounding-volume hierarchy over the color faces, searched branch and bound. The *candidates* for a render triangle are the faces sharing a
     /// color vertex with one of its corners' closest faces (their 1-rings), in face order. The
     /// triangle is clipped, in its own barycentric plane, against each candidate's region (the
     /// signed distances to the planes are affine over it, so the clip is exact up to `f64`
@@ -275,11 +243,11 @@ impl RenderMesh {
     ///
     /// Errors: [`Error::NotCovered`] for a triangle with a part in no region whose closest
     /// face is not a candidate (it reaches past the 1-rings searched) or lies beyond a
-    /// boundary edge (past the color mesh), or with no non-degenerate face near it; those of [`RenderMesh::new`] for the input (non-finite positions, indices out
-    /// of range, no triangles, counts over the limits); [`Error::TooLarge`] past
-    /// [`MAX_SEARCH_PAIRS`] vertex-face pairs, or when the pieces would exceed the color
-    /// topology's limits (12 bytes per vertex, 52 per triangle, and while building 32 per
-    /// input render vertex, 24 per color vertex, 252 per color face).
+    /// boundary edge (past the color mesh), or with no non-degenerate face near it; those of
+    /// [`RenderMesh::new`] for the input (non-finite positions, indices out of range, no
+    /// triangles, counts over the limits); [`Error::TooLarge`] when the result or the build
+    /// would exceed the color topology's limits (12 bytes per vertex and 52 per triangle, and
+    /// while building 32 per input render vertex, 24 per color vertex, 440 per color face).
     pub fn map_onto(
         color: &Topology,
         color_positions: &[Vec3],
@@ -310,20 +278,18 @@ impl RenderMesh {
             }
         }
         let nf = u64::from(color.face_count());
-        let pairs = nr.saturating_mul(nf);
-        if pairs > MAX_SEARCH_PAIRS {
-            return Err(Error::TooLarge {
-                what: "closest-point search (vertex-face pairs)",
-                size: pairs,
-                limit: MAX_SEARCH_PAIRS,
-            });
-        }
         const WHAT: &str = "render mesh (bytes)";
         let limits = *color.limits();
         let nv = u64::from(color.vertex_count());
         // Positions in f64 and the closest faces (32 per render vertex), color positions in
-        // f64 (24 per vertex), regions (240 per face), faces around vertices (4 per corner).
-        let temp = 32 * nr + 24 * nv + 240 * nf + 4 * (nv + 1) + 12 * nf;
+        // f64 (24 per vertex), regions (240 per face), faces around vertices (4 per corner),
+        // the search hierarchy and its copy of the corners.
+        let temp = 32 * nr
+            + 24 * nv
+            + 240 * nf
+            + 4 * (nv + 1)
+            + 12 * nf
+            + (closest::BYTES_PER_FACE + 72) * nf;
         let base = nr * VERTEX_BYTES + triangles.len() as u64 * TRIANGLE_BYTES;
         limits.check(WHAT, temp + base, 1)?;
 
@@ -350,22 +316,14 @@ impl RenderMesh {
         drop(fill);
 
         let rp: Vec<DVec3> = positions.iter().map(|p| p.as_dvec3()).collect();
-        let closest: Vec<Option<u32>> = rp
-            .iter()
-            .map(|&x| {
-                let mut best: Option<(f64, u32)> = None;
-                for (f, reg) in regions.iter().enumerate() {
-                    if reg.normal == DVec3::ZERO {
-                        continue;
-                    }
-                    let d = distance2_to_triangle(x, reg.corners);
-                    if best.is_none_or(|(bd, _)| d < bd) {
-                        best = Some((d, f as u32));
-                    }
-                }
-                best.map(|(_, f)| f)
-            })
-            .collect();
+        let search = Closest::new(
+            regions.iter().map(|r| r.corners).collect(),
+            |f| regions[f].normal != DVec3::ZERO,
+            &limits,
+            WHAT,
+        )?;
+        let closest: Vec<Option<u32>> =
+            rp.iter().map(|&x| search.find(x).map(|(_, f)| f)).collect();
 
         let mut out_pos: Vec<Vec3> = limits.vec_with_capacity(WHAT, nr)?;
         out_pos.extend_from_slice(positions);
@@ -454,15 +412,7 @@ impl RenderMesh {
                 let tc: [f64; 3] =
                     core::array::from_fn(|n| gap.iter().map(|v| v.t[n]).sum::<f64>() / g);
                 let x = corners[0] * tc[0] + corners[1] * tc[1] + corners[2] * tc[2];
-                let best = regions
-                    .iter()
-                    .enumerate()
-                    .filter(|(_, r)| r.normal != DVec3::ZERO)
-                    .map(|(f, r)| (distance2_to_triangle(x, r.corners), f as u32))
-                    .fold(None, |b: Option<(f64, u32)>, c| match b {
-                        Some(b) if b.0 <= c.0 => Some(b),
-                        _ => Some(c),
-                    });
+                let best = search.find(x);
                 let fill = best.and_then(|(_, f)| {
                     let ci = candidates.binary_search(&f).ok()?;
                     let (at, snap) = planes[ci];
