@@ -18,6 +18,8 @@
 //! - [`anisotropic`]: exact anisotropic filtering of a footprint, probes walking across edges.
 //! - [`layout`]: the 2D texture layout of the poster, for texture hardware to filter.
 //! - [`shapes`]: procedural meshes (icosphere, grid) for tests, examples and benches.
+//! - [`render_mesh`]: a finer mesh drawn with the colors of a coarser one (subdivided and
+//!   displaced, or any mesh mapped onto it), each render triangle inside one color face.
 //! - [`gpu`]: the host-side data of the GPU paths (buffer structs matching the WGSL in
 //!   [`shaders`], dense lattice, level table, batch splitting), shared by the GPU backends.
 //! - [`Sampler`]: the batch interface every backend implements, with the [`Capabilities`] a
