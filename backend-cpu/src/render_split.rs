@@ -22,9 +22,10 @@
 //! to 1, so moving the vertices by at most `|delta|` moves every `b_k` at a pixel by at most
 //! `|grad b_k| |delta|`; with `|grad b_k| <= 2 sqrt 2 g` (`g` the largest per-pixel change of
 //! `b1` or `b2` in x or y, `b0 = 1 - b1 - b2`), the difference is at most `2^(1-b) g`: a
-//! shift of `2^(1-b)` pixels. At the API's minimum `b = 4`: [`SHIFT_BOUND_PX`] = 1/8 pixel,
-//! for any conformant device (a device's own `b` is tighter: measured 0.052 pixel on
-//! SwiftShader, which reports 4; 5e-4 on lavapipe, which reports 8).
+//! shift of `2^(1-b)` pixels ([`shift_bound_px`]). At the API's minimum `b = 4`:
+//! [`SHIFT_BOUND_PX`] = 1/8 pixel, for any conformant device; a device that reports its `b`
+//! (Vulkan) is held to its own, [`Split::with_subpixel_bits`] (measured 0.052 pixel on
+//! SwiftShader, which reports 4: bound 1/8; 8e-4 on lavapipe, which reports 8: bound 1/128).
 //!
 //! # The lod bound
 //! Both rasterizers take the lod from the 2x2-quad differences of their barycentrics. If each
@@ -42,13 +43,25 @@ use crate::TextureUnitSampler;
 use crate::raster::GBuffer;
 
 /// The largest barycentric shift, in pixels, two conformant rasterizers may disagree by
-/// ([module docs](self)): `2^(1-4)`.
+/// ([module docs](self)): `2^(1-4)`, at the APIs' minimum of 4 sub-pixel bits.
 pub const SHIFT_BOUND_PX: f64 = 0.125;
 
-/// The largest lod difference the shift bound allows ([module docs](self)):
-/// `-log2(1 - 2 sqrt 2 SHIFT_BOUND_PX)`.
+/// The shift bound of a device that snaps vertices to `subpixel_bits` bits (Vulkan's
+/// `subPixelPrecisionBits`): `2^(1-b)` pixels ([module docs](self)); `b` below 4 (no conformant
+/// device) is taken as 4.
+pub fn shift_bound_px(subpixel_bits: u32) -> f64 {
+    2f64.powi(1 - subpixel_bits.clamp(4, 30) as i32)
+}
+
+/// The largest lod difference a shift bound `shift_px` allows ([module docs](self)):
+/// `-log2(1 - 2 sqrt 2 shift_px)`.
+pub fn lod_bound_for(shift_px: f64) -> f64 {
+    -(1.0 - 2.0 * core::f64::consts::SQRT_2 * shift_px).log2()
+}
+
+/// [`lod_bound_for`] at [`SHIFT_BOUND_PX`]: 0.630.
 pub fn lod_bound() -> f64 {
-    -(1.0 - 2.0 * core::f64::consts::SQRT_2 * SHIFT_BOUND_PX).log2()
+    lod_bound_for(SHIFT_BOUND_PX)
 }
 
 /// Where a GPU fragment sampled: its face, its barycentrics on that face (`f64`, so that a
@@ -109,17 +122,27 @@ pub struct Split {
     /// per pixel (`max(|db/dx|, |db/dy|)`) at that pixel, so how far, in pixels, the GPU's
     /// sample point or attribute plane sits from ours.
     pub max_shift_px: f64,
+    /// The shift bound the rasterization is held to: [`SHIFT_BOUND_PX`] for any conformant
+    /// device, or the device's own ([`Split::with_subpixel_bits`]).
+    pub shift_bound_px: f64,
 }
 
 impl Split {
+    /// Holds the rasterization to the bound of a device that reports `bits` of sub-pixel
+    /// precision ([`shift_bound_px`]) instead of the APIs' minimum.
+    pub fn with_subpixel_bits(mut self, bits: u32) -> Self {
+        self.shift_bound_px = shift_bound_px(bits);
+        self
+    }
+
     /// Whether the rasterization differs from ours only as conformant rasterizers may:
     /// coverage and face only within a pixel of an edge, barycentrics by at most
-    /// [`SHIFT_BOUND_PX`], lods by at most [`lod_bound`].
+    /// [`Split::shift_bound_px`], lods by at most [`lod_bound_for`] of it.
     pub fn rasterization_within_bounds(&self) -> bool {
         self.coverage_differs_off_edges == 0
             && self.face_differs_off_edges == 0
-            && self.max_shift_px <= SHIFT_BOUND_PX
-            && self.max_lod_diff <= lod_bound()
+            && self.max_shift_px <= self.shift_bound_px
+            && self.max_lod_diff <= lod_bound_for(self.shift_bound_px)
     }
 
     /// Both checks: every drawn pixel the reference of its own query, and the rasterization
@@ -142,9 +165,9 @@ impl Split {
             self.face_differs_off_edges,
             self.max_bary_diff,
             self.max_shift_px,
-            SHIFT_BOUND_PX,
+            self.shift_bound_px,
             self.max_lod_diff,
-            lod_bound()
+            lod_bound_for(self.shift_bound_px)
         )
     }
 }
@@ -186,6 +209,7 @@ pub fn split(
         max_bary_diff: 0.0,
         max_lod_diff: 0.0,
         max_shift_px: 0.0,
+        shift_bound_px: SHIFT_BOUND_PX,
     };
     for (k, (gpu, cpu)) in points.iter().zip(&cpu).enumerate() {
         if gpu.is_some() {
@@ -318,5 +342,9 @@ mod tests {
         assert!((b - 0.6295).abs() < 1e-3, "{b}");
         // A whole level off is caught.
         assert!(b < 1.0);
+        assert_eq!(shift_bound_px(4), SHIFT_BOUND_PX);
+        assert_eq!(shift_bound_px(8), 1.0 / 128.0);
+        assert_eq!(shift_bound_px(0), SHIFT_BOUND_PX);
+        assert!((lod_bound_for(shift_bound_px(8)) - 0.0323).abs() < 1e-3);
     }
 }

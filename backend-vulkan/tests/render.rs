@@ -68,6 +68,8 @@ fn flat_triangle(
         }
         _ => panic!("the hardware path needs its model, the exact path none"),
     };
+    // Held to this device's own snapping bound, not only the APIs' minimum.
+    let s = s.with_subpixel_bits(ctx.limits().sub_pixel_precision_bits);
     eprintln!(
         "{path:?} R={} {}: {}",
         chain.resolution(0).get(),

@@ -153,6 +153,13 @@ pub trait RenderBackend: fmt::Debug {
     ) -> Option<Result<RenderedQueries, Error>> {
         None
     }
+    /// The device's sub-pixel precision bits when it reports them (Vulkan's
+    /// `subPixelPrecisionBits`): the render split then holds its rasterization to that
+    /// device's shift bound ([`meshcolors_cpu::render_split::shift_bound_px`]) instead of the
+    /// APIs' minimum. `None` (the default; wgpu does not report it).
+    fn subpixel_bits(&self) -> Option<u32> {
+        None
+    }
     /// The default tolerance on `scene`: [`RenderBackend::tolerance`] unless the backend
     /// derives a tighter one from the scene's colors (the hardware path).
     fn scene_tolerance(

@@ -49,6 +49,8 @@ pub struct RasterSplit {
     pub max_lod_diff: f64,
     /// The largest barycentric difference in pixels of the suite's barycentric change.
     pub max_shift_px: f64,
+    /// The shift bound it is held to (the APIs' minimum, or the device's own).
+    pub shift_bound_px: f64,
     #[serde(skip)]
     split: Split,
 }
@@ -66,8 +68,16 @@ impl RasterSplit {
             max_bary_diff: split.max_bary_diff,
             max_lod_diff: split.max_lod_diff,
             max_shift_px: split.max_shift_px,
+            shift_bound_px: split.shift_bound_px,
             split,
         }
+    }
+
+    /// Holds the rasterization to the bound of a device with `bits` of sub-pixel precision
+    /// ([`Split::with_subpixel_bits`]).
+    pub fn with_subpixel_bits(self, bits: u32) -> Self {
+        let split = self.split.with_subpixel_bits(bits);
+        RasterSplit::new(self.reference, split)
     }
 
     /// Whether the rasterization differs from the suite's only as conformant rasterizers may

@@ -1049,7 +1049,13 @@ fn render_runs(
         let raster = match &result {
             Ok((_, pixels)) => backend
                 .render_queries(config, scene, g.filter)
-                .map(|qs| split_render(scene, g.filter, qs, pixels)),
+                .map(|qs| split_render(scene, g.filter, qs, pixels))
+                .map(|sp| {
+                    sp.map(|sp| match backend.subpixel_bits() {
+                        Some(b) => sp.with_subpixel_bits(b),
+                        None => sp,
+                    })
+                }),
             Err(_) => None,
         };
         record(

@@ -226,6 +226,12 @@ impl RenderBackend for VulkanRender {
         render_scene_tolerance(config, filter, scene)
     }
 
+    fn subpixel_bits(&self) -> Option<u32> {
+        device()
+            .ok()
+            .map(|ctx| ctx.limits().sub_pixel_precision_bits)
+    }
+
     /// The exact path's queries ([`Renderer::render_queries_offscreen`]), the hardware path's
     /// 4D coordinates ([`Renderer::render_coords_offscreen`]) with the device's model.
     fn render_queries(
