@@ -51,6 +51,10 @@ pub const MAX_IMAGE_SIDE: u32 = 16384;
 pub struct Fragment {
     /// The face.
     pub face: u32,
+    /// The triangle drawn: `face` itself, or for a render mesh ([`rasterize_render_mesh`]) the
+    /// render triangle, which lies in color face `face`. The 2x2-quad derivatives of a pixel
+    /// come from this triangle's plane.
+    pub primitive: u32,
     /// Perspective-correct barycentrics on the face's own `(v0, v1, v2)`, summing to 1 up to
     /// rounding.
     pub bary: [f32; 3],
@@ -326,6 +330,7 @@ pub fn rasterize_with_mode(
                 let depth = l[0] * zn[0] + l[1] * zn[1] + l[2] * zn[2];
                 let frag = Fragment {
                     face: f as u32,
+                    primitive: f as u32,
                     bary,
                     db_dx: [dbx[1] as f32, dbx[2] as f32],
                     db_dy: [dby[1] as f32, dby[2] as f32],
@@ -442,6 +447,7 @@ fn map_fragment(tri: &RenderTriangle, frag: &Fragment) -> Fragment {
     };
     Fragment {
         face: tri.face,
+        primitive: frag.primitive,
         bary,
         db_dx: d(frag.db_dx),
         db_dy: d(frag.db_dy),

@@ -28,14 +28,20 @@
 //! SwiftShader, which reports 4: bound 1/8; 8e-4 on lavapipe, which reports 8: bound 1/128).
 //!
 //! # The lod bound
-//! Both rasterizers take the lod from the 2x2-quad differences of their barycentrics. If each
-//! component of the GPU's barycentrics is within `s = SHIFT_BOUND_PX g` of ours at both pixels
-//! of a difference, each component of the difference is within `2 s`, the 2-vector within
-//! `2 sqrt 2 s`, and the vector itself is at least `g` long (its largest component), so its
-//! length changes by a factor in `[1 - 2 sqrt 2 SHIFT_BOUND_PX, 1 + ...]`: the lod (its
-//! `log2`) by at most `-log2(1 - 2 sqrt 2 SHIFT_BOUND_PX)` = 0.630 ([`lod_bound`]). Loose, but
-//! it follows from the shift bound alone, for any device, and it catches a wrong level (a
-//! whole level off is 1.0).
+//! Both rasterizers take the lod from the 2x2-quad differences of their barycentrics. Snapping
+//! moves a point *inside* a triangle by at most `|delta|` (a convex combination of the vertex
+//! moves), so where all four pixels of the quad lie inside the pixel's triangle (in our
+//! rasterization: the same [`crate::raster::Fragment::primitive`]), each component of the GPU's
+//! barycentrics is within `s = shift g` of ours at both pixels of a difference, each component
+//! of the difference within `2 s`, the 2-vector within `2 sqrt 2 s`, and the vector itself is at
+//! least `g` long (its largest component), so its length changes by a factor in
+//! `[1 - 2 sqrt 2 shift, 1 + ...]`: the lod (its `log2`) by at most
+//! `-log2(1 - 2 sqrt 2 shift)` ([`lod_bound_for`]; 0.630 at [`SHIFT_BOUND_PX`], 0.032 at 8
+//! sub-pixel bits). It catches a wrong level (a whole level off is 1.0). A quad that reaches
+//! outside its triangle extrapolates the plane there, where snapping moves points by more, and
+//! without bound for a triangle of a pixel or less (a finely subdivided render mesh: measured 3.4
+//! levels on SwiftShader): its lod is not compared ([`Split::lod_compared`] counts those that
+//! are), and its colors are still held to the filter of the GPU's own lod by the sampling check.
 
 use meshcolors::{Color, CoordQuery, Error, Filter, MipChain, Query, TextureLayout};
 
@@ -116,8 +122,12 @@ pub struct Split {
     pub face_differs_off_edges: usize,
     /// The largest barycentric difference where both show the same face.
     pub max_bary_diff: f64,
-    /// The largest lod difference where both show the same face (finite lods).
+    /// The largest lod difference where both show the same face, over the pixels whose 2x2 quad
+    /// lies inside the pixel's triangle in our rasterization (finite lods; see the
+    /// [module docs](self)).
     pub max_lod_diff: f64,
+    /// Pixels whose lods were compared.
+    pub lod_compared: usize,
     /// The largest barycentric difference in pixels: `|delta b|` over our barycentric change
     /// per pixel (`max(|db/dx|, |db/dy|)`) at that pixel, so how far, in pixels, the GPU's
     /// sample point or attribute plane sits from ours.
@@ -157,7 +167,7 @@ impl Split {
             "sampling: {} of {} drawn pixels differ from the reference of the GPU's own \
              queries; rasterization: {} pixels covered differently, {} with another face ({} \
              off edges), max barycentric difference {:.2e} ({:.2e} pixels, bound {}), max lod \
-             difference {:.2e} (bound {:.3})",
+             difference {:.2e} (bound {:.3}, {} pixels inside their quads' triangle)",
             self.sampling_differing,
             self.drawn,
             self.coverage_differs,
@@ -167,7 +177,8 @@ impl Split {
             self.max_shift_px,
             self.shift_bound_px,
             self.max_lod_diff,
-            lod_bound_for(self.shift_bound_px)
+            lod_bound_for(self.shift_bound_px),
+            self.lod_compared
         )
     }
 }
@@ -208,6 +219,7 @@ pub fn split(
         face_differs_off_edges: 0,
         max_bary_diff: 0.0,
         max_lod_diff: 0.0,
+        lod_compared: 0,
         max_shift_px: 0.0,
         shift_bound_px: SHIFT_BOUND_PX,
     };
@@ -238,7 +250,8 @@ pub fn split(
                         s.max_shift_px = s.max_shift_px.max(d / per_px);
                     }
                 }
-                if g.lod.is_finite() && c.lod.is_finite() {
+                if g.lod.is_finite() && c.lod.is_finite() && quad_inside(ours, k) {
+                    s.lod_compared += 1;
                     s.max_lod_diff = s.max_lod_diff.max(f64::from((g.lod - c.lod).abs()));
                 }
             }
@@ -254,6 +267,23 @@ pub fn split(
         }
     }
     Ok(s)
+}
+
+/// Whether the four pixels of pixel `k`'s 2x2 quad are all drawn with `k`'s triangle in `ours`.
+fn quad_inside(ours: &GBuffer, k: usize) -> bool {
+    let w = ours.width as usize;
+    let (x, y) = (k % w, k / w);
+    let Some(p) = ours.pixels[k].map(|f| f.primitive) else {
+        return false;
+    };
+    let (x0, y0) = (x & !1, y & !1);
+    [(x0, y0), (x0 + 1, y0), (x0, y0 + 1), (x0 + 1, y0 + 1)]
+        .iter()
+        .all(|&(qx, qy)| {
+            qx < w
+                && (qy as u32) < ours.height
+                && ours.pixels[qy * w + qx].is_some_and(|f| f.primitive == p)
+        })
 }
 
 fn check_image(ours: &GBuffer, image: &[Color]) -> Result<(), Error> {

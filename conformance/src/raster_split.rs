@@ -45,8 +45,11 @@ pub struct RasterSplit {
     pub face_differs_off_edges: usize,
     /// The largest barycentric difference where both show the same face.
     pub max_bary_diff: f64,
-    /// The largest lod difference where both show the same face (finite lods).
+    /// The largest lod difference where both show the same face, at pixels whose quad lies
+    /// inside their triangle ([`Split::max_lod_diff`]).
     pub max_lod_diff: f64,
+    /// Pixels whose lods were compared.
+    pub lod_compared: usize,
     /// The largest barycentric difference in pixels of the suite's barycentric change.
     pub max_shift_px: f64,
     /// The shift bound it is held to (the APIs' minimum, or the device's own).
@@ -67,6 +70,7 @@ impl RasterSplit {
             face_differs_off_edges: split.face_differs_off_edges,
             max_bary_diff: split.max_bary_diff,
             max_lod_diff: split.max_lod_diff,
+            lod_compared: split.lod_compared,
             max_shift_px: split.max_shift_px,
             shift_bound_px: split.shift_bound_px,
             split,
