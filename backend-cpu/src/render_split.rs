@@ -106,6 +106,7 @@ impl RenderedPoint {
 
 /// What [`split`] found for one render.
 #[derive(Debug, Clone, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize))]
 pub struct Split {
     /// Pixels where the GPU drew a face.
     pub drawn: usize,

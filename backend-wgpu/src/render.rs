@@ -473,7 +473,7 @@ impl Renderer {
             .pixels
             .iter()
             .zip(&f.pixels)
-            .map(|(q, f)| (f.w == 1.0).then(|| Query::new(f.x as u32, [q.x, q.y, q.z], q.w)))
+            .map(|(&q, &f)| Query::from_readback(q, f))
             .collect();
         Ok(QueryImage {
             width,
@@ -531,13 +531,7 @@ impl Renderer {
             .pixels
             .iter()
             .zip(&f.pixels)
-            .map(|(q, f)| {
-                (f.w == 1.0).then(|| CoordQuery {
-                    face: f.x as u32,
-                    coord: q.to_array(),
-                    lod: if mips { f.y } else { f32::NEG_INFINITY },
-                })
-            })
+            .map(|(&q, &f)| CoordQuery::from_readback(q, f, mips))
             .collect();
         Ok(CoordImage {
             width,

@@ -26,55 +26,27 @@ use crate::Scene;
 /// [`RasterSplit::reference`] of an exact-path render.
 const EXACT_REFERENCE: &str = "CPU exact filter";
 
-/// What the split found for one render ([`meshcolors_cpu::render_split::Split`], for reports).
+/// What the split found for one render: [`Split`] (its fields, through `Deref`) and what the
+/// colors were held to.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct RasterSplit {
     /// What the colors were held to: `"CPU exact filter"` or the texture-unit model's name.
     pub reference: String,
-    /// Pixels where the GPU drew a face.
-    pub drawn: usize,
-    /// Drawn pixels whose color is not the reference of the GPU's own query, bit for bit.
-    pub sampling_differing: usize,
-    /// Pixels covered by one rasterizer and not the other.
-    pub coverage_differs: usize,
-    /// Of those, the ones not within a pixel of an edge of the suite's image.
-    pub coverage_differs_off_edges: usize,
-    /// Pixels both cover, with another face.
-    pub face_differs: usize,
-    /// Of those, the ones not within a pixel of an edge of the suite's image.
-    pub face_differs_off_edges: usize,
-    /// The largest barycentric difference where both show the same face.
-    pub max_bary_diff: f64,
-    /// The largest lod difference where both show the same face, at pixels whose quad lies
-    /// inside their triangle ([`Split::max_lod_diff`]).
-    pub max_lod_diff: f64,
-    /// Pixels whose lods were compared.
-    pub lod_compared: usize,
-    /// The largest barycentric difference in pixels of the suite's barycentric change.
-    pub max_shift_px: f64,
-    /// The shift bound it is held to (the APIs' minimum, or the device's own).
-    pub shift_bound_px: f64,
-    #[serde(skip)]
-    split: Split,
+    /// The split.
+    #[serde(flatten)]
+    pub split: Split,
+}
+
+impl std::ops::Deref for RasterSplit {
+    type Target = Split;
+    fn deref(&self) -> &Split {
+        &self.split
+    }
 }
 
 impl RasterSplit {
     fn new(reference: String, split: Split) -> Self {
-        RasterSplit {
-            reference,
-            drawn: split.drawn,
-            sampling_differing: split.sampling_differing,
-            coverage_differs: split.coverage_differs,
-            coverage_differs_off_edges: split.coverage_differs_off_edges,
-            face_differs: split.face_differs,
-            face_differs_off_edges: split.face_differs_off_edges,
-            max_bary_diff: split.max_bary_diff,
-            max_lod_diff: split.max_lod_diff,
-            lod_compared: split.lod_compared,
-            max_shift_px: split.max_shift_px,
-            shift_bound_px: split.shift_bound_px,
-            split,
-        }
+        RasterSplit { reference, split }
     }
 
     /// Holds the rasterization to the bound of a device with `bits` of sub-pixel precision

@@ -34,6 +34,20 @@ impl Query {
         Query { face, bary, lod }
     }
 
+    /// A pixel of the exact path's query readback: `bary_lod` the `fs_exact_query` target's
+    /// pixel (`(b0, b1, b2, lod)`), `face` the `fs_exact_face` one's (`(face, 0, 0, 1)`,
+    /// `w = 1` where a fragment was drawn; the targets are cleared to `w = -1`). `None` where
+    /// nothing was drawn.
+    pub fn from_readback(bary_lod: crate::Color, face: crate::Color) -> Option<Query> {
+        (face.w == 1.0).then(|| {
+            Query::new(
+                face.x as u32,
+                [bary_lod.x, bary_lod.y, bary_lod.z],
+                bary_lod.w,
+            )
+        })
+    }
+
     /// Checks the query against `topology`: face in range, finite barycentrics of which at
     /// least one is positive (any finite magnitude: [`crate::filter::clamp_weights`] keeps
     /// their sum from overflowing), `lod` not NaN. `index` names the query in the error.

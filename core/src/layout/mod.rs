@@ -266,6 +266,19 @@ pub struct CoordQuery {
 }
 
 impl CoordQuery {
+    /// A pixel of the hardware path's query readback: `coord` the `fs_hw_query` target's
+    /// pixel, `face_lod` the `fs_hw_face` one's (`(face, lod, 0, 1)`, `w = 1` where a fragment
+    /// was drawn; the targets are cleared to `w = -1`). `None` where nothing was drawn. Without
+    /// mips (`mips` false) every fragment reads its face's finest level, which a lod of `-inf`
+    /// selects, so that is the lod returned.
+    pub fn from_readback(coord: Color, face_lod: Color, mips: bool) -> Option<CoordQuery> {
+        (face_lod.w == 1.0).then(|| CoordQuery {
+            face: face_lod.x as u32,
+            coord: coord.to_array(),
+            lod: if mips { face_lod.y } else { f32::NEG_INFINITY },
+        })
+    }
+
     /// Checks the query against `layout`: a face it holds, a finite coordinate, a lod that is
     /// not NaN. Errors: [`Error::InvalidQuery`] with `index` and the reason.
     pub fn validate(&self, index: usize, layout: &TextureLayout) -> Result<(), Error> {
