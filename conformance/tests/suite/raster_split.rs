@@ -1,10 +1,10 @@
 //! Renders checked for rasterization apart from sampling (`raster_split`).
 
-use meshcolors::{Error, Filter, Query};
+use meshcolors::{CoordQuery, Error, Filter, Query};
 use meshcolors_conformance::backends::{
     CpuRaster, Entry, RenderBackend, RenderedImage, RenderedQueries, SamplerConfig,
 };
-use meshcolors_conformance::raster_split::{SHIFT_BOUND_PX, split};
+use meshcolors_conformance::raster_split::{SHIFT_BOUND_PX, split, split_hardware};
 use meshcolors_conformance::{NamedTolerance, RunKind, RunOptions, Scene, run, scene};
 
 /// The scene's own queries, per pixel.
@@ -155,4 +155,65 @@ fn a_shift_past_the_bound_or_one_wrong_bit_fails() {
         assert!(!passed, "{msg}");
         assert!(msg.contains("1 of"), "{msg}");
     }
+}
+
+/// A hardware render reported as each fragment's 4D coordinate (the corners' coordinates
+/// interpolated at the scene's own barycentrics) with the colors `device` filters there: the
+/// split holds the colors to the model bit for bit and maps the coordinates back to the scene's
+/// barycentrics.
+fn hardware_split(
+    sc: &Scene,
+    device: &meshcolors_cpu::TextureUnitSampler,
+    model: &meshcolors_cpu::TextureUnitSampler,
+    shift_px: f32,
+) -> meshcolors_conformance::raster_split::RasterSplit {
+    let f = Filter::Linear;
+    let mut coords = vec![None; sc.gbuffer.len()];
+    for (q, &p) in sc.queries.iter().zip(&sc.query_pixels) {
+        let c = model.layout().corner_coords(q.face).unwrap();
+        let d = sc.gbuffer.pixels[p as usize].unwrap().db_dx;
+        let b = [
+            q.bary[0] - (d[0] + d[1]) * shift_px,
+            q.bary[1] + d[0] * shift_px,
+            q.bary[2] + d[1] * shift_px,
+        ];
+        let coord = std::array::from_fn(|n| b[0] * c[0][n] + b[1] * c[1][n] + b[2] * c[2][n]);
+        coords[p as usize] = Some(CoordQuery {
+            face: q.face,
+            coord,
+            lod: q.lod,
+        });
+    }
+    let mut img = vec![glam::Vec4::ZERO; sc.gbuffer.len()];
+    for (c, px) in coords.iter().zip(img.iter_mut()) {
+        if let Some(c) = c {
+            let mut o = [glam::Vec4::ZERO];
+            device.sample_coords(f, &[*c], &mut o).unwrap();
+            *px = o[0];
+        }
+    }
+    split_hardware(sc, f, model, "model", &coords, &img).unwrap()
+}
+
+#[test]
+fn a_hardware_render_is_held_to_the_model_of_its_own_coordinates() {
+    use meshcolors_cpu::{Fault, TextureUnitConfig, TextureUnitSampler};
+    let sc = scene::canonical("icosphere-mixed").unwrap();
+    let config = TextureUnitConfig::default();
+    let model = TextureUnitSampler::new(&sc.chain, config).unwrap();
+    let s = hardware_split(&sc, &model, &model, 0.0);
+    assert_eq!(s.drawn, sc.queries.len());
+    assert_eq!(s.sampling_differing, 0, "{}", s.describe());
+    assert!(s.within_bounds(), "{}", s.describe());
+    // Mapped back to barycentrics within f32 interpolation: far inside the bound.
+    assert!(s.max_shift_px < SHIFT_BOUND_PX / 100.0, "{}", s.describe());
+    // A device whose layout lacks its extra texels differs from the model somewhere.
+    let faulty =
+        TextureUnitSampler::with_fault(&sc.chain, config, Fault::MissingExtraTexels).unwrap();
+    let s = hardware_split(&sc, &faulty, &model, 0.0);
+    assert!(s.sampling_differing > 0, "{}", s.describe());
+    // Coordinates moved twice the bound are not a conformant rasterization.
+    let s = hardware_split(&sc, &model, &model, (2.0 * SHIFT_BOUND_PX) as f32);
+    assert_eq!(s.sampling_differing, 0);
+    assert!(!s.within_bounds(), "{}", s.describe());
 }
