@@ -90,6 +90,7 @@ mod context;
 mod hardware;
 mod render;
 mod sampler;
+mod shading;
 mod software;
 
 /// The wgpu this crate is built against, so that a caller's types match its major version.
@@ -100,3 +101,4 @@ pub use context::{GpuContext, HeadlessOptions, check_buffer_size, check_texture_
 pub use hardware::{HardwareOptions, check_filterable};
 pub use render::{CoordImage, Image, QueryImage, RenderOptions, Renderer};
 pub use sampler::{GpuPath, SamplerOptions, WgpuSampler};
+pub use shading::{ExactShading, ShadingOptions};

@@ -203,6 +203,21 @@ fn sample_exact(face: u32, b: vec3<f32>, lod: f32, mode: u32) -> vec4<f32> {
     return a + (c - a) * blend.t;
 }
 
+// `filter::lod_from_footprint` of a face's screen derivatives dx, dy of (b1, b2):
+// 0.5 log2(max |db/dx|^2, |db/dy|^2) + log2(R).
+fn footprint_lod(face: u32, dx: vec2<f32>, dy: vec2<f32>) -> f32 {
+    let kf = faces[face].level;
+    let lx = dx.x * dx.x + dx.y * dx.y;
+    let ly = dy.x * dy.x + dy.y * dy.y;
+    // The floor keeps log2 finite (WGSL lets an implementation assume no infinities); any lod
+    // below 0 reads the finest level, so the result is that of a zero footprint.
+    return 0.5 * log2(max(max(lx, ly), 1e-30)) + f32(kf);
+}
+
+// ---- end of the filter library: everything above (after common.wgsl) is also
+// `meshcolors::shaders::exact_library`, renamed and regrouped; keep entry points and the
+// bindings they alone use below this line. ----
+
 // ---- compute: a batch of queries ----
 
 @group(0) @binding(3) var<storage, read> queries: array<Query>;
@@ -249,15 +264,7 @@ fn vs_exact(
 // The level of detail of a fragment, `filter::lod_from_footprint` of the 2x2-quad derivatives.
 // Call from uniform control flow (it takes derivatives).
 fn fragment_lod(v: VsOut, face: u32) -> f32 {
-    let dx = dpdxFine(v.bary.yz);
-    let dy = dpdyFine(v.bary.yz);
-    let kf = faces[face].level;
-    // `filter::lod_from_footprint`: 0.5 log2(max |db/dx|^2, |db/dy|^2) + log2(R).
-    let lx = dx.x * dx.x + dx.y * dx.y;
-    let ly = dy.x * dy.x + dy.y * dy.y;
-    // The floor keeps log2 finite (WGSL lets an implementation assume no infinities); any lod
-    // below 0 reads the finest level, so the result is that of a zero footprint.
-    return 0.5 * log2(max(max(lx, ly), 1e-30)) + f32(kf);
+    return footprint_lod(face, dpdxFine(v.bary.yz), dpdyFine(v.bary.yz));
 }
 
 @fragment

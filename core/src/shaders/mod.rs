@@ -5,6 +5,12 @@
 //! structs, `clamp0`, `select_levels`) is prepended to the exact and hardware shaders. Only plain WGSL is used: storage
 //! buffers, uniforms, textures and samplers, no extensions and no override constants.
 
+mod library;
+
+pub use library::{
+    EXACT_COLORS_BINDING, EXACT_FACES_BINDING, EXACT_PARAMS_BINDING, exact_library,
+};
+
 /// Exact filtering (the software path): the dense per-face per-level lattice in storage
 /// buffers; entry points `cs_sample_exact` (compute, a batch of [`crate::Query`]s), `vs_exact`
 /// and `fs_exact` (rendering; `fs_exact_query` and `fs_exact_face` write the query it filters,

@@ -1,0 +1,318 @@
+//! The exact filter as a WGSL library for a caller's own shaders ([`exact_library`]).
+//!
+//! # Why generated
+//! The library is the text of `common.wgsl` and of `exact.wgsl` above its "end of the filter
+//! library" line, with every top-level name prefixed `mc_` and the bindings moved to the
+//! caller's group, plus a short API that only forwards to those functions. So there is one
+//! copy of the filter math: a fragment the caller's shader filters through
+//! `mc_sample_exact` runs the same operations as `fs_exact` and `cs_sample_exact`, which are
+//! a port of [`crate::filter::sample`].
+
+use alloc::collections::BTreeSet;
+use alloc::format;
+use alloc::string::String;
+
+/// Binding of the dense colors (`array<vec4<f32>>`, storage, read) in [`exact_library`]'s group.
+pub const EXACT_COLORS_BINDING: u32 = 0;
+/// Binding of the face table (`array<FaceEntry>`, storage, read: [`crate::gpu::FaceEntry`]).
+pub const EXACT_FACES_BINDING: u32 = 1;
+/// Binding of the parameters (uniform, [`crate::gpu::ExactParams`]).
+pub const EXACT_PARAMS_BINDING: u32 = 2;
+
+/// The line of `exact.wgsl` that ends the part shared with the library.
+const LIBRARY_END: &str = "// ---- end of the filter library";
+
+/// `exact.wgsl` alone (without `common.wgsl`, which the library takes from its own file).
+const EXACT_SOURCE: &str = include_str!("exact.wgsl");
+
+/// The hand-written API: names and guards only, every computation is the shared text's.
+const API: &str = "
+// ---- API ----
+
+// Filters, as `mc_sample_exact_with` takes them (`meshcolors::gpu::filter_code`).
+const MC_NEAREST: u32 = 0u;
+const MC_LINEAR: u32 = 1u;
+const MC_TRILINEAR: u32 = 2u;
+
+// Faces uploaded.
+fn mc_face_count() -> u32 {
+    return mc_params.face_count;
+}
+
+// A face id clamped to the faces uploaded, as `fs_exact` clamps it.
+fn mc_valid_face(face: u32) -> u32 {
+    return min(face, mc_params.face_count - 1u);
+}
+
+// The exact filter of `face` at barycentrics `bary` and level of detail `lod`, with filter
+// `mode` (MC_NEAREST, MC_LINEAR, MC_TRILINEAR). Any control flow (no derivatives).
+fn mc_sample_exact_with(face: u32, bary: vec3<f32>, lod: f32, mode: u32) -> vec4<f32> {
+    return mc_filter_exact(mc_valid_face(face), bary, lod, mode);
+}
+
+// `mc_sample_exact_with` with the filter of the bind group.
+fn mc_sample_exact(face: u32, bary: vec3<f32>, lod: f32) -> vec4<f32> {
+    return mc_sample_exact_with(face, bary, lod, mc_params.mode);
+}
+
+// The level of detail of a footprint: `bary_dx`, `bary_dy` are the screen derivatives of the
+// barycentrics (only b1 and b2 are read), as `meshcolors::filter::lod_from_footprint`.
+fn mc_lod(face: u32, bary_dx: vec3<f32>, bary_dy: vec3<f32>) -> f32 {
+    return mc_footprint_lod(mc_valid_face(face), bary_dx.yz, bary_dy.yz);
+}
+
+// `mc_lod` of the fine derivatives of `bary`, as `fs_exact` takes them. Fragment stage,
+// uniform control flow.
+fn mc_fragment_lod(face: u32, bary: vec3<f32>) -> f32 {
+    return mc_lod(face, dpdxFine(bary), dpdyFine(bary));
+}
+";
+
+/// The exact filter as a WGSL library to prepend to (or concatenate with) a caller's own
+/// shader, its three bindings in bind group `group`.
+///
+/// # Contents
+/// No entry points; every name it declares begins with `mc_` or `MC_` (reserve those). API:
+/// - `mc_sample_exact(face: u32, bary: vec3<f32>, lod: f32) -> vec4<f32>`: the filter the
+///   bind group was built with (its uniform's mode);
+/// - `mc_sample_exact_with(face, bary, lod, mode: u32)`: `mode` one of `MC_NEAREST`,
+///   `MC_LINEAR`, `MC_TRILINEAR`;
+/// - `mc_lod(face, bary_dx: vec3<f32>, bary_dy: vec3<f32>) -> f32`: the lod of a footprint
+///   from the screen derivatives of the barycentrics, [`crate::filter::lod_from_footprint`];
+/// - `mc_fragment_lod(face, bary) -> f32`: `mc_lod` of `dpdxFine`/`dpdyFine` of `bary`
+///   (fragment stage, uniform control flow), what the built-in renderer's `fs_exact` uses;
+/// - `mc_face_count() -> u32`.
+///
+/// # Contract
+/// - For a face below `mc_face_count()`, barycentrics with a positive weight and a finite
+///   `lod`, `mc_sample_exact_with` gives the bits of `fs_exact` and `cs_sample_exact` for the
+///   same query on the same device (the same text): [`crate::filter::sample`]'s bits where
+///   that path has them (on lavapipe, every query tested).
+/// - A face id out of range is clamped to the last face (as `fs_exact` does), never read
+///   outside the buffers. WGSL may assume no infinities: pass finite lods (any lod below 0
+///   or above the face's level selects as the bound does).
+/// - Bound without the coarser levels (the uniform's `mips` 0), every query reads its face's
+///   finest level: a shader cannot refuse, as the samplers do.
+///
+/// # Bindings of group `group`
+/// [`EXACT_COLORS_BINDING`], [`EXACT_FACES_BINDING`], [`EXACT_PARAMS_BINDING`]: the buffers of
+/// [`crate::gpu::DenseLattice`] and [`crate::gpu::ExactParams`] (whose `count` is unused).
+pub fn exact_library(group: u32) -> String {
+    let exact = EXACT_SOURCE;
+    let end = exact
+        .find(LIBRARY_END)
+        .expect("exact.wgsl marks the end of its library part");
+    let common = skip_header(include_str!("common.wgsl"));
+    let shared = format!("{common}\n{}", skip_header(&exact[..end]));
+    let names = top_level_names(&shared);
+    let renamed = rename(&shared, &names);
+    let grouped = renamed.replace("@group(0)", &format!("@group({group})"));
+    format!(
+        "// meshcolors exact filter library (`meshcolors::shaders::exact_library({group})`):\n\
+         // generated from the crate's common.wgsl and exact.wgsl; every name begins mc_ / MC_.\n\n\
+         {grouped}{API}"
+    )
+}
+
+/// `text` without its opening comment block (the file's own header, which describes entry
+/// points and bindings that the library does not have).
+fn skip_header(text: &str) -> &str {
+    let mut rest = text;
+    while let Some(line) = rest.lines().next() {
+        let t = line.trim();
+        if !(t.is_empty() || t.starts_with("//")) {
+            break;
+        }
+        rest = rest[line.len()..].strip_prefix('\n').unwrap_or("");
+    }
+    rest
+}
+
+/// A piece of WGSL: a comment to the end of its line, an identifier, or anything else (one
+/// character, or a whole number literal so that `0x1p64f` is not read as `0x1` and `p64f`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Token<'a> {
+    Comment(&'a str),
+    Ident(&'a str),
+    Other(&'a str),
+}
+
+fn tokens(text: &str) -> impl Iterator<Item = Token<'_>> {
+    let mut rest = text;
+    core::iter::from_fn(move || {
+        let c = rest.chars().next()?;
+        let word = |extra: char| {
+            rest.find(|d: char| !(d.is_ascii_alphanumeric() || d == '_' || d == extra))
+                .unwrap_or(rest.len())
+        };
+        let (t, r) = if rest.starts_with("//") {
+            rest.split_at(rest.find('\n').unwrap_or(rest.len()))
+        } else if c.is_ascii_digit() {
+            // `1.5e3`, `0x1p64f`: the whole literal (`e-3`'s sign comes as its own token).
+            rest.split_at(word('.'))
+        } else if c.is_ascii_alphabetic() || c == '_' {
+            rest.split_at(word('_'))
+        } else {
+            rest.split_at(c.len_utf8())
+        };
+        rest = r;
+        Some(if t.starts_with("//") {
+            Token::Comment(t)
+        } else if c.is_ascii_alphabetic() || c == '_' {
+            Token::Ident(t)
+        } else {
+            Token::Other(t)
+        })
+    })
+}
+
+/// The names declared at the top level of `text` (`fn`, `struct`, `var`, `const`, `alias`,
+/// `override`): what the library renames. Locals, parameters and members are not top level.
+fn top_level_names(text: &str) -> BTreeSet<&str> {
+    let mut names = BTreeSet::new();
+    let mut depth = 0u32;
+    let mut angle = 0u32;
+    let mut want_name = false;
+    for t in tokens(text) {
+        match t {
+            Token::Comment(_) => {}
+            Token::Other(s) if s.trim().is_empty() => {}
+            Token::Other("{") => depth += 1,
+            Token::Other("}") => depth = depth.saturating_sub(1),
+            // `var<storage, read> name`: the address space comes before the name.
+            Token::Other("<") if want_name => angle += 1,
+            Token::Other(">") if want_name => angle = angle.saturating_sub(1),
+            Token::Ident(id) if want_name && angle == 0 => {
+                names.insert(id);
+                want_name = false;
+            }
+            Token::Ident("fn" | "struct" | "var" | "const" | "alias" | "override")
+                if depth == 0 =>
+            {
+                want_name = true;
+            }
+            _ => {}
+        }
+    }
+    names
+}
+
+/// The library's name for a shared top-level name: `mc_` and the name, except the four-argument
+/// `sample_exact`, whose `mc_` name is the API's three-argument function.
+fn library_name(name: &str) -> String {
+    match name {
+        "sample_exact" => "mc_filter_exact".into(),
+        n => format!("mc_{n}"),
+    }
+}
+
+/// `text` with every identifier in `names` renamed by [`library_name`], except after a `.`
+/// (a member, which is never a top-level name) and in comments.
+fn rename(text: &str, names: &BTreeSet<&str>) -> String {
+    let mut out = String::with_capacity(text.len() + text.len() / 8);
+    let mut after_dot = false;
+    for t in tokens(text) {
+        match t {
+            Token::Ident(id) if !after_dot && names.contains(id) => out.push_str(&library_name(id)),
+            Token::Comment(s) | Token::Ident(s) | Token::Other(s) => out.push_str(s),
+        }
+        after_dot = t == Token::Other(".");
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use alloc::vec::Vec;
+
+    #[test]
+    fn tokens_keep_the_text_and_split_members_and_numbers() {
+        let s = "a.b_c + 0x1p64f*x1 // c.d\nv.x";
+        let ts: Vec<Token> = tokens(s).collect();
+        let joined: String = ts
+            .iter()
+            .map(|t| match t {
+                Token::Comment(s) | Token::Ident(s) | Token::Other(s) => *s,
+            })
+            .collect();
+        assert_eq!(joined, s);
+        let ids: Vec<&str> = ts
+            .iter()
+            .filter_map(|t| match t {
+                Token::Ident(s) => Some(*s),
+                _ => None,
+            })
+            .collect();
+        assert_eq!(ids, ["a", "b_c", "x1", "v", "x"]);
+        assert!(ts.contains(&Token::Other("0x1p64f")));
+        assert!(ts.contains(&Token::Comment("// c.d")));
+    }
+
+    #[test]
+    fn only_top_level_declarations_are_renamed() {
+        let s = "struct S { a: u32, }\n@group(0) @binding(0) var<storage, read> buf: array<S>;\n\
+                 fn f(a: u32) -> u32 { var x = buf[a].a; let f2 = f3(); return x; }\n\
+                 const K: u32 = 1u;";
+        let names = top_level_names(s);
+        assert_eq!(
+            names.into_iter().collect::<Vec<_>>(),
+            ["K", "S", "buf", "f"]
+        );
+        let r = rename(s, &top_level_names(s));
+        assert!(r.contains("struct mc_S { a: u32, }"), "{r}");
+        assert!(r.contains("var<storage, read> mc_buf: array<mc_S>;"), "{r}");
+        assert!(r.contains("fn mc_f(a: u32)"), "{r}");
+        assert!(r.contains("var x = mc_buf[a].a; let f2 = f3();"), "{r}");
+        assert!(r.contains("const mc_K"), "{r}");
+    }
+
+    #[test]
+    fn the_library_declares_only_prefixed_names_and_no_entry_point() {
+        let lib = exact_library(3);
+        for name in top_level_names(&lib) {
+            assert!(
+                name.starts_with("mc_") || name.starts_with("MC_"),
+                "unprefixed {name}"
+            );
+        }
+        for stage in ["@compute", "@vertex", "@fragment", "@builtin", "@location"] {
+            assert!(!lib.contains(stage), "{stage} in the library");
+        }
+        assert!(!lib.contains("@group(0)"));
+        for (binding, name) in [
+            (
+                EXACT_COLORS_BINDING,
+                "var<storage, read> mc_colors: array<vec4<f32>>;",
+            ),
+            (
+                EXACT_FACES_BINDING,
+                "var<storage, read> mc_faces: array<mc_FaceEntry>;",
+            ),
+            (EXACT_PARAMS_BINDING, "var<uniform> mc_params: mc_Params;"),
+        ] {
+            let decl = format!("@group(3) @binding({binding}) {name}");
+            assert_eq!(lib.matches(&decl).count(), 1, "{decl}");
+        }
+        assert_eq!(lib.matches("@group(").count(), 3);
+    }
+
+    #[test]
+    fn the_library_is_the_shaders_own_text() {
+        // Every function body of the filter is the renamed text of exact.wgsl (one copy of the
+        // math): check the two at the heart of it line for line.
+        let lib = exact_library(0);
+        let exact = super::super::EXACT;
+        let names = top_level_names(exact);
+        for f in [
+            "fn locate(",
+            "fn level_color(",
+            "fn select_levels(",
+            "fn footprint_lod(",
+        ] {
+            let at = exact.find(f).unwrap();
+            let body = &exact[at..at + exact[at..].find("\n}\n").unwrap()];
+            assert!(lib.contains(&rename(body, &names)), "{f} differs");
+        }
+    }
+}
