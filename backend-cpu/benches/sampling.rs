@@ -597,15 +597,17 @@ fn time(f: &mut dyn FnMut(&mut [Vec4]), out: &mut [Vec4]) -> f64 {
     t.elapsed().as_secs_f64() * 1e9 / out.len() as f64
 }
 
-/// CPU time of this process (every thread, user and system), in seconds; 0 where unknown.
+/// CPU time of this process (every thread), in seconds; 0 where unknown.
 fn cpu_seconds() -> f64 {
     #[cfg(target_os = "linux")]
     {
-        // SAFETY: `getrusage` writes the struct it is given.
-        let mut u: libc::rusage = unsafe { std::mem::zeroed() };
-        if unsafe { libc::getrusage(libc::RUSAGE_SELF, &mut u) } == 0 {
-            let t = |v: libc::timeval| v.tv_sec as f64 + v.tv_usec as f64 * 1e-6;
-            return t(u.ru_utime) + t(u.ru_stime);
+        let mut t = libc::timespec {
+            tv_sec: 0,
+            tv_nsec: 0,
+        };
+        // SAFETY: `clock_gettime` writes the struct it is given.
+        if unsafe { libc::clock_gettime(libc::CLOCK_PROCESS_CPUTIME_ID, &mut t) } == 0 {
+            return t.tv_sec as f64 + t.tv_nsec as f64 * 1e-9;
         }
     }
     0.0

@@ -74,6 +74,11 @@ pub(crate) fn unpack(p: u64) -> FaceBlock {
 }
 
 /// Every face's lattice at every level it needs, expanded.
+///
+/// Invariant, relied on by the unchecked loads of the AVX2 kernel (`pipeline/avx2.rs`): each
+/// face's block, `LEVEL_START[level + 1]` colors with mips and `level_points(level)` without,
+/// from its `base`, lies inside `colors`. [`Lattice::build`] lays the blocks out end to end
+/// and nothing changes `faces`, `mips` or the length of `colors` afterwards.
 #[derive(Debug, Clone, PartialEq)]
 pub(crate) struct Lattice {
     /// Packed [`FaceBlock`]s.

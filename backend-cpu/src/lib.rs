@@ -75,29 +75,39 @@
 //!
 //! # Kernels
 //! [`Kernel`] picks how [`Mode::Exact`] walks a batch; every kernel gives the same bits (tested
-//! query by query against the core on adversarial queries, for 1, 2 and 4 threads):
-//! - [`Kernel::Pipelined`] (default): blocks of 8 queries whose addresses are computed lane by
-//!   lane (SIMD across queries: AVX2 when the CPU has it, detected at run time, else the
-//!   target's baseline), prefetched two blocks before their colors are filtered, with the
-//!   face-table entries prefetched further ahead. See `pipeline.rs`.
+//! query by query against the core on adversarial queries, for 1, 2 and 4 threads, at every
+//! slice alignment and at resolutions up to 1024; the AVX2 and portable pipelined kernels are
+//! also compared with the scalar one directly):
+//! - [`Kernel::Pipelined`] (default): blocks of 8 queries. With AVX2 (detected at run time)
+//!   every step is 8 lanes wide: the block's queries and face-table entries are gathered,
+//!   level selection, `locate` and the tap selection are 8-lane compares and blends with the
+//!   scalar code's IEEE operations in its order (no FMA), and two queries' colors are filtered
+//!   in one 256-bit register. The taps of the block 6 blocks ahead are computed and their
+//!   lines prefetched into L2 (`prefetcht1`), about 100 lines in flight. Its loads are
+//!   unchecked, behind unsigned clamps that keep every index inside its face's block for any
+//!   input. Without AVX2 a portable version runs (lane loops left to the compiler, prefetch
+//!   into L1 two blocks ahead). See `pipeline.rs`.
 //! - [`Kernel::Grouped`]: the scalar kernel, groups of 16 queries with every address of a
 //!   group computed before its loads; kept as the benchmarks' baseline.
 //!
-//! Each color is filtered with 4-wide SIMD (glam's `Vec4`). On Linux the lattice is advised
-//! for transparent huge pages ([`CpuSampler::set_huge_pages`]), so that random queries rarely
+//! With AVX2 a batch is also validated 8 queries at a time. Each color of the grouped kernel
+//! is filtered with 4-wide SIMD (glam's `Vec4`). On Linux the lattice is advised for
+//! transparent huge pages ([`CpuSampler::set_huge_pages`]), so that random queries rarely
 //! miss the TLB.
 //!
 //! Measured by the `sampling` bench on Ptex's query stream (20 000 faces at `R = 32`, a 239
-//! MiB lattice, random faces and points; paired interleaved rounds on a shared 2-core VM,
-//! three runs): one thread, the pipelined kernel has 1.4x to 1.8x the grouped kernel's
-//! throughput for linear filtering at random lods, 1.5x to 1.9x at the finest level, 1.8x to
-//! 2.3x for nearest and 1.7x to 1.8x for trilinear; trilinear takes 1.4x to 1.6x the time of
-//! linear. What bounds the rest: the arithmetic of a query alone (a lattice that stays in
-//! L2) is about 20 ns, and the misses, about 2.25 cache lines a linear query (a tap's two
-//! neighbours share a line three times in four, the third is a row away), 4.5 for trilinear,
-//! are capped by how many L1 misses a core keeps in flight (prefetching further ahead
-//! changes nothing) and by page walks (huge pages gain 5 % to 20 %; sorting the queries by
-//! face, so that neighbours share lines and pages, gains 1.2x to 1.6x).
+//! MiB lattice, random faces and points; paired interleaved rounds on a shared 2-core VM
+//! whose other core was busy with other builds), one thread, the pipelined kernel has 2.7x
+//! to 2.9x the grouped kernel's throughput for linear filtering at random lods, 2.7x at the
+//! finest level, 3.3x for nearest and 3.0x for trilinear, and takes 0.3x the time of plain
+//! 2D bilinear filtering of as many texels; trilinear takes 1.6x to 1.75x the time of linear.
+//! What bounds it is the memory system, measured with `examples/kernel_profile.rs`: a miss
+//! to memory takes 230 to 260 ns here, and one core fetches at best one random line every
+//! 9.2 ns with `prefetcht1` far enough ahead (13 ns with `prefetcht0`: L1's fill buffers), so
+//! the 2.0 lattice lines of a linear query at random lods (2.25 at the finest level, 3.9 for
+//! trilinear; cachegrind and the layout agree) cost at least 18.5 ns, against about 11 ns of
+//! arithmetic (74 instructions a query, the same kernel on a lattice that fits L2). Trilinear
+//! reads two levels, twice the lines: at the memory limit it takes about twice linear.
 //!
 //! [`Path::Exact`]: meshcolors::Path::Exact
 //! [`Path::Hardware`]: meshcolors::Path::Hardware
