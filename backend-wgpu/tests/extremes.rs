@@ -70,7 +70,7 @@ fn tie_queries() -> Vec<(Query, Option<(u32, u32)>)> {
     v.push((Query::new(0, [0.3, 0.3, 0.4], 0.0), Some((2, 3))));
     let mut rng = Rng(8);
     for n in 0..3000 {
-        let (a, c) = (rng.f32() * 0.5, rng.f32());
+        let (a, c) = (rng.unit() * 0.5, rng.unit());
         let b = match n % 3 {
             0 => [a, a, c],
             1 => [a, c, a],
@@ -118,7 +118,7 @@ fn extreme_queries() -> Vec<Query> {
     (0..3000)
         .map(|n| {
             let h = huge[n % huge.len()];
-            let (u, w) = (rng.f32(), rng.f32());
+            let (u, w) = (rng.unit(), rng.unit());
             let b = match n % 4 {
                 0 => [h; 3],
                 1 => [h * u, h * w, h * (1.0 - u)],

@@ -7,7 +7,7 @@
 mod common;
 
 use common::{gpu, grid_mesh, model_config};
-use glam::{Mat4, Vec3, Vec4};
+use glam::{Mat4, Vec3};
 use meshcolors::TexelFormat;
 use meshcolors::{Color, Error, Filter, MipChain, Query};
 use meshcolors_cpu::TextureUnitSampler;

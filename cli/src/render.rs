@@ -418,8 +418,8 @@ mod tests {
 
     #[test]
     fn the_pixel_budget_counts_every_buffer() {
-        // 40-byte fragments, 20-byte queries, 4-byte indices, two 16-byte colors, 4 PNG bytes.
-        assert_eq!(PIXEL_BYTES, 100);
+        // 44-byte fragments, 20-byte queries, 4-byte indices, two 16-byte colors, 4 PNG bytes.
+        assert_eq!(PIXEL_BYTES, 104);
         assert!(check_image_memory(8192, 8192).is_ok());
         assert_eq!(check_image_memory(16384, 16384).unwrap_err().exit.code(), 2);
     }

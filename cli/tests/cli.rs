@@ -393,27 +393,11 @@ fn render_on_the_cpu_writes_the_requested_png() {
     assert_eq!(std::fs::read(&out).unwrap(), std::fs::read(&again).unwrap());
 }
 
-/// Whether `MESHCOLORS_REQUIRE_GPU` requires `backend`: `1` (every backend) or a
-/// comma-separated list naming it (as the GPU crates' tests read it).
-fn require_gpu(backend: &str) -> bool {
-    std::env::var("MESHCOLORS_REQUIRE_GPU")
-        .is_ok_and(|v| v.trim() == "1" || v.split(',').any(|n| n.trim() == backend))
-}
+use meshcolors_test_support::{check_adapter, require_gpu};
 
-/// Appends `<outcome>\tcli\t<test>\t<detail>` to `MESHCOLORS_GPU_TEST_LOG`, if set (the log
-/// `scripts/check-gpu-tests.sh` counts and whose skips it prints).
+/// [`meshcolors_test_support::log_gpu_test`] for this crate (`cli`).
 fn log_gpu_test(outcome: &str, test: &str, detail: &str) {
-    use std::io::Write as _;
-    let Some(path) = std::env::var_os("MESHCOLORS_GPU_TEST_LOG") else {
-        return;
-    };
-    let line = format!("{outcome}\tcli\t{test}\t{detail}\n");
-    std::fs::OpenOptions::new()
-        .create(true)
-        .append(true)
-        .open(&path)
-        .and_then(|mut f| f.write_all(line.as_bytes()))
-        .unwrap_or_else(|e| panic!("{test}: cannot append to MESHCOLORS_GPU_TEST_LOG: {e}"));
+    meshcolors_test_support::log_gpu_test("cli", outcome, test, detail);
 }
 
 /// Renders with a GPU backend, or returns `None` (after printing and logging why) when the
@@ -439,8 +423,7 @@ fn gpu_render(test: &str, backend: &str, args: &[&str]) -> Option<Output> {
             !require_gpu(backend),
             "{test}: MESHCOLORS_REQUIRE_GPU requires {backend}, but it is unavailable: {line}"
         );
-        eprintln!("skipped: {test}: {line}");
-        log_gpu_test("skipped", &test, &line);
+        meshcolors_test_support::skipped("cli", &test, &line);
         return None;
     }
     let note = stderr(&o);
@@ -451,12 +434,7 @@ fn gpu_render(test: &str, backend: &str, args: &[&str]) -> Option<Output> {
         .and_then(|d| d.rsplitn(3, ", ").last())
         .map(str::to_owned)
         .unwrap_or_default();
-    if let Ok(want) = std::env::var("MESHCOLORS_EXPECT_ADAPTER") {
-        assert!(
-            device.contains(want.as_str()),
-            "{test}: the device is {device:?}, but MESHCOLORS_EXPECT_ADAPTER={want}"
-        );
-    }
+    check_adapter(&test, &device);
     log_gpu_test("ran", &test, &device);
     Some(o)
 }

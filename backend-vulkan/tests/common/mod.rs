@@ -21,11 +21,9 @@ pub(crate) fn lock() -> std::sync::MutexGuard<'static, ()> {
         .unwrap_or_else(|p| p.into_inner())
 }
 
-/// Whether `MESHCOLORS_REQUIRE_GPU` requires this backend: `1` (every backend) or a
-/// comma-separated list naming `vulkan` (as the conformance suite reads it).
+/// Whether `MESHCOLORS_REQUIRE_GPU` requires this backend (`1`, or a list naming `vulkan`).
 pub(crate) fn require_gpu() -> bool {
-    std::env::var("MESHCOLORS_REQUIRE_GPU")
-        .is_ok_and(|v| v.trim() == "1" || v.split(',').any(|n| n.trim() == "vulkan"))
+    meshcolors_test_support::require_gpu("vulkan")
 }
 
 /// Whether the Khronos layer is installed (then every test runs under it), as the loader sees
@@ -38,29 +36,14 @@ pub(crate) fn layer_installed(ctx: &Context) -> bool {
         .any(|l| l.layer_name_as_c_str() == Ok(meshcolors_vulkan::VALIDATION_LAYER))
 }
 
-/// Appends `<outcome>\tvulkan\t<test>\t<detail>` to the file `MESHCOLORS_GPU_TEST_LOG` names,
-/// if set: `.ci/run` counts the GPU tests that ran on each device from it
-/// (`scripts/check-gpu-tests.sh`), so a pass where fewer ran than expected fails.
+/// [`meshcolors_test_support::log_gpu_test`] for this crate (`vulkan`).
 pub(crate) fn log_gpu_test(outcome: &str, test: &str, detail: &str) {
-    use std::io::Write as _;
-    let Some(path) = std::env::var_os("MESHCOLORS_GPU_TEST_LOG") else {
-        return;
-    };
-    let line = format!("{outcome}\tvulkan\t{test}\t{detail}\n");
-    let written = std::fs::OpenOptions::new()
-        .create(true)
-        .append(true)
-        .open(&path)
-        .and_then(|mut f| f.write_all(line.as_bytes()));
-    if let Err(e) = written {
-        panic!("{test}: cannot append to MESHCOLORS_GPU_TEST_LOG: {e}");
-    }
+    meshcolors_test_support::log_gpu_test("vulkan", outcome, test, detail);
 }
 
 /// Records and prints that `test` was skipped, and why.
 pub(crate) fn skipped(test: &str, reason: &str) {
-    eprintln!("skipped: {test}: {reason}");
-    log_gpu_test("skipped", test, reason);
+    meshcolors_test_support::skipped("vulkan", test, reason);
 }
 
 /// Runs `f` with a fresh context under the process-wide lock, destroys the context, and fails

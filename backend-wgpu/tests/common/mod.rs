@@ -34,69 +34,29 @@ pub(crate) fn gpu(test: &str) -> Option<MutexGuard<'static, Result<GpuContext, S
     }
     let device = g.as_ref().map(|c| c.describe()).unwrap_or_default();
     // A CI pass meant for one device (the GL pass) fails if another was picked.
-    if let Ok(want) = std::env::var("MESHCOLORS_EXPECT_ADAPTER") {
-        assert!(
-            device.contains(want.as_str()),
-            "{test}: the device is {device}, but MESHCOLORS_EXPECT_ADAPTER={want}"
-        );
-    }
+    meshcolors_test_support::check_adapter(test, &device);
     eprintln!("{test}: running on {device}");
     log_gpu_test("ran", test, &device);
     Some(g)
 }
 
-/// Appends `<outcome>\twgpu\t<test>\t<detail>` to the file `MESHCOLORS_GPU_TEST_LOG` names,
-/// if set: `.ci/run` counts the GPU tests that ran on each device from it
-/// (`scripts/check-gpu-tests.sh`), so a pass where fewer ran than expected fails.
+/// [`meshcolors_test_support::log_gpu_test`] for this crate (`wgpu`).
 pub(crate) fn log_gpu_test(outcome: &str, test: &str, detail: &str) {
-    use std::io::Write as _;
-    let Some(path) = std::env::var_os("MESHCOLORS_GPU_TEST_LOG") else {
-        return;
-    };
-    let line = format!("{outcome}\twgpu\t{test}\t{detail}\n");
-    let written = std::fs::OpenOptions::new()
-        .create(true)
-        .append(true)
-        .open(&path)
-        .and_then(|mut f| f.write_all(line.as_bytes()));
-    if let Err(e) = written {
-        panic!("{test}: cannot append to MESHCOLORS_GPU_TEST_LOG: {e}");
-    }
+    meshcolors_test_support::log_gpu_test("wgpu", outcome, test, detail);
 }
 
 /// Records and prints that `test` was skipped, and why.
 pub(crate) fn skipped(test: &str, reason: &str) {
-    eprintln!("skipped: {test}: {reason}");
-    log_gpu_test("skipped", test, reason);
+    meshcolors_test_support::skipped("wgpu", test, reason);
 }
 
-/// Whether `MESHCOLORS_REQUIRE_GPU` requires this backend: `1` (every backend) or a
-/// comma-separated list naming `wgpu` (as the conformance suite reads it).
+/// Whether `MESHCOLORS_REQUIRE_GPU` requires this backend (`1`, or a list naming `wgpu`).
 pub(crate) fn require_gpu() -> bool {
-    std::env::var("MESHCOLORS_REQUIRE_GPU")
-        .is_ok_and(|v| v.trim() == "1" || v.split(',').any(|n| n.trim() == "wgpu"))
+    meshcolors_test_support::require_gpu("wgpu")
 }
 
-/// Splitmix64: the same sequence everywhere.
-#[derive(Debug, Clone)]
-pub(crate) struct Rng(pub(crate) u64);
-
-impl Rng {
-    pub(crate) fn next_u64(&mut self) -> u64 {
-        self.0 = self.0.wrapping_add(0x9e37_79b9_7f4a_7c15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
-        z ^ (z >> 31)
-    }
-    /// Uniform in [0, 1).
-    pub(crate) fn f32(&mut self) -> f32 {
-        (self.next_u64() >> 40) as f32 / (1u64 << 24) as f32
-    }
-    pub(crate) fn below(&mut self, n: u32) -> u32 {
-        (self.next_u64() % u64::from(n)) as u32
-    }
-}
+/// The shared deterministic generator (SplitMix64).
+pub(crate) use meshcolors_test_support::SplitMix64 as Rng;
 
 /// A smooth procedural color with some detail, in [0, 1].
 pub(crate) fn pattern(p: Vec3) -> Vec4 {
@@ -147,7 +107,7 @@ pub(crate) fn random_queries(rng: &mut Rng, faces: u32, n: usize) -> Vec<Query> 
     (0..n)
         .map(|k| {
             let face = rng.below(faces);
-            let mut b = [rng.f32(), rng.f32(), rng.f32()];
+            let mut b = [rng.unit(), rng.unit(), rng.unit()];
             match k % 10 {
                 0 => {
                     // A vertex.
@@ -156,7 +116,7 @@ pub(crate) fn random_queries(rng: &mut Rng, faces: u32, n: usize) -> Vec<Query> 
                 }
                 1 => {
                     // An edge, weights summing to 1.
-                    let t = rng.f32();
+                    let t = rng.unit();
                     let z = rng.below(3) as usize;
                     b[z] = 0.0;
                     b[(z + 1) % 3] = t;
@@ -170,7 +130,7 @@ pub(crate) fn random_queries(rng: &mut Rng, faces: u32, n: usize) -> Vec<Query> 
                 }
                 3 => {
                     // Slightly outside the face.
-                    b = [1.0e-7 + rng.f32(), rng.f32(), -1.0e-6 * rng.f32()];
+                    b = [1.0e-7 + rng.unit(), rng.unit(), -1.0e-6 * rng.unit()];
                 }
                 _ => {
                     let s = b[0] + b[1] + b[2];
@@ -184,7 +144,7 @@ pub(crate) fn random_queries(rng: &mut Rng, faces: u32, n: usize) -> Vec<Query> 
                 0 => -2.0,
                 1 => f32::INFINITY,
                 2 => f32::NEG_INFINITY,
-                _ => -1.0 + 7.0 * rng.f32(),
+                _ => -1.0 + 7.0 * rng.unit(),
             };
             Query::new(face, b, lod)
         })
