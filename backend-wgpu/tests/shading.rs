@@ -1,0 +1,464 @@
+//! The shading library ([`ExactShading`], `meshcolors::shaders::exact_library`) inside a
+//! caller's own shaders, at a group other than 0: its sampling against the CPU exact filter and
+//! the built-in exact path, and its fragment shading against the built-in `fs_exact`.
+
+mod common;
+
+use common::{Rng, gpu, grid_mesh, random_queries, skipped};
+use glam::{Mat4, Vec3};
+use meshcolors::gpu::{filter_code, finite_lods};
+use meshcolors::{Color, Filter, MipChain, Query, Sampler, filter};
+use meshcolors_wgpu::{
+    ExactShading, GpuContext, RenderOptions, Renderer, SamplerOptions, ShadingOptions, WgpuSampler,
+};
+
+/// The caller's compute shader: its own query struct and bindings in group 0, the library in
+/// group 1. Writes `mc_sample_exact` (the bind group's filter) and `mc_sample_exact_with` (the
+/// filter of the dispatch's uniform) side by side.
+const COMPUTE: &str = "
+struct Q { face: u32, b0: f32, b1: f32, b2: f32, lod: f32 }
+@group(0) @binding(0) var<storage, read> qs: array<Q>;
+@group(0) @binding(1) var<storage, read_write> res: array<vec4<f32>>;
+@group(0) @binding(2) var<uniform> mode: vec4<u32>;
+
+@compute @workgroup_size(64)
+fn main(@builtin(global_invocation_id) id: vec3<u32>) {
+    let n = id.x;
+    if (n >= arrayLength(&qs)) {
+        return;
+    }
+    let q = qs[n];
+    let b = vec3<f32>(q.b0, q.b1, q.b2);
+    res[2u * n] = mc_sample_exact(q.face, b, q.lod);
+    res[2u * n + 1u] = mc_sample_exact_with(q.face, b, q.lod, mode.x);
+}
+";
+
+fn bits(c: Color) -> [u32; 4] {
+    c.to_array().map(f32::to_bits)
+}
+
+/// The software drivers of the CI passes (lavapipe, llvmpipe GL, SwiftShader), where the
+/// exact path is bit-equal to the CPU (measured: every query of these tests); a hardware GPU's
+/// fused multiply-adds and division may differ from the CPU, never from the built-in path.
+fn bit_exact_driver(ctx: &GpuContext) -> bool {
+    let name = &ctx.adapter_info().name;
+    name.contains("llvmpipe") || name.contains("SwiftShader")
+}
+
+/// Per query, `mc_sample_exact` and `mc_sample_exact_with` of the caller's compute shader.
+fn dispatch(
+    ctx: &GpuContext,
+    shading: &ExactShading,
+    pipeline: &wgpu::ComputePipeline,
+    queries: &[Query],
+    f: Filter,
+) -> Vec<[Color; 2]> {
+    let d = ctx.device();
+    let out_bytes = queries.len() as u64 * 32;
+    let (enc, readback) = ctx
+        .scoped("shading dispatch", || {
+            let storage = wgpu::BufferUsages::STORAGE;
+            let qs = ctx.buffer_with_data("queries", bytemuck::cast_slice(queries), storage);
+            let mode = ctx.buffer_with_data(
+                "mode",
+                bytemuck::cast_slice(&[filter_code(f), 0, 0, 0]),
+                wgpu::BufferUsages::UNIFORM,
+            );
+            let out = d.create_buffer(&wgpu::BufferDescriptor {
+                label: Some("out"),
+                size: out_bytes,
+                usage: storage | wgpu::BufferUsages::COPY_SRC,
+                mapped_at_creation: false,
+            });
+            let readback = d.create_buffer(&wgpu::BufferDescriptor {
+                label: Some("readback"),
+                size: out_bytes,
+                usage: wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ,
+                mapped_at_creation: false,
+            });
+            let own = d.create_bind_group(&wgpu::BindGroupDescriptor {
+                label: Some("caller's group"),
+                layout: &pipeline.get_bind_group_layout(0),
+                entries: &[
+                    wgpu::BindGroupEntry {
+                        binding: 0,
+                        resource: qs.as_entire_binding(),
+                    },
+                    wgpu::BindGroupEntry {
+                        binding: 1,
+                        resource: out.as_entire_binding(),
+                    },
+                    wgpu::BindGroupEntry {
+                        binding: 2,
+                        resource: mode.as_entire_binding(),
+                    },
+                ],
+            });
+            let mut enc = d.create_command_encoder(&Default::default());
+            {
+                let mut pass = enc.begin_compute_pass(&Default::default());
+                pass.set_pipeline(pipeline);
+                pass.set_bind_group(0, &own, &[]);
+                pass.set_bind_group(shading.group(), shading.bind_group(), &[]);
+                pass.dispatch_workgroups((queries.len() as u32).div_ceil(64), 1, 1);
+            }
+            enc.copy_buffer_to_buffer(&out, 0, &readback, 0, out_bytes);
+            (enc, readback)
+        })
+        .unwrap();
+    ctx.submit_and_wait("shading dispatch", enc).unwrap();
+    let bytes = ctx.read_buffer(&readback, out_bytes).unwrap();
+    let colors: &[[f32; 4]] = bytemuck::cast_slice(&bytes);
+    colors
+        .chunks_exact(2)
+        .map(|p| [Color::from_array(p[0]), Color::from_array(p[1])])
+        .collect()
+}
+
+/// `mc_sample_exact` and `mc_sample_exact_with`, called from a caller's compute shader with the
+/// library at group 1, give the built-in exact path's bits for every query and filter on every
+/// device (the same shader text, the same device), and on the CI's software drivers the CPU
+/// exact filter's.
+#[test]
+fn shading_library_samples_bit_equal_to_the_exact_path_and_the_cpu() {
+    let name = "shading_library_samples_bit_equal_to_the_exact_path_and_the_cpu";
+    let Some(g) = gpu(name) else {
+        return;
+    };
+    let ctx = g.as_ref().unwrap();
+    let (_, _, chain) = grid_mesh(&[1, 2, 4, 8, 16, 32]);
+    let options = ShadingOptions {
+        group: 1,
+        visibility: wgpu::ShaderStages::COMPUTE,
+        ..ShadingOptions::default()
+    };
+    let mut shading = ExactShading::new(ctx.device(), ctx.queue(), &chain, options).unwrap();
+    assert_eq!(shading.face_count(), chain.topology().face_count());
+    let src = format!("{}{COMPUTE}", shading.wgsl());
+    let pipeline = ctx
+        .scoped("caller's compute pipeline", || {
+            let d = ctx.device();
+            let module = d.create_shader_module(wgpu::ShaderModuleDescriptor {
+                label: Some("caller's shader"),
+                source: wgpu::ShaderSource::Wgsl(src.into()),
+            });
+            let storage = |binding, read_only| wgpu::BindGroupLayoutEntry {
+                binding,
+                visibility: wgpu::ShaderStages::COMPUTE,
+                ty: wgpu::BindingType::Buffer {
+                    ty: wgpu::BufferBindingType::Storage { read_only },
+                    has_dynamic_offset: false,
+                    min_binding_size: None,
+                },
+                count: None,
+            };
+            let mut uniform = storage(2, true);
+            uniform.ty = wgpu::BindingType::Buffer {
+                ty: wgpu::BufferBindingType::Uniform,
+                has_dynamic_offset: false,
+                min_binding_size: None,
+            };
+            let own = d.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+                label: Some("caller's group"),
+                entries: &[storage(0, true), storage(1, false), uniform],
+            });
+            let layout = d.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+                label: Some("caller's layout"),
+                bind_group_layouts: &[Some(&own), Some(shading.layout())],
+                immediate_size: 0,
+            });
+            d.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+                label: Some("caller's pipeline"),
+                layout: Some(&layout),
+                module: &module,
+                entry_point: Some("main"),
+                compilation_options: Default::default(),
+                cache: None,
+            })
+        })
+        .unwrap();
+    let mut rng = Rng(31);
+    let qs = random_queries(&mut rng, chain.topology().face_count(), 20_000);
+    // WGSL may assume no infinities: the same finite lods the samplers upload.
+    let gpu_qs = finite_lods(&qs);
+    let mut builtin = WgpuSampler::new(ctx, &chain, SamplerOptions::default()).unwrap();
+    let exact_driver = bit_exact_driver(ctx);
+    for f in Filter::ALL {
+        shading.set_filter(ctx.queue(), f);
+        let got = dispatch(ctx, &shading, &pipeline, &gpu_qs, f);
+        let mut want = vec![Color::splat(f32::NAN); qs.len()];
+        builtin.sample(f, &qs, &mut want).unwrap();
+        let mut cpu_equal = 0;
+        for ((q, [a, b]), w) in qs.iter().zip(&got).zip(&want) {
+            assert_eq!(bits(*a), bits(*w), "{f:?} {q:?}: mc_sample_exact");
+            assert_eq!(bits(*b), bits(*w), "{f:?} {q:?}: mc_sample_exact_with");
+            let cpu = filter::sample(&chain, f, q).unwrap();
+            cpu_equal += usize::from(bits(*a) == bits(cpu));
+            if exact_driver {
+                assert_eq!(bits(*a), bits(cpu), "{f:?} {q:?}: against the CPU");
+            }
+        }
+        eprintln!(
+            "shading library {}: {} queries equal to the exact path, {cpu_equal} bit-equal to the CPU on {}",
+            f.name(),
+            qs.len(),
+            ctx.describe()
+        );
+    }
+}
+
+/// The caller's fragment shader: the built-in renderer's vertex layout and camera, the
+/// library at group 1, `mc_fragment_lod` and `mc_sample_exact`.
+const RENDER: &str = "
+struct Out {
+    @builtin(position) clip: vec4<f32>,
+    @location(0) bary: vec3<f32>,
+    @location(1) @interpolate(flat) face: u32,
+}
+@group(0) @binding(0) var<uniform> view_proj: mat4x4<f32>;
+
+@vertex
+fn vs(@location(0) p: vec3<f32>, @location(1) bary: vec3<f32>, @location(2) face: u32) -> Out {
+    return Out(view_proj * vec4<f32>(p, 1.0), bary, face);
+}
+
+@fragment
+fn fs(v: Out) -> @location(0) vec4<f32> {
+    return mc_sample_exact(v.face, v.bary, mc_fragment_lod(v.face, v.bary));
+}
+";
+
+/// A render through the library in the caller's own pipeline gives `fs_exact`'s image bit for
+/// bit (the same triangles rasterize to the same fragments; lod and filter are the same text),
+/// under magnification and minification, for every filter.
+#[test]
+fn shading_library_fragments_equal_fs_exact() {
+    let name = "shading_library_fragments_equal_fs_exact";
+    let Some(g) = gpu(name) else {
+        return;
+    };
+    let ctx = g.as_ref().unwrap();
+    let format = wgpu::TextureFormat::Rgba32Float;
+    if !ctx
+        .format_features(format)
+        .allowed_usages
+        .contains(wgpu::TextureUsages::RENDER_ATTACHMENT)
+    {
+        let reason = format!("{format:?} is not a render target on {}", ctx.describe());
+        skipped(name, &reason);
+        return;
+    }
+    let (pos, _, chain) = grid_mesh(&[1, 4, 16, 32]);
+    let (w, h) = (96, 80);
+    for f in Filter::ALL {
+        let render = RenderOptions {
+            filter: f,
+            depth_format: None,
+            ..RenderOptions::default()
+        };
+        let renderer = Renderer::new(ctx, &chain, &pos, render).unwrap();
+        let options = ShadingOptions {
+            group: 1,
+            filter: f,
+            ..ShadingOptions::default()
+        };
+        let shading = ExactShading::new(ctx.device(), ctx.queue(), &chain, options).unwrap();
+        // Near: magnified; far: the finer faces minified (lod up to 1.3 at R = 32), so trilinear
+        // blends two levels.
+        for eye in [Vec3::new(0.3, -0.5, 2.2), Vec3::new(0.0, -1.5, 5.0)] {
+            let view = Mat4::look_at_rh(eye, Vec3::ZERO, Vec3::Y);
+            let view_proj = Mat4::perspective_rh(0.8, w as f32 / h as f32, 0.1, 100.0) * view;
+            let want = renderer
+                .render_offscreen(w, h, view_proj, Color::ZERO)
+                .unwrap();
+            let got = own_render(ctx, &shading, &chain, &pos, view_proj, (w, h));
+            let drawn = want.pixels.iter().filter(|c| c.w > 0.0).count();
+            assert!(drawn > 500, "{f:?}: only {drawn} pixels drawn");
+            let differing = want
+                .pixels
+                .iter()
+                .zip(&got)
+                .filter(|(a, b)| bits(**a) != bits(**b))
+                .count();
+            eprintln!(
+                "{} eye {eye}: {drawn} pixels drawn, {differing} differ from fs_exact on {}",
+                f.name(),
+                ctx.describe()
+            );
+            assert_eq!(differing, 0, "{f:?} eye {eye}");
+        }
+    }
+}
+
+/// Draws `chain`'s faces with [`RENDER`], the vertices as the built-in renderer's into a cleared `Rgba32Float` target and reads it back (rows
+/// top first).
+fn own_render(
+    ctx: &GpuContext,
+    shading: &ExactShading,
+    chain: &MipChain,
+    pos: &[Vec3],
+    view_proj: Mat4,
+    (w, h): (u32, u32),
+) -> Vec<Color> {
+    #[repr(C)]
+    #[derive(Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]
+    struct Vertex {
+        p: [f32; 3],
+        bary: [f32; 3],
+        face: u32,
+    }
+    let corners = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
+    let topo = chain.topology();
+    let vertices: Vec<Vertex> = (0..topo.face_count())
+        .flat_map(|face| {
+            let t = topo.face(face);
+            (0..3).map(move |k| Vertex {
+                p: pos[t[k] as usize].to_array(),
+                bary: corners[k],
+                face,
+            })
+        })
+        .collect();
+    let format = wgpu::TextureFormat::Rgba32Float;
+    let row = (w * 16).next_multiple_of(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT);
+    let size = wgpu::Extent3d {
+        width: w,
+        height: h,
+        depth_or_array_layers: 1,
+    };
+    let src = format!("{}{RENDER}", shading.wgsl());
+    let (enc, readback) = ctx
+        .scoped("caller's render", || {
+            let d = ctx.device();
+            let vb = ctx.buffer_with_data(
+                "vertices",
+                bytemuck::cast_slice(&vertices),
+                wgpu::BufferUsages::VERTEX,
+            );
+            let camera = ctx.buffer_with_data(
+                "camera",
+                bytemuck::bytes_of(&view_proj),
+                wgpu::BufferUsages::UNIFORM,
+            );
+            let module = d.create_shader_module(wgpu::ShaderModuleDescriptor {
+                label: Some("caller's shader"),
+                source: wgpu::ShaderSource::Wgsl(src.into()),
+            });
+            let own = d.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+                label: Some("caller's camera"),
+                entries: &[wgpu::BindGroupLayoutEntry {
+                    binding: 0,
+                    visibility: wgpu::ShaderStages::VERTEX,
+                    ty: wgpu::BindingType::Buffer {
+                        ty: wgpu::BufferBindingType::Uniform,
+                        has_dynamic_offset: false,
+                        min_binding_size: None,
+                    },
+                    count: None,
+                }],
+            });
+            let layout = d.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+                label: None,
+                bind_group_layouts: &[Some(&own), Some(shading.layout())],
+                immediate_size: 0,
+            });
+            let pipeline = d.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+                label: Some("caller's pipeline"),
+                layout: Some(&layout),
+                vertex: wgpu::VertexState {
+                    module: &module,
+                    entry_point: Some("vs"),
+                    compilation_options: Default::default(),
+                    buffers: &[Some(wgpu::VertexBufferLayout {
+                        array_stride: 28,
+                        step_mode: wgpu::VertexStepMode::Vertex,
+                        attributes: &wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32x3, 2 => Uint32],
+                    })],
+                },
+                primitive: wgpu::PrimitiveState::default(),
+                depth_stencil: None,
+                multisample: wgpu::MultisampleState::default(),
+                fragment: Some(wgpu::FragmentState {
+                    module: &module,
+                    entry_point: Some("fs"),
+                    compilation_options: Default::default(),
+                    targets: &[Some(format.into())],
+                }),
+                multiview_mask: None,
+                cache: None,
+            });
+            let own_group = d.create_bind_group(&wgpu::BindGroupDescriptor {
+                label: None,
+                layout: &own,
+                entries: &[wgpu::BindGroupEntry {
+                    binding: 0,
+                    resource: camera.as_entire_binding(),
+                }],
+            });
+            let target = d.create_texture(&wgpu::TextureDescriptor {
+                label: Some("caller's target"),
+                size,
+                mip_level_count: 1,
+                sample_count: 1,
+                dimension: wgpu::TextureDimension::D2,
+                format,
+                usage: wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC,
+                view_formats: &[],
+            });
+            let view = target.create_view(&Default::default());
+            let readback = d.create_buffer(&wgpu::BufferDescriptor {
+                label: None,
+                size: u64::from(row * h),
+                usage: wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ,
+                mapped_at_creation: false,
+            });
+            let mut enc = d.create_command_encoder(&Default::default());
+            {
+                let mut pass = enc.begin_render_pass(&wgpu::RenderPassDescriptor {
+                    label: Some("caller's pass"),
+                    color_attachments: &[Some(wgpu::RenderPassColorAttachment {
+                        view: &view,
+                        depth_slice: None,
+                        resolve_target: None,
+                        ops: wgpu::Operations {
+                            load: wgpu::LoadOp::Clear(wgpu::Color::TRANSPARENT),
+                            store: wgpu::StoreOp::Store,
+                        },
+                    })],
+                    depth_stencil_attachment: None,
+                    timestamp_writes: None,
+                    occlusion_query_set: None,
+                    multiview_mask: None,
+                });
+                pass.set_pipeline(&pipeline);
+                pass.set_bind_group(0, &own_group, &[]);
+                pass.set_bind_group(shading.group(), shading.bind_group(), &[]);
+                pass.set_vertex_buffer(0, vb.slice(..));
+                pass.draw(0..vertices.len() as u32, 0..1);
+            }
+            enc.copy_texture_to_buffer(
+                target.as_image_copy(),
+                wgpu::TexelCopyBufferInfo {
+                    buffer: &readback,
+                    layout: wgpu::TexelCopyBufferLayout {
+                        offset: 0,
+                        bytes_per_row: Some(row),
+                        rows_per_image: Some(h),
+                    },
+                },
+                size,
+            );
+            (enc, readback)
+        })
+        .unwrap();
+    ctx.submit_and_wait("caller's render", enc).unwrap();
+    let bytes = ctx.read_buffer(&readback, u64::from(row * h)).unwrap();
+    (0..h)
+        .flat_map(|y| {
+            let r: &[[f32; 4]] =
+                bytemuck::cast_slice(&bytes[(y * row) as usize..][..(w * 16) as usize]);
+            r.iter().map(|c| Color::from_array(*c)).collect::<Vec<_>>()
+        })
+        .collect()
+}
