@@ -26,6 +26,7 @@ use meshcolors::{
     Sampler, SamplerInfo, filter, validate_batch,
 };
 
+use meshcolors::anisotropic::AnisotropicOptions;
 use meshcolors_cpu::{CpuSampler, Mode};
 
 use crate::scene::{BACKGROUND, Scene};
@@ -86,6 +87,18 @@ pub trait SamplerBackend: fmt::Debug {
     /// default): every run is checked.
     fn unchecked(&self, _config: &SamplerConfig, _filter: Filter) -> Option<String> {
         None
+    }
+    /// The anisotropic methods of `config` on `scene`, which needs anisotropic filtering with
+    /// `options` ([`crate::anisotropic`]), or why it has none: the runner lists the
+    /// configuration as skipped with that reason. The default:
+    /// [`crate::anisotropic::NO_FOOTPRINTS`].
+    fn anisotropic(
+        &self,
+        _config: &SamplerConfig,
+        _scene: &Scene,
+        _options: &AnisotropicOptions,
+    ) -> Result<Vec<crate::anisotropic::Method>, String> {
+        Err(crate::anisotropic::NO_FOOTPRINTS.into())
     }
 }
 
@@ -169,6 +182,16 @@ pub trait RenderBackend: fmt::Debug {
         _scene: &crate::Scene,
     ) -> NamedTolerance {
         self.tolerance(config, filter)
+    }
+    /// As [`SamplerBackend::anisotropic`]: the renderer's anisotropic methods of `config`
+    /// (frames rendered with anisotropic filtering), or why it has none.
+    fn anisotropic(
+        &self,
+        _config: &SamplerConfig,
+        _scene: &Scene,
+        _options: &AnisotropicOptions,
+    ) -> Result<Vec<crate::anisotropic::Method>, String> {
+        Err(crate::anisotropic::NO_FOOTPRINTS.into())
     }
 }
 
@@ -473,6 +496,26 @@ impl SamplerBackend for CpuExact {
             Ok(CpuConfig::GoldRounded) => GOLD_ROUNDED,
             _ => EXACT_F32,
         }
+    }
+
+    /// The exact anisotropic path ([`meshcolors::anisotropic`]): in `f32` on all threads or
+    /// on one, or the gold rounded to `f32`, as the configuration's threading and mode; each
+    /// with trilinear on the same pixels ([`crate::anisotropic::exact_methods`]).
+    fn anisotropic(
+        &self,
+        config: &SamplerConfig,
+        scene: &Scene,
+        options: &AnisotropicOptions,
+    ) -> Result<Vec<crate::anisotropic::Method>, String> {
+        let c = CpuConfig::of(config).map_err(|e| e.to_string())?;
+        let all = std::thread::available_parallelism().map_or(1, usize::from);
+        let threads = if c == CpuConfig::Sequential { 1 } else { all };
+        Ok(crate::anisotropic::exact_methods(
+            scene,
+            options,
+            threads,
+            c == CpuConfig::GoldRounded,
+        ))
     }
 }
 

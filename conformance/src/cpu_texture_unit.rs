@@ -25,10 +25,12 @@
 use std::fmt::Write as _;
 use std::sync::Arc;
 
+use meshcolors::anisotropic::AnisotropicOptions;
 use meshcolors::{
     Color, Error, Filter, LayoutOptions, LevelPlacement, MipChain, Packing, Path, Query,
     Requirements, Sampler, SamplerInfo, TexelFormat, TextureLayout, UnormStrategy,
 };
+use meshcolors_cpu::texture_unit::anisotropic::{HardwareAnisotropy, ProbePlacement};
 use meshcolors_cpu::{TextureUnitConfig, TextureUnitSampler, TrilinearMode};
 use serde::Serialize;
 
@@ -205,6 +207,84 @@ impl SamplerBackend for CpuTextureUnit {
             clamps,
             filtered_quantisation(&c),
         )
+    }
+
+    /// The model's hardware anisotropic filtering
+    /// ([`meshcolors_cpu::texture_unit::anisotropic`]) under each [`ProbePlacement`] (plain
+    /// hardware, and the seed's proposed change both ways), and the model's trilinear on the
+    /// same pixels: all measured ([`crate::anisotropic::MODEL_MEASURED`]).
+    fn anisotropic(
+        &self,
+        config: &SamplerConfig,
+        _scene: &Scene,
+        options: &AnisotropicOptions,
+    ) -> Result<Vec<crate::anisotropic::Method>, String> {
+        use crate::anisotropic::{Check, FILTER, Filtered, Method, TRILINEAR_MEASURED};
+        use crate::runner::RunKind;
+        let c = self.find(config).map_err(|e| e.to_string())?;
+        // The sampler state takes a whole clamp; the scene's is a whole number of probes.
+        let max = options.max_anisotropy().floor() as u32;
+        let mut methods = vec![Method {
+            filter: "trilinear",
+            name: "model, trilinear".into(),
+            kind: RunKind::Sample,
+            check: Check::Measured(TRILINEAR_MEASURED.into()),
+            run: Box::new(move |scene, _| {
+                let mut unit = TextureUnitSampler::new(&scene.chain, c)?;
+                let mut out = vec![Color::ZERO; scene.queries.len()];
+                let t = std::time::Instant::now();
+                unit.sample(Filter::Trilinear, &scene.queries, &mut out)?;
+                let seconds = t.elapsed().as_secs_f64();
+                let reads = scene
+                    .queries
+                    .iter()
+                    .map(|q| crate::anisotropic::trilinear_reads(&scene.chain, q.face, q.lod))
+                    .sum();
+                Ok(Filtered {
+                    colors: out,
+                    seconds,
+                    level_reads: Some(reads),
+                })
+            }),
+        }];
+        for placement in ProbePlacement::ALL {
+            let aniso = HardwareAnisotropy::new(max, placement).map_err(|e| e.to_string())?;
+            let name = match placement {
+                ProbePlacement::Extrapolated => "model, plain hardware (extrapolated probes)",
+                ProbePlacement::ClampedToTriangle => {
+                    "model, proposed change (probes clamped to the triangle)"
+                }
+                ProbePlacement::DiscardOutside => {
+                    "model, proposed change (probes outside the triangle discarded)"
+                }
+            };
+            methods.push(Method {
+                filter: FILTER,
+                name: name.into(),
+                kind: RunKind::Sample,
+                check: Check::Measured(crate::anisotropic::MODEL_MEASURED.into()),
+                run: Box::new(move |scene, qs| {
+                    let unit = TextureUnitSampler::new(&scene.chain, c)?;
+                    let mut out = vec![Color::ZERO; qs.len()];
+                    let t = std::time::Instant::now();
+                    unit.sample_anisotropic(qs, &aniso, &mut out)?;
+                    let seconds = t.elapsed().as_secs_f64();
+                    // Probes issued (a discarded probe is still placed), 1 or 2 levels each.
+                    let mut reads = 0;
+                    for q in qs {
+                        let rule = unit.anisotropic_probes(q, &aniso)?;
+                        reads += u64::from(rule.count)
+                            * crate::anisotropic::trilinear_reads(&scene.chain, q.face, rule.lod);
+                    }
+                    Ok(Filtered {
+                        colors: out,
+                        seconds,
+                        level_reads: Some(reads),
+                    })
+                }),
+            });
+        }
+        Ok(methods)
     }
 
     fn tolerance(&self, config: &SamplerConfig, filter: Filter) -> NamedTolerance {

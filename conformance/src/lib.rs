@@ -52,6 +52,7 @@
 //! features, `wgpu`/`wgpu-render` and `vulkan`/`vulkan-render`. The gold reference is
 //! `meshcolors-cpu` in `f64`, checked bit for bit against `meshcolors::filter::sample_f64`.
 
+pub mod anisotropic;
 pub mod backends;
 pub mod bake_report;
 pub mod cpu_texture_unit;

@@ -80,10 +80,10 @@ fn check_names(args: &Args) -> Result<(), HarnessError> {
                     .into());
                 }
             }
-            None if !scene::CANONICAL.contains(&name.as_str()) => {
+            None if !scene::names().any(|n| n == name) => {
                 return Err(meshcolors::Error::Unsupported(format!(
                     "no scene named {name:?}; scenes: {}",
-                    scene::CANONICAL.join(", ")
+                    scene::names().collect::<Vec<_>>().join(", ")
                 ))
                 .into());
             }
@@ -121,13 +121,13 @@ fn scenes(args: &Args) -> Result<Vec<Scene>, HarnessError> {
     }
     match &args.scene {
         Some(name) => Ok(vec![scene::canonical(name)?]),
-        None => Ok(scene::all_canonical()?),
+        None => Ok(scene::all()?),
     }
 }
 
 fn list() -> Result<(), HarnessError> {
     println!("scenes:");
-    for name in scene::CANONICAL {
+    for name in scene::names() {
         let sc = scene::canonical(name)?;
         println!("  {name}: {}", sc.description);
     }

@@ -630,6 +630,115 @@ pub fn scene_svg(report: &Report, scene: &str) -> Option<String> {
     ))
 }
 
+/// The anisotropic picture of one scene ([`crate::anisotropic`]): one marker per method with
+/// an error and a cost; x = time relative to the same configuration's trilinear
+/// ([`crate::anisotropic::AnisotropicRecord::cost_vs_trilinear`]), y = RMS error against the
+/// exact anisotropic gold; colour per method (the texture-unit model's configurations share
+/// their method's colour), shape per format, trilinear dotted. `None` without such methods.
+pub fn anisotropic_svg(report: &Report, scene: &str) -> Option<String> {
+    let recs: Vec<&crate::anisotropic::AnisotropicRecord> = report
+        .anisotropic
+        .iter()
+        .filter(|r| {
+            r.scene == scene
+                && r.error.is_none()
+                && r.rms_error.is_finite()
+                && r.cost_vs_trilinear
+                    .is_some_and(|c| c.is_finite() && c > 0.0)
+        })
+        .collect();
+    if recs.is_empty() {
+        return None;
+    }
+    let cost = |r: &crate::anisotropic::AnisotropicRecord| r.cost_vs_trilinear.unwrap_or(1.0);
+    let xs = cost_scale(recs.iter().map(|r| cost(r)), MAIN)?;
+    let ys = error_scale(recs.iter().map(|r| r.rms_error))?;
+    // The method without the configuration: what the colour stands for.
+    let key =
+        |r: &crate::anisotropic::AnisotropicRecord| format!("{}: {}", r.kind_name(), r.method);
+    let mut keys: Vec<String> = Vec::new();
+    for r in &recs {
+        let k = key(r);
+        if !keys.contains(&k) {
+            keys.push(k);
+        }
+    }
+    let mut body = String::new();
+    axes(
+        &mut body,
+        MAIN,
+        &xs,
+        &cost_ticks(&xs),
+        &ys,
+        [
+            "time relative to the same configuration's trilinear (log)",
+            "RMS error vs exact anisotropic gold f64 (log)",
+        ],
+    );
+    let _ = write!(
+        body,
+        "<text x=\"{x}\" y=\"14\" font-weight=\"bold\">anisotropic filtering: error versus cost, \
+         {} methods</text>",
+        recs.len(),
+        x = MAIN.0
+    );
+    for r in &recs {
+        let k = key(r);
+        let fill = if r.filter == "trilinear" {
+            Fill::Dotted
+        } else {
+            Fill::Solid
+        };
+        let _ = write!(
+            body,
+            "<g class=\"pt\" transform=\"translate({:.2},{:.2})\"><title>{}</title>{}</g>",
+            xs.position(cost(r)),
+            y_of(&ys, r.rms_error),
+            esc(&format!(
+                "{} {} {} ({}): rms {:.3e} (in face {:.3e}, crossing {:.3e}), max {:.3e}, cost {:.3}{}",
+                r.backend,
+                r.method,
+                r.format,
+                r.detail,
+                r.rms_error,
+                r.rms_in_face,
+                r.rms_crossing,
+                r.max_abs_error,
+                cost(r),
+                if r.measured.is_some() {
+                    ", measured"
+                } else {
+                    ", checked"
+                }
+            )),
+            marker(shape_of(&r.format), fill, colour(&keys, &k))
+        );
+    }
+    let entries: Vec<(String, String)> = keys
+        .iter()
+        .map(|k| {
+            (
+                marker(Shape::Circle, Fill::Solid, colour(&keys, k)),
+                k.clone(),
+            )
+        })
+        .collect();
+    let mut legend_y = legend_row(&mut body, LEGEND_TOP, "method", &entries);
+    let entries: Vec<(String, String)> = FORMATS
+        .iter()
+        .map(|(f, s)| (marker(*s, Fill::Solid, "#555"), (*f).to_string()))
+        .collect();
+    legend_y = legend_row(&mut body, legend_y, "format", &entries);
+    let height = legend_y + 4.0;
+    Some(format!(
+        "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"{WIDTH}\" height=\"{height}\" \
+         viewBox=\"0 0 {WIDTH} {height}\" font-family=\"sans-serif\" font-size=\"12\" \
+         role=\"img\"><title>{}: anisotropic error versus cost</title>\
+         <rect width=\"{WIDTH}\" height=\"{height}\" fill=\"#fafafa\"/>{body}</svg>",
+        esc(scene)
+    ))
+}
+
 /// The `index.html` section: a heading, a note on how to read it, one [`scene_svg`] per scene
 /// of the report that has one; empty when none has.
 pub fn html(report: &Report) -> String {
@@ -651,6 +760,14 @@ pub fn html(report: &Report) -> String {
     );
     for (name, svg) in svgs {
         let _ = write!(h, "<h3>{}</h3>{svg}", esc(&name));
+        if let Some(a) = anisotropic_svg(report, &name) {
+            let _ = write!(
+                h,
+                "<p>{}: anisotropic methods against the exact anisotropic gold; x = time \
+                 relative to the same configuration's trilinear (dotted markers, at 1).</p>{a}",
+                esc(&name)
+            );
+        }
     }
     h
 }

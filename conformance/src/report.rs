@@ -17,7 +17,8 @@ struct Results<'a> {
     report: &'a Report,
 }
 
-/// `results.json`: `{version, passed, gold, scenes, runs, unavailable, skipped, layouts, bake}`, one
+/// `results.json`: `{version, passed, gold, scenes, runs, unavailable, skipped, layouts, bake,
+/// anisotropic}` (`anisotropic`: see [`crate::anisotropic::AnisotropicRecord`]), one
 /// record per run in `runs` (see [`crate::RunRecord`]; GPU hardware-path sample runs also
 /// carry `model`, `model_max_abs_error`, `model_pixels_over`, `model_pixels_differing` and
 /// `model_tolerance`, the diff against the CPU texture-unit model, `null` elsewhere;
@@ -160,6 +161,7 @@ pub fn table(report: &Report) -> String {
             k.scene, k.backend, k.config, k.reason
         );
     }
+    s.push_str(&crate::anisotropic::table(&report.anisotropic));
     s.push_str(&crate::bake_report::table(&report.bake));
     let failed = report.failures().count();
     let _ = writeln!(
@@ -318,6 +320,7 @@ pub fn to_html(report: &Report) -> String {
         }
         h.push_str("</ul>");
     }
+    h.push_str(&crate::anisotropic::html(&report.anisotropic));
     h.push_str(&crate::plot::html(report));
     h.push_str(&crate::cpu_texture_unit::html(&report.layouts));
     h.push_str(&crate::bake_report::html(&report.bake));

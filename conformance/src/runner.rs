@@ -207,12 +207,15 @@ pub struct Report {
     /// The bake report ([`crate::bake_report`]), when it ran (the binary's default run);
     /// empty otherwise.
     pub bake: crate::bake_report::BakeReport,
+    /// The anisotropic methods of the scenes that need anisotropic filtering
+    /// ([`crate::anisotropic`]): checked and measured; the checked ones are also in `runs`.
+    pub anisotropic: Vec<crate::anisotropic::AnisotropicRecord>,
 }
 
 impl Report {
     /// Whether every run passed.
     pub fn passed(&self) -> bool {
-        self.runs.iter().all(|r| r.passed)
+        self.runs.iter().all(|r| r.passed) && self.anisotropic.iter().all(|a| a.passed)
     }
 
     /// The runs that failed.
@@ -395,6 +398,7 @@ pub fn run(
         skipped: Vec::new(),
         layouts: Vec::new(),
         bake: crate::bake_report::BakeReport::default(),
+        anisotropic: Vec::new(),
     };
     let texunit = active.iter().any(|e| e.name().starts_with("cpu-texunit"));
     for scene in scenes {
@@ -427,6 +431,9 @@ pub fn run(
                     }
                 }
             }
+        }
+        if let Some(options) = &scene.anisotropic {
+            crate::anisotropic::scene_runs(scene, options, &active, &configs, opts, &mut report)?;
         }
     }
     if texunit {

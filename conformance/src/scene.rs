@@ -9,6 +9,13 @@
 //! | `icosphere-mixed` | a closed icosphere (320 faces), per-face R in 4..32, a perspective view across it: the near part magnified, the horizon minified | all filters, mips |
 //! | `hdr-plane` | a receding quad at R = 16 with values up to 8 | all filters, mips, HDR |
 //!
+//! Beyond those, the scenes of [`ANISOTROPIC`], which need anisotropic filtering as well
+//! ([`Scene::anisotropic`]; their runs are [`crate::anisotropic`]'s):
+//!
+//! | name | what | requires |
+//! |---|---|---|
+//! | `grazing-plane` | a 16 x 16 grid of unit quads (512 faces, R = 16) seen from 0.5 above, every covered pixel 80.5 to 88.5 degrees from the normal | trilinear, mips; anisotropic filtering (max anisotropy 16) |
+//!
 //! A scene's [`Requirements`] are derived from its data, not typed in: faces, largest
 //! resolution and HDR from the colors; `mips` from its rasterized queries (true when some
 //! query of some declared filter reads a level coarser than its face's finest).
@@ -16,6 +23,7 @@
 use std::sync::Arc;
 
 use glam::Vec3;
+use meshcolors::anisotropic::AnisotropicOptions;
 use meshcolors::{
     Color, Error, Filter, FilterSet, MeshColors, MipChain, Path, Query, Requirements, Resolution,
     SampleSite, Topology, filter,
@@ -73,6 +81,10 @@ pub struct Scene {
     pub queries: Vec<Query>,
     /// The pixel index of each query.
     pub query_pixels: Vec<u32>,
+    /// Whether the scene needs anisotropic filtering, and with which options: `Some` for the
+    /// scenes of [`ANISOTROPIC`], whose footprints are long and thin; their anisotropic runs
+    /// are [`crate::anisotropic`]'s. [`Scene::build`] leaves it `None`.
+    pub anisotropic: Option<AnisotropicOptions>,
 }
 
 /// The error bounds of the seed's hardware path on one scene, derived from its colors: the
@@ -223,6 +235,7 @@ impl Scene {
             gbuffer,
             queries,
             query_pixels,
+            anisotropic: None,
         })
     }
 
@@ -249,6 +262,15 @@ pub const CANONICAL: [&str; 4] = [
     "hdr-plane",
 ];
 
+/// The scenes that need anisotropic filtering, in run order after [`CANONICAL`]; built by
+/// [`canonical`] like the others.
+pub const ANISOTROPIC: [&str; 1] = ["grazing-plane"];
+
+/// Every scene name: [`CANONICAL`], then [`ANISOTROPIC`].
+pub fn names() -> impl Iterator<Item = &'static str> {
+    CANONICAL.into_iter().chain(ANISOTROPIC)
+}
+
 /// The image size of the canonical scenes.
 pub const IMAGE_SIZE: u32 = 256;
 
@@ -269,7 +291,7 @@ fn res(r: u32) -> Resolution {
     Resolution::new(r).expect("canonical resolutions are powers of two")
 }
 
-/// Builds the canonical scene `name` (one of [`CANONICAL`]).
+/// Builds the canonical scene `name` (one of [`CANONICAL`] or [`ANISOTROPIC`]).
 ///
 /// Errors: [`Error::Unsupported`] for an unknown name.
 pub fn canonical(name: &str) -> Result<Scene, Error> {
@@ -278,16 +300,22 @@ pub fn canonical(name: &str) -> Result<Scene, Error> {
         "triangle-r8-checker" => triangle_r8_checker(),
         "icosphere-mixed" => icosphere_mixed(),
         "hdr-plane" => hdr_plane(),
+        "grazing-plane" => grazing_plane(),
         _ => Err(Error::Unsupported(format!(
             "no scene named {name:?}; scenes: {}",
-            CANONICAL.join(", ")
+            names().collect::<Vec<_>>().join(", ")
         ))),
     }
 }
 
-/// Every canonical scene.
+/// Every canonical scene of [`CANONICAL`] (the filter scenes).
 pub fn all_canonical() -> Result<Vec<Scene>, Error> {
     CANONICAL.iter().map(|n| canonical(n)).collect()
+}
+
+/// Every scene: [`CANONICAL`] and [`ANISOTROPIC`], the binary's default run.
+pub fn all() -> Result<Vec<Scene>, Error> {
+    names().map(canonical).collect()
 }
 
 fn triangle_r1() -> Result<Scene, Error> {
@@ -453,4 +481,58 @@ fn hdr_plane() -> Result<Scene, Error> {
             }
         },
     )
+}
+
+/// The eye of `grazing-plane`: 0.5 above the plane, 3 before its near edge.
+pub const GRAZING_EYE: Vec3 = Vec3::new(8.0, -3.0, 0.5);
+
+/// The smallest angle from the normal at which `grazing-plane` shows its plane: a point at
+/// horizontal distance `d >= 3` from the eye, `0.5` below it, is `90 - atan(0.5 / d)` degrees
+/// from the normal, `80.54` at the near edge.
+pub const GRAZING_MIN_DEGREES: f64 = 80.0;
+
+/// A plane of 16 x 16 unit quads at R = 16, colored by smooth waves with detail down to a
+/// dozen lattice spacings, seen at grazing angles: along the view the footprints are up to
+/// 40 times longer than across (clamped to 16), so trilinear blurs what anisotropic
+/// filtering keeps. Half the pixels' footprints cross a face edge, where the hardware's
+/// probes leave the shaded triangle.
+fn grazing_plane() -> Result<Scene, Error> {
+    let n = 16;
+    let shape = meshcolors::shapes::grid(n);
+    let mesh = Mesh {
+        positions: shape.positions,
+        faces: shape.faces,
+    };
+    let r = res(16);
+    let mut sc = Scene::build(
+        SceneDesc {
+            name: "grazing-plane",
+            description: "16 x 16 unit quads at R = 16 seen at 80.5 to 88.5 degrees from the \
+                          normal; needs anisotropic filtering",
+            resolutions: vec![r; mesh.faces.len()],
+            mesh,
+            camera: Camera {
+                eye: GRAZING_EYE,
+                target: Vec3::new(8.0, 6.0, 0.0),
+                up: Vec3::Z,
+                fov_y_degrees: 16.0,
+                width: IMAGE_SIZE,
+                height: IMAGE_SIZE / 2,
+                near: 0.05,
+                far: 40.0,
+            },
+            // Trilinear is what the anisotropic runs are compared with.
+            filters: FilterSet::of(&[Filter::Trilinear]),
+            overrides: Vec::new(),
+        },
+        |s| {
+            let p = s.position;
+            let w = |fx: f64, fy: f64, phase: f64| {
+                (0.5 + 0.4 * (std::f64::consts::TAU * (fx * p.x + fy * p.y) + phase).sin()) as f32
+            };
+            Color::new(w(1.3, 0.45, 0.0), w(0.35, 1.1, 1.0), w(0.9, -0.8, 2.0), 1.0)
+        },
+    )?;
+    sc.anisotropic = Some(AnisotropicOptions::default());
+    Ok(sc)
 }

@@ -1,5 +1,6 @@
 //! The conformance crate's own tests: one binary, one module per topic.
 
+mod anisotropic;
 mod bake_report;
 mod cli;
 mod cpu;
