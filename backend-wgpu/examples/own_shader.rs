@@ -1,7 +1,7 @@
 //! Mesh colors in your own shader (`own_shader.wgsl`, Lambert-lit) in your own render pass:
-//! 4x MSAA, two instances, two cameras (a viewport each). Writes `own_shader.png` (sRGB) and
-//! checks it: every pixel inside a face is that face's red and green times its Lambert term,
-//! its blue within the face's blue range times it, to one 8-bit step (the sRGB encoding).
+//! 4x MSAA, two instances, two cameras (a viewport each). Writes `own_shader.png` (or the path
+//! given; sRGB-encoded) and checks it: every pixel inside a face is that face's red and green
+//! times its Lambert term, its blue within the face's blue range times it, to one 8-bit step.
 use glam::{Mat4, Vec3, Vec4};
 use meshcolors::{MeshColors, MipChain, Resolution, Topology};
 use meshcolors_wgpu::wgpu::{self, util::DeviceExt};
@@ -9,42 +9,37 @@ use meshcolors_wgpu::{ExactShading, GpuContext, ShadingOptions};
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let ctx = GpuContext::headless(&Default::default())?;
-    let (d, q, (w, h)) = (ctx.device(), ctx.queue(), (256u32, 128u32));
-    // An octahedron, a triangle soup (flat normals); face f's red and green are constant.
-    let normal = |f: usize| Vec3::new([1., -1.][f & 1], [1., -1.][f >> 1 & 1], [1., -1.][f >> 2]);
-    let rg = |f: usize| [0.25 + 0.25 * (f & 3) as f32, 0.4 + 0.6 * (f >> 2) as f32];
-    let corners = |n: Vec3| [Vec3::X * n.x, Vec3::Y * n.y, Vec3::Z * n.z];
-    let order = |n: Vec3| {
-        if n.x * n.y * n.z > 0.0 {
-            [0, 1, 2]
-        } else {
-            [0, 2, 1]
-        }
-    };
-    let pos: Vec<Vec3> = (0..8)
-        .flat_map(|f| order(normal(f)).map(|k| corners(normal(f))[k]))
+    let (d, q, (w, h)) = (ctx.device(), ctx.queue(), (384u32, 192u32));
+    // An icosahedron as a triangle soup (flat normals); face f's red and green are constant.
+    let ico = meshcolors::shapes::icosphere(0);
+    let pos: Vec<Vec3> = ico
+        .faces
+        .iter()
+        .flat_map(|t| t.map(|v| ico.positions[v as usize]))
         .collect();
-    let tris: Vec<[u32; 3]> = (0..8).map(|f| [3 * f, 3 * f + 1, 3 * f + 2]).collect();
-    let topo = Topology::from_triangles(&tris, 24)?;
-    let colors = MeshColors::from_fn(topo, &[Resolution::new(16)?; 8], &pos, |s| {
-        let b = 0.75 + 0.25 * (s.position.x * 20.0 + s.position.y * 13.0).sin() as f32;
-        Vec4::new(rg(s.face as usize)[0], rg(s.face as usize)[1], b, 1.0)
-    })?;
-    let shading = ExactShading::new(
-        d,
-        q,
-        &MipChain::build(&colors),
-        ShadingOptions {
-            group: 1,
-            ..Default::default()
+    let normal = |f: usize| (pos[3 * f + 1] - pos[3 * f]).cross(pos[3 * f + 2] - pos[3 * f]);
+    let rg = |f: usize| [0.2 + 0.2 * (f % 5) as f32, 0.25 + 0.25 * (f / 5) as f32];
+    let tris: Vec<[u32; 3]> = (0..20).map(|f| [3 * f, 3 * f + 1, 3 * f + 2]).collect();
+    let colors = MeshColors::from_fn(
+        Topology::from_triangles(&tris, 60)?,
+        &[Resolution::new(16)?; 20],
+        &pos,
+        |s| {
+            let b = 0.75 + 0.25 * (s.position.x * 20.0 + s.position.y * 13.0).sin() as f32;
+            Vec4::new(rg(s.face as usize)[0], rg(s.face as usize)[1], b, 1.0)
         },
     )?;
+    let options = ShadingOptions {
+        group: 1,
+        ..Default::default()
+    };
+    let shading = ExactShading::new(d, q, &MipChain::build(&colors), options)?;
     let verts: Vec<[Vec3; 2]> = pos
         .iter()
         .enumerate()
         .map(|(v, p)| [*p, normal(v / 3).normalize()])
         .collect();
-    let models = [-1.3f32, 1.3].map(|x| {
+    let models = [-1.2f32, 1.2].map(|x| {
         Mat4::from_translation(Vec3::X * x) * Mat4::from_euler(glam::EulerRot::YXZ, x, 0.5, 0.0)
     });
     let proj = Mat4::perspective_rh(0.9, 1.0, 0.1, 20.0);
@@ -165,8 +160,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         pass.set_vertex_buffer(0, vb.slice(..));
         pass.set_vertex_buffer(1, ib.slice(..));
         for view in 0..2 {
-            pass.set_viewport(view as f32 * 128.0, 0.0, 128.0, 128.0, 0.0, 1.0);
-            pass.draw(0..24, 2 * view..2 * view + 2);
+            pass.set_viewport((view * h) as f32, 0.0, h as f32, h as f32, 0.0, 1.0);
+            pass.draw(0..pos.len() as u32, 2 * view..2 * view + 2);
         }
     }
     enc.copy_texture_to_buffer(
@@ -183,9 +178,13 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     );
     ctx.submit_and_wait("own shader", enc)?;
     let px = ctx.read_buffer(&readback, u64::from(w * h * 4))?;
-    image::save_buffer("own_shader.png", &px, w, h, image::ColorType::Rgba8)?;
-    // Expected codes: the CPU's Lambert term, sRGB-encoded; one step covers the GPU's f32
-    // rounding (~1e-6) plus its sRGB encoding (within 0.6 step, as D3D requires of it).
+    let out = std::env::args().nth(1).unwrap_or("own_shader.png".into());
+    image::save_buffer(out, &px, w, h, image::ColorType::Rgba8)?;
+    // A pixel whose 3x3 neighbourhood is covered (alpha 1) and of one red and green is inside
+    // a face: its codes must be the CPU's Lambert term of a face of the instance on that side
+    // times the face's red, green and blue range, sRGB-encoded, to one step (the GPU's f32
+    // rounding, ~1e-6, and its sRGB encoding, within 0.6 step as D3D requires, move a code by
+    // at most one).
     let srgb = |x: f32| {
         255.0
             * if x <= 0.0031308 {
@@ -202,31 +201,33 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 .dot(light)
                 .max(0.0)
     };
-    let at = |x: u32, y: u32, c: usize| px[((y * w + x) * 4) as usize + c];
-    let mut counts = [0; 4];
+    let at = |x: u32, y: u32| &px[((y * w + x) * 4) as usize..][..4];
+    let mut seen = [0u32; 4]; // per view and instance, a bit per face found
     for (x, y) in (1..w - 1).flat_map(|x| (1..h - 1).map(move |y| (x, y))) {
-        let inside = (0..9).all(|k| {
-            (0..2).all(|c| at(x + k % 3 - 1, y + k / 3 - 1, c) == at(x, y, c))
-                && at(x + k % 3 - 1, y + k / 3 - 1, 3) == 255
+        let p = at(x, y);
+        if (0..9).any(|k| {
+            at(x + k % 3 - 1, y + k / 3 - 1)[..2] != p[..2]
+                || at(x + k % 3 - 1, y + k / 3 - 1)[3] != 255
+        }) {
+            continue;
+        }
+        let (m, e) = (&models[usize::from(x % h >= h / 2)], |c: usize, v: f32| {
+            (f32::from(p[c]) - v).abs() <= 1.0
         });
-        let (m, near) = (&models[(x % 128 >= 64) as usize], |a: u8, e: f32| {
-            (f32::from(a) - e).abs() <= 1.0
+        let face = (0..20).find(|&f| {
+            let l = lit(m, f);
+            e(0, srgb(rg(f)[0] * l))
+                && e(1, srgb(rg(f)[1] * l))
+                && (srgb(0.5 * l) - 1.0..=srgb(l) + 1.0).contains(&f32::from(p[2]))
         });
-        let ok = (0..8).any(|f| {
-            near(at(x, y, 0), srgb(rg(f)[0] * lit(m, f)))
-                && near(at(x, y, 1), srgb(rg(f)[1] * lit(m, f)))
-                && (srgb(0.5 * lit(m, f)) - 1.0..=srgb(lit(m, f)) + 1.0)
-                    .contains(&f32::from(at(x, y, 2)))
-        });
-        assert!(
-            !inside || ok,
-            "pixel ({x}, {y}) is no face's Lambert-lit color"
-        );
-        counts[(x / 64) as usize] += usize::from(inside);
+        seen[(2 * x / h) as usize] |=
+            1 << face.ok_or(format!("pixel ({x}, {y}) {p:?}: no face's lit color"))?;
     }
-    println!("face-interior pixels checked per view and instance: {counts:?}");
+    let faces = seen.map(u32::count_ones);
+    println!("faces checked per view and instance: {faces:?}");
+    // The five faces around the vertex nearest a camera face it, each many pixels wide.
     assert!(
-        counts.iter().all(|&n| n > 300),
+        faces.iter().all(|&n| n >= 5),
         "an instance is missing from a view"
     );
     Ok(())
