@@ -7,7 +7,7 @@ mod common;
 use common::{Rng, gpu, grid_mesh, random_queries, skipped};
 use glam::{Mat4, Vec3};
 use meshcolors::gpu::{filter_code, finite_lods};
-use meshcolors::{Color, Filter, MipChain, Query, Sampler, filter};
+use meshcolors::{Color, Error, Filter, MipChain, Query, Sampler, filter};
 use meshcolors_wgpu::{
     ExactShading, GpuContext, RenderOptions, Renderer, SamplerOptions, ShadingOptions, WgpuSampler,
 };
@@ -461,4 +461,51 @@ fn own_render(
             r.iter().map(|c| Color::from_array(*c)).collect::<Vec<_>>()
         })
         .collect()
+}
+
+/// A group the device does not have is [`Error::Unsupported`] before anything is created;
+/// building leaves the caller's error handling alone: an error scope the caller pushed around
+/// it catches nothing, and the uncaptured-error handler the caller installed (here
+/// [`GpuContext`]'s) still receives a later error.
+#[test]
+fn shading_errors_are_typed_and_the_callers_error_handling_stays() {
+    let name = "shading_errors_are_typed_and_the_callers_error_handling_stays";
+    let Some(g) = gpu(name) else {
+        return;
+    };
+    let ctx = g.as_ref().unwrap();
+    let (d, q) = (ctx.device(), ctx.queue());
+    let (_, _, chain) = grid_mesh(&[2, 4]);
+    let groups = d.limits().max_bind_groups;
+    let bad = ShadingOptions {
+        group: groups,
+        ..ShadingOptions::default()
+    };
+    match ExactShading::new(d, q, &chain, bad) {
+        Err(Error::Unsupported(m)) => assert!(m.contains(&format!("{groups} bind groups")), "{m}"),
+        other => panic!("expected Error::Unsupported, got {other:?}"),
+    }
+    let caller = d.push_error_scope(wgpu::ErrorFilter::Validation);
+    let last = ShadingOptions {
+        group: groups - 1,
+        ..ShadingOptions::default()
+    };
+    let shading = ExactShading::new(d, q, &chain, last).unwrap();
+    assert_eq!(shading.group(), groups - 1);
+    assert!(shading.wgsl().contains(&format!("@group({})", groups - 1)));
+    if let Some(e) = pollster::block_on(caller.pop()) {
+        panic!("the caller's scope caught {e}");
+    }
+    ctx.check_health().unwrap();
+    // MAP_READ with MAP_WRITE is a validation error, outside any scope: the handler's.
+    let _ = d.create_buffer(&wgpu::BufferDescriptor {
+        label: Some("invalid on purpose"),
+        size: 16,
+        usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::MAP_WRITE,
+        mapped_at_creation: false,
+    });
+    match ctx.check_health() {
+        Err(Error::Backend(m)) => assert!(m.contains("uncaptured"), "{m}"),
+        other => panic!("the caller's handler saw nothing: {other:?}"),
+    }
 }
