@@ -2,7 +2,7 @@
 //! 4x MSAA, two instances, two cameras (a viewport each). Writes `own_shader.png` (or the path
 //! given; sRGB-encoded) and checks it: every pixel inside a face is that face's red and green
 //! times its Lambert term, its blue within the face's blue range times it, to one 8-bit step.
-use glam::{Mat4, Vec3, Vec4};
+use meshcolors::glam::{EulerRot, Mat4, Vec3, Vec4};
 use meshcolors::{MeshColors, MipChain, Resolution, Topology};
 use meshcolors_wgpu::wgpu::{self, util::DeviceExt};
 use meshcolors_wgpu::{ExactShading, GpuContext, ShadingOptions};
@@ -40,7 +40,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         .map(|(v, p)| [*p, normal(v / 3).normalize()])
         .collect();
     let models = [-1.2f32, 1.2].map(|x| {
-        Mat4::from_translation(Vec3::X * x) * Mat4::from_euler(glam::EulerRot::YXZ, x, 0.5, 0.0)
+        Mat4::from_translation(Vec3::X * x) * Mat4::from_euler(EulerRot::YXZ, x, 0.5, 0.0)
     });
     let proj = Mat4::perspective_rh(0.9, 1.0, 0.1, 20.0);
     let cams = [Vec3::new(0.0, 0.0, 5.0), Vec3::new(0.0, 3.5, 3.5)]
