@@ -469,7 +469,12 @@ mod tests {
     fn the_avx2_validation_is_plainly_valid() {
         #[cfg(target_arch = "x86_64")]
         if std::is_x86_feature_detected!("avx2") {
-            let good = Query::new(2, [0.0, 0.0, 1e-45], f32::NEG_INFINITY);
+            // Each weight alone positive, every face, extreme lods.
+            let goods = [
+                Query::new(2, [0.0, 0.0, 1e-45], f32::NEG_INFINITY),
+                Query::new(0, [1.0, -0.0, -3.0], f32::INFINITY),
+                Query::new(1, [-1.0, f32::MAX, 0.0], -0.0),
+            ];
             let bad = [
                 Query::new(3, [1.0, 0.0, 0.0], 0.0),
                 Query::new(u32::MAX, [1.0, 0.0, 0.0], 0.0),
@@ -480,7 +485,7 @@ mod tests {
                 Query::new(0, [1.0, 0.0, 0.0], f32::NAN),
             ];
             for len in [0, 1, 7, 8, 9, 16, 23] {
-                let mut qs = vec![good; len];
+                let mut qs: Vec<Query> = (0..len).map(|n| goods[n % 3]).collect();
                 // SAFETY: the CPU has AVX2.
                 assert!(unsafe { all_valid_avx2(&qs, 3) });
                 assert_eq!(unsafe { all_valid_avx2(&qs, 0) }, len == 0);
@@ -489,7 +494,7 @@ mod tests {
                         qs[at] = b;
                         assert!(!crate::sampler::plainly_valid(&b, 3));
                         assert!(!unsafe { all_valid_avx2(&qs, 3) }, "{b:?} at {at} of {len}");
-                        qs[at] = good;
+                        qs[at] = goods[at % 3];
                     }
                 }
             }

@@ -490,61 +490,81 @@ fn apply(lattice: &Lattice, filter: Filter, blk: &Block, out: &mut [Color]) {
 /// weight finite and one positive, the lod not NaN): `sampler::plainly_valid` of each, 8
 /// queries at a time.
 ///
+/// No gathers: 8 queries are 40 words, five 256-bit loads in which word `w` is field `w % 5`
+/// (face, three weights, lod: the layout asserted below), so each word is checked for its
+/// field in place; only "one weight positive" spans words, combined on the bit masks.
+///
 /// # Safety
 /// The CPU must have AVX2.
 #[target_feature(enable = "avx2")]
 pub(crate) unsafe fn all_valid(queries: &[Query], faces: u32) -> bool {
+    const _: () = assert!(
+        size_of::<Query>() == 20
+            && offset_of!(Query, face) == 0
+            && offset_of!(Query, bary) == 4
+            && offset_of!(Query, lod) == 16
+    );
     if faces == 0 {
         return queries.is_empty();
     }
-    let words = _mm256_mullo_epi32(
-        _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7),
-        _mm256_set1_epi32(WORDS),
-    );
+    // Lanes of load k that hold field f, as a mask: word 8k + l is field (8k + l) % 5.
+    let field = |k: i32, f: i32| {
+        let w = _mm256_add_epi32(
+            _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7),
+            _mm256_set1_epi32(8 * k),
+        );
+        // w % 5 for w < 40: w - 5 * floor(w * 205 / 1024).
+        let q = _mm256_srli_epi32::<10>(_mm256_mullo_epi32(w, _mm256_set1_epi32(205)));
+        let m = _mm256_sub_epi32(w, _mm256_mullo_epi32(q, _mm256_set1_epi32(5)));
+        _mm256_cmpeq_epi32(m, _mm256_set1_epi32(f))
+    };
+    let face_w: [__m256i; 5] = core::array::from_fn(|k| field(k as i32, 0));
+    let lod_w: [__m256i; 5] = core::array::from_fn(|k| field(k as i32, 4));
+    let bary_w: [__m256i; 5] = core::array::from_fn(|k| {
+        _mm256_andnot_si256(
+            face_w[k],
+            _mm256_andnot_si256(lod_w[k], _mm256_set1_epi32(-1)),
+        )
+    });
+    // Bit 5q + 1 of each query q of a block: where its weights' "positive" bits start.
+    let first: u64 = (0..LANES as u64).map(|q| 1u64 << (5 * q + 1)).sum();
     let last = _mm256_set1_epi32((faces - 1) as i32);
     let exponent = _mm256_set1_epi32(0x7f80_0000);
     let zero = _mm256_setzero_ps();
     let mut bad = _mm256_setzero_si256();
+    let mut positive_ok = true;
     let blocks = queries.chunks_exact(LANES);
     let tail = blocks.remainder();
     for qs in blocks {
-        let p = qs.as_ptr().cast::<u8>();
-        // SAFETY: as in `block`: lane l reads 4 bytes inside `qs[l]`, aligned.
-        let (face, b, lod) = unsafe {
-            let gi =
-                |offset: usize| _mm256_i32gather_epi32::<4>(p.add(offset).cast::<i32>(), words);
-            let bary = offset_of!(Query, bary);
-            (
-                gi(offset_of!(Query, face)),
-                [gi(bary), gi(bary + 4), gi(bary + 8)],
-                _mm256_i32gather_ps::<4>(p.add(offset_of!(Query, lod)).cast::<f32>(), words),
-            )
-        };
-        // A bad lane is all ones in some term.
-        let face_bad = _mm256_xor_si256(
-            _mm256_cmpeq_epi32(_mm256_min_epu32(face, last), face),
-            _mm256_set1_epi32(-1),
-        );
-        let infinite = b.map(|w| _mm256_cmpeq_epi32(_mm256_and_si256(w, exponent), exponent));
-        let positive = b.map(|w| {
-            _mm256_castps_si256(_mm256_cmp_ps::<_CMP_GT_OQ>(_mm256_castsi256_ps(w), zero))
-        });
-        let none_positive = _mm256_xor_si256(
-            _mm256_or_si256(_mm256_or_si256(positive[0], positive[1]), positive[2]),
-            _mm256_set1_epi32(-1),
-        );
-        let nan = _mm256_castps_si256(_mm256_cmp_ps::<_CMP_UNORD_Q>(lod, lod));
-        bad = _mm256_or_si256(
-            bad,
-            _mm256_or_si256(
-                _mm256_or_si256(face_bad, nan),
+        let p = qs.as_ptr().cast::<__m256i>();
+        let mut positive = 0u64;
+        for k in 0..5 {
+            // SAFETY: a block is 8 queries, 160 bytes: five unaligned 32-byte loads.
+            let r = unsafe { _mm256_loadu_si256(p.add(k)) };
+            let face_ok = _mm256_cmpeq_epi32(_mm256_min_epu32(r, last), r);
+            let infinite = _mm256_cmpeq_epi32(_mm256_and_si256(r, exponent), exponent);
+            let nan = _mm256_castps_si256(_mm256_cmp_ps::<_CMP_UNORD_Q>(
+                _mm256_castsi256_ps(r),
+                _mm256_castsi256_ps(r),
+            ));
+            bad = _mm256_or_si256(
+                bad,
                 _mm256_or_si256(
-                    _mm256_or_si256(infinite[0], infinite[1]),
-                    _mm256_or_si256(infinite[2], none_positive),
+                    _mm256_andnot_si256(face_ok, face_w[k]),
+                    _mm256_or_si256(
+                        _mm256_and_si256(infinite, bary_w[k]),
+                        _mm256_and_si256(nan, lod_w[k]),
+                    ),
                 ),
-            ),
-        );
+            );
+            let gt = _mm256_castps_si256(_mm256_cmp_ps::<_CMP_GT_OQ>(_mm256_castsi256_ps(r), zero));
+            let bits = _mm256_movemask_ps(_mm256_castsi256_ps(_mm256_and_si256(gt, bary_w[k])));
+            positive |= u64::from(bits as u8) << (8 * k);
+        }
+        let any = positive | (positive >> 1) | (positive >> 2);
+        positive_ok &= any & first == first;
     }
     _mm256_testz_si256(bad, bad) == 1
+        && positive_ok
         && tail.iter().all(|q| crate::sampler::plainly_valid(q, faces))
 }
