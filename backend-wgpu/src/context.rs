@@ -247,19 +247,7 @@ impl GpuContext {
     /// scopes are popped (in reverse order of the pushes) and their results awaited.
     pub async fn scoped_async<T>(&self, what: &str, f: impl FnOnce() -> T) -> Result<T, Error> {
         self.check_health()?;
-        let internal = self.device.push_error_scope(wgpu::ErrorFilter::Internal);
-        let oom = self.device.push_error_scope(wgpu::ErrorFilter::OutOfMemory);
-        let validation = self.device.push_error_scope(wgpu::ErrorFilter::Validation);
-        let v = f();
-        // Pop in reverse order of the pushes, all before the first await: the scope stack is
-        // the device's, and nothing else may push or pop between these.
-        let (p1, p2, p3) = (validation.pop(), oom.pop(), internal.pop());
-        let e1 = p1.await;
-        let e2 = p2.await;
-        let e3 = p3.await;
-        if let Some(e) = e1.or(e2).or(e3) {
-            return Err(backend_err(what, e));
-        }
+        let v = error_scoped(&self.device, what, f).await?;
         self.check_health()?;
         Ok(v)
     }
@@ -362,23 +350,58 @@ impl GpuContext {
         data: &[u8],
         usage: wgpu::BufferUsages,
     ) -> wgpu::Buffer {
-        // Queue writes need a size that is a multiple of 4.
-        let size = (data.len() as u64).next_multiple_of(wgpu::COPY_BUFFER_ALIGNMENT);
-        let b = self.device.create_buffer(&wgpu::BufferDescriptor {
-            label: Some(label),
-            size,
-            usage: usage | wgpu::BufferUsages::COPY_DST,
-            mapped_at_creation: false,
-        });
-        if data.len() as u64 == size {
-            self.queue.write_buffer(&b, 0, data);
-        } else {
-            let mut padded = data.to_vec();
-            padded.resize(size as usize, 0);
-            self.queue.write_buffer(&b, 0, &padded);
-        }
-        b
+        buffer_with_data(&self.device, &self.queue, label, data, usage)
     }
+}
+
+/// Runs `f` inside validation, out-of-memory and internal error scopes of `device`, pushed and
+/// popped here (so scopes the caller pushed around it see none of its errors), and returns the
+/// first error caught as [`Error::Backend`] naming `what`. Installs nothing on the device.
+pub(crate) async fn error_scoped<T>(
+    device: &wgpu::Device,
+    what: &str,
+    f: impl FnOnce() -> T,
+) -> Result<T, Error> {
+    let internal = device.push_error_scope(wgpu::ErrorFilter::Internal);
+    let oom = device.push_error_scope(wgpu::ErrorFilter::OutOfMemory);
+    let validation = device.push_error_scope(wgpu::ErrorFilter::Validation);
+    let v = f();
+    // Pop in reverse order of the pushes, all before the first await: the scope stack is
+    // the device's, and nothing else may push or pop between these.
+    let (p1, p2, p3) = (validation.pop(), oom.pop(), internal.pop());
+    let e1 = p1.await;
+    let e2 = p2.await;
+    let e3 = p3.await;
+    match e1.or(e2).or(e3) {
+        Some(e) => Err(backend_err(what, e)),
+        None => Ok(v),
+    }
+}
+
+/// [`GpuContext::buffer_with_data`] on a bare device and queue.
+pub(crate) fn buffer_with_data(
+    device: &wgpu::Device,
+    queue: &wgpu::Queue,
+    label: &str,
+    data: &[u8],
+    usage: wgpu::BufferUsages,
+) -> wgpu::Buffer {
+    // Queue writes need a size that is a multiple of 4.
+    let size = (data.len() as u64).next_multiple_of(wgpu::COPY_BUFFER_ALIGNMENT);
+    let b = device.create_buffer(&wgpu::BufferDescriptor {
+        label: Some(label),
+        size,
+        usage: usage | wgpu::BufferUsages::COPY_DST,
+        mapped_at_creation: false,
+    });
+    if data.len() as u64 == size {
+        queue.write_buffer(&b, 0, data);
+    } else {
+        let mut padded = data.to_vec();
+        padded.resize(size as usize, 0);
+        queue.write_buffer(&b, 0, &padded);
+    }
+    b
 }
 
 /// [`GpuContext::check_buffer`] against explicit `limits`.

@@ -21,6 +21,7 @@ use meshcolors::shaders::{
 use meshcolors::{Error, Filter, MipChain};
 
 use crate::check_buffer_size;
+use crate::context::{buffer_with_data, error_scoped};
 use crate::software::buffer_entry;
 
 /// How to build an [`ExactShading`].
@@ -131,40 +132,42 @@ impl ExactShading {
         check_buffer_size(&limits, "face table (bytes)", faces, true)?;
         let lattice = DenseLattice::build(chain, options.mips)?;
         let params = ExactParams::new(0, options.filter, face_count, options.mips);
-        let (layout, bind_group, params) = scoped(device, "mesh-color shading bind group", || {
-            let buffer = |label, data: &[u8], usage| data_buffer(device, queue, label, data, usage);
-            let storage = wgpu::BufferUsages::STORAGE;
-            let colors = buffer(
-                "meshcolors shading colors",
-                bytemuck::cast_slice(&lattice.colors),
-                storage,
-            );
-            let faces = buffer(
-                "meshcolors shading faces",
-                bytemuck::cast_slice(&lattice.faces),
-                storage,
-            );
-            let params = buffer(
-                "meshcolors shading params",
-                bytemuck::bytes_of(&params),
-                wgpu::BufferUsages::UNIFORM,
-            );
-            let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
-                label: Some("meshcolors shading"),
-                entries: &Self::layout_entries(options.visibility),
-            });
-            let bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
-                label: Some("meshcolors shading"),
-                layout: &layout,
-                entries: &[
-                    entry(EXACT_COLORS_BINDING, &colors),
-                    entry(EXACT_FACES_BINDING, &faces),
-                    entry(EXACT_PARAMS_BINDING, &params),
-                ],
-            });
-            (layout, bind_group, params)
-        })
-        .await?;
+        let (layout, bind_group, params) =
+            error_scoped(device, "mesh-color shading bind group", || {
+                let buffer =
+                    |label, data: &[u8], usage| buffer_with_data(device, queue, label, data, usage);
+                let storage = wgpu::BufferUsages::STORAGE;
+                let colors = buffer(
+                    "meshcolors shading colors",
+                    bytemuck::cast_slice(&lattice.colors),
+                    storage,
+                );
+                let faces = buffer(
+                    "meshcolors shading faces",
+                    bytemuck::cast_slice(&lattice.faces),
+                    storage,
+                );
+                let params = buffer(
+                    "meshcolors shading params",
+                    bytemuck::bytes_of(&params),
+                    wgpu::BufferUsages::UNIFORM,
+                );
+                let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+                    label: Some("meshcolors shading"),
+                    entries: &Self::layout_entries(options.visibility),
+                });
+                let bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
+                    label: Some("meshcolors shading"),
+                    layout: &layout,
+                    entries: &[
+                        entry(EXACT_COLORS_BINDING, &colors),
+                        entry(EXACT_FACES_BINDING, &faces),
+                        entry(EXACT_PARAMS_BINDING, &params),
+                    ],
+                });
+                (layout, bind_group, params)
+            })
+            .await?;
         Ok(ExactShading {
             options,
             layout,
@@ -223,46 +226,6 @@ fn entry(binding: u32, buffer: &wgpu::Buffer) -> wgpu::BindGroupEntry<'_> {
     wgpu::BindGroupEntry {
         binding,
         resource: buffer.as_entire_binding(),
-    }
-}
-
-/// A buffer holding `data`, padded to the copy alignment, written through the queue (not
-/// mapped at creation, which panics on a lost device).
-fn data_buffer(
-    device: &wgpu::Device,
-    queue: &wgpu::Queue,
-    label: &str,
-    data: &[u8],
-    usage: wgpu::BufferUsages,
-) -> wgpu::Buffer {
-    let size = (data.len() as u64).next_multiple_of(wgpu::COPY_BUFFER_ALIGNMENT);
-    let b = device.create_buffer(&wgpu::BufferDescriptor {
-        label: Some(label),
-        size,
-        usage: usage | wgpu::BufferUsages::COPY_DST,
-        mapped_at_creation: false,
-    });
-    let mut padded = data.to_vec();
-    padded.resize(size as usize, 0);
-    queue.write_buffer(&b, 0, &padded);
-    b
-}
-
-/// Runs `f` inside validation, out-of-memory and internal error scopes of `device` (pushed and
-/// popped here, so the caller's scopes see none of its errors) and returns the first caught as
-/// [`Error::Backend`] naming `what`.
-async fn scoped<T>(device: &wgpu::Device, what: &str, f: impl FnOnce() -> T) -> Result<T, Error> {
-    let internal = device.push_error_scope(wgpu::ErrorFilter::Internal);
-    let oom = device.push_error_scope(wgpu::ErrorFilter::OutOfMemory);
-    let validation = device.push_error_scope(wgpu::ErrorFilter::Validation);
-    let v = f();
-    // Popped in reverse order, all before the first await: nothing else may push or pop
-    // between them.
-    let (p1, p2, p3) = (validation.pop(), oom.pop(), internal.pop());
-    let (e1, e2, e3) = (p1.await, p2.await, p3.await);
-    match e1.or(e2).or(e3) {
-        Some(e) => Err(Error::Backend(format!("{what}: {e}"))),
-        None => Ok(v),
     }
 }
 
