@@ -46,6 +46,13 @@
 //! [`Renderer::render_offscreen`] for an [`Image`]. Only what the options need is uploaded
 //! and compiled: one pipeline for the one path, and no mip data with `mips: false`.
 //!
+//! Your own shaders: [`ExactShading`] uploads a chain to your device for the bind group index
+//! you choose; prepend [`ExactShading::wgsl`] (`meshcolors::shaders::exact_library`) to your
+//! WGSL and call `mc_sample_exact(face, bary, mc_fragment_lod(face, bary))` in your fragment
+//! shader (the exact path's bits), with [`ExactShading::layout`] in your pipeline layout and
+//! [`ExactShading::bind_group`] set in your pass. Example `own_shader`: Lambert lighting, 4x
+//! MSAA, two instances and two cameras in one pass.
+//!
 //! # Errors
 //! Nothing panics on bad input or device failure; every failure is a typed
 //! [`meshcolors::Error`]:
