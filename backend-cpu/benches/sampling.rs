@@ -30,10 +30,16 @@
 //! Each variant runs single-threaded (`seq`) and over rayon's pool (`par`); throughput is in
 //! queries, so criterion prints the time per query directly. The paired ratios printed after
 //! criterion's runs (see `paired`) are the figures to quote on a shared machine: pipelined
-//! against grouped, trilinear against linear, two threads against one, huge pages against
+//! against grouped, every filter's pipelined kernel against plain 2D bilinear, trilinear
+//! against linear, two threads against one (also in process CPU time, which tells what the
+//! threads cost each other apart from how much core time the pool got), huge pages against
 //! none, and a coherent stream (the same queries sorted by face) against the random one.
 //!
-//! `cargo bench -p meshcolors-cpu --bench sampling -- --warm-up-time 1 --measurement-time 3`
+//! `cargo bench -p meshcolors-cpu --bench sampling -- --warm-up-time 1 --measurement-time 3`;
+//! Ptex's stream alone: `SAMPLING_PTEX_ONLY=1 cargo bench -p meshcolors-cpu --bench sampling --
+//! --warm-up-time 1 --measurement-time 2 ptex/` (a filter that matches no criterion bench,
+//! such as `ptex/none`, prints the paired ratios alone). For the memory system's limits and
+//! instruction and miss counts a query, see `examples/kernel_profile.rs`.
 
 use criterion::{Criterion, Throughput, criterion_main};
 use meshcolors::glam::Vec4;
