@@ -7,9 +7,7 @@
 
 mod library;
 
-pub use library::{
-    EXACT_COLORS_BINDING, EXACT_FACES_BINDING, EXACT_PARAMS_BINDING, exact_library,
-};
+pub use library::{EXACT_COLORS_BINDING, EXACT_FACES_BINDING, EXACT_PARAMS_BINDING, exact_library};
 
 /// Exact filtering (the software path): the dense per-face per-level lattice in storage
 /// buffers; entry points `cs_sample_exact` (compute, a batch of [`crate::Query`]s), `vs_exact`
