@@ -1,20 +1,31 @@
 //! One kernel on Ptex's query stream, for profilers: what the `sampling` bench times, in a
-//! process small enough to run under `valgrind --tool=cachegrind`, plus two probes of the
-//! memory system the kernels are bound by.
+//! process small enough to run under `valgrind --tool=cachegrind`, plus probes of the memory
+//! system the kernels are bound by. Times are this thread's CPU time (a shared machine's other
+//! processes do not stretch them, though their memory traffic still counts).
 //!
 //! `kernel_profile FILTER KERNEL [FACES] [QUERIES] [REPS]`
 //! - `FILTER`: `nearest`, `linear0` (linear, finest level), `linear` (random lods), `trilinear`;
-//! - `KERNEL`: `grouped`, `pipelined`, or `none` (builds everything, filters nothing: the
+//! - `KERNEL`: `grouped`, `pipelined`, `paired` (the two alternated, batch by batch, with the
+//!   median of the per-batch ratios), or `none` (builds everything, filters nothing: the
 //!   baseline a profile subtracts);
-//! - `FACES` (default 20 000) faces at `R = 32` on a grid, as in the bench; `QUERIES` (default
-//!   2^20) queries of Ptex's stream; `REPS` (default 5) batches, the median printed.
+//! - `FACES` (default 20 000) faces at `R = 32` on a grid, as in the bench (128 faces, a 1.5
+//!   MiB lattice, fit L2: the kernel's arithmetic alone); `QUERIES` (default 2^20) queries of
+//!   Ptex's stream; `REPS` (default 5) batches, the median printed.
 //!
 //! `kernel_profile chase BYTES CHAINS`: `CHAINS` independent random pointer chases through a
 //! huge-page-advised buffer of `BYTES`, one cache line a step: the latency of one miss
 //! (`CHAINS = 1`) and how many misses a core overlaps (the time a line as `CHAINS` grows).
 //!
+//! `kernel_profile prefetched BYTES AHEAD HINT BUDDY`: random lines of such a buffer, each
+//! prefetched `AHEAD` lines before it is read (`HINT` 0 to 3: `prefetcht0`, `t1`, `t2`,
+//! `nta`); with `BUDDY = 1` the other line of each 128-byte pair is read too, unprefetched
+//! (whether the hardware fetches pairs). The fewest nanoseconds a random line one core can
+//! reach when it knows its addresses early, as the pipelined kernel does.
+//!
 //! Cachegrind: the difference between a kernel's run and `none`'s, over the queries filtered,
-//! is that kernel's instructions and simulated cache misses a query.
+//! is that kernel's instructions and simulated cache misses a query, e.g.
+//! `valgrind --tool=cachegrind --cache-sim=yes --LL=33554432,16,64
+//! target/release/examples/kernel_profile linear pipelined 20000 65536 1`.
 
 use meshcolors::glam::Vec4;
 use meshcolors::shapes::{self, Shape};
@@ -145,7 +156,7 @@ fn chase(bytes: usize, chains: usize) {
 /// each load (`hint`: 0 for `prefetcht0`, 1 for `prefetcht1`, 2 for `prefetcht2`, 3 for
 /// `prefetchnta`): the most lines a second one core fetches when the addresses are known
 /// early, as the pipelined kernel's are.
-fn prefetched(bytes: usize, ahead: usize, hint: usize) {
+fn prefetched(bytes: usize, ahead: usize, hint: usize, buddy: bool) {
     let lines = bytes / 64;
     let mut buf: Vec<Vec4> = Vec::with_capacity(lines * 4);
     #[cfg(target_os = "linux")]
@@ -183,13 +194,18 @@ fn prefetched(bytes: usize, ahead: usize, hint: usize) {
                 }
             }
             acc += buf[idx[k] as usize];
+            if buddy {
+                // The other line of its 128-byte pair, never prefetched.
+                acc += buf[(idx[k] ^ 4) as usize];
+            }
         }
         black_box(acc);
         times.push((cpu_time() - t) * 1e9 / n as f64);
     }
     println!("AnonHugePages {}", anon_huge_pages());
     println!(
-        "prefetched: {} MiB, {ahead} lines ahead, hint {hint}: {:.2} ns a line",
+        "prefetched: {} MiB, {ahead} lines ahead, hint {hint}, buddy line read too: {buddy}: \
+         {:.2} ns a line",
         bytes >> 20,
         median(times)
     );
@@ -202,7 +218,7 @@ fn main() {
         return chase(arg(1, 256 << 20), arg(2, 1));
     }
     if args.first().map(String::as_str) == Some("prefetched") {
-        return prefetched(arg(1, 256 << 20), arg(2, 32), arg(3, 0));
+        return prefetched(arg(1, 256 << 20), arg(2, 32), arg(3, 0), arg(4, 0) == 1);
     }
     let (filter, lod0) = match args.first().map(String::as_str) {
         Some("nearest") => (Filter::Nearest, true),
