@@ -529,13 +529,14 @@ fn ptex_paired(
             // The process's CPU time a query, summed over its threads: on a machine whose
             // other cores are busy the wall-clock speed-up says how much core time the pool
             // got; this says how much the threads slow each other down (sharing the memory
-            // system), and `threads * one / many` what the speed-up would be on free cores.
-            let (c1, cn) = cpu_per_query(&mut one, &mut two, out);
+            // system), and `threads * one / many` what the speed-up would be on free cores,
+            // as far as the threads did run at once (the cores the pool ran on says it).
+            let (c1, cn, cores) = cpu_per_query(&mut one, &mut two, out);
             let threads = rayon::current_num_threads();
             eprintln!(
                 "  {label} {}: one thread {ta:6.1} ns/query, {threads} threads {tb:6.1}: \
                  speed-up {r:.2}x; CPU time {c1:6.1} and {cn:6.1} ns/query, so {:.2}x on \
-                 {threads} free cores",
+                 {threads} free cores (the pool ran on {cores:.2} cores)",
                 kernel.name(),
                 threads as f64 * c1 / cn
             );
@@ -619,24 +620,32 @@ fn cpu_seconds() -> f64 {
     0.0
 }
 
-/// Medians over interleaved rounds of the CPU time a query (all threads) of `a` and `b`.
+/// Medians over interleaved rounds of the CPU time a query (all threads) of `a` and `b`, and
+/// of the cores `b` ran on (its CPU time over its wall-clock time: below 2 for two threads
+/// when other processes held the cores).
 fn cpu_per_query(
     a: &mut dyn FnMut(&mut [Vec4]),
     b: &mut dyn FnMut(&mut [Vec4]),
     out: &mut [Vec4],
-) -> (f64, f64) {
-    let (mut ca, mut cb) = (Vec::new(), Vec::new());
+) -> (f64, f64, f64) {
+    let (mut ca, mut cb, mut cores) = (Vec::new(), Vec::new(), Vec::new());
     let one = |f: &mut dyn FnMut(&mut [Vec4]), out: &mut [Vec4]| {
-        let t = cpu_seconds();
+        let (t, w) = (cpu_seconds(), Instant::now());
         f(out);
         black_box(&mut *out);
-        (cpu_seconds() - t) * 1e9 / out.len() as f64
+        let cpu = cpu_seconds() - t;
+        (
+            cpu * 1e9 / out.len() as f64,
+            cpu / w.elapsed().as_secs_f64(),
+        )
     };
     for _ in 0..ROUNDS {
-        ca.push(one(a, out));
-        cb.push(one(b, out));
+        ca.push(one(a, out).0);
+        let (c, k) = one(b, out);
+        cb.push(c);
+        cores.push(k);
     }
-    (median(ca), median(cb))
+    (median(ca), median(cb), median(cores))
 }
 
 /// Median over interleaved rounds of `a / b`, and the medians of `a` and `b` (ns per query).
