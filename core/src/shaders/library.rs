@@ -69,7 +69,9 @@ fn mc_fragment_lod(face: u32, bary: vec3<f32>) -> f32 {
 ";
 
 /// The exact filter as a WGSL library to prepend to (or concatenate with) a caller's own
-/// shader, its three bindings in bind group `group`.
+/// shader, its three bindings in bind group `group`. WGSL wants directives (`enable`,
+/// `requires`, `diagnostic`) before any declaration: a shader with some puts them first, then
+/// the library, then the rest.
 ///
 /// # Contents
 /// No entry points; every name it declares begins with `mc_` or `MC_` (reserve those). API:
