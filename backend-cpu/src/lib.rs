@@ -96,18 +96,26 @@
 //! miss the TLB.
 //!
 //! Measured by the `sampling` bench on Ptex's query stream (20 000 faces at `R = 32`, a 239
-//! MiB lattice, random faces and points; paired interleaved rounds on a shared 2-core VM
-//! whose other core was busy with other builds), one thread, the pipelined kernel has 2.7x
-//! to 2.9x the grouped kernel's throughput for linear filtering at random lods, 2.7x at the
-//! finest level, 3.3x for nearest and 3.0x for trilinear, and takes 0.3x the time of plain
-//! 2D bilinear filtering of as many texels; trilinear takes 1.6x to 1.75x the time of linear.
+//! MiB lattice, random faces and points; paired interleaved rounds, three runs, on a shared
+//! 2-core VM), one thread, the pipelined kernel has 2.8x to 2.9x the grouped kernel's
+//! throughput for linear filtering at random lods, 2.5x to 2.8x at the finest level, 3.3x to
+//! 3.6x for nearest and 2.8x to 3.1x for trilinear; it takes 0.3x to 0.4x the time of plain
+//! 2D bilinear filtering of as many texels (the grouped kernel 0.85x to 1.1x), and trilinear
+//! takes 1.5x to 1.6x the time of linear. Huge pages gain 1.3x to 1.5x, a stream sorted by
+//! face 1.3x to 1.4x. Two threads: the other core was mostly busy with other builds (the
+//! bench reports how many cores the pool got), so their speed-up there says little.
+//!
 //! What bounds it is the memory system, measured with `examples/kernel_profile.rs`: a miss
 //! to memory takes 230 to 260 ns here, and one core fetches at best one random line every
-//! 9.2 ns with `prefetcht1` far enough ahead (13 ns with `prefetcht0`: L1's fill buffers), so
-//! the 2.0 lattice lines of a linear query at random lods (2.25 at the finest level, 3.9 for
-//! trilinear; cachegrind and the layout agree) cost at least 18.5 ns, against about 11 ns of
-//! arithmetic (74 instructions a query, the same kernel on a lattice that fits L2). Trilinear
-//! reads two levels, twice the lines: at the memory limit it takes about twice linear.
+//! 9.2 to 9.8 ns with `prefetcht1` far enough ahead (13 ns with `prefetcht0`: L1's fill
+//! buffers; as slow again for a line read unprefetched beside a prefetched one: no free
+//! neighbour line). A linear query at random lods reads 2.0 lattice lines (2.25 at the finest
+//! level, 3.9 for trilinear, 1 for nearest; the layout's expectation, and cachegrind's L1
+//! misses less the query stream and the face table), so at least 18.5 ns, against 11 ns of
+//! arithmetic alone (74 instructions a query, 117 for trilinear: the same kernel on a
+//! lattice that fits L2) and 20 to 22 ns measured. Trilinear reads two levels, twice the
+//! lines: at the memory limit it takes about twice linear, and a bit-exact trilinear cannot
+//! read fewer.
 //!
 //! [`Path::Exact`]: meshcolors::Path::Exact
 //! [`Path::Hardware`]: meshcolors::Path::Hardware
