@@ -45,8 +45,9 @@ const FACES_AHEAD: usize = 2 * AHEAD;
 const WORDS: i32 = (size_of::<Query>() / 4) as i32;
 const _: () = assert!(size_of::<Query>().is_multiple_of(4) && align_of::<Query>() >= 4);
 
-/// One level's taps of a block: absolute color indices of `a`, `b`, `c` (all `a` where the
-/// lane is a point), the weights, and the lanes that read `a` alone.
+/// One level's taps of a block: byte offsets in the colors of `a`, `b`, `c` (all `a` where
+/// the lane is a point; bytes rather than indices, so that a load needs no scaling), the
+/// weights, and the lanes that read `a` alone.
 #[derive(Clone, Copy)]
 struct Level {
     a: [u64; LANES],
@@ -391,14 +392,15 @@ fn absolute(faces: &Faces, o: &Offsets, out: &mut Level) {
     let abs = |off: __m256i, out: &mut [u64; LANES]| {
         // Unsigned: a negative offset clamps to the block's end as well.
         let off = _mm256_min_epu32(off, faces.last);
-        let lo = _mm256_add_epi64(
+        // In bytes: 16 a color.
+        let lo = _mm256_slli_epi64::<4>(_mm256_add_epi64(
             faces.base[0],
             _mm256_cvtepu32_epi64(_mm256_castsi256_si128(off)),
-        );
-        let hi = _mm256_add_epi64(
+        ));
+        let hi = _mm256_slli_epi64::<4>(_mm256_add_epi64(
             faces.base[1],
             _mm256_cvtepu32_epi64(_mm256_extracti128_si256::<1>(off)),
-        );
+        ));
         // SAFETY: `out` holds 8 u64, two unaligned 256-bit stores.
         unsafe {
             _mm256_storeu_si256(out.as_mut_ptr().cast(), lo);
@@ -415,7 +417,7 @@ fn absolute(faces: &Faces, o: &Offsets, out: &mut Level) {
 /// flight, which the L2's request queue allows and L1's fill buffers would not.
 #[target_feature(enable = "avx2")]
 fn prefetch(lattice: &Lattice, filter: Filter, blk: &Block) {
-    let p = lattice.colors.as_ptr();
+    let p = lattice.colors.as_ptr().cast::<u8>();
     let levels: &[&Level] = if filter == Filter::Trilinear {
         &[&blk.fine, &blk.coarse]
     } else {
@@ -434,10 +436,15 @@ fn prefetch(lattice: &Lattice, filter: Filter, blk: &Block) {
 /// Two lanes' colors at `n[l]` and `n[l + 1]`, one in each half.
 #[target_feature(enable = "avx2")]
 fn load2(lattice: &Lattice, n: &[u64; LANES], l: usize) -> __m256 {
-    let p = lattice.colors.as_ptr().cast::<f32>();
-    // SAFETY: every index was clamped inside its face's block (`absolute`), and every face
-    // block lies inside `colors` (the lattice's layout).
-    unsafe { _mm256_loadu2_m128(p.add(n[l + 1] as usize * 4), p.add(n[l] as usize * 4)) }
+    let p = lattice.colors.as_ptr().cast::<u8>();
+    // SAFETY: every offset is 16 times an index clamped inside its face's block
+    // (`absolute`), and every face block lies inside `colors` (the lattice's layout).
+    unsafe {
+        _mm256_loadu2_m128(
+            p.add(n[l + 1] as usize).cast::<f32>(),
+            p.add(n[l] as usize).cast::<f32>(),
+        )
+    }
 }
 
 /// One level's colors of lanes `l` and `l + 1`: `exact::Lattice::apply_tap`.
