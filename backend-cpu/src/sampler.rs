@@ -40,11 +40,12 @@ pub enum Kernel {
     /// overlap, but the next group's misses start only as the last ones drain. Kept as the
     /// baseline benchmarks compare with.
     Grouped,
-    /// Software-pipelined (the default): blocks of 8 queries, vectorised across queries (AVX2
-    /// when the CPU has it); the addresses of block `n + 6` are computed and their cache
-    /// lines prefetched into L2 while block `n` is filtered, so that a steady number of
-    /// misses is always in flight. The prefetch is `prefetcht1` on `x86_64` and nothing
-    /// elsewhere.
+    /// Software-pipelined (the default): blocks of 8 queries, vectorised across queries; the
+    /// addresses of a later block are computed and its cache lines prefetched while block `n`
+    /// is filtered, so that a steady number of misses is always in flight. With AVX2
+    /// (detected at run time) that is block `n + 6`, prefetched into L2 (`prefetcht1`);
+    /// elsewhere a portable version prefetches block `n + 2` (`prefetcht0` on `x86_64`,
+    /// nothing on other targets).
     #[default]
     Pipelined,
 }
