@@ -112,7 +112,7 @@
 //! neighbour line). A linear query at random lods reads 2.0 lattice lines (2.25 at the finest
 //! level, 3.9 for trilinear, 1 for nearest; the layout's expectation, and cachegrind's L1
 //! misses less the query stream and the face table), so at least 18.5 ns, against 11 ns of
-//! arithmetic alone (74 instructions a query, 117 for trilinear: the same kernel on a
+//! arithmetic alone (74 instructions a query, 112 for trilinear: the same kernel on a
 //! lattice that fits L2) and 20 to 22 ns measured. Trilinear reads two levels, twice the
 //! lines: at the memory limit it takes about twice linear, and a bit-exact trilinear cannot
 //! read fewer.
