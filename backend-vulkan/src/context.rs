@@ -370,7 +370,9 @@ impl Context {
         let features = vk::PhysicalDeviceFeatures::default()
             .shader_float64(supported.shader_float64 == vk::TRUE)
             .shader_int64(supported.shader_int64 == vk::TRUE)
-            .fragment_stores_and_atomics(supported.fragment_stores_and_atomics == vk::TRUE);
+            .fragment_stores_and_atomics(supported.fragment_stores_and_atomics == vk::TRUE)
+            // For the hardware render's opt-in anisotropic filtering.
+            .sampler_anisotropy(supported.sampler_anisotropy == vk::TRUE);
         let dinfo = vk::DeviceCreateInfo::default()
             .queue_create_infos(&queue_info)
             .enabled_features(&features);
@@ -517,6 +519,14 @@ impl Context {
     /// choice is not known).
     pub fn enabled_features(&self) -> &vk::PhysicalDeviceFeatures {
         &self.shared.features
+    }
+
+    /// The largest anisotropy clamp of a sampler (`maxSamplerAnisotropy`) when this crate
+    /// enabled `samplerAnisotropy`, `None` when the device lacks it (or for a wrapped device,
+    /// whose features this crate does not know).
+    pub fn max_sampler_anisotropy(&self) -> Option<f32> {
+        (self.shared.features.sampler_anisotropy == vk::TRUE)
+            .then(|| self.limits().max_sampler_anisotropy)
     }
 
     /// The texture unit's precision as the device reports it.

@@ -83,6 +83,8 @@ pub(crate) struct HwData {
     pub(crate) image: Image,
     pub(crate) linear: TextureSampler,
     pub(crate) nearest: TextureSampler,
+    /// The anisotropic sampler of a render in the anisotropic mode.
+    anisotropic: Option<TextureSampler>,
     pub(crate) frames: Buffer,
     levels: [LevelEntry; MAX_LEVELS],
     pub(crate) bytes: u64,
@@ -99,6 +101,7 @@ impl HwData {
         format: TexelFormat,
         options: HardwareOptions,
         mips: bool,
+        anisotropic: Option<u16>,
     ) -> Result<Self, Error> {
         check_filterable(ctx, format)?;
         let limits = *ctx.limits();
@@ -118,6 +121,15 @@ impl HwData {
             limits.max_image_dimension2_d,
         );
         let size = plan.size;
+        if anisotropic.is_some() && plan.mip_count != 1 {
+            // The anisotropic sampler picks and blends hardware mips from the derivatives:
+            // only a layout of one mip (tight levels) leaves the level to the shader.
+            return Err(Error::Unsupported(format!(
+                "anisotropic hardware filtering needs the levels in one mip (tight \
+                 placement); this layout has {} mips",
+                plan.mip_count
+            )));
+        }
         let image = Image::with_desc(
             ctx,
             &ImageDesc {
@@ -160,6 +172,9 @@ impl HwData {
             image,
             linear: TextureSampler::new(ctx, vk::Filter::LINEAR)?,
             nearest: TextureSampler::new(ctx, vk::Filter::NEAREST)?,
+            anisotropic: anisotropic
+                .map(|n| TextureSampler::anisotropic(ctx, f32::from(n)))
+                .transpose()?,
             frames,
             levels: plan.levels,
             bytes: plan.texel_bytes + frame_bytes,
@@ -175,7 +190,11 @@ impl HwData {
     }
 
     /// The sampler the shader's `samp` gets for `filter`.
+    /// The anisotropic one when the layout was built for the anisotropic mode.
     pub(crate) fn sampler(&self, filter: Filter) -> &TextureSampler {
+        if let Some(a) = &self.anisotropic {
+            return a;
+        }
         match filter {
             Filter::Nearest => &self.nearest,
             _ => &self.linear,

@@ -83,5 +83,8 @@ pub use context::{
 pub use hardware::{HardwareOptions, check_filterable, filterable_formats};
 pub use memory::{Buffer, Image, ImageDesc, Location, Region, TextureSampler};
 pub use pipeline::{Bind, ComputePipeline, GraphicsPipeline, Resource, TargetDesc};
-pub use render::{ColorFormat, CoordFrame, Frame, QueryFrame, RenderOptions, Renderer};
+pub use render::{
+    ColorFormat, CoordFrame, Frame, MAX_ANISOTROPY, QueryFrame, RenderOptions, Renderer,
+    check_anisotropic,
+};
 pub use sampler::{GpuPath, SamplerOptions, VulkanSampler};

@@ -855,6 +855,31 @@ impl TextureSampler {
             raw,
         })
     }
+
+    /// An anisotropic sampler: linear magnification, minification and mip filters,
+    /// anisotropy on with clamp `max_anisotropy`, clamp to edge. The device must have had
+    /// `samplerAnisotropy` enabled ([`Context::max_sampler_anisotropy`]).
+    pub fn anisotropic(ctx: &Context, max_anisotropy: f32) -> Result<TextureSampler, Error> {
+        let info = vk::SamplerCreateInfo::default()
+            .mag_filter(vk::Filter::LINEAR)
+            .min_filter(vk::Filter::LINEAR)
+            .mipmap_mode(vk::SamplerMipmapMode::LINEAR)
+            .address_mode_u(vk::SamplerAddressMode::CLAMP_TO_EDGE)
+            .address_mode_v(vk::SamplerAddressMode::CLAMP_TO_EDGE)
+            .address_mode_w(vk::SamplerAddressMode::CLAMP_TO_EDGE)
+            .anisotropy_enable(true)
+            .max_anisotropy(max_anisotropy)
+            .min_lod(0.0)
+            .max_lod(vk::LOD_CLAMP_NONE);
+        // SAFETY: valid device with samplerAnisotropy enabled (checked by the callers);
+        // destroyed in drop.
+        let raw = unsafe { ctx.shared.device.create_sampler(&info, None) }
+            .map_err(|r| vk_err(r, "vkCreateSampler"))?;
+        Ok(TextureSampler {
+            sh: ctx.shared.clone(),
+            raw,
+        })
+    }
 }
 
 impl Drop for TextureSampler {

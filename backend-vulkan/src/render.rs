@@ -65,6 +65,55 @@ pub struct RenderOptions {
     pub cull_back: bool,
     /// Layout choices of the hardware path (ignored by the software path).
     pub hardware: HardwareOptions,
+    /// Hardware anisotropic filtering with this clamp (1 to 16 and at most the device's
+    /// `maxSamplerAnisotropy`; `None`, the default: off). Only on the hardware path, with
+    /// [`Filter::Trilinear`] and a layout of one mip (tight levels), on a device with
+    /// `samplerAnisotropy` ([`Context::max_sampler_anisotropy`]): the fragment shader
+    /// (`fs_hw_aniso`) picks the levels as the CPU texture-unit model's rule does
+    /// (`lod - log2(N)`) and reads each with `textureSampleGrad` through an anisotropic
+    /// sampler, the device placing and weighing the probes (so it is not bit-equal to the
+    /// model: lavapipe filters an ellipse with Gaussian weights).
+    pub anisotropic: Option<u16>,
+}
+
+/// The largest anisotropy clamp [`RenderOptions::anisotropic`] takes.
+pub const MAX_ANISOTROPY: u16 = 16;
+
+/// Whether `options` can render anisotropically on `ctx`: [`Error::Unsupported`] naming why
+/// not (no `samplerAnisotropy`, a clamp outside 1 to [`MAX_ANISOTROPY`] or above the device's,
+/// the software path, a filter other than trilinear). `Ok` for `anisotropic: None`.
+pub fn check_anisotropic(ctx: &Context, options: &RenderOptions) -> Result<(), Error> {
+    let Some(n) = options.anisotropic else {
+        return Ok(());
+    };
+    if !(1..=MAX_ANISOTROPY).contains(&n) {
+        return Err(Error::Unsupported(format!(
+            "max anisotropy {n} (1 to {MAX_ANISOTROPY})"
+        )));
+    }
+    if !matches!(options.path, GpuPath::Hardware(_)) {
+        return Err(Error::Unsupported(
+            "anisotropic rendering on the software path: the exact anisotropic kernel \
+             (meshcolors::anisotropic, walking across edges) is CPU only"
+                .into(),
+        ));
+    }
+    if options.filter != Filter::Trilinear {
+        return Err(Error::Unsupported(format!(
+            "anisotropic rendering with {} filtering (it refines trilinear)",
+            options.filter.name()
+        )));
+    }
+    match ctx.max_sampler_anisotropy() {
+        None => Err(Error::Unsupported(format!(
+            "{} has no samplerAnisotropy",
+            ctx.info().name
+        ))),
+        Some(max) if f32::from(n) > max => Err(Error::Unsupported(format!(
+            "max anisotropy {n} above the device's {max}"
+        ))),
+        Some(_) => Ok(()),
+    }
 }
 
 impl Default for RenderOptions {
@@ -77,6 +126,7 @@ impl Default for RenderOptions {
             depth: true,
             cull_back: false,
             hardware: HardwareOptions::default(),
+            anisotropic: None,
         }
     }
 }
@@ -179,13 +229,15 @@ impl Renderer {
     ///
     /// Errors: [`Error::LengthMismatch`] / [`Error::NonFinite`] for bad positions,
     /// [`Error::TooLarge`] over a device limit, [`Error::Unsupported`] for a format the device
-    /// cannot render to or (hardware path) filter, [`Error::Backend`] for device failures.
+    /// cannot render to or (hardware path) filter, and for an anisotropic mode the device or
+    /// the options cannot do ([`check_anisotropic`]), [`Error::Backend`] for device failures.
     pub fn new(
         ctx: &Context,
         chain: &MipChain,
         positions: &[Vec3],
         options: RenderOptions,
     ) -> Result<Self, Error> {
+        check_anisotropic(ctx, &options)?;
         let topo = chain.topology();
         let nv = topo.vertex_count() as usize;
         if positions.len() != nv {
@@ -254,7 +306,14 @@ impl Renderer {
                 )
             }
             GpuPath::Hardware(format) => {
-                let data = HwData::new(ctx, chain, format, options.hardware, options.mips)?;
+                let data = HwData::new(
+                    ctx,
+                    chain,
+                    format,
+                    options.hardware,
+                    options.mips,
+                    options.anisotropic,
+                )?;
                 let mut verts = Vec::with_capacity(vertex_count as usize);
                 for f in 0..faces {
                     let coords = data.layout.corner_coords(f)?;
@@ -268,16 +327,23 @@ impl Renderer {
                 }
                 let vertices =
                     Buffer::with_data(ctx, bytemuck::cast_slice(&verts), vb, Location::Device)?;
-                let params = data.params(0, options.filter);
+                let params = data
+                    .params(0, options.filter)
+                    .with_anisotropy(u32::from(options.anisotropic.unwrap_or(1)));
                 let params =
                     Buffer::with_data(ctx, bytemuck::bytes_of(&params), uniform, Location::Device)?;
                 let src = meshcolors::shaders::HARDWARE;
+                let fragment = if options.anisotropic.is_some() {
+                    "fs_hw_aniso"
+                } else {
+                    "fs_hw"
+                };
                 (
                     Scene::Hardware(Box::new(data)),
                     vertices,
                     params,
                     src,
-                    ("vs_hw", "fs_hw"),
+                    ("vs_hw", fragment),
                 )
             }
         };

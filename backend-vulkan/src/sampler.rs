@@ -125,7 +125,7 @@ impl VulkanSampler {
                 (Kernel::Exact(dense), spirv, caps)
             }
             GpuPath::Hardware(format) => {
-                let data = HwData::new(ctx, chain, format, options.hardware, options.mips)?;
+                let data = HwData::new(ctx, chain, format, options.hardware, options.mips, None)?;
                 let spirv = compile(
                     meshcolors::shaders::HARDWARE,
                     "cs_sample_hw",

@@ -145,6 +145,7 @@ impl HwData {
         options: HardwareOptions,
         filter_mode: wgpu::FilterMode,
         mips: bool,
+        anisotropy: u16,
     ) -> Result<Self, Error> {
         check_filterable(ctx, format)?;
         let limits = ctx.limits();
@@ -164,6 +165,15 @@ impl HwData {
             limits.max_texture_dimension_2d,
         );
         let size = plan.size;
+        if anisotropy > 1 && plan.mip_count != 1 {
+            // The anisotropic sampler picks and blends hardware mips from the derivatives:
+            // only a layout of one mip (tight levels) leaves the level to the shader.
+            return Err(Error::Unsupported(format!(
+                "anisotropic hardware filtering needs the levels in one mip (tight \
+                 placement); this layout has {} mips",
+                plan.mip_count
+            )));
+        }
         ctx.check_texture("mesh-color layout texture", size[0], size[1])?;
         let frame_bytes = std::mem::size_of_val(layout.frames()) as u64;
         ctx.check_buffer("face frames (bytes)", frame_bytes, true)?;
@@ -226,6 +236,8 @@ impl HwData {
                     bytemuck::cast_slice(layout.frames()),
                     wgpu::BufferUsages::STORAGE,
                 );
+                // Anisotropic: wgpu requires every filter linear with a clamp above 1 (one
+                // mip, so the mip filter changes nothing).
                 let sampler = d.create_sampler(&wgpu::SamplerDescriptor {
                     label: Some("meshcolors layout sampler"),
                     address_mode_u: wgpu::AddressMode::ClampToEdge,
@@ -233,7 +245,12 @@ impl HwData {
                     address_mode_w: wgpu::AddressMode::ClampToEdge,
                     mag_filter: filter_mode,
                     min_filter: filter_mode,
-                    mipmap_filter: wgpu::MipmapFilterMode::Nearest,
+                    mipmap_filter: if anisotropy > 1 {
+                        wgpu::MipmapFilterMode::Linear
+                    } else {
+                        wgpu::MipmapFilterMode::Nearest
+                    },
+                    anisotropy_clamp: anisotropy.max(1),
                     ..Default::default()
                 });
                 Ok::<_, Error>((texture, frames, sampler))
@@ -339,7 +356,16 @@ impl HardwareKernel {
         options: HardwareOptions,
         mips: bool,
     ) -> Result<Self, Error> {
-        let data = HwData::new(ctx, chain, format, options, wgpu::FilterMode::Linear, mips).await?;
+        let data = HwData::new(
+            ctx,
+            chain,
+            format,
+            options,
+            wgpu::FilterMode::Linear,
+            mips,
+            1,
+        )
+        .await?;
         let (nearest, pipeline, layout, params) = ctx
             .scoped_async("hardware compute pipeline", || {
                 let d = ctx.device();
@@ -520,6 +546,7 @@ impl HardwareScene {
             options.hardware,
             sampler_mode(options.filter),
             options.mips,
+            options.anisotropic.unwrap_or(1),
         )
         .await?;
         let topo = chain.topology();
@@ -545,7 +572,14 @@ impl HardwareScene {
                 });
             }
         }
-        let params = data.params(0, options.filter);
+        let params = data
+            .params(0, options.filter)
+            .with_anisotropy(u32::from(options.anisotropic.unwrap_or(1)));
+        let fragment = if options.anisotropic.is_some() {
+            "fs_hw_aniso"
+        } else {
+            "fs_hw"
+        };
         let (vertices, params_buf, bind_group, pipeline, module, layout) = ctx
             .scoped_async("hardware render pipeline", || {
                 let d = ctx.device();
@@ -596,7 +630,7 @@ impl HardwareScene {
                     d,
                     &layout,
                     &module,
-                    ("vs_hw", "fs_hw"),
+                    ("vs_hw", fragment),
                     &[Some(wgpu::VertexBufferLayout {
                         array_stride: std::mem::size_of::<HwVertex>() as u64,
                         step_mode: wgpu::VertexStepMode::Vertex,

@@ -106,6 +106,8 @@ pub use wgpu;
 pub use baseline::PlainTextureSampler;
 pub use context::{GpuContext, HeadlessOptions, check_buffer_size, check_texture_size};
 pub use hardware::{HardwareOptions, check_filterable};
-pub use render::{CoordImage, Image, QueryImage, RenderOptions, Renderer};
+pub use render::{
+    CoordImage, Image, MAX_ANISOTROPY, QueryImage, RenderOptions, Renderer, check_anisotropic,
+};
 pub use sampler::{GpuPath, SamplerOptions, WgpuSampler};
 pub use shading::{ExactShading, ShadingOptions};

@@ -40,6 +40,13 @@ pub struct RenderOptions {
     pub cull_mode: Option<wgpu::Face>,
     /// Layout choices of the hardware path (ignored by the software path).
     pub hardware: HardwareOptions,
+    /// Hardware anisotropic filtering with this clamp (1 to 16; `None`, the default: off).
+    /// Only on the hardware path, with [`Filter::Trilinear`] and a layout of one mip (tight
+    /// levels), on a device with anisotropic filtering: the fragment shader (`fs_hw_aniso`)
+    /// picks the levels as the CPU texture-unit model's rule does (`lod - log2(N)`) and reads
+    /// each with `textureSampleGrad`, the device placing and weighing the probes (so it is
+    /// not bit-equal to the model: lavapipe filters an ellipse with Gaussian weights).
+    pub anisotropic: Option<u16>,
 }
 
 impl Default for RenderOptions {
@@ -52,8 +59,48 @@ impl Default for RenderOptions {
             depth_format: Some(wgpu::TextureFormat::Depth32Float),
             cull_mode: None,
             hardware: HardwareOptions::default(),
+            anisotropic: None,
         }
     }
+}
+
+/// The largest anisotropy clamp [`RenderOptions::anisotropic`] takes (what wgpu and Vulkan
+/// devices offer at most).
+pub const MAX_ANISOTROPY: u16 = 16;
+
+/// Whether `options` can render anisotropically on `ctx`: [`Error::Unsupported`] naming why
+/// not (no anisotropic filtering on the device, the software path, a filter other than
+/// trilinear, a clamp outside 1 to [`MAX_ANISOTROPY`]). `Ok` for `anisotropic: None`.
+pub fn check_anisotropic(ctx: &GpuContext, options: &RenderOptions) -> Result<(), Error> {
+    let Some(n) = options.anisotropic else {
+        return Ok(());
+    };
+    if !(1..=MAX_ANISOTROPY).contains(&n) {
+        return Err(Error::Unsupported(format!(
+            "max anisotropy {n} (1 to {MAX_ANISOTROPY})"
+        )));
+    }
+    if !matches!(options.path, GpuPath::Hardware(_)) {
+        return Err(Error::Unsupported(
+            "anisotropic rendering on the software path: the exact anisotropic kernel \
+             (meshcolors::anisotropic, walking across edges) is CPU only"
+                .into(),
+        ));
+    }
+    if options.filter != Filter::Trilinear {
+        return Err(Error::Unsupported(format!(
+            "anisotropic rendering with {} filtering (it refines trilinear)",
+            options.filter.name()
+        )));
+    }
+    let flags = ctx.adapter().get_downlevel_capabilities().flags;
+    if !flags.contains(wgpu::DownlevelFlags::ANISOTROPIC_FILTERING) {
+        return Err(Error::Unsupported(format!(
+            "{} has no anisotropic filtering",
+            ctx.describe()
+        )));
+    }
+    Ok(())
 }
 
 /// Per pixel, the query the exact path filtered there, or `None` where no face was drawn:
@@ -202,7 +249,8 @@ impl Renderer {
     ///
     /// Errors: [`Error::LengthMismatch`] / [`Error::NonFinite`] for bad positions,
     /// [`Error::TooLarge`] over a device limit, [`Error::Unsupported`] for a format the
-    /// device cannot render to or filter, [`Error::Backend`] for device failures.
+    /// device cannot render to or filter, and for an anisotropic mode the device or the options
+    /// cannot do ([`check_anisotropic`]), [`Error::Backend`] for device failures.
     #[cfg(not(target_arch = "wasm32"))]
     pub fn new(
         ctx: &GpuContext,
@@ -223,6 +271,7 @@ impl Renderer {
     ) -> Result<Self, Error> {
         check_positions(chain, positions)?;
         color_target_check(ctx, options.color_format)?;
+        check_anisotropic(ctx, &options)?;
         let camera = ctx
             .scoped_async("camera buffer", || {
                 ctx.device().create_buffer(&wgpu::BufferDescriptor {

@@ -33,8 +33,15 @@
 //!   covers, so the only bound is the range of the colors, which would compare nothing
 //!   ([`crate::diff::DiffStats::nothing_compared`]). Trilinear on the same pixels is measured
 //!   against the same gold for comparison, and is each configuration's cost baseline. A GPU
-//!   renderer's anisotropic sampler is another kernel again (lavapipe's is Gaussian weights
-//!   over the quad's footprint, not the specification's probes), so it is measured too.
+//!   renderer's anisotropic mode (`wgpu-render` and `vulkan-render`, hardware path:
+//!   `RenderOptions::anisotropic`, the levels picked by the model's rule, each read by
+//!   `textureSampleGrad` through an anisotropic sampler) is another kernel again, the
+//!   device's own (the specification leaves the scheme to the implementation; lavapipe's is
+//!   Gaussian weights over an ellipse, not the specification's probes), so it is measured
+//!   too, and cannot be bit-compared with the model. Its frames are compared outside the
+//!   plane's outline only ([`outline_mask`]). Measured on `grazing-plane`: SwiftShader
+//!   about as close to the gold as the model's plain hardware, lavapipe (Mesa 22.3) farther
+//!   from it than trilinear, on both renderers and every format.
 //!
 //! A measured method still fails the suite when the backend errs, returns a non-finite
 //! value, or gives different bits for the same input twice.
@@ -161,8 +168,7 @@ pub struct AnisotropicRecord {
     pub pixels_compared: usize,
     /// Of those, pixels whose exact footprint crosses an edge.
     pub pixels_crossing: usize,
-    /// Render runs: pixels within 1 px of a face-id change, left out (another rasterizer may
-    /// pick the other face there).
+    /// Render runs: pixels within 1 px of the outline ([`outline_mask`]), left out.
     pub silhouette_pixels: Option<usize>,
     /// Seconds (best of 2 to 5 identical calls for a sample method).
     pub seconds: f64,
@@ -312,6 +318,27 @@ pub fn par_map<T: Sync, U: Send + Default + Clone>(
     Ok(out)
 }
 
+/// Per pixel, whether a pixel within 1 px of it (its 3x3 neighbourhood) differs in coverage:
+/// the outline of what the scene draws, left out of a render's comparison (another rasterizer
+/// may cover other pixels there). Unlike [`crate::raster::GBuffer::edge_mask`], edges between
+/// faces are kept: the colors are continuous across them, and they are where footprints
+/// cross edges, which the anisotropic runs are about; a face picked across an edge there
+/// shows the same surface point.
+pub fn outline_mask(scene: &Scene) -> Vec<bool> {
+    let g = &scene.gbuffer;
+    let (w, h) = (i64::from(g.width), i64::from(g.height));
+    let covered = |x: i64, y: i64| {
+        (0..w).contains(&x) && (0..h).contains(&y) && g.pixels[(y * w + x) as usize].is_some()
+    };
+    (0..w * h)
+        .map(|n| {
+            let (x, y) = (n % w, n / w);
+            let c = covered(x, y);
+            (-1..=1).any(|dy| (-1..=1).any(|dx| covered(x + dx, y + dy) != c))
+        })
+        .collect()
+}
+
 /// RMS and largest error against the gold, split by crossing.
 #[derive(Debug, Default, Clone, Copy)]
 struct Split {
@@ -377,7 +404,7 @@ pub fn scene_runs(
         &Picture::from_linear(w, h, &lin),
     )?;
     let covered: Vec<bool> = scene.gbuffer.pixels.iter().map(Option::is_some).collect();
-    let silhouette = scene.gbuffer.edge_mask();
+    let silhouette = outline_mask(scene);
     let first = report.anisotropic.len();
     for (entry, cs) in active.iter().zip(configs) {
         for config in cs {
@@ -815,6 +842,54 @@ pub fn exact_methods(
             kind: RunKind::Sample,
             check,
             run: aniso,
+        },
+    ]
+}
+
+/// A GPU renderer's frame of a scene with its hardware path, anisotropic with the given
+/// clamp or trilinear (`None`): the pixels (row-major) and the seconds of the render alone.
+pub type RenderFn = std::rc::Rc<dyn Fn(&Scene, Option<u16>) -> Result<(Vec<Color>, f64), Error>>;
+
+/// Why the exact path of a GPU renderer has no anisotropic method.
+pub const NO_GPU_EXACT: &str = "no anisotropic exact path on the GPU: the exact kernel \
+     (meshcolors::anisotropic) walks across edges through the topology, on the CPU only";
+
+/// Why a GPU renderer's anisotropic filtering is measured, not checked.
+pub const GPU_MEASURED: &str = "no derived bound: the device's anisotropic filter is its own \
+     kernel (the specification leaves the scheme to the implementation; lavapipe weighs an \
+     ellipse from the quad's coordinates with Gaussian weights), with plain hardware's probes \
+     past face edges, so it can neither be bit-compared with the model nor bounded below the \
+     range of the colors";
+
+/// The methods of a GPU renderer's hardware configuration: trilinear (the cost baseline) and
+/// anisotropic with the scene's clamp, both frames rendered by `render` and measured.
+pub fn gpu_methods(options: &AnisotropicOptions, render: RenderFn) -> Vec<Method> {
+    let n = options.max_anisotropy().floor() as u16;
+    let frame = |aniso: Option<u16>| -> FilterFn {
+        let render = render.clone();
+        Box::new(move |scene, _| {
+            let (colors, seconds) = render(scene, aniso)?;
+            Ok(Filtered {
+                colors,
+                seconds,
+                level_reads: None,
+            })
+        })
+    };
+    vec![
+        Method {
+            filter: "trilinear",
+            name: "GPU, trilinear".into(),
+            kind: RunKind::Render,
+            check: Check::Measured(TRILINEAR_MEASURED.into()),
+            run: frame(None),
+        },
+        Method {
+            filter: FILTER,
+            name: format!("GPU, hardware anisotropic (clamp {n})"),
+            kind: RunKind::Render,
+            check: Check::Measured(GPU_MEASURED.into()),
+            run: frame(Some(n)),
         },
     ]
 }

@@ -228,6 +228,49 @@ impl RenderBackend for WgpuRender {
         render_tolerance(config, filter)
     }
 
+    /// The hardware path's anisotropic mode ([`RenderOptions::anisotropic`]) and trilinear,
+    /// measured ([`crate::anisotropic::gpu_methods`]); the software path has none, nor a
+    /// device without anisotropic filtering (the reason is the backend's own check).
+    fn anisotropic(
+        &self,
+        config: &SamplerConfig,
+        scene: &Scene,
+        options: &meshcolors::anisotropic::AnisotropicOptions,
+    ) -> Result<Vec<crate::anisotropic::Method>, String> {
+        let path = gpu_path(config, self.name()).map_err(|e| e.to_string())?;
+        if path == GpuPath::Software {
+            return Err(crate::anisotropic::NO_GPU_EXACT.into());
+        }
+        let ctx = device()?;
+        let n = options.max_anisotropy().floor() as u16;
+        let probe = RenderOptions {
+            path,
+            mips: scene.requirements.mips,
+            anisotropic: Some(n),
+            ..RenderOptions::default()
+        };
+        meshcolors_wgpu::check_anisotropic(&ctx, &probe).map_err(|e| e.to_string())?;
+        let render: crate::anisotropic::RenderFn = std::rc::Rc::new(move |scene, anisotropic| {
+            let ctx = device().map_err(Error::Backend)?;
+            let options = RenderOptions {
+                path,
+                mips: scene.requirements.mips,
+                anisotropic,
+                ..RenderOptions::default()
+            };
+            let r = Renderer::new(&ctx, &scene.chain, &scene.mesh.positions, options)?;
+            let t = std::time::Instant::now();
+            let img = r.render_offscreen(
+                scene.camera.width,
+                scene.camera.height,
+                scene.camera.view_proj_f32(),
+                BACKGROUND,
+            )?;
+            Ok((img.pixels, t.elapsed().as_secs_f64()))
+        });
+        Ok(crate::anisotropic::gpu_methods(options, render))
+    }
+
     fn scene_tolerance(
         &self,
         config: &SamplerConfig,

@@ -207,6 +207,9 @@ pub struct HwParams {
     pub bias: [f32; 4],
     /// Every level's place.
     pub levels: [LevelEntry; MAX_LEVELS],
+    /// `x`: the anisotropy clamp of the hardware render's anisotropic mode (`fs_hw_aniso`),
+    /// 1 otherwise; `y, z, w`: padding (a uniform's size is a multiple of 16 bytes).
+    pub anisotropy: [u32; 4],
 }
 
 impl HwParams {
@@ -228,7 +231,15 @@ impl HwParams {
             scale: dec.scale,
             bias: dec.bias,
             levels: *levels,
+            anisotropy: [1, 0, 0, 0],
         }
+    }
+
+    /// The same uniform with the anisotropy clamp `max_anisotropy` (1 or more) for
+    /// `fs_hw_aniso`.
+    pub fn with_anisotropy(mut self, max_anisotropy: u32) -> Self {
+        self.anisotropy[0] = max_anisotropy.max(1);
+        self
     }
 }
 
@@ -645,7 +656,7 @@ mod tests {
         match ty {
             "u32" | "f32" | "i32" => (4, 4),
             "vec2<f32>" => (8, 8),
-            "vec4<f32>" => (16, 16),
+            "vec4<f32>" | "vec4<u32>" => (16, 16),
             _ if ty.starts_with("array<") => {
                 let inner = &ty["array<".len()..ty.len() - 1];
                 let (elem, n) = inner.rsplit_once(',').unwrap();
@@ -733,6 +744,7 @@ mod tests {
             ("scale", offset_of!(HwParams, scale)),
             ("bias", offset_of!(HwParams, bias)),
             ("levels", offset_of!(HwParams, levels)),
+            ("anisotropy", offset_of!(HwParams, anisotropy)),
         ];
         assert_eq!(hw.len(), rust.len());
         for ((f, off, _), (rf, roff)) in hw.iter().zip(rust) {
@@ -740,8 +752,8 @@ mod tests {
         }
         assert_eq!(hw[6].2, MAX_LEVELS * size_of::<LevelEntry>());
         assert_eq!(wgsl_layout(w, "HwParams").1, size_of::<HwParams>());
-        // 16 (4 u32) + 16 (scale) + 16 (bias) + 14 levels of 32 bytes.
-        assert_eq!(size_of::<HwParams>(), 48 + 14 * 32);
+        // 16 (4 u32) + 16 (scale) + 16 (bias) + 14 levels of 32 bytes + 16 (anisotropy).
+        assert_eq!(size_of::<HwParams>(), 48 + 14 * 32 + 16);
         assert_eq!(MAX_LEVELS, usize::from(Resolution::MAX_LOG2) + 1);
         assert_eq!(
             wgsl_layout(w, "FaceFrame").1 as u64,

@@ -38,6 +38,9 @@
 //   fs_hw         fragment: lod from the screen derivatives of u0 (texels of level 0 per level
 //                 step; |d u0| = |d(b1, b2)| because the axes are perpendicular unit steps) times R,
 //                 as `filter::lod_from_footprint`; level l read at 2^l u0 + delta + offset.
+//   fs_hw_aniso   fragment: hardware anisotropic filtering (an opt-in render mode; binding 2 is
+//                 then an anisotropic sampler: linear min, mag and mip filters, anisotropy clamp,
+//                 on a layout of one mip: tight levels). See `fs_hw_aniso`.
 //   fs_hw_query   fragment: the interpolated 4D coordinate, for checking a render's sampling.
 //   fs_hw_face    fragment: (face, lod, 0, 1) of the same fragments.
 
@@ -68,6 +71,8 @@ struct HwParams {
     bias: vec4<f32>,
     // Indexed by absolute level, 0..=13.
     levels: array<Level, 14>,
+    // x: the anisotropy clamp of fs_hw_aniso (1 elsewhere); yzw: padding.
+    anisotropy: vec4<u32>,
 }
 
 @group(0) @binding(0) var<storage, read> frames: array<FaceFrame>;
@@ -193,6 +198,63 @@ fn fs_hw(v: VsOut) -> @location(0) vec4<f32> {
         return decode(a);
     }
     let c = lookup(f, blend.fine - 1u, frag_uv(v, blend.fine - 1u));
+    return decode(a + (c - a) * blend.t);
+}
+
+// One anisotropic lookup at level l: the texel coordinate clamped as `lookup` clamps it, and
+// the derivatives of level l's texel coordinate (2^l d u0: delta is constant on a face),
+// normalised as the coordinate is. The texture unit places its probes itself, wherever they
+// fall (today's hardware: past the face's edge they read what lies there).
+fn aniso_lookup(f: FaceFrame, l: u32, uv: vec2<f32>, du: vec2<f32>, dv: vec2<f32>) -> vec4<f32> {
+    let lv = params.levels[l];
+    let lo = lv.offset_size.xy + vec2<f32>(0.5);
+    let hi = lv.offset_size.xy + lv.mip.yz - vec2<f32>(0.5);
+    let coord = clamp(uv, lo, hi) / lv.offset_size.zw;
+    let r = f32(1u << l);
+    let gx = r * du / lv.offset_size.zw;
+    let gy = r * dv / lv.offset_size.zw;
+    return textureSampleGrad(atlas, samp, coord, f.page, gx, gy);
+}
+
+// Hardware anisotropic filtering of a fragment. The level of detail follows the rule of the
+// CPU texture-unit model (`texture_unit::anisotropic`, the Vulkan specification's reference
+// scheme): with Px, Py the lengths of the quad derivatives of u0, N = min(ceil(Pmax / Pmin),
+// clamp) (the clamp when Pmin = 0, 1 when Pmax = 0), lod' = lod - log2(N) with lod as
+// `frag_lod`; the levels and blend are trilinear's at lod', each level read by one
+// `textureSampleGrad` (`aniso_lookup`), blended in f32 as `fs_hw` blends. The probes within a
+// level are the device's own scheme (lavapipe: Gaussian weights over an ellipse), so this is
+// measured against the exact anisotropic path, not bit-compared with the model. Measured on
+// the conformance suite's grazing plane: SwiftShader is as close to the exact path as the
+// model's plain hardware; lavapipe (Mesa 22.3) is farther from it than trilinear.
+@fragment
+fn fs_hw_aniso(v: VsOut) -> @location(0) vec4<f32> {
+    let face = min(v.face, params.face_count - 1u);
+    let f = frames[face];
+    let dx = dpdxFine(v.coord.xy);
+    let dy = dpdyFine(v.coord.xy);
+    let lx = dx.x * dx.x + dx.y * dx.y;
+    let ly = dy.x * dy.x + dy.y * dy.y;
+    let lod = 0.5 * log2(max(max(lx, ly), 1e-30)) + f32(f.max_level);
+    let pmax = sqrt(max(lx, ly));
+    let pmin = sqrt(min(lx, ly));
+    let cap = f32(params.anisotropy.x);
+    var n = 1.0;
+    if (pmax > 0.0) {
+        n = cap;
+        if (pmin > 0.0) {
+            n = min(ceil(pmax / pmin), cap);
+        }
+    }
+    var blend = select_levels(2u, f.max_level, lod - log2(n));
+    if (params.mips == 0u) {
+        blend = Blend(f.max_level, 0.0);
+    }
+    // Both lookups on every fragment (the coarser one weighs 0 when t = 0): a texture unit
+    // that takes its footprint from the quad's coordinates (lavapipe) then sees every lane
+    // sample.
+    let a = aniso_lookup(f, blend.fine, frag_uv(v, blend.fine), dx, dy);
+    let coarse = select(blend.fine, blend.fine - 1u, blend.fine > 0u);
+    let c = aniso_lookup(f, coarse, frag_uv(v, coarse), dx, dy);
     return decode(a + (c - a) * blend.t);
 }
 

@@ -18,12 +18,14 @@ pub const EXACT: &str = concat!(include_str!("common.wgsl"), include_str!("exact
 
 /// Hardware filtering (the hardware path): the 2D texture layout of [`crate::layout`] in a 2D
 /// array texture; entry points `cs_sample_hw` (compute), `vs_hw` and `fs_hw` (rendering;
+/// `fs_hw_aniso` for hardware anisotropic filtering;
 /// `fs_hw_query` and `fs_hw_face` write the [`crate::layout::CoordQuery`] it filters).
 pub const HARDWARE: &str = concat!(include_str!("common.wgsl"), include_str!("hardware.wgsl"));
 
 /// The atlas declaration and lookup of [`HARDWARE`] that [`hardware_single_page`] rewrites.
 const ARRAY_DECL: &str = "var atlas: texture_2d_array<f32>;";
 const ARRAY_LOOKUP: &str = "textureSampleLevel(atlas, samp, coord, f.page, lv.mip.x)";
+const ARRAY_GRAD_LOOKUP: &str = "textureSampleGrad(atlas, samp, coord, f.page, gx, gy)";
 
 /// [`HARDWARE`] for a layout of one page, with the atlas bound as a plain `texture_2d<f32>`
 /// (binding 1, view dimension 2D) instead of a 2D array of one layer. Same lookups, same bits.
@@ -35,11 +37,16 @@ const ARRAY_LOOKUP: &str = "textureSampleLevel(atlas, samp, coord, f.page, lv.mi
 pub fn hardware_single_page() -> alloc::string::String {
     debug_assert_eq!(HARDWARE.matches(ARRAY_DECL).count(), 1);
     debug_assert_eq!(HARDWARE.matches(ARRAY_LOOKUP).count(), 1);
+    debug_assert_eq!(HARDWARE.matches(ARRAY_GRAD_LOOKUP).count(), 1);
     HARDWARE
         .replace(ARRAY_DECL, "var atlas: texture_2d<f32>;")
         .replace(
             ARRAY_LOOKUP,
             "textureSampleLevel(atlas, samp, coord, lv.mip.x)",
+        )
+        .replace(
+            ARRAY_GRAD_LOOKUP,
+            "textureSampleGrad(atlas, samp, coord, gx, gy)",
         )
 }
 
@@ -55,10 +62,10 @@ mod tests {
         assert!(!s.contains(super::ARRAY_DECL), "still an array binding");
         assert!(s.contains("var atlas: texture_2d<f32>;"));
         assert!(!s.contains("f.page"), "the layer is still read");
-        // Only those two places differ.
+        // Only those three places differ.
         assert_eq!(
             super::HARDWARE.len() - s.len(),
-            super::ARRAY_DECL.len() - "var atlas: texture_2d<f32>;".len() + ", f.page".len()
+            super::ARRAY_DECL.len() - "var atlas: texture_2d<f32>;".len() + 2 * ", f.page".len()
         );
     }
 }
