@@ -6,7 +6,8 @@
 //! `kernel_profile FILTER KERNEL [FACES] [QUERIES] [REPS]`
 //! - `FILTER`: `nearest`, `linear0` (linear, finest level), `linear` (random lods), `trilinear`;
 //! - `KERNEL`: `grouped`, `pipelined`, `paired` (the two alternated, batch by batch, with the
-//!   median of the per-batch ratios), or `none` (builds everything, filters nothing: the
+//!   median of the per-batch ratios), `threads` (the pipelined kernel on one thread and on a
+//!   pool of two, alternated, in wall-clock time, with the cores the pool got), or `none` (builds everything, filters nothing: the
 //!   baseline a profile subtracts);
 //! - `FACES` (default 20 000) faces at `R = 32` on a grid, as in the bench (128 faces, a 1.5
 //!   MiB lattice, fit L2: the kernel's arithmetic alone); `QUERIES` (default 2^20) queries of
@@ -34,6 +35,7 @@ use meshcolors::{
 };
 use meshcolors_cpu::{CpuSampler, Kernel, Mode};
 use std::hint::black_box;
+use std::time::Instant;
 
 const R: u32 = 32;
 
@@ -100,6 +102,24 @@ fn anon_huge_pages() -> String {
                 .map(|l| l.split_whitespace().skip(1).collect::<Vec<_>>().join(" "))
         })
         .unwrap_or_else(|| "?".into())
+}
+
+/// CPU time of the whole process (every thread), in seconds.
+fn process_cpu_time() -> f64 {
+    #[cfg(target_os = "linux")]
+    {
+        let mut t = libc::timespec {
+            tv_sec: 0,
+            tv_nsec: 0,
+        };
+        // SAFETY: `t` is a valid timespec to write.
+        unsafe { libc::clock_gettime(libc::CLOCK_PROCESS_CPUTIME_ID, &mut t) };
+        t.tv_sec as f64 + t.tv_nsec as f64 * 1e-9
+    }
+    #[cfg(not(target_os = "linux"))]
+    {
+        0.0
+    }
 }
 
 fn median(mut v: Vec<f64>) -> f64 {
@@ -231,7 +251,7 @@ fn main() {
         Some("grouped") => Some(Kernel::Grouped),
         Some("pipelined") => Some(Kernel::Pipelined),
         Some("none") => None,
-        Some("paired") => Some(Kernel::Grouped),
+        Some("paired" | "threads") => Some(Kernel::Grouped),
         _ => panic!("KERNEL: grouped, pipelined, paired or none"),
     };
     let faces = arg(2, 20_000);
@@ -272,6 +292,40 @@ fn main() {
         println!("{faces} faces, {queries} queries: built, nothing filtered");
         return;
     };
+    if args.get(1).map(String::as_str) == Some("threads") {
+        // The pipelined kernel on one thread and on a pool of two, alternated: wall-clock
+        // speed-up, and the cores the pool ran on (process CPU time over wall time).
+        sampler.set_kernel(Kernel::Pipelined);
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(2)
+            .build()
+            .expect("a pool");
+        let (mut one, mut two, mut cores) = (Vec::new(), Vec::new(), Vec::new());
+        for _ in 0..reps {
+            for parallel in [false, true] {
+                sampler.set_parallel(parallel);
+                let (t, c) = (Instant::now(), process_cpu_time());
+                pool.install(|| sampler.sample(filter, &qs, &mut out).expect("valid batch"));
+                black_box(&mut out);
+                let (wall, cpu) = (t.elapsed().as_secs_f64(), process_cpu_time() - c);
+                if parallel {
+                    two.push(wall * 1e9 / qs.len() as f64);
+                    cores.push(cpu / wall);
+                } else {
+                    one.push(wall * 1e9 / qs.len() as f64);
+                }
+            }
+        }
+        let (a, b) = (median(one), median(two));
+        println!(
+            "{faces} faces, {queries} queries, {filter:?} pipelined: one thread {a:.2} ns, two \
+             {b:.2} ns a query (wall clock), speed-up {:.2}x, the pool on {:.2} cores (medians \
+             of {reps})",
+            a / b,
+            median(cores)
+        );
+        return;
+    }
     if args.get(1).map(String::as_str) == Some("paired") {
         // Grouped and pipelined batches alternated, the median of the per-round ratios.
         let (mut g, mut p, mut r) = (Vec::new(), Vec::new(), Vec::new());
