@@ -22,7 +22,10 @@
 //! lattice's layout makes valid: a face index to the face table, a color offset to the face's
 //! block. For validated queries the clamps change nothing (the arithmetic keeps every tap
 //! inside its face's lattice, see `filter::locate`); for anything else they keep the loads in
-//! bounds, so the kernel is sound for any input.
+//! bounds, so that with the lattice's invariant (every face block inside the colors, see
+//! `exact::Lattice`) the kernel is sound for any input.
+//!
+//! Batches are validated here too ([`all_valid`]), 8 queries at a time without gathers.
 
 use core::arch::x86_64::*;
 use core::mem::offset_of;
