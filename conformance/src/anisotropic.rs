@@ -318,7 +318,8 @@ pub fn par_map<T: Sync, U: Send + Default + Clone>(
     Ok(out)
 }
 
-/// Per pixel, whether a pixel within 1 px of it (its 3x3 neighbourhood) differs in coverage:
+/// Per pixel, whether a pixel within 1 px of it (its 3x3 neighbourhood within the image)
+/// differs in coverage:
 /// the outline of what the scene draws, left out of a render's comparison (another rasterizer
 /// may cover other pixels there). Unlike [`crate::raster::GBuffer::edge_mask`], edges between
 /// faces are kept: the colors are continuous across them, and they are where footprints
@@ -327,14 +328,14 @@ pub fn par_map<T: Sync, U: Send + Default + Clone>(
 pub fn outline_mask(scene: &Scene) -> Vec<bool> {
     let g = &scene.gbuffer;
     let (w, h) = (i64::from(g.width), i64::from(g.height));
-    let covered = |x: i64, y: i64| {
-        (0..w).contains(&x) && (0..h).contains(&y) && g.pixels[(y * w + x) as usize].is_some()
-    };
+    let covered = |x: i64, y: i64| g.pixels[(y * w + x) as usize].is_some();
     (0..w * h)
         .map(|n| {
             let (x, y) = (n % w, n / w);
             let c = covered(x, y);
-            (-1..=1).any(|dy| (-1..=1).any(|dx| covered(x + dx, y + dy) != c))
+            // Neighbours inside the image only: its border clips every rasterizer alike.
+            (y.max(1) - 1..=(y + 1).min(h - 1))
+                .any(|ny| (x.max(1) - 1..=(x + 1).min(w - 1)).any(|nx| covered(nx, ny) != c))
         })
         .collect()
 }

@@ -269,3 +269,25 @@ fn a_wrong_anisotropic_path_fails_the_suite() {
         }
     }
 }
+
+#[test]
+fn a_render_is_compared_up_to_the_outline_only() {
+    let sc = grazing();
+    let outline = meshcolors_conformance::anisotropic::outline_mask(&sc);
+    let edges = sc.gbuffer.edge_mask();
+    // The outline is where coverage changes: part of the silhouette allowance of the filter
+    // runs, which also leaves out every edge between faces.
+    assert!(outline.iter().zip(&edges).all(|(o, e)| !o || *e));
+    assert!(outline.iter().any(|&o| o));
+    let inner = edges
+        .iter()
+        .zip(&outline)
+        .filter(|&(e, o)| *e && !*o)
+        .count();
+    // A quarter of the plane lies within a pixel of a face edge: those pixels are compared.
+    assert!(
+        inner > sc.queries.len() / 4,
+        "{inner} of {}",
+        sc.queries.len()
+    );
+}
