@@ -494,7 +494,7 @@ pub const GRAZING_MIN_DEGREES: f64 = 80.0;
 /// A plane of 16 x 16 unit quads at R = 16, colored by smooth waves with detail down to a
 /// dozen lattice spacings, seen at grazing angles: along the view the footprints are up to
 /// 40 times longer than across (clamped to 16), so trilinear blurs what anisotropic
-/// filtering keeps. Half the pixels' footprints cross a face edge, where the hardware's
+/// filtering keeps. A third of the pixels' footprints cross a face edge, where the hardware's
 /// probes leave the shaded triangle.
 fn grazing_plane() -> Result<Scene, Error> {
     let n = 16;
