@@ -38,6 +38,11 @@
 //   fs_hw         fragment: lod from the screen derivatives of u0 (texels of level 0 per level
 //                 step; |d u0| = |d(b1, b2)| because the axes are perpendicular unit steps) times R,
 //                 as `filter::lod_from_footprint`; level l read at 2^l u0 + delta + offset.
+//
+// # Library
+// Everything above the "end of the filter library" line (bindings 0 to 3 and the functions the
+// entry points filter through: `sample_bary`, `sample_coord`, `coord_lod`, `fragment_lod`) is
+// also `meshcolors::shaders::hardware_library`, for a caller's own shaders.
 //   fs_hw_aniso   fragment: hardware anisotropic filtering (an opt-in render mode; binding 2 is
 //                 then an anisotropic sampler: linear min, mag and mip filters, anisotropy clamp,
 //                 on a layout of one mip: tight levels). See `fs_hw_aniso`.
@@ -118,6 +123,67 @@ fn decode(c: vec4<f32>) -> vec4<f32> {
     return params.bias + params.scale * c;
 }
 
+// The levels read for `lod` with filter `mode` (`filter::select_levels`), or the face's finest
+// alone when the coarser levels are not stored.
+fn level_blend(f: FaceFrame, mode: u32, lod: f32) -> Blend {
+    if (params.mips == 0u) {
+        return Blend(f.max_level, 0.0);
+    }
+    return select_levels(mode, f.max_level, lod);
+}
+
+// The filter of face `face` (below `params.face_count`) at barycentrics `b` (validated on the
+// host) and level of detail `lod`, with filter `mode`: what `cs_sample_hw` writes.
+fn sample_bary(face: u32, b: vec3<f32>, lod: f32, mode: u32) -> vec4<f32> {
+    let f = frames[face];
+    let blend = level_blend(f, mode, lod);
+    let a = lookup(f, blend.fine, query_uv(f, blend.fine, b));
+    if (blend.t == 0.0) {
+        return decode(a);
+    }
+    let c = lookup(f, blend.fine - 1u, query_uv(f, blend.fine - 1u, b));
+    return decode(a + (c - a) * blend.t);
+}
+
+// Level l's texel coordinate of a fragment's interpolated 4D coordinate (u0.xy, delta.zw):
+// (2^l u0 + delta) + the level's offset.
+fn coord_uv(l: u32, coord: vec4<f32>) -> vec2<f32> {
+    let r = f32(1u << l);
+    return (r * coord.xy + coord.zw) + params.levels[l].offset_size.xy;
+}
+
+// The filter of face `face` (below `params.face_count`) at 4D coordinate `coord` and level of
+// detail `lod`, with filter `mode` (matching the bound sampler): what `fs_hw` writes.
+fn sample_coord(face: u32, coord: vec4<f32>, lod: f32, mode: u32) -> vec4<f32> {
+    let f = frames[face];
+    let blend = level_blend(f, mode, lod);
+    let a = lookup(f, blend.fine, coord_uv(blend.fine, coord));
+    if (blend.t == 0.0) {
+        return decode(a);
+    }
+    let c = lookup(f, blend.fine - 1u, coord_uv(blend.fine - 1u, coord));
+    return decode(a + (c - a) * blend.t);
+}
+
+// `filter::lod_from_footprint` of the screen derivatives dx, dy of u0 (texels of level 0 per
+// level step, so |d u0| = |d(b1, b2)|): 0.5 log2(max |du0/dx|^2, |du0/dy|^2) + log2(R).
+fn coord_lod(face: u32, dx: vec2<f32>, dy: vec2<f32>) -> f32 {
+    let lx = dx.x * dx.x + dx.y * dx.y;
+    let ly = dy.x * dy.x + dy.y * dy.y;
+    // The floor keeps log2 finite (WGSL lets an implementation assume no infinities).
+    return 0.5 * log2(max(max(lx, ly), 1e-30)) + f32(frames[face].max_level);
+}
+
+// The level of detail of a fragment: `coord_lod` of the 2x2-quad derivatives of u0. Call from
+// uniform control flow (it takes derivatives).
+fn fragment_lod(face: u32, coord: vec4<f32>) -> f32 {
+    return coord_lod(face, dpdxFine(coord.xy), dpdyFine(coord.xy));
+}
+
+// ---- end of the filter library: everything above (after common.wgsl) is also
+// `meshcolors::shaders::hardware_library`, renamed and regrouped; keep entry points and the
+// bindings they alone use below this line. ----
+
 @group(0) @binding(4) var<storage, read> queries: array<Query>;
 @group(0) @binding(5) var<storage, read_write> out: array<vec4<f32>>;
 
@@ -132,19 +198,7 @@ fn cs_sample_hw(@builtin(global_invocation_id) gid: vec3<u32>) {
         out[n] = vec4<f32>(0.0);
         return;
     }
-    let f = frames[q.face];
-    let b = vec3<f32>(q.b0, q.b1, q.b2);
-    var blend = select_levels(params.mode, f.max_level, q.lod);
-    if (params.mips == 0u) {
-        blend = Blend(f.max_level, 0.0);
-    }
-    let a = lookup(f, blend.fine, query_uv(f, blend.fine, b));
-    if (blend.t == 0.0) {
-        out[n] = decode(a);
-        return;
-    }
-    let c = lookup(f, blend.fine - 1u, query_uv(f, blend.fine - 1u, b));
-    out[n] = decode(a + (c - a) * blend.t);
+    out[n] = sample_bary(q.face, vec3<f32>(q.b0, q.b1, q.b2), q.lod, params.mode);
 }
 
 @group(0) @binding(6) var<uniform> camera: Camera;
@@ -168,37 +222,10 @@ fn vs_hw(
     return o;
 }
 
-fn frag_uv(v: VsOut, l: u32) -> vec2<f32> {
-    let r = f32(1u << l);
-    return (r * v.coord.xy + v.coord.zw) + params.levels[l].offset_size.xy;
-}
-
-// The level of detail of a fragment: `filter::lod_from_footprint` of the 2x2-quad derivatives
-// of u0 (texels of level 0 per level step, so |d u0| = |d(b1, b2)|). Call from uniform control
-// flow (it takes derivatives).
-fn frag_lod(v: VsOut, f: FaceFrame) -> f32 {
-    let dx = dpdxFine(v.coord.xy);
-    let dy = dpdyFine(v.coord.xy);
-    let lx = dx.x * dx.x + dx.y * dx.y;
-    let ly = dy.x * dy.x + dy.y * dy.y;
-    return 0.5 * log2(max(max(lx, ly), 1e-30)) + f32(f.max_level);
-}
-
 @fragment
 fn fs_hw(v: VsOut) -> @location(0) vec4<f32> {
     let face = min(v.face, params.face_count - 1u);
-    let f = frames[face];
-    let lod = frag_lod(v, f);
-    var blend = select_levels(params.mode, f.max_level, lod);
-    if (params.mips == 0u) {
-        blend = Blend(f.max_level, 0.0);
-    }
-    let a = lookup(f, blend.fine, frag_uv(v, blend.fine));
-    if (blend.t == 0.0) {
-        return decode(a);
-    }
-    let c = lookup(f, blend.fine - 1u, frag_uv(v, blend.fine - 1u));
-    return decode(a + (c - a) * blend.t);
+    return sample_coord(face, v.coord, fragment_lod(face, v.coord), params.mode);
 }
 
 // One anisotropic lookup at level l: the texel coordinate clamped as `lookup` clamps it, and
@@ -220,7 +247,7 @@ fn aniso_lookup(f: FaceFrame, l: u32, uv: vec2<f32>, du: vec2<f32>, dv: vec2<f32
 // CPU texture-unit model (`texture_unit::anisotropic`, the Vulkan specification's reference
 // scheme): with Px, Py the lengths of the quad derivatives of u0, N = min(ceil(Pmax / Pmin),
 // clamp) (the clamp when Pmin = 0, 1 when Pmax = 0), lod' = lod - log2(N) with lod as
-// `frag_lod`; the levels and blend are trilinear's at lod', each level read by one
+// `fragment_lod`; the levels and blend are trilinear's at lod', each level read by one
 // `textureSampleGrad` (`aniso_lookup`), blended in f32 as `fs_hw` blends. The probes within a
 // level are the device's own scheme (lavapipe: Gaussian weights over an ellipse), so this is
 // measured against the exact anisotropic path, not bit-compared with the model. Measured on
@@ -232,9 +259,9 @@ fn fs_hw_aniso(v: VsOut) -> @location(0) vec4<f32> {
     let f = frames[face];
     let dx = dpdxFine(v.coord.xy);
     let dy = dpdyFine(v.coord.xy);
+    let lod = coord_lod(face, dx, dy);
     let lx = dx.x * dx.x + dx.y * dx.y;
     let ly = dy.x * dy.x + dy.y * dy.y;
-    let lod = 0.5 * log2(max(max(lx, ly), 1e-30)) + f32(f.max_level);
     let pmax = sqrt(max(lx, ly));
     let pmin = sqrt(min(lx, ly));
     let cap = f32(params.anisotropy.x);
@@ -245,16 +272,13 @@ fn fs_hw_aniso(v: VsOut) -> @location(0) vec4<f32> {
             n = min(ceil(pmax / pmin), cap);
         }
     }
-    var blend = select_levels(2u, f.max_level, lod - log2(n));
-    if (params.mips == 0u) {
-        blend = Blend(f.max_level, 0.0);
-    }
+    let blend = level_blend(f, 2u, lod - log2(n));
     // Both lookups on every fragment (the coarser one weighs 0 when t = 0): a texture unit
     // that takes its footprint from the quad's coordinates (lavapipe) then sees every lane
     // sample.
-    let a = aniso_lookup(f, blend.fine, frag_uv(v, blend.fine), dx, dy);
+    let a = aniso_lookup(f, blend.fine, coord_uv(blend.fine, v.coord), dx, dy);
     let coarse = select(blend.fine, blend.fine - 1u, blend.fine > 0u);
-    let c = aniso_lookup(f, coarse, frag_uv(v, coarse), dx, dy);
+    let c = aniso_lookup(f, coarse, coord_uv(coarse, v.coord), dx, dy);
     return decode(a + (c - a) * blend.t);
 }
 
@@ -271,6 +295,5 @@ fn fs_hw_query(v: VsOut) -> @location(0) vec4<f32> {
 @fragment
 fn fs_hw_face(v: VsOut) -> @location(0) vec4<f32> {
     let face = min(v.face, params.face_count - 1u);
-    let lod = frag_lod(v, frames[face]);
-    return vec4<f32>(f32(face), lod, 0.0, 1.0);
+    return vec4<f32>(f32(face), fragment_lod(face, v.coord), 0.0, 1.0);
 }

@@ -7,7 +7,11 @@
 
 mod library;
 
-pub use library::{EXACT_COLORS_BINDING, EXACT_FACES_BINDING, EXACT_PARAMS_BINDING, exact_library};
+pub use library::{
+    EXACT_COLORS_BINDING, EXACT_FACES_BINDING, EXACT_PARAMS_BINDING, HARDWARE_ATLAS_BINDING,
+    HARDWARE_FRAMES_BINDING, HARDWARE_PARAMS_BINDING, HARDWARE_SAMPLER_BINDING, exact_library,
+    hardware_library,
+};
 
 /// Exact filtering (the software path): the dense per-face per-level lattice in storage
 /// buffers; entry points `cs_sample_exact` (compute, a batch of [`crate::Query`]s), `vs_exact`
@@ -19,7 +23,8 @@ pub const EXACT: &str = concat!(include_str!("common.wgsl"), include_str!("exact
 /// Hardware filtering (the hardware path): the 2D texture layout of [`crate::layout`] in a 2D
 /// array texture; entry points `cs_sample_hw` (compute), `vs_hw` and `fs_hw` (rendering;
 /// `fs_hw_aniso` for hardware anisotropic filtering;
-/// `fs_hw_query` and `fs_hw_face` write the [`crate::layout::CoordQuery`] it filters).
+/// `fs_hw_query` and `fs_hw_face` write the [`crate::layout::CoordQuery`] it filters). Its
+/// filter functions are also [`hardware_library`], for a caller's own shaders.
 pub const HARDWARE: &str = concat!(include_str!("common.wgsl"), include_str!("hardware.wgsl"));
 
 /// The atlas declaration and lookup of [`HARDWARE`] that [`hardware_single_page`] rewrites.
@@ -35,18 +40,22 @@ const ARRAY_GRAD_LOOKUP: &str = "textureSampleGrad(atlas, samp, coord, f.page, g
 /// atlas viewed as a 2D array is an incomplete texture there and every lookup reads black
 /// (wgpu issues #1574, #1614, #2161). A 2D binding is what that target supports everywhere.
 pub fn hardware_single_page() -> alloc::string::String {
-    debug_assert_eq!(HARDWARE.matches(ARRAY_DECL).count(), 1);
-    debug_assert_eq!(HARDWARE.matches(ARRAY_LOOKUP).count(), 1);
     debug_assert_eq!(HARDWARE.matches(ARRAY_GRAD_LOOKUP).count(), 1);
-    HARDWARE
-        .replace(ARRAY_DECL, "var atlas: texture_2d<f32>;")
+    single_page(HARDWARE).replace(
+        ARRAY_GRAD_LOOKUP,
+        "textureSampleGrad(atlas, samp, coord, gx, gy)",
+    )
+}
+
+/// `text` (hardware.wgsl's, whole or its library part) with the atlas declaration and its
+/// `textureSampleLevel` lookup rewritten for a 2D binding, as [`hardware_single_page`] says.
+fn single_page(text: &str) -> alloc::string::String {
+    debug_assert_eq!(text.matches(ARRAY_DECL).count(), 1);
+    debug_assert_eq!(text.matches(ARRAY_LOOKUP).count(), 1);
+    text.replace(ARRAY_DECL, "var atlas: texture_2d<f32>;")
         .replace(
             ARRAY_LOOKUP,
             "textureSampleLevel(atlas, samp, coord, lv.mip.x)",
-        )
-        .replace(
-            ARRAY_GRAD_LOOKUP,
-            "textureSampleGrad(atlas, samp, coord, gx, gy)",
         )
 }
 
