@@ -13,6 +13,9 @@
 //!   query them (Vulkan).
 //! - Without mips only the levels that are some face's finest are uploaded (a texture of just
 //!   that rectangle when all faces share one resolution).
+//! - The upload (`HwData::upload`) takes a bare device and queue and its own error scopes, so
+//!   that [`crate::HardwareShading`] builds the same texture on a caller's device as the
+//!   sampler and renderer build on a [`GpuContext`].
 
 use bytemuck::{Pod, Zeroable};
 use glam::Vec3;
@@ -21,9 +24,11 @@ use meshcolors::layout::TextureLayout;
 use meshcolors::{Capabilities, Error, Filter, FilterPrecision, MipChain, Query, TexelFormat};
 
 use crate::GpuContext;
+use crate::context::{buffer_with_data, error_scoped};
 use crate::render::{RenderOptions, make_pipeline};
 use crate::sampler::{BatchBuffers, bind};
 use crate::software::buffer_entry;
+use crate::{check_buffer_size, check_texture_size};
 
 /// How the hardware path lays the colors out; shared with the Vulkan backend.
 pub use meshcolors::gpu::HardwareOptions;
@@ -58,6 +63,32 @@ pub fn check_filterable(ctx: &GpuContext, format: TexelFormat) -> Result<(), Err
         return Err(Error::Unsupported(format!(
             "{format}: not a filterable texture on {}",
             ctx.describe()
+        )));
+    }
+    Ok(())
+}
+
+/// [`Error::Unsupported`] unless `format` is filterable on `device` by what WebGPU guarantees
+/// for its features (for a caller's device, whose adapter is not at hand: the adapter may
+/// offer more, never less; for `Rgba32Float`, `FLOAT32_FILTERABLE` enabled).
+pub(crate) fn check_filterable_on(device: &wgpu::Device, format: TexelFormat) -> Result<(), Error> {
+    let features = device.features();
+    let ff = wgpu_format(format).guaranteed_format_features(features);
+    let usable = ff
+        .allowed_usages
+        .contains(wgpu::TextureUsages::TEXTURE_BINDING)
+        && ff
+            .flags
+            .contains(wgpu::TextureFormatFeatureFlags::FILTERABLE);
+    if format == TexelFormat::Rgba32Float && !features.contains(wgpu::Features::FLOAT32_FILTERABLE)
+    {
+        return Err(Error::Unsupported(format!(
+            "{format}: the device was created without FLOAT32_FILTERABLE"
+        )));
+    }
+    if !usable {
+        return Err(Error::Unsupported(format!(
+            "{format}: not a filterable texture with the device's features"
         )));
     }
     Ok(())
@@ -120,35 +151,61 @@ pub(crate) fn hardware_capabilities_for(
 
 /// The layout in a texture, with its frames and level table.
 #[derive(Debug)]
-struct HwData {
-    layout: TextureLayout,
+pub(crate) struct HwData {
+    pub(crate) layout: TextureLayout,
     _texture: wgpu::Texture,
-    view: wgpu::TextureView,
-    sampler: wgpu::Sampler,
-    frames: wgpu::Buffer,
+    pub(crate) view: wgpu::TextureView,
+    pub(crate) sampler: wgpu::Sampler,
+    pub(crate) frames: wgpu::Buffer,
     levels: [LevelEntry; MAX_LEVELS],
-    bytes: u64,
+    pub(crate) bytes: u64,
     allocated: u64,
     /// One page, bound as a 2D texture ([`view_dimension`]).
-    single_page: bool,
+    pub(crate) single_page: bool,
     size: [u32; 2],
     mips: bool,
     format: TexelFormat,
     options: HardwareOptions,
 }
 
+/// What [`HwData::upload`] lays out and how it is sampled.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct HwRequest {
+    pub(crate) format: TexelFormat,
+    pub(crate) options: HardwareOptions,
+    pub(crate) filter_mode: wgpu::FilterMode,
+    pub(crate) mips: bool,
+    /// The sampler's anisotropy clamp (1: none).
+    pub(crate) anisotropy: u16,
+}
+
 impl HwData {
-    async fn new(
-        ctx: &GpuContext,
+    /// [`HwData::upload`] on `ctx`, with the adapter's filterability check and its health
+    /// checked before and after.
+    async fn new(ctx: &GpuContext, chain: &MipChain, req: HwRequest) -> Result<Self, Error> {
+        check_filterable(ctx, req.format)?;
+        ctx.check_health()?;
+        let data = Self::upload(ctx.device(), ctx.queue(), chain, req).await?;
+        ctx.check_health()?;
+        Ok(data)
+    }
+
+    /// Lays `chain` out and uploads it to `device` through `queue`, inside error scopes of its
+    /// own (installs nothing on the device). Filterability is the caller's to check.
+    pub(crate) async fn upload(
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
         chain: &MipChain,
-        format: TexelFormat,
-        options: HardwareOptions,
-        filter_mode: wgpu::FilterMode,
-        mips: bool,
-        anisotropy: u16,
+        req: HwRequest,
     ) -> Result<Self, Error> {
-        check_filterable(ctx, format)?;
-        let limits = ctx.limits();
+        let HwRequest {
+            format,
+            options,
+            filter_mode,
+            mips,
+            anisotropy,
+        } = req;
+        let limits = &device.limits();
         let layout = options.build_layout(
             chain,
             format,
@@ -174,88 +231,90 @@ impl HwData {
                 plan.mip_count
             )));
         }
-        ctx.check_texture("mesh-color layout texture", size[0], size[1])?;
+        check_texture_size(limits, "mesh-color layout texture", size[0], size[1])?;
         let frame_bytes = std::mem::size_of_val(layout.frames()) as u64;
-        ctx.check_buffer("face frames (bytes)", frame_bytes, true)?;
+        check_buffer_size(limits, "face frames (bytes)", frame_bytes, true)?;
         // A one-page atlas is bound as a plain 2D texture (`shaders::hardware_single_page`):
         // wgpu's GL backend makes a one-layer texture a `TEXTURE_2D`, which a 2D-array view
         // cannot read. For the same reason, on GL a square array of a multiple of six layers
         // (a cube map there) gets one more, unused layer.
         let single_page = pages == 1;
-        let cube_guess =
-            ctx.adapter_info().backend == wgpu::Backend::Gl && pages % 6 == 0 && size[0] == size[1];
+        let cube_guess = device.adapter_info().backend == wgpu::Backend::Gl
+            && pages % 6 == 0
+            && size[0] == size[1];
         let layers = pages + u32::from(cube_guess);
-        let (texture, frames, sampler) = ctx
-            .scoped_async("hardware layout upload", || {
-                // Level by level: only one level's bytes are held at a time.
-                let d = ctx.device();
-                let texture = d.create_texture(&wgpu::TextureDescriptor {
-                    label: Some("meshcolors layout"),
-                    size: wgpu::Extent3d {
-                        width: size[0],
-                        height: size[1],
-                        depth_or_array_layers: layers,
+        let (texture, frames, sampler) = error_scoped(device, "hardware layout upload", || {
+            // Level by level: only one level's bytes are held at a time.
+            let d = device;
+            let texture = d.create_texture(&wgpu::TextureDescriptor {
+                label: Some("meshcolors layout"),
+                size: wgpu::Extent3d {
+                    width: size[0],
+                    height: size[1],
+                    depth_or_array_layers: layers,
+                },
+                mip_level_count: plan.mip_count,
+                sample_count: 1,
+                dimension: wgpu::TextureDimension::D2,
+                format: wgpu_format(format),
+                usage: wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_DST,
+                view_formats: &[],
+            });
+            for u in plan.uploads(&layout) {
+                let Some(data) = layout.level_bytes(u.page, u.level)? else {
+                    continue;
+                };
+                queue.write_texture(
+                    wgpu::TexelCopyTextureInfo {
+                        texture: &texture,
+                        mip_level: u.mip,
+                        origin: wgpu::Origin3d {
+                            x: u.offset[0],
+                            y: u.offset[1],
+                            z: u.page,
+                        },
+                        aspect: wgpu::TextureAspect::All,
                     },
-                    mip_level_count: plan.mip_count,
-                    sample_count: 1,
-                    dimension: wgpu::TextureDimension::D2,
-                    format: wgpu_format(format),
-                    usage: wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_DST,
-                    view_formats: &[],
-                });
-                for u in plan.uploads(&layout) {
-                    let Some(data) = layout.level_bytes(u.page, u.level)? else {
-                        continue;
-                    };
-                    ctx.queue().write_texture(
-                        wgpu::TexelCopyTextureInfo {
-                            texture: &texture,
-                            mip_level: u.mip,
-                            origin: wgpu::Origin3d {
-                                x: u.offset[0],
-                                y: u.offset[1],
-                                z: u.page,
-                            },
-                            aspect: wgpu::TextureAspect::All,
-                        },
-                        &data,
-                        wgpu::TexelCopyBufferLayout {
-                            offset: 0,
-                            bytes_per_row: Some(u.extent[0] * format.bytes_per_texel()),
-                            rows_per_image: Some(u.extent[1]),
-                        },
-                        wgpu::Extent3d {
-                            width: u.extent[0],
-                            height: u.extent[1],
-                            depth_or_array_layers: 1,
-                        },
-                    );
-                }
-                let frames = ctx.buffer_with_data(
-                    "meshcolors face frames",
-                    bytemuck::cast_slice(layout.frames()),
-                    wgpu::BufferUsages::STORAGE,
+                    &data,
+                    wgpu::TexelCopyBufferLayout {
+                        offset: 0,
+                        bytes_per_row: Some(u.extent[0] * format.bytes_per_texel()),
+                        rows_per_image: Some(u.extent[1]),
+                    },
+                    wgpu::Extent3d {
+                        width: u.extent[0],
+                        height: u.extent[1],
+                        depth_or_array_layers: 1,
+                    },
                 );
-                // Anisotropic: wgpu requires every filter linear with a clamp above 1 (one
-                // mip, so the mip filter changes nothing).
-                let sampler = d.create_sampler(&wgpu::SamplerDescriptor {
-                    label: Some("meshcolors layout sampler"),
-                    address_mode_u: wgpu::AddressMode::ClampToEdge,
-                    address_mode_v: wgpu::AddressMode::ClampToEdge,
-                    address_mode_w: wgpu::AddressMode::ClampToEdge,
-                    mag_filter: filter_mode,
-                    min_filter: filter_mode,
-                    mipmap_filter: if anisotropy > 1 {
-                        wgpu::MipmapFilterMode::Linear
-                    } else {
-                        wgpu::MipmapFilterMode::Nearest
-                    },
-                    anisotropy_clamp: anisotropy.max(1),
-                    ..Default::default()
-                });
-                Ok::<_, Error>((texture, frames, sampler))
-            })
-            .await??;
+            }
+            let frames = buffer_with_data(
+                device,
+                queue,
+                "meshcolors face frames",
+                bytemuck::cast_slice(layout.frames()),
+                wgpu::BufferUsages::STORAGE,
+            );
+            // Anisotropic: wgpu requires every filter linear with a clamp above 1 (one
+            // mip, so the mip filter changes nothing).
+            let sampler = d.create_sampler(&wgpu::SamplerDescriptor {
+                label: Some("meshcolors layout sampler"),
+                address_mode_u: wgpu::AddressMode::ClampToEdge,
+                address_mode_v: wgpu::AddressMode::ClampToEdge,
+                address_mode_w: wgpu::AddressMode::ClampToEdge,
+                mag_filter: filter_mode,
+                min_filter: filter_mode,
+                mipmap_filter: if anisotropy > 1 {
+                    wgpu::MipmapFilterMode::Linear
+                } else {
+                    wgpu::MipmapFilterMode::Nearest
+                },
+                anisotropy_clamp: anisotropy.max(1),
+                ..Default::default()
+            });
+            Ok::<_, Error>((texture, frames, sampler))
+        })
+        .await??;
         let view = texture.create_view(&wgpu::TextureViewDescriptor {
             dimension: Some(view_dimension(single_page)),
             array_layer_count: Some(pages),
@@ -278,7 +337,7 @@ impl HwData {
         })
     }
 
-    fn params(&self, count: u32, filter: Filter) -> HwParams {
+    pub(crate) fn params(&self, count: u32, filter: Filter) -> HwParams {
         HwParams::new(&self.layout, &self.levels, count, filter, self.mips)
     }
 
@@ -288,7 +347,7 @@ impl HwData {
 }
 
 /// How the atlas is bound: 2D for one page, else a 2D array.
-fn view_dimension(single_page: bool) -> wgpu::TextureViewDimension {
+pub(crate) fn view_dimension(single_page: bool) -> wgpu::TextureViewDimension {
     if single_page {
         wgpu::TextureViewDimension::D2
     } else {
@@ -305,12 +364,25 @@ fn shader_source(single_page: bool) -> std::borrow::Cow<'static, str> {
     }
 }
 
-fn layout_entries(stage: wgpu::ShaderStages, single_page: bool) -> [wgpu::BindGroupLayoutEntry; 4] {
+/// The bindings of [`meshcolors::shaders::hardware_library`] (and of `HARDWARE`'s group 0):
+/// frames, atlas, sampler, params, read by `stage`.
+pub(crate) fn layout_entries(
+    stage: wgpu::ShaderStages,
+    single_page: bool,
+) -> [wgpu::BindGroupLayoutEntry; 4] {
+    use meshcolors::shaders::{
+        HARDWARE_ATLAS_BINDING, HARDWARE_FRAMES_BINDING, HARDWARE_PARAMS_BINDING,
+        HARDWARE_SAMPLER_BINDING,
+    };
     use wgpu::BufferBindingType as B;
     [
-        buffer_entry(0, stage, B::Storage { read_only: true }),
+        buffer_entry(
+            HARDWARE_FRAMES_BINDING,
+            stage,
+            B::Storage { read_only: true },
+        ),
         wgpu::BindGroupLayoutEntry {
-            binding: 1,
+            binding: HARDWARE_ATLAS_BINDING,
             visibility: stage,
             ty: wgpu::BindingType::Texture {
                 sample_type: wgpu::TextureSampleType::Float { filterable: true },
@@ -320,16 +392,16 @@ fn layout_entries(stage: wgpu::ShaderStages, single_page: bool) -> [wgpu::BindGr
             count: None,
         },
         wgpu::BindGroupLayoutEntry {
-            binding: 2,
+            binding: HARDWARE_SAMPLER_BINDING,
             visibility: stage,
             ty: wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Filtering),
             count: None,
         },
-        buffer_entry(3, stage, B::Uniform),
+        buffer_entry(HARDWARE_PARAMS_BINDING, stage, B::Uniform),
     ]
 }
 
-fn sampler_mode(filter: Filter) -> wgpu::FilterMode {
+pub(crate) fn sampler_mode(filter: Filter) -> wgpu::FilterMode {
     match filter {
         Filter::Nearest => wgpu::FilterMode::Nearest,
         _ => wgpu::FilterMode::Linear,
@@ -356,16 +428,14 @@ impl HardwareKernel {
         options: HardwareOptions,
         mips: bool,
     ) -> Result<Self, Error> {
-        let data = HwData::new(
-            ctx,
-            chain,
+        let req = HwRequest {
             format,
             options,
-            wgpu::FilterMode::Linear,
+            filter_mode: wgpu::FilterMode::Linear,
             mips,
-            1,
-        )
-        .await?;
+            anisotropy: 1,
+        };
+        let data = HwData::new(ctx, chain, req).await?;
         let (nearest, pipeline, layout, params) = ctx
             .scoped_async("hardware compute pipeline", || {
                 let d = ctx.device();
@@ -539,16 +609,14 @@ impl HardwareScene {
         options: &RenderOptions,
         camera: &wgpu::Buffer,
     ) -> Result<Self, Error> {
-        let data = HwData::new(
-            ctx,
-            chain,
+        let req = HwRequest {
             format,
-            options.hardware,
-            sampler_mode(options.filter),
-            options.mips,
-            options.anisotropic.unwrap_or(1),
-        )
-        .await?;
+            options: options.hardware,
+            filter_mode: sampler_mode(options.filter),
+            mips: options.mips,
+            anisotropy: options.anisotropic.unwrap_or(1),
+        };
+        let data = HwData::new(ctx, chain, req).await?;
         let topo = chain.topology();
         let faces = topo.face_count();
         let vertex_count = u64::from(faces) * 3;

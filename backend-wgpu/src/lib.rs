@@ -51,7 +51,13 @@
 //! WGSL and call `mc_sample_exact(face, bary, mc_fragment_lod(face, bary))` in your fragment
 //! shader (the exact path's bits), with [`ExactShading::layout`] in your pipeline layout and
 //! [`ExactShading::bind_group`] set in your pass. Example `own_shader`: Lambert lighting, 4x
-//! MSAA, two instances and two cameras in one pass.
+//! MSAA, two instances and two cameras in one pass. The hardware path's counterpart is
+//! [`HardwareShading`]: the texture layout of a [`meshcolors::TexelFormat`] on your device,
+//! [`HardwareShading::wgsl`] (`meshcolors::shaders::hardware_library`) to prepend, each
+//! corner's [`HardwareShading::corner_coords`] as a `Float32x4` vertex attribute, and
+//! `mc_sample_hardware(face, coord, mc_hardware_fragment_lod(face, coord))` in your fragment
+//! shader (the bits of the built-in renderer's `fs_hw`). The two libraries share no names and
+//! can live in one module at two groups.
 //!
 //! # Errors
 //! Nothing panics on bad input or device failure; every failure is a typed
@@ -95,6 +101,7 @@ mod baseline;
 mod completion;
 mod context;
 mod hardware;
+mod hardware_shading;
 mod render;
 mod sampler;
 mod shading;
@@ -106,6 +113,7 @@ pub use wgpu;
 pub use baseline::PlainTextureSampler;
 pub use context::{GpuContext, HeadlessOptions, check_buffer_size, check_texture_size};
 pub use hardware::{HardwareOptions, check_filterable};
+pub use hardware_shading::HardwareShading;
 pub use render::{
     CoordImage, Image, MAX_ANISOTROPY, QueryImage, RenderOptions, Renderer, check_anisotropic,
 };

@@ -13,6 +13,10 @@
 //! - The same bytes as the built-in exact path ([`meshcolors::gpu::DenseLattice`],
 //!   [`meshcolors::gpu::ExactParams`]), so the library's `mc_sample_exact` gives that path's
 //!   bits for the same query on the same device.
+//!
+//! The hardware path's counterpart, built the same way from the same [`ShadingOptions`] plus
+//! a texel format and layout choices, is [`crate::HardwareShading`]
+//! ([`meshcolors::shaders::hardware_library`], `mc_sample_hardware`).
 
 use meshcolors::gpu::{COLOR_BYTES, DenseLattice, ExactParams, dense_len};
 use meshcolors::shaders::{
@@ -24,14 +28,15 @@ use crate::check_buffer_size;
 use crate::context::{buffer_with_data, error_scoped};
 use crate::software::buffer_entry;
 
-/// How to build an [`ExactShading`].
+/// How to build an [`ExactShading`] or a [`crate::HardwareShading`].
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct ShadingOptions {
-    /// The bind group index: the `@group` of the WGSL ([`ExactShading::wgsl`]) and where the
-    /// caller's pipeline layout puts [`ExactShading::layout`]. Below the device's
-    /// `max_bind_groups` (at least 4).
+    /// The bind group index: the `@group` of the WGSL ([`ExactShading::wgsl`],
+    /// [`crate::HardwareShading::wgsl`]) and where the caller's pipeline layout puts the
+    /// shading's layout. Below the device's `max_bind_groups` (at least 4).
     pub group: u32,
-    /// The filter `mc_sample_exact` uses (`mc_sample_exact_with` takes one per call).
+    /// The filter `mc_sample_exact` uses (`mc_sample_exact_with` takes one per call), or
+    /// `mc_sample_hardware` (fixed when built: the sampler goes with it).
     pub filter: Filter,
     /// Upload the coarser levels. Without them every lookup reads its face's finest level.
     pub mips: bool,
@@ -57,7 +62,8 @@ impl Default for ShadingOptions {
 ///
 /// Include [`ExactShading::wgsl`] in the shader, put [`ExactShading::layout`] at index
 /// [`ExactShading::group`] of the pipeline layout, and set [`ExactShading::bind_group`] at
-/// that index before drawing or dispatching.
+/// that index before drawing or dispatching. For the hardware path (a texture the texture
+/// unit filters, far less memory than the dense lattice) see [`crate::HardwareShading`].
 #[derive(Debug)]
 pub struct ExactShading {
     options: ShadingOptions,

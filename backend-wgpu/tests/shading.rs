@@ -1,15 +1,18 @@
-//! The shading library ([`ExactShading`], `meshcolors::shaders::exact_library`) inside a
-//! caller's own shaders, at a group other than 0: its sampling against the CPU exact filter and
-//! the built-in exact path, and its fragment shading against the built-in `fs_exact`.
+//! The shading libraries inside a caller's own shaders, at a group other than 0: the exact one
+//! ([`ExactShading`], `meshcolors::shaders::exact_library`), its sampling against the CPU exact
+//! filter and the built-in exact path and its fragment shading against the built-in
+//! `fs_exact`; the hardware one ([`HardwareShading`], `hardware_library`), its fragment shading
+//! against the built-in `fs_hw`.
 
 mod common;
 
 use common::{Rng, gpu, grid_mesh, random_queries, skipped};
 use glam::{Mat4, Vec3};
 use meshcolors::gpu::{filter_code, finite_lods};
-use meshcolors::{Color, Error, Filter, MipChain, Query, Sampler, filter};
+use meshcolors::{Color, Error, Filter, MipChain, Query, Sampler, TexelFormat, filter};
 use meshcolors_wgpu::{
-    ExactShading, GpuContext, RenderOptions, Renderer, SamplerOptions, ShadingOptions, WgpuSampler,
+    ExactShading, GpuContext, GpuPath, HardwareOptions, HardwareShading, RenderOptions, Renderer,
+    SamplerOptions, ShadingOptions, WgpuSampler,
 };
 
 /// The caller's compute shader: its own query struct and bindings in group 0, the library in
@@ -46,10 +49,11 @@ fn bit_exact_driver(ctx: &GpuContext) -> bool {
     name.contains("llvmpipe") || name.contains("SwiftShader")
 }
 
-/// Per query, `mc_sample_exact` and `mc_sample_exact_with` of the caller's compute shader.
+/// Per query, the two results of the caller's compute shader (the library's bind group at
+/// `group`).
 fn dispatch(
     ctx: &GpuContext,
-    shading: &ExactShading,
+    (group, bind_group): (u32, &wgpu::BindGroup),
     pipeline: &wgpu::ComputePipeline,
     queries: &[Query],
     f: Filter,
@@ -100,7 +104,7 @@ fn dispatch(
                 let mut pass = enc.begin_compute_pass(&Default::default());
                 pass.set_pipeline(pipeline);
                 pass.set_bind_group(0, &own, &[]);
-                pass.set_bind_group(shading.group(), shading.bind_group(), &[]);
+                pass.set_bind_group(group, bind_group, &[]);
                 pass.dispatch_workgroups((queries.len() as u32).div_ceil(64), 1, 1);
             }
             enc.copy_buffer_to_buffer(&out, 0, &readback, 0, out_bytes);
@@ -136,48 +140,7 @@ fn shading_library_samples_bit_equal_to_the_exact_path_and_the_cpu() {
     let mut shading = ExactShading::new(ctx.device(), ctx.queue(), &chain, options).unwrap();
     assert_eq!(shading.face_count(), chain.topology().face_count());
     let src = format!("{}{COMPUTE}", shading.wgsl());
-    let pipeline = ctx
-        .scoped("caller's compute pipeline", || {
-            let d = ctx.device();
-            let module = d.create_shader_module(wgpu::ShaderModuleDescriptor {
-                label: Some("caller's shader"),
-                source: wgpu::ShaderSource::Wgsl(src.into()),
-            });
-            let storage = |binding, read_only| wgpu::BindGroupLayoutEntry {
-                binding,
-                visibility: wgpu::ShaderStages::COMPUTE,
-                ty: wgpu::BindingType::Buffer {
-                    ty: wgpu::BufferBindingType::Storage { read_only },
-                    has_dynamic_offset: false,
-                    min_binding_size: None,
-                },
-                count: None,
-            };
-            let mut uniform = storage(2, true);
-            uniform.ty = wgpu::BindingType::Buffer {
-                ty: wgpu::BufferBindingType::Uniform,
-                has_dynamic_offset: false,
-                min_binding_size: None,
-            };
-            let own = d.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
-                label: Some("caller's group"),
-                entries: &[storage(0, true), storage(1, false), uniform],
-            });
-            let layout = d.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
-                label: Some("caller's layout"),
-                bind_group_layouts: &[Some(&own), Some(shading.layout())],
-                immediate_size: 0,
-            });
-            d.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
-                label: Some("caller's pipeline"),
-                layout: Some(&layout),
-                module: &module,
-                entry_point: Some("main"),
-                compilation_options: Default::default(),
-                cache: None,
-            })
-        })
-        .unwrap();
+    let pipeline = compute_pipeline(ctx, src, shading.layout());
     let mut rng = Rng(31);
     let qs = random_queries(&mut rng, chain.topology().face_count(), 20_000);
     // WGSL may assume no infinities: the same finite lods the samplers upload.
@@ -186,7 +149,8 @@ fn shading_library_samples_bit_equal_to_the_exact_path_and_the_cpu() {
     let exact_driver = bit_exact_driver(ctx);
     for f in Filter::ALL {
         shading.set_filter(ctx.queue(), f);
-        let got = dispatch(ctx, &shading, &pipeline, &gpu_qs, f);
+        let bound = (shading.group(), shading.bind_group());
+        let got = dispatch(ctx, bound, &pipeline, &gpu_qs, f);
         let mut want = vec![Color::splat(f32::NAN); qs.len()];
         builtin.sample(f, &qs, &mut want).unwrap();
         let mut cpu_equal = 0;
@@ -205,6 +169,160 @@ fn shading_library_samples_bit_equal_to_the_exact_path_and_the_cpu() {
             qs.len(),
             ctx.describe()
         );
+    }
+}
+
+/// The caller's compute pipeline: `src` (entry point `main`) with its own group 0 (queries,
+/// results, a uniform) and `library` at group 1.
+fn compute_pipeline(
+    ctx: &GpuContext,
+    src: String,
+    library: &wgpu::BindGroupLayout,
+) -> wgpu::ComputePipeline {
+    ctx.scoped("caller's compute pipeline", || {
+        let d = ctx.device();
+        let module = d.create_shader_module(wgpu::ShaderModuleDescriptor {
+            label: Some("caller's shader"),
+            source: wgpu::ShaderSource::Wgsl(src.into()),
+        });
+        let storage = |binding, read_only| wgpu::BindGroupLayoutEntry {
+            binding,
+            visibility: wgpu::ShaderStages::COMPUTE,
+            ty: wgpu::BindingType::Buffer {
+                ty: wgpu::BufferBindingType::Storage { read_only },
+                has_dynamic_offset: false,
+                min_binding_size: None,
+            },
+            count: None,
+        };
+        let mut uniform = storage(2, true);
+        uniform.ty = wgpu::BindingType::Buffer {
+            ty: wgpu::BufferBindingType::Uniform,
+            has_dynamic_offset: false,
+            min_binding_size: None,
+        };
+        let own = d.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("caller's group"),
+            entries: &[storage(0, true), storage(1, false), uniform],
+        });
+        let layout = d.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+            label: Some("caller's layout"),
+            bind_group_layouts: &[Some(&own), Some(library)],
+            immediate_size: 0,
+        });
+        d.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+            label: Some("caller's pipeline"),
+            layout: Some(&layout),
+            module: &module,
+            entry_point: Some("main"),
+            compilation_options: Default::default(),
+            cache: None,
+        })
+    })
+    .unwrap()
+}
+
+/// The caller's compute shader for the hardware library (group 1): `mc_sample_hardware_bary`,
+/// and the face count and clamped face id beside it. (`mode` is the caller's group's, unused.)
+const COMPUTE_HW: &str = "
+struct Q { face: u32, b0: f32, b1: f32, b2: f32, lod: f32 }
+@group(0) @binding(0) var<storage, read> qs: array<Q>;
+@group(0) @binding(1) var<storage, read_write> res: array<vec4<f32>>;
+@group(0) @binding(2) var<uniform> mode: vec4<u32>;
+
+@compute @workgroup_size(64)
+fn main(@builtin(global_invocation_id) id: vec3<u32>) {
+    let n = id.x;
+    if (n >= arrayLength(&qs)) {
+        return;
+    }
+    let q = qs[n];
+    res[2u * n] = mc_sample_hardware_bary(q.face, vec3<f32>(q.b0, q.b1, q.b2), q.lod);
+    let count = f32(mc_hardware_face_count());
+    res[2u * n + 1u] = vec4<f32>(count, f32(mc_hardware_valid_face(q.face)), f32(mode.y), 0.0);
+}
+";
+
+/// `mc_sample_hardware_bary`, called from a caller's compute shader with the library at group
+/// 1, gives the built-in hardware sampler's (`cs_sample_hw`'s) bits for every query, filter
+/// and the two formats every device filters (the same text on the same device); a face id
+/// past the last is clamped to it.
+#[test]
+fn hardware_shading_library_samples_bit_equal_to_the_hardware_path() {
+    let name = "hardware_shading_library_samples_bit_equal_to_the_hardware_path";
+    let Some(g) = gpu(name) else {
+        return;
+    };
+    let ctx = g.as_ref().unwrap();
+    let (_, _, chain) = grid_mesh(&[1, 2, 4, 8, 16, 32]);
+    let faces = chain.topology().face_count();
+    let mut rng = Rng(47);
+    // The same finite lods on both sides (the sampler passes its queries' lods as they are).
+    let raw = random_queries(&mut rng, faces, 10_000);
+    let qs = finite_lods(&raw);
+    for format in [TexelFormat::Rgba8Unorm, TexelFormat::Rgba16Float] {
+        let sampler_options = SamplerOptions {
+            path: GpuPath::Hardware(format),
+            ..SamplerOptions::default()
+        };
+        let mut builtin = WgpuSampler::new(ctx, &chain, sampler_options).unwrap();
+        for f in Filter::ALL {
+            let options = ShadingOptions {
+                group: 1,
+                filter: f,
+                visibility: wgpu::ShaderStages::COMPUTE,
+                ..ShadingOptions::default()
+            };
+            let (d, q) = (ctx.device(), ctx.queue());
+            let hardware = sampler_options.hardware;
+            let shading = HardwareShading::new(d, q, &chain, format, hardware, options).unwrap();
+            let src = format!("{}{COMPUTE_HW}", shading.wgsl());
+            let pipeline = compute_pipeline(ctx, src, shading.layout());
+            let mut want = vec![Color::splat(f32::NAN); qs.len()];
+            builtin.sample(f, &qs, &mut want).unwrap();
+            let got = dispatch(ctx, (1, shading.bind_group()), &pipeline, &qs, f);
+            for ((q, [a, info]), w) in qs.iter().zip(&got).zip(&want) {
+                assert_eq!(bits(*a), bits(*w), "{format} {f:?} {q:?}");
+                assert_eq!(info.x, faces as f32);
+                assert_eq!(info.y, q.face as f32);
+            }
+            eprintln!(
+                "hardware shading library {format} {}: {} queries equal to cs_sample_hw on {}",
+                f.name(),
+                qs.len(),
+                ctx.describe()
+            );
+        }
+        // Out of range: clamped to the last face, as fs_hw does.
+        let shading = HardwareShading::new(
+            ctx.device(),
+            ctx.queue(),
+            &chain,
+            format,
+            sampler_options.hardware,
+            ShadingOptions {
+                group: 1,
+                visibility: wgpu::ShaderStages::COMPUTE,
+                ..ShadingOptions::default()
+            },
+        )
+        .unwrap();
+        let src = format!("{}{COMPUTE_HW}", shading.wgsl());
+        let pipeline = compute_pipeline(ctx, src, shading.layout());
+        let last = Query::new(faces - 1, [0.2, 0.3, 0.5], 0.5);
+        let past = Query {
+            face: faces + 7,
+            ..last
+        };
+        let got = dispatch(
+            ctx,
+            (1, shading.bind_group()),
+            &pipeline,
+            &[last, past],
+            Filter::Trilinear,
+        );
+        assert_eq!(bits(got[0][0]), bits(got[1][0]));
+        assert_eq!(got[1][1].y, (faces - 1) as f32);
     }
 }
 
@@ -291,15 +409,15 @@ fn shading_library_fragments_equal_fs_exact() {
     }
 }
 
-/// Draws `chain`'s faces with [`RENDER`], the vertices as the built-in renderer's into a cleared `Rgba32Float` target and reads it back (rows
-/// top first).
+/// Draws `chain`'s faces with [`RENDER`], the vertices as the built-in renderer's, into a
+/// cleared `Rgba32Float` target and reads it back (rows top first).
 fn own_render(
     ctx: &GpuContext,
     shading: &ExactShading,
     chain: &MipChain,
     pos: &[Vec3],
     view_proj: Mat4,
-    (w, h): (u32, u32),
+    wh: (u32, u32),
 ) -> Vec<Color> {
     #[repr(C)]
     #[derive(Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]
@@ -320,6 +438,52 @@ fn own_render(
             })
         })
         .collect();
+    let library = Library {
+        wgsl: shading.wgsl(),
+        layout: shading.layout(),
+        bind_group: shading.bind_group(),
+        group: shading.group(),
+    };
+    let mesh = Mesh {
+        bytes: bytemuck::cast_slice(&vertices),
+        stride: std::mem::size_of::<Vertex>() as u64,
+        attributes: &wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32x3, 2 => Uint32],
+        count: vertices.len() as u32,
+    };
+    draw(ctx, &library, RENDER, &mesh, view_proj, wh)
+}
+
+/// A shading library as the caller's pipeline sees it (at group 1, its own camera at 0).
+struct Library<'a> {
+    wgsl: String,
+    layout: &'a wgpu::BindGroupLayout,
+    bind_group: &'a wgpu::BindGroup,
+    group: u32,
+}
+
+/// Non-indexed vertices, locations 0 (position), 1 and 2.
+struct Mesh<'a> {
+    bytes: &'a [u8],
+    stride: u64,
+    attributes: &'a [wgpu::VertexAttribute],
+    count: u32,
+}
+
+/// Draws `mesh` with `shader` (entry points `vs`, `fs`; the camera at group 0 binding 0) and
+/// `library` prepended, into a cleared `Rgba32Float` target, and reads it back (rows top
+/// first).
+fn draw(
+    ctx: &GpuContext,
+    library: &Library,
+    shader: &str,
+    mesh: &Mesh,
+    view_proj: Mat4,
+    (w, h): (u32, u32),
+) -> Vec<Color> {
+    assert_eq!(
+        library.group, 1,
+        "the pipeline layout puts the library at 1"
+    );
     let format = wgpu::TextureFormat::Rgba32Float;
     let row = (w * 16).next_multiple_of(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT);
     let size = wgpu::Extent3d {
@@ -327,15 +491,11 @@ fn own_render(
         height: h,
         depth_or_array_layers: 1,
     };
-    let src = format!("{}{RENDER}", shading.wgsl());
+    let src = format!("{}{shader}", library.wgsl);
     let (enc, readback) = ctx
         .scoped("caller's render", || {
             let d = ctx.device();
-            let vb = ctx.buffer_with_data(
-                "vertices",
-                bytemuck::cast_slice(&vertices),
-                wgpu::BufferUsages::VERTEX,
-            );
+            let vb = ctx.buffer_with_data("vertices", mesh.bytes, wgpu::BufferUsages::VERTEX);
             let camera = ctx.buffer_with_data(
                 "camera",
                 bytemuck::bytes_of(&view_proj),
@@ -360,7 +520,7 @@ fn own_render(
             });
             let layout = d.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
                 label: None,
-                bind_group_layouts: &[Some(&own), Some(shading.layout())],
+                bind_group_layouts: &[Some(&own), Some(library.layout)],
                 immediate_size: 0,
             });
             let pipeline = d.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
@@ -371,9 +531,9 @@ fn own_render(
                     entry_point: Some("vs"),
                     compilation_options: Default::default(),
                     buffers: &[Some(wgpu::VertexBufferLayout {
-                        array_stride: 28,
+                        array_stride: mesh.stride,
                         step_mode: wgpu::VertexStepMode::Vertex,
-                        attributes: &wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32x3, 2 => Uint32],
+                        attributes: mesh.attributes,
                     })],
                 },
                 primitive: wgpu::PrimitiveState::default(),
@@ -433,9 +593,9 @@ fn own_render(
                 });
                 pass.set_pipeline(&pipeline);
                 pass.set_bind_group(0, &own_group, &[]);
-                pass.set_bind_group(shading.group(), shading.bind_group(), &[]);
+                pass.set_bind_group(library.group, library.bind_group, &[]);
                 pass.set_vertex_buffer(0, vb.slice(..));
-                pass.draw(0..vertices.len() as u32, 0..1);
+                pass.draw(0..mesh.count, 0..1);
             }
             enc.copy_texture_to_buffer(
                 target.as_image_copy(),
@@ -463,7 +623,167 @@ fn own_render(
         .collect()
 }
 
-/// A group the device does not have is [`Error::Unsupported`] before anything is created;
+/// The caller's fragment shader for the hardware library: the built-in renderer's hardware
+/// vertex layout (position, the corner's 4D coordinate, face), `mc_hardware_fragment_lod` and
+/// `mc_sample_hardware`.
+const RENDER_HW: &str = "
+struct Out {
+    @builtin(position) clip: vec4<f32>,
+    @location(0) coord: vec4<f32>,
+    @location(1) @interpolate(flat) face: u32,
+}
+@group(0) @binding(0) var<uniform> view_proj: mat4x4<f32>;
+
+@vertex
+fn vs(@location(0) p: vec3<f32>, @location(1) coord: vec4<f32>, @location(2) face: u32) -> Out {
+    return Out(view_proj * vec4<f32>(p, 1.0), coord, face);
+}
+
+@fragment
+fn fs(v: Out) -> @location(0) vec4<f32> {
+    return mc_sample_hardware(v.face, v.coord, mc_hardware_fragment_lod(v.face, v.coord));
+}
+";
+
+/// A render through the hardware library in the caller's own pipeline, its vertices carrying
+/// [`HardwareShading::corner_coords`], gives `fs_hw`'s image bit for bit (the same fragments,
+/// the same lod and lookups: the same text), under magnification and minification, for every
+/// filter and the two formats every device filters.
+#[test]
+fn hardware_shading_library_fragments_equal_fs_hw() {
+    let name = "hardware_shading_library_fragments_equal_fs_hw";
+    let Some(g) = gpu(name) else {
+        return;
+    };
+    let ctx = g.as_ref().unwrap();
+    let target = wgpu::TextureFormat::Rgba32Float;
+    if !ctx
+        .format_features(target)
+        .allowed_usages
+        .contains(wgpu::TextureUsages::RENDER_ATTACHMENT)
+    {
+        let reason = format!("{target:?} is not a render target on {}", ctx.describe());
+        skipped(name, &reason);
+        return;
+    }
+    #[repr(C)]
+    #[derive(Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]
+    struct Vertex {
+        p: [f32; 3],
+        coord: [f32; 4],
+        face: u32,
+    }
+    let (pos, _, chain) = grid_mesh(&[1, 4, 16, 32]);
+    let topo = chain.topology();
+    let (w, h) = (64, 56);
+    // The test device's layout fits one page (the atlas a 2D texture); a second device of the
+    // same adapter with 2D textures of at most 64 texels (the image's width) has several (a
+    // 2D array).
+    let small = small_textures(ctx, 64);
+    let mut pages_seen = Vec::new();
+    for (ctx, format) in [
+        (ctx, TexelFormat::Rgba8Unorm),
+        (ctx, TexelFormat::Rgba16Float),
+        (&small, TexelFormat::Rgba8Unorm),
+    ] {
+        for f in Filter::ALL {
+            let render = RenderOptions {
+                path: GpuPath::Hardware(format),
+                filter: f,
+                depth_format: None,
+                ..RenderOptions::default()
+            };
+            let renderer = Renderer::new(ctx, &chain, &pos, render.clone()).unwrap();
+            let options = ShadingOptions {
+                group: 1,
+                filter: f,
+                ..ShadingOptions::default()
+            };
+            let (d, q) = (ctx.device(), ctx.queue());
+            let shading =
+                HardwareShading::new(d, q, &chain, format, render.hardware, options).unwrap();
+            assert_eq!(shading.face_count(), topo.face_count());
+            assert_eq!(render.hardware, HardwareOptions::default());
+            let mut vertices = Vec::new();
+            for face in 0..topo.face_count() {
+                let coords = shading.corner_coords(face).unwrap();
+                for (k, v) in topo.face(face).into_iter().enumerate() {
+                    vertices.push(Vertex {
+                        p: pos[v as usize].to_array(),
+                        coord: coords[k],
+                        face,
+                    });
+                }
+            }
+            assert!(shading.corner_coords(topo.face_count()).is_err());
+            let pages = shading.texture_layout().page_count();
+            assert_eq!(shading.single_page(), pages == 1);
+            pages_seen.push(pages);
+            let library = Library {
+                wgsl: shading.wgsl(),
+                layout: shading.layout(),
+                bind_group: shading.bind_group(),
+                group: shading.group(),
+            };
+            let mesh = Mesh {
+                bytes: bytemuck::cast_slice(&vertices),
+                stride: std::mem::size_of::<Vertex>() as u64,
+                attributes: &wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32x4, 2 => Uint32],
+                count: vertices.len() as u32,
+            };
+            for eye in [Vec3::new(0.3, -0.5, 2.2), Vec3::new(0.0, -1.5, 5.0)] {
+                let view = Mat4::look_at_rh(eye, Vec3::ZERO, Vec3::Y);
+                let view_proj = Mat4::perspective_rh(0.8, w as f32 / h as f32, 0.1, 100.0) * view;
+                let want = renderer
+                    .render_offscreen(w, h, view_proj, Color::ZERO)
+                    .unwrap();
+                let got = draw(ctx, &library, RENDER_HW, &mesh, view_proj, (w, h));
+                let drawn = want.pixels.iter().filter(|c| c.w > 0.0).count();
+                assert!(drawn > 300, "{format} {f:?}: only {drawn} pixels drawn");
+                let differing = want
+                    .pixels
+                    .iter()
+                    .zip(&got)
+                    .filter(|(a, b)| bits(**a) != bits(**b))
+                    .count();
+                eprintln!(
+                    "{format} {} eye {eye}: {drawn} pixels drawn, {differing} differ from fs_hw ({pages} pages) \
+                     (single page: {}) on {}",
+                    f.name(),
+                    shading.single_page(),
+                    ctx.describe()
+                );
+                assert_eq!(differing, 0, "{format} {f:?} eye {eye}");
+            }
+        }
+    }
+    assert!(
+        pages_seen.contains(&1) && pages_seen.iter().any(|&p| p > 1),
+        "{pages_seen:?}"
+    );
+}
+
+/// A second device of `ctx`'s adapter whose 2D textures are at most `dim` texels wide and
+/// high (so layouts spread over several pages), with `ctx`'s features.
+fn small_textures(ctx: &GpuContext, dim: u32) -> GpuContext {
+    let adapter = ctx.adapter();
+    let (device, queue) = pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor {
+        label: Some("small textures"),
+        required_features: ctx.features(),
+        required_limits: wgpu::Limits {
+            max_texture_dimension_2d: dim,
+            ..adapter.limits()
+        },
+        experimental_features: wgpu::ExperimentalFeatures::disabled(),
+        memory_hints: wgpu::MemoryHints::Performance,
+        trace: wgpu::Trace::Off,
+    }))
+    .unwrap();
+    GpuContext::from_device(adapter, device, queue)
+}
+
+/// A group the device does not have is [`Error::Unsupported`] before anything is created
+/// (for both shadings), and so is `Rgba32Float` on a device without `FLOAT32_FILTERABLE`;
 /// building leaves the caller's error handling alone: an error scope the caller pushed around
 /// it catches nothing, and the uncaptured-error handler the caller installed (here
 /// [`GpuContext`]'s) still receives a later error.
@@ -485,6 +805,11 @@ fn shading_errors_are_typed_and_the_callers_error_handling_stays() {
         Err(Error::Unsupported(m)) => assert!(m.contains(&format!("{groups} bind groups")), "{m}"),
         other => panic!("expected Error::Unsupported, got {other:?}"),
     }
+    let hw = HardwareOptions::default();
+    match HardwareShading::new(d, q, &chain, TexelFormat::Rgba8Unorm, hw, bad) {
+        Err(Error::Unsupported(m)) => assert!(m.contains(&format!("{groups} bind groups")), "{m}"),
+        other => panic!("expected Error::Unsupported, got {other:?}"),
+    }
     let caller = d.push_error_scope(wgpu::ErrorFilter::Validation);
     let last = ShadingOptions {
         group: groups - 1,
@@ -493,6 +818,10 @@ fn shading_errors_are_typed_and_the_callers_error_handling_stays() {
     let shading = ExactShading::new(d, q, &chain, last).unwrap();
     assert_eq!(shading.group(), groups - 1);
     assert!(shading.wgsl().contains(&format!("@group({})", groups - 1)));
+    let format = TexelFormat::Rgba8Unorm;
+    let hardware = HardwareShading::new(d, q, &chain, format, hw, last).unwrap();
+    assert_eq!(hardware.group(), groups - 1);
+    assert!(hardware.wgsl().contains(&format!("@group({})", groups - 1)));
     if let Some(e) = pollster::block_on(caller.pop()) {
         panic!("the caller's scope caught {e}");
     }
@@ -507,5 +836,18 @@ fn shading_errors_are_typed_and_the_callers_error_handling_stays() {
     match ctx.check_health() {
         Err(Error::Backend(m)) => assert!(m.contains("uncaptured"), "{m}"),
         other => panic!("the caller's handler saw nothing: {other:?}"),
+    }
+    let (plain, plain_queue) =
+        pollster::block_on(ctx.adapter().request_device(&Default::default())).unwrap();
+    assert!(
+        !plain
+            .features()
+            .contains(wgpu::Features::FLOAT32_FILTERABLE)
+    );
+    let f32_format = TexelFormat::Rgba32Float;
+    let shading = ShadingOptions::default();
+    match HardwareShading::new(&plain, &plain_queue, &chain, f32_format, hw, shading) {
+        Err(Error::Unsupported(m)) => assert!(m.contains("FLOAT32_FILTERABLE"), "{m}"),
+        other => panic!("expected Error::Unsupported, got {other:?}"),
     }
 }
