@@ -129,35 +129,48 @@ impl GpuContext {
             })
             .await
             .map_err(|e| backend_err("request_device", e))?;
-        Ok(Self::build(adapter, device, queue))
+        Ok(Self::build(adapter, device, queue, true))
     }
 
     /// Wraps the caller's device and queue. `adapter` is the adapter they came from: it tells
     /// which texture formats filter (a format the adapter cannot filter is refused with
-    /// [`Error::Unsupported`]). Installs this crate's device-lost callback and
-    /// uncaptured-error handler, replacing any the caller set.
+    /// [`Error::Unsupported`]).
+    ///
+    /// Installs nothing on the device: the caller's device-lost callback and uncaptured-error
+    /// handler stay theirs. This crate creates everything inside its own error scopes, so its
+    /// failures come back as return values; [`GpuContext::check_health`] then detects a lost
+    /// device by polling it, and errors outside those scopes reach the caller's handler, not
+    /// this context. (A context from [`GpuContext::headless`] owns its device and installs
+    /// both, so that `check_health` also reports escaped errors.)
     pub fn from_device(adapter: &wgpu::Adapter, device: wgpu::Device, queue: wgpu::Queue) -> Self {
-        Self::build(adapter.clone(), device, queue)
+        Self::build(adapter.clone(), device, queue, false)
     }
 
-    fn build(adapter: wgpu::Adapter, device: wgpu::Device, queue: wgpu::Queue) -> Self {
+    fn build(
+        adapter: wgpu::Adapter,
+        device: wgpu::Device,
+        queue: wgpu::Queue,
+        own_handlers: bool,
+    ) -> Self {
         let info = adapter.get_info();
         let health = Arc::new(Mutex::new(Health::default()));
-        let h = health.clone();
-        device.set_device_lost_callback(move |reason, msg| {
-            if let Ok(mut h) = h.lock() {
-                h.lost = Some(format!("{reason:?}: {msg}"));
-            }
-        });
-        let h = health.clone();
-        device.on_uncaptured_error(Arc::new(move |e: wgpu::Error| {
-            if let Ok(mut h) = h.lock() {
-                // Keep the first few: one bad call can cascade into many follow-up errors.
-                if h.uncaptured.len() < 16 {
-                    h.uncaptured.push(e.to_string());
+        if own_handlers {
+            let h = health.clone();
+            device.set_device_lost_callback(move |reason, msg| {
+                if let Ok(mut h) = h.lock() {
+                    h.lost = Some(format!("{reason:?}: {msg}"));
                 }
-            }
-        }));
+            });
+            let h = health.clone();
+            device.on_uncaptured_error(Arc::new(move |e: wgpu::Error| {
+                if let Ok(mut h) = h.lock() {
+                    // Keep the first few: one bad call can cascade into many follow-up errors.
+                    if h.uncaptured.len() < 16 {
+                        h.uncaptured.push(e.to_string());
+                    }
+                }
+            }));
+        }
         GpuContext {
             limits: device.limits(),
             features: device.features(),

@@ -1,6 +1,6 @@
 //! Device-level failures, in their own process because they need devices of their own (made
 //! one after the other, never two at once): no adapter, a device without
-//! `FLOAT32_FILTERABLE`, and a lost device.
+//! `FLOAT32_FILTERABLE`, the caller's error handler left in place, and a lost device.
 
 use glam::Vec3;
 use meshcolors::{
@@ -108,9 +108,52 @@ fn device_failures_are_typed_errors() {
         );
     }
 
-    // 2. A lost device: every later call is Error::Backend, nothing panics.
-    let (device, queue) = pollster::block_on(adapter.request_device(&Default::default())).unwrap();
-    let ctx = GpuContext::from_device(&adapter, device, queue);
+    // 2. The caller's handlers stay theirs: a context on the caller's device installs none, so
+    //    an error outside this crate's scopes reaches the handler the caller set, and this
+    //    crate's own work (inside its scopes) leaves it untouched.
+    {
+        let (device, queue) =
+            pollster::block_on(adapter.request_device(&Default::default())).unwrap();
+        let seen = std::sync::Arc::new(std::sync::Mutex::new(Vec::<String>::new()));
+        let s2 = seen.clone();
+        device.on_uncaptured_error(std::sync::Arc::new(move |e: wgpu::Error| {
+            s2.lock().unwrap().push(e.to_string());
+        }));
+        let ctx = GpuContext::from_device(&adapter, device, queue);
+        let mut s = WgpuSampler::new(&ctx, &chain, SamplerOptions::default()).unwrap();
+        let mut out = [Color::ZERO];
+        s.sample(
+            Filter::Linear,
+            &[Query::new(0, [1.0, 0.0, 0.0], 0.0)],
+            &mut out,
+        )
+        .unwrap();
+        assert!(
+            seen.lock().unwrap().is_empty(),
+            "{:?}",
+            seen.lock().unwrap()
+        );
+        // MAP_READ with MAP_WRITE is a validation error, outside any scope: the caller's.
+        let _ = ctx.device().create_buffer(&wgpu::BufferDescriptor {
+            label: Some("invalid on purpose"),
+            size: 16,
+            usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::MAP_WRITE,
+            mapped_at_creation: false,
+        });
+        assert_eq!(
+            seen.lock().unwrap().len(),
+            1,
+            "the caller's handler saw nothing"
+        );
+        ctx.check_health().unwrap();
+    }
+
+    // 3. A lost device: every later call is Error::Backend, nothing panics, and a context that
+    //    owns its device (`headless`: its device-lost callback is this crate's) says it was
+    //    lost. (On a caller's device the callback is the caller's, so loss shows as the next
+    //    call's Error::Backend.)
+    drop(adapter);
+    let ctx = GpuContext::headless(&HeadlessOptions::default()).unwrap();
     let mut s = WgpuSampler::new(&ctx, &chain, SamplerOptions::default()).unwrap();
     // An Rgba8Unorm target renders on every adapter (a GL adapter, what wgpu falls back to
     // without Vulkan, has no Rgba32Float render target); this part is about device loss.
