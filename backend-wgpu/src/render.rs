@@ -47,6 +47,19 @@ pub struct RenderOptions {
     /// each with `textureSampleGrad`, the device placing and weighing the probes (so it is
     /// not bit-equal to the model: lavapipe filters an ellipse with Gaussian weights).
     pub anisotropic: Option<u16>,
+    /// Samples per pixel of the color (and depth) target: 1 (the default) or 4, WebGPU's two
+    /// counts. [`Renderer::draw`] needs a pass of that count; [`Renderer::render_offscreen`]
+    /// renders into a multisampled target and resolves it (the color format must support
+    /// resolving: `Rgba8Unorm` and `Rgba16Float` do, `Rgba32Float` does not in WebGPU). The
+    /// fragment shader runs once per pixel, so a pixel whose samples are all covered by one face
+    /// gets the bits of the single-sample render.
+    pub sample_count: u32,
+    /// The depth test's comparison (default `Less`).
+    pub depth_compare: wgpu::CompareFunction,
+    /// Whether the depth test writes depth (default `true`).
+    pub depth_write: bool,
+    /// The color target's blend state, `None` (the default) to replace.
+    pub blend: Option<wgpu::BlendState>,
 }
 
 impl Default for RenderOptions {
@@ -60,8 +73,33 @@ impl Default for RenderOptions {
             cull_mode: None,
             hardware: HardwareOptions::default(),
             anisotropic: None,
+            sample_count: 1,
+            depth_compare: wgpu::CompareFunction::Less,
+            depth_write: true,
+            blend: None,
         }
     }
+}
+
+/// Whether `options`' sample count works on `ctx` with its color (and depth) format:
+/// [`Error::Unsupported`] naming why not.
+fn check_sample_count(ctx: &GpuContext, options: &RenderOptions) -> Result<(), Error> {
+    let n = options.sample_count;
+    if n != 1 && n != 4 {
+        return Err(Error::Unsupported(format!(
+            "sample count {n} (WebGPU offers 1 and 4)"
+        )));
+    }
+    let formats = std::iter::once(options.color_format).chain(options.depth_format);
+    for f in formats {
+        if !ctx.format_features(f).flags.sample_count_supported(n) {
+            return Err(Error::Unsupported(format!(
+                "{n} samples of {f:?} on {}",
+                ctx.describe()
+            )));
+        }
+    }
+    Ok(())
 }
 
 /// The largest anisotropy clamp [`RenderOptions::anisotropic`] takes (what wgpu and Vulkan
@@ -272,6 +310,7 @@ impl Renderer {
         check_positions(chain, positions)?;
         color_target_check(ctx, options.color_format)?;
         check_anisotropic(ctx, &options)?;
+        check_sample_count(ctx, &options)?;
         let camera = ctx
             .scoped_async("camera buffer", || {
                 ctx.device().create_buffer(&wgpu::BufferDescriptor {
@@ -472,8 +511,16 @@ impl Renderer {
         clear: Color,
     ) -> Result<Image, Error> {
         let format = self.options.color_format;
-        self.offscreen(&self.pipeline, format, width, height, view_proj, clear)
-            .await
+        self.offscreen(
+            &self.pipeline,
+            self.options.sample_count,
+            format,
+            width,
+            height,
+            view_proj,
+            clear,
+        )
+        .await
     }
 
     /// What the exact path filters at each pixel of a `width x height` render: the face, the
@@ -608,8 +655,11 @@ impl Renderer {
     ) -> Result<[Image; 2], Error> {
         let format = wgpu::TextureFormat::Rgba32Float;
         color_target_check(&self.ctx, format)?;
+        // Single-sample and unblended: a query is a pixel's own fragment, not a mix.
         let options = RenderOptions {
             color_format: format,
+            sample_count: 1,
+            blend: None,
             ..self.options.clone()
         };
         let buffers = [Some(wgpu::VertexBufferLayout {
@@ -626,18 +676,25 @@ impl Renderer {
             .await?;
         let none = Color::new(0.0, 0.0, 0.0, -1.0);
         let q = self
-            .offscreen(&pipelines[0], format, width, height, view_proj, none)
+            .offscreen(&pipelines[0], 1, format, width, height, view_proj, none)
             .await?;
         let f = self
-            .offscreen(&pipelines[1], format, width, height, view_proj, none)
+            .offscreen(&pipelines[1], 1, format, width, height, view_proj, none)
             .await?;
         Ok([q, f])
     }
 
-    /// Draws with `pipeline` into a new `format` target cleared to `clear` and reads it back.
+    /// Draws with `pipeline` (built for `samples` samples a pixel) into a new `format` target
+    /// cleared to `clear` and reads it back; a multisampled draw goes to a multisampled target
+    /// resolved into the one read.
+    #[allow(
+        clippy::too_many_arguments,
+        reason = "private: the target's whole description"
+    )]
     async fn offscreen(
         &self,
         pipeline: &wgpu::RenderPipeline,
+        samples: u32,
         format: wgpu::TextureFormat,
         width: u32,
         height: u32,
@@ -647,6 +704,18 @@ impl Renderer {
         let ctx = &self.ctx;
         ctx.check_texture("offscreen target", width, height)?;
         let bpp = readable(format)?;
+        if samples > 1
+            && !ctx
+                .format_features(format)
+                .flags
+                .contains(wgpu::TextureFormatFeatureFlags::MULTISAMPLE_RESOLVE)
+        {
+            return Err(Error::Unsupported(format!(
+                "resolving a multisampled {format:?} target on {} (render with Rgba8Unorm or \
+                 Rgba16Float, or draw into your own pass)",
+                ctx.describe()
+            )));
+        }
         let row = (width * bpp).next_multiple_of(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT);
         let readback_size = u64::from(row) * u64::from(height);
         ctx.check_buffer("offscreen readback (bytes)", readback_size, false)?;
@@ -670,12 +739,25 @@ impl Renderer {
                     view_formats: &[],
                 });
                 let view = target.create_view(&Default::default());
+                let msaa = (samples > 1).then(|| {
+                    d.create_texture(&wgpu::TextureDescriptor {
+                        label: Some("meshcolors offscreen multisampled"),
+                        size,
+                        mip_level_count: 1,
+                        sample_count: samples,
+                        dimension: wgpu::TextureDimension::D2,
+                        format,
+                        usage: wgpu::TextureUsages::RENDER_ATTACHMENT,
+                        view_formats: &[],
+                    })
+                    .create_view(&Default::default())
+                });
                 let depth = self.options.depth_format.map(|df| {
                     d.create_texture(&wgpu::TextureDescriptor {
                         label: Some("meshcolors offscreen depth"),
                         size,
                         mip_level_count: 1,
-                        sample_count: 1,
+                        sample_count: samples,
                         dimension: wgpu::TextureDimension::D2,
                         format: df,
                         usage: wgpu::TextureUsages::RENDER_ATTACHMENT,
@@ -694,9 +776,9 @@ impl Renderer {
                     let mut pass = enc.begin_render_pass(&wgpu::RenderPassDescriptor {
                         label: Some("meshcolors offscreen"),
                         color_attachments: &[Some(wgpu::RenderPassColorAttachment {
-                            view: &view,
+                            view: msaa.as_ref().unwrap_or(&view),
                             depth_slice: None,
-                            resolve_target: None,
+                            resolve_target: msaa.as_ref().map(|_| &view),
                             ops: wgpu::Operations {
                                 load: wgpu::LoadOp::Clear(wgpu::Color {
                                     r: f64::from(clear.x),
@@ -814,19 +896,22 @@ pub(crate) fn make_pipeline(
         },
         depth_stencil: options.depth_format.map(|format| wgpu::DepthStencilState {
             format,
-            depth_write_enabled: Some(true),
-            depth_compare: Some(wgpu::CompareFunction::Less),
+            depth_write_enabled: Some(options.depth_write),
+            depth_compare: Some(options.depth_compare),
             stencil: Default::default(),
             bias: Default::default(),
         }),
-        multisample: Default::default(),
+        multisample: wgpu::MultisampleState {
+            count: options.sample_count,
+            ..Default::default()
+        },
         fragment: Some(wgpu::FragmentState {
             module,
             entry_point: Some(fs),
             compilation_options: Default::default(),
             targets: &[Some(wgpu::ColorTargetState {
                 format: options.color_format,
-                blend: None,
+                blend: options.blend,
                 write_mask: wgpu::ColorWrites::ALL,
             })],
         }),

@@ -284,3 +284,121 @@ fn rendered_colors_are_the_cpu_filter_of_the_renders_own_queries() {
         Err(Error::Unsupported(_))
     ));
 }
+
+/// The pipeline state a host's renderer sets: 4x MSAA resolved offscreen, where each pixel
+/// whose samples one face covers gets the single-sample render's bits (the fragment shader runs
+/// once per pixel, at its centre) and silhouette pixels are mixed; additive blending onto the
+/// clear color; `Equal` depth with writes off drawing nothing new over a cleared depth of 1.
+#[test]
+fn renderer_multisamples_blends_and_takes_the_depth_state() {
+    let test = "renderer_multisamples_blends_and_takes_the_depth_state";
+    let Some(g) = gpu(test) else {
+        return;
+    };
+    let ctx = g.as_ref().unwrap();
+    let (pos, tris, chain) = grid_mesh(&[4, 8]);
+    let w = 64;
+    let cam = camera();
+    // Rgba16Float: resolvable and blendable everywhere WebGPU runs.
+    let base = RenderOptions {
+        color_format: wgpu::TextureFormat::Rgba16Float,
+        filter: Filter::Linear,
+        ..RenderOptions::default()
+    };
+    let one = Renderer::new(ctx, &chain, &pos, base.clone()).unwrap();
+    let img1 = one.render_offscreen(w, w, cam, Color::ZERO).unwrap();
+    let four = Renderer::new(
+        ctx,
+        &chain,
+        &pos,
+        RenderOptions {
+            sample_count: 4,
+            ..base.clone()
+        },
+    )
+    .unwrap();
+    let img4 = four.render_offscreen(w, w, cam, Color::ZERO).unwrap();
+    // Interior: the pixel and its 8 neighbours on one face of our rasterization.
+    let gb = ours(&pos, &tris, cam, w);
+    let face = |x: i64, y: i64| -> Option<u32> {
+        if x < 0 || y < 0 || x >= i64::from(w) || y >= i64::from(w) {
+            return None;
+        }
+        gb.pixels[(y * i64::from(w) + x) as usize].map(|f| f.face)
+    };
+    let (mut interior, mut edges_differing) = (0, 0);
+    for y in 0..i64::from(w) {
+        for x in 0..i64::from(w) {
+            let k = (y * i64::from(w) + x) as usize;
+            let c = face(x, y);
+            let inside =
+                c.is_some() && (-1..=1).all(|dy| (-1..=1).all(|dx| face(x + dx, y + dy) == c));
+            let bits = |c: Color| c.to_array().map(f32::to_bits);
+            if inside {
+                interior += 1;
+                assert_eq!(bits(img4.pixels[k]), bits(img1.pixels[k]), "pixel {x},{y}");
+            } else if bits(img4.pixels[k]) != bits(img1.pixels[k]) {
+                edges_differing += 1;
+            }
+        }
+    }
+    eprintln!("4x MSAA: {interior} interior pixels equal, {edges_differing} edge pixels mixed");
+    assert!(interior > (w * w / 3) as usize, "{interior}");
+    assert!(edges_differing > 0, "MSAA changed nothing at edges");
+    // Sample counts WebGPU does not have are refused, typed.
+    let bad = RenderOptions {
+        sample_count: 2,
+        ..base.clone()
+    };
+    assert!(matches!(
+        Renderer::new(ctx, &chain, &pos, bad),
+        Err(Error::Unsupported(_))
+    ));
+    // Additive blending onto the clear color: each drawn pixel is its color plus the clear, to
+    // the rounding of the f16 target (half an f16 ulp of the sum, plus the one of the term).
+    let clear = Color::new(0.25, 0.25, 0.25, 0.0);
+    let add = wgpu::BlendComponent {
+        src_factor: wgpu::BlendFactor::One,
+        dst_factor: wgpu::BlendFactor::One,
+        operation: wgpu::BlendOperation::Add,
+    };
+    let blended = Renderer::new(
+        ctx,
+        &chain,
+        &pos,
+        RenderOptions {
+            blend: Some(wgpu::BlendState {
+                color: add,
+                alpha: add,
+            }),
+            ..base.clone()
+        },
+    )
+    .unwrap();
+    let imgb = blended.render_offscreen(w, w, cam, clear).unwrap();
+    let mut drawn = 0;
+    // The same device rasterizes both renders, so every pixel compares (background too:
+    // nothing drawn there, the clear stays).
+    for (k, got) in imgb.pixels.iter().enumerate() {
+        let want = img1.pixels[k] + clear;
+        // An f16 ulp is 2^-10 below 2 and 2^-9 up to 4: the sum's rounding plus the term's.
+        let d = (*got - want).abs().max_element();
+        assert!(d <= 2.0f32.powi(-9), "pixel {k}: {got} vs {want} ({d:e})");
+        drawn += usize::from(gb.pixels[k].is_some());
+    }
+    assert!(drawn > (w * w / 3) as usize, "{drawn}");
+    // `Equal` against the cleared depth of 1 with writes off: no face passes.
+    let equal = Renderer::new(
+        ctx,
+        &chain,
+        &pos,
+        RenderOptions {
+            depth_compare: wgpu::CompareFunction::Equal,
+            depth_write: false,
+            ..base
+        },
+    )
+    .unwrap();
+    let imge = equal.render_offscreen(w, w, cam, clear).unwrap();
+    assert!(imge.pixels.iter().all(|c| *c == clear));
+}
