@@ -4,40 +4,15 @@
 
 mod common;
 
-use common::{Rng, Split, bits, grid, max_diff, res};
+use common::{Rng, bits, edge_bary, max_diff, mixed_mesh, res};
 use meshcolors::anisotropic::{
     self, AnisotropicOptions, Ellipse, FootprintQuery, MAX_PROBES, ProbeRule, RATIO_SLACK,
 };
 use meshcolors::glam::{DVec3, Vec3, Vec4};
 use meshcolors::shapes;
-use meshcolors::{Error, Filter, MeshColors, MipChain, Query, Resolution, Topology, filter};
+use meshcolors::{Error, Filter, MeshColors, MipChain, Query, Topology, filter};
 
 const EPS: f32 = f32::EPSILON;
-
-/// Barycentrics on `face` of the point `(1 - t) lo + t hi` of the edge `lo -> hi`.
-fn edge_bary(topo: &Topology, face: u32, lo: u32, hi: u32, t: f32) -> [f32; 3] {
-    let v = topo.face(face);
-    let mut b = [0.0; 3];
-    b[v.iter().position(|&x| x == lo).unwrap()] = 1.0 - t;
-    b[v.iter().position(|&x| x == hi).unwrap()] = t;
-    b
-}
-
-/// The mixed-diagonal grid of `seams.rs`: resolutions 1 to 32 side by side, random colors with
-/// one channel up to 4.
-fn mixed_mesh(seed: u64) -> MeshColors {
-    let (faces, nv, positions) = grid(4, Split::Mixed);
-    let pattern = [8, 2, 32, 8, 1, 4, 32, 2, 8, 16];
-    let rs: Vec<Resolution> = (0..faces.len())
-        .map(|f| res(pattern[f % pattern.len()]))
-        .collect();
-    let topo = Topology::from_triangles(&faces, nv).unwrap();
-    let mut rng = Rng(seed);
-    MeshColors::from_fn(topo, &rs, &positions, |_| {
-        rng.color() * Vec4::new(1.0, 4.0, 0.5, 1.0)
-    })
-    .unwrap()
-}
 
 /// A `(b1, b2)` derivative of `face_a` carried across its edge `(lo, hi)` into `face_b` by
 /// parallelogram unfolding, written out here independently of the library: with `c` the third
@@ -103,10 +78,10 @@ fn anisotropic_filtering_has_no_seam_at_any_edge_or_level() {
                 let mix = rng.unit();
                 let dx = [dyadic_of(u[0]), dyadic_of(u[1])];
                 let dy = [dyadic_of(w[0] + mix * u[0]), dyadic_of(w[1] + mix * u[1])];
-                let qa = FootprintQuery::new(a, edge_bary(topo, a, lo, hi, t), dx, dy);
+                let qa = FootprintQuery::new(a, edge_bary(topo, a, [lo, hi], t), dx, dy);
                 let qb = FootprintQuery::new(
                     b,
-                    edge_bary(topo, b, lo, hi, t),
+                    edge_bary(topo, b, [lo, hi], t),
                     transport(topo, a, b, lo, hi, dx),
                     transport(topo, a, b, lo, hi, dy),
                 );

@@ -3,35 +3,9 @@
 
 mod common;
 
-use common::{Rng, Split, grid, max_diff, res};
+use common::{Rng, edge_bary, max_diff, mixed_mesh, res};
 use meshcolors::glam::Vec4;
-use meshcolors::{Filter, MeshColors, MipChain, Query, Resolution, Topology, filter};
-
-/// Barycentrics on `face` of the point `(1 - t) lo + t hi` of the edge `lo -> hi`.
-fn edge_bary(topo: &Topology, face: u32, lo: u32, hi: u32, t: f32) -> [f32; 3] {
-    let v = topo.face(face);
-    let mut b = [0.0; 3];
-    b[v.iter().position(|&x| x == lo).unwrap()] = 1.0 - t;
-    b[v.iter().position(|&x| x == hi).unwrap()] = t;
-    b
-}
-
-/// A mixed-diagonal grid whose faces take resolutions 8, 2, 32, 1, 4 in a pattern that puts
-/// `R = 8` next to `R = 2` and next to `R = 32`, with random colors.
-fn mixed_mesh(seed: u64) -> MeshColors {
-    let (faces, nv, positions) = grid(4, Split::Mixed);
-    let pattern = [8, 2, 32, 8, 1, 4, 32, 2, 8, 16];
-    let rs: Vec<Resolution> = (0..faces.len())
-        .map(|f| res(pattern[f % pattern.len()]))
-        .collect();
-    let topo = Topology::from_triangles(&faces, nv).unwrap();
-    let mut rng = Rng(seed);
-    MeshColors::from_fn(topo, &rs, &positions, |_| {
-        // Some HDR range, so the tolerance is relative to a real scale.
-        rng.color() * Vec4::new(1.0, 4.0, 0.5, 1.0)
-    })
-    .unwrap()
-}
+use meshcolors::{Filter, MeshColors, MipChain, Query, Topology, filter};
 
 /// Parameters along an edge: dyadic ones (exact `1 - t`), the ends, and random ones.
 fn params(rng: &mut Rng) -> Vec<f32> {
@@ -101,8 +75,8 @@ fn linear_agrees_across_every_edge_at_every_level() {
                     continue;
                 }
                 for (n, t) in params(&mut rng).into_iter().enumerate() {
-                    let qa = Query::new(a, edge_bary(topo, a, lo, hi, t), f32::from(ka - la));
-                    let qb = Query::new(b, edge_bary(topo, b, lo, hi, t), f32::from(kb - lb));
+                    let qa = Query::new(a, edge_bary(topo, a, [lo, hi], t), f32::from(ka - la));
+                    let qb = Query::new(b, edge_bary(topo, b, [lo, hi], t), f32::from(kb - lb));
                     let ca = filter::sample(&chain, Filter::Linear, &qa).unwrap();
                     let cb = filter::sample(&chain, Filter::Linear, &qb).unwrap();
                     let d = max_diff(ca, cb);
@@ -168,8 +142,8 @@ fn trilinear_agrees_across_every_edge_with_lods_from_one_footprint() {
                 rb.get()
             );
             for t in params(&mut rng).into_iter().step_by(5) {
-                let qa = Query::new(a, edge_bary(topo, a, lo, hi, t), la);
-                let qb = Query::new(b, edge_bary(topo, b, lo, hi, t), lb);
+                let qa = Query::new(a, edge_bary(topo, a, [lo, hi], t), la);
+                let qb = Query::new(b, edge_bary(topo, b, [lo, hi], t), lb);
                 let ca = filter::sample(&chain, Filter::Trilinear, &qa).unwrap();
                 let cb = filter::sample(&chain, Filter::Trilinear, &qb).unwrap();
                 let scale = ca.abs().max_element().max(1.0);
@@ -215,7 +189,7 @@ fn non_manifold_and_reversed_edges_agree_too() {
             let c: Vec<Vec4> = (0..3)
                 .map(|f| {
                     let lod = f32::from(chain.face_level(f) - k);
-                    let q = Query::new(f, edge_bary(topo, f, 0, 1, t), lod);
+                    let q = Query::new(f, edge_bary(topo, f, [0, 1], t), lod);
                     filter::sample(&chain, Filter::Linear, &q).unwrap()
                 })
                 .collect();

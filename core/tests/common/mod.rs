@@ -117,6 +117,23 @@ pub(crate) fn edge_bary(topo: &Topology, face: u32, edge: [u32; 2], t: f32) -> [
     b
 }
 
+/// A mixed-diagonal grid whose faces take resolutions 8, 2, 32, 1, 4 in a pattern that puts
+/// `R = 8` next to `R = 2` and next to `R = 32`, with random colors (one channel up to 4, so
+/// a tolerance is relative to a real scale).
+pub(crate) fn mixed_mesh(seed: u64) -> MeshColors {
+    let (faces, nv, positions) = grid(4, Split::Mixed);
+    let pattern = [8, 2, 32, 8, 1, 4, 32, 2, 8, 16];
+    let rs: Vec<Resolution> = (0..faces.len())
+        .map(|f| res(pattern[f % pattern.len()]))
+        .collect();
+    let topo = Topology::from_triangles(&faces, nv).unwrap();
+    let mut rng = Rng(seed);
+    MeshColors::from_fn(topo, &rs, &positions, |_| {
+        rng.color() * Vec4::new(1.0, 4.0, 0.5, 1.0)
+    })
+    .unwrap()
+}
+
 pub(crate) fn bits(c: Vec4) -> [u32; 4] {
     c.to_array().map(f32::to_bits)
 }
