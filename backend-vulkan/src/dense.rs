@@ -1,12 +1,12 @@
 //! The exact path's data on the device: the dense per-face, per-level lattice that
-//! [`meshcolors::shaders::EXACT`] documents in its header, built by
-//! [`meshcolors::gpu::DenseLattice`] (the same bytes as the wgpu backend), and its buffers.
+//! [`meshcolors_gpu::shaders::EXACT`] documents in its header, built by
+//! [`meshcolors_gpu::DenseLattice`] (the same bytes as the wgpu backend), and its buffers.
 
 use ash::vk;
-use meshcolors::gpu::{COLOR_BYTES, DenseLattice, dense_len};
 use meshcolors::{Error, MipChain};
+use meshcolors_gpu::{COLOR_BYTES, DenseLattice, dense_len};
 
-pub(crate) use meshcolors::gpu::{ExactParams as Params, filter_code};
+pub(crate) use meshcolors_gpu::{ExactParams as Params, filter_code};
 
 use crate::{Buffer, Context, Location};
 

@@ -1,6 +1,6 @@
 //! The hardware path: the core 2D texture layout ([`meshcolors::layout::TextureLayout`]) in a
 //! 2D array image (one layer per page), filtered by a linear `VkSampler`; shader
-//! [`meshcolors::shaders::HARDWARE`], whose header documents the bindings used here.
+//! [`meshcolors_gpu::shaders::HARDWARE`], whose header documents the bindings used here.
 //!
 //! # Design
 //! - Formats follow the device: a format without `SAMPLED_IMAGE_FILTER_LINEAR` is
@@ -15,14 +15,14 @@
 //!   outside the layout), so the two agree bit for bit on the same device.
 
 use ash::vk;
-use meshcolors::gpu::{HardwarePlan, HwParams, LevelEntry, MAX_LEVELS};
 use meshcolors::layout::TextureLayout;
 use meshcolors::{Capabilities, Error, Filter, MipChain, TexelFormat};
+use meshcolors_gpu::{HardwarePlan, HwParams, LevelEntry, MAX_LEVELS};
 
 use crate::{Buffer, Context, Image, ImageDesc, Location, Region, TextureSampler};
 
 /// How the hardware path lays the colors out; shared with the wgpu backend.
-pub use meshcolors::gpu::HardwareOptions;
+pub use meshcolors_gpu::HardwareOptions;
 
 /// The Vulkan format of a layout texel format.
 pub(crate) const fn texel_format(f: TexelFormat) -> vk::Format {
@@ -66,7 +66,7 @@ pub(crate) fn capabilities(
     options: HardwareOptions,
     mips: bool,
 ) -> Capabilities {
-    meshcolors::gpu::hardware_capabilities(
+    meshcolors_gpu::hardware_capabilities(
         format,
         options,
         mips,

@@ -296,7 +296,7 @@ impl Renderer {
                 };
                 let params =
                     Buffer::with_data(ctx, bytemuck::bytes_of(&params), uniform, Location::Device)?;
-                let src = meshcolors::shaders::EXACT;
+                let src = meshcolors_gpu::shaders::EXACT;
                 (
                     Scene::Exact(dense),
                     vertices,
@@ -332,7 +332,7 @@ impl Renderer {
                     .with_anisotropy(u32::from(options.anisotropic.unwrap_or(1)));
                 let params =
                     Buffer::with_data(ctx, bytemuck::bytes_of(&params), uniform, Location::Device)?;
-                let src = meshcolors::shaders::HARDWARE;
+                let src = meshcolors_gpu::shaders::HARDWARE;
                 let fragment = if options.anisotropic.is_some() {
                     "fs_hw_aniso"
                 } else {
@@ -427,7 +427,7 @@ impl Renderer {
             ));
         }
         let [q, f] = self.query_draws(
-            meshcolors::shaders::EXACT,
+            meshcolors_gpu::shaders::EXACT,
             ("vs_exact", ["fs_exact_query", "fs_exact_face"]),
             width,
             height,
@@ -472,7 +472,7 @@ impl Renderer {
             ));
         }
         let [q, f] = self.query_draws(
-            meshcolors::shaders::HARDWARE,
+            meshcolors_gpu::shaders::HARDWARE,
             ("vs_hw", ["fs_hw_query", "fs_hw_face"]),
             width,
             height,

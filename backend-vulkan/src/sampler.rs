@@ -9,12 +9,12 @@
 use std::sync::Arc;
 
 use ash::vk;
-use meshcolors::gpu::{
-    HwParams, QUERY_BYTES, WORKGROUP, check_levels, finite_lods, software_capabilities,
-};
 use meshcolors::{
     Capabilities, Color, Error, Filter, MipChain, Query, Sampler, SamplerInfo, Topology,
     validate_batch,
+};
+use meshcolors_gpu::{
+    HwParams, QUERY_BYTES, WORKGROUP, check_levels, finite_lods, software_capabilities,
 };
 
 use crate::dense::{DenseBuffers, Params};
@@ -24,11 +24,11 @@ use crate::{Bind, Buffer, ComputePipeline, Context, Location, Resource};
 
 /// Which path a sampler or renderer takes, and how to build a [`VulkanSampler`]: shared
 /// with the wgpu backend.
-pub use meshcolors::gpu::{GpuPath, SamplerOptions};
+pub use meshcolors_gpu::{GpuPath, SamplerOptions};
 
-/// Largest number of queries one dispatch takes (see [`meshcolors::gpu::chunk_capacity`]).
+/// Largest number of queries one dispatch takes (see [`meshcolors_gpu::chunk_capacity`]).
 pub(crate) fn chunk_capacity(limits: &vk::PhysicalDeviceLimits, query_bytes: u64) -> u64 {
-    meshcolors::gpu::chunk_capacity(
+    meshcolors_gpu::chunk_capacity(
         limits.max_compute_work_group_count[0],
         u64::from(limits.max_storage_buffer_range),
         query_bytes,
@@ -117,7 +117,7 @@ impl VulkanSampler {
             GpuPath::Software => {
                 let dense = DenseBuffers::upload(ctx, chain, options.mips)?;
                 let spirv = compile(
-                    meshcolors::shaders::EXACT,
+                    meshcolors_gpu::shaders::EXACT,
                     "cs_sample_exact",
                     Stage::Compute,
                 )?;
@@ -127,7 +127,7 @@ impl VulkanSampler {
             GpuPath::Hardware(format) => {
                 let data = HwData::new(ctx, chain, format, options.hardware, options.mips, None)?;
                 let spirv = compile(
-                    meshcolors::shaders::HARDWARE,
+                    meshcolors_gpu::shaders::HARDWARE,
                     "cs_sample_hw",
                     Stage::Compute,
                 )?;

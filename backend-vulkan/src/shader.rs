@@ -1,6 +1,6 @@
 //! WGSL to SPIR-V with naga, and the bindings an entry point uses.
 //!
-//! The WGSL is the one source the wgpu backend also compiles (`meshcolors::shaders`): naga
+//! The WGSL is the one source the wgpu backend also compiles (`meshcolors_gpu::shaders`): naga
 //! parses and validates it here, writes SPIR-V for one entry point, and reports the resources
 //! that entry point uses with their `@group`/`@binding`, which become descriptor set and binding
 //! numbers unchanged. So the Vulkan pipeline layout is derived from the shader, not restated.

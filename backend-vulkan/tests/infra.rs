@@ -113,19 +113,19 @@ fn reflection_follows_the_wgsl_bindings() {
 fn shared_shaders_translate_and_validate() {
     let entries = [
         (
-            meshcolors::shaders::EXACT,
+            meshcolors_gpu::shaders::EXACT,
             "cs_sample_exact",
             Stage::Compute,
         ),
-        (meshcolors::shaders::EXACT, "vs_exact", Stage::Vertex),
-        (meshcolors::shaders::EXACT, "fs_exact", Stage::Fragment),
+        (meshcolors_gpu::shaders::EXACT, "vs_exact", Stage::Vertex),
+        (meshcolors_gpu::shaders::EXACT, "fs_exact", Stage::Fragment),
         (
-            meshcolors::shaders::HARDWARE,
+            meshcolors_gpu::shaders::HARDWARE,
             "cs_sample_hw",
             Stage::Compute,
         ),
-        (meshcolors::shaders::HARDWARE, "vs_hw", Stage::Vertex),
-        (meshcolors::shaders::HARDWARE, "fs_hw", Stage::Fragment),
+        (meshcolors_gpu::shaders::HARDWARE, "vs_hw", Stage::Vertex),
+        (meshcolors_gpu::shaders::HARDWARE, "fs_hw", Stage::Fragment),
     ];
     let spirv_val = std::process::Command::new("spirv-val")
         .arg("--version")
@@ -155,7 +155,7 @@ fn shared_shaders_translate_and_validate() {
     }
     // The bindings are those the headers document: exact group 0 bindings 0..=4 for compute.
     let cs = compile(
-        meshcolors::shaders::EXACT,
+        meshcolors_gpu::shaders::EXACT,
         "cs_sample_exact",
         Stage::Compute,
     )
@@ -175,7 +175,7 @@ fn shared_shaders_translate_and_validate() {
             (0, 4, BindingKind::StorageReadWrite),
         ]
     );
-    let hw = compile(meshcolors::shaders::HARDWARE, "fs_hw", Stage::Fragment).unwrap();
+    let hw = compile(meshcolors_gpu::shaders::HARDWARE, "fs_hw", Stage::Fragment).unwrap();
     let got: Vec<_> = hw
         .bindings
         .iter()

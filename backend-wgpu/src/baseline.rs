@@ -1,5 +1,5 @@
 //! [`PlainTextureSampler`]: an ordinary mipmapped 2D texture sampled by the same kind of
-//! compute kernel as the mesh-color paths ([`meshcolors::shaders::PLAIN`]), so that benchmarks
+//! compute kernel as the mesh-color paths ([`meshcolors_gpu::shaders::PLAIN`]), so that benchmarks
 //! can report mesh-color throughput as a ratio to plain texturing on the same device.
 
 use meshcolors::{Color, Error, Filter, Query, TexelFormat};
@@ -121,7 +121,7 @@ impl PlainTextureSampler {
                 };
                 let module = d.create_shader_module(wgpu::ShaderModuleDescriptor {
                     label: Some("meshcolors plain"),
-                    source: wgpu::ShaderSource::Wgsl(meshcolors::shaders::PLAIN.into()),
+                    source: wgpu::ShaderSource::Wgsl(meshcolors_gpu::shaders::PLAIN.into()),
                 });
                 use wgpu::BufferBindingType as B;
                 let c = wgpu::ShaderStages::COMPUTE;

@@ -1,6 +1,6 @@
 //! The hardware path: the core 2D texture layout ([`meshcolors::layout::TextureLayout`]) in a
 //! 2D array texture (one layer per page), filtered by the texture unit; shader
-//! [`meshcolors::shaders::HARDWARE`].
+//! [`meshcolors_gpu::shaders::HARDWARE`].
 //!
 //! # Design
 //! - Formats follow the device: a format whose texture cannot be filtered (for `Rgba32Float`,
@@ -19,9 +19,9 @@
 
 use bytemuck::{Pod, Zeroable};
 use glam::Vec3;
-use meshcolors::gpu::{HardwarePlan, HwParams, LevelEntry, MAX_LEVELS};
 use meshcolors::layout::TextureLayout;
 use meshcolors::{Capabilities, Error, Filter, FilterPrecision, MipChain, Query, TexelFormat};
+use meshcolors_gpu::{HardwarePlan, HwParams, LevelEntry, MAX_LEVELS};
 
 use crate::GpuContext;
 use crate::context::{buffer_with_data, error_scoped};
@@ -31,7 +31,7 @@ use crate::software::buffer_entry;
 use crate::{check_buffer_size, check_texture_size};
 
 /// How the hardware path lays the colors out; shared with the Vulkan backend.
-pub use meshcolors::gpu::HardwareOptions;
+pub use meshcolors_gpu::HardwareOptions;
 
 pub(crate) fn wgpu_format(f: TexelFormat) -> wgpu::TextureFormat {
     match f {
@@ -122,7 +122,7 @@ pub(crate) fn hardware_capabilities(
     mips: bool,
     precision: Option<FilterPrecision>,
 ) -> Capabilities {
-    meshcolors::gpu::hardware_capabilities(
+    meshcolors_gpu::hardware_capabilities(
         format,
         options,
         mips,
@@ -358,19 +358,19 @@ pub(crate) fn view_dimension(single_page: bool) -> wgpu::TextureViewDimension {
 /// The hardware shader for the atlas' binding ([`view_dimension`]).
 fn shader_source(single_page: bool) -> std::borrow::Cow<'static, str> {
     if single_page {
-        meshcolors::shaders::hardware_single_page().into()
+        meshcolors_gpu::shaders::hardware_single_page().into()
     } else {
-        meshcolors::shaders::HARDWARE.into()
+        meshcolors_gpu::shaders::HARDWARE.into()
     }
 }
 
-/// The bindings of [`meshcolors::shaders::hardware_library`] (and of `HARDWARE`'s group 0):
+/// The bindings of [`meshcolors_gpu::shaders::hardware_library`] (and of `HARDWARE`'s group 0):
 /// frames, atlas, sampler, params, read by `stage`.
 pub(crate) fn layout_entries(
     stage: wgpu::ShaderStages,
     single_page: bool,
 ) -> [wgpu::BindGroupLayoutEntry; 4] {
-    use meshcolors::shaders::{
+    use meshcolors_gpu::shaders::{
         HARDWARE_ATLAS_BINDING, HARDWARE_FRAMES_BINDING, HARDWARE_PARAMS_BINDING,
         HARDWARE_SAMPLER_BINDING,
     };

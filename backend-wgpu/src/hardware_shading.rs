@@ -1,6 +1,6 @@
 //! The hardware path in the caller's own shaders: [`HardwareShading`], the texture layout of a
 //! chain on the caller's device, with the bind group layout and bind group that
-//! [`meshcolors::shaders::hardware_library`] (the WGSL to include) reads, at the caller's group.
+//! [`meshcolors_gpu::shaders::hardware_library`] (the WGSL to include) reads, at the caller's group.
 //! The counterpart of [`crate::ExactShading`], built the same way (no handler installed, its
 //! own error scopes, nothing blocking on wasm).
 //!
@@ -11,13 +11,13 @@
 //! [`meshcolors::Topology::face`]'s vertices. Faces are not indexed: a corner's coordinate
 //! belongs to its face, not to the shared vertex.
 
-use meshcolors::gpu::HardwareOptions;
 use meshcolors::layout::TextureLayout;
-use meshcolors::shaders::{
+use meshcolors::{Error, MipChain, TexelFormat};
+use meshcolors_gpu::HardwareOptions;
+use meshcolors_gpu::shaders::{
     HARDWARE_ATLAS_BINDING, HARDWARE_FRAMES_BINDING, HARDWARE_PARAMS_BINDING,
     HARDWARE_SAMPLER_BINDING, hardware_library,
 };
-use meshcolors::{Error, MipChain, TexelFormat};
 
 use crate::ShadingOptions;
 use crate::context::{buffer_with_data, error_scoped};
@@ -160,7 +160,7 @@ impl HardwareShading {
     }
 
     /// The WGSL library for this bind group's index and atlas binding
-    /// ([`meshcolors::shaders::hardware_library`]: its functions, contract and bindings), to
+    /// ([`meshcolors_gpu::shaders::hardware_library`]: its functions, contract and bindings), to
     /// concatenate with the caller's shader.
     pub fn wgsl(&self) -> String {
         hardware_library(self.options.group, self.data.single_page)
@@ -260,7 +260,7 @@ fn fs(v: V) -> @location(0) vec4<f32> {
         for single_page in [false, true] {
             let src = format!(
                 "{}{}{user}",
-                meshcolors::shaders::exact_library(1),
+                meshcolors_gpu::shaders::exact_library(1),
                 hardware_library(2, single_page)
             );
             let module = naga::front::wgsl::parse_str(&src).unwrap_or_else(|e| {

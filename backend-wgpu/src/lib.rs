@@ -13,7 +13,7 @@
 //!   `f32` lerp. A format the device cannot filter is [`meshcolors::Error::Unsupported`],
 //!   never a silent fallback.
 //!
-//! Shaders are [`meshcolors::shaders`] (shared with the Vulkan backend, which translates the
+//! Shaders are [`meshcolors_gpu::shaders`] (shared with the Vulkan backend, which translates the
 //! same WGSL with naga).
 //!
 //! # Usage
@@ -47,13 +47,13 @@
 //! and compiled: one pipeline for the one path, and no mip data with `mips: false`.
 //!
 //! Your own shaders: [`ExactShading`] uploads a chain to your device for the bind group index
-//! you choose; prepend [`ExactShading::wgsl`] (`meshcolors::shaders::exact_library`) to your
+//! you choose; prepend [`ExactShading::wgsl`] (`meshcolors_gpu::shaders::exact_library`) to your
 //! WGSL and call `mc_sample_exact(face, bary, mc_fragment_lod(face, bary))` in your fragment
 //! shader (the exact path's bits), with [`ExactShading::layout`] in your pipeline layout and
 //! [`ExactShading::bind_group`] set in your pass. Example `own_shader`: Lambert lighting, 4x
 //! MSAA, two instances and two cameras in one pass. The hardware path's counterpart is
 //! [`HardwareShading`]: the texture layout of a [`meshcolors::TexelFormat`] on your device,
-//! [`HardwareShading::wgsl`] (`meshcolors::shaders::hardware_library`) to prepend, each
+//! [`HardwareShading::wgsl`] (`meshcolors_gpu::shaders::hardware_library`) to prepend, each
 //! corner's [`HardwareShading::corner_coords`] as a `Float32x4` vertex attribute, and
 //! `mc_sample_hardware(face, coord, mc_hardware_fragment_lod(face, coord))` in your fragment
 //! shader (the bits of the built-in renderer's `fs_hw`). The two libraries share no names and

@@ -393,7 +393,7 @@ impl Renderer {
                 );
                 let module = d.create_shader_module(wgpu::ShaderModuleDescriptor {
                     label: Some("meshcolors exact"),
-                    source: wgpu::ShaderSource::Wgsl(meshcolors::shaders::EXACT.into()),
+                    source: wgpu::ShaderSource::Wgsl(meshcolors_gpu::shaders::EXACT.into()),
                 });
                 use wgpu::BufferBindingType as B;
                 use wgpu::ShaderStages as S;

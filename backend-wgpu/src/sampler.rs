@@ -9,10 +9,10 @@
 
 use std::sync::Arc;
 
-use meshcolors::gpu::{QUERY_BYTES, WORKGROUP, check_levels, finite_lods, software_capabilities};
 use meshcolors::{
     Capabilities, Color, Error, Filter, MipChain, Query, SamplerInfo, Topology, validate_batch,
 };
+use meshcolors_gpu::{QUERY_BYTES, WORKGROUP, check_levels, finite_lods, software_capabilities};
 
 #[cfg(not(target_arch = "wasm32"))]
 use meshcolors::Sampler;
@@ -23,12 +23,12 @@ use crate::software::{DenseBuffers, Params, buffer_entry};
 
 /// Which path a sampler or renderer takes, and how to build a [`WgpuSampler`]: shared with
 /// the Vulkan backend.
-pub use meshcolors::gpu::{GpuPath, SamplerOptions};
+pub use meshcolors_gpu::{GpuPath, SamplerOptions};
 
 /// Largest number of queries one dispatch takes on a device with `limits` (see
-/// [`meshcolors::gpu::chunk_capacity`]).
+/// [`meshcolors_gpu::chunk_capacity`]).
 pub(crate) fn chunk_capacity(limits: &wgpu::Limits, query_bytes: u64) -> u64 {
-    meshcolors::gpu::chunk_capacity(
+    meshcolors_gpu::chunk_capacity(
         limits.max_compute_workgroups_per_dimension,
         limits
             .max_storage_buffer_binding_size
@@ -60,7 +60,7 @@ impl ExactKernel {
                 let d = ctx.device();
                 let module = d.create_shader_module(wgpu::ShaderModuleDescriptor {
                     label: Some("meshcolors exact"),
-                    source: wgpu::ShaderSource::Wgsl(meshcolors::shaders::EXACT.into()),
+                    source: wgpu::ShaderSource::Wgsl(meshcolors_gpu::shaders::EXACT.into()),
                 });
                 use wgpu::BufferBindingType as B;
                 let c = wgpu::ShaderStages::COMPUTE;

@@ -1,6 +1,6 @@
 //! Mesh colors in the caller's own shaders: [`ExactShading`], the exact filter's data on the
 //! caller's device, with the bind group layout and bind group that
-//! [`meshcolors::shaders::exact_library`] (the WGSL to include) reads, at the caller's group.
+//! [`meshcolors_gpu::shaders::exact_library`] (the WGSL to include) reads, at the caller's group.
 //!
 //! # Design
 //! - The caller's device, untouched: no uncaptured-error handler or device-lost callback is
@@ -10,19 +10,19 @@
 //! - Nothing blocks on wasm: [`ExactShading::new_async`] only awaits the scopes (there the
 //!   browser completes them); [`ExactShading::new`] runs it with `pollster` on native.
 //! - Only what the options need is uploaded: the coarser levels only with `mips`.
-//! - The same bytes as the built-in exact path ([`meshcolors::gpu::DenseLattice`],
-//!   [`meshcolors::gpu::ExactParams`]), so the library's `mc_sample_exact` gives that path's
+//! - The same bytes as the built-in exact path ([`meshcolors_gpu::DenseLattice`],
+//!   [`meshcolors_gpu::ExactParams`]), so the library's `mc_sample_exact` gives that path's
 //!   bits for the same query on the same device.
 //!
 //! The hardware path's counterpart, built the same way from the same [`ShadingOptions`] plus
 //! a texel format and layout choices, is [`crate::HardwareShading`]
-//! ([`meshcolors::shaders::hardware_library`], `mc_sample_hardware`).
+//! ([`meshcolors_gpu::shaders::hardware_library`], `mc_sample_hardware`).
 
-use meshcolors::gpu::{COLOR_BYTES, DenseLattice, ExactParams, dense_len};
-use meshcolors::shaders::{
+use meshcolors::{Error, Filter, MipChain};
+use meshcolors_gpu::shaders::{
     EXACT_COLORS_BINDING, EXACT_FACES_BINDING, EXACT_PARAMS_BINDING, exact_library,
 };
-use meshcolors::{Error, Filter, MipChain};
+use meshcolors_gpu::{COLOR_BYTES, DenseLattice, ExactParams, dense_len};
 
 use crate::check_buffer_size;
 use crate::context::{buffer_with_data, error_scoped};
@@ -75,7 +75,7 @@ pub struct ExactShading {
 }
 
 impl ExactShading {
-    /// The WGSL library for bind group `group` ([`meshcolors::shaders::exact_library`]: its
+    /// The WGSL library for bind group `group` ([`meshcolors_gpu::shaders::exact_library`]: its
     /// functions, contract and bindings), to concatenate with the caller's shader.
     pub fn wgsl_for_group(group: u32) -> String {
         exact_library(group)

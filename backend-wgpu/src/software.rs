@@ -1,11 +1,11 @@
 //! The software (exact) path's data on the GPU: the dense per-face, per-level lattice of
-//! [`meshcolors::shaders::EXACT`], built by [`meshcolors::gpu::DenseLattice`] (the same bytes
+//! [`meshcolors_gpu::shaders::EXACT`], built by [`meshcolors_gpu::DenseLattice`] (the same bytes
 //! as the Vulkan backend; its docs say why dense per face), and its GPU buffers.
 
-use meshcolors::gpu::{COLOR_BYTES, DenseLattice, dense_len};
 use meshcolors::{Error, MipChain};
+use meshcolors_gpu::{COLOR_BYTES, DenseLattice, dense_len};
 
-pub(crate) use meshcolors::gpu::{ExactParams as Params, filter_code};
+pub(crate) use meshcolors_gpu::{ExactParams as Params, filter_code};
 
 use crate::GpuContext;
 

@@ -1,5 +1,5 @@
 //! The shading libraries inside a caller's own shaders, at a group other than 0: the exact one
-//! ([`ExactShading`], `meshcolors::shaders::exact_library`), its sampling against the CPU exact
+//! ([`ExactShading`], `meshcolors_gpu::shaders::exact_library`), its sampling against the CPU exact
 //! filter and the built-in exact path and its fragment shading against the built-in
 //! `fs_exact`; the hardware one ([`HardwareShading`], `hardware_library`), its fragment shading
 //! against the built-in `fs_hw`.
@@ -8,8 +8,8 @@ mod common;
 
 use common::{Rng, gpu, grid_mesh, random_queries, skipped};
 use glam::{Mat4, Vec3};
-use meshcolors::gpu::{filter_code, finite_lods};
 use meshcolors::{Color, Error, Filter, MipChain, Query, Sampler, TexelFormat, filter};
+use meshcolors_gpu::{filter_code, finite_lods};
 use meshcolors_wgpu::{
     ExactShading, GpuContext, GpuPath, HardwareOptions, HardwareShading, RenderOptions, Renderer,
     SamplerOptions, ShadingOptions, WgpuSampler,

@@ -2,8 +2,8 @@
 //! (the Vulkan backend translates it with naga), so they map configurations to paths the same
 //! way and are held to the same tolerances.
 
-use meshcolors::gpu::GpuPath;
 use meshcolors::{Error, Filter, Path, TexelFormat};
+use meshcolors_gpu::GpuPath;
 
 use crate::backends::{EXACT_F32, SamplerConfig};
 use crate::tolerance::{NamedTolerance, Tolerance};

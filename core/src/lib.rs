@@ -20,8 +20,9 @@
 //! - [`shapes`]: procedural meshes (icosphere, grid) for tests, examples and benches.
 //! - [`render_mesh`]: a finer mesh drawn with the colors of a coarser one (subdivided and
 //!   displaced, or any mesh mapped onto it), each render triangle inside one color face.
-//! - [`gpu`]: the host-side data of the GPU paths (buffer structs matching the WGSL in
-//!   [`shaders`], dense lattice, level table, batch splitting), shared by the GPU backends.
+//!
+//! Nothing here knows a GPU: the GPU layer (the WGSL shaders, their buffers' structs, the
+//! upload plans) is the crate `meshcolors-gpu`, shared by the GPU backends.
 //! - [`Sampler`]: the batch interface every backend implements, with the [`Capabilities`] a
 //!   backend reports and the [`Requirements`] a scene declares.
 //!
@@ -77,7 +78,6 @@ mod error;
 #[cfg(feature = "file")]
 pub mod file;
 pub mod filter;
-pub mod gpu;
 mod lattice;
 pub mod layout;
 pub mod limits;
@@ -87,7 +87,6 @@ mod query;
 pub mod render_mesh;
 mod resolution;
 mod sampler;
-pub mod shaders;
 pub mod shapes;
 mod topology;
 

@@ -14,16 +14,16 @@ pub use library::{
 };
 
 /// Exact filtering (the software path): the dense per-face per-level lattice in storage
-/// buffers; entry points `cs_sample_exact` (compute, a batch of [`crate::Query`]s), `vs_exact`
+/// buffers; entry points `cs_sample_exact` (compute, a batch of [`meshcolors::Query`]s), `vs_exact`
 /// and `fs_exact` (rendering; `fs_exact_query` and `fs_exact_face` write the query it filters,
 /// for checking a render's rasterization apart from its sampling). A port of
-/// [`crate::filter::sample`].
+/// [`meshcolors::filter::sample`].
 pub const EXACT: &str = concat!(include_str!("common.wgsl"), include_str!("exact.wgsl"));
 
-/// Hardware filtering (the hardware path): the 2D texture layout of [`crate::layout`] in a 2D
+/// Hardware filtering (the hardware path): the 2D texture layout of [`meshcolors::layout`] in a 2D
 /// array texture; entry points `cs_sample_hw` (compute), `vs_hw` and `fs_hw` (rendering;
 /// `fs_hw_aniso` for hardware anisotropic filtering;
-/// `fs_hw_query` and `fs_hw_face` write the [`crate::layout::CoordQuery`] it filters). Its
+/// `fs_hw_query` and `fs_hw_face` write the [`meshcolors::layout::CoordQuery`] it filters). Its
 /// filter functions are also [`hardware_library`], for a caller's own shaders.
 pub const HARDWARE: &str = concat!(include_str!("common.wgsl"), include_str!("hardware.wgsl"));
 

@@ -8,7 +8,7 @@
 //! both) and the bindings moved to the caller's group, plus a short API that only forwards to
 //! those functions. So there is one copy of the filter math: a fragment the caller's shader
 //! filters through `mc_sample_exact` runs the same operations as `fs_exact` and
-//! `cs_sample_exact` (a port of [`crate::filter::sample`]), one through `mc_sample_hardware`
+//! `cs_sample_exact` (a port of [`meshcolors::filter::sample`]), one through `mc_sample_hardware`
 //! those of `fs_hw`.
 
 use alloc::collections::BTreeSet;
@@ -17,21 +17,21 @@ use alloc::string::String;
 
 /// Binding of the dense colors (`array<vec4<f32>>`, storage, read) in [`exact_library`]'s group.
 pub const EXACT_COLORS_BINDING: u32 = 0;
-/// Binding of the face table (`array<FaceEntry>`, storage, read: [`crate::gpu::FaceEntry`]).
+/// Binding of the face table (`array<FaceEntry>`, storage, read: [`crate::FaceEntry`]).
 pub const EXACT_FACES_BINDING: u32 = 1;
-/// Binding of the parameters (uniform, [`crate::gpu::ExactParams`]).
+/// Binding of the parameters (uniform, [`crate::ExactParams`]).
 pub const EXACT_PARAMS_BINDING: u32 = 2;
 
-/// Binding of the face frames (`array<FaceFrame>`, storage, read: [`crate::layout::FaceFrame`])
+/// Binding of the face frames (`array<FaceFrame>`, storage, read: [`meshcolors::layout::FaceFrame`])
 /// in [`hardware_library`]'s group.
 pub const HARDWARE_FRAMES_BINDING: u32 = 0;
 /// Binding of the atlas: `texture_2d_array<f32>` (one layer per layout page), or
 /// `texture_2d<f32>` for a single-page library; filterable float.
 pub const HARDWARE_ATLAS_BINDING: u32 = 1;
-/// Binding of the sampler (filtering; nearest for [`crate::Filter::Nearest`], else linear;
+/// Binding of the sampler (filtering; nearest for [`meshcolors::Filter::Nearest`], else linear;
 /// clamp to edge; mipmap filter nearest).
 pub const HARDWARE_SAMPLER_BINDING: u32 = 2;
-/// Binding of the parameters (uniform, [`crate::gpu::HwParams`]).
+/// Binding of the parameters (uniform, [`crate::HwParams`]).
 pub const HARDWARE_PARAMS_BINDING: u32 = 3;
 
 /// The line of a shader that ends the part shared with its library.
@@ -46,7 +46,7 @@ const HARDWARE_SOURCE: &str = include_str!("hardware.wgsl");
 const API: &str = "
 // ---- API ----
 
-// Filters, as `mc_sample_exact_with` takes them (`meshcolors::gpu::filter_code`).
+// Filters, as `mc_sample_exact_with` takes them (`meshcolors_gpu::filter_code`).
 const MC_NEAREST: u32 = 0u;
 const MC_LINEAR: u32 = 1u;
 const MC_TRILINEAR: u32 = 2u;
@@ -97,7 +97,7 @@ fn mc_fragment_lod(face: u32, bary: vec3<f32>) -> f32 {
 /// - `mc_sample_exact_with(face, bary, lod, mode: u32)`: `mode` one of `MC_NEAREST`,
 ///   `MC_LINEAR`, `MC_TRILINEAR`;
 /// - `mc_lod(face, bary_dx: vec3<f32>, bary_dy: vec3<f32>) -> f32`: the lod of a footprint
-///   from the screen derivatives of the barycentrics, [`crate::filter::lod_from_footprint`];
+///   from the screen derivatives of the barycentrics, [`meshcolors::filter::lod_from_footprint`];
 /// - `mc_fragment_lod(face, bary) -> f32`: `mc_lod` of `dpdxFine`/`dpdyFine` of `bary`
 ///   (fragment stage, uniform control flow), what the built-in renderer's `fs_exact` uses;
 /// - `mc_face_count() -> u32`.
@@ -105,7 +105,7 @@ fn mc_fragment_lod(face: u32, bary: vec3<f32>) -> f32 {
 /// # Contract
 /// - For a face below `mc_face_count()`, barycentrics with a positive weight and a finite
 ///   `lod`, `mc_sample_exact_with` gives the bits of `fs_exact` and `cs_sample_exact` for the
-///   same query on the same device (the same text): [`crate::filter::sample`]'s bits where
+///   same query on the same device (the same text): [`meshcolors::filter::sample`]'s bits where
 ///   that path has them (on lavapipe, every query tested).
 /// - A face id out of range is clamped to the last face (as `fs_exact` does), never read
 ///   outside the buffers. WGSL may assume no infinities: pass finite lods (any lod below 0
@@ -115,10 +115,10 @@ fn mc_fragment_lod(face: u32, bary: vec3<f32>) -> f32 {
 ///
 /// # Bindings of group `group`
 /// [`EXACT_COLORS_BINDING`], [`EXACT_FACES_BINDING`], [`EXACT_PARAMS_BINDING`]: the buffers of
-/// [`crate::gpu::DenseLattice`] and [`crate::gpu::ExactParams`] (whose `count` is unused).
+/// [`crate::DenseLattice`] and [`crate::ExactParams`] (whose `count` is unused).
 pub fn exact_library(group: u32) -> String {
     let title = format!(
-        "// meshcolors exact filter library (`meshcolors::shaders::exact_library({group})`):\n\
+        "// meshcolors exact filter library (`meshcolors_gpu::shaders::exact_library({group})`):\n\
          // generated from the crate's common.wgsl and exact.wgsl; every name begins mc_ / MC_.\n\n"
     );
     assemble(&shared_text(EXACT_SOURCE), exact_name, group, &title, API)
@@ -175,12 +175,12 @@ fn mc_hardware_fragment_lod(face: u32, coord: vec4<f32>) -> f32 {
 /// API:
 /// - `mc_sample_hardware(face: u32, coord: vec4<f32>, lod: f32) -> vec4<f32>`: the filter the
 ///   bind group was built with at the interpolated 4D coordinate of the face's corners
-///   ([`crate::layout::TextureLayout::corner_coords`], a vertex attribute);
+///   ([`meshcolors::layout::TextureLayout::corner_coords`], a vertex attribute);
 /// - `mc_sample_hardware_bary(face, bary: vec3<f32>, lod) -> vec4<f32>`: the same filter at
 ///   barycentrics (the compute path's `cs_sample_hw`);
 /// - `mc_hardware_lod(face, coord_dx: vec4<f32>, coord_dy: vec4<f32>) -> f32`: the lod of a
 ///   footprint from the screen derivatives of the 4D coordinate,
-///   [`crate::filter::lod_from_footprint`];
+///   [`meshcolors::filter::lod_from_footprint`];
 /// - `mc_hardware_fragment_lod(face, coord) -> f32`: `mc_hardware_lod` of
 ///   `dpdxFine`/`dpdyFine` of `coord` (fragment stage, uniform control flow), what the
 ///   built-in renderer's `fs_hw` uses;
@@ -200,7 +200,7 @@ fn mc_hardware_fragment_lod(face: u32, coord: vec4<f32>) -> f32 {
 /// # Bindings of group `group`
 /// [`HARDWARE_FRAMES_BINDING`], [`HARDWARE_ATLAS_BINDING`], [`HARDWARE_SAMPLER_BINDING`],
 /// [`HARDWARE_PARAMS_BINDING`]: the layout's frames, its texture (a
-/// [`crate::gpu::HardwarePlan`]), a sampler and [`crate::gpu::HwParams`] (whose `count` is
+/// [`crate::HardwarePlan`]), a sampler and [`crate::HwParams`] (whose `count` is
 /// unused).
 pub fn hardware_library(group: u32, single_page: bool) -> String {
     let mut shared = shared_text(HARDWARE_SOURCE);
@@ -209,7 +209,7 @@ pub fn hardware_library(group: u32, single_page: bool) -> String {
     }
     let title = format!(
         "// meshcolors hardware filter library \
-         (`meshcolors::shaders::hardware_library({group}, {single_page})`):\n\
+         (`meshcolors_gpu::shaders::hardware_library({group}, {single_page})`):\n\
          // generated from the crate's common.wgsl and hardware.wgsl; every name begins mc_.\n\n"
     );
     assemble(&shared, hardware_name, group, &title, HARDWARE_API)

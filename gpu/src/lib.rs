@@ -1,0 +1,45 @@
+//! Host-side data of the GPU paths, shared by every GPU backend (`meshcolors-wgpu`,
+//! `meshcolors-vulkan`): the buffers' structs, byte for byte those of the WGSL in
+//! [`crate::shaders`], how the exact path's dense lattice and the hardware path's level table
+//! are built, and how a batch is cut into dispatches. Nothing here touches a device: a backend
+//! uploads what this module computes, so two backends on the same device get the same bytes
+//! and agree bit for bit.
+//!
+//! # Exact path ([`crate::shaders::EXACT`])
+//! [`DenseLattice`]: every face's whole lattice for each stored level, row by row in `j`,
+//! vertex and edge samples duplicated and edge-rule points precomputed by
+//! [`MipChain::point`], plus a [`FaceEntry`] per face; [`ExactParams`] is the uniform.
+//! Flattening makes a fetch one index computation, at `(r+1)(r+2)/2` colors per face per
+//! level instead of about `r^2/2` shared: under 2x for `r >= 8`, a third more for the mips.
+//!
+//! # Hardware path ([`crate::shaders::HARDWARE`])
+//! [`HardwarePlan`]: the texture extent, mip count and [`LevelEntry`] table for a
+//! [`TextureLayout`], which levels to upload, and the bytes written and allocated;
+//! [`HwParams`] is the uniform.
+//!
+//! # Layers
+//! `meshcolors` (the core) holds the data model, the 2D texture layout and the filter math and
+//! knows nothing of GPUs; this crate holds what every GPU backend shares (the WGSL contract and
+//! the upload plan); `meshcolors-wgpu` and `meshcolors-vulkan` put it on a device.
+
+#![no_std]
+
+extern crate alloc;
+
+mod capabilities;
+mod contract;
+mod dense;
+mod options;
+mod plan;
+pub mod shaders;
+#[cfg(test)]
+mod tests;
+
+pub use capabilities::{hardware_capabilities, software_capabilities};
+pub use contract::*;
+pub use dense::{DenseLattice, dense_len};
+pub use options::{GpuPath, HardwareOptions, SamplerOptions};
+pub use plan::{HardwarePlan, LevelUpload, check_levels, chunk_capacity, finite_lods};
+
+/// The core crate this one is built on, so a user names one version.
+pub use meshcolors;
