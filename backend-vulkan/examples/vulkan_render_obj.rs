@@ -37,7 +37,7 @@ fn parse() -> Result<Args, String> {
         res: 16,
         subdiv: 3,
         filter: Filter::Trilinear,
-        path: GpuPath::Software,
+        path: GpuPath::Exact,
         validation: false,
     };
     let mut it = std::env::args().skip(1);
@@ -66,7 +66,7 @@ fn parse() -> Result<Args, String> {
             }
             "--path" => {
                 a.path = match val()?.as_str() {
-                    "software" => GpuPath::Software,
+                    "software" => GpuPath::Exact,
                     "rgba8unorm" => GpuPath::Hardware(TexelFormat::Rgba8Unorm),
                     "rgba16float" => GpuPath::Hardware(TexelFormat::Rgba16Float),
                     "rgba32float" => GpuPath::Hardware(TexelFormat::Rgba32Float),

@@ -43,7 +43,7 @@
 //! None.
 //!
 //! # Current state
-//! - [`VulkanSampler`] ([`meshcolors::Sampler`]) on both paths: [`GpuPath::Software`] (exact
+//! - [`VulkanSampler`] ([`meshcolors::Sampler`]) on both paths: [`GpuPath::Exact`] (exact
 //!   `f32` filtering from storage buffers, `cs_sample_exact`; bit-equal to
 //!   `meshcolors::filter::sample` on lavapipe) and [`GpuPath::Hardware`] (the core 2D texture
 //!   layout in a 2D array image with a linear `VkSampler`, `cs_sample_hw`), on every texel

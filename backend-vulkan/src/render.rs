@@ -119,7 +119,7 @@ pub fn check_anisotropic(ctx: &Context, options: &RenderOptions) -> Result<(), E
 impl Default for RenderOptions {
     fn default() -> Self {
         RenderOptions {
-            path: GpuPath::Software,
+            path: GpuPath::Exact,
             filter: Filter::Trilinear,
             mips: true,
             color_format: ColorFormat::Rgba32Float,
@@ -272,7 +272,7 @@ impl Renderer {
         let uniform = vk::BufferUsageFlags::UNIFORM_BUFFER;
         let vb = vk::BufferUsageFlags::VERTEX_BUFFER;
         let (scene, vertices, params, src, entries) = match options.path {
-            GpuPath::Software => {
+            GpuPath::Exact => {
                 let dense = DenseBuffers::upload(ctx, chain, options.mips)?;
                 let bary = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
                 let verts: Vec<ExactVertex> = (0..faces)

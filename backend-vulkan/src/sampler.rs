@@ -91,7 +91,7 @@ impl VulkanSampler {
     /// [`Error::Unsupported`] for a hardware format the device cannot filter.
     pub fn capabilities_for(ctx: &Context, options: SamplerOptions) -> Result<Capabilities, Error> {
         match options.path {
-            GpuPath::Software => Ok(software_caps(ctx, options.mips)),
+            GpuPath::Exact => Ok(software_caps(ctx, options.mips)),
             GpuPath::Hardware(format) => {
                 crate::hardware::check_filterable(ctx, format)?;
                 Ok(crate::hardware::capabilities(
@@ -114,7 +114,7 @@ impl VulkanSampler {
         let faces = topo.face_count();
         let face_levels: Vec<u8> = (0..faces).map(|f| chain.face_level(f)).collect();
         let (kernel, spirv, caps) = match options.path {
-            GpuPath::Software => {
+            GpuPath::Exact => {
                 let dense = DenseBuffers::upload(ctx, chain, options.mips)?;
                 let spirv = compile(
                     meshcolors_gpu::shaders::EXACT,

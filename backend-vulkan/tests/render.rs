@@ -56,7 +56,7 @@ fn flat_triangle(
     let img = rend.render_offscreen(w, h, Mat4::IDENTITY, clear).unwrap();
     let ours = rasterize(&TRI, &[[0, 1, 2]], &DMat4::IDENTITY, w, h).unwrap();
     let (s, drawn): (Split, Vec<bool>) = match (path, model) {
-        (GpuPath::Software, None) => {
+        (GpuPath::Exact, None) => {
             let qs = rend.render_queries_offscreen(w, h, Mat4::IDENTITY).unwrap();
             let s = render_split::split_exact(&ours, chain, f, &qs.pixels, &img.pixels);
             (s.unwrap(), qs.pixels.iter().map(Option::is_some).collect())
@@ -95,7 +95,7 @@ fn flat_triangle_matches_the_cpu_model_per_pixel() {
         for res in [16, 256] {
             let chain = random_triangle(res);
             for f in Filter::ALL {
-                let s = flat_triangle(ctx, &chain, GpuPath::Software, f, None);
+                let s = flat_triangle(ctx, &chain, GpuPath::Exact, f, None);
                 assert!(s.passes(), "{}", s.describe());
             }
         }

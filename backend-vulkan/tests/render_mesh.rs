@@ -94,7 +94,7 @@ fn render_mesh_draws_the_coarse_colors_exact_and_hardware() {
 
             // Level 0 is the color mesh: the same images as `Renderer::new`, bit for bit.
             let level0 = RenderMesh::subdivide(chain.topology(), &s.positions, 0).unwrap();
-            for path in [GpuPath::Software, GpuPath::Hardware(format)] {
+            for path in [GpuPath::Exact, GpuPath::Hardware(format)] {
                 let o = RenderOptions {
                     path,
                     ..RenderOptions::default()

@@ -99,7 +99,7 @@ fn without_mips_coarser_reads_are_refused() {
         let (_, _, mc) = colored_sphere(0, &[8]).unwrap();
         let chain = MipChain::build(&mc);
         let opts = SamplerOptions {
-            path: GpuPath::Software,
+            path: GpuPath::Exact,
             mips: false,
             ..SamplerOptions::default()
         };

@@ -74,7 +74,7 @@ fn run_wgpu(chain: &MipChain, pos: &[Vec3], qs: &[Query]) -> Option<Run> {
         images: Vec::new(),
     };
     for fmt in configs() {
-        let path = fmt.map_or(GpuPath::Software, GpuPath::Hardware);
+        let path = fmt.map_or(GpuPath::Exact, GpuPath::Hardware);
         for f in Filter::ALL {
             let opts = SamplerOptions {
                 path,
@@ -111,7 +111,7 @@ fn run_vulkan(chain: &MipChain, pos: &[Vec3], qs: &[Query]) -> Option<Run> {
             images: Vec::new(),
         };
         for fmt in configs() {
-            let path = fmt.map_or(GpuPath::Software, GpuPath::Hardware);
+            let path = fmt.map_or(GpuPath::Exact, GpuPath::Hardware);
             for f in Filter::ALL {
                 let opts = SamplerOptions {
                     path,

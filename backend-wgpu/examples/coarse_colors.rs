@@ -186,10 +186,7 @@ fn run() -> Result<(), String> {
     match gpu {
         Ok(ctx) => {
             println!("device: {}", ctx.describe());
-            for path in [
-                GpuPath::Software,
-                GpuPath::Hardware(TexelFormat::Rgba8Unorm),
-            ] {
+            for path in [GpuPath::Exact, GpuPath::Hardware(TexelFormat::Rgba8Unorm)] {
                 let o = RenderOptions {
                     path,
                     ..RenderOptions::default()
@@ -209,7 +206,7 @@ fn run() -> Result<(), String> {
                     ta * 1e3,
                     tb * 1e3,
                 );
-                if path == GpuPath::Software {
+                if path == GpuPath::Exact {
                     let img = a
                         .render_offscreen(size, size, cam, Color::ZERO)
                         .map_err(e)?;

@@ -28,7 +28,7 @@ fn parse() -> Result<Args, String> {
         out: "wgpu_render_obj.png".into(),
         resolution: 16,
         size: 512,
-        path: GpuPath::Software,
+        path: GpuPath::Exact,
         filter: Filter::Trilinear,
     };
     let mut it = std::env::args().skip(1);

@@ -3,7 +3,7 @@
 //!
 //! Two paths, chosen by the caller ([`GpuPath`]) and reported in
 //! [`meshcolors::Capabilities`]:
-//! - **Software** ([`GpuPath::Software`]): the colors and their mips in storage buffers (the
+//! - **Software** ([`GpuPath::Exact`]): the colors and their mips in storage buffers (the
 //!   dense per-face, per-level lattice: `(r+1)(r+2)/2` colors per face per level), filtered in
 //!   WGSL `f32` by a port of [`meshcolors::filter`] (same locate/clamp/normalise rules, nearest
 //!   tie rule, level selection and lerp form). On lavapipe it gives the CPU's bits exactly.

@@ -65,7 +65,7 @@ pub struct RenderOptions {
 impl Default for RenderOptions {
     fn default() -> Self {
         RenderOptions {
-            path: GpuPath::Software,
+            path: GpuPath::Exact,
             filter: Filter::Trilinear,
             mips: true,
             color_format: wgpu::TextureFormat::Rgba32Float,
@@ -322,7 +322,7 @@ impl Renderer {
             })
             .await?;
         match options.path {
-            GpuPath::Software => Self::new_exact(ctx, chain, positions, options, camera).await,
+            GpuPath::Exact => Self::new_exact(ctx, chain, positions, options, camera).await,
             GpuPath::Hardware(format) => {
                 let hw =
                     HardwareScene::new(ctx, chain, positions, format, &options, &camera).await?;

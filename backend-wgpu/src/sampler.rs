@@ -177,7 +177,7 @@ impl WgpuSampler {
         options: SamplerOptions,
     ) -> Result<Capabilities, Error> {
         match options.path {
-            GpuPath::Software => Ok(software_caps(ctx, options.mips)),
+            GpuPath::Exact => Ok(software_caps(ctx, options.mips)),
             GpuPath::Hardware(format) => {
                 hardware_capabilities_for(ctx, format, options.hardware, options.mips)
             }
@@ -206,7 +206,7 @@ impl WgpuSampler {
         let faces = topo.face_count();
         let face_levels: Vec<u8> = (0..faces).map(|f| chain.face_level(f)).collect();
         let (kernel, caps, uploaded) = match options.path {
-            GpuPath::Software => {
+            GpuPath::Exact => {
                 let k = ExactKernel::new(ctx, chain, options.mips).await?;
                 let caps = software_caps(ctx, options.mips);
                 let bytes = k.dense.bytes;

@@ -200,7 +200,7 @@ fn anisotropic_options_the_renderer_cannot_do_are_unsupported() {
         }
         let bad = [
             RenderOptions {
-                path: GpuPath::Software,
+                path: GpuPath::Exact,
                 anisotropic: Some(16),
                 ..RenderOptions::default()
             },

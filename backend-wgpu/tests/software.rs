@@ -149,7 +149,7 @@ fn without_mips_only_the_finest_level_is_uploaded_and_coarser_reads_are_refused(
     let ctx = g.as_ref().unwrap();
     let (_, _, chain) = grid_mesh(&[16]);
     let opts = SamplerOptions {
-        path: GpuPath::Software,
+        path: GpuPath::Exact,
         mips: false,
         ..SamplerOptions::default()
     };

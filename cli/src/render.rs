@@ -323,7 +323,7 @@ mod gpu {
             .unwrap_or(TextureFormat::Rgba32Float);
         let options = RenderOptions {
             path: match path {
-                RenderPath::Exact => GpuPath::Software,
+                RenderPath::Exact => GpuPath::Exact,
                 RenderPath::Hardware(f) => GpuPath::Hardware(f),
             },
             filter,
@@ -366,7 +366,7 @@ mod gpu {
             .map_err(|e| Failure::new(Exit::Backend, "vulkan", e))?;
         let options = RenderOptions {
             path: match path {
-                RenderPath::Exact => GpuPath::Software,
+                RenderPath::Exact => GpuPath::Exact,
                 RenderPath::Hardware(f) => GpuPath::Hardware(f),
             },
             filter,

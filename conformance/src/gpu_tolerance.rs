@@ -11,7 +11,7 @@ use crate::tolerance::{NamedTolerance, Tolerance};
 /// The GPU path of a registry configuration of `backend`.
 pub(crate) fn gpu_path(config: &SamplerConfig, backend: &str) -> Result<GpuPath, Error> {
     match (config.info.path, config.info.format) {
-        (Path::Exact, None) => Ok(GpuPath::Software),
+        (Path::Exact, None) => Ok(GpuPath::Exact),
         (Path::Hardware, Some(f)) => Ok(GpuPath::Hardware(f)),
         _ => Err(Error::Unsupported(format!(
             "{backend} configuration {:?}",

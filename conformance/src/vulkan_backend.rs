@@ -46,7 +46,7 @@ fn device() -> Result<Context, String> {
 }
 
 fn paths() -> Vec<GpuPath> {
-    let mut v = vec![GpuPath::Software];
+    let mut v = vec![GpuPath::Exact];
     v.extend(TexelFormat::ALL.map(GpuPath::Hardware));
     v
 }
@@ -72,7 +72,7 @@ fn configs_for(backend: &str) -> Vec<SamplerConfig> {
                 }
             };
             let what = match path {
-                GpuPath::Software => "f32 storage buffers".to_string(),
+                GpuPath::Exact => "f32 storage buffers".to_string(),
                 GpuPath::Hardware(f) => format!("{f} image, default layout"),
             };
             Some(SamplerConfig {
@@ -227,7 +227,7 @@ impl RenderBackend for VulkanRender {
         options: &meshcolors::anisotropic::AnisotropicOptions,
     ) -> Result<Vec<crate::anisotropic::Method>, String> {
         let path = gpu_path(config, self.name()).map_err(|e| e.to_string())?;
-        if path == GpuPath::Software {
+        if path == GpuPath::Exact {
             return Err(crate::anisotropic::NO_GPU_EXACT.into());
         }
         let ctx = device()?;
@@ -285,7 +285,7 @@ impl RenderBackend for VulkanRender {
     ) -> Option<Result<RenderedQueries, Error>> {
         let path = gpu_path(config, self.name()).ok()?;
         let model = match path {
-            GpuPath::Software => None,
+            GpuPath::Exact => None,
             GpuPath::Hardware(_) => Some(hardware_model(config)?),
         };
         Some((|| {

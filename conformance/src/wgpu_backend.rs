@@ -43,7 +43,7 @@ fn device() -> Result<GpuContext, String> {
 }
 
 fn paths() -> Vec<GpuPath> {
-    let mut v = vec![GpuPath::Software];
+    let mut v = vec![GpuPath::Exact];
     v.extend(TexelFormat::ALL.map(GpuPath::Hardware));
     v
 }
@@ -82,7 +82,7 @@ fn configs_for(backend: &str) -> Vec<SamplerConfig> {
 
 fn path_name(path: GpuPath) -> String {
     match path {
-        GpuPath::Software => "f32 storage buffers".into(),
+        GpuPath::Exact => "f32 storage buffers".into(),
         GpuPath::Hardware(f) => format!("{f} texture, default layout"),
     }
 }
@@ -238,7 +238,7 @@ impl RenderBackend for WgpuRender {
         options: &meshcolors::anisotropic::AnisotropicOptions,
     ) -> Result<Vec<crate::anisotropic::Method>, String> {
         let path = gpu_path(config, self.name()).map_err(|e| e.to_string())?;
-        if path == GpuPath::Software {
+        if path == GpuPath::Exact {
             return Err(crate::anisotropic::NO_GPU_EXACT.into());
         }
         let ctx = device()?;
@@ -290,7 +290,7 @@ impl RenderBackend for WgpuRender {
     ) -> Option<Result<RenderedQueries, Error>> {
         let path = gpu_path(config, self.name()).ok()?;
         let model = match path {
-            GpuPath::Software => None,
+            GpuPath::Exact => None,
             GpuPath::Hardware(_) => Some(hardware_model(config)?),
         };
         Some((|| {

@@ -94,7 +94,7 @@ impl HardwareOptions {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub enum GpuPath {
     /// Exact filtering in WGSL `f32` from storage buffers (the dense lattice).
-    Software,
+    Exact,
     /// The core 2D texture layout in a texture of this format, filtered by the texture unit.
     Hardware(TexelFormat),
 }
@@ -103,7 +103,7 @@ impl GpuPath {
     /// The core [`Path`].
     pub fn path(self) -> Path {
         match self {
-            GpuPath::Software => Path::Exact,
+            GpuPath::Exact => Path::Exact,
             GpuPath::Hardware(_) => Path::Hardware,
         }
     }
@@ -111,7 +111,7 @@ impl GpuPath {
     /// The texel format of a hardware path.
     pub fn format(self) -> Option<TexelFormat> {
         match self {
-            GpuPath::Software => None,
+            GpuPath::Exact => None,
             GpuPath::Hardware(f) => Some(f),
         }
     }
@@ -133,7 +133,7 @@ impl Default for SamplerOptions {
     /// The software path with mips.
     fn default() -> Self {
         SamplerOptions {
-            path: GpuPath::Software,
+            path: GpuPath::Exact,
             mips: true,
             hardware: HardwareOptions::default(),
         }

@@ -11,7 +11,7 @@
 //! For each canonical scene ([`meshcolors_conformance::scene::all_canonical`]: the suite's
 //! scenes and their per-pixel queries, built by the suite's own code) and each filter the
 //! scene declares:
-//! - **exact path** ([`GpuPath::Software`]): every query's color has the bits of the CPU `f32`
+//! - **exact path** ([`GpuPath::Exact`]): every query's color has the bits of the CPU `f32`
 //!   path, [`meshcolors::filter::sample`] (as the native GPU tests require on lavapipe);
 //! - **hardware path**, every format the device can filter ([`GpuPath::Hardware`]): the
 //!   device's filter rule is calibrated through the device itself ([`calibrate_format`], the
@@ -179,7 +179,7 @@ impl Check {
     /// One line for the log: scene, path, filter, verdict, max error, pixels differing.
     pub fn line(&self) -> String {
         let path = match self.path {
-            GpuPath::Software => "exact".to_string(),
+            GpuPath::Exact => "exact".to_string(),
             GpuPath::Hardware(f) => format!("hardware {f}"),
         };
         let verdict = if self.passed() { "ok" } else { "FAILED" };
@@ -273,7 +273,7 @@ pub async fn scene_checks(
     let mut got = vec![Color::ZERO; queries.len()];
 
     let options = SamplerOptions {
-        path: GpuPath::Software,
+        path: GpuPath::Exact,
         mips,
         ..SamplerOptions::default()
     };
@@ -286,7 +286,7 @@ pub async fn scene_checks(
             .collect::<Result<Vec<_>, _>>()?;
         report.checks.push(bit_check(
             &scene.name,
-            GpuPath::Software,
+            GpuPath::Exact,
             f,
             "the CPU f32 path (meshcolors::filter::sample), bit-exact".into(),
             &want,
@@ -427,7 +427,7 @@ impl RenderCheck {
     /// One line for the log.
     pub fn line(&self) -> String {
         let path = match self.path {
-            GpuPath::Software => "exact".to_string(),
+            GpuPath::Exact => "exact".to_string(),
             GpuPath::Hardware(f) => format!("hardware {f}"),
         };
         let verdict = if self.passed() { "ok" } else { "FAILED" };
@@ -464,10 +464,8 @@ pub async fn render_checks(
     rules: &[(TexelFormat, Calibration)],
 ) -> Result<Vec<RenderCheck>, Error> {
     let edges = scene.gbuffer.edge_mask();
-    let mut runs: Vec<(GpuPath, Filter, Option<&Calibration>)> = scene
-        .filters()
-        .map(|f| (GpuPath::Software, f, None))
-        .collect();
+    let mut runs: Vec<(GpuPath, Filter, Option<&Calibration>)> =
+        scene.filters().map(|f| (GpuPath::Exact, f, None)).collect();
     if let Some(last) = scene.filters().last() {
         for (format, calibration) in rules {
             let options = SamplerOptions {
@@ -510,7 +508,7 @@ pub async fn render_checks(
             _ => None,
         };
         let split = match (path, &model, calibration) {
-            (GpuPath::Software, _, _) => {
+            (GpuPath::Exact, _, _) => {
                 let qs = r.render_queries_offscreen_async(w, h, vp).await?;
                 Ok(raster_split::split(scene, filter, &qs.pixels, &img.pixels)?)
             }
@@ -581,14 +579,7 @@ mod tests {
     use super::*;
 
     fn check(want: &[Color], got: &[Color]) -> Check {
-        bit_check(
-            "s",
-            GpuPath::Software,
-            Filter::Linear,
-            "r".into(),
-            want,
-            got,
-        )
+        bit_check("s", GpuPath::Exact, Filter::Linear, "r".into(), want, got)
     }
 
     #[test]
@@ -622,7 +613,7 @@ mod tests {
     fn a_render_passes_only_with_pixels_compared_and_equal_coverage() {
         let mut r = RenderCheck {
             scene: "s".into(),
-            path: GpuPath::Software,
+            path: GpuPath::Exact,
             filter: Filter::Nearest,
             compared: 10,
             coverage_mismatch: 0,
