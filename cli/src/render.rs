@@ -351,7 +351,7 @@ mod gpu {
     /// target read back.
     #[cfg(feature = "vulkan")]
     pub(super) fn vulkan(job: &Job<'_>) -> Result<Frame, Failure> {
-        use meshcolors_vulkan::{Context, ContextDesc, GpuPath, RenderOptions, Renderer};
+        use meshcolors_vulkan::{GpuContext, GpuPath, HeadlessOptions, RenderOptions, Renderer};
         let Job {
             chain,
             positions,
@@ -362,7 +362,7 @@ mod gpu {
         } = *job;
         let fail = |e: meshcolors::Error| Failure::new(Exit::Backend, "vulkan", e);
         let _spin = v.spinner("rendering (vulkan)");
-        let ctx = Context::new(&ContextDesc::default())
+        let ctx = GpuContext::headless(&HeadlessOptions::default())
             .map_err(|e| Failure::new(Exit::Backend, "vulkan", e))?;
         let options = RenderOptions {
             path: match path {

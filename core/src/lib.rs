@@ -88,6 +88,7 @@ pub mod render_mesh;
 mod resolution;
 mod sampler;
 pub mod shapes;
+pub mod srgb;
 mod topology;
 
 pub use capabilities::{Capabilities, FilterPrecision, FilterSet, Requirements, TexelFormat};

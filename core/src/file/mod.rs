@@ -41,7 +41,6 @@
 
 mod crc32;
 mod read;
-mod srgb;
 mod write;
 
 use std::path::Path;
@@ -52,7 +51,9 @@ use crate::{Error, FileProblem, Limits, MeshColors, MipChain};
 
 pub use crc32::crc32;
 pub use read::{read, read_with_len};
-pub use srgb::{srgb_decode, srgb_encode};
+// The curve lives outside this feature (`crate::srgb`); read and write reach it as `super::srgb`.
+use crate::srgb;
+pub use crate::srgb::{srgb_decode, srgb_encode};
 pub use write::write;
 
 /// The first 8 bytes of every file: `\x89 M C L \r \n \x1a \n`. The non-ASCII first byte and

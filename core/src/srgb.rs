@@ -1,5 +1,7 @@
-//! The sRGB transfer curve (IEC 61966-2-1) for the 8-bit sample encoding, in `f64` through
-//! `libm`, so that the codes are the same on every platform.
+//! The sRGB transfer curve (IEC 61966-2-1) between linear values and 8-bit codes: the
+//! `.meshcolors` file's sRGB sample encoding and every sRGB image the GPU layer writes
+//! (`meshcolors_gpu::frame`). In `f64` through `libm`, so that the codes are the same on
+//! every platform (no_std).
 
 /// Linear `[0, 1]` to the sRGB code `round(255 oetf(x))`, rounding half up; `x` outside
 /// `[0, 1]` is clamped (the writer refuses such values before it gets here).
@@ -25,7 +27,8 @@ pub fn srgb_decode(c: u8) -> f32 {
     l as f32
 }
 
-/// [`srgb_decode`] of every code.
+/// [`srgb_decode`] of every code (the file reader's table).
+#[cfg(feature = "file")]
 pub(crate) fn decode_table() -> [f32; 256] {
     core::array::from_fn(|c| srgb_decode(c as u8))
 }
