@@ -16,7 +16,9 @@ use std::process::ExitCode;
 
 use meshcolors::glam::{Mat4, Vec3, Vec4};
 use meshcolors::{Filter, MeshColors, MipChain, Resolution, TexelFormat, Topology};
-use meshcolors_vulkan::{Context, ContextDesc, GpuPath, RenderOptions, Renderer, Validation};
+use meshcolors_vulkan::{
+    GpuContext, GpuPath, HeadlessOptions, RenderOptions, Renderer, Validation,
+};
 
 struct Args {
     obj: Option<String>,
@@ -123,13 +125,13 @@ fn run() -> Result<(), String> {
     })
     .map_err(|e| e.to_string())?;
     let chain = MipChain::try_build(&mc).map_err(|e| e.to_string())?;
-    let ctx = Context::new(&ContextDesc {
+    let ctx = GpuContext::headless(&HeadlessOptions {
         validation: if a.validation {
             Validation::Required
         } else {
             Validation::Off
         },
-        ..ContextDesc::default()
+        ..HeadlessOptions::default()
     })
     .map_err(|e| e.to_string())?;
     let info = ctx.info();

@@ -38,9 +38,9 @@ pub struct DeviceSelector {
     pub name_contains: Option<String>,
 }
 
-/// How to create a [`Context`].
+/// How to create a [`GpuContext`].
 #[derive(Debug, Clone, Default, PartialEq, Eq)]
-pub struct ContextDesc {
+pub struct HeadlessOptions {
     /// Validation layer policy.
     pub validation: Validation,
     /// Device choice.
@@ -49,7 +49,7 @@ pub struct ContextDesc {
     pub loader_path: Option<std::path::PathBuf>,
 }
 
-/// Why a [`Context`] could not be created. The first two mean "no Vulkan here": a test skips on
+/// Why a [`GpuContext`] could not be created. The first two mean "no Vulkan here": a test skips on
 /// them unless `MESHCOLORS_REQUIRE_GPU=1`.
 #[derive(Debug, Clone, PartialEq)]
 pub enum InitError {
@@ -209,7 +209,7 @@ impl Drop for Shared {
     }
 }
 
-/// Handles a caller already owns, for [`Context::from_raw`].
+/// Handles a caller already owns, for [`GpuContext::from_raw`].
 #[derive(Clone)]
 pub struct RawHandles {
     /// The loader entry points.
@@ -237,7 +237,7 @@ impl std::fmt::Debug for RawHandles {
 
 /// A Vulkan device and queue, owned or borrowed; cheap to clone (an `Arc`).
 #[derive(Debug, Clone)]
-pub struct Context {
+pub struct GpuContext {
     pub(crate) shared: Arc<Shared>,
 }
 
@@ -279,11 +279,11 @@ fn debug_utils_available(entry: &ash::Entry) -> bool {
         .any(|e| e.extension_name_as_c_str() == Ok(ash::ext::debug_utils::NAME))
 }
 
-impl Context {
+impl GpuContext {
     /// Creates an instance and a headless device: the first device matching `desc.selector`,
     /// discrete before integrated before virtual before CPU, with one queue that does graphics,
     /// compute and transfer.
-    pub fn new(desc: &ContextDesc) -> Result<Context, InitError> {
+    pub fn headless(desc: &HeadlessOptions) -> Result<GpuContext, InitError> {
         // SAFETY: loading the loader library runs its initialisers; we keep the library loaded
         // (inside `Entry`) for as long as any Vulkan object exists.
         let entry = unsafe {
@@ -398,7 +398,7 @@ impl Context {
     /// `instance`, `queue` of family `queue_family` of `device`, which must support graphics,
     /// compute and transfer), and must outlive every object created through the context. The
     /// caller must not use `queue` from another thread while this crate submits to it.
-    pub unsafe fn from_raw(raw: RawHandles) -> Result<Context, Error> {
+    pub unsafe fn from_raw(raw: RawHandles) -> Result<GpuContext, Error> {
         let features = vk::PhysicalDeviceFeatures::default();
         Self::finish(
             raw.entry,
@@ -431,7 +431,7 @@ impl Context {
         messenger: Option<(ash::ext::debug_utils::Instance, vk::DebugUtilsMessengerEXT)>,
         log: Arc<ValidationLog>,
         features: vk::PhysicalDeviceFeatures,
-    ) -> Result<Context, Error> {
+    ) -> Result<GpuContext, Error> {
         // SAFETY: `physical` is a device of `instance`.
         let props = unsafe { instance.get_physical_device_properties(physical) };
         // SAFETY: as above.
@@ -459,7 +459,7 @@ impl Context {
                 return Err(vk_err(r, "vkCreateCommandPool"));
             }
         };
-        Ok(Context {
+        Ok(GpuContext {
             shared: Arc::new(Shared {
                 entry,
                 instance,
@@ -538,7 +538,14 @@ impl Context {
         }
     }
 
-    /// Facts about the device.
+    /// The device in words, for logs and reports: its name, type and Vulkan version.
+    pub fn describe(&self) -> String {
+        let i = self.info();
+        format!("{} ({}, Vulkan {})", i.name, i.device_type, i.api_version)
+    }
+
+    /// Facts about the device (name, precision, limits), structured; [`GpuContext::describe`]
+    /// is the one-line description.
     pub fn info(&self) -> DeviceInfo {
         let p = &self.shared.props;
         let v = p.api_version;
@@ -650,7 +657,7 @@ impl Context {
     }
 }
 
-/// Destroys a half-built instance (and its messenger) when `Context::new` fails midway.
+/// Destroys a half-built instance (and its messenger) when `GpuContext::headless` fails midway.
 struct InstanceGuard {
     instance: Option<ash::Instance>,
     messenger: Option<(ash::ext::debug_utils::Instance, vk::DebugUtilsMessengerEXT)>,

@@ -8,7 +8,7 @@ use meshcolors_gpu::{COLOR_BYTES, DenseLattice, dense_len};
 
 pub(crate) use meshcolors_gpu::{ExactParams as Params, filter_code};
 
-use crate::{Buffer, Context, Location};
+use crate::{Buffer, GpuContext, Location};
 
 /// The dense lattice on the device.
 #[derive(Debug)]
@@ -22,7 +22,7 @@ pub(crate) struct DenseBuffers {
 impl DenseBuffers {
     /// Builds and uploads the dense layout of `chain` (all levels when `mips`, else each
     /// face's finest), after checking the sizes against the device's limits.
-    pub(crate) fn upload(ctx: &Context, chain: &MipChain, mips: bool) -> Result<Self, Error> {
+    pub(crate) fn upload(ctx: &GpuContext, chain: &MipChain, mips: bool) -> Result<Self, Error> {
         let n = dense_len(chain, mips);
         let limit = u64::from(ctx.limits().max_storage_buffer_range);
         let color_bytes = n.saturating_mul(COLOR_BYTES);

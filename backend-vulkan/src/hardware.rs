@@ -19,7 +19,7 @@ use meshcolors::layout::TextureLayout;
 use meshcolors::{Capabilities, Error, Filter, MipChain, TexelFormat};
 use meshcolors_gpu::{HardwarePlan, HwParams, LevelEntry, MAX_LEVELS};
 
-use crate::{Buffer, Context, Image, ImageDesc, Location, Region, TextureSampler};
+use crate::{Buffer, GpuContext, Image, ImageDesc, Location, Region, TextureSampler};
 
 /// How the hardware path lays the colors out; shared with the wgpu backend.
 pub use meshcolors_gpu::HardwareOptions;
@@ -34,7 +34,7 @@ pub(crate) const fn texel_format(f: TexelFormat) -> vk::Format {
 }
 
 /// [`Error::Unsupported`] unless the device can sample `format` with a linear filter.
-pub fn check_filterable(ctx: &Context, format: TexelFormat) -> Result<(), Error> {
+pub fn check_filterable(ctx: &GpuContext, format: TexelFormat) -> Result<(), Error> {
     let need = vk::FormatFeatureFlags::SAMPLED_IMAGE
         | vk::FormatFeatureFlags::SAMPLED_IMAGE_FILTER_LINEAR
         | vk::FormatFeatureFlags::TRANSFER_DST;
@@ -51,7 +51,7 @@ pub fn check_filterable(ctx: &Context, format: TexelFormat) -> Result<(), Error>
 }
 
 /// The formats the device can filter, of [`TexelFormat::ALL`].
-pub fn filterable_formats(ctx: &Context) -> Vec<TexelFormat> {
+pub fn filterable_formats(ctx: &GpuContext) -> Vec<TexelFormat> {
     TexelFormat::ALL
         .into_iter()
         .filter(|f| check_filterable(ctx, *f).is_ok())
@@ -61,7 +61,7 @@ pub fn filterable_formats(ctx: &Context) -> Vec<TexelFormat> {
 /// What the hardware path with `format` and `options` can do on `ctx`'s device (the format
 /// is not checked here: see [`check_filterable`]).
 pub(crate) fn capabilities(
-    ctx: &Context,
+    ctx: &GpuContext,
     format: TexelFormat,
     options: HardwareOptions,
     mips: bool,
@@ -96,7 +96,7 @@ pub(crate) struct HwData {
 
 impl HwData {
     pub(crate) fn new(
-        ctx: &Context,
+        ctx: &GpuContext,
         chain: &MipChain,
         format: TexelFormat,
         options: HardwareOptions,
@@ -201,7 +201,7 @@ impl HwData {
         }
     }
 
-    pub(crate) fn capabilities(&self, ctx: &Context) -> Capabilities {
+    pub(crate) fn capabilities(&self, ctx: &GpuContext) -> Capabilities {
         capabilities(ctx, self.format, self.options, self.mips)
     }
 

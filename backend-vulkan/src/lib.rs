@@ -1,7 +1,7 @@
 //! Vulkan backend for mesh colors, on [`ash`].
 //!
-//! It creates its own headless instance and device ([`Context::new`]) or wraps the caller's
-//! ([`Context::from_raw`]), and runs the workspace's one set of WGSL shaders, translated to
+//! It creates its own headless instance and device ([`GpuContext::headless`]) or wraps the caller's
+//! ([`GpuContext::from_raw`]), and runs the workspace's one set of WGSL shaders, translated to
 //! SPIR-V by naga at run time ([`shader::compile`]), with descriptor layouts taken from the
 //! shaders' own `@group`/`@binding` declarations.
 //!
@@ -9,10 +9,10 @@
 //! ```no_run
 //! use meshcolors::glam::Vec4;
 //! use meshcolors::{Filter, MeshColors, MipChain, Query, Resolution, Sampler, TexelFormat, Topology};
-//! use meshcolors_vulkan::{Context, ContextDesc, GpuPath, SamplerOptions, VulkanSampler};
+//! use meshcolors_vulkan::{GpuContext, HeadlessOptions, GpuPath, SamplerOptions, VulkanSampler};
 //!
-//! let ctx = Context::new(&ContextDesc::default())?;
-//! println!("{:?}", ctx.info());
+//! let ctx = GpuContext::headless(&HeadlessOptions::default())?;
+//! println!("{}", ctx.describe());
 //! let topo = Topology::from_triangles(&[[0, 1, 2]], 3)?;
 //! let colors = MeshColors::from_vertex_colors(
 //!     topo,
@@ -77,8 +77,8 @@ pub mod shader;
 
 pub use ash;
 pub use context::{
-    Context, ContextDesc, DeviceInfo, DeviceSelector, InitError, RawHandles, VALIDATION_LAYER,
-    Validation, ValidationLog, ValidationMessage,
+    DeviceInfo, DeviceSelector, GpuContext, HeadlessOptions, InitError, RawHandles,
+    VALIDATION_LAYER, Validation, ValidationLog, ValidationMessage,
 };
 pub use hardware::{HardwareOptions, check_filterable, filterable_formats};
 pub use memory::{Buffer, Image, ImageDesc, Location, Region, TextureSampler};

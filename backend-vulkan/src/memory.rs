@@ -12,7 +12,7 @@ use std::sync::Arc;
 use ash::vk;
 use meshcolors::Error;
 
-use crate::Context;
+use crate::GpuContext;
 use crate::context::Shared;
 use crate::conv::{vk_err, vk_result};
 
@@ -101,7 +101,7 @@ impl Buffer {
     /// size exceeds the memory heap (or, for storage buffers, `maxStorageBufferRange`),
     /// [`Error::Backend`] when Vulkan fails (out of memory included).
     pub fn new(
-        ctx: &Context,
+        ctx: &GpuContext,
         size: u64,
         usage: vk::BufferUsageFlags,
         location: Location,
@@ -177,7 +177,7 @@ impl Buffer {
 
     /// A buffer holding `data`.
     pub fn with_data(
-        ctx: &Context,
+        ctx: &GpuContext,
         data: &[u8],
         usage: vk::BufferUsageFlags,
         location: Location,
@@ -211,7 +211,7 @@ impl Buffer {
 
     /// Writes `data` at `offset`, through a staging buffer when the memory is not mappable.
     /// The caller must not have GPU work using the range in flight (every submit here waits).
-    pub fn write(&self, ctx: &Context, offset: u64, data: &[u8]) -> Result<(), Error> {
+    pub fn write(&self, ctx: &GpuContext, offset: u64, data: &[u8]) -> Result<(), Error> {
         self.check_range(offset, data.len())?;
         if data.is_empty() {
             return Ok(());
@@ -250,7 +250,7 @@ impl Buffer {
     }
 
     /// Reads `out.len()` bytes from `offset`.
-    pub fn read(&self, ctx: &Context, offset: u64, out: &mut [u8]) -> Result<(), Error> {
+    pub fn read(&self, ctx: &GpuContext, offset: u64, out: &mut [u8]) -> Result<(), Error> {
         self.check_range(offset, out.len())?;
         if out.is_empty() {
             return Ok(());
@@ -369,7 +369,7 @@ impl Image {
     /// `maxImageDimension2D`, [`Error::Unsupported`] when the format lacks a feature `usage`
     /// needs, [`Error::Backend`] on Vulkan failure.
     pub fn new(
-        ctx: &Context,
+        ctx: &GpuContext,
         width: u32,
         height: u32,
         format: vk::Format,
@@ -391,7 +391,7 @@ impl Image {
 
     /// An image with layers and mips. Errors as [`Image::new`], plus [`Error::TooLarge`] past
     /// `maxImageArrayLayers` or more mips than the size has.
-    pub fn with_desc(ctx: &Context, desc: &ImageDesc) -> Result<Image, Error> {
+    pub fn with_desc(ctx: &GpuContext, desc: &ImageDesc) -> Result<Image, Error> {
         let &ImageDesc {
             width,
             height,
@@ -555,7 +555,7 @@ impl Image {
     /// `final_layout`.
     pub fn upload(
         &self,
-        ctx: &Context,
+        ctx: &GpuContext,
         data: &[u8],
         final_layout: vk::ImageLayout,
     ) -> Result<(), Error> {
@@ -606,7 +606,7 @@ impl Image {
     /// weight of 0).
     pub fn upload_regions(
         &self,
-        ctx: &Context,
+        ctx: &GpuContext,
         regions: &[Region<'_>],
         final_layout: vk::ImageLayout,
     ) -> Result<(), Error> {
@@ -744,7 +744,7 @@ impl Image {
 
     /// Reads the texels of a one-layer, one-mip image back, tightly packed; `layout` is the
     /// layout the image is in now, and it is left in that layout.
-    pub fn read(&self, ctx: &Context, layout: vk::ImageLayout) -> Result<Vec<u8>, Error> {
+    pub fn read(&self, ctx: &GpuContext, layout: vk::ImageLayout) -> Result<Vec<u8>, Error> {
         let n = self.byte_len()?;
         let staging = Buffer::new(ctx, n as u64, vk::BufferUsageFlags::empty(), Location::Host)?;
         let d = &self.sh.device;
@@ -837,7 +837,7 @@ pub struct TextureSampler {
 impl TextureSampler {
     /// A sampler with `filter` for magnification and minification, nearest mip selection (the
     /// shaders name the mip explicitly), clamp to edge, normalised coordinates.
-    pub fn new(ctx: &Context, filter: vk::Filter) -> Result<TextureSampler, Error> {
+    pub fn new(ctx: &GpuContext, filter: vk::Filter) -> Result<TextureSampler, Error> {
         let info = vk::SamplerCreateInfo::default()
             .mag_filter(filter)
             .min_filter(filter)
@@ -858,8 +858,8 @@ impl TextureSampler {
 
     /// An anisotropic sampler: linear magnification, minification and mip filters,
     /// anisotropy on with clamp `max_anisotropy`, clamp to edge. The device must have had
-    /// `samplerAnisotropy` enabled ([`Context::max_sampler_anisotropy`]).
-    pub fn anisotropic(ctx: &Context, max_anisotropy: f32) -> Result<TextureSampler, Error> {
+    /// `samplerAnisotropy` enabled ([`GpuContext::max_sampler_anisotropy`]).
+    pub fn anisotropic(ctx: &GpuContext, max_anisotropy: f32) -> Result<TextureSampler, Error> {
         let info = vk::SamplerCreateInfo::default()
             .mag_filter(vk::Filter::LINEAR)
             .min_filter(vk::Filter::LINEAR)

@@ -12,7 +12,7 @@ use std::sync::Arc;
 use ash::vk;
 use meshcolors::Error;
 
-use crate::Context;
+use crate::GpuContext;
 use crate::context::{Shared, cstring};
 use crate::conv::vk_err;
 use crate::memory::{Buffer, Image, TextureSampler};
@@ -324,7 +324,7 @@ impl std::fmt::Debug for ComputePipeline {
 
 impl ComputePipeline {
     /// A pipeline for the compute entry point `spirv`, its layout derived from its bindings.
-    pub fn new(ctx: &Context, spirv: &Spirv) -> Result<ComputePipeline, Error> {
+    pub fn new(ctx: &GpuContext, spirv: &Spirv) -> Result<ComputePipeline, Error> {
         let sh = &ctx.shared;
         let lim = &sh.props.limits;
         let wg = spirv.workgroup_size;
@@ -369,7 +369,7 @@ impl ComputePipeline {
     /// Vulkan failure.
     pub fn dispatch(
         &self,
-        ctx: &Context,
+        ctx: &GpuContext,
         binds: &[Bind<'_>],
         groups: [u32; 3],
     ) -> Result<(), Error> {
@@ -542,7 +542,7 @@ impl std::fmt::Debug for GraphicsPipeline {
 impl GraphicsPipeline {
     /// A pipeline from a vertex and a fragment entry point.
     pub fn new(
-        ctx: &Context,
+        ctx: &GpuContext,
         vertex: &Spirv,
         fragment: &Spirv,
         desc: TargetDesc,
@@ -660,7 +660,7 @@ impl GraphicsPipeline {
     #[expect(clippy::too_many_arguments, reason = "one call draws one frame")]
     pub fn draw(
         &self,
-        ctx: &Context,
+        ctx: &GpuContext,
         color: &Image,
         depth: Option<&Image>,
         clear: [f32; 4],

@@ -21,7 +21,7 @@ use crate::dense::{DenseBuffers, Params, filter_code};
 use crate::hardware::{HardwareOptions, HwData};
 use crate::shader::{Stage, compile};
 use crate::{
-    Bind, Buffer, Context, GpuPath, GraphicsPipeline, Image, Location, Resource, TargetDesc,
+    Bind, Buffer, GpuContext, GpuPath, GraphicsPipeline, Image, Location, Resource, TargetDesc,
 };
 
 // `Renderer::with_render_mesh`: a child module, so that it sets the vertex buffer.
@@ -68,7 +68,7 @@ pub struct RenderOptions {
     /// Hardware anisotropic filtering with this clamp (1 to 16 and at most the device's
     /// `maxSamplerAnisotropy`; `None`, the default: off). Only on the hardware path, with
     /// [`Filter::Trilinear`] and a layout of one mip (tight levels), on a device with
-    /// `samplerAnisotropy` ([`Context::max_sampler_anisotropy`]): the fragment shader
+    /// `samplerAnisotropy` ([`GpuContext::max_sampler_anisotropy`]): the fragment shader
     /// (`fs_hw_aniso`) picks the levels as the CPU texture-unit model's rule does
     /// (`lod - log2(N)`) and reads each with `textureSampleGrad` through an anisotropic
     /// sampler, the device placing and weighing the probes (so it is not bit-equal to the
@@ -82,7 +82,7 @@ pub const MAX_ANISOTROPY: u16 = 16;
 /// Whether `options` can render anisotropically on `ctx`: [`Error::Unsupported`] naming why
 /// not (no `samplerAnisotropy`, a clamp outside 1 to [`MAX_ANISOTROPY`] or above the device's,
 /// the software path, a filter other than trilinear). `Ok` for `anisotropic: None`.
-pub fn check_anisotropic(ctx: &Context, options: &RenderOptions) -> Result<(), Error> {
+pub fn check_anisotropic(ctx: &GpuContext, options: &RenderOptions) -> Result<(), Error> {
     let Some(n) = options.anisotropic else {
         return Ok(());
     };
@@ -213,7 +213,7 @@ enum Scene {
 /// Draws one mesh with mesh colors.
 #[derive(Debug)]
 pub struct Renderer {
-    ctx: Context,
+    ctx: GpuContext,
     options: RenderOptions,
     pipeline: GraphicsPipeline,
     scene: Scene,
@@ -232,7 +232,7 @@ impl Renderer {
     /// cannot render to or (hardware path) filter, and for an anisotropic mode the device or
     /// the options cannot do ([`check_anisotropic`]), [`Error::Backend`] for device failures.
     pub fn new(
-        ctx: &Context,
+        ctx: &GpuContext,
         chain: &MipChain,
         positions: &[Vec3],
         options: RenderOptions,

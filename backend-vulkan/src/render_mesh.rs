@@ -15,7 +15,7 @@ use meshcolors::render_mesh::RenderMesh;
 use meshcolors::{Error, MipChain};
 
 use super::{ExactVertex, HwVertex, RenderOptions, Renderer, Scene};
-use crate::{Buffer, Context, Location};
+use crate::{Buffer, GpuContext, Location};
 
 impl Renderer {
     /// A renderer that draws `mesh` with the colors of `chain`, the color mesh `mesh` was
@@ -26,7 +26,7 @@ impl Renderer {
     /// Errors: [`Error::LengthMismatch`] when `mesh` was built on a mesh of another face
     /// count, and those of [`Renderer::new`].
     pub fn with_render_mesh(
-        ctx: &Context,
+        ctx: &GpuContext,
         chain: &MipChain,
         mesh: &RenderMesh,
         options: RenderOptions,

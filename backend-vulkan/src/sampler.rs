@@ -20,7 +20,7 @@ use meshcolors_gpu::{
 use crate::dense::{DenseBuffers, Params};
 use crate::hardware::HwData;
 use crate::shader::{Stage, compile};
-use crate::{Bind, Buffer, ComputePipeline, Context, Location, Resource};
+use crate::{Bind, Buffer, ComputePipeline, GpuContext, Location, Resource};
 
 /// Which path a sampler or renderer takes, and how to build a [`VulkanSampler`]: shared
 /// with the wgpu backend.
@@ -51,7 +51,7 @@ struct Batch {
 }
 
 impl Batch {
-    fn new(ctx: &Context, capacity: u64) -> Result<Batch, Error> {
+    fn new(ctx: &GpuContext, capacity: u64) -> Result<Batch, Error> {
         let s = vk::BufferUsageFlags::STORAGE_BUFFER;
         Ok(Batch {
             // Large enough for either path's parameters.
@@ -71,7 +71,7 @@ impl Batch {
 /// [`meshcolors::Sampler`] on a Vulkan device.
 #[derive(Debug)]
 pub struct VulkanSampler {
-    ctx: Context,
+    ctx: GpuContext,
     topo: Arc<Topology>,
     face_levels: Vec<u8>,
     options: SamplerOptions,
@@ -81,7 +81,7 @@ pub struct VulkanSampler {
     batch: Option<Batch>,
 }
 
-fn software_caps(ctx: &Context, mips: bool) -> Capabilities {
+fn software_caps(ctx: &GpuContext, mips: bool) -> Capabilities {
     software_capabilities(u64::from(ctx.limits().max_storage_buffer_range), mips)
 }
 
@@ -89,7 +89,10 @@ impl VulkanSampler {
     /// What a sampler built with `options` would report, without building one: for a
     /// registry that lists configurations before it has a mesh. Errors:
     /// [`Error::Unsupported`] for a hardware format the device cannot filter.
-    pub fn capabilities_for(ctx: &Context, options: SamplerOptions) -> Result<Capabilities, Error> {
+    pub fn capabilities_for(
+        ctx: &GpuContext,
+        options: SamplerOptions,
+    ) -> Result<Capabilities, Error> {
         match options.path {
             GpuPath::Exact => Ok(software_caps(ctx, options.mips)),
             GpuPath::Hardware(format) => {
@@ -109,7 +112,7 @@ impl VulkanSampler {
     /// Errors: [`Error::TooLarge`] when the data exceeds the device's limits,
     /// [`Error::Unsupported`] for the hardware path (see the crate docs), [`Error::Backend`]
     /// for device failures.
-    pub fn new(ctx: &Context, chain: &MipChain, options: SamplerOptions) -> Result<Self, Error> {
+    pub fn new(ctx: &GpuContext, chain: &MipChain, options: SamplerOptions) -> Result<Self, Error> {
         let topo = chain.shared_topology().clone();
         let faces = topo.face_count();
         let face_levels: Vec<u8> = (0..faces).map(|f| chain.face_level(f)).collect();
@@ -179,7 +182,7 @@ impl VulkanSampler {
     }
 
     /// The device it runs on.
-    pub fn context(&self) -> &Context {
+    pub fn context(&self) -> &GpuContext {
         &self.ctx
     }
 }

@@ -84,7 +84,7 @@ fn rms(gold: &[Option<DVec4>], img: &[Vec4]) -> (f64, usize) {
 }
 
 fn render(
-    ctx: &meshcolors_vulkan::Context,
+    ctx: &meshcolors_vulkan::GpuContext,
     chain: &MipChain,
     positions: &[Vec3],
     cam: &Camera,

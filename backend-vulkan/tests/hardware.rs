@@ -11,7 +11,7 @@ use meshcolors::layout::{LevelPlacement, Packing, UnormStrategy};
 use meshcolors::{Color, Error, Filter, MipChain, Query, Sampler, TexelFormat};
 use meshcolors_cpu::TextureUnitSampler;
 use meshcolors_vulkan::{
-    Context, GpuPath, HardwareOptions, SamplerOptions, VulkanSampler, filterable_formats,
+    GpuContext, GpuPath, HardwareOptions, SamplerOptions, VulkanSampler, filterable_formats,
 };
 use scene::{Rng, colored_sphere};
 
@@ -53,7 +53,7 @@ fn tolerance(lavapipe: bool, format: TexelFormat, unorm: UnormStrategy) -> f32 {
 }
 
 fn compare(
-    ctx: &Context,
+    ctx: &GpuContext,
     chain: &MipChain,
     format: TexelFormat,
     hw: HardwareOptions,

@@ -9,8 +9,8 @@ use common::with_context;
 use meshcolors::Error;
 use meshcolors_vulkan::shader::{BindingKind, Stage, compile};
 use meshcolors_vulkan::{
-    Bind, Buffer, ComputePipeline, Context, ContextDesc, DeviceSelector, GraphicsPipeline, Image,
-    InitError, Location, Resource, TargetDesc, TextureSampler,
+    Bind, Buffer, ComputePipeline, DeviceSelector, GpuContext, GraphicsPipeline, HeadlessOptions,
+    Image, InitError, Location, Resource, TargetDesc, TextureSampler,
 };
 
 /// A kernel of this test only: `out[n] = a[n] * p.scale + b[n] + f32(n)`.
@@ -583,17 +583,17 @@ fn sizes_over_limits_are_typed_errors() {
 #[test]
 fn no_matching_device_and_no_loader_are_typed() {
     let _ = with_context("no_matching_device_and_no_loader_are_typed", |_ctx| {});
-    let e = Context::new(&ContextDesc {
+    let e = GpuContext::headless(&HeadlessOptions {
         loader_path: Some("/nonexistent/libvulkan.so.1".into()),
-        ..ContextDesc::default()
+        ..HeadlessOptions::default()
     })
     .unwrap_err();
     assert!(matches!(e, InitError::NoLoader(_)), "{e}");
-    let r = Context::new(&ContextDesc {
+    let r = GpuContext::headless(&HeadlessOptions {
         selector: DeviceSelector {
             name_contains: Some("no such device name 1234".into()),
         },
-        ..ContextDesc::default()
+        ..HeadlessOptions::default()
     });
     match r {
         Err(InitError::NoDevice(m)) => eprintln!("{m}"),
@@ -605,7 +605,7 @@ fn no_matching_device_and_no_loader_are_typed() {
     }
 }
 
-/// A device the caller created: wrapped with `Context::from_raw`, used, and dropped without
+/// A device the caller created: wrapped with `GpuContext::from_raw`, used, and dropped without
 /// destroying the caller's device, which the caller then destroys and must still be able to
 /// use. (The layer, enabled on the caller's instance without a messenger, prints any leak.)
 #[test]
@@ -693,7 +693,7 @@ fn callers_device_is_borrowed_not_owned() {
     };
     {
         // SAFETY: the handles belong together and outlive the context (dropped in this block).
-        let ctx = unsafe { Context::from_raw(raw) }.expect("wrap");
+        let ctx = unsafe { GpuContext::from_raw(raw) }.expect("wrap");
         assert!(!ctx.validation_enabled());
         let b = Buffer::with_data(
             &ctx,

@@ -4,12 +4,12 @@
 mod common;
 
 use ash::vk;
-use meshcolors_vulkan::{Context, ContextDesc, Validation};
+use meshcolors_vulkan::{GpuContext, HeadlessOptions, Validation};
 
-fn context() -> Option<Context> {
-    match Context::new(&ContextDesc {
+fn context() -> Option<GpuContext> {
+    match GpuContext::headless(&HeadlessOptions {
         validation: Validation::IfAvailable,
-        ..ContextDesc::default()
+        ..HeadlessOptions::default()
     }) {
         Ok(c) => Some(c),
         Err(e) => {

@@ -39,7 +39,7 @@ fn random_triangle(res: u32) -> MipChain {
 /// fragments' sample points within the bounds any conformant rasterizer meets against
 /// `meshcolors_cpu::raster`'s. Also: the background is untouched where nothing was drawn.
 fn flat_triangle(
-    ctx: &meshcolors_vulkan::Context,
+    ctx: &meshcolors_vulkan::GpuContext,
     chain: &MipChain,
     path: GpuPath,
     f: Filter,

@@ -15,7 +15,7 @@ use meshcolors::{
     Color, Error, Filter, MipChain, Query, Requirements, Sampler, SamplerInfo, TexelFormat,
 };
 use meshcolors_vulkan::{
-    Context, ContextDesc, GpuPath, RenderOptions, Renderer, SamplerOptions, VulkanSampler,
+    GpuContext, GpuPath, HeadlessOptions, RenderOptions, Renderer, SamplerOptions, VulkanSampler,
 };
 
 use crate::backends::{
@@ -28,12 +28,12 @@ use crate::gpu_tolerance::{
 use crate::scene::{BACKGROUND, Scene};
 use crate::tolerance::NamedTolerance;
 
-static DEVICE: OnceLock<Mutex<Result<Context, String>>> = OnceLock::new();
+static DEVICE: OnceLock<Mutex<Result<GpuContext, String>>> = OnceLock::new();
 
-fn device() -> Result<Context, String> {
+fn device() -> Result<GpuContext, String> {
     let m = DEVICE.get_or_init(|| {
         Mutex::new(
-            Context::new(&ContextDesc::default())
+            GpuContext::headless(&HeadlessOptions::default())
                 .map_err(|e| {
                     format!("{e} (lavapipe: `apt-get install mesa-vulkan-drivers libvulkan1`)")
                 })

@@ -8,7 +8,7 @@ use meshcolors::{Color, Filter, LayoutOptions, MipChain, Query, Sampler, TexelFo
 use meshcolors_cpu::TextureUnitConfig;
 use meshcolors_cpu::texture_unit::calibrate::calibrate;
 use meshcolors_vulkan::{
-    Context, ContextDesc, GpuPath, HardwareOptions, InitError, SamplerOptions, Validation,
+    GpuContext, GpuPath, HardwareOptions, HeadlessOptions, InitError, SamplerOptions, Validation,
     ValidationMessage, VulkanSampler,
 };
 
@@ -28,7 +28,7 @@ pub(crate) fn require_gpu() -> bool {
 
 /// Whether the Khronos layer is installed (then every test runs under it), as the loader sees
 /// it.
-pub(crate) fn layer_installed(ctx: &Context) -> bool {
+pub(crate) fn layer_installed(ctx: &GpuContext) -> bool {
     // SAFETY: a plain loader query with no preconditions.
     let layers = unsafe { ctx.entry().enumerate_instance_layer_properties() }.unwrap_or_default();
     layers
@@ -49,13 +49,13 @@ pub(crate) fn skipped(test: &str, reason: &str) {
 /// Runs `f` with a fresh context under the process-wide lock, destroys the context, and fails
 /// on any validation message. Returns `None` (after printing `skipped: ...`) when there is no
 /// Vulkan and `MESHCOLORS_REQUIRE_GPU` is not `1`.
-pub(crate) fn with_context<R>(name: &str, f: impl FnOnce(&Context) -> R) -> Option<R> {
+pub(crate) fn with_context<R>(name: &str, f: impl FnOnce(&GpuContext) -> R) -> Option<R> {
     let _guard = lock();
-    let desc = ContextDesc {
+    let desc = HeadlessOptions {
         validation: Validation::IfAvailable,
-        ..ContextDesc::default()
+        ..HeadlessOptions::default()
     };
-    let ctx = match Context::new(&desc) {
+    let ctx = match GpuContext::headless(&desc) {
         Ok(c) => c,
         Err(e @ (InitError::NoLoader(_) | InitError::NoDevice(_))) => {
             assert!(!require_gpu(), "{name}: MESHCOLORS_REQUIRE_GPU=1 but {e}");
@@ -95,7 +95,7 @@ pub(crate) fn with_context<R>(name: &str, f: impl FnOnce(&Context) -> R) -> Opti
 /// device; a non-power-of-two extent's extra rounding is not modelled. Panics (fails the
 /// test) when no modelled rule has the device's bits on every probe.
 pub(crate) fn model_config(
-    ctx: &Context,
+    ctx: &GpuContext,
     format: TexelFormat,
     hw: HardwareOptions,
 ) -> TextureUnitConfig {
