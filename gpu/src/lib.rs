@@ -29,6 +29,7 @@ extern crate alloc;
 mod capabilities;
 mod contract;
 mod dense;
+pub mod frame;
 mod options;
 mod plan;
 pub mod shaders;
@@ -38,6 +39,7 @@ mod tests;
 pub use capabilities::{hardware_capabilities, software_capabilities};
 pub use contract::*;
 pub use dense::{DenseLattice, dense_len};
+pub use frame::{CoordFrame, Frame, QueryFrame, ReadbackFormat};
 pub use options::{GpuPath, HardwareOptions, SamplerOptions};
 pub use plan::{HardwarePlan, LevelUpload, check_levels, chunk_capacity, finite_lods};
 
