@@ -47,7 +47,7 @@ use meshcolors::shapes::{self, Shape};
 use meshcolors::{
     Filter, FilterSet, MeshColors, Query, Requirements, Resolution, Sampler, Topology,
 };
-use meshcolors_cpu::{CpuSampler, Kernel, Mode};
+use meshcolors_cpu::{CpuSampler, Kernel, Levels, Mode};
 use rayon::prelude::*;
 use std::hint::black_box;
 use std::time::Instant;
@@ -246,12 +246,15 @@ fn sampling(c: &mut Criterion) {
         faces,
         values: Requirements::LDR,
     };
-    let mut sampler = CpuSampler::from_colors(&colors, &req, Mode::Exact).expect("fits");
+    let mut sampler = CpuSampler::from_colors(&colors, Levels::for_requirements(&req), Mode::Exact)
+        .expect("fits");
     let finest_req = Requirements {
         mips: false,
         ..req.clone()
     };
-    let mut finest = CpuSampler::from_colors(&colors, &finest_req, Mode::Exact).expect("fits");
+    let mut finest =
+        CpuSampler::from_colors(&colors, Levels::for_requirements(&finest_req), Mode::Exact)
+            .expect("fits");
     drop(colors);
     let big = Texture::new(sampler.lattice_bytes() / 16);
     let texture = Texture::new(texels);

@@ -33,7 +33,7 @@ use meshcolors::shapes::{self, Shape};
 use meshcolors::{
     Filter, FilterSet, MeshColors, Query, Requirements, Resolution, Sampler, Topology,
 };
-use meshcolors_cpu::{CpuSampler, Kernel, Mode};
+use meshcolors_cpu::{CpuSampler, Kernel, Levels, Mode};
 use std::hint::black_box;
 use std::time::Instant;
 
@@ -277,7 +277,8 @@ fn main() {
         faces,
         values: Requirements::LDR,
     };
-    let mut sampler = CpuSampler::from_colors(&colors, &req, Mode::Exact).expect("fits");
+    let mut sampler = CpuSampler::from_colors(&colors, Levels::for_requirements(&req), Mode::Exact)
+        .expect("fits");
     drop(colors);
     sampler.set_parallel(false);
     println!(

@@ -16,7 +16,7 @@
 //! ```
 //! use meshcolors::{Filter, FilterSet, MeshColors, MipChain, Query, Requirements, Resolution,
 //!     Sampler, Topology, filter, glam::Vec4};
-//! use meshcolors_cpu::{CpuSampler, Mode};
+//! use meshcolors_cpu::{CpuSampler, Levels, Mode};
 //!
 //! let topo = Topology::from_triangles(&[[0, 1, 2], [2, 1, 3]], 4)?;
 //! let res = [Resolution::new(8)?, Resolution::new(2)?];
@@ -26,7 +26,7 @@
 //! // the coarser levels.
 //! let req = Requirements::for_colors(&colors, FilterSet::ALL);
 //! assert!(req.mips && req.faces == 2 && req.values == [0.0, 1.0]);
-//! let mut sampler = CpuSampler::new(&chain, &req, Mode::Exact)?;
+//! let mut sampler = CpuSampler::new(&chain, Levels::for_requirements(&req), Mode::Exact)?;
 //! let queries = [Query::new(0, [0.5, 0.25, 0.25], 0.0), Query::new(1, [0.2, 0.3, 0.5], 1.3)];
 //! let mut out = [Vec4::ZERO; 2];
 //! sampler.sample(Filter::Trilinear, &queries, &mut out)?;
@@ -138,5 +138,5 @@ mod sampler;
 pub mod texture_unit;
 
 pub use camera::Camera;
-pub use sampler::{CpuSampler, Kernel, Mode};
+pub use sampler::{CpuSampler, Kernel, Levels, Mode};
 pub use texture_unit::{Fault, TextureUnitConfig, TextureUnitSampler, TrilinearMode, WeightRule};

@@ -21,6 +21,32 @@ pub enum Mode {
     Gold,
 }
 
+/// Which levels a [`CpuSampler`] holds: what it needs to know of a scene's [`Requirements`]
+/// (everything else a CPU sampler can always do, up to the data model's limits).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum Levels {
+    /// Each face's finest level only: nearest and linear at lod 0, and no more memory than the
+    /// colors themselves (expanded). A query reading a coarser level is refused.
+    Finest,
+    /// Every level of the mip chain: any filter at any lod.
+    All,
+}
+
+impl Levels {
+    /// [`Levels::All`] when `requirements.mips`, else [`Levels::Finest`].
+    pub fn for_requirements(requirements: &Requirements) -> Levels {
+        if requirements.mips {
+            Levels::All
+        } else {
+            Levels::Finest
+        }
+    }
+
+    fn mips(self) -> bool {
+        self == Levels::All
+    }
+}
+
 impl Mode {
     /// `"exact-f32"` or `"gold-f64"`.
     pub const fn name(self) -> &'static str {
@@ -85,58 +111,52 @@ pub struct CpuSampler {
 }
 
 impl CpuSampler {
-    /// A sampler for `chain`, holding the levels `requirements` need: every level when
-    /// `requirements.mips`, else each face's finest level only.
+    /// A sampler for `chain`, holding its `levels` ([`Levels::All`]: every level of the chain,
+    /// for any filter at any lod; [`Levels::Finest`]: each face's finest level only).
     ///
-    /// Errors: [`Error::Unsupported`] when the requirements exceed the [`Capabilities`] (this
-    /// backend's limits are those of the data model, so only requirements past
-    /// [`Resolution::MAX`] or `u32::MAX / 3` faces), [`Error::TooLarge`] or [`Error::Backend`]
-    /// when the expanded lattice does not fit in memory.
-    pub fn new(chain: &MipChain, requirements: &Requirements, mode: Mode) -> Result<Self, Error> {
+    /// Errors: [`Error::TooLarge`] or [`Error::Backend`] when the expanded lattice does not
+    /// fit the topology's [`Limits`](meshcolors::Limits) or in memory (checked before
+    /// allocating).
+    pub fn new(chain: &MipChain, levels: Levels, mode: Mode) -> Result<Self, Error> {
         let topology = chain.shared_topology().clone();
-        let levels: Vec<u8> = (0..topology.face_count())
+        let finest: Vec<u8> = (0..topology.face_count())
             .map(|f| chain.face_level(f))
             .collect();
-        Self::build(topology, &levels, requirements, mode, |f, k, i, j| {
+        Self::build(topology, &finest, levels, mode, |f, k, i, j| {
             Ok(chain.point(f, k, i, j))
         })
     }
 
-    /// A sampler for `colors`. Builds the [`MipChain`] only when `requirements.mips`; else it
-    /// copies each face's finest lattice straight from `colors`.
+    /// A sampler for `colors`. Builds the [`MipChain`] only for [`Levels::All`]; for
+    /// [`Levels::Finest`] it copies each face's finest lattice straight from `colors`.
     ///
     /// Errors: as [`CpuSampler::new`].
-    pub fn from_colors(
-        colors: &MeshColors,
-        requirements: &Requirements,
-        mode: Mode,
-    ) -> Result<Self, Error> {
-        if requirements.mips {
-            return Self::new(&MipChain::try_build(colors)?, requirements, mode);
+    pub fn from_colors(colors: &MeshColors, levels: Levels, mode: Mode) -> Result<Self, Error> {
+        if levels.mips() {
+            return Self::new(&MipChain::try_build(colors)?, levels, mode);
         }
         let topology = colors.shared_topology().clone();
-        let levels: Vec<u8> = (0..topology.face_count())
+        let finest: Vec<u8> = (0..topology.face_count())
             .map(|f| colors.resolution(f).log2())
             .collect();
-        Self::build(topology, &levels, requirements, mode, |f, _, i, j| {
+        Self::build(topology, &finest, levels, mode, |f, _, i, j| {
             colors.get(f, i, j)
         })
     }
 
     fn build(
         topology: Arc<Topology>,
-        levels: &[u8],
-        requirements: &Requirements,
+        finest: &[u8],
+        levels: Levels,
         mode: Mode,
         point: impl FnMut(u32, u8, u32, u32) -> Result<Color, Error>,
     ) -> Result<Self, Error> {
-        let capabilities = Self::capabilities_for(requirements.mips);
-        capabilities.check(requirements)?;
-        let lattice = Lattice::build(levels, requirements.mips, true, topology.limits(), point)?;
+        let mips = levels.mips();
+        let lattice = Lattice::build(finest, mips, true, topology.limits(), point)?;
         Ok(CpuSampler {
             topology,
             lattice,
-            capabilities,
+            capabilities: Self::capabilities_for(mips),
             mode,
             kernel: Kernel::default(),
             parallel: cfg!(feature = "parallel"),

@@ -2,14 +2,14 @@
 
 mod common;
 
-use common::{Rng, req};
+use common::Rng;
 
 use meshcolors::glam::{DVec4, Vec3, Vec4};
 use meshcolors::{
     Error, Filter, FilterSet, MeshColors, MipChain, Query, Resolution, Sampler, Topology, filter,
     validate_batch,
 };
-use meshcolors_cpu::{CpuSampler, Mode};
+use meshcolors_cpu::{CpuSampler, Levels, Mode};
 
 /// An `n x n` grid of quads split into triangles, with resolutions drawn from `res`.
 fn grid(n: u32, res: &[u32], seed: u64) -> MeshColors {
@@ -130,7 +130,7 @@ fn exact_mode_gives_the_bits_of_filter_sample() {
     let faces = chain.topology().face_count();
     let qs = queries(faces, 20_000, 2);
     for parallel in [false, true] {
-        let mut s = CpuSampler::new(&chain, &req(true, faces), Mode::Exact).unwrap();
+        let mut s = CpuSampler::new(&chain, Levels::All, Mode::Exact).unwrap();
         s.set_parallel(parallel);
         for f in Filter::ALL {
             let mut out = vec![Vec4::ZERO; qs.len()];
@@ -149,8 +149,8 @@ fn gold_mode_gives_the_bits_of_filter_sample_f64() {
     let chain = MipChain::build(&colors);
     let faces = chain.topology().face_count();
     let qs = queries(faces, 10_000, 4);
-    let mut gold = CpuSampler::new(&chain, &req(true, faces), Mode::Gold).unwrap();
-    let exact = CpuSampler::new(&chain, &req(true, faces), Mode::Exact).unwrap();
+    let mut gold = CpuSampler::new(&chain, Levels::All, Mode::Gold).unwrap();
+    let exact = CpuSampler::new(&chain, Levels::All, Mode::Exact).unwrap();
     for f in Filter::ALL {
         let mut d = vec![DVec4::ZERO; qs.len()];
         gold.sample_f64(f, &qs, &mut d).unwrap();
@@ -175,9 +175,9 @@ fn results_are_the_same_bits_for_1_2_and_4_threads() {
     let faces = chain.topology().face_count();
     // Not a multiple of the chunk size, so the last chunk is partial.
     let qs = queries(faces, 3 * 2048 * 4 + 777, 6);
-    let mut s = CpuSampler::new(&chain, &req(true, faces), Mode::Exact).unwrap();
+    let mut s = CpuSampler::new(&chain, Levels::All, Mode::Exact).unwrap();
     assert!(s.is_parallel());
-    let g = CpuSampler::new(&chain, &req(true, faces), Mode::Gold).unwrap();
+    let g = CpuSampler::new(&chain, Levels::All, Mode::Gold).unwrap();
     for f in Filter::ALL {
         let mut results = Vec::new();
         for threads in [1, 2, 4] {
@@ -212,9 +212,9 @@ fn without_mips_only_the_finest_level_is_built_and_read() {
     let colors = grid(3, &[1, 2, 8, 32], 7);
     let chain = MipChain::build(&colors);
     let faces = chain.topology().face_count();
-    let with = CpuSampler::new(&chain, &req(true, faces), Mode::Exact).unwrap();
-    let mut without = CpuSampler::from_colors(&colors, &req(false, faces), Mode::Exact).unwrap();
-    let mut from_chain = CpuSampler::new(&chain, &req(false, faces), Mode::Exact).unwrap();
+    let with = CpuSampler::new(&chain, Levels::All, Mode::Exact).unwrap();
+    let mut without = CpuSampler::from_colors(&colors, Levels::Finest, Mode::Exact).unwrap();
+    let mut from_chain = CpuSampler::new(&chain, Levels::Finest, Mode::Exact).unwrap();
     assert!(without.lattice_bytes() < with.lattice_bytes());
     assert_eq!(without.lattice_bytes(), from_chain.lattice_bytes());
     assert!(!without.capabilities().mips && with.capabilities().mips);
@@ -279,7 +279,7 @@ fn bad_batches_give_the_errors_validate_batch_gives() {
     let colors = grid(2, &[4, 8], 9);
     let chain = MipChain::build(&colors);
     let faces = chain.topology().face_count();
-    let mut s = CpuSampler::new(&chain, &req(true, faces), Mode::Exact).unwrap();
+    let mut s = CpuSampler::new(&chain, Levels::All, Mode::Exact).unwrap();
     let good = Query::new(0, [0.3, 0.3, 0.4], 0.5);
     let bad = [
         Query::new(faces, [0.3, 0.3, 0.4], 0.0),
@@ -345,7 +345,7 @@ fn bad_batches_give_the_errors_validate_batch_gives() {
 #[test]
 fn capabilities_and_info_are_reported_honestly() {
     let colors = grid(1, &[8], 10);
-    let s = CpuSampler::from_colors(&colors, &req(false, 2), Mode::Gold).unwrap();
+    let s = CpuSampler::from_colors(&colors, Levels::Finest, Mode::Gold).unwrap();
     let c = s.capabilities();
     assert_eq!(c.filters, FilterSet::ALL);
     assert!(c.formats.is_empty());
@@ -361,7 +361,7 @@ fn capabilities_and_info_are_reported_honestly() {
     assert!(info.detail.contains("gold-f64"), "{}", info.detail);
     // 2 faces at R = 8, finest level only: 45 colors each.
     assert_eq!(s.lattice_bytes(), 2 * 45 * 16 + 2 * 8);
-    let m = CpuSampler::from_colors(&colors, &req(true, 2), Mode::Exact).unwrap();
+    let m = CpuSampler::from_colors(&colors, Levels::All, Mode::Exact).unwrap();
     assert!(m.capabilities().mips);
     assert_eq!(m.lattice_bytes(), 2 * (3 + 6 + 15 + 45) * 16 + 2 * 8);
     assert_eq!(m.mode(), Mode::Exact);

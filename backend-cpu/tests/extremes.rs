@@ -11,11 +11,11 @@ use meshcolors::glam::{Vec3, Vec4};
 use meshcolors::layout::{LayoutOptions, LevelPlacement, Packing, UnormStrategy};
 use meshcolors::limits::MAX_COLOR;
 use meshcolors::{
-    Color, Error, Filter, FilterPrecision, FilterSet, Limits, MeshColors, MipChain, Query,
-    Requirements, Resolution, Sampler, TexelFormat, TextureLayout, Topology, filter,
+    Color, Error, Filter, FilterPrecision, Limits, MeshColors, MipChain, Query, Resolution,
+    Sampler, TexelFormat, TextureLayout, Topology, filter,
 };
 use meshcolors_cpu::{
-    CpuSampler, Mode, TextureUnitConfig, TextureUnitSampler, TrilinearMode, WeightRule,
+    CpuSampler, Levels, Mode, TextureUnitConfig, TextureUnitSampler, TrilinearMode, WeightRule,
 };
 
 fn bits(c: Color) -> [u32; 4] {
@@ -99,19 +99,6 @@ fn extreme_queries(faces: u32, rng: &mut Rng) -> Vec<Query> {
     qs
 }
 
-fn req(faces: u32) -> Requirements {
-    Requirements {
-        filters: FilterSet::ALL,
-        mips: true,
-        max_resolution: Resolution::new(16).unwrap(),
-        faces,
-        values: [
-            -meshcolors::limits::MAX_COLOR,
-            meshcolors::limits::MAX_COLOR,
-        ],
-    }
-}
-
 /// `CpuSampler` in both modes against `filter::sample` / `filter::sample_f64` on the extreme
 /// queries over colors at `MAX_COLOR`: the same bits, and finite.
 #[test]
@@ -119,8 +106,8 @@ fn cpu_sampler_is_bit_identical_at_the_extremes() {
     for (r0, r1) in [(8, 16), (1, 4), (2, 2)] {
         let chain = two_faces(r0, r1, Limits::DEFAULT, extreme_color).unwrap();
         let qs = extreme_queries(2, &mut Rng(u64::from(r0 * 31 + r1)));
-        let mut exact = CpuSampler::new(&chain, &req(2), Mode::Exact).unwrap();
-        let gold = CpuSampler::new(&chain, &req(2), Mode::Gold).unwrap();
+        let mut exact = CpuSampler::new(&chain, Levels::All, Mode::Exact).unwrap();
+        let gold = CpuSampler::new(&chain, Levels::All, Mode::Gold).unwrap();
         for filt in Filter::ALL {
             let mut out = vec![Color::splat(f32::NAN); qs.len()];
             exact.sample(filt, &qs, &mut out).unwrap();
@@ -255,7 +242,7 @@ fn the_cpu_lattice_is_checked_against_the_limits() {
     let bytes = 16 * (points(9) + points(8));
     for (max_bytes, ok) in [(bytes - 1, false), (bytes, true)] {
         let chain = two_faces(512, 256, Limits { max_bytes }, |_| Vec4::splat(0.5)).unwrap();
-        let got = CpuSampler::new(&chain, &req(2), Mode::Exact);
+        let got = CpuSampler::new(&chain, Levels::All, Mode::Exact);
         if ok {
             assert!(got.is_ok(), "{:?}", got.err());
         } else {
@@ -413,7 +400,7 @@ mod property {
                 .filter(|(_, b, _)| b.iter().any(|&v| v > 0.0))
                 .map(|&(f, b, l)| Query::new(f, b, l))
                 .collect();
-            let mut exact = CpuSampler::new(&chain, &req(2), Mode::Exact).unwrap();
+            let mut exact = CpuSampler::new(&chain, Levels::All, Mode::Exact).unwrap();
             for cfg in configs() {
                 let mut s = TextureUnitSampler::new(&chain, cfg).unwrap();
                 for filt in Filter::ALL {

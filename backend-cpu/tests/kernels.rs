@@ -3,13 +3,11 @@
 
 mod common;
 
-use common::{Rng, req};
+use common::Rng;
 
 use meshcolors::glam::{Vec3, Vec4};
-use meshcolors::{
-    Filter, MeshColors, MipChain, Query, Requirements, Resolution, Sampler, Topology, filter,
-};
-use meshcolors_cpu::{CpuSampler, Kernel, Mode};
+use meshcolors::{Filter, MeshColors, MipChain, Query, Resolution, Sampler, Topology, filter};
+use meshcolors_cpu::{CpuSampler, Kernel, Levels, Mode};
 
 const KERNELS: [Kernel; 2] = [Kernel::Grouped, Kernel::Pipelined];
 
@@ -147,7 +145,7 @@ fn every_kernel_gives_the_bits_of_filter_sample_on_adversarial_queries() {
     let chain = MipChain::build(&colors);
     let faces = chain.topology().face_count();
     let qs = adversarial(faces, 3 * 2048 + 13, 12, true);
-    let mut s = CpuSampler::new(&chain, &req(true, faces), Mode::Exact).unwrap();
+    let mut s = CpuSampler::new(&chain, Levels::All, Mode::Exact).unwrap();
     check(&chain, &mut s, &qs);
 }
 
@@ -157,7 +155,7 @@ fn every_kernel_gives_the_bits_of_filter_sample_without_mip_levels() {
     let chain = MipChain::build(&colors);
     let faces = chain.topology().face_count();
     let qs = adversarial(faces, 4000, 22, false);
-    let mut s = CpuSampler::from_colors(&colors, &req(false, faces), Mode::Exact).unwrap();
+    let mut s = CpuSampler::from_colors(&colors, Levels::Finest, Mode::Exact).unwrap();
     check(&chain, &mut s, &qs);
 }
 
@@ -169,7 +167,7 @@ fn every_batch_length_around_the_block_size_is_filtered_whole() {
     let chain = MipChain::build(&colors);
     let faces = chain.topology().face_count();
     let all = adversarial(faces, 80, 32, true);
-    let mut s = CpuSampler::new(&chain, &req(true, faces), Mode::Exact).unwrap();
+    let mut s = CpuSampler::new(&chain, Levels::All, Mode::Exact).unwrap();
     for len in (0..=34).chain([47, 48, 49, 79, 80]) {
         check(&chain, &mut s, &all[..len]);
     }
@@ -181,7 +179,7 @@ fn huge_pages_keep_every_result() {
     let chain = MipChain::build(&colors);
     let faces = chain.topology().face_count();
     let qs = adversarial(faces, 1000, 42, true);
-    let mut s = CpuSampler::new(&chain, &req(true, faces), Mode::Exact).unwrap();
+    let mut s = CpuSampler::new(&chain, Levels::All, Mode::Exact).unwrap();
     let bytes = s.lattice_bytes();
     for on in [false, true, false] {
         let taken = s.set_huge_pages(on).unwrap();
@@ -200,12 +198,8 @@ fn every_kernel_gives_the_bits_of_filter_sample_at_high_resolution() {
     let colors = strip(2, &[1024, 8, 1], 51);
     let chain = MipChain::build(&colors);
     let faces = chain.topology().face_count();
-    let req = Requirements {
-        max_resolution: Resolution::new(1024).unwrap(),
-        ..req(true, faces)
-    };
     let qs = adversarial(faces, 2 * 2048 + 5, 52, true);
-    let mut s = CpuSampler::new(&chain, &req, Mode::Exact).unwrap();
+    let mut s = CpuSampler::new(&chain, Levels::All, Mode::Exact).unwrap();
     check(&chain, &mut s, &qs);
 }
 
@@ -217,7 +211,7 @@ fn batches_at_any_alignment_are_filtered_whole() {
     let chain = MipChain::build(&colors);
     let faces = chain.topology().face_count();
     let all = adversarial(faces, 300, 62, true);
-    let mut s = CpuSampler::new(&chain, &req(true, faces), Mode::Exact).unwrap();
+    let mut s = CpuSampler::new(&chain, Levels::All, Mode::Exact).unwrap();
     for f in Filter::ALL {
         for kernel in KERNELS {
             s.set_kernel(kernel);

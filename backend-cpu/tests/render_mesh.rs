@@ -10,7 +10,7 @@ use meshcolors::{
     filter, shapes,
 };
 use meshcolors_cpu::raster::{Derivatives, rasterize_mode, rasterize_render_mesh};
-use meshcolors_cpu::{Camera, CpuSampler, Mode};
+use meshcolors_cpu::{Camera, CpuSampler, Levels, Mode};
 
 /// Colors with detail at every scale: a pattern of the sample's position.
 fn colors(s: &shapes::Shape, r: u32) -> (MeshColors, MipChain) {
@@ -142,7 +142,7 @@ fn exact_path_on_a_displaced_subdivision_is_the_coarse_mesh_sampled_directly() {
         assert!((p.length() - 1.0).abs() < 0.3, "{q:?}");
     }
     let req = Requirements::for_colors(&mc, FilterSet::ALL);
-    let mut sampler = CpuSampler::new(&chain, &req, Mode::Exact).unwrap();
+    let mut sampler = CpuSampler::new(&chain, Levels::for_requirements(&req), Mode::Exact).unwrap();
     for f in Filter::ALL {
         let mut out = vec![Vec4::ZERO; queries.len()];
         sampler.sample(f, &queries, &mut out).unwrap();

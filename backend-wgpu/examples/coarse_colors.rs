@@ -23,7 +23,7 @@ use meshcolors::{
     Requirements, Resolution, Sampler, TexelFormat, TextureLayout, Topology, filter, shapes,
 };
 use meshcolors_cpu::raster::{Derivatives, rasterize_render_mesh};
-use meshcolors_cpu::{CpuSampler, Mode};
+use meshcolors_cpu::{CpuSampler, Levels, Mode};
 use meshcolors_wgpu::{GpuContext, GpuPath, HeadlessOptions, RenderOptions, Renderer};
 
 fn color(p: Vec3) -> Color {
@@ -236,10 +236,18 @@ fn run() -> Result<(), String> {
             println!("no GPU ({err}): the CPU reference draws");
             let vp = cam.as_dmat4();
             let req = |mc: &MeshColors| Requirements::for_colors(mc, FilterSet::ALL);
-            let mut sa =
-                CpuSampler::new(&coarse_chain, &req(&coarse_colors), Mode::Exact).map_err(e)?;
-            let mut sb =
-                CpuSampler::new(&fine_chain, &req(&fine_colors), Mode::Exact).map_err(e)?;
+            let mut sa = CpuSampler::new(
+                &coarse_chain,
+                Levels::for_requirements(&req(&coarse_colors)),
+                Mode::Exact,
+            )
+            .map_err(e)?;
+            let mut sb = CpuSampler::new(
+                &fine_chain,
+                Levels::for_requirements(&req(&fine_colors)),
+                Mode::Exact,
+            )
+            .map_err(e)?;
             let draw = |m: &RenderMesh, chain: &MipChain, s: &mut CpuSampler| {
                 let g = rasterize_render_mesh(m, &vp, size, size, Derivatives::QuadFine)?;
                 let (q, idx) = g.queries(chain)?;

@@ -9,7 +9,7 @@ use meshcolors::{
     TexelFormat,
 };
 use meshcolors_cpu::raster;
-use meshcolors_cpu::{Camera, CpuSampler, Mode, TextureUnitConfig, TextureUnitSampler};
+use meshcolors_cpu::{Camera, CpuSampler, Levels, Mode, TextureUnitConfig, TextureUnitSampler};
 
 use crate::args::{Backend, Format, PathArg, RenderArgs};
 use crate::fail::{Exit, Failure};
@@ -260,7 +260,9 @@ fn render_cpu(input: &Path, job: &Job<'_>, req: &Requirements) -> Result<Vec<Col
     };
     let (queries, index) = gb.queries(chain).map_err(|e| Failure::input(input, e))?;
     let mut sampler: Box<dyn Sampler> = match path {
-        RenderPath::Exact => Box::new(CpuSampler::new(chain, req, Mode::Exact).map_err(cpu)?),
+        RenderPath::Exact => Box::new(
+            CpuSampler::new(chain, Levels::for_requirements(req), Mode::Exact).map_err(cpu)?,
+        ),
         RenderPath::Hardware(format) => {
             let config = TextureUnitConfig {
                 layout: LayoutOptions {

@@ -27,7 +27,7 @@ use meshcolors::{
 };
 
 use meshcolors::anisotropic::AnisotropicOptions;
-use meshcolors_cpu::{CpuSampler, Mode};
+use meshcolors_cpu::{CpuSampler, Levels, Mode};
 
 use crate::scene::{BACKGROUND, Scene};
 use crate::tolerance::{NamedTolerance, Tolerance};
@@ -272,7 +272,7 @@ pub fn gold<'a>(
 ) -> Result<Box<dyn GoldReference + 'a>, Error> {
     Ok(Box::new(CpuGold(CpuSampler::new(
         chain,
-        requirements,
+        Levels::for_requirements(requirements),
         Mode::Gold,
     )?)))
 }
@@ -486,7 +486,7 @@ impl SamplerBackend for CpuExact {
         } else {
             Mode::Exact
         };
-        let mut s = CpuSampler::new(chain, requirements, mode)?;
+        let mut s = CpuSampler::new(chain, Levels::for_requirements(requirements), mode)?;
         s.set_parallel(c != CpuConfig::Sequential);
         Ok(Box::new(s))
     }

@@ -31,7 +31,7 @@ use meshcolors::{
     Color, Filter, FilterSet, Limits, MeshColors, MipChain, Query, Requirements, Resolution,
     Sampler, TexelFormat, Topology, filter,
 };
-use meshcolors_cpu::{CpuSampler, Mode, TextureUnitConfig, TextureUnitSampler};
+use meshcolors_cpu::{CpuSampler, Levels, Mode, TextureUnitConfig, TextureUnitSampler};
 
 /// The largest [`Limits::max_bytes`] a case asks for: 16 MiB per structure.
 pub const MAX_FUZZ_BYTES: u64 = 16 << 20;
@@ -248,7 +248,8 @@ pub fn run_mesh_case(case: &MeshCase) {
             meshcolors::limits::MAX_COLOR,
         ],
     };
-    let mut cpu = CpuSampler::new(&chain, &requirements, Mode::Exact).ok();
+    let mut cpu =
+        CpuSampler::new(&chain, Levels::for_requirements(&requirements), Mode::Exact).ok();
     let mut unit = case.texture_unit.and_then(|f| {
         let mut config = TextureUnitConfig::default();
         config.layout.format = TexelFormat::ALL[f as usize % TexelFormat::ALL.len()];

@@ -179,6 +179,30 @@ pub struct Requirements {
     pub values: [f32; 2],
 }
 
+/// The weakest scene: no filters, no coarser levels, `R = 1`, no faces, colors in `[0, 1]`
+/// ([`Requirements::LDR`]); every sampler meets it. Add what a scene needs with the `with_`
+/// methods, or take it from the colors with [`Requirements::for_colors`]:
+///
+/// ```
+/// use meshcolors::{Filter, FilterSet, Requirements, Resolution};
+/// let req = Requirements::default()
+///     .with_filters(FilterSet::of(&[Filter::Linear]))
+///     .with_max_resolution(Resolution::new(64).unwrap())
+///     .with_faces(1000);
+/// assert!(!req.mips && !req.hdr());
+/// ```
+impl Default for Requirements {
+    fn default() -> Requirements {
+        Requirements {
+            filters: FilterSet::EMPTY,
+            mips: false,
+            max_resolution: Resolution::ONE,
+            faces: 0,
+            values: Requirements::LDR,
+        }
+    }
+}
+
 impl Requirements {
     /// The value range of colors in `[0, 1]`.
     pub const LDR: [f32; 2] = [0.0, 1.0];
@@ -205,6 +229,30 @@ impl Requirements {
     /// The same requirements, reading coarser levels (minification, trilinear) or not.
     pub fn with_mips(self, mips: bool) -> Requirements {
         Requirements { mips, ..self }
+    }
+
+    /// The same requirements with these filters (mips are not implied: see
+    /// [`Requirements::with_mips`]).
+    pub fn with_filters(self, filters: FilterSet) -> Requirements {
+        Requirements { filters, ..self }
+    }
+
+    /// The same requirements up to this per-face resolution.
+    pub fn with_max_resolution(self, max_resolution: Resolution) -> Requirements {
+        Requirements {
+            max_resolution,
+            ..self
+        }
+    }
+
+    /// The same requirements for this many faces.
+    pub fn with_faces(self, faces: u32) -> Requirements {
+        Requirements { faces, ..self }
+    }
+
+    /// The same requirements with colors in `[lo, hi]` (see [`Requirements::values`]).
+    pub fn with_values(self, values: [f32; 2]) -> Requirements {
+        Requirements { values, ..self }
     }
 
     /// Whether [`Requirements::values`] reaches outside `[0, 1]`.

@@ -5,20 +5,6 @@
     reason = "each test binary uses a different subset of the helpers"
 )]
 
-use meshcolors::limits::MAX_COLOR;
-use meshcolors::{FilterSet, Requirements, Resolution};
-
-/// Requirements of the test meshes: every filter, `R` up to 32, any stored color.
-pub(crate) fn req(mips: bool, faces: u32) -> Requirements {
-    Requirements {
-        filters: FilterSet::ALL,
-        mips,
-        max_resolution: Resolution::new(32).unwrap(),
-        faces,
-        values: [-MAX_COLOR, MAX_COLOR],
-    }
-}
-
 /// SplitMix64: a deterministic stream, so failures reproduce.
 pub(crate) struct Rng(pub(crate) u64);
 
