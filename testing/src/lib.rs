@@ -9,9 +9,13 @@
 //!   the device description) fails if another was picked;
 //! - [`SplitMix64`]: the deterministic generator the tests draw their inputs from.
 //!
+//! - [`cases`]: the test bodies both GPU backends run, written once.
+//!
 //! Not published: a dev-dependency of the workspace's crates only.
 
 use std::io::Write as _;
+
+pub mod cases;
 
 /// Whether `MESHCOLORS_REQUIRE_GPU` requires `backend`: `1` (every backend) or a
 /// comma-separated list naming it (as the conformance suite reads it).

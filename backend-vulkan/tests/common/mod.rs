@@ -4,11 +4,12 @@
 
 use std::sync::{Mutex, OnceLock};
 
-use meshcolors::{Color, Filter, LayoutOptions, MipChain, Query, Sampler, TexelFormat};
+use meshcolors::{FilterPrecision, MipChain, Sampler, TexelFormat};
 use meshcolors_cpu::TextureUnitConfig;
-use meshcolors_cpu::texture_unit::calibrate::calibrate;
+use meshcolors_test_support::cases::SamplerBackend;
+use meshcolors_test_support::cases::model::calibrated_config;
 use meshcolors_vulkan::{
-    GpuContext, GpuPath, HardwareOptions, HeadlessOptions, InitError, SamplerOptions, Validation,
+    GpuContext, HardwareOptions, HeadlessOptions, InitError, SamplerOptions, Validation,
     ValidationMessage, VulkanSampler,
 };
 
@@ -89,41 +90,46 @@ pub(crate) fn with_context<R>(name: &str, f: impl FnOnce(&GpuContext) -> R) -> O
 }
 
 /// The CPU texture-unit model of a hardware-path sampler built with `format` and `hw` on
-/// `ctx`: the layout it builds, and the filter rule calibrated on the device through that
-/// sampler (`meshcolors_cpu::texture_unit::calibrate`, starting from the precision the device
-/// reports), never a default. Calibrated with power-of-two extents: the rule belongs to the
-/// device; a non-power-of-two extent's extra rounding is not modelled. Panics (fails the
-/// test) when no modelled rule has the device's bits on every probe.
+/// `ctx`, calibrated on the device starting from the precision it reports
+/// (`meshcolors_test_support::cases::model`).
 pub(crate) fn model_config(
     ctx: &GpuContext,
     format: TexelFormat,
     hw: HardwareOptions,
 ) -> TextureUnitConfig {
-    let layout = LayoutOptions {
-        packing: hw.packing,
-        placement: hw.placement,
-        format,
-        unorm: hw.unorm,
-        max_dimension: ctx.limits().max_image_dimension2_d,
-    };
-    let mut device = |chain: &MipChain, f: Filter, q: &[Query], out: &mut [Color]| {
-        let options = SamplerOptions {
-            path: GpuPath::Hardware(format),
-            mips: true,
-            hardware: HardwareOptions {
-                pow2_extent: true,
-                ..hw
-            },
-        };
-        VulkanSampler::new(ctx, chain, options)?.sample(f, q, out)
-    };
-    let c = calibrate(layout, ctx.precision(), &mut device)
-        .unwrap_or_else(|e| panic!("calibration on {}: {e}", ctx.info().name));
-    assert!(
-        c.matched,
-        "{format:?} on {}: {}",
-        ctx.info().name,
-        c.describe()
-    );
-    c.config
+    Vulkan(ctx).model_config(format, hw, Some(ctx.precision()))
+}
+
+/// The Vulkan backend under the shared test cases (`meshcolors_test_support::cases`).
+pub(crate) struct Vulkan<'a>(pub(crate) &'a GpuContext);
+
+impl SamplerBackend for Vulkan<'_> {
+    fn sampler<'a>(
+        &'a self,
+        chain: &MipChain,
+        options: SamplerOptions,
+    ) -> Result<Box<dyn Sampler + 'a>, meshcolors::Error> {
+        Ok(Box::new(VulkanSampler::new(self.0, chain, options)?))
+    }
+    fn check_filterable(&self, format: TexelFormat) -> Result<(), meshcolors::Error> {
+        meshcolors_vulkan::check_filterable(self.0, format)
+    }
+    fn model_config(
+        &self,
+        format: TexelFormat,
+        hw: HardwareOptions,
+        reported: Option<FilterPrecision>,
+    ) -> TextureUnitConfig {
+        calibrated_config(
+            &self.0.info().name,
+            self.0.limits().max_image_dimension2_d,
+            format,
+            hw,
+            reported,
+            |chain, options| self.sampler(chain, options),
+        )
+    }
+    fn is_lavapipe(&self) -> bool {
+        self.0.info().name.starts_with("llvmpipe")
+    }
 }

@@ -5,14 +5,13 @@
 use std::sync::{Mutex, MutexGuard, OnceLock};
 
 use glam::{Vec3, Vec4};
-use meshcolors::{Color, Filter, Sampler};
-use meshcolors::{FilterPrecision, LayoutOptions, TexelFormat};
+use meshcolors::Sampler;
+use meshcolors::{FilterPrecision, TexelFormat};
 use meshcolors::{MeshColors, MipChain, Query, Resolution, Topology};
 use meshcolors_cpu::TextureUnitConfig;
-use meshcolors_cpu::texture_unit::calibrate::calibrate;
-use meshcolors_wgpu::{
-    GpuContext, GpuPath, HardwareOptions, HeadlessOptions, SamplerOptions, WgpuSampler,
-};
+use meshcolors_test_support::cases::SamplerBackend;
+use meshcolors_test_support::cases::model::calibrated_config;
+use meshcolors_wgpu::{GpuContext, HardwareOptions, HeadlessOptions, SamplerOptions, WgpuSampler};
 
 static GPU: OnceLock<Mutex<Result<GpuContext, String>>> = OnceLock::new();
 
@@ -152,44 +151,47 @@ pub(crate) fn random_queries(rng: &mut Rng, faces: u32, n: usize) -> Vec<Query> 
 }
 
 /// The CPU texture-unit model of a hardware-path sampler built with `format` and `hw` on
-/// `ctx`: the layout it builds, and the filter rule calibrated on the device through that
-/// sampler (`meshcolors_cpu::texture_unit::calibrate`), never a default. `reported` is the
-/// precision the sampler reports (`None` on GL, which reports none). Panics (fails the test)
-/// when no modelled rule has the device's bits on every probe.
+/// `ctx`, calibrated on the device (`meshcolors_test_support::cases::model`). `reported` is the
+/// precision the sampler reports (`None` on GL, which reports none).
 pub(crate) fn model_config(
     ctx: &GpuContext,
     format: TexelFormat,
     hw: HardwareOptions,
     reported: Option<FilterPrecision>,
 ) -> TextureUnitConfig {
-    let layout = LayoutOptions {
-        packing: hw.packing,
-        placement: hw.placement,
-        format,
-        unorm: hw.unorm,
-        max_dimension: ctx.limits().max_texture_dimension_2d,
-    };
-    // Calibrated with power-of-two extents: the rule belongs to the device, while the extra
-    // rounding of a non-power-of-two extent (`uv / size * size`) is not modelled (the
-    // `pow2_extent` test measures it).
-    let mut device = |chain: &MipChain, f: Filter, q: &[Query], out: &mut [Color]| {
-        let options = SamplerOptions {
-            path: GpuPath::Hardware(format),
-            mips: true,
-            hardware: HardwareOptions {
-                pow2_extent: true,
-                ..hw
-            },
-        };
-        WgpuSampler::new(ctx, chain, options)?.sample(f, q, out)
-    };
-    let c = calibrate(layout, reported.unwrap_or_default(), &mut device)
-        .unwrap_or_else(|e| panic!("calibration on {}: {e}", ctx.describe()));
-    assert!(
-        c.matched,
-        "{format:?} on {}: {}",
-        ctx.describe(),
-        c.describe()
-    );
-    c.config
+    Wgpu(ctx).model_config(format, hw, reported)
+}
+
+/// The wgpu backend under the shared test cases (`meshcolors_test_support::cases`).
+pub(crate) struct Wgpu<'a>(pub(crate) &'a GpuContext);
+
+impl SamplerBackend for Wgpu<'_> {
+    fn sampler<'a>(
+        &'a self,
+        chain: &MipChain,
+        options: SamplerOptions,
+    ) -> Result<Box<dyn Sampler + 'a>, meshcolors::Error> {
+        Ok(Box::new(WgpuSampler::new(self.0, chain, options)?))
+    }
+    fn check_filterable(&self, format: TexelFormat) -> Result<(), meshcolors::Error> {
+        meshcolors_wgpu::check_filterable(self.0, format)
+    }
+    fn model_config(
+        &self,
+        format: TexelFormat,
+        hw: HardwareOptions,
+        reported: Option<FilterPrecision>,
+    ) -> TextureUnitConfig {
+        calibrated_config(
+            &self.0.describe(),
+            self.0.limits().max_texture_dimension_2d,
+            format,
+            hw,
+            reported,
+            |chain, options| self.sampler(chain, options),
+        )
+    }
+    fn is_lavapipe(&self) -> bool {
+        self.0.adapter_info().driver == "llvmpipe"
+    }
 }
