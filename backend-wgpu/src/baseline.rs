@@ -1,13 +1,16 @@
 //! [`PlainTextureSampler`]: an ordinary mipmapped 2D texture sampled by the same kind of
 //! compute kernel as the mesh-color paths ([`meshcolors_gpu::shaders::PLAIN`]), so that benchmarks
-//! can report mesh-color throughput as a ratio to plain texturing on the same device.
+//! can report mesh-color throughput as a ratio to plain texturing on the same device. Its
+//! buffers, samplers, pipeline and dispatch go through the same [`GpuDevice`] as the sampler's;
+//! only the procedural texture is made here.
 
 use meshcolors::{Color, Error, Filter, Query, TexelFormat};
+use meshcolors_gpu::device::{Binding, BindingKind, BufferUse, SamplerFilter};
+use meshcolors_gpu::{COLOR_BYTES, GpuDevice, QUERY_BYTES, WORKGROUP, filter_code};
 
 use crate::GpuContext;
+use crate::device::{WgpuBuffer, WgpuDevice, WgpuPipeline, WgpuTexture};
 use crate::hardware::{check_filterable, wgpu_format};
-use crate::sampler::{BatchBuffers, bind, chunk_capacity};
-use crate::software::{buffer_entry, filter_code};
 
 #[repr(C)]
 #[derive(Debug, Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]
@@ -18,20 +21,26 @@ struct PlainParams {
     pad: u32,
 }
 
+/// Per-batch buffers, sized for one chunk.
+#[derive(Debug)]
+struct Batch {
+    queries: WgpuBuffer,
+    out: WgpuBuffer,
+    capacity: u64,
+}
+
 /// A `size x size` texture of `format` with a full mip chain and a smooth procedural
 /// pattern, sampled at `uv = (b1, b2)` of each [`Query`] (the face is ignored).
 #[derive(Debug)]
 pub struct PlainTextureSampler {
-    ctx: GpuContext,
-    _texture: wgpu::Texture,
-    view: wgpu::TextureView,
+    device: WgpuDevice,
+    texture: WgpuTexture,
     linear: wgpu::Sampler,
     nearest: wgpu::Sampler,
-    pipeline: wgpu::ComputePipeline,
-    layout: wgpu::BindGroupLayout,
-    params: wgpu::Buffer,
+    pipeline: WgpuPipeline,
+    params: WgpuBuffer,
     levels: u32,
-    batch: Option<BatchBuffers>,
+    batch: Option<Batch>,
 }
 
 impl PlainTextureSampler {
@@ -108,83 +117,34 @@ impl PlainTextureSampler {
             .await?;
         }
         let view = texture.create_view(&Default::default());
-        let (linear, nearest, pipeline, layout, params) = ctx
-            .scoped_async("plain pipeline", || {
-                let d = ctx.device();
-                let sampler = |f| {
-                    d.create_sampler(&wgpu::SamplerDescriptor {
-                        label: Some("meshcolors plain sampler"),
-                        mag_filter: f,
-                        min_filter: f,
-                        ..Default::default()
-                    })
-                };
-                let module = d.create_shader_module(wgpu::ShaderModuleDescriptor {
-                    label: Some("meshcolors plain"),
-                    source: wgpu::ShaderSource::Wgsl(meshcolors_gpu::shaders::PLAIN.into()),
-                });
-                use wgpu::BufferBindingType as B;
-                let c = wgpu::ShaderStages::COMPUTE;
-                let layout = d.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
-                    label: Some("meshcolors plain"),
-                    entries: &[
-                        wgpu::BindGroupLayoutEntry {
-                            binding: 0,
-                            visibility: c,
-                            ty: wgpu::BindingType::Texture {
-                                sample_type: wgpu::TextureSampleType::Float { filterable: true },
-                                view_dimension: wgpu::TextureViewDimension::D2,
-                                multisampled: false,
-                            },
-                            count: None,
-                        },
-                        wgpu::BindGroupLayoutEntry {
-                            binding: 1,
-                            visibility: c,
-                            ty: wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Filtering),
-                            count: None,
-                        },
-                        buffer_entry(2, c, B::Uniform),
-                        buffer_entry(3, c, B::Storage { read_only: true }),
-                        buffer_entry(4, c, B::Storage { read_only: false }),
-                    ],
-                });
-                let pl = d.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
-                    label: Some("meshcolors plain"),
-                    bind_group_layouts: &[Some(&layout)],
-                    immediate_size: 0,
-                });
-                let pipeline = d.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
-                    label: Some("meshcolors plain"),
-                    layout: Some(&pl),
-                    module: &module,
-                    entry_point: Some("cs_sample_plain"),
-                    compilation_options: Default::default(),
-                    cache: None,
-                });
-                let params = d.create_buffer(&wgpu::BufferDescriptor {
-                    label: Some("meshcolors plain params"),
-                    size: 16,
-                    usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
-                    mapped_at_creation: false,
-                });
-                (
-                    sampler(wgpu::FilterMode::Linear),
-                    sampler(wgpu::FilterMode::Nearest),
-                    pipeline,
-                    layout,
-                    params,
-                )
-            })
+        let device = WgpuDevice::new(ctx);
+        use BindingKind as K;
+        let pipeline = device
+            .compute_pipeline(
+                "meshcolors plain",
+                meshcolors_gpu::shaders::PLAIN,
+                "cs_sample_plain",
+                &[
+                    (0, K::Texture { array: false }),
+                    (1, K::Sampler),
+                    (2, K::Uniform),
+                    (3, K::Storage),
+                    (4, K::Output),
+                ],
+            )
+            .await?;
+        let params = device
+            .buffer("meshcolors plain params", BufferUse::Uniform, 16)
             .await?;
         Ok(PlainTextureSampler {
-            ctx: ctx.clone(),
-            _texture: texture,
-            view,
-            linear,
-            nearest,
+            linear: device.sampler(SamplerFilter::Linear).await?,
+            nearest: device.sampler(SamplerFilter::Nearest).await?,
+            device,
+            texture: WgpuTexture {
+                _texture: texture,
+                view,
+            },
             pipeline,
-            layout,
             params,
             levels,
             batch: None,
@@ -219,11 +179,21 @@ impl PlainTextureSampler {
         if queries.is_empty() {
             return Ok(());
         }
-        let ctx = &self.ctx;
-        let cap = chunk_capacity(ctx.limits(), 20);
+        let d = &self.device;
+        let limits = d.limits();
+        let cap = limits.chunk_capacity(QUERY_BYTES);
         let need = (queries.len() as u64).min(cap);
         if self.batch.as_ref().is_none_or(|b| b.capacity < need) {
-            self.batch = Some(BatchBuffers::new(ctx, need, 20).await?);
+            self.batch = None;
+            self.batch = Some(Batch {
+                queries: d
+                    .buffer("meshcolors queries", BufferUse::Storage, need * QUERY_BYTES)
+                    .await?,
+                out: d
+                    .buffer("meshcolors results", BufferUse::Output, need * COLOR_BYTES)
+                    .await?,
+                capacity: need,
+            });
         }
         let Some(batch) = self.batch.as_ref() else {
             return Err(Error::Backend("batch buffers missing".into()));
@@ -244,48 +214,28 @@ impl PlainTextureSampler {
                 levels: self.levels,
                 pad: 0,
             };
-            let enc = ctx
-                .scoped_async("plain dispatch", || {
-                    ctx.queue()
-                        .write_buffer(&self.params, 0, bytemuck::bytes_of(&params));
-                    ctx.queue()
-                        .write_buffer(&batch.queries, 0, bytemuck::cast_slice(qs));
-                    let d = ctx.device();
-                    let bg = d.create_bind_group(&wgpu::BindGroupDescriptor {
-                        label: Some("meshcolors plain"),
-                        layout: &self.layout,
-                        entries: &[
-                            wgpu::BindGroupEntry {
-                                binding: 0,
-                                resource: wgpu::BindingResource::TextureView(&self.view),
-                            },
-                            wgpu::BindGroupEntry {
-                                binding: 1,
-                                resource: wgpu::BindingResource::Sampler(sampler),
-                            },
-                            bind(2, &self.params),
-                            bind(3, &batch.queries),
-                            bind(4, &batch.out),
-                        ],
-                    });
-                    let mut enc = d.create_command_encoder(&Default::default());
-                    {
-                        let mut pass = enc.begin_compute_pass(&Default::default());
-                        pass.set_pipeline(&self.pipeline);
-                        pass.set_bind_group(0, &bg, &[]);
-                        pass.dispatch_workgroups(n.div_ceil(64), 1, 1);
-                    }
-                    enc.copy_buffer_to_buffer(&batch.out, 0, &batch.readback, 0, u64::from(n) * 16);
-                    enc
-                })
+            d.write_buffer(&self.params, bytemuck::bytes_of(&params))
                 .await?;
-            ctx.submit_and_wait_async("plain sampling", enc).await?;
-            let bytes = ctx
-                .read_buffer_async(&batch.readback, u64::from(n) * 16)
+            d.write_buffer(&batch.queries, bytemuck::cast_slice(qs))
                 .await?;
-            let colors: &[[f32; 4]] = bytemuck::cast_slice(&bytes);
-            for (o, c) in os.iter_mut().zip(colors) {
-                *o = Color::from_array(*c);
+            let binds = [
+                Binding::texture(0, &self.texture),
+                Binding::sampler(1, sampler),
+                Binding::buffer(2, &self.params),
+                Binding::buffer(3, &batch.queries),
+                Binding::buffer(4, &batch.out),
+            ];
+            let bytes = d
+                .dispatch(
+                    &self.pipeline,
+                    &binds,
+                    n.div_ceil(WORKGROUP),
+                    &batch.out,
+                    u64::from(n) * COLOR_BYTES,
+                )
+                .await?;
+            for (o, c) in os.iter_mut().zip(bytes.chunks_exact(COLOR_BYTES as usize)) {
+                *o = Color::from_array(bytemuck::pod_read_unaligned(c));
             }
         }
         Ok(())

@@ -20,13 +20,13 @@
 use bytemuck::{Pod, Zeroable};
 use glam::Vec3;
 use meshcolors::layout::TextureLayout;
-use meshcolors::{Capabilities, Error, Filter, FilterPrecision, MipChain, Query, TexelFormat};
+use meshcolors::{Error, Filter, FilterPrecision, MipChain, TexelFormat};
 use meshcolors_gpu::{HardwarePlan, HwParams, LevelEntry, MAX_LEVELS};
 
 use crate::GpuContext;
 use crate::context::{buffer_with_data, error_scoped};
 use crate::render::{RenderOptions, make_pipeline};
-use crate::sampler::{BatchBuffers, bind};
+use crate::sampler::bind;
 use crate::software::buffer_entry;
 use crate::{check_buffer_size, check_texture_size};
 
@@ -95,7 +95,7 @@ pub(crate) fn check_filterable_on(device: &wgpu::Device, format: TexelFormat) ->
 }
 
 /// `subTexelPrecisionBits` and `mipmapPrecisionBits`, where the backend lets us ask (Vulkan).
-fn query_precision(ctx: &GpuContext) -> Option<FilterPrecision> {
+pub(crate) fn query_precision(ctx: &GpuContext) -> Option<FilterPrecision> {
     #[cfg(any(target_os = "linux", target_os = "windows", target_os = "android"))]
     {
         // SAFETY: only reads the adapter's cached physical-device properties; nothing is
@@ -114,41 +114,6 @@ fn query_precision(ctx: &GpuContext) -> Option<FilterPrecision> {
     }
 }
 
-/// What the hardware path can do on `ctx` with `format` (checked filterable by the caller).
-pub(crate) fn hardware_capabilities(
-    ctx: &GpuContext,
-    format: TexelFormat,
-    options: HardwareOptions,
-    mips: bool,
-    precision: Option<FilterPrecision>,
-) -> Capabilities {
-    meshcolors_gpu::hardware_capabilities(
-        format,
-        options,
-        mips,
-        ctx.limits().max_texture_dimension_2d,
-        ctx.limits().max_storage_buffer_binding_size,
-        precision,
-    )
-}
-
-/// [`hardware_capabilities`] with the device's precision, for a configuration not yet built.
-pub(crate) fn hardware_capabilities_for(
-    ctx: &GpuContext,
-    format: TexelFormat,
-    options: HardwareOptions,
-    mips: bool,
-) -> Result<Capabilities, Error> {
-    check_filterable(ctx, format)?;
-    Ok(hardware_capabilities(
-        ctx,
-        format,
-        options,
-        mips,
-        query_precision(ctx),
-    ))
-}
-
 /// The layout in a texture, with its frames and level table.
 #[derive(Debug)]
 pub(crate) struct HwData {
@@ -159,13 +124,9 @@ pub(crate) struct HwData {
     pub(crate) frames: wgpu::Buffer,
     levels: [LevelEntry; MAX_LEVELS],
     pub(crate) bytes: u64,
-    allocated: u64,
     /// One page, bound as a 2D texture ([`view_dimension`]).
     pub(crate) single_page: bool,
-    size: [u32; 2],
     mips: bool,
-    format: TexelFormat,
-    options: HardwareOptions,
 }
 
 /// What [`HwData::upload`] lays out and how it is sampled.
@@ -328,21 +289,13 @@ impl HwData {
             frames,
             levels: plan.levels,
             bytes: plan.texel_bytes + frame_bytes,
-            allocated: plan.allocated_bytes / u64::from(pages) * u64::from(layers) + frame_bytes,
             single_page,
-            size,
             mips,
-            format,
-            options,
         })
     }
 
     pub(crate) fn params(&self, count: u32, filter: Filter) -> HwParams {
         HwParams::new(&self.layout, &self.levels, count, filter, self.mips)
-    }
-
-    fn detail(&self) -> String {
-        self.options.describe(self.format, "texture")
     }
 }
 
@@ -405,169 +358,6 @@ pub(crate) fn sampler_mode(filter: Filter) -> wgpu::FilterMode {
     match filter {
         Filter::Nearest => wgpu::FilterMode::Nearest,
         _ => wgpu::FilterMode::Linear,
-    }
-}
-
-/// The hardware compute kernel of a [`crate::WgpuSampler`]: one layout, two samplers (nearest
-/// and linear) and one pipeline.
-#[derive(Debug)]
-pub(crate) struct HardwareKernel {
-    data: HwData,
-    nearest: wgpu::Sampler,
-    pipeline: wgpu::ComputePipeline,
-    layout: wgpu::BindGroupLayout,
-    params: wgpu::Buffer,
-    precision: Option<FilterPrecision>,
-}
-
-impl HardwareKernel {
-    pub(crate) async fn new(
-        ctx: &GpuContext,
-        chain: &MipChain,
-        format: TexelFormat,
-        options: HardwareOptions,
-        mips: bool,
-    ) -> Result<Self, Error> {
-        let req = HwRequest {
-            format,
-            options,
-            filter_mode: wgpu::FilterMode::Linear,
-            mips,
-            anisotropy: 1,
-        };
-        let data = HwData::new(ctx, chain, req).await?;
-        let (nearest, pipeline, layout, params) = ctx
-            .scoped_async("hardware compute pipeline", || {
-                let d = ctx.device();
-                let nearest = d.create_sampler(&wgpu::SamplerDescriptor {
-                    label: Some("meshcolors layout sampler (nearest)"),
-                    ..Default::default()
-                });
-                let module = d.create_shader_module(wgpu::ShaderModuleDescriptor {
-                    label: Some("meshcolors hardware"),
-                    source: wgpu::ShaderSource::Wgsl(shader_source(data.single_page)),
-                });
-                use wgpu::BufferBindingType as B;
-                let c = wgpu::ShaderStages::COMPUTE;
-                let mut entries = layout_entries(c, data.single_page).to_vec();
-                entries.push(buffer_entry(4, c, B::Storage { read_only: true }));
-                entries.push(buffer_entry(5, c, B::Storage { read_only: false }));
-                let layout = d.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
-                    label: Some("meshcolors hardware compute"),
-                    entries: &entries,
-                });
-                let pl = d.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
-                    label: Some("meshcolors hardware compute"),
-                    bind_group_layouts: &[Some(&layout)],
-                    immediate_size: 0,
-                });
-                let pipeline = d.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
-                    label: Some("meshcolors hardware compute"),
-                    layout: Some(&pl),
-                    module: &module,
-                    entry_point: Some("cs_sample_hw"),
-                    compilation_options: Default::default(),
-                    cache: None,
-                });
-                let params = d.create_buffer(&wgpu::BufferDescriptor {
-                    label: Some("meshcolors hardware params"),
-                    size: std::mem::size_of::<HwParams>() as u64,
-                    usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
-                    mapped_at_creation: false,
-                });
-                (nearest, pipeline, layout, params)
-            })
-            .await?;
-        Ok(HardwareKernel {
-            data,
-            nearest,
-            pipeline,
-            layout,
-            params,
-            precision: query_precision(ctx),
-        })
-    }
-
-    pub(crate) fn capabilities(&self, ctx: &GpuContext) -> Capabilities {
-        hardware_capabilities(
-            ctx,
-            self.data.format,
-            self.data.options,
-            self.data.mips,
-            self.precision,
-        )
-    }
-
-    pub(crate) fn bytes(&self) -> u64 {
-        self.data.bytes
-    }
-
-    pub(crate) fn texture_size(&self) -> [u32; 2] {
-        self.data.size
-    }
-
-    pub(crate) fn allocated(&self) -> u64 {
-        self.data.allocated
-    }
-
-    pub(crate) fn detail(&self) -> String {
-        self.data.detail()
-    }
-
-    pub(crate) fn layout(&self) -> &TextureLayout {
-        &self.data.layout
-    }
-
-    pub(crate) async fn run(
-        &self,
-        ctx: &GpuContext,
-        batch: &BatchBuffers,
-        filter: Filter,
-        qs: &[Query],
-    ) -> Result<(), Error> {
-        let n = qs.len() as u32;
-        let params = self.data.params(n, filter);
-        let sampler = match filter {
-            Filter::Nearest => &self.nearest,
-            _ => &self.data.sampler,
-        };
-        let encoder = ctx
-            .scoped_async("hardware dispatch", || {
-                let q = ctx.queue();
-                q.write_buffer(&self.params, 0, bytemuck::bytes_of(&params));
-                q.write_buffer(&batch.queries, 0, bytemuck::cast_slice(qs));
-                let d = ctx.device();
-                let bind_group = d.create_bind_group(&wgpu::BindGroupDescriptor {
-                    label: Some("meshcolors hardware compute"),
-                    layout: &self.layout,
-                    entries: &[
-                        bind(0, &self.data.frames),
-                        wgpu::BindGroupEntry {
-                            binding: 1,
-                            resource: wgpu::BindingResource::TextureView(&self.data.view),
-                        },
-                        wgpu::BindGroupEntry {
-                            binding: 2,
-                            resource: wgpu::BindingResource::Sampler(sampler),
-                        },
-                        bind(3, &self.params),
-                        bind(4, &batch.queries),
-                        bind(5, &batch.out),
-                    ],
-                });
-                let mut enc = d.create_command_encoder(&Default::default());
-                {
-                    let mut pass = enc.begin_compute_pass(&Default::default());
-                    pass.set_pipeline(&self.pipeline);
-                    pass.set_bind_group(0, &bind_group, &[]);
-                    pass.dispatch_workgroups(n.div_ceil(64), 1, 1);
-                }
-                enc.copy_buffer_to_buffer(&batch.out, 0, &batch.readback, 0, u64::from(n) * 16);
-                enc
-            })
-            .await?;
-        ctx.submit_and_wait_async("hardware sampling", encoder)
-            .await
     }
 }
 

@@ -100,6 +100,7 @@
 mod baseline;
 mod completion;
 mod context;
+mod device;
 mod hardware;
 mod hardware_shading;
 mod render;

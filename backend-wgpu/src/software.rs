@@ -1,13 +1,15 @@
-//! The software (exact) path's data on the GPU: the dense per-face, per-level lattice of
-//! [`meshcolors_gpu::shaders::EXACT`], built by [`meshcolors_gpu::DenseLattice`] (the same bytes
-//! as the Vulkan backend; its docs say why dense per face), and its GPU buffers.
+//! The exact path's data on the GPU for the renderer: the dense per-face, per-level lattice
+//! of [`meshcolors_gpu::shaders::EXACT`], uploaded by the shared
+//! [`meshcolors_gpu::ExactData::upload`] (the sampler's, and the Vulkan backend's; the
+//! [`meshcolors_gpu::DenseLattice`] docs say why dense per face).
 
 use meshcolors::{Error, MipChain};
-use meshcolors_gpu::{COLOR_BYTES, DenseLattice, dense_len};
+use meshcolors_gpu::ExactData;
 
 pub(crate) use meshcolors_gpu::{ExactParams as Params, filter_code};
 
 use crate::GpuContext;
+use crate::device::WgpuDevice;
 
 /// The dense lattice on the GPU.
 #[derive(Debug)]
@@ -26,34 +28,11 @@ impl DenseBuffers {
         chain: &MipChain,
         mips: bool,
     ) -> Result<Self, Error> {
-        let n = dense_len(chain, mips);
-        let color_bytes = n * COLOR_BYTES;
-        ctx.check_buffer("dense mesh-color buffer (bytes)", color_bytes, true)?;
-        let face_bytes = u64::from(chain.topology().face_count()) * COLOR_BYTES;
-        ctx.check_buffer("face table (bytes)", face_bytes, true)?;
-        // Indices are u32 in the shader; the binding limit (at most 4 GiB) keeps n * 16 in
-        // range, but a device could report a larger one: `build` refuses more than u32::MAX.
-        let lattice = DenseLattice::build(chain, mips)?;
-        let (colors, faces) = ctx
-            .scoped_async("upload dense mesh colors", || {
-                (
-                    ctx.buffer_with_data(
-                        "meshcolors dense colors",
-                        bytemuck::cast_slice(&lattice.colors),
-                        wgpu::BufferUsages::STORAGE,
-                    ),
-                    ctx.buffer_with_data(
-                        "meshcolors face table",
-                        bytemuck::cast_slice(&lattice.faces),
-                        wgpu::BufferUsages::STORAGE,
-                    ),
-                )
-            })
-            .await?;
+        let d = ExactData::upload(&WgpuDevice::new(ctx), chain, mips).await?;
         Ok(DenseBuffers {
-            colors,
-            faces,
-            bytes: lattice.bytes(),
+            colors: d.colors.into_inner(),
+            faces: d.faces.into_inner(),
+            bytes: d.bytes,
         })
     }
 }

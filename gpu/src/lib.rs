@@ -17,6 +17,11 @@
 //! [`TextureLayout`], which levels to upload, and the bytes written and allocated;
 //! [`HwParams`] is the uniform.
 //!
+//! # Sampler
+//! [`GpuSampler`] is the compute [`meshcolors::Sampler`] written once over [`GpuDevice`] (a small
+//! backend contract: buffers, a texture from the hardware plan, samplers, compute pipelines,
+//! dispatch with readback); each GPU backend implements the trait.
+//!
 //! # Layers
 //! `meshcolors` (the core) holds the data model, the 2D texture layout and the filter math and
 //! knows nothing of GPUs; this crate holds what every GPU backend shares (the WGSL contract and
@@ -29,9 +34,11 @@ extern crate alloc;
 mod capabilities;
 mod contract;
 mod dense;
+pub mod device;
 pub mod frame;
 mod options;
 mod plan;
+mod sampler;
 pub mod shaders;
 #[cfg(test)]
 mod tests;
@@ -39,9 +46,11 @@ mod tests;
 pub use capabilities::{hardware_capabilities, software_capabilities};
 pub use contract::*;
 pub use dense::{DenseLattice, dense_len};
+pub use device::{BlockingDevice, GpuDevice};
 pub use frame::{CoordFrame, Frame, QueryFrame, ReadbackFormat};
 pub use options::{GpuPath, HardwareOptions, SamplerOptions};
 pub use plan::{HardwarePlan, LevelUpload, check_levels, chunk_capacity, finite_lods};
+pub use sampler::{ExactData, GpuSampler, HardwareData, capabilities_for};
 
 /// The core crate this one is built on, so a user names one version.
 pub use meshcolors;
