@@ -16,10 +16,11 @@
 
 use ash::vk;
 use meshcolors::layout::TextureLayout;
-use meshcolors::{Capabilities, Error, Filter, MipChain, TexelFormat};
-use meshcolors_gpu::{HardwarePlan, HwParams, LevelEntry, MAX_LEVELS};
+use meshcolors::{Error, Filter, MipChain, TexelFormat};
+use meshcolors_gpu::{BlockingDevice, HardwareData, HwParams, LevelEntry, MAX_LEVELS};
 
-use crate::{Buffer, GpuContext, Image, ImageDesc, Location, Region, TextureSampler};
+use crate::device::VulkanDevice;
+use crate::{Buffer, GpuContext, Image, TextureSampler};
 
 /// How the hardware path lays the colors out; shared with the wgpu backend.
 pub use meshcolors_gpu::HardwareOptions;
@@ -58,25 +59,8 @@ pub fn filterable_formats(ctx: &GpuContext) -> Vec<TexelFormat> {
         .collect()
 }
 
-/// What the hardware path with `format` and `options` can do on `ctx`'s device (the format
-/// is not checked here: see [`check_filterable`]).
-pub(crate) fn capabilities(
-    ctx: &GpuContext,
-    format: TexelFormat,
-    options: HardwareOptions,
-    mips: bool,
-) -> Capabilities {
-    meshcolors_gpu::hardware_capabilities(
-        format,
-        options,
-        mips,
-        ctx.limits().max_image_dimension2_d,
-        u64::from(ctx.limits().max_storage_buffer_range),
-        Some(ctx.precision()),
-    )
-}
-
-/// The layout on the device: image, samplers, frames and level table.
+/// The layout on the device: image, samplers, frames and level table (the shared
+/// [`HardwareData`], uploaded as the sampler's, with the renderer's samplers).
 #[derive(Debug)]
 pub(crate) struct HwData {
     pub(crate) layout: TextureLayout,
@@ -88,10 +72,7 @@ pub(crate) struct HwData {
     pub(crate) frames: Buffer,
     levels: [LevelEntry; MAX_LEVELS],
     pub(crate) bytes: u64,
-    pub(crate) allocated: u64,
     mips: bool,
-    pub(crate) format: TexelFormat,
-    options: HardwareOptions,
 }
 
 impl HwData {
@@ -103,85 +84,30 @@ impl HwData {
         mips: bool,
         anisotropic: Option<u16>,
     ) -> Result<Self, Error> {
-        check_filterable(ctx, format)?;
-        let limits = *ctx.limits();
-        let layout = options.build_layout(
-            chain,
-            format,
-            limits.max_image_dimension2_d,
-            limits.max_image_array_layers,
-            "image array layers (layout pages)",
-        )?;
-        let pages = layout.page_count();
-        let plan = HardwarePlan::new(
-            chain,
-            &layout,
-            mips,
-            options.pow2_extent,
-            limits.max_image_dimension2_d,
-        );
-        let size = plan.size;
-        if anisotropic.is_some() && plan.mip_count != 1 {
+        let device = VulkanDevice::new(ctx);
+        let data =
+            VulkanDevice::block_on(HardwareData::upload(&device, chain, format, options, mips))?;
+        if anisotropic.is_some() && data.mip_count != 1 {
             // The anisotropic sampler picks and blends hardware mips from the derivatives:
             // only a layout of one mip (tight levels) leaves the level to the shader.
             return Err(Error::Unsupported(format!(
                 "anisotropic hardware filtering needs the levels in one mip (tight \
                  placement); this layout has {} mips",
-                plan.mip_count
+                data.mip_count
             )));
         }
-        let image = Image::with_desc(
-            ctx,
-            &ImageDesc {
-                width: size[0],
-                height: size[1],
-                layers: pages,
-                mips: plan.mip_count,
-                format: texel_format(format),
-                usage: vk::ImageUsageFlags::SAMPLED,
-                array_view: true,
-            },
-        )?;
-        let uploads = plan.uploads(&layout);
-        let mut blobs = Vec::new();
-        for u in &uploads {
-            if let Some(data) = layout.level_bytes(u.page, u.level)? {
-                blobs.push((u, data));
-            }
-        }
-        let regions: Vec<Region<'_>> = blobs
-            .iter()
-            .map(|(u, data)| Region {
-                mip: u.mip,
-                layer: u.page,
-                offset: u.offset,
-                extent: u.extent,
-                data,
-            })
-            .collect();
-        image.upload_regions(ctx, &regions, vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL)?;
-        let frame_bytes = std::mem::size_of_val(layout.frames()) as u64;
-        let frames = Buffer::with_data(
-            ctx,
-            bytemuck::cast_slice(layout.frames()),
-            vk::BufferUsageFlags::STORAGE_BUFFER,
-            Location::Device,
-        )?;
         Ok(HwData {
-            layout,
-            image,
+            layout: data.layout,
+            image: data.texture,
             linear: TextureSampler::new(ctx, vk::Filter::LINEAR)?,
             nearest: TextureSampler::new(ctx, vk::Filter::NEAREST)?,
             anisotropic: anisotropic
                 .map(|n| TextureSampler::anisotropic(ctx, f32::from(n)))
                 .transpose()?,
-            frames,
-            levels: plan.levels,
-            bytes: plan.texel_bytes + frame_bytes,
-            allocated: plan.allocated_bytes + frame_bytes,
+            frames: data.frames,
+            levels: data.levels,
+            bytes: data.bytes,
             mips,
-            format,
-            options,
         })
     }
 
@@ -199,13 +125,5 @@ impl HwData {
             Filter::Nearest => &self.nearest,
             _ => &self.linear,
         }
-    }
-
-    pub(crate) fn capabilities(&self, ctx: &GpuContext) -> Capabilities {
-        capabilities(ctx, self.format, self.options, self.mips)
-    }
-
-    pub(crate) fn detail(&self) -> String {
-        self.options.describe(self.format, "image")
     }
 }

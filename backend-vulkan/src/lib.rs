@@ -68,6 +68,7 @@
 mod context;
 mod conv;
 mod dense;
+mod device;
 mod hardware;
 mod memory;
 mod pipeline;
