@@ -499,6 +499,19 @@ impl GpuContext {
         self.shared.physical
     }
 
+    /// The queue this crate submits to (graphics, compute and transfer), for interop. This
+    /// crate submits from its own calls only, one submission at a time under an internal lock,
+    /// and waits for each; a caller submitting to the same queue from other threads
+    /// synchronises with those calls itself (Vulkan queues are externally synchronised).
+    pub fn queue(&self) -> vk::Queue {
+        self.shared.queue
+    }
+
+    /// The family of [`GpuContext::queue`], for the caller's command pools.
+    pub fn queue_family_index(&self) -> u32 {
+        self.shared.queue_family
+    }
+
     /// The validation log: empty unless validation is on. Keep a clone to read the leak
     /// reports the layer prints when the device is destroyed.
     pub fn validation_log(&self) -> Arc<ValidationLog> {

@@ -75,6 +75,13 @@ mod pipeline;
 mod render;
 mod sampler;
 pub mod shader;
+mod shading;
+#[cfg(test)]
+mod tests;
+
+// The shared test harness (`tests/common`) names this crate by its name.
+#[cfg(test)]
+extern crate self as meshcolors_vulkan;
 
 pub use ash;
 pub use context::{
@@ -84,8 +91,8 @@ pub use context::{
 pub use hardware::{HardwareOptions, check_filterable, filterable_formats};
 pub use memory::{Buffer, Image, ImageDesc, Location, Region, TextureSampler};
 pub use pipeline::{Bind, ComputePipeline, GraphicsPipeline, Resource, TargetDesc};
-pub use render::{
-    ColorFormat, CoordFrame, Frame, MAX_ANISOTROPY, QueryFrame, RenderOptions, Renderer,
-    check_anisotropic,
-};
+pub use meshcolors_gpu::{CoordFrame, Frame, QueryFrame};
+pub use render::{ColorFormat, MAX_ANISOTROPY, RenderOptions, Renderer, check_anisotropic};
 pub use sampler::{GpuPath, SamplerOptions, VulkanSampler};
+pub use shader::compile_wgsl;
+pub use shading::{ExactShading, HardwareShading, ShadingOptions};

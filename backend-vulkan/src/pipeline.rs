@@ -78,16 +78,41 @@ impl Drop for Module {
 }
 
 /// Set layouts (one per group `0..=max`, empty for unused groups) and a pipeline layout.
+///
+/// A group can be given from outside (a shading's set layout: [`crate::ExactShading`]): its
+/// layout is used as is, neither created nor destroyed here, and its set is the caller's to
+/// bind ([`GraphicsPipeline::draw_with`]).
 struct Layout {
     sh: Arc<Shared>,
     sets: Vec<vk::DescriptorSetLayout>,
+    /// Per set, whether this layout created (and destroys) it.
+    owned: Vec<bool>,
     raw: vk::PipelineLayout,
-    /// Every binding with the stages that use it.
+    /// Every binding of the owned groups with the stages that use it.
     bindings: Vec<(BindingInfo, vk::ShaderStageFlags)>,
 }
 
+/// Descriptor sets of every group of a layout (null where the group is given from outside),
+/// and the pool they live in (destroyed on drop, freeing them).
+pub(crate) struct DescriptorSets {
+    _pool: DescriptorPool,
+    pub(crate) sets: Vec<vk::DescriptorSet>,
+}
+
+impl std::fmt::Debug for DescriptorSets {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("DescriptorSets")
+            .field("sets", &self.sets)
+            .finish_non_exhaustive()
+    }
+}
+
 impl Layout {
-    fn new(sh: &Arc<Shared>, stages: &[&Spirv]) -> Result<Layout, Error> {
+    fn new(
+        sh: &Arc<Shared>,
+        stages: &[&Spirv],
+        external: &[(u32, vk::DescriptorSetLayout)],
+    ) -> Result<Layout, Error> {
         let mut merged: BTreeMap<(u32, u32), (BindingInfo, vk::ShaderStageFlags)> = BTreeMap::new();
         for s in stages {
             for b in &s.bindings {
@@ -103,8 +128,17 @@ impl Layout {
                 e.1 |= s.stage.vk();
             }
         }
-        let bindings: Vec<_> = merged.into_values().collect();
-        let groups = bindings.iter().map(|b| b.0.group + 1).max().unwrap_or(0);
+        let is_external = |g: u32| external.iter().any(|e| e.0 == g);
+        let bindings: Vec<_> = merged
+            .into_values()
+            .filter(|b| !is_external(b.0.group))
+            .collect();
+        let groups = bindings
+            .iter()
+            .map(|b| b.0.group + 1)
+            .chain(external.iter().map(|e| e.0 + 1))
+            .max()
+            .unwrap_or(0);
         let max_sets = sh.props.limits.max_bound_descriptor_sets;
         if groups > max_sets {
             return Err(Error::TooLarge {
@@ -116,10 +150,16 @@ impl Layout {
         let mut layout = Layout {
             sh: sh.clone(),
             sets: Vec::new(),
+            owned: Vec::new(),
             raw: vk::PipelineLayout::null(),
             bindings,
         };
         for g in 0..groups {
+            if let Some(e) = external.iter().find(|e| e.0 == g) {
+                layout.sets.push(e.1);
+                layout.owned.push(false);
+                continue;
+            }
             let lb: Vec<_> = layout
                 .bindings
                 .iter()
@@ -138,6 +178,7 @@ impl Layout {
             let s = unsafe { sh.device.create_descriptor_set_layout(&info, None) }
                 .map_err(|r| vk_err(r, "vkCreateDescriptorSetLayout"))?;
             layout.sets.push(s);
+            layout.owned.push(true);
         }
         let info = vk::PipelineLayoutCreateInfo::default().set_layouts(&layout.sets);
         // SAFETY: the set layouts are alive.
@@ -146,12 +187,9 @@ impl Layout {
         Ok(layout)
     }
 
-    /// Allocates and writes descriptor sets for `binds`; returns the pool (to destroy after the
-    /// submission) and the sets.
-    fn descriptors(
-        &self,
-        binds: &[Bind<'_>],
-    ) -> Result<(DescriptorPool, Vec<vk::DescriptorSet>), Error> {
+    /// Allocates and writes descriptor sets for `binds` (every binding of the owned groups);
+    /// the pool is to be dropped after the submissions using them. Given groups get null sets.
+    fn descriptors(&self, binds: &[Bind<'_>]) -> Result<DescriptorSets, Error> {
         let d = &self.sh.device;
         let mut counts: BTreeMap<i32, u32> = BTreeMap::new();
         for (b, _) in &self.bindings {
@@ -164,8 +202,15 @@ impl Layout {
                 descriptor_count: *n,
             })
             .collect();
+        let owned: Vec<vk::DescriptorSetLayout> = self
+            .sets
+            .iter()
+            .zip(&self.owned)
+            .filter(|(_, o)| **o)
+            .map(|(s, _)| *s)
+            .collect();
         let info = vk::DescriptorPoolCreateInfo::default()
-            .max_sets(self.sets.len().max(1) as u32)
+            .max_sets(owned.len().max(1) as u32)
             .pool_sizes(&sizes);
         // SAFETY: valid device; the pool is destroyed by `DescriptorPool::drop`.
         let raw = unsafe { d.create_descriptor_pool(&info, None) }
@@ -174,15 +219,27 @@ impl Layout {
             sh: self.sh.clone(),
             raw,
         };
-        if self.sets.is_empty() {
-            return Ok((pool, Vec::new()));
+        if owned.is_empty() {
+            return Ok(DescriptorSets {
+                _pool: pool,
+                sets: vec![vk::DescriptorSet::null(); self.sets.len()],
+            });
         }
         let alloc = vk::DescriptorSetAllocateInfo::default()
             .descriptor_pool(raw)
-            .set_layouts(&self.sets);
+            .set_layouts(&owned);
         // SAFETY: the pool was sized for exactly these layouts.
-        let sets = unsafe { d.allocate_descriptor_sets(&alloc) }
+        let allocated = unsafe { d.allocate_descriptor_sets(&alloc) }
             .map_err(|r| vk_err(r, "vkAllocateDescriptorSets"))?;
+        let mut allocated = allocated.into_iter();
+        let sets: Vec<vk::DescriptorSet> = self
+            .owned
+            .iter()
+            .map(|o| match o {
+                true => allocated.next().unwrap_or_default(),
+                false => vk::DescriptorSet::null(),
+            })
+            .collect();
         // Two passes: first the info structs (whose addresses the writes keep), then the writes.
         let mut buffer_infos = Vec::new();
         let mut image_infos = Vec::new();
@@ -275,7 +332,7 @@ impl Layout {
         // SAFETY: every set, buffer, view and sampler referenced is alive; the set layouts
         // match the descriptor types written.
         unsafe { d.update_descriptor_sets(&writes, &[]) };
-        Ok((pool, sets))
+        Ok(DescriptorSets { _pool: pool, sets })
     }
 }
 
@@ -286,8 +343,10 @@ impl Drop for Layout {
             if self.raw != vk::PipelineLayout::null() {
                 self.sh.device.destroy_pipeline_layout(self.raw, None);
             }
-            for s in &self.sets {
-                self.sh.device.destroy_descriptor_set_layout(*s, None);
+            for (s, owned) in self.sets.iter().zip(&self.owned) {
+                if *owned {
+                    self.sh.device.destroy_descriptor_set_layout(*s, None);
+                }
             }
         }
     }
@@ -336,7 +395,7 @@ impl ComputePipeline {
                 limit: u64::from(lim.max_compute_work_group_invocations),
             });
         }
-        let layout = Layout::new(sh, &[spirv])?;
+        let layout = Layout::new(sh, &[spirv], &[])?;
         let module = Module::new(sh, spirv)?;
         let name = cstring(&spirv.entry)?;
         let stage = vk::PipelineShaderStageCreateInfo::default()
@@ -386,7 +445,8 @@ impl ComputePipeline {
         if groups.contains(&0) {
             return Ok(());
         }
-        let (_pool, sets) = self.layout.descriptors(binds)?;
+        let sets = self.layout.descriptors(binds)?;
+        let sets = &sets.sets;
         let d = &ctx.shared.device;
         ctx.submit(|cmd| {
             // SAFETY: `cmd` is recording; pipeline, layout and sets are alive until the
@@ -399,7 +459,7 @@ impl ComputePipeline {
                         vk::PipelineBindPoint::COMPUTE,
                         self.layout.raw,
                         0,
-                        &sets,
+                        sets,
                         &[],
                     );
                 }
@@ -425,7 +485,11 @@ struct RenderPass {
 }
 
 impl RenderPass {
-    fn new(sh: &Arc<Shared>, color: vk::Format, depth: bool) -> Result<RenderPass, Error> {
+    fn new(
+        sh: &Arc<Shared>,
+        color: vk::Format,
+        depth: Option<vk::Format>,
+    ) -> Result<RenderPass, Error> {
         let mut atts = vec![
             vk::AttachmentDescription::default()
                 .format(color)
@@ -437,10 +501,10 @@ impl RenderPass {
                 .initial_layout(vk::ImageLayout::UNDEFINED)
                 .final_layout(vk::ImageLayout::TRANSFER_SRC_OPTIMAL),
         ];
-        if depth {
+        if let Some(depth) = depth {
             atts.push(
                 vk::AttachmentDescription::default()
-                    .format(vk::Format::D32_SFLOAT)
+                    .format(depth)
                     .samples(vk::SampleCountFlags::TYPE_1)
                     .load_op(vk::AttachmentLoadOp::CLEAR)
                     .store_op(vk::AttachmentStoreOp::DONT_CARE)
@@ -461,7 +525,7 @@ impl RenderPass {
         let mut sub = vk::SubpassDescription::default()
             .pipeline_bind_point(vk::PipelineBindPoint::GRAPHICS)
             .color_attachments(&color_ref);
-        if depth {
+        if depth.is_some() {
             sub = sub.depth_stencil_attachment(&depth_ref);
         }
         let subs = [sub];
@@ -517,6 +581,53 @@ pub struct TargetDesc {
     pub cull_back: bool,
 }
 
+/// The render pass a [`GraphicsPipeline`] is built for.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) enum PassTarget {
+    /// Its own single-sampled pass (one color attachment, an optional depth attachment, both
+    /// cleared), drawn by [`GraphicsPipeline::draw`].
+    Offscreen {
+        color: vk::Format,
+        depth: Option<vk::Format>,
+    },
+    /// A subpass of the caller's render pass (render pass compatibility is the caller's: one
+    /// color attachment of `samples` samples, a depth attachment when the state tests depth),
+    /// recorded by [`GraphicsPipeline::record`].
+    External {
+        render_pass: vk::RenderPass,
+        subpass: u32,
+    },
+}
+
+/// The fixed-function state of a [`GraphicsPipeline`].
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct RasterState {
+    pub(crate) cull_mode: vk::CullModeFlags,
+    pub(crate) depth_test: bool,
+    pub(crate) depth_write: bool,
+    pub(crate) depth_compare: vk::CompareOp,
+    /// The color attachment's blend (`None`: written as is).
+    pub(crate) blend: Option<vk::PipelineColorBlendAttachmentState>,
+    pub(crate) samples: vk::SampleCountFlags,
+}
+
+impl RasterState {
+    fn of(desc: TargetDesc) -> RasterState {
+        RasterState {
+            cull_mode: if desc.cull_back {
+                vk::CullModeFlags::BACK
+            } else {
+                vk::CullModeFlags::NONE
+            },
+            depth_test: desc.depth,
+            depth_write: desc.depth,
+            depth_compare: vk::CompareOp::LESS,
+            blend: None,
+            samples: vk::SampleCountFlags::TYPE_1,
+        }
+    }
+}
+
 /// A graphics pipeline (triangle list, one color target, dynamic viewport), destroyed on drop.
 ///
 /// Vertex inputs come from one interleaved vertex buffer: the `@location`s in increasing order,
@@ -524,9 +635,10 @@ pub struct TargetDesc {
 /// storage buffers simply has none.
 pub struct GraphicsPipeline {
     layout: Layout,
-    pass: RenderPass,
+    /// The offscreen pass (`None` for a pipeline of the caller's pass).
+    pass: Option<RenderPass>,
     raw: vk::Pipeline,
-    desc: TargetDesc,
+    target: PassTarget,
     has_inputs: bool,
 }
 
@@ -534,7 +646,7 @@ impl std::fmt::Debug for GraphicsPipeline {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.debug_struct("GraphicsPipeline")
             .field("raw", &self.raw)
-            .field("desc", &self.desc)
+            .field("target", &self.target)
             .finish_non_exhaustive()
     }
 }
@@ -547,6 +659,22 @@ impl GraphicsPipeline {
         fragment: &Spirv,
         desc: TargetDesc,
     ) -> Result<GraphicsPipeline, Error> {
+        let target = PassTarget::Offscreen {
+            color: desc.color,
+            depth: desc.depth.then_some(vk::Format::D32_SFLOAT),
+        };
+        Self::with_state(ctx, (vertex, fragment), target, RasterState::of(desc), &[])
+    }
+
+    /// A pipeline for `target` with `state`, the groups of `external` taking those set layouts
+    /// (their sets bound by the caller of [`GraphicsPipeline::draw_with`] / `record`).
+    pub(crate) fn with_state(
+        ctx: &GpuContext,
+        (vertex, fragment): (&Spirv, &Spirv),
+        target: PassTarget,
+        state: RasterState,
+        external: &[(u32, vk::DescriptorSetLayout)],
+    ) -> Result<GraphicsPipeline, Error> {
         let sh = &ctx.shared;
         if fragment.color_outputs != 1 {
             return Err(Error::Unsupported(format!(
@@ -554,8 +682,18 @@ impl GraphicsPipeline {
                 fragment.color_outputs
             )));
         }
-        let layout = Layout::new(sh, &[vertex, fragment])?;
-        let pass = RenderPass::new(sh, desc.color, desc.depth)?;
+        let layout = Layout::new(sh, &[vertex, fragment], external)?;
+        let (pass, render_pass, subpass) = match target {
+            PassTarget::Offscreen { color, depth } => {
+                let pass = RenderPass::new(sh, color, depth)?;
+                let raw = pass.raw;
+                (Some(pass), raw, 0)
+            }
+            PassTarget::External {
+                render_pass,
+                subpass,
+            } => (None, render_pass, subpass),
+        };
         let vm = Module::new(sh, vertex)?;
         let fm = Module::new(sh, fragment)?;
         let vname = cstring(&vertex.entry)?;
@@ -607,22 +745,20 @@ impl GraphicsPipeline {
         // counter-clockwise here.
         let rs = vk::PipelineRasterizationStateCreateInfo::default()
             .polygon_mode(vk::PolygonMode::FILL)
-            .cull_mode(if desc.cull_back {
-                vk::CullModeFlags::BACK
-            } else {
-                vk::CullModeFlags::NONE
-            })
+            .cull_mode(state.cull_mode)
             .front_face(vk::FrontFace::COUNTER_CLOCKWISE)
             .line_width(1.0);
-        let ms = vk::PipelineMultisampleStateCreateInfo::default()
-            .rasterization_samples(vk::SampleCountFlags::TYPE_1);
+        let ms =
+            vk::PipelineMultisampleStateCreateInfo::default().rasterization_samples(state.samples);
         let ds = vk::PipelineDepthStencilStateCreateInfo::default()
-            .depth_test_enable(desc.depth)
-            .depth_write_enable(desc.depth)
-            .depth_compare_op(vk::CompareOp::LESS);
-        let blend = [vk::PipelineColorBlendAttachmentState::default()
-            .blend_enable(false)
-            .color_write_mask(vk::ColorComponentFlags::RGBA)];
+            .depth_test_enable(state.depth_test)
+            .depth_write_enable(state.depth_test && state.depth_write)
+            .depth_compare_op(state.depth_compare);
+        let blend = [state.blend.unwrap_or(
+            vk::PipelineColorBlendAttachmentState::default()
+                .blend_enable(false)
+                .color_write_mask(vk::ColorComponentFlags::RGBA),
+        )];
         let cb = vk::PipelineColorBlendStateCreateInfo::default().attachments(&blend);
         let dynamic = [vk::DynamicState::VIEWPORT, vk::DynamicState::SCISSOR];
         let dy = vk::PipelineDynamicStateCreateInfo::default().dynamic_states(&dynamic);
@@ -637,10 +773,10 @@ impl GraphicsPipeline {
             .color_blend_state(&cb)
             .dynamic_state(&dy)
             .layout(layout.raw)
-            .render_pass(pass.raw)
-            .subpass(0)];
+            .render_pass(render_pass)
+            .subpass(subpass)];
         // SAFETY: every state struct, module, name, layout and render pass is alive for the
-        // call.
+        // call (the caller's render pass: its contract).
         let raw = unsafe {
             sh.device
                 .create_graphics_pipelines(vk::PipelineCache::null(), &info, None)
@@ -650,9 +786,51 @@ impl GraphicsPipeline {
             layout,
             pass,
             raw,
-            desc,
+            target,
             has_inputs: !vertex.vertex_inputs.is_empty(),
         })
+    }
+
+    /// Descriptor sets for `binds` (the owned groups), kept as long as the caller keeps them.
+    pub(crate) fn descriptor_sets(&self, binds: &[Bind<'_>]) -> Result<DescriptorSets, Error> {
+        self.layout.descriptors(binds)
+    }
+
+    /// Records into `cmd`, inside a render pass this pipeline is compatible with: binds the
+    /// pipeline, `sets` from set 0 and `vertices` at binding 0, and draws `vertex_count`
+    /// vertices. Viewport and scissor are the recorder's (dynamic state).
+    ///
+    /// # Safety
+    /// `cmd` is recording inside such a render pass; `sets` are valid sets of this layout and,
+    /// with `vertices`, outlive the command buffer's execution.
+    pub(crate) unsafe fn record(
+        &self,
+        d: &ash::Device,
+        cmd: vk::CommandBuffer,
+        sets: &[vk::DescriptorSet],
+        vertices: Option<vk::Buffer>,
+        vertex_count: u32,
+    ) {
+        // SAFETY: the caller's contract.
+        unsafe {
+            d.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::GRAPHICS, self.raw);
+            if !sets.is_empty() {
+                d.cmd_bind_descriptor_sets(
+                    cmd,
+                    vk::PipelineBindPoint::GRAPHICS,
+                    self.layout.raw,
+                    0,
+                    sets,
+                    &[],
+                );
+            }
+            if let Some(v) = vertices {
+                d.cmd_bind_vertex_buffers(cmd, 0, &[v], &[0]);
+            }
+            if vertex_count > 0 {
+                d.cmd_draw(cmd, vertex_count, 1, 0, 0);
+            }
+        }
     }
 
     /// Clears `color` (and `depth`) and draws `vertex_count` vertices into them; `color` ends
@@ -668,6 +846,39 @@ impl GraphicsPipeline {
         vertices: Option<&Buffer>,
         vertex_count: u32,
     ) -> Result<(), Error> {
+        self.draw_with(
+            ctx,
+            (color, depth, clear),
+            binds,
+            &[],
+            vertices,
+            vertex_count,
+        )
+    }
+
+    /// [`GraphicsPipeline::draw`] with the sets of the groups given from outside
+    /// (`(group, set)`: every such group needs one).
+    pub(crate) fn draw_with(
+        &self,
+        ctx: &GpuContext,
+        (color, depth, clear): (&Image, Option<&Image>, [f32; 4]),
+        binds: &[Bind<'_>],
+        external: &[(u32, vk::DescriptorSet)],
+        vertices: Option<&Buffer>,
+        vertex_count: u32,
+    ) -> Result<(), Error> {
+        let (
+            Some(pass),
+            PassTarget::Offscreen {
+                color: fmt,
+                depth: dfmt,
+            },
+        ) = (&self.pass, self.target)
+        else {
+            return Err(Error::Backend(
+                "a pipeline of the caller's render pass is recorded, not drawn offscreen".into(),
+            ));
+        };
         if vertices.is_some() != self.has_inputs {
             return Err(Error::Backend(format!(
                 "the pipeline {} a vertex buffer",
@@ -681,16 +892,16 @@ impl GraphicsPipeline {
                 "vertex buffer created without VERTEX_BUFFER usage".into(),
             ));
         }
-        if color.format != self.desc.color || depth.is_some() != self.desc.depth {
+        if color.format != fmt || depth.map(|d| d.format) != dfmt {
             return Err(Error::Backend(
                 "render target does not match the pipeline's target description".into(),
             ));
         }
         if let Some(dimg) = depth
-            && (dimg.extent != color.extent || dimg.format != vk::Format::D32_SFLOAT)
+            && dimg.extent != color.extent
         {
             return Err(Error::Backend(
-                "depth image must be D32_SFLOAT of the color size".into(),
+                "depth image must be of the color size".into(),
             ));
         }
         let sh = &ctx.shared;
@@ -700,7 +911,7 @@ impl GraphicsPipeline {
             views.push(dimg.view);
         }
         let fb_info = vk::FramebufferCreateInfo::default()
-            .render_pass(self.pass.raw)
+            .render_pass(pass.raw)
             .attachments(&views)
             .width(color.extent.width)
             .height(color.extent.height)
@@ -712,7 +923,17 @@ impl GraphicsPipeline {
             sh: sh.clone(),
             raw,
         };
-        let (_pool, sets) = self.layout.descriptors(binds)?;
+        let mut sets = self.layout.descriptors(binds)?;
+        for (g, owned) in self.layout.owned.iter().enumerate() {
+            if *owned {
+                continue;
+            }
+            let set = external
+                .iter()
+                .find(|e| e.0 as usize == g)
+                .ok_or_else(|| Error::Backend(format!("no descriptor set given for set {g}")))?;
+            sets.sets[g] = set.1;
+        }
         let clears = [
             vk::ClearValue {
                 color: vk::ClearColorValue { float32: clear },
@@ -729,7 +950,7 @@ impl GraphicsPipeline {
             extent: color.extent,
         };
         let begin = vk::RenderPassBeginInfo::default()
-            .render_pass(self.pass.raw)
+            .render_pass(pass.raw)
             .framebuffer(fb.raw)
             .render_area(area)
             .clear_values(&clears[..views.len()]);
@@ -741,32 +962,15 @@ impl GraphicsPipeline {
             min_depth: 0.0,
             max_depth: 1.0,
         }];
-        let raw_vbs: Vec<vk::Buffer> = vertices.iter().map(|b| b.raw).collect();
-        let offsets = vec![0u64; raw_vbs.len()];
+        let vb = vertices.map(|b| b.raw);
         ctx.submit(|cmd| {
             // SAFETY: `cmd` is recording; every object referenced lives until the submission
             // completes (framebuffer and pool are dropped after `submit` returns).
             unsafe {
                 d.cmd_begin_render_pass(cmd, &begin, vk::SubpassContents::INLINE);
-                d.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::GRAPHICS, self.raw);
                 d.cmd_set_viewport(cmd, 0, &viewport);
                 d.cmd_set_scissor(cmd, 0, &[area]);
-                if !sets.is_empty() {
-                    d.cmd_bind_descriptor_sets(
-                        cmd,
-                        vk::PipelineBindPoint::GRAPHICS,
-                        self.layout.raw,
-                        0,
-                        &sets,
-                        &[],
-                    );
-                }
-                if !raw_vbs.is_empty() {
-                    d.cmd_bind_vertex_buffers(cmd, 0, &raw_vbs, &offsets);
-                }
-                if vertex_count > 0 {
-                    d.cmd_draw(cmd, vertex_count, 1, 0, 0);
-                }
+                self.record(d, cmd, &sets.sets, vb, vertex_count);
                 d.cmd_end_render_pass(cmd);
             }
             Ok(())
@@ -776,8 +980,8 @@ impl GraphicsPipeline {
 
 impl Drop for GraphicsPipeline {
     fn drop(&mut self) {
-        // SAFETY: no submission is in flight (every submit waits).
+        // SAFETY: no submission is in flight (every submit waits; a recorded pipeline's
+        // command buffers are the owner's to finish first: `Renderer`'s contract).
         unsafe { self.layout.sh.device.destroy_pipeline(self.raw, None) };
-        let _ = &self.pass;
     }
 }

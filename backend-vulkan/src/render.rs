@@ -1,4 +1,21 @@
-//! [`Renderer`]: draws a mesh with mesh colors offscreen and reads the image back.
+//! [`Renderer`]: draws a mesh with mesh colors, recorded into the caller's command buffer
+//! inside the caller's render pass ([`Renderer::set_render_pass`], [`Renderer::prepare`],
+//! [`Renderer::record`]), or offscreen with readback ([`Renderer::render_offscreen`]).
+//!
+//! # Recording into the caller's render pass
+//! - [`Renderer::set_render_pass`] builds the pipeline for subpass `subpass` of the caller's
+//!   `VkRenderPass` (or any render pass compatible with it): its color attachment 0 has
+//!   [`RenderOptions::sample_count`] samples (any format: the pipeline writes one `vec4<f32>`
+//!   and the attachment converts it, sRGB encoding included); a depth attachment of that sample
+//!   count when [`RenderOptions::depth_format`] is set (the test and write of
+//!   [`RenderOptions::depth_compare`], [`RenderOptions::depth_write`]), none otherwise. Dynamic
+//!   rendering (`VK_KHR_dynamic_rendering`) is not supported: the pipeline needs a render pass.
+//! - [`Renderer::prepare`] takes the frame's cameras (views) and model matrices (instances):
+//!   one 64-byte uniform buffer and descriptor set per view and instance holding
+//!   `view_proj * transform`, multiplied on the CPU in `f32`.
+//! - [`Renderer::record`] binds the pipeline, set 0 and vertex binding 0, and draws every
+//!   instance as seen from one view. The viewport and scissor are dynamic state the caller
+//!   sets; the caller's bound pipeline, set 0 and vertex buffer 0 are replaced.
 //!
 //! # Design
 //! One graphics pipeline for the one path it was built for, from the shared WGSL: a
@@ -15,14 +32,14 @@
 
 use ash::vk;
 use glam::{Mat4, Vec3};
-use meshcolors::{Color, CoordQuery, Error, Filter, MipChain, Query};
+use meshcolors::{Color, Error, Filter, MipChain};
+use meshcolors_gpu::{CoordFrame, Frame, QueryFrame, ReadbackFormat};
 
 use crate::dense::{DenseBuffers, Params, filter_code};
 use crate::hardware::{HardwareOptions, HwData};
-use crate::shader::{Stage, compile};
-use crate::{
-    Bind, Buffer, GpuContext, GpuPath, GraphicsPipeline, Image, Location, Resource, TargetDesc,
-};
+use crate::pipeline::{DescriptorSets, PassTarget, RasterState};
+use crate::shader::{Spirv, Stage, compile};
+use crate::{Bind, Buffer, GpuContext, GpuPath, GraphicsPipeline, Image, Location, Resource};
 
 // `Renderer::with_render_mesh`: a child module, so that it sets the vertex buffer.
 #[path = "render_mesh.rs"]
@@ -33,6 +50,9 @@ mod render_mesh;
 pub enum ColorFormat {
     /// `R8G8B8A8_UNORM`: 8 bits per channel, clamped to `[0, 1]`.
     Rgba8Unorm,
+    /// `R8G8B8A8_SRGB`: 8 bits per channel, red, green and blue sRGB-encoded by the device
+    /// (decoded back to linear on readback).
+    Rgba8UnormSrgb,
     /// `R32G32B32A32_SFLOAT`: the full `f32` result of the shader.
     Rgba32Float,
 }
@@ -41,13 +61,23 @@ impl ColorFormat {
     fn vk(self) -> vk::Format {
         match self {
             ColorFormat::Rgba8Unorm => vk::Format::R8G8B8A8_UNORM,
+            ColorFormat::Rgba8UnormSrgb => vk::Format::R8G8B8A8_SRGB,
             ColorFormat::Rgba32Float => vk::Format::R32G32B32A32_SFLOAT,
+        }
+    }
+
+    fn readback(self) -> ReadbackFormat {
+        match self {
+            ColorFormat::Rgba8Unorm => ReadbackFormat::Rgba8Unorm,
+            ColorFormat::Rgba8UnormSrgb => ReadbackFormat::Rgba8UnormSrgb,
+            ColorFormat::Rgba32Float => ReadbackFormat::Rgba32Float,
         }
     }
 }
 
-/// How to build a [`Renderer`].
-#[derive(Debug, Clone, PartialEq)]
+/// How to build a [`Renderer`]. Field names follow the wgpu backend's `RenderOptions` where
+/// they mean the same.
+#[derive(Debug, Clone)]
 pub struct RenderOptions {
     /// The path.
     pub path: GpuPath,
@@ -56,13 +86,26 @@ pub struct RenderOptions {
     /// Upload the coarser levels. Without them every fragment reads its face's finest level,
     /// as a texture without mips would.
     pub mips: bool,
-    /// The color target's format.
+    /// The color target's format of offscreen renders (a recorded draw writes whatever the
+    /// caller's attachment is).
     pub color_format: ColorFormat,
-    /// A `D32_SFLOAT` depth test (less), or none.
-    pub depth: bool,
-    /// Cull back faces (counter-clockwise front); off by default, since an OBJ's winding is not
-    /// known.
-    pub cull_back: bool,
+    /// The depth attachment's format, `None` for no depth test. Offscreen renders support
+    /// `D32_SFLOAT` (the default); a recorded draw only needs the caller's subpass to have a
+    /// depth attachment.
+    pub depth_format: Option<vk::Format>,
+    /// The depth test (`LESS` by default), with a depth attachment.
+    pub depth_compare: vk::CompareOp,
+    /// Whether fragments write depth (on by default), with a depth attachment.
+    pub depth_write: bool,
+    /// Faces to cull (counter-clockwise front faces, wgpu's convention); `NONE` by default,
+    /// since an OBJ's winding is not known.
+    pub cull_mode: vk::CullModeFlags,
+    /// Samples per pixel of the caller's attachments ([`Renderer::set_render_pass`]): 1 (the
+    /// default) or a count the device supports for color (and depth) attachments. Offscreen
+    /// renders are single-sampled: [`Error::Unsupported`] otherwise.
+    pub sample_count: u32,
+    /// The color attachment's blend state, `None` (the default) to write the color as is.
+    pub blend: Option<vk::PipelineColorBlendAttachmentState>,
     /// Layout choices of the hardware path (ignored by the software path).
     pub hardware: HardwareOptions,
     /// Hardware anisotropic filtering with this clamp (1 to 16 and at most the device's
@@ -123,67 +166,15 @@ impl Default for RenderOptions {
             filter: Filter::Trilinear,
             mips: true,
             color_format: ColorFormat::Rgba32Float,
-            depth: true,
-            cull_back: false,
+            depth_format: Some(vk::Format::D32_SFLOAT),
+            depth_compare: vk::CompareOp::LESS,
+            depth_write: true,
+            cull_mode: vk::CullModeFlags::NONE,
+            sample_count: 1,
+            blend: None,
             hardware: HardwareOptions::default(),
             anisotropic: None,
         }
-    }
-}
-
-/// Per pixel, the query the exact path filtered there, or `None` where no face was drawn:
-/// [`Renderer::render_queries_offscreen`].
-#[derive(Debug, Clone, PartialEq)]
-pub struct QueryFrame {
-    /// Width in pixels.
-    pub width: u32,
-    /// Height in pixels.
-    pub height: u32,
-    /// Row-major from the top row.
-    pub pixels: Vec<Option<Query>>,
-}
-
-/// Per pixel, what the hardware path filtered there (the face, the interpolated 4D coordinate
-/// and the lod), or `None` where no face was drawn: [`Renderer::render_coords_offscreen`].
-#[derive(Debug, Clone, PartialEq)]
-pub struct CoordFrame {
-    /// Width in pixels.
-    pub width: u32,
-    /// Height in pixels.
-    pub height: u32,
-    /// Row-major from the top row.
-    pub pixels: Vec<Option<CoordQuery>>,
-}
-
-/// An image read back from the device: row-major, top row first, linear RGBA.
-#[derive(Debug, Clone, PartialEq)]
-pub struct Frame {
-    /// Width in pixels.
-    pub width: u32,
-    /// Height in pixels.
-    pub height: u32,
-    /// `width * height` colors.
-    pub pixels: Vec<Color>,
-}
-
-impl Frame {
-    /// The pixel at `(x, y)`, `None` outside.
-    pub fn get(&self, x: u32, y: u32) -> Option<Color> {
-        if x >= self.width || y >= self.height {
-            return None;
-        }
-        self.pixels.get((y * self.width + x) as usize).copied()
-    }
-
-    /// 8-bit RGBA, each channel clamped to `[0, 1]` and rounded (for PNG output).
-    pub fn to_rgba8(&self) -> Vec<u8> {
-        self.pixels
-            .iter()
-            .flat_map(|c| {
-                c.to_array()
-                    .map(|v| (v.clamp(0.0, 1.0) * 255.0 + 0.5) as u8)
-            })
-            .collect()
     }
 }
 
@@ -210,17 +201,70 @@ enum Scene {
     Hardware(Box<HwData>),
 }
 
-/// Draws one mesh with mesh colors.
+/// One view and instance of [`Renderer::prepare`]: its matrix and the set that binds it.
+#[derive(Debug)]
+struct Prepared {
+    // Dropped first: the sets reference the buffer.
+    sets: DescriptorSets,
+    camera: Buffer,
+}
+
+/// The pipeline of the caller's render pass and the prepared views and instances.
+#[derive(Debug)]
+struct Recording {
+    pipeline: GraphicsPipeline,
+    /// `views * instances`, view-major.
+    prepared: Vec<Prepared>,
+    views: usize,
+    instances: usize,
+}
+
+/// Draws one mesh with mesh colors: into the caller's render pass ([`Renderer::record`]) or
+/// offscreen ([`Renderer::render_offscreen`]).
 #[derive(Debug)]
 pub struct Renderer {
+    // Dropped first: its sets reference the buffers below.
+    recording: Option<Recording>,
     ctx: GpuContext,
     options: RenderOptions,
     pipeline: GraphicsPipeline,
+    /// The vertex and fragment stages, for [`Renderer::set_render_pass`].
+    stages: Box<(Spirv, Spirv)>,
     scene: Scene,
     params: Buffer,
     camera: Buffer,
     vertices: Buffer,
     vertex_count: u32,
+}
+
+/// The fixed-function state of `options` at `samples`.
+fn raster_state(options: &RenderOptions, samples: vk::SampleCountFlags) -> RasterState {
+    RasterState {
+        cull_mode: options.cull_mode,
+        depth_test: options.depth_format.is_some(),
+        depth_write: options.depth_write,
+        depth_compare: options.depth_compare,
+        blend: options.blend,
+        samples,
+    }
+}
+
+/// The sample count flag of `options.sample_count`, [`Error::Unsupported`] unless the device
+/// has it for color attachments (and depth attachments, with depth).
+fn sample_flags(ctx: &GpuContext, options: &RenderOptions) -> Result<vk::SampleCountFlags, Error> {
+    let n = options.sample_count;
+    let flag = vk::SampleCountFlags::from_raw(n);
+    let limits = ctx.limits();
+    let mut have = limits.framebuffer_color_sample_counts;
+    if options.depth_format.is_some() {
+        have &= limits.framebuffer_depth_sample_counts;
+    }
+    if !n.is_power_of_two() || !have.contains(flag) {
+        return Err(Error::Unsupported(format!(
+            "sample count {n} (the device's attachments take {have:?})"
+        )));
+    }
+    Ok(flag)
 }
 
 impl Renderer {
@@ -238,6 +282,15 @@ impl Renderer {
         options: RenderOptions,
     ) -> Result<Self, Error> {
         check_anisotropic(ctx, &options)?;
+        sample_flags(ctx, &options)?;
+        if let Some(f) = options.depth_format {
+            let need = vk::FormatFeatureFlags::DEPTH_STENCIL_ATTACHMENT;
+            if !ctx.format_features(f).contains(need) {
+                return Err(Error::Unsupported(format!(
+                    "{f:?} is not a depth attachment here"
+                )));
+            }
+        }
         let topo = chain.topology();
         let nv = topo.vertex_count() as usize;
         if positions.len() != nv {
@@ -350,20 +403,18 @@ impl Renderer {
         let camera = Buffer::new(ctx, 64, uniform, Location::Host)?;
         let vs = compile(src, entries.0, Stage::Vertex)?;
         let fs = compile(src, entries.1, Stage::Fragment)?;
-        let pipeline = GraphicsPipeline::new(
-            ctx,
-            &vs,
-            &fs,
-            TargetDesc {
-                color,
-                depth: options.depth,
-                cull_back: options.cull_back,
-            },
-        )?;
+        let target = PassTarget::Offscreen {
+            color,
+            depth: options.depth_format,
+        };
+        let state = raster_state(&options, vk::SampleCountFlags::TYPE_1);
+        let pipeline = GraphicsPipeline::with_state(ctx, (&vs, &fs), target, state, &[])?;
         Ok(Renderer {
+            recording: None,
             ctx: ctx.clone(),
             options,
             pipeline,
+            stages: Box::new((vs, fs)),
             scene,
             params,
             camera,
@@ -383,6 +434,149 @@ impl Renderer {
             Scene::Exact(d) => d.bytes,
             Scene::Hardware(h) => h.bytes,
         }
+    }
+
+    /// Builds the pipeline that [`Renderer::record`] uses, for subpass `subpass` of
+    /// `render_pass` (the caller's; any render pass compatible with it then works): color
+    /// attachment 0 and, with [`RenderOptions::depth_format`], a depth attachment, both of
+    /// [`RenderOptions::sample_count`] samples (see the module docs). Replaces an earlier
+    /// render pass's pipeline and forgets the prepared views and instances.
+    ///
+    /// # Safety
+    /// `render_pass` is a valid render pass of this renderer's device, with subpass `subpass`
+    /// as described (pipeline creation reads it; it may be destroyed afterwards). No command
+    /// buffer recorded by [`Renderer::record`] may still be pending: the old pipeline and sets
+    /// are destroyed.
+    ///
+    /// Errors: [`Error::Unsupported`] for a sample count the device lacks; [`Error::Backend`]
+    /// when pipeline creation fails.
+    pub unsafe fn set_render_pass(
+        &mut self,
+        render_pass: vk::RenderPass,
+        subpass: u32,
+    ) -> Result<(), Error> {
+        let samples = sample_flags(&self.ctx, &self.options)?;
+        self.recording = None;
+        let (vs, fs) = &*self.stages;
+        let pipeline = GraphicsPipeline::with_state(
+            &self.ctx,
+            (vs, fs),
+            PassTarget::External {
+                render_pass,
+                subpass,
+            },
+            raster_state(&self.options, samples),
+            &[],
+        )?;
+        self.recording = Some(Recording {
+            pipeline,
+            prepared: Vec::new(),
+            views: 0,
+            instances: 0,
+        });
+        Ok(())
+    }
+
+    /// Sets the frame's views (`views[v]`: world to clip space, wgpu's conventions: y up,
+    /// depth `0..1`) and instances (`instances[i]`: model to world), for [`Renderer::record`]:
+    /// instance `i` seen from view `v` is drawn with `views[v] * instances[i]` (multiplied here
+    /// in `f32`; an identity transform gives the view's matrix bit for bit). The buffers and
+    /// sets are kept while the counts stay the same (the matrices are rewritten in place:
+    /// host-visible memory), and rebuilt when they change.
+    ///
+    /// # Safety
+    /// No command buffer recorded by [`Renderer::record`] may still be pending: its matrices
+    /// are overwritten (or its sets destroyed).
+    ///
+    /// Errors: [`Error::NonFinite`] for a matrix with a non-finite entry (`index` counts views
+    /// then instances); [`Error::Unsupported`] before [`Renderer::set_render_pass`];
+    /// [`Error::Backend`] for device failures.
+    pub unsafe fn prepare(&mut self, views: &[Mat4], instances: &[Mat4]) -> Result<(), Error> {
+        if let Some(index) = views.iter().chain(instances).position(|m| !m.is_finite()) {
+            return Err(Error::NonFinite {
+                what: "view or instance matrix",
+                index,
+            });
+        }
+        let mut recording = self.recording.take().ok_or_else(|| {
+            Error::Unsupported("prepare before set_render_pass (no pipeline to record)".into())
+        })?;
+        let matrices = views
+            .iter()
+            .flat_map(|v| instances.iter().map(move |i| *v * *i));
+        let result = if recording.views == views.len() && recording.instances == instances.len() {
+            matrices
+                .zip(&recording.prepared)
+                .try_for_each(|(m, p)| p.camera.write(&self.ctx, 0, bytemuck::bytes_of(&m)))
+        } else {
+            recording.prepared.clear();
+            recording.views = 0;
+            recording.instances = 0;
+            let uniform = vk::BufferUsageFlags::UNIFORM_BUFFER;
+            matrices
+                .map(|m| {
+                    let camera = Buffer::with_data(
+                        &self.ctx,
+                        bytemuck::bytes_of(&m),
+                        uniform,
+                        Location::Host,
+                    )?;
+                    let sets = recording.pipeline.descriptor_sets(&self.binds(&camera))?;
+                    Ok(Prepared { sets, camera })
+                })
+                .collect::<Result<Vec<_>, Error>>()
+                .map(|p| {
+                    recording.prepared = p;
+                    recording.views = views.len();
+                    recording.instances = instances.len();
+                })
+        };
+        self.recording = Some(recording);
+        result
+    }
+
+    /// Records into `cmd` the draws of every instance of [`Renderer::prepare`] seen from view
+    /// `view`: binds the pipeline, descriptor set 0 and vertex binding 0 (replacing the
+    /// caller's) and draws the mesh once per instance. Viewport and scissor are the caller's
+    /// (dynamic state).
+    ///
+    /// # Safety
+    /// `cmd` is a command buffer of this renderer's device in the recording state, inside
+    /// subpass `subpass` of a render pass compatible with the one given to
+    /// [`Renderer::set_render_pass`], with viewport and scissor set. The renderer outlives the
+    /// execution of `cmd`, and neither [`Renderer::prepare`] nor
+    /// [`Renderer::set_render_pass`] is called before it completes.
+    ///
+    /// Errors: [`Error::Unsupported`] before [`Renderer::set_render_pass`] and
+    /// [`Renderer::prepare`]; [`Error::Backend`] naming `view` when it is not below the
+    /// prepared view count.
+    pub unsafe fn record(&self, cmd: vk::CommandBuffer, view: usize) -> Result<(), Error> {
+        let Some(r) = &self.recording else {
+            return Err(Error::Unsupported(
+                "record before set_render_pass (no pipeline for the caller's pass)".into(),
+            ));
+        };
+        if view >= r.views {
+            return Err(Error::Backend(format!(
+                "view {view} of {} prepared (Renderer::prepare)",
+                r.views
+            )));
+        }
+        let d = &self.ctx.shared.device;
+        for p in &r.prepared[view * r.instances..][..r.instances] {
+            // SAFETY: the caller's contract for `cmd`; the sets and the vertex buffer live in
+            // `self`, which outlives the execution.
+            unsafe {
+                r.pipeline.record(
+                    d,
+                    cmd,
+                    &p.sets.sets,
+                    Some(self.vertices.raw),
+                    self.vertex_count,
+                );
+            }
+        }
+        Ok(())
     }
 
     /// Renders into a new `width x height` target cleared to `clear`, with `view_proj` (world
@@ -433,17 +627,7 @@ impl Renderer {
             height,
             view_proj,
         )?;
-        let pixels = q
-            .pixels
-            .iter()
-            .zip(&f.pixels)
-            .map(|(&q, &f)| Query::from_readback(q, f))
-            .collect();
-        Ok(QueryFrame {
-            width,
-            height,
-            pixels,
-        })
+        QueryFrame::from_readback(&q, &f)
     }
 
     /// What the hardware path filters at each pixel of a `width x height` render: the face,
@@ -478,18 +662,7 @@ impl Renderer {
             height,
             view_proj,
         )?;
-        let mips = self.options.mips;
-        let pixels = q
-            .pixels
-            .iter()
-            .zip(&f.pixels)
-            .map(|(&q, &f)| CoordQuery::from_readback(q, f, mips))
-            .collect();
-        Ok(CoordFrame {
-            width,
-            height,
-            pixels,
-        })
+        CoordFrame::from_readback(&q, &f, self.options.mips)
     }
 
     /// Two draws of the mesh with the render's state but the fragment entries `fs` of `src`
@@ -512,15 +685,19 @@ impl Renderer {
             )));
         }
         let vs = compile(src, vs, Stage::Vertex)?;
-        let target = TargetDesc {
+        let target = PassTarget::Offscreen {
             color: format.vk(),
-            depth: self.options.depth,
-            cull_back: self.options.cull_back,
+            depth: self.options.depth_format,
+        };
+        // The render's state but no blending: the queries are data.
+        let state = RasterState {
+            blend: None,
+            ..raster_state(&self.options, vk::SampleCountFlags::TYPE_1)
         };
         let none = Color::new(0.0, 0.0, 0.0, -1.0);
         let draw = |fs: &str| -> Result<Frame, Error> {
             let fs = compile(src, fs, Stage::Fragment)?;
-            let pipeline = GraphicsPipeline::new(&self.ctx, &vs, &fs, target)?;
+            let pipeline = GraphicsPipeline::with_state(&self.ctx, (&vs, &fs), target, state, &[])?;
             self.offscreen(&pipeline, format, width, height, view_proj, none)
         };
         Ok([draw(fs[0])?, draw(fs[1])?])
@@ -542,6 +719,22 @@ impl Renderer {
                 index: 0,
             });
         }
+        if self.options.sample_count != 1 {
+            return Err(Error::Unsupported(format!(
+                "offscreen renders with {} samples (they are single-sampled; record into a \
+                 multisampled render pass: Renderer::set_render_pass)",
+                self.options.sample_count
+            )));
+        }
+        let depth_format = match self.options.depth_format {
+            None => None,
+            Some(vk::Format::D32_SFLOAT) => Some(vk::Format::D32_SFLOAT),
+            Some(f) => {
+                return Err(Error::Unsupported(format!(
+                    "offscreen depth format {f:?} (offscreen renders use D32_SFLOAT)"
+                )));
+            }
+        };
         let ctx = &self.ctx;
         let format = color_format.vk();
         let target = Image::new(
@@ -551,33 +744,19 @@ impl Renderer {
             format,
             vk::ImageUsageFlags::COLOR_ATTACHMENT,
         )?;
-        let depth = if self.options.depth {
-            Some(Image::new(
-                ctx,
-                width,
-                height,
-                vk::Format::D32_SFLOAT,
-                vk::ImageUsageFlags::DEPTH_STENCIL_ATTACHMENT,
-            )?)
-        } else {
-            None
-        };
+        let depth = depth_format
+            .map(|f| {
+                Image::new(
+                    ctx,
+                    width,
+                    height,
+                    f,
+                    vk::ImageUsageFlags::DEPTH_STENCIL_ATTACHMENT,
+                )
+            })
+            .transpose()?;
         self.camera.write(ctx, 0, bytemuck::bytes_of(&view_proj))?;
-        let binds: Vec<Bind<'_>> = match &self.scene {
-            Scene::Exact(dense) => vec![
-                Bind::new(0, 0, Resource::Buffer(&dense.colors)),
-                Bind::new(0, 1, Resource::Buffer(&dense.faces)),
-                Bind::new(0, 2, Resource::Buffer(&self.params)),
-                Bind::new(0, 5, Resource::Buffer(&self.camera)),
-            ],
-            Scene::Hardware(hw) => vec![
-                Bind::new(0, 0, Resource::Buffer(&hw.frames)),
-                Bind::new(0, 1, Resource::Image(&hw.image)),
-                Bind::new(0, 2, Resource::Sampler(hw.sampler(self.options.filter))),
-                Bind::new(0, 3, Resource::Buffer(&self.params)),
-                Bind::new(0, 6, Resource::Buffer(&self.camera)),
-            ],
-        };
+        let binds = self.binds(&self.camera);
         pipeline.draw(
             ctx,
             &target,
@@ -588,24 +767,26 @@ impl Renderer {
             self.vertex_count,
         )?;
         let raw = target.read(ctx, vk::ImageLayout::TRANSFER_SRC_OPTIMAL)?;
-        let pixels: Vec<Color> = match color_format {
-            ColorFormat::Rgba32Float => raw
-                .chunks_exact(16)
-                .map(|c| {
-                    Color::from_array(core::array::from_fn(|n| {
-                        f32::from_le_bytes([c[4 * n], c[4 * n + 1], c[4 * n + 2], c[4 * n + 3]])
-                    }))
-                })
-                .collect(),
-            ColorFormat::Rgba8Unorm => raw
-                .chunks_exact(4)
-                .map(|c| Color::new(c[0] as f32, c[1] as f32, c[2] as f32, c[3] as f32) / 255.0)
-                .collect(),
-        };
-        Ok(Frame {
-            width,
-            height,
-            pixels,
-        })
+        let row = width as usize * color_format.readback().bytes_per_pixel();
+        Frame::from_rows(width, height, color_format.readback(), &raw, row)
+    }
+
+    /// The bindings of set 0 with `camera` as the camera uniform.
+    fn binds<'a>(&'a self, camera: &'a Buffer) -> Vec<Bind<'a>> {
+        match &self.scene {
+            Scene::Exact(dense) => vec![
+                Bind::new(0, 0, Resource::Buffer(&dense.colors)),
+                Bind::new(0, 1, Resource::Buffer(&dense.faces)),
+                Bind::new(0, 2, Resource::Buffer(&self.params)),
+                Bind::new(0, 5, Resource::Buffer(camera)),
+            ],
+            Scene::Hardware(hw) => vec![
+                Bind::new(0, 0, Resource::Buffer(&hw.frames)),
+                Bind::new(0, 1, Resource::Image(&hw.image)),
+                Bind::new(0, 2, Resource::Sampler(hw.sampler(self.options.filter))),
+                Bind::new(0, 3, Resource::Buffer(&self.params)),
+                Bind::new(0, 6, Resource::Buffer(camera)),
+            ],
+        }
     }
 }

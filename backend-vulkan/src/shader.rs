@@ -167,17 +167,80 @@ fn push_locations(
     }
 }
 
+/// The SPIR-V writer's options of every module of this crate, the built-in pipelines' and the
+/// caller's ([`compile_wgsl`]) alike.
+fn spv_options(module: &naga::Module) -> spv::Options<'static> {
+    let bounds = naga::proc::BoundsCheckPolicies {
+        index: naga::proc::BoundsCheckPolicy::Restrict,
+        buffer: naga::proc::BoundsCheckPolicy::Restrict,
+        image_load: naga::proc::BoundsCheckPolicy::Restrict,
+        binding_array: naga::proc::BoundsCheckPolicy::Restrict,
+    };
+    // `@group` is the descriptor set and `@binding` the binding, unchanged: the WGSL header is
+    // the one description of the layout, for both backends.
+    let binding_map: spv::BindingMap = module
+        .global_variables
+        .iter()
+        .filter_map(|(_, v)| v.binding)
+        .map(|rb| {
+            let info = spv::BindingInfo {
+                descriptor_set: rb.group,
+                binding: rb.binding,
+                binding_array_size: None,
+            };
+            (rb, info)
+        })
+        .collect();
+    spv::Options {
+        binding_map,
+        lang_version: (1, 0),
+        // No `DEBUG`: it emits an `OpSource` with the WGSL language tag, which older
+        // validation layers reject ("Invalid source language operand").
+        flags: spv::WriterFlags::ADJUST_COORDINATE_SPACE
+            | spv::WriterFlags::LABEL_VARYINGS
+            | spv::WriterFlags::CLAMP_FRAG_DEPTH,
+        fake_missing_bindings: false,
+        bounds_check_policies: bounds,
+        ..spv::Options::default()
+    }
+}
+
+fn parse(source: &str) -> Result<(naga::Module, naga::valid::ModuleInfo), Error> {
+    let module = naga::front::wgsl::parse_str(source)
+        .map_err(|e| Error::Backend(format!("WGSL parse: {}", e.emit_to_string(source))))?;
+    let info = Validator::new(ValidationFlags::all(), Capabilities::all())
+        .validate(&module)
+        .map_err(|e| Error::Backend(format!("WGSL validation: {}", e.emit_to_string(source))))?;
+    Ok((module, info))
+}
+
+/// A caller's WGSL module (typically the shading library of [`crate::ExactShading::wgsl`] or
+/// [`crate::HardwareShading::wgsl`] followed by the caller's own entry points) as SPIR-V words
+/// for `vkCreateShaderModule`, every entry point in it, named as in the WGSL.
+///
+/// Written with the options of this crate's own pipelines, so the library's functions run
+/// the operations of the built-in `fs_exact` / `fs_hw`:
+/// - `@group(g) @binding(b)` is descriptor set `g`, binding `b`, unchanged;
+/// - clip space is wgpu's: naga's `ADJUST_COORDINATE_SPACE` negates the vertex output's `y`,
+///   so a WGSL vertex shader written for wgpu (y up, depth `0..1`) draws the same image here,
+///   with counter-clockwise front faces;
+/// - out-of-bounds indices are clamped (naga's `Restrict` policy); SPIR-V 1.0.
+///
+/// Errors: [`Error::Backend`] with naga's message when the WGSL does not parse or validate or
+/// the SPIR-V writer fails.
+pub fn compile_wgsl(source: &str) -> Result<Vec<u32>, Error> {
+    let (module, info) = parse(source)?;
+    spv::write_vec(&module, &info, &spv_options(&module), None)
+        .map_err(|e| Error::Backend(format!("SPIR-V output: {e}")))
+}
+
 /// Parses and validates `source` (WGSL), and writes SPIR-V for `entry` of `stage`.
 ///
 /// Errors are [`Error::Backend`] with naga's message (a shader that does not parse or validate
 /// is a bug in this workspace, not something a caller can fix), or [`Error::Unsupported`] for
 /// a resource kind this backend does not bind (binding arrays, push constants).
 pub fn compile(source: &str, entry: &str, stage: Stage) -> Result<Spirv, Error> {
-    let module = naga::front::wgsl::parse_str(source)
-        .map_err(|e| Error::Backend(format!("WGSL parse: {}", e.emit_to_string(source))))?;
-    let info = Validator::new(ValidationFlags::all(), Capabilities::all())
-        .validate(&module)
-        .map_err(|e| Error::Backend(format!("WGSL validation: {}", e.emit_to_string(source))))?;
+    let (module, info) = parse(source)?;
     let (ep_index, ep) = module
         .entry_points
         .iter()
@@ -255,39 +318,7 @@ pub fn compile(source: &str, entry: &str, stage: Stage) -> Result<Spirv, Error> 
         }
         Stage::Compute => {}
     }
-    let bounds = naga::proc::BoundsCheckPolicies {
-        index: naga::proc::BoundsCheckPolicy::Restrict,
-        buffer: naga::proc::BoundsCheckPolicy::Restrict,
-        image_load: naga::proc::BoundsCheckPolicy::Restrict,
-        binding_array: naga::proc::BoundsCheckPolicy::Restrict,
-    };
-    // `@group` is the descriptor set and `@binding` the binding, unchanged: the WGSL header is
-    // the one description of the layout, for both backends.
-    let binding_map: spv::BindingMap = module
-        .global_variables
-        .iter()
-        .filter_map(|(_, v)| v.binding)
-        .map(|rb| {
-            let info = spv::BindingInfo {
-                descriptor_set: rb.group,
-                binding: rb.binding,
-                binding_array_size: None,
-            };
-            (rb, info)
-        })
-        .collect();
-    let options = spv::Options {
-        binding_map,
-        lang_version: (1, 0),
-        // No `DEBUG`: it emits an `OpSource` with the WGSL language tag, which older
-        // validation layers reject ("Invalid source language operand").
-        flags: spv::WriterFlags::ADJUST_COORDINATE_SPACE
-            | spv::WriterFlags::LABEL_VARYINGS
-            | spv::WriterFlags::CLAMP_FRAG_DEPTH,
-        fake_missing_bindings: false,
-        bounds_check_policies: bounds,
-        ..spv::Options::default()
-    };
+    let options = spv_options(&module);
     let pipeline = spv::PipelineOptions {
         shader_stage: stage.naga(),
         entry_point: entry.to_string(),
