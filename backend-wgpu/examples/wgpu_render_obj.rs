@@ -1,5 +1,5 @@
 //! Loads an OBJ, glTF or GLB file (or, without a path, generates an icosphere), builds mesh colors from a
-//! procedural function, draws them with wgpu offscreen and writes a PNG.
+//! procedural function, draws them with wgpu offscreen and writes an sRGB-encoded PNG.
 //!
 //! ```text
 //! cargo run -p meshcolors-wgpu --example wgpu_render_obj -- [mesh.obj|.gltf|.glb] [--out out.png]
@@ -11,7 +11,9 @@ use std::process::ExitCode;
 
 use glam::{Mat4, Vec3, Vec4};
 use meshcolors::{Error, Filter, MeshColors, MipChain, Resolution, TexelFormat, Topology};
-use meshcolors_wgpu::{GpuContext, GpuPath, HeadlessOptions, RenderOptions, Renderer};
+use meshcolors_wgpu::{
+    GpuContext, GpuPath, HeadlessOptions, RenderOptions, RenderTarget, Renderer,
+};
 
 struct Args {
     obj: Option<String>,
@@ -115,7 +117,9 @@ fn run(a: &Args) -> Result<(), Error> {
             path: a.path,
             filter: a.filter,
             mips: true,
-            color_format: wgpu::TextureFormat::Rgba8Unorm,
+            // The GPU encodes sRGB; the frame decodes it, `to_rgba8` gives the same codes back.
+            target: RenderTarget::new(wgpu::TextureFormat::Rgba8UnormSrgb)
+                .with_depth(wgpu::TextureFormat::Depth32Float),
             ..RenderOptions::default()
         },
     )?;

@@ -50,13 +50,6 @@ pub(crate) struct WgpuBuffer {
     readback: Option<wgpu::Buffer>,
 }
 
-impl WgpuBuffer {
-    /// The wgpu buffer (for bind groups made outside [`GpuDevice::dispatch`]).
-    pub(crate) fn into_inner(self) -> wgpu::Buffer {
-        self.buffer
-    }
-}
-
 /// A sampled texture and the view it is bound by.
 #[derive(Debug)]
 pub(crate) struct WgpuTexture {

@@ -17,16 +17,12 @@
 //!   that [`crate::HardwareShading`] builds the same texture on a caller's device as the
 //!   sampler and renderer build on a [`GpuContext`].
 
-use bytemuck::{Pod, Zeroable};
-use glam::Vec3;
 use meshcolors::layout::TextureLayout;
 use meshcolors::{Error, Filter, FilterPrecision, MipChain, TexelFormat};
 use meshcolors_gpu::{HardwarePlan, HwParams, LevelEntry, MAX_LEVELS};
 
 use crate::GpuContext;
 use crate::context::{buffer_with_data, error_scoped};
-use crate::render::{RenderOptions, make_pipeline};
-use crate::sampler::bind;
 use crate::software::buffer_entry;
 use crate::{check_buffer_size, check_texture_size};
 
@@ -141,16 +137,6 @@ pub(crate) struct HwRequest {
 }
 
 impl HwData {
-    /// [`HwData::upload`] on `ctx`, with the adapter's filterability check and its health
-    /// checked before and after.
-    async fn new(ctx: &GpuContext, chain: &MipChain, req: HwRequest) -> Result<Self, Error> {
-        check_filterable(ctx, req.format)?;
-        ctx.check_health()?;
-        let data = Self::upload(ctx.device(), ctx.queue(), chain, req).await?;
-        ctx.check_health()?;
-        Ok(data)
-    }
-
     /// Lays `chain` out and uploads it to `device` through `queue`, inside error scopes of its
     /// own (installs nothing on the device). Filterability is the caller's to check.
     pub(crate) async fn upload(
@@ -309,7 +295,7 @@ pub(crate) fn view_dimension(single_page: bool) -> wgpu::TextureViewDimension {
 }
 
 /// The hardware shader for the atlas' binding ([`view_dimension`]).
-fn shader_source(single_page: bool) -> std::borrow::Cow<'static, str> {
+pub(crate) fn shader_source(single_page: bool) -> std::borrow::Cow<'static, str> {
     if single_page {
         meshcolors_gpu::shaders::hardware_single_page().into()
     } else {
@@ -358,157 +344,5 @@ pub(crate) fn sampler_mode(filter: Filter) -> wgpu::FilterMode {
     match filter {
         Filter::Nearest => wgpu::FilterMode::Nearest,
         _ => wgpu::FilterMode::Linear,
-    }
-}
-
-#[repr(C)]
-#[derive(Debug, Clone, Copy, Pod, Zeroable)]
-pub(crate) struct HwVertex {
-    position: [f32; 3],
-    coord: [f32; 4],
-    face: u32,
-}
-
-/// The hardware path's render resources.
-#[derive(Debug)]
-pub(crate) struct HardwareScene {
-    pub(crate) pipeline: wgpu::RenderPipeline,
-    pub(crate) bind_group: wgpu::BindGroup,
-    pub(crate) vertices: wgpu::Buffer,
-    pub(crate) vertex_count: u32,
-    pub(crate) bytes: u64,
-    /// For [`crate::Renderer::render_coords_offscreen`]: the draw's shader and bind group
-    /// layout, so that its query pipelines share every other piece of state.
-    pub(crate) module: wgpu::ShaderModule,
-    pub(crate) layout: wgpu::BindGroupLayout,
-    _data: HwData,
-    _params: wgpu::Buffer,
-}
-
-impl HardwareScene {
-    /// The layout the scene samples (for `render_mesh`'s per-corner 4D coordinates).
-    pub(crate) fn layout(&self) -> &TextureLayout {
-        &self._data.layout
-    }
-
-    pub(crate) async fn new(
-        ctx: &GpuContext,
-        chain: &MipChain,
-        positions: &[Vec3],
-        format: TexelFormat,
-        options: &RenderOptions,
-        camera: &wgpu::Buffer,
-    ) -> Result<Self, Error> {
-        let req = HwRequest {
-            format,
-            options: options.hardware,
-            filter_mode: sampler_mode(options.filter),
-            mips: options.mips,
-            anisotropy: options.anisotropic.unwrap_or(1),
-        };
-        let data = HwData::new(ctx, chain, req).await?;
-        let topo = chain.topology();
-        let faces = topo.face_count();
-        let vertex_count = u64::from(faces) * 3;
-        let vbytes = vertex_count * std::mem::size_of::<HwVertex>() as u64;
-        ctx.check_buffer("vertex buffer (bytes)", vbytes, false)?;
-        if vertex_count > u64::from(u32::MAX) {
-            return Err(Error::TooLarge {
-                what: "vertex count",
-                size: vertex_count,
-                limit: u64::from(u32::MAX),
-            });
-        }
-        let mut verts = Vec::with_capacity(vertex_count as usize);
-        for f in 0..faces {
-            let coords = data.layout.corner_coords(f)?;
-            for (c, v) in topo.face(f).into_iter().enumerate() {
-                verts.push(HwVertex {
-                    position: positions[v as usize].to_array(),
-                    coord: coords[c],
-                    face: f,
-                });
-            }
-        }
-        let params = data
-            .params(0, options.filter)
-            .with_anisotropy(u32::from(options.anisotropic.unwrap_or(1)));
-        let fragment = if options.anisotropic.is_some() {
-            "fs_hw_aniso"
-        } else {
-            "fs_hw"
-        };
-        let (vertices, params_buf, bind_group, pipeline, module, layout) = ctx
-            .scoped_async("hardware render pipeline", || {
-                let d = ctx.device();
-                let vertices = ctx.buffer_with_data(
-                    "meshcolors hardware vertices",
-                    bytemuck::cast_slice(&verts),
-                    wgpu::BufferUsages::VERTEX,
-                );
-                let params_buf = ctx.buffer_with_data(
-                    "meshcolors hardware render params",
-                    bytemuck::bytes_of(&params),
-                    wgpu::BufferUsages::UNIFORM,
-                );
-                let module = d.create_shader_module(wgpu::ShaderModuleDescriptor {
-                    label: Some("meshcolors hardware"),
-                    source: wgpu::ShaderSource::Wgsl(shader_source(data.single_page)),
-                });
-                let mut entries =
-                    layout_entries(wgpu::ShaderStages::FRAGMENT, data.single_page).to_vec();
-                entries.push(buffer_entry(
-                    6,
-                    wgpu::ShaderStages::VERTEX,
-                    wgpu::BufferBindingType::Uniform,
-                ));
-                let layout = d.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
-                    label: Some("meshcolors hardware render"),
-                    entries: &entries,
-                });
-                let bind_group = d.create_bind_group(&wgpu::BindGroupDescriptor {
-                    label: Some("meshcolors hardware render"),
-                    layout: &layout,
-                    entries: &[
-                        bind(0, &data.frames),
-                        wgpu::BindGroupEntry {
-                            binding: 1,
-                            resource: wgpu::BindingResource::TextureView(&data.view),
-                        },
-                        wgpu::BindGroupEntry {
-                            binding: 2,
-                            resource: wgpu::BindingResource::Sampler(&data.sampler),
-                        },
-                        bind(3, &params_buf),
-                        bind(6, camera),
-                    ],
-                });
-                let attrs = wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32x4, 2 => Uint32];
-                let pipeline = make_pipeline(
-                    d,
-                    &layout,
-                    &module,
-                    ("vs_hw", fragment),
-                    &[Some(wgpu::VertexBufferLayout {
-                        array_stride: std::mem::size_of::<HwVertex>() as u64,
-                        step_mode: wgpu::VertexStepMode::Vertex,
-                        attributes: &attrs,
-                    })],
-                    options,
-                );
-                (vertices, params_buf, bind_group, pipeline, module, layout)
-            })
-            .await?;
-        Ok(HardwareScene {
-            pipeline,
-            bind_group,
-            vertices,
-            vertex_count: vertex_count as u32,
-            bytes: data.bytes,
-            module,
-            layout,
-            _data: data,
-            _params: params_buf,
-        })
     }
 }

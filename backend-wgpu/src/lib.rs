@@ -103,7 +103,9 @@ mod context;
 mod device;
 mod hardware;
 mod hardware_shading;
+mod readback;
 mod render;
+mod render_hardware;
 mod sampler;
 mod shading;
 mod software;
@@ -115,8 +117,14 @@ pub use baseline::PlainTextureSampler;
 pub use context::{GpuContext, HeadlessOptions, check_buffer_size, check_texture_size};
 pub use hardware::{HardwareOptions, check_filterable};
 pub use hardware_shading::HardwareShading;
+/// The CPU readbacks of renders, shared with the Vulkan backend.
+pub use meshcolors_gpu::frame::{CoordFrame, Frame, QueryFrame, ReadbackFormat};
+#[cfg(not(target_arch = "wasm32"))]
+pub use readback::read_texture;
+pub use readback::{read_texture_async, readback_format};
 pub use render::{
-    CoordImage, Image, MAX_ANISOTROPY, QueryImage, RenderOptions, Renderer, check_anisotropic,
+    FragmentShader, Instance, MAX_ANISOTROPY, RenderOptions, RenderTarget, Renderer, SHADING_GROUP,
+    View, check_anisotropic,
 };
 pub use sampler::{GpuPath, SamplerOptions, WgpuSampler};
 pub use shading::{ExactShading, ShadingOptions};

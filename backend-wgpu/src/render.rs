@@ -1,26 +1,154 @@
-//! [`Renderer`]: draws a mesh with mesh colors, into the caller's render pass or offscreen.
+//! [`Renderer`]: draws a mesh with mesh colors into the caller's render pass (several views and
+//! instances a frame), or offscreen into a [`Frame`].
+//!
+//! # Shape
+//! As the ecosystem's renderers (glyphon, egui-wgpu): built from the caller's device and queue
+//! ([`Renderer::from_device`]) with the state of the pass it will draw into
+//! ([`RenderTarget`]: color format, optional `wgpu::DepthStencilState`, a
+//! `wgpu::MultisampleState`, an optional blend state); [`Renderer::prepare`] writes the frame's
+//! per-view data ([`View`]: a camera, optionally a viewport) and per-instance model transforms
+//! ([`Instance`]) before the pass; [`Renderer::draw`] records one view's draw of every instance
+//! into the caller's `&mut wgpu::RenderPass`. Each view has its own slot in a uniform buffer,
+//! bound with a dynamic offset, so two draws of one submission see their own cameras (a
+//! single camera buffer written through the queue would give both the last one).
+//!
+//! # Composable
+//! The fragment stage is the built-in one (`fs_exact` / `fs_hw` of
+//! [`meshcolors_gpu::shaders`]) or the caller's ([`RenderOptions::fragment`]): WGSL that
+//! receives [`McFragment`](Renderer::fragment_prelude) (barycentrics or 4D coordinate, face,
+//! world normal, world position) and calls the mesh-colors library (`mc_sample_exact`,
+//! `mc_sample_hardware`, the lod helpers), which the renderer prepends at group 0 with the
+//! input structs ([`Renderer::fragment_prelude`]). The same library is what
+//! [`crate::ExactShading`] / [`crate::HardwareShading`] bind for a caller's own pipeline; the
+//! renderer's exact path is built on [`crate::ExactShading`].
 //!
 //! # Design
 //! One pipeline, for the one path the renderer was built for; only that path's data is
-//! uploaded, and the coarser levels only when the scene minifies (`mips`). The fragment shader
-//! takes the level of detail from the screen derivatives of `(b1, b2)` times `R`, as
-//! [`meshcolors::filter::lod_from_footprint`].
-//!
-//! - Software path: a non-indexed vertex buffer, 3 vertices per face, carrying the position,
-//!   the barycentrics `(1,0,0), (0,1,0), (0,0,1)` and the face id (flat).
-//! - Hardware path: a vertex buffer with each corner's 4D layout coordinate (see
-//!   [`crate::hardware`]).
+//! uploaded, and the coarser levels only when the scene minifies (`mips`). The vertex stage
+//! (`render_vertex.wgsl`) is the renderer's: per corner the position, the barycentrics (exact)
+//! or the layout's 4D coordinate (hardware), the face and the face's normal; per instance the
+//! model and normal matrices; per view the view-projection. With the identity model the clip
+//! positions are those of the built-in shaders' own vertex entries bit for bit, so the exact
+//! path still equals the CPU, and the hardware path the texture-unit model, pixel for pixel.
+//! The fragment shader takes the level of detail from the screen derivatives of `(b1, b2)` times
+//! `R`, as [`meshcolors::filter::lod_from_footprint`].
 
-use glam::{Mat4, Vec3};
-use meshcolors::{Color, CoordQuery, Error, Filter, MipChain, Query};
+use glam::{Mat3, Mat4, Vec3};
+use meshcolors::{Color, Error, Filter, MipChain};
+use meshcolors_gpu::{CoordFrame, Frame, QueryFrame};
 
-use crate::hardware::{HardwareOptions, HardwareScene, HwVertex};
-use crate::software::{DenseBuffers, Params, buffer_entry, filter_code};
-use crate::{GpuContext, GpuPath, sampler::bind};
+use crate::context::{buffer_with_data, error_scoped};
+use crate::hardware::HardwareOptions;
+use crate::readback::{read_texture_async, readback_format};
+use crate::render_hardware::HardwareScene;
+use crate::{ExactShading, GpuContext, GpuPath, ShadingOptions, check_buffer_size};
 
-// `Renderer::with_render_mesh`: a child module, so that it sets the vertex buffer.
+// `Renderer::with_render_mesh`: a child module, so that it sets the vertex buffers.
 #[path = "render_mesh.rs"]
 mod render_mesh;
+
+/// The renderer's vertex stage (`mc_vs_exact`, `mc_vs_hardware`).
+const VERTEX_WGSL: &str = include_str!("render_vertex.wgsl");
+
+/// The bind group index of the mesh-color data in the renderer's pipelines, the `@group` of the
+/// library [`Renderer::fragment_prelude`] declares.
+pub const SHADING_GROUP: u32 = 0;
+
+/// The bind group index of the per-view uniform (read by the vertex stage only).
+const VIEW_GROUP: u32 = 1;
+
+/// The pass a [`Renderer`] draws into: what its pipeline fixes.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RenderTarget {
+    /// The color target's format. sRGB formats (`Rgba8UnormSrgb`, `Bgra8UnormSrgb`) encode
+    /// the shader's linear output, as for any wgpu pipeline.
+    pub color_format: wgpu::TextureFormat,
+    /// The depth (and stencil) state, `None` for a pass without a depth attachment.
+    pub depth_stencil: Option<wgpu::DepthStencilState>,
+    /// Samples per pixel: 1 or 4, WebGPU's two counts. The fragment shader runs once per
+    /// pixel, so a pixel whose samples are all covered by one face gets the bits of the
+    /// single-sample render.
+    pub multisample: wgpu::MultisampleState,
+    /// The color target's blend state, `None` to replace.
+    pub blend: Option<wgpu::BlendState>,
+}
+
+impl RenderTarget {
+    /// `color_format`, no depth, one sample, no blending.
+    pub fn new(color_format: wgpu::TextureFormat) -> Self {
+        RenderTarget {
+            color_format,
+            depth_stencil: None,
+            multisample: wgpu::MultisampleState::default(),
+            blend: None,
+        }
+    }
+
+    /// With a depth attachment of `format`: test `Less`, writes on.
+    pub fn with_depth(mut self, format: wgpu::TextureFormat) -> Self {
+        self.depth_stencil = Some(wgpu::DepthStencilState {
+            format,
+            depth_write_enabled: Some(true),
+            depth_compare: Some(wgpu::CompareFunction::Less),
+            stencil: Default::default(),
+            bias: Default::default(),
+        });
+        self
+    }
+
+    /// With `count` samples per pixel.
+    pub fn with_samples(mut self, count: u32) -> Self {
+        self.multisample.count = count;
+        self
+    }
+
+    /// With `blend`.
+    pub fn with_blend(mut self, blend: wgpu::BlendState) -> Self {
+        self.blend = Some(blend);
+        self
+    }
+
+    /// Samples per pixel.
+    pub fn sample_count(&self) -> u32 {
+        self.multisample.count
+    }
+
+    /// The depth attachment's format, if any.
+    pub fn depth_format(&self) -> Option<wgpu::TextureFormat> {
+        self.depth_stencil.as_ref().map(|d| d.format)
+    }
+}
+
+impl Default for RenderTarget {
+    /// `Rgba32Float` color (the tests' exact readback), `Depth32Float` depth with `Less` and
+    /// writes, one sample, no blending.
+    fn default() -> Self {
+        RenderTarget::new(wgpu::TextureFormat::Rgba32Float)
+            .with_depth(wgpu::TextureFormat::Depth32Float)
+    }
+}
+
+/// A caller's fragment shader for the [`Renderer`]: WGSL whose entry point `entry_point` takes
+/// `McFragment` (exact path) or `McHardwareFragment` (hardware path) and writes location 0.
+/// The renderer prepends [`Renderer::fragment_prelude`] (the mesh-colors library at
+/// [`SHADING_GROUP`] and the input structs), so the text declares neither.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct FragmentShader {
+    /// The WGSL.
+    pub wgsl: String,
+    /// The `@fragment` entry point.
+    pub entry_point: String,
+}
+
+impl FragmentShader {
+    /// `wgsl` with the entry point `entry_point`.
+    pub fn new(wgsl: impl Into<String>, entry_point: impl Into<String>) -> Self {
+        FragmentShader {
+            wgsl: wgsl.into(),
+            entry_point: entry_point.into(),
+        }
+    }
+}
 
 /// How to build a [`Renderer`].
 #[derive(Debug, Clone, PartialEq)]
@@ -32,13 +160,15 @@ pub struct RenderOptions {
     /// Upload the coarser levels. Without them (a scene that never minifies) every fragment
     /// reads its face's finest level, as a texture without mips would.
     pub mips: bool,
-    /// The color target's format.
-    pub color_format: wgpu::TextureFormat,
-    /// The depth target's format, `None` for no depth test.
-    pub depth_format: Option<wgpu::TextureFormat>,
+    /// The pass drawn into: color format, depth state, multisampling, blending.
+    /// [`Renderer::draw`] needs a pass with those attachments; the offscreen renders make
+    /// them (a multisampled target is resolved before it is read: the color format must
+    /// support resolving, `Rgba8Unorm`, `Rgba8UnormSrgb` and `Rgba16Float` do,
+    /// `Rgba32Float` does not in WebGPU).
+    pub target: RenderTarget,
     /// Faces to cull, `None` for none (the default: an OBJ's winding is not known).
     pub cull_mode: Option<wgpu::Face>,
-    /// Layout choices of the hardware path (ignored by the software path).
+    /// Layout choices of the hardware path (ignored by the exact path).
     pub hardware: HardwareOptions,
     /// Hardware anisotropic filtering with this clamp (1 to 16; `None`, the default: off).
     /// Only on the hardware path, with [`Filter::Trilinear`] and a layout of one mip (tight
@@ -47,19 +177,8 @@ pub struct RenderOptions {
     /// each with `textureSampleGrad`, the device placing and weighing the probes (so it is
     /// not bit-equal to the model: lavapipe filters an ellipse with Gaussian weights).
     pub anisotropic: Option<u16>,
-    /// Samples per pixel of the color (and depth) target: 1 (the default) or 4, WebGPU's two
-    /// counts. [`Renderer::draw`] needs a pass of that count; [`Renderer::render_offscreen`]
-    /// renders into a multisampled target and resolves it (the color format must support
-    /// resolving: `Rgba8Unorm` and `Rgba16Float` do, `Rgba32Float` does not in WebGPU). The
-    /// fragment shader runs once per pixel, so a pixel whose samples are all covered by one face
-    /// gets the bits of the single-sample render.
-    pub sample_count: u32,
-    /// The depth test's comparison (default `Less`).
-    pub depth_compare: wgpu::CompareFunction,
-    /// Whether the depth test writes depth (default `true`).
-    pub depth_write: bool,
-    /// The color target's blend state, `None` (the default) to replace.
-    pub blend: Option<wgpu::BlendState>,
+    /// The caller's fragment shader, `None` (the default) for the built-in one.
+    pub fragment: Option<FragmentShader>,
 }
 
 impl Default for RenderOptions {
@@ -68,29 +187,97 @@ impl Default for RenderOptions {
             path: GpuPath::Exact,
             filter: Filter::Trilinear,
             mips: true,
-            color_format: wgpu::TextureFormat::Rgba32Float,
-            depth_format: Some(wgpu::TextureFormat::Depth32Float),
+            target: RenderTarget::default(),
             cull_mode: None,
             hardware: HardwareOptions::default(),
             anisotropic: None,
-            sample_count: 1,
-            depth_compare: wgpu::CompareFunction::Less,
-            depth_write: true,
-            blend: None,
+            fragment: None,
         }
     }
 }
 
-/// Whether `options`' sample count works on `ctx` with its color (and depth) format:
-/// [`Error::Unsupported`] naming why not.
-fn check_sample_count(ctx: &GpuContext, options: &RenderOptions) -> Result<(), Error> {
-    let n = options.sample_count;
+/// One camera of a frame: [`Renderer::prepare`] gives each its own uniform slot.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct View {
+    /// World to clip space, wgpu's conventions (y up, depth `0..1`).
+    pub view_proj: Mat4,
+    /// `[x, y, width, height]` in pixels, set on the pass by [`Renderer::draw`] (depth
+    /// `0..1`); `None` leaves the pass's viewport as it is.
+    pub viewport: Option<[f32; 4]>,
+}
+
+impl View {
+    /// A view through `view_proj`, in the pass's viewport.
+    pub fn new(view_proj: Mat4) -> Self {
+        View {
+            view_proj,
+            viewport: None,
+        }
+    }
+
+    /// With the viewport `[x, y, width, height]`.
+    pub fn with_viewport(mut self, x: f32, y: f32, width: f32, height: f32) -> Self {
+        self.viewport = Some([x, y, width, height]);
+        self
+    }
+}
+
+/// One copy of the mesh: its model matrix (object to world space). Normals go through the
+/// inverse transpose of its upper 3x3, so a scaled instance is lit right.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Instance {
+    /// Object to world space.
+    pub model: Mat4,
+}
+
+impl Instance {
+    /// The mesh where it is.
+    pub const IDENTITY: Instance = Instance {
+        model: Mat4::IDENTITY,
+    };
+
+    /// The mesh moved by `model`.
+    pub fn new(model: Mat4) -> Self {
+        Instance { model }
+    }
+
+    /// The vertex-buffer form; `None` when the model or its normal matrix is not finite (a
+    /// singular model).
+    fn raw(&self) -> Option<InstanceRaw> {
+        let n = Mat3::from_mat4(self.model).inverse().transpose();
+        let ok = self.model.is_finite() && n.is_finite();
+        ok.then(|| InstanceRaw {
+            model: self.model.to_cols_array_2d(),
+            normal: [n.x_axis, n.y_axis, n.z_axis].map(|c| c.extend(0.0).to_array()),
+        })
+    }
+}
+
+/// An [`Instance`] as `render_vertex.wgsl`'s `McInstance` reads it (locations 4 to 10).
+#[repr(C)]
+#[derive(Debug, Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]
+struct InstanceRaw {
+    model: [[f32; 4]; 4],
+    normal: [[f32; 4]; 3],
+}
+
+/// Whether `options`' sample count is one WebGPU has: [`Error::Unsupported`] if not.
+fn check_sample_count_value(options: &RenderOptions) -> Result<(), Error> {
+    let n = options.target.sample_count();
     if n != 1 && n != 4 {
         return Err(Error::Unsupported(format!(
             "sample count {n} (WebGPU offers 1 and 4)"
         )));
     }
-    let formats = std::iter::once(options.color_format).chain(options.depth_format);
+    Ok(())
+}
+
+/// Whether `options`' sample count works on `ctx` with its color (and depth) format:
+/// [`Error::Unsupported`] naming why not.
+fn check_sample_count(ctx: &GpuContext, options: &RenderOptions) -> Result<(), Error> {
+    check_sample_count_value(options)?;
+    let n = options.target.sample_count();
+    let formats = std::iter::once(options.target.color_format).chain(options.target.depth_format());
     for f in formats {
         if !ctx.format_features(f).flags.sample_count_supported(n) {
             return Err(Error::Unsupported(format!(
@@ -106,10 +293,8 @@ fn check_sample_count(ctx: &GpuContext, options: &RenderOptions) -> Result<(), E
 /// devices offer at most).
 pub const MAX_ANISOTROPY: u16 = 16;
 
-/// Whether `options` can render anisotropically on `ctx`: [`Error::Unsupported`] naming why
-/// not (no anisotropic filtering on the device, the software path, a filter other than
-/// trilinear, a clamp outside 1 to [`MAX_ANISOTROPY`]). `Ok` for `anisotropic: None`.
-pub fn check_anisotropic(ctx: &GpuContext, options: &RenderOptions) -> Result<(), Error> {
+/// The checks of [`check_anisotropic`] that need no device.
+fn check_anisotropic_options(options: &RenderOptions) -> Result<(), Error> {
     let Some(n) = options.anisotropic else {
         return Ok(());
     };
@@ -120,7 +305,7 @@ pub fn check_anisotropic(ctx: &GpuContext, options: &RenderOptions) -> Result<()
     }
     if !matches!(options.path, GpuPath::Hardware(_)) {
         return Err(Error::Unsupported(
-            "anisotropic rendering on the software path: the exact anisotropic kernel \
+            "anisotropic rendering on the exact path: the exact anisotropic kernel \
              (meshcolors::anisotropic, walking across edges) is CPU only"
                 .into(),
         ));
@@ -130,6 +315,17 @@ pub fn check_anisotropic(ctx: &GpuContext, options: &RenderOptions) -> Result<()
             "anisotropic rendering with {} filtering (it refines trilinear)",
             options.filter.name()
         )));
+    }
+    Ok(())
+}
+
+/// Whether `options` can render anisotropically on `ctx`: [`Error::Unsupported`] naming why
+/// not (no anisotropic filtering on the device, the exact path, a filter other than
+/// trilinear, a clamp outside 1 to [`MAX_ANISOTROPY`]). `Ok` for `anisotropic: None`.
+pub fn check_anisotropic(ctx: &GpuContext, options: &RenderOptions) -> Result<(), Error> {
+    check_anisotropic_options(options)?;
+    if options.anisotropic.is_none() {
+        return Ok(());
     }
     let flags = ctx.adapter().get_downlevel_capabilities().flags;
     if !flags.contains(wgpu::DownlevelFlags::ANISOTROPIC_FILTERING) {
@@ -141,94 +337,133 @@ pub fn check_anisotropic(ctx: &GpuContext, options: &RenderOptions) -> Result<()
     Ok(())
 }
 
-/// Per pixel, the query the exact path filtered there, or `None` where no face was drawn:
-/// [`Renderer::render_queries_offscreen`].
-#[derive(Debug, Clone, PartialEq)]
-pub struct QueryImage {
-    /// Width in pixels.
-    pub width: u32,
-    /// Height in pixels.
-    pub height: u32,
-    /// Row-major from the top row.
-    pub pixels: Vec<Option<Query>>,
-}
-
-/// Per pixel, what the hardware path filtered there (the face, the interpolated 4D coordinate
-/// and the lod), or `None` where no face was drawn: [`Renderer::render_coords_offscreen`].
-#[derive(Debug, Clone, PartialEq)]
-pub struct CoordImage {
-    /// Width in pixels.
-    pub width: u32,
-    /// Height in pixels.
-    pub height: u32,
-    /// Row-major from the top row.
-    pub pixels: Vec<Option<CoordQuery>>,
-}
-
-/// An image read back from the GPU: row-major, top row first, linear RGBA.
-#[derive(Debug, Clone, PartialEq)]
-pub struct Image {
-    /// Width in pixels.
-    pub width: u32,
-    /// Height in pixels.
-    pub height: u32,
-    /// `width * height` colors.
-    pub pixels: Vec<Color>,
-}
-
-impl Image {
-    /// The pixel at `(x, y)`, `None` outside.
-    pub fn get(&self, x: u32, y: u32) -> Option<Color> {
-        if x >= self.width || y >= self.height {
-            return None;
-        }
-        self.pixels.get((y * self.width + x) as usize).copied()
-    }
-
-    /// 8-bit RGBA, each channel clamped to `[0, 1]` and rounded (for PNG output).
-    pub fn to_rgba8(&self) -> Vec<u8> {
-        self.pixels
-            .iter()
-            .flat_map(|c| {
-                c.to_array()
-                    .map(|v| (v.clamp(0.0, 1.0) * 255.0 + 0.5) as u8)
-            })
-            .collect()
-    }
-}
-
+/// The exact path's vertex (`mc_vs_exact`, slot 0).
 #[repr(C)]
 #[derive(Debug, Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]
-struct ExactVertex {
-    position: [f32; 3],
-    bary: [f32; 3],
-    face: u32,
+pub(crate) struct ExactVertex {
+    pub(crate) position: [f32; 3],
+    pub(crate) bary: [f32; 3],
+    pub(crate) face: u32,
+}
+
+/// The hardware path's vertex (`mc_vs_hardware`, slot 0).
+#[repr(C)]
+#[derive(Debug, Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]
+pub(crate) struct HwVertex {
+    pub(crate) position: [f32; 3],
+    pub(crate) coord: [f32; 4],
+    pub(crate) face: u32,
 }
 
 #[derive(Debug)]
 enum Scene {
     Exact {
-        _dense: DenseBuffers,
-        _params: wgpu::Buffer,
-        /// For [`Renderer::render_queries_offscreen`]: the draw's shader and bind group
-        /// layout, so that its query pipelines share every other piece of state.
+        shading: ExactShading,
+        /// The built-in fragment shaders (`fs_exact`, and the query entries).
         module: wgpu::ShaderModule,
-        layout: wgpu::BindGroupLayout,
     },
     // Boxed: the hardware scene carries its layout.
     Hardware(Box<HardwareScene>),
 }
 
-/// Draws one mesh with mesh colors.
+impl Scene {
+    /// The mesh-color bind group layout (group 0).
+    fn layout(&self) -> &wgpu::BindGroupLayout {
+        match self {
+            Scene::Exact { shading, .. } => shading.layout(),
+            Scene::Hardware(hw) => &hw.layout,
+        }
+    }
+
+    fn bind_group(&self) -> &wgpu::BindGroup {
+        match self {
+            Scene::Exact { shading, .. } => shading.bind_group(),
+            Scene::Hardware(hw) => &hw.bind_group,
+        }
+    }
+
+    /// The built-in fragment module.
+    fn module(&self) -> &wgpu::ShaderModule {
+        match self {
+            Scene::Exact { module, .. } => module,
+            Scene::Hardware(hw) => &hw.module,
+        }
+    }
+
+    /// The vertex entry, slot 0's stride and attributes.
+    fn vertex(&self) -> (&'static str, u64, &'static [wgpu::VertexAttribute]) {
+        const EXACT: [wgpu::VertexAttribute; 3] =
+            wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32x3, 2 => Uint32];
+        const HARDWARE: [wgpu::VertexAttribute; 3] =
+            wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32x4, 2 => Uint32];
+        match self {
+            Scene::Exact { .. } => (
+                "mc_vs_exact",
+                std::mem::size_of::<ExactVertex>() as u64,
+                &EXACT,
+            ),
+            Scene::Hardware(_) => (
+                "mc_vs_hardware",
+                std::mem::size_of::<HwVertex>() as u64,
+                &HARDWARE,
+            ),
+        }
+    }
+
+    /// The library and input structs a caller's fragment shader gets.
+    fn prelude(&self) -> String {
+        match self {
+            Scene::Exact { .. } => {
+                meshcolors_gpu::shaders::exact_library(SHADING_GROUP) + fragment_inputs()
+            }
+            Scene::Hardware(hw) => {
+                meshcolors_gpu::shaders::hardware_library(SHADING_GROUP, hw.single_page)
+                    + fragment_inputs()
+            }
+        }
+    }
+}
+
+/// The input structs of `render_vertex.wgsl` (between its markers).
+fn fragment_inputs() -> &'static str {
+    let begin = "// MC_FRAGMENT_INPUTS_BEGIN\n";
+    let start = VERTEX_WGSL.find(begin).map_or(0, |i| i + begin.len());
+    let end = VERTEX_WGSL
+        .find("// MC_FRAGMENT_INPUTS_END")
+        .unwrap_or(VERTEX_WGSL.len());
+    &VERTEX_WGSL[start..end]
+}
+
+/// What [`Renderer::prepare`] wrote: a uniform slot per view and the instances.
+#[derive(Debug)]
+struct Prepared {
+    views: wgpu::Buffer,
+    view_group: wgpu::BindGroup,
+    view_capacity: usize,
+    viewports: Vec<Option<[f32; 4]>>,
+    instances: wgpu::Buffer,
+    instance_capacity: usize,
+    instance_count: u32,
+}
+
+/// Draws one mesh with mesh colors, in several views and instances a frame.
 #[derive(Debug)]
 pub struct Renderer {
-    ctx: GpuContext,
+    device: wgpu::Device,
+    /// The context of [`Renderer::new`]: the offscreen renders submit and read back through it.
+    ctx: Option<GpuContext>,
     options: RenderOptions,
     pipeline: wgpu::RenderPipeline,
-    bind_group: wgpu::BindGroup,
-    camera: wgpu::Buffer,
+    vertex_module: wgpu::ShaderModule,
+    view_layout: wgpu::BindGroupLayout,
+    /// Bytes between two views' uniform slots (the device's dynamic-offset alignment).
+    view_stride: u64,
     vertices: wgpu::Buffer,
+    normals: wgpu::Buffer,
     vertex_count: u32,
+    /// One identity instance, for the offscreen renders.
+    identity: wgpu::Buffer,
+    prepared: Option<Prepared>,
     scene: Scene,
 }
 
@@ -250,17 +485,16 @@ fn check_positions(chain: &MipChain, positions: &[Vec3]) -> Result<(), Error> {
     Ok(())
 }
 
-/// Formats [`Renderer::render_offscreen`] reads back.
-fn readable(format: wgpu::TextureFormat) -> Result<u32, Error> {
-    use wgpu::TextureFormat as F;
-    match format {
-        F::Rgba8Unorm => Ok(4),
-        F::Rgba16Float => Ok(8),
-        F::Rgba32Float => Ok(16),
-        other => Err(Error::Unsupported(format!(
-            "offscreen readback of {other:?} (use Rgba8Unorm, Rgba16Float or Rgba32Float)"
-        ))),
-    }
+/// Per corner of a triangle list (three positions a face), the face's unit normal (zero for a
+/// degenerate face): `(p1 - p0) x (p2 - p0)`, counter-clockwise front.
+pub(crate) fn face_normals(corners: &[Vec3]) -> Vec<[f32; 3]> {
+    corners
+        .chunks_exact(3)
+        .flat_map(|t| {
+            let n = (t[1] - t[0]).cross(t[2] - t[0]).normalize_or_zero();
+            [n.to_array(); 3]
+        })
+        .collect()
 }
 
 pub(crate) fn color_target_check(
@@ -280,6 +514,19 @@ pub(crate) fn color_target_check(
     Ok(())
 }
 
+fn view_layout_entry() -> wgpu::BindGroupLayoutEntry {
+    wgpu::BindGroupLayoutEntry {
+        binding: 0,
+        visibility: wgpu::ShaderStages::VERTEX,
+        ty: wgpu::BindingType::Buffer {
+            ty: wgpu::BufferBindingType::Uniform,
+            has_dynamic_offset: true,
+            min_binding_size: wgpu::BufferSize::new(64),
+        },
+        count: None,
+    }
+}
+
 impl Renderer {
     /// Uploads what `options` needs of `chain`, with one position per vertex, and builds the
     /// one pipeline of `options.path`, blocking ([`Renderer::new_async`] run to completion;
@@ -287,8 +534,10 @@ impl Renderer {
     ///
     /// Errors: [`Error::LengthMismatch`] / [`Error::NonFinite`] for bad positions,
     /// [`Error::TooLarge`] over a device limit, [`Error::Unsupported`] for a format the
-    /// device cannot render to or filter, and for an anisotropic mode the device or the options
-    /// cannot do ([`check_anisotropic`]), [`Error::Backend`] for device failures.
+    /// device cannot render to or filter, a sample count it does not have, and for an
+    /// anisotropic mode the device or the options cannot do ([`check_anisotropic`]),
+    /// [`Error::Backend`] for device failures (a caller's fragment shader that does not
+    /// compile among them).
     #[cfg(not(target_arch = "wasm32"))]
     pub fn new(
         ctx: &GpuContext,
@@ -308,50 +557,58 @@ impl Renderer {
         options: RenderOptions,
     ) -> Result<Self, Error> {
         check_positions(chain, positions)?;
-        color_target_check(ctx, options.color_format)?;
+        color_target_check(ctx, options.target.color_format)?;
         check_anisotropic(ctx, &options)?;
         check_sample_count(ctx, &options)?;
-        let camera = ctx
-            .scoped_async("camera buffer", || {
-                ctx.device().create_buffer(&wgpu::BufferDescriptor {
-                    label: Some("meshcolors camera"),
-                    size: 64,
-                    usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
-                    mapped_at_creation: false,
-                })
-            })
-            .await?;
-        match options.path {
-            GpuPath::Exact => Self::new_exact(ctx, chain, positions, options, camera).await,
-            GpuPath::Hardware(format) => {
-                let hw =
-                    HardwareScene::new(ctx, chain, positions, format, &options, &camera).await?;
-                Ok(Renderer {
-                    ctx: ctx.clone(),
-                    pipeline: hw.pipeline.clone(),
-                    bind_group: hw.bind_group.clone(),
-                    vertices: hw.vertices.clone(),
-                    vertex_count: hw.vertex_count,
-                    camera,
-                    options,
-                    scene: Scene::Hardware(Box::new(hw)),
-                })
-            }
+        if let GpuPath::Hardware(format) = options.path {
+            crate::check_filterable(ctx, format)?;
         }
+        ctx.check_health()?;
+        let mut r = Self::build(ctx.device(), ctx.queue(), chain, positions, options).await?;
+        ctx.check_health()?;
+        r.ctx = Some(ctx.clone());
+        Ok(r)
     }
 
-    async fn new_exact(
-        ctx: &GpuContext,
+    /// A renderer on the caller's device, for drawing into the caller's passes
+    /// ([`Renderer::prepare`], [`Renderer::draw`]). Installs nothing on the device; its own
+    /// creation runs inside error scopes it pushes and pops itself (so what goes wrong comes
+    /// back as its [`Error`] and the caller's scopes see nothing of it) and only awaits them:
+    /// it never blocks, in a browser the scopes resolve with the browser's promises.
+    ///
+    /// The device's format support is not known without its adapter: a color or depth format
+    /// the device cannot render to or multisample is the device's validation error,
+    /// [`Error::Backend`]. The offscreen renders need a [`GpuContext`] ([`Renderer::new`]).
+    ///
+    /// Errors: those of [`Renderer::new`].
+    pub async fn from_device(
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
         chain: &MipChain,
         positions: &[Vec3],
         options: RenderOptions,
-        camera: wgpu::Buffer,
     ) -> Result<Self, Error> {
+        if let GpuPath::Hardware(format) = options.path {
+            crate::hardware::check_filterable_on(device, format)?;
+        }
+        Self::build(device, queue, chain, positions, options).await
+    }
+
+    /// [`Renderer::from_device`] after the format checks (the adapter's, or the guaranteed
+    /// ones of the device's features).
+    async fn build(
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        chain: &MipChain,
+        positions: &[Vec3],
+        options: RenderOptions,
+    ) -> Result<Self, Error> {
+        check_positions(chain, positions)?;
+        check_anisotropic_options(&options)?;
+        check_sample_count_value(&options)?;
         let topo = chain.topology();
         let faces = topo.face_count();
         let vertex_count = u64::from(faces) * 3;
-        let vbytes = vertex_count * std::mem::size_of::<ExactVertex>() as u64;
-        ctx.check_buffer("vertex buffer (bytes)", vbytes, false)?;
         if vertex_count > u64::from(u32::MAX) {
             return Err(Error::TooLarge {
                 what: "vertex count",
@@ -359,94 +616,144 @@ impl Renderer {
                 limit: u64::from(u32::MAX),
             });
         }
-        let dense = DenseBuffers::upload(ctx, chain, options.mips).await?;
-        let bary = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
-        let verts: Vec<ExactVertex> = (0..faces)
-            .flat_map(|f| {
-                let v = topo.face(f);
-                (0..3).map(move |c| (f, v[c], bary[c]))
-            })
-            .map(|(face, v, bary)| ExactVertex {
-                position: positions[v as usize].to_array(),
-                bary,
-                face,
-            })
-            .collect();
-        let params = Params {
-            count: 0,
-            filter: filter_code(options.filter),
-            face_count: faces,
-            mips: u32::from(options.mips),
+        let limits = device.limits();
+        let stride = std::mem::size_of::<HwVertex>().max(std::mem::size_of::<ExactVertex>());
+        check_buffer_size(
+            &limits,
+            "vertex buffer (bytes)",
+            vertex_count * stride as u64,
+            false,
+        )?;
+        let (scene, vertex_bytes) = match options.path {
+            GpuPath::Exact => {
+                let shading = ShadingOptions {
+                    group: SHADING_GROUP,
+                    filter: options.filter,
+                    mips: options.mips,
+                    visibility: wgpu::ShaderStages::FRAGMENT,
+                };
+                let shading = ExactShading::new_async(device, queue, chain, shading).await?;
+                let module = error_scoped(device, "exact render shader", || {
+                    device.create_shader_module(wgpu::ShaderModuleDescriptor {
+                        label: Some("meshcolors exact"),
+                        source: wgpu::ShaderSource::Wgsl(meshcolors_gpu::shaders::EXACT.into()),
+                    })
+                })
+                .await?;
+                let bary = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
+                let verts: Vec<ExactVertex> = (0..faces)
+                    .flat_map(|f| {
+                        let v = topo.face(f);
+                        (0..3).map(move |c| ExactVertex {
+                            position: positions[v[c] as usize].to_array(),
+                            bary: bary[c],
+                            face: f,
+                        })
+                    })
+                    .collect();
+                let bytes = bytemuck::cast_slice(&verts).to_vec();
+                (Scene::Exact { shading, module }, bytes)
+            }
+            GpuPath::Hardware(format) => {
+                let hw = HardwareScene::new(device, queue, chain, format, &options).await?;
+                let mut verts = Vec::with_capacity(vertex_count as usize);
+                for f in 0..faces {
+                    let coords = hw.data.layout.corner_coords(f)?;
+                    for (c, v) in topo.face(f).into_iter().enumerate() {
+                        verts.push(HwVertex {
+                            position: positions[v as usize].to_array(),
+                            coord: coords[c],
+                            face: f,
+                        });
+                    }
+                }
+                let bytes = bytemuck::cast_slice(&verts).to_vec();
+                (Scene::Hardware(Box::new(hw)), bytes)
+            }
         };
-        let built = ctx
-            .scoped_async("exact render pipeline", || {
-                let d = ctx.device();
-                let vertices = ctx.buffer_with_data(
-                    "meshcolors exact vertices",
-                    bytemuck::cast_slice(&verts),
-                    wgpu::BufferUsages::VERTEX,
-                );
-                let params_buf = ctx.buffer_with_data(
-                    "meshcolors render params",
-                    bytemuck::bytes_of(&params),
-                    wgpu::BufferUsages::UNIFORM,
-                );
-                let module = d.create_shader_module(wgpu::ShaderModuleDescriptor {
-                    label: Some("meshcolors exact"),
-                    source: wgpu::ShaderSource::Wgsl(meshcolors_gpu::shaders::EXACT.into()),
+        let corners: Vec<Vec3> = (0..faces)
+            .flat_map(|f| topo.face(f).map(|v| positions[v as usize]))
+            .collect();
+        let normals = face_normals(&corners);
+        // The dynamic offsets of the view slots must be multiples of this (256 on most devices).
+        let view_stride = u64::from(limits.min_uniform_buffer_offset_alignment).max(64);
+        let built = error_scoped(device, "render pipeline", || {
+            let buffer =
+                |label, data: &[u8], usage| buffer_with_data(device, queue, label, data, usage);
+            let vertices = buffer(
+                "meshcolors vertices",
+                &vertex_bytes,
+                wgpu::BufferUsages::VERTEX,
+            );
+            let normals = buffer(
+                "meshcolors normals",
+                bytemuck::cast_slice(&normals),
+                wgpu::BufferUsages::VERTEX,
+            );
+            // The identity's normal matrix is the identity: `raw` is `Some`.
+            let raw = [Instance::IDENTITY
+                .raw()
+                .unwrap_or_else(bytemuck::Zeroable::zeroed)];
+            let identity = buffer(
+                "meshcolors identity instance",
+                bytemuck::cast_slice(&raw),
+                wgpu::BufferUsages::VERTEX,
+            );
+            let vertex_module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+                label: Some("meshcolors render vertex"),
+                source: wgpu::ShaderSource::Wgsl(VERTEX_WGSL.into()),
+            });
+            let view_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+                label: Some("meshcolors views"),
+                entries: &[view_layout_entry()],
+            });
+            let own = options.fragment.as_ref().map(|f| {
+                let src = scene.prelude() + &f.wgsl;
+                let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+                    label: Some("meshcolors caller's fragment shader"),
+                    source: wgpu::ShaderSource::Wgsl(src.into()),
                 });
-                use wgpu::BufferBindingType as B;
-                use wgpu::ShaderStages as S;
-                let layout = d.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
-                    label: Some("meshcolors exact render"),
-                    entries: &[
-                        buffer_entry(0, S::FRAGMENT, B::Storage { read_only: true }),
-                        buffer_entry(1, S::FRAGMENT, B::Storage { read_only: true }),
-                        buffer_entry(2, S::FRAGMENT, B::Uniform),
-                        buffer_entry(5, S::VERTEX, B::Uniform),
-                    ],
-                });
-                let bind_group = d.create_bind_group(&wgpu::BindGroupDescriptor {
-                    label: Some("meshcolors exact render"),
-                    layout: &layout,
-                    entries: &[
-                        bind(0, &dense.colors),
-                        bind(1, &dense.faces),
-                        bind(2, &params_buf),
-                        bind(5, &camera),
-                    ],
-                });
-                let attrs = wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32x3, 2 => Uint32];
-                let pipeline = make_pipeline(
-                    d,
-                    &layout,
-                    &module,
-                    ("vs_exact", "fs_exact"),
-                    &[Some(wgpu::VertexBufferLayout {
-                        array_stride: std::mem::size_of::<ExactVertex>() as u64,
-                        step_mode: wgpu::VertexStepMode::Vertex,
-                        attributes: &attrs,
-                    })],
-                    &options,
-                );
-                (vertices, params_buf, bind_group, pipeline, module, layout)
-            })
-            .await?;
-        let (vertices, params_buf, bind_group, pipeline, module, layout) = built;
+                (module, f.entry_point.as_str())
+            });
+            let builtin = match &scene {
+                Scene::Exact { .. } => "fs_exact",
+                Scene::Hardware(hw) => hw.fragment,
+            };
+            let fragment = own
+                .as_ref()
+                .map_or((scene.module(), builtin), |(m, e)| (m, *e));
+            let pipeline = make_pipeline(
+                device,
+                (&vertex_module, &view_layout, &scene),
+                fragment,
+                &options.target,
+                options.cull_mode,
+            );
+            (
+                vertices,
+                normals,
+                identity,
+                vertex_module,
+                view_layout,
+                pipeline,
+            )
+        })
+        .await?;
+        let (vertices, normals, identity, vertex_module, view_layout, pipeline) = built;
         Ok(Renderer {
-            ctx: ctx.clone(),
+            device: device.clone(),
+            ctx: None,
             options,
             pipeline,
-            bind_group,
-            camera,
+            vertex_module,
+            view_layout,
+            view_stride,
             vertices,
+            normals,
             vertex_count: vertex_count as u32,
-            scene: Scene::Exact {
-                _dense: dense,
-                _params: params_buf,
-                module,
-                layout,
-            },
+            identity,
+            prepared: None,
+            scene,
         })
     }
 
@@ -458,38 +765,200 @@ impl Renderer {
     /// Bytes of mesh-color data uploaded (not counting vertices).
     pub fn uploaded_bytes(&self) -> u64 {
         match &self.scene {
-            Scene::Exact { _dense, .. } => _dense.bytes,
-            Scene::Hardware(h) => h.bytes,
+            Scene::Exact { shading, .. } => shading.uploaded_bytes(),
+            Scene::Hardware(h) => h.data.bytes,
         }
     }
 
-    /// Sets the view-projection matrix (world to clip space, wgpu conventions: depth 0..1)
-    /// used by the next draws. A non-finite matrix is [`Error::NonFinite`].
-    pub fn set_camera(&self, view_proj: Mat4) -> Result<(), Error> {
-        if !view_proj.is_finite() {
+    /// What the renderer prepends to a caller's [`FragmentShader`]: the mesh-colors library at
+    /// [`SHADING_GROUP`] (exact path: `mc_sample_exact`, `mc_sample_exact_with`,
+    /// `mc_fragment_lod`, `mc_lod`; hardware path: `mc_sample_hardware`,
+    /// `mc_hardware_fragment_lod`, `mc_hardware_lod`; see
+    /// [`meshcolors_gpu::shaders::exact_library`] / [`meshcolors_gpu::shaders::hardware_library`])
+    /// and the fragment inputs:
+    /// ```wgsl
+    /// struct McFragment {              // exact path
+    ///     @builtin(position) clip: vec4<f32>,
+    ///     @location(0) bary: vec3<f32>,                // (b0, b1, b2) on the color face
+    ///     @location(1) @interpolate(flat) face: u32,
+    ///     @location(2) normal: vec3<f32>,              // world space, not normalized
+    ///     @location(3) world: vec3<f32>,               // world-space position
+    /// }
+    /// struct McHardwareFragment {      // hardware path: `coord: vec4<f32>` at location 0
+    ///     ...
+    /// }
+    /// ```
+    /// A shader that calls `mc_sample_exact(v.face, v.bary, mc_fragment_lod(v.face, v.bary))`
+    /// gets the bits of the built-in `fs_exact`.
+    pub fn fragment_prelude(&self) -> String {
+        self.scene.prelude()
+    }
+
+    /// Writes this frame's views (a uniform slot each) and instances, through `queue`, for the
+    /// [`Renderer::draw`]s recorded after it (queue writes land before the next submission, so
+    /// prepare once per frame, before submitting its passes). Grows its buffers on the
+    /// renderer's device when a frame has more views or instances than the last (no error
+    /// scope: a failure there reaches the device's handlers, as the caller's own creations).
+    ///
+    /// Errors: [`Error::NonFinite`] for a view or instance that is not finite (an instance
+    /// whose model is singular has no normal matrix), before anything is written.
+    pub fn prepare(
+        &mut self,
+        queue: &wgpu::Queue,
+        views: &[View],
+        instances: &[Instance],
+    ) -> Result<(), Error> {
+        if let Some(i) = views.iter().position(|v| {
+            !v.view_proj.is_finite() || v.viewport.is_some_and(|p| p.iter().any(|x| !x.is_finite()))
+        }) {
             return Err(Error::NonFinite {
-                what: "view-projection matrix",
-                index: 0,
+                what: "view",
+                index: i,
             });
         }
-        self.ctx
-            .queue()
-            .write_buffer(&self.camera, 0, bytemuck::bytes_of(&view_proj));
-        self.ctx.check_health()
+        let raw = instances
+            .iter()
+            .enumerate()
+            .map(|(i, inst)| {
+                inst.raw().ok_or(Error::NonFinite {
+                    what: "instance model matrix",
+                    index: i,
+                })
+            })
+            .collect::<Result<Vec<_>, Error>>()?;
+        let d = &self.device;
+        let (view_cap, inst_cap) = self
+            .prepared
+            .as_ref()
+            .map_or((0, 0), |p| (p.view_capacity, p.instance_capacity));
+        let view_capacity = view_cap.max(views.len()).max(1);
+        let instance_capacity = inst_cap.max(instances.len()).max(1);
+        if view_capacity > view_cap || instance_capacity > inst_cap {
+            let views_buf = d.create_buffer(&wgpu::BufferDescriptor {
+                label: Some("meshcolors views"),
+                size: self.view_stride * view_capacity as u64,
+                usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+                mapped_at_creation: false,
+            });
+            let instances_buf = d.create_buffer(&wgpu::BufferDescriptor {
+                label: Some("meshcolors instances"),
+                size: (std::mem::size_of::<InstanceRaw>() * instance_capacity) as u64,
+                usage: wgpu::BufferUsages::VERTEX | wgpu::BufferUsages::COPY_DST,
+                mapped_at_creation: false,
+            });
+            let view_group = self.view_group(&views_buf);
+            self.prepared = Some(Prepared {
+                views: views_buf,
+                view_group,
+                view_capacity,
+                viewports: Vec::new(),
+                instances: instances_buf,
+                instance_capacity,
+                instance_count: 0,
+            });
+        }
+        let Some(p) = self.prepared.as_mut() else {
+            unreachable!("prepared above");
+        };
+        for (k, v) in views.iter().enumerate() {
+            queue.write_buffer(
+                &p.views,
+                self.view_stride * k as u64,
+                bytemuck::bytes_of(&v.view_proj),
+            );
+        }
+        if !raw.is_empty() {
+            queue.write_buffer(&p.instances, 0, bytemuck::cast_slice(&raw));
+        }
+        p.viewports = views.iter().map(|v| v.viewport).collect();
+        p.instance_count = raw.len() as u32;
+        Ok(())
     }
 
-    /// Records the draw into `pass`, whose color target has `options.color_format` and whose
-    /// depth target (if any) `options.depth_format`. Call [`Renderer::set_camera`] first.
-    pub fn draw(&self, pass: &mut wgpu::RenderPass<'_>) {
-        pass.set_pipeline(&self.pipeline);
-        pass.set_bind_group(0, &self.bind_group, &[]);
+    /// Views written by the last [`Renderer::prepare`].
+    pub fn view_count(&self) -> usize {
+        self.prepared.as_ref().map_or(0, |p| p.viewports.len())
+    }
+
+    /// Records the draw of every prepared instance through prepared view `view` into `pass`
+    /// (whose attachments are those of [`RenderOptions::target`]): sets the renderer's
+    /// pipeline, its bind groups 0 and 1, its vertex buffers 0 to 2 and the view's viewport,
+    /// if it has one. Several draws in one pass (or in passes of one submission) each see their
+    /// own view.
+    ///
+    /// Errors: [`Error::TooLarge`] for a view past those prepared (nothing recorded).
+    pub fn draw(&self, pass: &mut wgpu::RenderPass<'_>, view: usize) -> Result<(), Error> {
+        let Some(p) = self.prepared.as_ref().filter(|p| view < p.viewports.len()) else {
+            return Err(Error::TooLarge {
+                what: "view index (views prepared)",
+                size: view as u64,
+                limit: self.view_count().saturating_sub(1) as u64,
+            });
+        };
+        if let Some([x, y, w, h]) = p.viewports[view] {
+            pass.set_viewport(x, y, w, h, 0.0, 1.0);
+        }
+        let offset = self.view_stride * view as u64;
+        self.record(
+            pass,
+            &self.pipeline,
+            (&p.view_group, offset as u32),
+            (&p.instances, p.instance_count),
+        );
+        Ok(())
+    }
+
+    fn record(
+        &self,
+        pass: &mut wgpu::RenderPass<'_>,
+        pipeline: &wgpu::RenderPipeline,
+        (view_group, offset): (&wgpu::BindGroup, u32),
+        (instances, count): (&wgpu::Buffer, u32),
+    ) {
+        pass.set_pipeline(pipeline);
+        pass.set_bind_group(SHADING_GROUP, self.scene.bind_group(), &[]);
+        pass.set_bind_group(VIEW_GROUP, view_group, &[offset]);
         pass.set_vertex_buffer(0, self.vertices.slice(..));
-        pass.draw(0..self.vertex_count, 0..1);
+        pass.set_vertex_buffer(1, self.normals.slice(..));
+        pass.set_vertex_buffer(2, instances.slice(..));
+        pass.draw(0..self.vertex_count, 0..count);
     }
 
-    /// Renders into a new `width x height` target of `options.color_format` cleared to
-    /// `clear`, and reads it back, blocking ([`Renderer::render_offscreen_async`] run to
-    /// completion; native only).
+    fn view_group(&self, views: &wgpu::Buffer) -> wgpu::BindGroup {
+        self.device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("meshcolors views"),
+            layout: &self.view_layout,
+            entries: &[wgpu::BindGroupEntry {
+                binding: 0,
+                resource: wgpu::BindingResource::Buffer(wgpu::BufferBinding {
+                    buffer: views,
+                    offset: 0,
+                    size: wgpu::BufferSize::new(64),
+                }),
+            }],
+        })
+    }
+
+    fn ctx(&self) -> Result<&GpuContext, Error> {
+        self.ctx.as_ref().ok_or_else(|| {
+            Error::Unsupported(
+                "offscreen rendering of a renderer built by Renderer::from_device (it \
+                 submits and reads back through a GpuContext: Renderer::new)"
+                    .into(),
+            )
+        })
+    }
+
+    /// Renders into a new `width x height` target of the target's color format cleared to
+    /// `clear` through `view_proj` (world to clip space, wgpu conventions: depth `0..1`), one
+    /// identity instance, and reads it back (resolved first when multisampled), blocking
+    /// ([`Renderer::render_offscreen_async`] run to completion; native only). The frame holds
+    /// linear colors whatever the format: an sRGB target's codes are decoded.
+    ///
+    /// Errors: [`Error::NonFinite`] for a non-finite matrix, [`Error::TooLarge`] over the
+    /// device's texture or buffer limits, [`Error::Unsupported`] for a format a [`Frame`]
+    /// cannot hold or the device cannot resolve, and without a [`GpuContext`]
+    /// ([`Renderer::from_device`]), [`Error::Backend`] for device failures.
     #[cfg(not(target_arch = "wasm32"))]
     pub fn render_offscreen(
         &self,
@@ -497,26 +966,23 @@ impl Renderer {
         height: u32,
         view_proj: Mat4,
         clear: Color,
-    ) -> Result<Image, Error> {
+    ) -> Result<Frame, Error> {
         pollster::block_on(self.render_offscreen_async(width, height, view_proj, clear))
     }
 
     /// [`Renderer::render_offscreen`] awaiting the submission and the readback. Same
-    /// errors, same image.
+    /// errors, same frame.
     pub async fn render_offscreen_async(
         &self,
         width: u32,
         height: u32,
         view_proj: Mat4,
         clear: Color,
-    ) -> Result<Image, Error> {
-        let format = self.options.color_format;
+    ) -> Result<Frame, Error> {
         self.offscreen(
             &self.pipeline,
-            self.options.sample_count,
-            format,
-            width,
-            height,
+            &self.options.target,
+            (width, height),
             view_proj,
             clear,
         )
@@ -539,7 +1005,7 @@ impl Renderer {
         width: u32,
         height: u32,
         view_proj: Mat4,
-    ) -> Result<QueryImage, Error> {
+    ) -> Result<QueryFrame, Error> {
         pollster::block_on(self.render_queries_offscreen_async(width, height, view_proj))
     }
 
@@ -549,33 +1015,17 @@ impl Renderer {
         width: u32,
         height: u32,
         view_proj: Mat4,
-    ) -> Result<QueryImage, Error> {
-        let Scene::Exact { module, layout, .. } = &self.scene else {
+    ) -> Result<QueryFrame, Error> {
+        if !matches!(self.scene, Scene::Exact { .. }) {
             return Err(Error::Unsupported(
                 "barycentric queries of a hardware-path render (it filters a 4D texture \
                  coordinate: Renderer::render_coords_offscreen)"
                     .into(),
             ));
-        };
-        let attrs = wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32x3, 2 => Uint32];
-        let stride = std::mem::size_of::<ExactVertex>() as u64;
-        let entries = ("vs_exact", ["fs_exact_query", "fs_exact_face"]);
-        let [q, f] = self
-            .query_draws(
-                module, layout, entries, &attrs, stride, width, height, view_proj,
-            )
-            .await?;
-        let pixels = q
-            .pixels
-            .iter()
-            .zip(&f.pixels)
-            .map(|(&q, &f)| Query::from_readback(q, f))
-            .collect();
-        Ok(QueryImage {
-            width,
-            height,
-            pixels,
-        })
+        }
+        let entries = ["fs_exact_query", "fs_exact_face"];
+        let [q, f] = self.query_draws(entries, width, height, view_proj).await?;
+        QueryFrame::from_readback(&q, &f)
     }
 
     /// What the hardware path filters at each pixel of a `width x height` render: the face,
@@ -596,7 +1046,7 @@ impl Renderer {
         width: u32,
         height: u32,
         view_proj: Mat4,
-    ) -> Result<CoordImage, Error> {
+    ) -> Result<CoordFrame, Error> {
         pollster::block_on(self.render_coords_offscreen_async(width, height, view_proj))
     }
 
@@ -606,104 +1056,84 @@ impl Renderer {
         width: u32,
         height: u32,
         view_proj: Mat4,
-    ) -> Result<CoordImage, Error> {
-        let Scene::Hardware(hw) = &self.scene else {
+    ) -> Result<CoordFrame, Error> {
+        if !matches!(self.scene, Scene::Hardware(_)) {
             return Err(Error::Unsupported(
                 "4D coordinates of an exact-path render (it filters barycentrics: \
                  Renderer::render_queries_offscreen)"
                     .into(),
             ));
-        };
-        let attrs = wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32x4, 2 => Uint32];
-        let stride = std::mem::size_of::<HwVertex>() as u64;
-        let entries = ("vs_hw", ["fs_hw_query", "fs_hw_face"]);
-        let [q, f] = self
-            .query_draws(
-                &hw.module, &hw.layout, entries, &attrs, stride, width, height, view_proj,
-            )
-            .await?;
-        let mips = self.options.mips;
-        let pixels = q
-            .pixels
-            .iter()
-            .zip(&f.pixels)
-            .map(|(&q, &f)| CoordQuery::from_readback(q, f, mips))
-            .collect();
-        Ok(CoordImage {
-            width,
-            height,
-            pixels,
-        })
+        }
+        let entries = ["fs_hw_query", "fs_hw_face"];
+        let [q, f] = self.query_draws(entries, width, height, view_proj).await?;
+        CoordFrame::from_readback(&q, &f, self.options.mips)
     }
 
-    /// Two draws of the mesh with the render's state but the fragment entries `fs` into
-    /// `Rgba32Float` targets cleared to `(0, 0, 0, -1)` (no fragment writes `w = -1`).
-    #[allow(
-        clippy::too_many_arguments,
-        reason = "private: the two query readbacks"
-    )]
+    /// Two draws of the mesh with the render's state but the built-in fragment entries `fs`
+    /// into `Rgba32Float` targets cleared to `(0, 0, 0, -1)` (no fragment writes `w = -1`).
     async fn query_draws(
         &self,
-        module: &wgpu::ShaderModule,
-        layout: &wgpu::BindGroupLayout,
-        (vs, fs): (&str, [&str; 2]),
-        attrs: &[wgpu::VertexAttribute],
-        stride: u64,
+        fs: [&str; 2],
         width: u32,
         height: u32,
         view_proj: Mat4,
-    ) -> Result<[Image; 2], Error> {
+    ) -> Result<[Frame; 2], Error> {
+        let ctx = self.ctx()?;
         let format = wgpu::TextureFormat::Rgba32Float;
-        color_target_check(&self.ctx, format)?;
+        color_target_check(ctx, format)?;
         // Single-sample and unblended: a query is a pixel's own fragment, not a mix.
-        let options = RenderOptions {
+        let target = RenderTarget {
             color_format: format,
-            sample_count: 1,
+            multisample: wgpu::MultisampleState::default(),
             blend: None,
-            ..self.options.clone()
+            ..self.options.target.clone()
         };
-        let buffers = [Some(wgpu::VertexBufferLayout {
-            array_stride: stride,
-            step_mode: wgpu::VertexStepMode::Vertex,
-            attributes: attrs,
-        })];
-        let pipelines = self
-            .ctx
+        let pipelines = ctx
             .scoped_async("render query pipelines", || {
-                let d = self.ctx.device();
-                fs.map(|fs| make_pipeline(d, layout, module, (vs, fs), &buffers, &options))
+                fs.map(|fs| {
+                    make_pipeline(
+                        &self.device,
+                        (&self.vertex_module, &self.view_layout, &self.scene),
+                        (self.scene.module(), fs),
+                        &target,
+                        self.options.cull_mode,
+                    )
+                })
             })
             .await?;
         let none = Color::new(0.0, 0.0, 0.0, -1.0);
+        let size = (width, height);
         let q = self
-            .offscreen(&pipelines[0], 1, format, width, height, view_proj, none)
+            .offscreen(&pipelines[0], &target, size, view_proj, none)
             .await?;
         let f = self
-            .offscreen(&pipelines[1], 1, format, width, height, view_proj, none)
+            .offscreen(&pipelines[1], &target, size, view_proj, none)
             .await?;
         Ok([q, f])
     }
 
-    /// Draws with `pipeline` (built for `samples` samples a pixel) into a new `format` target
-    /// cleared to `clear` and reads it back; a multisampled draw goes to a multisampled target
-    /// resolved into the one read.
-    #[allow(
-        clippy::too_many_arguments,
-        reason = "private: the target's whole description"
-    )]
+    /// Draws with `pipeline` (built for `target`) into a new target cleared to `clear` and
+    /// reads it back; a multisampled draw goes to a multisampled target resolved into the one
+    /// read.
     async fn offscreen(
         &self,
         pipeline: &wgpu::RenderPipeline,
-        samples: u32,
-        format: wgpu::TextureFormat,
-        width: u32,
-        height: u32,
+        target: &RenderTarget,
+        (width, height): (u32, u32),
         view_proj: Mat4,
         clear: Color,
-    ) -> Result<Image, Error> {
-        let ctx = &self.ctx;
+    ) -> Result<Frame, Error> {
+        let ctx = self.ctx()?;
+        if !view_proj.is_finite() {
+            return Err(Error::NonFinite {
+                what: "view-projection matrix",
+                index: 0,
+            });
+        }
         ctx.check_texture("offscreen target", width, height)?;
-        let bpp = readable(format)?;
+        let format = target.color_format;
+        readback_format(format)?;
+        let samples = target.sample_count();
         if samples > 1
             && !ctx
                 .format_features(format)
@@ -711,66 +1141,59 @@ impl Renderer {
                 .contains(wgpu::TextureFormatFeatureFlags::MULTISAMPLE_RESOLVE)
         {
             return Err(Error::Unsupported(format!(
-                "resolving a multisampled {format:?} target on {} (render with Rgba8Unorm or \
-                 Rgba16Float, or draw into your own pass)",
+                "resolving a multisampled {format:?} target on {} (render with Rgba8Unorm, \
+                 Rgba8UnormSrgb or Rgba16Float, or draw into your own pass)",
                 ctx.describe()
             )));
         }
-        let row = (width * bpp).next_multiple_of(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT);
-        let readback_size = u64::from(row) * u64::from(height);
-        ctx.check_buffer("offscreen readback (bytes)", readback_size, false)?;
-        self.set_camera(view_proj)?;
         let size = wgpu::Extent3d {
             width,
             height,
             depth_or_array_layers: 1,
         };
-        let encoder = ctx
+        let (enc, texture) = ctx
             .scoped_async("offscreen render", || {
                 let d = ctx.device();
-                let target = d.create_texture(&wgpu::TextureDescriptor {
-                    label: Some("meshcolors offscreen"),
-                    size,
-                    mip_level_count: 1,
-                    sample_count: 1,
-                    dimension: wgpu::TextureDimension::D2,
-                    format,
-                    usage: wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC,
-                    view_formats: &[],
-                });
-                let view = target.create_view(&Default::default());
-                let msaa = (samples > 1).then(|| {
+                let texture = |label, samples, format, usage| {
                     d.create_texture(&wgpu::TextureDescriptor {
-                        label: Some("meshcolors offscreen multisampled"),
+                        label: Some(label),
                         size,
                         mip_level_count: 1,
                         sample_count: samples,
                         dimension: wgpu::TextureDimension::D2,
                         format,
-                        usage: wgpu::TextureUsages::RENDER_ATTACHMENT,
+                        usage,
                         view_formats: &[],
                     })
-                    .create_view(&Default::default())
+                };
+                let attach = wgpu::TextureUsages::RENDER_ATTACHMENT;
+                let resolved = texture(
+                    "meshcolors offscreen",
+                    1,
+                    format,
+                    attach | wgpu::TextureUsages::COPY_SRC,
+                );
+                let view = resolved.create_view(&Default::default());
+                let msaa = (samples > 1).then(|| {
+                    texture("meshcolors offscreen multisampled", samples, format, attach)
+                        .create_view(&Default::default())
                 });
-                let depth = self.options.depth_format.map(|df| {
-                    d.create_texture(&wgpu::TextureDescriptor {
-                        label: Some("meshcolors offscreen depth"),
-                        size,
-                        mip_level_count: 1,
-                        sample_count: samples,
-                        dimension: wgpu::TextureDimension::D2,
-                        format: df,
-                        usage: wgpu::TextureUsages::RENDER_ATTACHMENT,
-                        view_formats: &[],
-                    })
-                    .create_view(&Default::default())
+                let depth = target.depth_format().map(|df| {
+                    (
+                        texture("meshcolors offscreen depth", samples, df, attach)
+                            .create_view(&Default::default()),
+                        df.has_stencil_aspect(),
+                    )
                 });
-                let readback = d.create_buffer(&wgpu::BufferDescriptor {
-                    label: Some("meshcolors offscreen readback"),
-                    size: readback_size,
-                    usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
-                    mapped_at_creation: false,
-                });
+                let raw = [view_proj];
+                let camera = buffer_with_data(
+                    d,
+                    ctx.queue(),
+                    "meshcolors offscreen view",
+                    bytemuck::cast_slice(&raw),
+                    wgpu::BufferUsages::UNIFORM,
+                );
+                let view_group = self.view_group(&camera);
                 let mut enc = d.create_command_encoder(&Default::default());
                 {
                     let mut pass = enc.begin_render_pass(&wgpu::RenderPassDescriptor {
@@ -789,129 +1212,93 @@ impl Renderer {
                                 store: wgpu::StoreOp::Store,
                             },
                         })],
-                        depth_stencil_attachment: depth.as_ref().map(|v| {
+                        depth_stencil_attachment: depth.as_ref().map(|(v, stencil)| {
                             wgpu::RenderPassDepthStencilAttachment {
                                 view: v,
                                 depth_ops: Some(wgpu::Operations {
                                     load: wgpu::LoadOp::Clear(1.0),
                                     store: wgpu::StoreOp::Discard,
                                 }),
-                                stencil_ops: None,
+                                stencil_ops: stencil.then_some(wgpu::Operations {
+                                    load: wgpu::LoadOp::Clear(0),
+                                    store: wgpu::StoreOp::Discard,
+                                }),
                             }
                         }),
                         timestamp_writes: None,
                         occlusion_query_set: None,
                         multiview_mask: None,
                     });
-                    pass.set_pipeline(pipeline);
-                    pass.set_bind_group(0, &self.bind_group, &[]);
-                    pass.set_vertex_buffer(0, self.vertices.slice(..));
-                    pass.draw(0..self.vertex_count, 0..1);
+                    self.record(&mut pass, pipeline, (&view_group, 0), (&self.identity, 1));
                 }
-                enc.copy_texture_to_buffer(
-                    target.as_image_copy(),
-                    wgpu::TexelCopyBufferInfo {
-                        buffer: &readback,
-                        layout: wgpu::TexelCopyBufferLayout {
-                            offset: 0,
-                            bytes_per_row: Some(row),
-                            rows_per_image: Some(height),
-                        },
-                    },
-                    size,
-                );
-                (enc, readback)
+                (enc, resolved)
             })
             .await?;
-        let (enc, readback) = encoder;
         ctx.submit_and_wait_async("offscreen render", enc).await?;
-        let bytes = ctx.read_buffer_async(&readback, readback_size).await?;
-        let mut pixels = Vec::with_capacity((width * height) as usize);
-        for y in 0..height {
-            let r = &bytes[(y * row) as usize..][..(width * bpp) as usize];
-            for px in r.chunks_exact(bpp as usize) {
-                pixels.push(decode_pixel(format, px));
-            }
-        }
-        Ok(Image {
-            width,
-            height,
-            pixels,
-        })
+        read_texture_async(ctx, &texture).await
     }
 }
 
-fn decode_pixel(format: wgpu::TextureFormat, px: &[u8]) -> Color {
-    use wgpu::TextureFormat as F;
-    match format {
-        F::Rgba8Unorm => Color::from_array(std::array::from_fn(|c| f32::from(px[c]) / 255.0)),
-        F::Rgba16Float => Color::from_array(std::array::from_fn(|c| {
-            f16_to_f32(u16::from_le_bytes([px[2 * c], px[2 * c + 1]]))
-        })),
-        _ => Color::from_array(std::array::from_fn(|c| {
-            f32::from_le_bytes([px[4 * c], px[4 * c + 1], px[4 * c + 2], px[4 * c + 3]])
-        })),
-    }
-}
-
-/// IEEE half to single, exactly (every half is a single).
-fn f16_to_f32(h: u16) -> f32 {
-    let sign = if h & 0x8000 != 0 { -1.0 } else { 1.0 };
-    let e = i32::from((h >> 10) & 0x1f);
-    let m = f32::from(h & 0x3ff);
-    match e {
-        0 => sign * m * (2.0f32).powi(-24),
-        31 if m == 0.0 => sign * f32::INFINITY,
-        31 => f32::NAN,
-        _ => sign * (1.0 + m / 1024.0) * (2.0f32).powi(e - 15),
-    }
-}
-
-pub(crate) fn make_pipeline(
+/// A pipeline of the renderer's vertex stage (`vertex_module`'s entry for `scene`'s path, the
+/// view layout at group 1, the scene's layout at group 0) and `fragment`, for `target`.
+fn make_pipeline(
     d: &wgpu::Device,
-    layout: &wgpu::BindGroupLayout,
-    module: &wgpu::ShaderModule,
-    (vs, fs): (&str, &str),
-    buffers: &[Option<wgpu::VertexBufferLayout<'_>>],
-    options: &RenderOptions,
+    (vertex_module, view_layout, scene): (&wgpu::ShaderModule, &wgpu::BindGroupLayout, &Scene),
+    (fragment_module, fs): (&wgpu::ShaderModule, &str),
+    target: &RenderTarget,
+    cull_mode: Option<wgpu::Face>,
 ) -> wgpu::RenderPipeline {
     let pl = d.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
         label: Some("meshcolors render"),
-        bind_group_layouts: &[Some(layout)],
+        bind_group_layouts: &[Some(scene.layout()), Some(view_layout)],
         immediate_size: 0,
     });
+    let (vs, stride, attrs) = scene.vertex();
+    let normal = wgpu::vertex_attr_array![3 => Float32x3];
+    let instance = wgpu::vertex_attr_array![
+        4 => Float32x4, 5 => Float32x4, 6 => Float32x4, 7 => Float32x4,
+        8 => Float32x4, 9 => Float32x4, 10 => Float32x4
+    ];
+    let buffers = [
+        Some(wgpu::VertexBufferLayout {
+            array_stride: stride,
+            step_mode: wgpu::VertexStepMode::Vertex,
+            attributes: attrs,
+        }),
+        Some(wgpu::VertexBufferLayout {
+            array_stride: 12,
+            step_mode: wgpu::VertexStepMode::Vertex,
+            attributes: &normal,
+        }),
+        Some(wgpu::VertexBufferLayout {
+            array_stride: std::mem::size_of::<InstanceRaw>() as u64,
+            step_mode: wgpu::VertexStepMode::Instance,
+            attributes: &instance,
+        }),
+    ];
     d.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
         label: Some("meshcolors render"),
         layout: Some(&pl),
         vertex: wgpu::VertexState {
-            module,
+            module: vertex_module,
             entry_point: Some(vs),
             compilation_options: Default::default(),
-            buffers,
+            buffers: &buffers,
         },
         primitive: wgpu::PrimitiveState {
             topology: wgpu::PrimitiveTopology::TriangleList,
-            cull_mode: options.cull_mode,
+            cull_mode,
             ..Default::default()
         },
-        depth_stencil: options.depth_format.map(|format| wgpu::DepthStencilState {
-            format,
-            depth_write_enabled: Some(options.depth_write),
-            depth_compare: Some(options.depth_compare),
-            stencil: Default::default(),
-            bias: Default::default(),
-        }),
-        multisample: wgpu::MultisampleState {
-            count: options.sample_count,
-            ..Default::default()
-        },
+        depth_stencil: target.depth_stencil.clone(),
+        multisample: target.multisample,
         fragment: Some(wgpu::FragmentState {
-            module,
+            module: fragment_module,
             entry_point: Some(fs),
             compilation_options: Default::default(),
             targets: &[Some(wgpu::ColorTargetState {
-                format: options.color_format,
-                blend: options.blend,
+                format: target.color_format,
+                blend: target.blend,
                 write_mask: wgpu::ColorWrites::ALL,
             })],
         }),
@@ -924,14 +1311,57 @@ pub(crate) fn make_pipeline(
 mod tests {
     use super::*;
 
+    /// The vertex stage and the fragment inputs parse and validate: the stage alone, and the
+    /// inputs beside each library with a fragment shader that reads every field.
     #[test]
-    fn halves_decode_exactly() {
-        assert_eq!(f16_to_f32(0x3c00), 1.0);
-        assert_eq!(f16_to_f32(0xc000), -2.0);
-        assert_eq!(f16_to_f32(0x3555), 0.333_251_95);
-        assert_eq!(f16_to_f32(0x0001), 2.0f32.powi(-24));
-        assert_eq!(f16_to_f32(0x7bff), 65504.0);
-        assert_eq!(f16_to_f32(0x7c00), f32::INFINITY);
-        assert!(f16_to_f32(0x7e00).is_nan());
+    fn the_vertex_stage_and_the_fragment_prelude_validate() {
+        let exact = "@fragment fn fs(v: McFragment) -> @location(0) vec4<f32> {
+            let c = mc_sample_exact(v.face, v.bary, mc_fragment_lod(v.face, v.bary));
+            return c * dot(normalize(v.normal), v.world) + v.clip; }";
+        let hw = "@fragment fn fs(v: McHardwareFragment) -> @location(0) vec4<f32> {
+            let c = mc_sample_hardware(v.face, v.coord, mc_hardware_fragment_lod(v.face, v.coord));
+            return c * dot(normalize(v.normal), v.world) + v.clip; }";
+        let sources = [
+            VERTEX_WGSL.to_string(),
+            meshcolors_gpu::shaders::exact_library(SHADING_GROUP) + fragment_inputs() + exact,
+            meshcolors_gpu::shaders::hardware_library(SHADING_GROUP, true) + fragment_inputs() + hw,
+        ];
+        for src in sources {
+            let module = naga::front::wgsl::parse_str(&src)
+                .unwrap_or_else(|e| panic!("{}", e.emit_to_string(&src)));
+            naga::valid::Validator::new(
+                naga::valid::ValidationFlags::all(),
+                naga::valid::Capabilities::empty(),
+            )
+            .validate(&module)
+            .unwrap_or_else(|e| panic!("{}", e.emit_to_string(&src)));
+        }
+        assert!(fragment_inputs().starts_with("// What the renderer's vertex stage"));
+        assert!(fragment_inputs().contains("struct McHardwareFragment"));
+        assert!(!fragment_inputs().contains("@vertex"));
+    }
+
+    #[test]
+    fn instances_carry_the_normal_matrix_and_refuse_singular_models() {
+        let m = Mat4::from_scale(Vec3::new(2.0, 1.0, 4.0));
+        let raw = Instance::new(m).raw().unwrap();
+        assert_eq!(
+            raw.normal,
+            [
+                [0.5, 0.0, 0.0, 0.0],
+                [0.0, 1.0, 0.0, 0.0],
+                [0.0, 0.0, 0.25, 0.0]
+            ]
+        );
+        assert_eq!(raw.model, m.to_cols_array_2d());
+        assert!(
+            Instance::new(Mat4::from_scale(Vec3::new(1.0, 0.0, 1.0)))
+                .raw()
+                .is_none()
+        );
+        assert!(Instance::new(Mat4::NAN).raw().is_none());
+        let n = face_normals(&[Vec3::ZERO, Vec3::X, Vec3::Y, Vec3::ZERO, Vec3::X, Vec3::X]);
+        assert_eq!(n[..3], [[0.0, 0.0, 1.0]; 3]);
+        assert_eq!(n[3..], [[0.0; 3]; 3]);
     }
 }

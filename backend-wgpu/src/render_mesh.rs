@@ -1,29 +1,21 @@
 //! [`Renderer::with_render_mesh`]: draw a finer mesh than the one that holds the colors
 //! ([`meshcolors::render_mesh`]). A child module of `render`, so that it sets the renderer's
-//! vertex buffer.
+//! vertex buffers.
 //!
-//! Only the vertex buffer differs from [`Renderer::new`]: the shaders, the uploads and every
+//! Only the vertex buffers differ from [`Renderer::new`]: the shaders, the uploads and every
 //! pipeline are the color mesh's. Per render corner, the exact path's vertex carries the
-//! corner's color barycentrics and color face (`vs_exact`), the hardware path's the layout's
-//! 4D coordinate at those barycentrics ([`RenderMesh::hardware_coord`], `vs_hw`); both are
-//! affine over a color face, so the fragment shaders interpolate what they would on the
-//! color mesh and take the level of detail from its derivatives, unchanged.
+//! corner's color barycentrics and color face, the hardware path's the layout's 4D coordinate
+//! at those barycentrics ([`RenderMesh::hardware_coord`]); both are affine over a color face,
+//! so the fragment shaders interpolate what they would on the color mesh and take the level
+//! of detail from its derivatives, unchanged. The normals are the render triangles' own.
 
 use glam::Vec3;
 use meshcolors::render_mesh::RenderMesh;
 use meshcolors::{Error, MipChain};
 
-use super::{ExactVertex, RenderOptions, Renderer, Scene};
+use super::{ExactVertex, HwVertex, RenderOptions, Renderer, Scene, face_normals};
 use crate::GpuContext;
-
-/// `vs_hw`'s vertex: the layout of `hardware::HwVertex` (position, 4D coordinate, face).
-#[repr(C)]
-#[derive(Debug, Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]
-struct HwCornerVertex {
-    position: [f32; 3],
-    coord: [f32; 4],
-    face: u32,
-}
+use crate::context::buffer_with_data;
 
 impl Renderer {
     /// A renderer that draws `mesh` with the colors of `chain`, the color mesh `mesh` was
@@ -55,10 +47,17 @@ impl Renderer {
         mesh.check_colors(chain.topology())?;
         let corners = u64::from(mesh.triangle_count()) * 3;
         // The larger of the two vertex kinds (28 bytes exact, 32 hardware).
-        let stride = std::mem::size_of::<HwCornerVertex>() as u64;
+        let stride = std::mem::size_of::<HwVertex>() as u64;
         ctx.check_buffer("vertex buffer (bytes)", corners * stride, false)?;
-        // The color mesh's vertex buffer is built (84 or 96 bytes per color face, on the coarse
-        // mesh), then replaced; a hardware scene keeps it alive.
+        if corners > u64::from(u32::MAX) {
+            return Err(Error::TooLarge {
+                what: "vertex count",
+                size: corners,
+                limit: u64::from(u32::MAX),
+            });
+        }
+        // The color mesh's vertex buffers are built (84 or 96 bytes per color face, on the
+        // coarse mesh), then replaced.
         let placeholder = vec![Vec3::ZERO; chain.topology().vertex_count() as usize];
         let mut renderer = Self::new_async(ctx, chain, &placeholder, options).await?;
         let bytes: Vec<u8> = match &renderer.scene {
@@ -74,11 +73,11 @@ impl Renderer {
                 bytemuck::cast_slice(&v).to_vec()
             }
             Scene::Hardware(hw) => {
-                let layout = hw.layout();
+                let layout = &hw.data.layout;
                 let v = mesh
                     .corners()
                     .map(|c| {
-                        Ok(HwCornerVertex {
+                        Ok(HwVertex {
                             position: c.position.to_array(),
                             coord: RenderMesh::hardware_coord(layout, &c)?,
                             face: c.face,
@@ -88,16 +87,30 @@ impl Renderer {
                 bytemuck::cast_slice(&v).to_vec()
             }
         };
-        let vertices = ctx
+        let positions: Vec<Vec3> = mesh.corners().map(|c| c.position).collect();
+        let normals = face_normals(&positions);
+        let (vertices, normals) = ctx
             .scoped_async("render mesh vertices", || {
-                ctx.buffer_with_data(
-                    "meshcolors render mesh vertices",
-                    &bytes,
-                    wgpu::BufferUsages::VERTEX,
+                let buffer = |label, data: &[u8]| {
+                    buffer_with_data(
+                        ctx.device(),
+                        ctx.queue(),
+                        label,
+                        data,
+                        wgpu::BufferUsages::VERTEX,
+                    )
+                };
+                (
+                    buffer("meshcolors render mesh vertices", &bytes),
+                    buffer(
+                        "meshcolors render mesh normals",
+                        bytemuck::cast_slice(&normals),
+                    ),
                 )
             })
             .await?;
         renderer.vertices = vertices;
+        renderer.normals = normals;
         renderer.vertex_count = corners as u32;
         Ok(renderer)
     }
@@ -108,12 +121,8 @@ mod tests {
     use super::*;
 
     #[test]
-    fn hardware_vertices_have_the_layout_of_the_shaders() {
-        assert_eq!(
-            std::mem::size_of::<HwCornerVertex>(),
-            std::mem::size_of::<crate::hardware::HwVertex>()
-        );
-        assert_eq!(std::mem::size_of::<HwCornerVertex>(), 32);
-        assert!(std::mem::size_of::<ExactVertex>() <= 32);
+    fn vertices_have_the_layout_of_the_vertex_stage() {
+        assert_eq!(std::mem::size_of::<HwVertex>(), 32);
+        assert_eq!(std::mem::size_of::<ExactVertex>(), 28);
     }
 }

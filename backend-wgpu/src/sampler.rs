@@ -134,10 +134,3 @@ impl Sampler for WgpuSampler {
     }
 }
 
-/// A whole-buffer binding (for the renderer's bind groups).
-pub(crate) fn bind(binding: u32, buffer: &wgpu::Buffer) -> wgpu::BindGroupEntry<'_> {
-    wgpu::BindGroupEntry {
-        binding,
-        resource: buffer.as_entire_binding(),
-    }
-}

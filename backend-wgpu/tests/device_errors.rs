@@ -7,8 +7,8 @@ use meshcolors::{
     Color, Error, Filter, MeshColors, MipChain, Query, Resolution, Sampler, TexelFormat, Topology,
 };
 use meshcolors_wgpu::{
-    GpuContext, GpuPath, HeadlessOptions, RenderOptions, Renderer, SamplerOptions, WgpuSampler,
-    check_filterable,
+    GpuContext, GpuPath, HeadlessOptions, RenderOptions, RenderTarget, Renderer, SamplerOptions,
+    WgpuSampler, check_filterable,
 };
 
 fn chain() -> (Vec<Vec3>, MipChain) {
@@ -158,7 +158,10 @@ fn device_failures_are_typed_errors() {
     // An Rgba8Unorm target renders on every adapter (a GL adapter, what wgpu falls back to
     // without Vulkan, has no Rgba32Float render target); this part is about device loss.
     let ro = RenderOptions {
-        color_format: wgpu::TextureFormat::Rgba8Unorm,
+        target: RenderTarget {
+            color_format: wgpu::TextureFormat::Rgba8Unorm,
+            ..RenderTarget::default()
+        },
         ..RenderOptions::default()
     };
     let r = Renderer::new(&ctx, &chain, &pos, ro).unwrap();

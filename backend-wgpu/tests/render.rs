@@ -14,7 +14,8 @@ use meshcolors_cpu::TextureUnitSampler;
 use meshcolors_cpu::raster::GBuffer;
 use meshcolors_cpu::render_split::{self, Split};
 use meshcolors_wgpu::{
-    GpuContext, GpuPath, HardwareOptions, RenderOptions, Renderer, SamplerOptions, WgpuSampler,
+    GpuContext, GpuPath, HardwareOptions, RenderOptions, RenderTarget, Renderer, SamplerOptions,
+    WgpuSampler,
 };
 
 /// The grid mesh seen face-on, scaled so that it leaves a border: clip = (0.8 x, 0.8 y, 0.5).
@@ -157,11 +158,12 @@ fn renderer_errors_are_typed() {
         r.render_offscreen(8, 8, Mat4::NAN, Color::ZERO),
         Err(Error::NonFinite { .. })
     ));
-    let bgra = RenderOptions {
-        color_format: wgpu::TextureFormat::Bgra8Unorm,
+    // A render target a `Frame` cannot hold: the readback is refused, typed.
+    let packed = RenderOptions {
+        target: RenderTarget::new(wgpu::TextureFormat::Rgb10a2Unorm),
         ..o
     };
-    let r = Renderer::new(ctx, &chain, &pos, bgra).unwrap();
+    let r = Renderer::new(ctx, &chain, &pos, packed).unwrap();
     assert!(matches!(
         r.render_offscreen(8, 8, camera(), Color::ZERO),
         Err(Error::Unsupported(_))
@@ -301,7 +303,10 @@ fn renderer_multisamples_blends_and_takes_the_depth_state() {
     let cam = camera();
     // Rgba16Float: resolvable and blendable everywhere WebGPU runs.
     let base = RenderOptions {
-        color_format: wgpu::TextureFormat::Rgba16Float,
+        target: RenderTarget {
+            color_format: wgpu::TextureFormat::Rgba16Float,
+            ..RenderTarget::default()
+        },
         filter: Filter::Linear,
         ..RenderOptions::default()
     };
@@ -312,7 +317,7 @@ fn renderer_multisamples_blends_and_takes_the_depth_state() {
         &chain,
         &pos,
         RenderOptions {
-            sample_count: 4,
+            target: base.target.clone().with_samples(4),
             ..base.clone()
         },
     )
@@ -347,7 +352,7 @@ fn renderer_multisamples_blends_and_takes_the_depth_state() {
     assert!(edges_differing > 0, "MSAA changed nothing at edges");
     // Sample counts WebGPU does not have are refused, typed.
     let bad = RenderOptions {
-        sample_count: 2,
+        target: base.target.clone().with_samples(2),
         ..base.clone()
     };
     assert!(matches!(
@@ -367,7 +372,7 @@ fn renderer_multisamples_blends_and_takes_the_depth_state() {
         &chain,
         &pos,
         RenderOptions {
-            blend: Some(wgpu::BlendState {
+            target: base.target.clone().with_blend(wgpu::BlendState {
                 color: add,
                 alpha: add,
             }),
@@ -393,9 +398,17 @@ fn renderer_multisamples_blends_and_takes_the_depth_state() {
         &chain,
         &pos,
         RenderOptions {
-            depth_compare: wgpu::CompareFunction::Equal,
-            depth_write: false,
-            ..base
+            target: RenderTarget {
+                depth_stencil: Some(wgpu::DepthStencilState {
+                    format: wgpu::TextureFormat::Depth32Float,
+                    depth_write_enabled: Some(false),
+                    depth_compare: Some(wgpu::CompareFunction::Equal),
+                    stencil: Default::default(),
+                    bias: Default::default(),
+                }),
+                ..base.target.clone()
+            },
+            ..base.clone()
         },
     )
     .unwrap();

@@ -118,7 +118,7 @@ fn render_mesh_draws_the_coarse_colors_exact_and_hardware() {
             .unwrap()
             .render_offscreen(w, w, cam, Color::ZERO)
             .unwrap();
-        let bits = |i: &meshcolors_wgpu::Image| -> Vec<[u32; 4]> {
+        let bits = |i: &meshcolors_wgpu::Frame| -> Vec<[u32; 4]> {
             i.pixels
                 .iter()
                 .map(|c| c.to_array().map(f32::to_bits))

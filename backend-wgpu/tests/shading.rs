@@ -11,8 +11,8 @@ use glam::{Mat4, Vec3};
 use meshcolors::{Color, Error, Filter, MipChain, Query, Sampler, TexelFormat, filter};
 use meshcolors_gpu::{filter_code, finite_lods};
 use meshcolors_wgpu::{
-    ExactShading, GpuContext, GpuPath, HardwareOptions, HardwareShading, RenderOptions, Renderer,
-    SamplerOptions, ShadingOptions, WgpuSampler,
+    ExactShading, GpuContext, GpuPath, HardwareOptions, HardwareShading, RenderOptions,
+    RenderTarget, Renderer, SamplerOptions, ShadingOptions, WgpuSampler,
 };
 
 /// The caller's compute shader: its own query struct and bindings in group 0, the library in
@@ -372,7 +372,7 @@ fn shading_library_fragments_equal_fs_exact() {
     for f in Filter::ALL {
         let render = RenderOptions {
             filter: f,
-            depth_format: None,
+            target: RenderTarget::new(wgpu::TextureFormat::Rgba32Float),
             ..RenderOptions::default()
         };
         let renderer = Renderer::new(ctx, &chain, &pos, render).unwrap();
@@ -690,7 +690,7 @@ fn hardware_shading_library_fragments_equal_fs_hw() {
             let render = RenderOptions {
                 path: GpuPath::Hardware(format),
                 filter: f,
-                depth_format: None,
+                target: RenderTarget::new(wgpu::TextureFormat::Rgba32Float),
                 ..RenderOptions::default()
             };
             let renderer = Renderer::new(ctx, &chain, &pos, render.clone()).unwrap();

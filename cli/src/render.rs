@@ -302,7 +302,9 @@ mod gpu {
     #[cfg(feature = "wgpu")]
     pub(super) fn wgpu(job: &Job<'_>) -> Result<Frame, Failure> {
         use meshcolors_wgpu::wgpu::{TextureFormat, TextureUsages};
-        use meshcolors_wgpu::{GpuContext, GpuPath, HeadlessOptions, RenderOptions, Renderer};
+        use meshcolors_wgpu::{
+            GpuContext, GpuPath, HeadlessOptions, RenderOptions, RenderTarget, Renderer,
+        };
         let Job {
             chain,
             positions,
@@ -330,7 +332,10 @@ mod gpu {
             },
             filter,
             mips: true,
-            color_format,
+            target: RenderTarget {
+                color_format,
+                ..RenderTarget::default()
+            },
             ..RenderOptions::default()
         };
         let r = Renderer::new(&ctx, chain, positions, options).map_err(fail)?;
