@@ -24,16 +24,19 @@
 //!   (`u, v = 1 - u, 1 - v`) when `u + v > 1`, barycentrics `(1 - u - v, u, v)`. Lods, where
 //!   they are random, come from a second stream (seed `0x5eed0002`, uniform in `[0, log2 R]`)
 //!   so that faces and points are exactly Ptex's. Each of nearest, linear at the finest level,
-//!   linear at random lods and trilinear runs with both kernels: `grouped`, the scalar kernel
-//!   kept as the baseline, and `pipelined`, the default (see `meshcolors_cpu::Kernel`).
+//!   linear at random lods and trilinear runs with every kernel: `grouped`, the scalar kernel
+//!   kept as the baseline, `pipelined`, the default, and `sorted`, the coherent order (see
+//!   `meshcolors_cpu::Kernel`). `coherent/...`: linear and trilinear on the same queries sorted
+//!   by face (a coherent stream, as a renderer's pass over faces would send), every kernel.
 //!
 //! Each variant runs single-threaded (`seq`) and over rayon's pool (`par`); throughput is in
 //! queries, so criterion prints the time per query directly. The paired ratios printed after
 //! criterion's runs (see `paired`) are the figures to quote on a shared machine: pipelined
 //! against grouped, every filter's pipelined kernel against plain 2D bilinear, trilinear
-//! against linear, two threads against one (also in process CPU time, which tells what the
-//! threads cost each other apart from how much core time the pool got), huge pages against
-//! none, and a coherent stream (the same queries sorted by face) against the random one.
+//! against linear, sorted against pipelined, two threads against one (also in process CPU
+//! time, which tells what the threads cost each other apart from how much core time the pool
+//! got), huge pages against none, and a coherent stream (the same queries sorted by face)
+//! with the pipelined and sorted kernels against the random one.
 //!
 //! `cargo bench -p meshcolors-cpu --bench sampling -- --warm-up-time 1 --measurement-time 3`;
 //! Ptex's stream alone: `SAMPLING_PTEX_ONLY=1 cargo bench -p meshcolors-cpu --bench sampling --
@@ -56,6 +59,7 @@ const GRID: u32 = 100;
 const R: u32 = 32;
 const QUERIES: usize = 1 << 20;
 const CHUNK: usize = 2048;
+const KERNELS: [Kernel; 3] = [Kernel::Grouped, Kernel::Pipelined, Kernel::Sorted];
 
 /// SplitMix64, so every run times the same queries.
 struct Rng(u64);
@@ -266,6 +270,9 @@ fn sampling(c: &mut Criterion) {
         .iter()
         .map(|q| Query::new(q.face, q.bary, 0.0))
         .collect();
+    // Ptex's queries in face order (stable): a coherent stream.
+    let mut p_sorted = p_rand.clone();
+    p_sorted.sort_by_key(|q| q.face);
     let mut rng = Rng(5);
     // The same lod distribution as the mesh queries, so that both sides read their finest
     // level, the next, ... with the same probabilities.
@@ -338,15 +345,17 @@ fn sampling(c: &mut Criterion) {
     sampler.set_parallel(false);
     for (parallel, name) in [(false, "seq"), (true, "par")] {
         sampler.set_parallel(parallel);
-        for kernel in [Kernel::Grouped, Kernel::Pipelined] {
+        for kernel in KERNELS {
             sampler.set_kernel(kernel);
             for (filter, qs, id) in [
-                (Filter::Nearest, &p_lod0, "nearest"),
-                (Filter::Linear, &p_lod0, "linear_lod0"),
-                (Filter::Linear, &p_rand, "linear"),
-                (Filter::Trilinear, &p_rand, "trilinear"),
+                (Filter::Nearest, &p_lod0, "ptex/nearest"),
+                (Filter::Linear, &p_lod0, "ptex/linear_lod0"),
+                (Filter::Linear, &p_rand, "ptex/linear"),
+                (Filter::Trilinear, &p_rand, "ptex/trilinear"),
+                (Filter::Linear, &p_sorted, "coherent/linear"),
+                (Filter::Trilinear, &p_sorted, "coherent/trilinear"),
             ] {
-                group.bench_function(format!("ptex/{id}/{}/{name}", kernel.name()), |b| {
+                group.bench_function(format!("{id}/{}/{name}", kernel.name()), |b| {
                     b.iter(|| {
                         sampler.sample(filter, qs, &mut out).expect("valid batch");
                         black_box(&mut out);
@@ -450,6 +459,22 @@ fn ptex_paired(
                 1.0 / r
             );
         }
+        for (filter, qs, label) in filters {
+            let mut a = |o: &mut [Vec4]| {
+                let s = &mut *cell.borrow_mut();
+                setup(s, Kernel::Sorted, parallel);
+                burst(s, filter, qs, o)
+            };
+            let mut b = |o: &mut [Vec4]| {
+                let s = &mut *cell.borrow_mut();
+                setup(s, Kernel::Pipelined, parallel);
+                burst(s, filter, qs, o)
+            };
+            let (r, ta, tb) = paired(&mut a, &mut b, out);
+            eprintln!(
+                "  {name}: {label} sorted {ta:6.1} ns/query, pipelined {tb:6.1}: ratio {r:.2}"
+            );
+        }
         let mut bilinear = |o: &mut [Vec4]| {
             run_texture(&tq[..o.len()], o, parallel, |q| base.bilinear(q[0], q[1]))
         };
@@ -478,7 +503,7 @@ fn ptex_paired(
                 kernel.name()
             );
         }
-        for kernel in [Kernel::Pipelined, Kernel::Grouped] {
+        for kernel in [Kernel::Pipelined, Kernel::Grouped, Kernel::Sorted] {
             let mut tri = |o: &mut [Vec4]| {
                 let s = &mut *cell.borrow_mut();
                 setup(s, kernel, parallel);
@@ -499,25 +524,28 @@ fn ptex_paired(
             (Filter::Linear, "linear   "),
             (Filter::Trilinear, "trilinear"),
         ] {
-            let mut coherent = |o: &mut [Vec4]| {
-                let s = &mut *cell.borrow_mut();
-                setup(s, Kernel::Pipelined, parallel);
-                burst(s, filter, &sorted, o)
-            };
-            let mut random = |o: &mut [Vec4]| {
-                let s = &mut *cell.borrow_mut();
-                setup(s, Kernel::Pipelined, parallel);
-                burst(s, filter, p_rand, o)
-            };
-            let (r, ta, tb) = paired(&mut coherent, &mut random, out);
-            eprintln!(
-                "  {name}: {label} pipelined, sorted by face {ta:6.1} ns/query against random \
-                 {tb:6.1}: ratio {r:.2}"
-            );
+            for kernel in [Kernel::Pipelined, Kernel::Sorted] {
+                let mut coherent = |o: &mut [Vec4]| {
+                    let s = &mut *cell.borrow_mut();
+                    setup(s, kernel, parallel);
+                    burst(s, filter, &sorted, o)
+                };
+                let mut random = |o: &mut [Vec4]| {
+                    let s = &mut *cell.borrow_mut();
+                    setup(s, Kernel::Pipelined, parallel);
+                    burst(s, filter, p_rand, o)
+                };
+                let (r, ta, tb) = paired(&mut coherent, &mut random, out);
+                eprintln!(
+                    "  {name}: {label} {}, stream sorted by face {ta:6.1} ns/query against \
+                     pipelined on the random one {tb:6.1}: ratio {r:.2}",
+                    kernel.name()
+                );
+            }
         }
     }
     for (filter, qs, label) in filters {
-        for kernel in [Kernel::Pipelined, Kernel::Grouped] {
+        for kernel in [Kernel::Pipelined, Kernel::Grouped, Kernel::Sorted] {
             let mut two = |o: &mut [Vec4]| {
                 let s = &mut *cell.borrow_mut();
                 setup(s, kernel, true);

@@ -3,15 +3,20 @@
 //! system the kernels are bound by. Times are this thread's CPU time (a shared machine's other
 //! processes do not stretch them, though their memory traffic still counts).
 //!
-//! `kernel_profile FILTER KERNEL [FACES] [QUERIES] [REPS]`
+//! `kernel_profile FILTER KERNEL [FACES] [QUERIES] [REPS] [STREAM]`
 //! - `FILTER`: `nearest`, `linear0` (linear, finest level), `linear` (random lods), `trilinear`;
-//! - `KERNEL`: `grouped`, `pipelined`, `paired` (the two alternated, batch by batch, with the
-//!   median of the per-batch ratios), `threads` (the pipelined kernel on one thread and on a
-//!   pool of two, alternated, in wall-clock time, with the cores the pool got), or `none` (builds everything, filters nothing: the
-//!   baseline a profile subtracts);
+//! - `KERNEL`: `grouped`, `pipelined`, `sorted`, `paired` (grouped and pipelined alternated,
+//!   batch by batch, with the median of the per-batch ratios), `all` (grouped, pipelined and
+//!   sorted alternated, each one's median and the medians of the per-round ratios),
+//!   `trilin` (trilinear against linear with each kernel, alternated, at the random lods of
+//!   `FILTER` `linear` or `trilinear`), `threads` (the pipelined and sorted kernels on one thread and on a pool of two,
+//!   alternated, in wall-clock time, with the cores the pool got), or `none` (builds
+//!   everything, filters nothing: the baseline a profile subtracts);
 //! - `FACES` (default 20 000) faces at `R = 32` on a grid, as in the bench (128 faces, a 1.5
 //!   MiB lattice, fit L2: the kernel's arithmetic alone); `QUERIES` (default 2^20) queries of
-//!   Ptex's stream; `REPS` (default 5) batches, the median printed.
+//!   Ptex's stream; `REPS` (default 5) batches, the median printed;
+//! - `STREAM`: `ptex` (default: Ptex's random faces and points) or `coherent` (the same
+//!   queries sorted by face, stably: what a renderer's face-ordered pass would send).
 //!
 //! `kernel_profile chase BYTES CHAINS`: `CHAINS` independent random pointer chases through a
 //! huge-page-advised buffer of `BYTES`, one cache line a step: the latency of one miss
@@ -250,9 +255,15 @@ fn main() {
     let kernel = match args.get(1).map(String::as_str) {
         Some("grouped") => Some(Kernel::Grouped),
         Some("pipelined") => Some(Kernel::Pipelined),
+        Some("sorted") => Some(Kernel::Sorted),
         Some("none") => None,
-        Some("paired" | "threads") => Some(Kernel::Grouped),
-        _ => panic!("KERNEL: grouped, pipelined, paired or none"),
+        Some("paired" | "all" | "trilin" | "threads") => Some(Kernel::Grouped),
+        _ => panic!("KERNEL: grouped, pipelined, sorted, paired, all, trilin, threads or none"),
+    };
+    let coherent = match args.get(5).map(String::as_str) {
+        None | Some("ptex") => false,
+        Some("coherent") => true,
+        _ => panic!("STREAM: ptex or coherent"),
     };
     let faces = arg(2, 20_000);
     let queries = arg(3, 1 << 20);
@@ -287,44 +298,120 @@ fn main() {
         anon_huge_pages()
     );
     let lod_max = if lod0 { 0.0 } else { R.trailing_zeros() as f32 };
-    let qs = ptex_queries(faces, queries, lod_max);
+    let mut qs = ptex_queries(faces, queries, lod_max);
+    if coherent {
+        qs.sort_by_key(|q| q.face);
+    }
+    let stream = if coherent { "coherent" } else { "ptex" };
     let mut out = vec![Vec4::ZERO; qs.len()];
     let Some(kernel) = kernel else {
         println!("{faces} faces, {queries} queries: built, nothing filtered");
         return;
     };
     if args.get(1).map(String::as_str) == Some("threads") {
-        // The pipelined kernel on one thread and on a pool of two, alternated: wall-clock
-        // speed-up, and the cores the pool ran on (process CPU time over wall time).
-        sampler.set_kernel(Kernel::Pipelined);
+        // Each kernel on one thread and on a pool of two, alternated: wall-clock speed-up,
+        // and the cores the pool ran on (process CPU time over wall time).
         let pool = rayon::ThreadPoolBuilder::new()
             .num_threads(2)
             .build()
             .expect("a pool");
-        let (mut one, mut two, mut cores) = (Vec::new(), Vec::new(), Vec::new());
-        for _ in 0..reps {
-            for parallel in [false, true] {
-                sampler.set_parallel(parallel);
-                let (t, c) = (Instant::now(), process_cpu_time());
-                pool.install(|| sampler.sample(filter, &qs, &mut out).expect("valid batch"));
-                black_box(&mut out);
-                let (wall, cpu) = (t.elapsed().as_secs_f64(), process_cpu_time() - c);
-                if parallel {
-                    two.push(wall * 1e9 / qs.len() as f64);
-                    cores.push(cpu / wall);
-                } else {
-                    one.push(wall * 1e9 / qs.len() as f64);
+        for kernel in [Kernel::Pipelined, Kernel::Sorted] {
+            sampler.set_kernel(kernel);
+            let (mut one, mut two, mut cores) = (Vec::new(), Vec::new(), Vec::new());
+            for _ in 0..reps {
+                for parallel in [false, true] {
+                    sampler.set_parallel(parallel);
+                    let (t, c) = (Instant::now(), process_cpu_time());
+                    pool.install(|| sampler.sample(filter, &qs, &mut out).expect("valid batch"));
+                    black_box(&mut out);
+                    let (wall, cpu) = (t.elapsed().as_secs_f64(), process_cpu_time() - c);
+                    if parallel {
+                        two.push(wall * 1e9 / qs.len() as f64);
+                        cores.push(cpu / wall);
+                    } else {
+                        one.push(wall * 1e9 / qs.len() as f64);
+                    }
                 }
             }
+            let (a, b) = (median(one), median(two));
+            println!(
+                "{faces} faces, {queries} queries ({stream}), {filter:?} {}: one thread {a:.2} \
+                 ns, two {b:.2} ns a query (wall clock), speed-up {:.2}x, the pool on {:.2} \
+                 cores (medians of {reps})",
+                kernel.name(),
+                a / b,
+                median(cores)
+            );
         }
-        let (a, b) = (median(one), median(two));
-        println!(
-            "{faces} faces, {queries} queries, {filter:?} pipelined: one thread {a:.2} ns, two \
-             {b:.2} ns a query (wall clock), speed-up {:.2}x, the pool on {:.2} cores (medians \
-             of {reps})",
-            a / b,
-            median(cores)
+        return;
+    }
+    if let Some(mode @ ("all" | "trilin")) = args.get(1).map(String::as_str) {
+        // Rounds of batches alternated: `all`, one batch of each kernel (ratios to grouped);
+        // `trilin`, trilinear then linear with each kernel (ratios trilinear over linear).
+        let kernels = [Kernel::Grouped, Kernel::Pipelined, Kernel::Sorted];
+        let runs: Vec<(Kernel, Filter)> = if mode == "all" {
+            kernels.iter().map(|&k| (k, filter)).collect()
+        } else {
+            kernels
+                .iter()
+                .flat_map(|&k| [(k, Filter::Trilinear), (k, Filter::Linear)])
+                .collect()
+        };
+        assert!(
+            mode == "all" || !lod0,
+            "trilin: FILTER linear or trilinear (random lods)"
         );
+        let qs = &qs;
+        let mut times = vec![Vec::new(); runs.len()];
+        let mut ratios = vec![Vec::new(); runs.len()];
+        let mut to_pipelined = vec![Vec::new(); runs.len()];
+        for _ in 0..reps {
+            let t: Vec<f64> = runs
+                .iter()
+                .map(|&(k, f)| {
+                    sampler.set_kernel(k);
+                    let t = cpu_time();
+                    sampler.sample(f, qs, &mut out).expect("valid batch");
+                    black_box(&mut out);
+                    (cpu_time() - t) * 1e9 / qs.len() as f64
+                })
+                .collect();
+            for (n, &x) in t.iter().enumerate() {
+                times[n].push(x);
+                // `all`: grouped over this one (speed-up); `trilin`: trilinear over linear.
+                ratios[n].push(if mode == "all" {
+                    t[0] / x
+                } else {
+                    x / t[n | 1]
+                });
+                to_pipelined[n].push(x / t[1]);
+            }
+        }
+        println!(
+            "{faces} faces ({} MiB), {queries} queries ({stream}), thread CPU time, medians of \
+             {reps} rounds:",
+            sampler.lattice_bytes() >> 20
+        );
+        for (n, &(k, f)) in runs.iter().enumerate() {
+            if mode == "all" {
+                println!(
+                    "  {f:?} {:9}: {:7.2} ns a query, speed-up over grouped {:.2}x, time over \
+                     pipelined {:.3}",
+                    k.name(),
+                    median(times[n].clone()),
+                    median(ratios[n].clone()),
+                    median(to_pipelined[n].clone())
+                );
+            } else if f == Filter::Trilinear {
+                println!(
+                    "  {:9}: trilinear {:7.2} ns, linear {:7.2} ns a query, ratio {:.2}",
+                    k.name(),
+                    median(times[n].clone()),
+                    median(times[n + 1].clone()),
+                    median(ratios[n].clone())
+                );
+            }
+        }
         return;
     }
     if args.get(1).map(String::as_str) == Some("paired") {
@@ -363,7 +450,8 @@ fn main() {
         })
         .collect();
     println!(
-        "{faces} faces ({} MiB), {queries} queries, {filter:?} {}: {:.2} ns a query (thread CPU time, median of {reps})",
+        "{faces} faces ({} MiB), {queries} queries ({stream}), {filter:?} {}: {:.2} ns a query \
+         (thread CPU time, median of {reps})",
         sampler.lattice_bytes() >> 20,
         kernel.name(),
         median(times)

@@ -128,6 +128,7 @@
 //! [`Resolution::MAX`]: meshcolors::Resolution::MAX
 
 mod camera;
+mod coherent;
 mod exact;
 mod huge_pages;
 mod pipeline;

@@ -74,21 +74,30 @@ pub enum Kernel {
     /// nothing on other targets).
     #[default]
     Pipelined,
+    /// The coherent order: each chunk of up to 4096 queries (a parallel task's share) is
+    /// counting-sorted by face (`O(n)`), filtered by the pipelined kernel, and its colors
+    /// gathered back into the caller's order. Sorted, the lattice is read at rising
+    /// addresses, so that queries on one face share cache lines. Costs 40 bytes a query of a
+    /// chunk per thread (176 KiB, kept for the next batch). Batches under 64 queries are not
+    /// sorted. Measured slower than [`Kernel::Pipelined`] on random streams (a chunk holds
+    /// too few queries a face to share lines; sorting whole batches costs more than it saves):
+    /// see the crate's `coherent` module docs.
+    Sorted,
 }
 
 impl Kernel {
-    /// `"grouped"` or `"pipelined"`.
+    /// `"grouped"`, `"pipelined"` or `"sorted"`.
     pub const fn name(self) -> &'static str {
         match self {
             Kernel::Grouped => "grouped",
             Kernel::Pipelined => "pipelined",
+            Kernel::Sorted => "sorted",
         }
     }
 }
 
 /// Queries per parallel task: large enough that scheduling costs nothing next to the work,
 /// small enough to balance two to a few dozen threads on a million queries.
-#[cfg(feature = "parallel")]
 const CHUNK: usize = 2048;
 
 /// The exact software sampler: filters a dense, expanded copy of a mesh's lattices.
@@ -335,17 +344,22 @@ impl CpuSampler {
 
     /// Computes `out[n] = f(&queries[n])`, in parallel chunks when enabled.
     fn run<T: Send>(&self, queries: &[Query], out: &mut [T], f: impl Fn(&Query) -> T + Sync) {
-        self.run_chunks(queries, out, |qs, os| {
+        self.run_chunks(CHUNK, queries, out, |qs, os| {
             for (q, o) in qs.iter().zip(os.iter_mut()) {
                 *o = f(q);
             }
         });
     }
 
-    /// Calls `f` on matching chunks of `queries` and `out` (the whole slices when
+    /// Calls `f` on matching chunks of `chunk` queries and outputs (the whole slices when
     /// sequential).
     fn run_chunks<T: Send>(
         &self,
+        #[cfg_attr(
+            not(feature = "parallel"),
+            expect(unused_variables, reason = "the chunks of parallel tasks")
+        )]
+        chunk: usize,
         queries: &[Query],
         out: &mut [T],
         f: impl Fn(&[Query], &mut [T]) + Sync,
@@ -354,8 +368,8 @@ impl CpuSampler {
         if self.parallel {
             use rayon::prelude::*;
             queries
-                .par_chunks(CHUNK)
-                .zip(out.par_chunks_mut(CHUNK))
+                .par_chunks(chunk)
+                .zip(out.par_chunks_mut(chunk))
                 .for_each(|(qs, os)| f(qs, os));
             return;
         }
@@ -427,17 +441,17 @@ impl Sampler for CpuSampler {
         self.check(filter, queries, out.len(), Some(out))?;
         let lattice = &self.lattice;
         // One instance per filter and kernel, so that the per-query code has no branch on
-        // either.
+        // either. The sorted kernel's parallel tasks are its sort chunks.
         macro_rules! each_filter {
-            ($kernel:ident) => {
+            ($kernel:ident, $chunk:expr) => {
                 match filter {
-                    Filter::Nearest => {
-                        self.run_chunks(queries, out, |q, o| lattice.$kernel(Filter::Nearest, q, o))
-                    }
-                    Filter::Linear => {
-                        self.run_chunks(queries, out, |q, o| lattice.$kernel(Filter::Linear, q, o))
-                    }
-                    Filter::Trilinear => self.run_chunks(queries, out, |q, o| {
+                    Filter::Nearest => self.run_chunks($chunk, queries, out, |q, o| {
+                        lattice.$kernel(Filter::Nearest, q, o)
+                    }),
+                    Filter::Linear => self.run_chunks($chunk, queries, out, |q, o| {
+                        lattice.$kernel(Filter::Linear, q, o)
+                    }),
+                    Filter::Trilinear => self.run_chunks($chunk, queries, out, |q, o| {
                         lattice.$kernel(Filter::Trilinear, q, o)
                     }),
                 }
@@ -445,8 +459,9 @@ impl Sampler for CpuSampler {
         }
         match self.mode {
             Mode::Exact => match self.kernel {
-                Kernel::Grouped => each_filter!(sample_f32),
-                Kernel::Pipelined => each_filter!(sample_f32_pipelined),
+                Kernel::Grouped => each_filter!(sample_f32, CHUNK),
+                Kernel::Pipelined => each_filter!(sample_f32_pipelined, CHUNK),
+                Kernel::Sorted => each_filter!(sample_f32_sorted, crate::coherent::SORT_CHUNK),
             },
             Mode::Gold => self.run(queries, out, |q| lattice.sample_f64(filter, q).as_vec4()),
         }

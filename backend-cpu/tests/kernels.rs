@@ -9,7 +9,7 @@ use meshcolors::glam::{Vec3, Vec4};
 use meshcolors::{Filter, MeshColors, MipChain, Query, Resolution, Sampler, Topology, filter};
 use meshcolors_cpu::{CpuSampler, Kernel, Levels, Mode};
 
-const KERNELS: [Kernel; 2] = [Kernel::Grouped, Kernel::Pipelined];
+const KERNELS: [Kernel; 3] = [Kernel::Grouped, Kernel::Pipelined, Kernel::Sorted];
 
 /// A strip of `n` quads (2n triangles) with resolutions drawn from `res`, signed HDR colors.
 fn strip(n: u32, res: &[u32], seed: u64) -> MeshColors {
@@ -161,14 +161,19 @@ fn every_kernel_gives_the_bits_of_filter_sample_without_mip_levels() {
 
 #[test]
 fn every_batch_length_around_the_block_size_is_filtered_whole() {
-    // Blocks of 8, 2 blocks ahead, groups of 16: lengths on and beside every boundary, so
-    // that the prologue, the tail and an empty batch are all exercised.
+    // Blocks of 8, 2 or 6 blocks ahead, groups of 16, sorting from 64 queries: lengths on and
+    // beside every boundary, so that the prologue, the tail and an empty batch are all
+    // exercised.
     let colors = strip(4, &[2, 8, 32], 31);
     let chain = MipChain::build(&colors);
     let faces = chain.topology().face_count();
     let all = adversarial(faces, 80, 32, true);
+    assert!(
+        faces < 64,
+        "batches of 64 and more are sorted with a bucket a face"
+    );
     let mut s = CpuSampler::new(&chain, Levels::All, Mode::Exact).unwrap();
-    for len in (0..=34).chain([47, 48, 49, 79, 80]) {
+    for len in (0..=34).chain([47, 48, 49, 63, 64, 65, 79, 80]) {
         check(&chain, &mut s, &all[..len]);
     }
 }
@@ -232,5 +237,132 @@ fn batches_at_any_alignment_are_filtered_whole() {
                 );
             }
         }
+    }
+}
+
+#[test]
+fn the_sorted_kernel_gives_the_bits_over_many_chunks_and_on_coherent_streams() {
+    // Batches of several sort chunks (4096 queries) and around their boundaries, random and
+    // already in face order (sorting is then the identity), on more faces than a short batch
+    // has queries (several faces a bucket) and fewer.
+    let colors = strip(150, &[1, 2, 4, 8], 71);
+    let chain = MipChain::build(&colors);
+    let faces = chain.topology().face_count();
+    let random = adversarial(faces, 2 * 4096 + 77, 72, true);
+    let mut coherent = random.clone();
+    coherent.sort_by_key(|q| q.face);
+    // Descending faces: every query moves.
+    let mut reversed = coherent.clone();
+    reversed.reverse();
+    let mut s = CpuSampler::new(&chain, Levels::All, Mode::Exact).unwrap();
+    for qs in [&random, &coherent, &reversed] {
+        check(&chain, &mut s, qs);
+    }
+    for len in [100, 299, 4095, 4096, 4097] {
+        assert!(len > 64);
+        check(&chain, &mut s, &random[..len]);
+    }
+    // Every query on one face, and on the last face.
+    let one: Vec<Query> = random.iter().map(|q| Query { face: 7, ..*q }).collect();
+    check(&chain, &mut s, &one[..5000]);
+    let last: Vec<Query> = random
+        .iter()
+        .map(|q| Query {
+            face: faces - 1,
+            ..*q
+        })
+        .collect();
+    check(&chain, &mut s, &last[..700]);
+}
+
+#[test]
+fn every_kernel_reports_the_same_first_error_and_writes_nothing() {
+    // Validation comes before any sorting: a bad query is reported by its index in the
+    // caller's batch, the first one when there are several, whatever the kernel and threads.
+    let colors = strip(8, &[2, 8, 32], 81);
+    let chain = MipChain::build(&colors);
+    let faces = chain.topology().face_count();
+    let good = adversarial(faces, 5000, 82, true);
+    let bad = [
+        Query::new(faces, [1.0, 0.0, 0.0], 0.0),
+        Query::new(u32::MAX, [1.0, 0.0, 0.0], 0.0),
+        Query::new(0, [1.0, f32::NAN, 0.0], 0.0),
+        Query::new(1, [0.0, 0.0, -1.0], 0.0),
+        Query::new(2, [f32::INFINITY, 0.0, 0.0], 0.0),
+        Query::new(3, [1.0, 0.0, 0.0], f32::NAN),
+    ];
+    let mut s = CpuSampler::new(&chain, Levels::All, Mode::Exact).unwrap();
+    let mut finest = CpuSampler::from_colors(&colors, Levels::Finest, Mode::Exact).unwrap();
+    for (at, b) in [
+        (0, 0),
+        (63, 1),
+        (64, 2),
+        (4095, 3),
+        (4096, 4),
+        (4999, 5),
+        (1, 0),
+    ] {
+        let mut qs = good.clone();
+        qs[at] = bad[b];
+        let len = if at == 1 { 2 } else { qs.len() };
+        // A later bad query too, a sort chunk on where there is room: the first is reported.
+        let later = if at + 4097 < len { at + 4097 } else { at + 1 };
+        if later < len {
+            qs[later] = bad[(b + 1) % bad.len()];
+        }
+        let qs = &qs[..len];
+        for f in Filter::ALL {
+            let mut want = None;
+            for kernel in KERNELS {
+                s.set_kernel(kernel);
+                for parallel in [false, true] {
+                    s.set_parallel(parallel);
+                    let mut out = vec![Vec4::splat(f32::NAN); qs.len()];
+                    let e = s.sample(f, qs, &mut out).unwrap_err();
+                    assert!(
+                        matches!(e, meshcolors::Error::InvalidQuery { index, .. } if index == at),
+                        "{f:?} {kernel:?} parallel {parallel}: {e:?} for query {at}"
+                    );
+                    assert_eq!(*want.get_or_insert_with(|| e.clone()), e);
+                    assert!(out.iter().all(|c| c.x.is_nan()), "nothing written");
+                }
+            }
+        }
+    }
+    // Wrong output lengths, and a coarse level asked of a sampler without mip levels (the
+    // lowest such query), the same errors for every kernel.
+    let mut coarse = adversarial(faces, 5000, 83, false);
+    coarse[4100].lod = 1.5;
+    coarse[4200].lod = 3.0;
+    for f in [Filter::Linear, Filter::Trilinear] {
+        let mut errors = Vec::new();
+        for kernel in KERNELS {
+            for sampler in [&mut s, &mut finest] {
+                sampler.set_kernel(kernel);
+                for parallel in [false, true] {
+                    sampler.set_parallel(parallel);
+                    let mut out = vec![Vec4::ZERO; good.len() - 1];
+                    errors.push(sampler.sample(f, &good, &mut out).unwrap_err());
+                }
+            }
+            for parallel in [false, true] {
+                finest.set_parallel(parallel);
+                let mut out = vec![Vec4::splat(f32::NAN); coarse.len()];
+                let e = finest.sample(f, &coarse, &mut out).unwrap_err();
+                assert!(
+                    matches!(&e, meshcolors::Error::Unsupported(m) if m.starts_with("query 4100:")),
+                    "{e:?}"
+                );
+                assert!(out.iter().all(|c| c.x.is_nan()));
+            }
+        }
+        assert!(errors.iter().all(|e| *e == errors[0]
+            && matches!(
+                e,
+                meshcolors::Error::OutputLength {
+                    expected: 5000,
+                    actual: 4999
+                }
+            )));
     }
 }

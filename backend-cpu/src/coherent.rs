@@ -1,0 +1,154 @@
+//! The coherent order of [`Kernel::Sorted`](crate::Kernel::Sorted): a batch's queries sorted
+//! by face, filtered in that order by the pipelined kernel, and their colors gathered back into
+//! the caller's order.
+//!
+//! # Why
+//! Face blocks lie in the lattice in face order, so queries sorted by face read it at rising
+//! addresses: queries on the same face share cache lines and DRAM pages, and the hardware
+//! prefetcher sees the stream. For trilinear the coarse level lies in the same face block, so
+//! its reads rise too.
+//!
+//! # How
+//! The batch goes in chunks of [`SORT_CHUNK`] queries (the whole batch when shorter). A chunk
+//! is counting-sorted by face, stable, in one pass: a histogram of the faces, its prefix sums,
+//! then each query copied to its face's next slot, the slot noted in the query's place. The
+//! sorted queries are filtered by [`Lattice::sample_f32_pipelined`], and each output takes the
+//! color at its query's slot (a gather: random loads overlap, random stores would not). The histogram has a bucket for `2^shift` consecutive faces, `shift` the
+//! smallest that leaves at most one bucket a query, so that a chunk costs `O(chunk)` whatever
+//! the face count. A bucket of several faces keeps its queries in arrival order; it spans more
+//! than one face only when there are more faces than queries, when few queries share a bucket
+//! anyway.
+//!
+//! # Memory
+//! Per thread that ran this kernel, kept between batches (so that a warm batch allocates
+//! nothing): the sorted queries (20 bytes), their slots (4) and colors (16) of a chunk, 40
+//! bytes a query, and the histogram, 4 bytes a bucket: 176 KiB for a [`SORT_CHUNK`] of 4096,
+//! which stays in L2 while the chunk is sorted, filtered and gathered back.
+//!
+//! # When it pays (measured)
+//! Sorting makes the lattice reads coherent only as far as a chunk's queries share faces.
+//! On the bench's 20 000 faces of `R = 32` (239 MiB), one thread, Ptex's stream: the pipelined
+//! kernel fed a stream already sorted by face takes 15.6 ns a linear query against 22.5 ns
+//! random (trilinear 19.6 against 34-35 ns), and the same kernel on 128 faces (lattice in L2)
+//! takes 11-14.5 ns: memory is under half of a random linear query's time. Sorting in the
+//! sampler costs more than that share:
+//! - whole batches (2^20 queries, 52 a face): the permutation itself is random access over
+//!   buffers of 40 MiB (the copy into 20 000 buckets, the gather back), 1.56x the pipelined
+//!   kernel's time for linear, 1.18x for trilinear; even a stream already in face order,
+//!   whose permutation is the identity, pays 9 ns a query of sequential passes;
+//! - chunks that stay in cache (1024 to 16 384 queries): the sort is cheap (3 to 5 ns a
+//!   query), but a chunk holds under one query a face, so nothing is shared: 1.16-1.23x for
+//!   linear, 1.03-1.13x for trilinear.
+//!
+//! So this kernel is not the default, and a caller who can produce queries in face order (a
+//! renderer's pass over faces) gains more by sending them so to the pipelined kernel. Sorting
+//! in the sampler pays only where a chunk's queries are dense in the faces they touch and
+//! those faces' blocks exceed the caches, which the bench's streams are not.
+//!
+//! # Exactness
+//! Each color is computed from its own query by the pipelined kernel, which gives the bits of
+//! the scalar one for every query; only the order in which queries are filtered changes, and
+//! the gather puts each color at its query's place.
+
+use std::cell::RefCell;
+
+use meshcolors::glam::Vec4;
+use meshcolors::{Color, Filter, Query};
+
+use crate::exact::Lattice;
+
+/// Queries sorted together (see the module docs: chunks of 1024 to 16 384 measured alike,
+/// whole batches far slower). Also a parallel task's share.
+pub(crate) const SORT_CHUNK: usize = 4096;
+
+/// Batches shorter than this go to the pipelined kernel unsorted: too few queries to share
+/// lines, and the sort's fixed costs would show.
+const SORT_AT_LEAST: usize = 64;
+
+/// A chunk's sorted queries, each query's slot among them, their colors, and the histogram.
+#[derive(Default)]
+struct Scratch {
+    queries: Vec<Query>,
+    slots: Vec<u32>,
+    colors: Vec<Color>,
+    counts: Vec<u32>,
+}
+
+impl Scratch {
+    /// Room for `n` queries and `buckets` buckets (the slots are overwritten before they are
+    /// read; growing writes them once).
+    fn reserve(&mut self, n: usize, buckets: usize) {
+        if self.queries.len() < n {
+            self.queries.resize(n, Query::new(0, [0.0; 3], 0.0));
+            self.slots.resize(n, 0);
+            self.colors.resize(n, Vec4::ZERO);
+        }
+        self.counts.clear();
+        self.counts.resize(buckets + 1, 0);
+    }
+}
+
+std::thread_local! {
+    static SCRATCH: RefCell<Scratch> = RefCell::new(Scratch::default());
+}
+
+impl Lattice {
+    /// Filters validated `queries` into `out` (same length) in `f32` in the coherent order
+    /// (see the module docs): the same bits as [`Lattice::sample_f32`] for every query.
+    pub(crate) fn sample_f32_sorted(&self, filter: Filter, queries: &[Query], out: &mut [Color]) {
+        debug_assert_eq!(queries.len(), out.len());
+        if queries.len() < SORT_AT_LEAST || self.faces.is_empty() {
+            return self.sample_f32_pipelined(filter, queries, out);
+        }
+        SCRATCH.with(|s| {
+            // A thread filters one chunk at a time; should this ever be re-entered on a
+            // thread, the inner call gets scratch of its own.
+            let mut own = Scratch::default();
+            let mut held = s.try_borrow_mut();
+            let s = match held.as_deref_mut() {
+                Ok(s) => s,
+                Err(_) => &mut own,
+            };
+            for (qs, os) in queries.chunks(SORT_CHUNK).zip(out.chunks_mut(SORT_CHUNK)) {
+                self.sorted_chunk(filter, qs, os, s);
+            }
+        });
+    }
+
+    /// One chunk: sort, filter, gather back.
+    fn sorted_chunk(&self, filter: Filter, qs: &[Query], os: &mut [Color], s: &mut Scratch) {
+        let n = qs.len().min(os.len());
+        let faces = self.faces.len();
+        // The fewest faces a bucket such that there are at most `n` buckets.
+        let mut shift = 0;
+        while (faces - 1) >> shift >= n {
+            shift += 1;
+        }
+        let buckets = ((faces - 1) >> shift) + 1;
+        // Validated queries have `face < faces`; the clamp keeps any other in range.
+        let bucket = |q: &Query| ((q.face as usize) >> shift).min(buckets - 1);
+        s.reserve(n, buckets);
+        // Counts at `b + 1`, so that the prefix sums leave bucket `b`'s first slot at `b`.
+        for q in &qs[..n] {
+            s.counts[bucket(q) + 1] += 1;
+        }
+        let mut sum = 0;
+        for c in s.counts.iter_mut() {
+            sum += *c;
+            *c = sum;
+        }
+        let (queries, slots, colors) = (&mut s.queries[..n], &mut s.slots[..n], &mut s.colors[..n]);
+        for (q, at) in qs[..n].iter().zip(slots.iter_mut()) {
+            let next = &mut s.counts[bucket(q)];
+            let p = *next;
+            *next += 1;
+            queries[p as usize] = *q;
+            *at = p;
+        }
+        self.sample_f32_pipelined(filter, queries, colors);
+        // Gathered back in the caller's order: random loads overlap, random stores would not.
+        for (o, &p) in os[..n].iter_mut().zip(slots.iter()) {
+            *o = colors[p as usize];
+        }
+    }
+}
