@@ -8,13 +8,13 @@
 //! # Exact path ([`crate::shaders::EXACT`])
 //! [`DenseLattice`]: every face's whole lattice for each stored level, row by row in `j`,
 //! vertex and edge samples duplicated and edge-rule points precomputed by
-//! [`MipChain::point`], plus a [`FaceEntry`] per face; [`ExactParams`] is the uniform.
+//! [`MipChain::point`](meshcolors::MipChain::point), plus a [`FaceEntry`] per face; [`ExactParams`] is the uniform.
 //! Flattening makes a fetch one index computation, at `(r+1)(r+2)/2` colors per face per
 //! level instead of about `r^2/2` shared: under 2x for `r >= 8`, a third more for the mips.
 //!
 //! # Hardware path ([`crate::shaders::HARDWARE`])
 //! [`HardwarePlan`]: the texture extent, mip count and [`LevelEntry`] table for a
-//! [`TextureLayout`], which levels to upload, and the bytes written and allocated;
+//! [`TextureLayout`](meshcolors::layout::TextureLayout), which levels to upload, and the bytes written and allocated;
 //! [`HwParams`] is the uniform.
 //!
 //! # Sampler

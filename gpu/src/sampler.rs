@@ -550,3 +550,137 @@ impl<D: BlockingDevice> Sampler for GpuSampler<D> {
         D::block_on(GpuSampler::sample(self, filter, queries, out))
     }
 }
+
+/// Declares a backend's public sampler type `$name`: a newtype over [`GpuSampler`] on the
+/// backend's (crate-private) device `$device`, made from the backend's context `$context`
+/// (`$device::new(&$context)`), with the shared sampler's whole API and
+/// [`meshcolors::Sampler`] where the device can block. Written once here so that both GPU
+/// backends offer the same sampler API and no forwarding code is written twice.
+#[macro_export]
+macro_rules! backend_sampler {
+    ($(#[$meta:meta])* $name:ident, $device:ty, $context:ty) => {
+        $(#[$meta])*
+        #[derive(Debug)]
+        pub struct $name($crate::GpuSampler<$device>);
+
+        impl $name {
+            /// The capabilities a sampler built with `options` on `ctx` will report, without
+            /// building it. [`Error::Unsupported`](meshcolors::Error::Unsupported) when the
+            /// device cannot filter the hardware path's format.
+            pub fn capabilities_for(
+                ctx: &$context,
+                options: $crate::SamplerOptions,
+            ) -> Result<$crate::meshcolors::Capabilities, $crate::meshcolors::Error> {
+                $crate::capabilities_for(&<$device>::new(ctx), options)
+            }
+
+            /// Uploads `chain` for `options.path` and compiles only that path's kernel,
+            /// blocking ([`Self::new_async`] run to completion; native only).
+            ///
+            /// Errors: [`Error::TooLarge`](meshcolors::Error::TooLarge) when the data exceeds
+            /// the device's buffer or texture limits,
+            /// [`Error::Unsupported`](meshcolors::Error::Unsupported) when the device cannot
+            /// filter the hardware path's format,
+            /// [`Error::Backend`](meshcolors::Error::Backend) for device failures.
+            #[cfg(not(target_arch = "wasm32"))]
+            pub fn new(
+                ctx: &$context,
+                chain: &$crate::meshcolors::MipChain,
+                options: $crate::SamplerOptions,
+            ) -> Result<Self, $crate::meshcolors::Error> {
+                <$device as $crate::BlockingDevice>::block_on(Self::new_async(ctx, chain, options))
+            }
+
+            /// [`Self::new`] without blocking (the way to build one in a browser). Same
+            /// errors.
+            pub async fn new_async(
+                ctx: &$context,
+                chain: &$crate::meshcolors::MipChain,
+                options: $crate::SamplerOptions,
+            ) -> Result<Self, $crate::meshcolors::Error> {
+                $crate::GpuSampler::new(<$device>::new(ctx), chain, options)
+                    .await
+                    .map($name)
+            }
+
+            /// Who this sampler is ([`meshcolors::Sampler::info`], on every target).
+            pub fn info(&self) -> $crate::meshcolors::SamplerInfo {
+                self.0.info()
+            }
+
+            /// What it can do ([`meshcolors::Sampler::capabilities`], on every target).
+            pub fn capabilities(&self) -> &$crate::meshcolors::Capabilities {
+                self.0.capabilities()
+            }
+
+            /// Filters `queries` into `out` ([`meshcolors::Sampler::sample`] without blocking:
+            /// each chunk's dispatch and readback are awaited). The way to sample in a
+            /// browser; same checks and errors, same results.
+            pub async fn sample_async(
+                &mut self,
+                filter: $crate::meshcolors::Filter,
+                queries: &[$crate::meshcolors::Query],
+                out: &mut [$crate::meshcolors::Color],
+            ) -> Result<(), $crate::meshcolors::Error> {
+                self.0.sample(filter, queries, out).await
+            }
+
+            /// The options it was built with.
+            pub fn options(&self) -> $crate::SamplerOptions {
+                self.0.options()
+            }
+
+            /// Bytes of mesh-color data uploaded (buffers or texture, with the face tables).
+            pub fn uploaded_bytes(&self) -> u64 {
+                self.0.uploaded_bytes()
+            }
+
+            /// Bytes the device allocates for the mesh-color data: for the hardware path the
+            /// whole texture (every layer and mip, power-of-two padding included), which is
+            /// more than the texels written; [`Self::uploaded_bytes`] for the exact path.
+            pub fn allocated_bytes(&self) -> u64 {
+                self.0.allocated_bytes()
+            }
+
+            /// Width and height of the hardware path's texture (the layout's page, or for
+            /// tight levels without mips the rectangle needed, rounded up to powers of two
+            /// when [`HardwareOptions::pow2_extent`]($crate::HardwareOptions::pow2_extent));
+            /// `None` for the exact path.
+            pub fn texture_size(&self) -> Option<[u32; 2]> {
+                self.0.texture_size()
+            }
+
+            /// The hardware path's texture layout; `None` for the exact path.
+            pub fn layout(&self) -> Option<&$crate::meshcolors::layout::TextureLayout> {
+                self.0.layout()
+            }
+
+            /// The device it runs on.
+            pub fn context(&self) -> &$context {
+                self.0.device().context()
+            }
+        }
+
+        /// Blocking: [`Self::sample_async`] run to completion. Native only: a browser cannot
+        /// block, and there the inherent `info`, `capabilities` and `sample_async` stand in.
+        #[cfg(not(target_arch = "wasm32"))]
+        impl $crate::meshcolors::Sampler for $name {
+            fn info(&self) -> $crate::meshcolors::SamplerInfo {
+                self.0.info()
+            }
+
+            fn capabilities(&self) -> &$crate::meshcolors::Capabilities {
+                self.0.capabilities()
+            }
+
+            fn sample(
+                &mut self,
+                filter: $crate::meshcolors::Filter,
+                queries: &[$crate::meshcolors::Query],
+                out: &mut [$crate::meshcolors::Color],
+            ) -> Result<(), $crate::meshcolors::Error> {
+                $crate::meshcolors::Sampler::sample(&mut self.0, filter, queries, out)
+            }
+        }
+    };
+}
