@@ -8,4 +8,5 @@ mod common;
 #[path = "../../tests/common/scene.rs"]
 mod scene;
 
+mod record;
 mod shading;

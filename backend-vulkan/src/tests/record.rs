@@ -1,0 +1,298 @@
+//! [`Renderer::record`] into a caller's render pass and command buffer: two views (the halves
+//! of one target) and two instances, bit-equal to the offscreen renders of the same matrices;
+//! the typed errors of the recording API.
+
+use ash::vk;
+use glam::{Mat4, Vec3};
+use meshcolors::{Color, Error, MipChain};
+
+use super::common::with_context;
+use super::scene::colored_sphere;
+use crate::memory::Image;
+use crate::{ColorFormat, GpuContext, RenderOptions, Renderer};
+
+const W: u32 = 64;
+const H: u32 = 48;
+const COLOR: vk::Format = vk::Format::R32G32B32A32_SFLOAT;
+const DEPTH: vk::Format = vk::Format::D32_SFLOAT;
+/// No fragment writes `w = -1` (the colors' alpha is 1).
+const CLEAR: Color = Color::new(0.0, 0.0, 0.0, -1.0);
+
+/// The caller's render pass: one color and one depth attachment of `samples` samples, cleared,
+/// the color left in `TRANSFER_SRC_OPTIMAL` for the readback.
+fn render_pass(ctx: &GpuContext, samples: vk::SampleCountFlags) -> vk::RenderPass {
+    let att = |format, layout| {
+        vk::AttachmentDescription::default()
+            .format(format)
+            .samples(samples)
+            .load_op(vk::AttachmentLoadOp::CLEAR)
+            .store_op(vk::AttachmentStoreOp::STORE)
+            .initial_layout(vk::ImageLayout::UNDEFINED)
+            .final_layout(layout)
+    };
+    let atts = [
+        att(COLOR, vk::ImageLayout::TRANSFER_SRC_OPTIMAL),
+        att(DEPTH, vk::ImageLayout::DEPTH_STENCIL_ATTACHMENT_OPTIMAL),
+    ];
+    let color = [vk::AttachmentReference {
+        attachment: 0,
+        layout: vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL,
+    }];
+    let depth = vk::AttachmentReference {
+        attachment: 1,
+        layout: vk::ImageLayout::DEPTH_STENCIL_ATTACHMENT_OPTIMAL,
+    };
+    let sub = [vk::SubpassDescription::default()
+        .color_attachments(&color)
+        .depth_stencil_attachment(&depth)];
+    let dep = [vk::SubpassDependency::default()
+        .src_subpass(0)
+        .dst_subpass(vk::SUBPASS_EXTERNAL)
+        .src_stage_mask(vk::PipelineStageFlags::COLOR_ATTACHMENT_OUTPUT)
+        .dst_stage_mask(vk::PipelineStageFlags::TRANSFER)
+        .src_access_mask(vk::AccessFlags::COLOR_ATTACHMENT_WRITE)
+        .dst_access_mask(vk::AccessFlags::TRANSFER_READ)];
+    let info = vk::RenderPassCreateInfo::default()
+        .attachments(&atts)
+        .subpasses(&sub)
+        .dependencies(&dep);
+    // SAFETY: a valid create info; destroyed by the test.
+    unsafe { ctx.device().create_render_pass(&info, None) }.expect("render pass")
+}
+
+fn cameras() -> [Mat4; 2] {
+    let proj = Mat4::perspective_rh(0.9, (W / 2) as f32 / H as f32, 0.1, 20.0);
+    [
+        proj * Mat4::look_at_rh(Vec3::new(0.0, 0.0, 5.0), Vec3::ZERO, Vec3::Y),
+        proj * Mat4::look_at_rh(Vec3::new(0.8, 1.5, 4.5), Vec3::ZERO, Vec3::Y),
+    ]
+}
+
+fn instances() -> [Mat4; 2] {
+    [
+        Mat4::from_translation(Vec3::new(-1.1, 0.0, 0.0)),
+        Mat4::from_scale_rotation_translation(
+            Vec3::splat(0.6),
+            glam::Quat::from_rotation_z(0.7),
+            Vec3::new(1.2, 0.1, -0.5),
+        ),
+    ]
+}
+
+fn sphere() -> (Vec<Vec3>, MipChain) {
+    let (v, _, mc) = colored_sphere(1, &[8, 4]).expect("sphere");
+    (v, MipChain::build(&mc))
+}
+
+fn bits(c: Color) -> [u32; 4] {
+    c.to_array().map(f32::to_bits)
+}
+
+/// Records both prepared views into one command buffer (one render pass instance and target
+/// each, at the window coordinates of the offscreen renders: a viewport offset would change
+/// the rasterizer's rounding, not the renderer's) and reads the targets back.
+fn record_views(ctx: &GpuContext, renderer: &Renderer, pass: vk::RenderPass) -> Vec<Vec<Color>> {
+    let d = ctx.device();
+    let targets: Vec<(Image, Image, vk::Framebuffer)> = (0..2)
+        .map(|_| {
+            let usage = vk::ImageUsageFlags::COLOR_ATTACHMENT;
+            let color = Image::new(ctx, W, H, COLOR, usage).unwrap();
+            let usage = vk::ImageUsageFlags::DEPTH_STENCIL_ATTACHMENT;
+            let depth = Image::new(ctx, W, H, DEPTH, usage).unwrap();
+            let views = [color.view, depth.view];
+            let fb_info = vk::FramebufferCreateInfo::default()
+                .render_pass(pass)
+                .attachments(&views)
+                .width(W)
+                .height(H)
+                .layers(1);
+            // SAFETY: the views match the render pass; destroyed below.
+            let fb = unsafe { d.create_framebuffer(&fb_info, None) }.unwrap();
+            (color, depth, fb)
+        })
+        .collect();
+    let clears = [
+        vk::ClearValue {
+            color: vk::ClearColorValue {
+                float32: CLEAR.to_array(),
+            },
+        },
+        vk::ClearValue {
+            depth_stencil: vk::ClearDepthStencilValue {
+                depth: 1.0,
+                stencil: 0,
+            },
+        },
+    ];
+    let area = vk::Rect2D {
+        offset: vk::Offset2D::default(),
+        extent: vk::Extent2D {
+            width: W,
+            height: H,
+        },
+    };
+    let viewport = vk::Viewport {
+        x: 0.0,
+        y: 0.0,
+        width: W as f32,
+        height: H as f32,
+        min_depth: 0.0,
+        max_depth: 1.0,
+    };
+    ctx.submit(|cmd| {
+        for (v, (_, _, fb)) in targets.iter().enumerate() {
+            let begin = vk::RenderPassBeginInfo::default()
+                .render_pass(pass)
+                .framebuffer(*fb)
+                .render_area(area)
+                .clear_values(&clears);
+            // SAFETY: `cmd` records inside the pass with viewport and scissor set; the
+            // renderer outlives the submission, which `submit` waits for.
+            unsafe {
+                d.cmd_begin_render_pass(cmd, &begin, vk::SubpassContents::INLINE);
+                d.cmd_set_viewport(cmd, 0, &[viewport]);
+                d.cmd_set_scissor(cmd, 0, &[area]);
+                renderer.record(cmd, v)?;
+                d.cmd_end_render_pass(cmd);
+            }
+        }
+        Ok(())
+    })
+    .unwrap();
+    targets
+        .into_iter()
+        .map(|(color, _, fb)| {
+            // SAFETY: the submission completed.
+            unsafe { d.destroy_framebuffer(fb, None) };
+            let raw = color
+                .read(ctx, vk::ImageLayout::TRANSFER_SRC_OPTIMAL)
+                .unwrap();
+            bytemuck::cast_slice::<u8, [f32; 4]>(&raw)
+                .iter()
+                .map(|c| Color::from_array(*c))
+                .collect()
+        })
+        .collect()
+}
+
+#[test]
+fn recorded_views_and_instances_are_the_offscreen_renders() {
+    with_context(
+        "recorded_views_and_instances_are_the_offscreen_renders",
+        |ctx| {
+            let (positions, chain) = sphere();
+            let options = RenderOptions {
+                color_format: ColorFormat::Rgba32Float,
+                ..RenderOptions::default()
+            };
+            let mut renderer = Renderer::new(ctx, &chain, &positions, options).unwrap();
+            let pass = render_pass(ctx, vk::SampleCountFlags::TYPE_1);
+            let cameras = cameras();
+            let instances = instances();
+            // SAFETY: a valid render pass of this device; nothing recorded is pending.
+            unsafe {
+                renderer.set_render_pass(pass, 0).unwrap();
+                renderer.prepare(&cameras, &instances).unwrap();
+            }
+            let recorded = record_views(ctx, &renderer, pass);
+            for (v, camera) in cameras.iter().enumerate() {
+                // The instances, each alone offscreen with the matrix `prepare` multiplies; they
+                // do not overlap on screen, so the frame is whichever drew.
+                let alone: Vec<_> = instances
+                    .iter()
+                    .map(|m| {
+                        renderer
+                            .render_offscreen(W, H, *camera * *m, CLEAR)
+                            .unwrap()
+                    })
+                    .collect();
+                let mut drawn = [0; 2];
+                for y in 0..H {
+                    for x in 0..W {
+                        let got = recorded[v][(y * W + x) as usize];
+                        let a = alone[0].get(x, y).unwrap();
+                        let b = alone[1].get(x, y).unwrap();
+                        assert!(
+                            a.w < 0.0 || b.w < 0.0,
+                            "view {v} ({x}, {y}): the instances overlap"
+                        );
+                        let want = if a.w >= 0.0 { a } else { b };
+                        assert_eq!(
+                            bits(got),
+                            bits(want),
+                            "view {v} ({x}, {y}): {got} vs {want}"
+                        );
+                        drawn[0] += usize::from(a.w >= 0.0);
+                        drawn[1] += usize::from(b.w >= 0.0);
+                    }
+                }
+                assert!(
+                    drawn.iter().all(|&n| n > 50),
+                    "view {v}: pixels per instance {drawn:?}"
+                );
+                eprintln!("view {v}: {drawn:?} pixels per instance, bit-equal to offscreen");
+            }
+            // The same counts again, the cameras swapped: rewritten in place, and recorded anew.
+            // SAFETY: nothing recorded is pending (`record_views` waited).
+            unsafe {
+                renderer
+                    .prepare(&[cameras[1], cameras[0]], &instances)
+                    .unwrap();
+            }
+            let swapped = record_views(ctx, &renderer, pass);
+            assert!(swapped[0] == recorded[1] && swapped[1] == recorded[0]);
+            assert!(recorded[0] != recorded[1], "the views differ");
+            // SAFETY: nothing recorded is pending.
+            unsafe { ctx.device().destroy_render_pass(pass, None) };
+        },
+    );
+}
+
+#[test]
+fn recording_errors_are_typed() {
+    with_context("recording_errors_are_typed", |ctx| {
+        let (positions, chain) = sphere();
+        let mut renderer =
+            Renderer::new(ctx, &chain, &positions, RenderOptions::default()).unwrap();
+        // SAFETY: nothing is recorded (every call fails before recording); the render pass
+        // is valid.
+        unsafe {
+            let e = renderer
+                .prepare(&[Mat4::IDENTITY], &[Mat4::IDENTITY])
+                .unwrap_err();
+            assert!(matches!(e, Error::Unsupported(_)), "{e}");
+            let e = renderer.record(vk::CommandBuffer::null(), 0).unwrap_err();
+            assert!(matches!(e, Error::Unsupported(_)), "{e}");
+            let pass = render_pass(ctx, vk::SampleCountFlags::TYPE_1);
+            renderer.set_render_pass(pass, 0).unwrap();
+            let nan = Mat4::from_cols_array(&[f32::NAN; 16]);
+            let e = renderer.prepare(&[Mat4::IDENTITY], &[nan]).unwrap_err();
+            assert!(
+                matches!(e, Error::NonFinite { index: 1, .. }),
+                "{e}: the instance after the one view"
+            );
+            renderer
+                .prepare(&[Mat4::IDENTITY], &[Mat4::IDENTITY])
+                .unwrap();
+            let e = renderer.record(vk::CommandBuffer::null(), 1).unwrap_err();
+            assert!(matches!(e, Error::Backend(_)), "{e}");
+            ctx.device().destroy_render_pass(pass, None);
+        }
+        let three = RenderOptions {
+            sample_count: 3,
+            ..RenderOptions::default()
+        };
+        let e = Renderer::new(ctx, &chain, &positions, three).unwrap_err();
+        assert!(matches!(e, Error::Unsupported(_)), "{e}");
+        let four = RenderOptions {
+            sample_count: 4,
+            ..RenderOptions::default()
+        };
+        // Four samples: every Vulkan device has them for color and depth attachments.
+        let r = Renderer::new(ctx, &chain, &positions, four).unwrap();
+        let e = r
+            .render_offscreen(8, 8, Mat4::IDENTITY, Color::ZERO)
+            .unwrap_err();
+        assert!(matches!(e, Error::Unsupported(_)), "{e}");
+    });
+}
