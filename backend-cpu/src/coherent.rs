@@ -17,7 +17,7 @@
 //! smallest that leaves at most one bucket a query, so that a chunk costs `O(chunk)` whatever
 //! the face count. A bucket of several faces keeps its queries in arrival order; it spans more
 //! than one face only when there are more faces than queries, when few queries share a bucket
-//! anyway.
+//! anyway. A chunk already in order (found by the histogram's pass) is filtered in place.
 //!
 //! # Memory
 //! Per thread that ran this kernel, kept between batches (so that a warm batch allocates
@@ -128,6 +128,12 @@ impl Lattice {
         // Validated queries have `face < faces`; the clamp keeps any other in range.
         let bucket = |q: &Query| ((q.face as usize) >> shift).min(buckets - 1);
         s.reserve(n, buckets);
+        // A chunk already in bucket order (a coherent stream) would sort to itself: it is
+        // filtered in place. (A separate pass, which a disordered chunk leaves at once: in the
+        // histogram's, a run of one bucket would chain its increments through memory.)
+        if qs[..n].windows(2).all(|w| bucket(&w[0]) <= bucket(&w[1])) {
+            return self.sample_f32_pipelined(filter, &qs[..n], &mut os[..n]);
+        }
         // Counts at `b + 1`, so that the prefix sums leave bucket `b`'s first slot at `b`.
         for q in &qs[..n] {
             s.counts[bucket(q) + 1] += 1;
