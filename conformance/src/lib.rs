@@ -60,6 +60,8 @@ pub mod diff;
 pub mod expected;
 pub mod fuzzing;
 #[cfg(any(feature = "wgpu", feature = "vulkan"))]
+mod gpu_backend;
+#[cfg(any(feature = "wgpu", feature = "vulkan"))]
 mod gpu_tolerance;
 pub mod model_reference;
 pub mod obj;

@@ -1,187 +1,62 @@
 //! The wgpu backend (`meshcolors-wgpu`) in the suite, behind the `wgpu` feature: a sampler
-//! entry (`wgpu`: the software path and the hardware path per filterable format) and a render
-//! entry (`wgpu-render`: the GPU rasterizes and filters the scene itself, software path and
-//! hardware path per format).
+//! entry (`wgpu`: the exact path and the hardware path per filterable format) and a render
+//! entry (`wgpu-render`: the GPU rasterizes and filters the scene itself, exact path and
+//! hardware path per format), both written once for the GPU backends in
+//! `gpu_backend.rs`; this file is how wgpu makes, names and drives its device.
 //!
 //! One device per process, created on first use and shared by both entries (the suite runs
 //! backends one after the other). No adapter: both entries are listed as unavailable with the
 //! reason and how to get a software Vulkan device.
 
-use std::sync::{Arc, Mutex, OnceLock};
+use std::sync::{Mutex, OnceLock};
 
-use meshcolors::{
-    Color, Error, Filter, MipChain, Query, Requirements, Sampler, SamplerInfo, TexelFormat,
-};
-use meshcolors_wgpu::{
-    GpuContext, GpuPath, HeadlessOptions, RenderOptions, Renderer, SamplerOptions, WgpuSampler,
-};
+use meshcolors_wgpu::{GpuContext, HeadlessOptions};
 
-use crate::backends::{
-    RenderBackend, RenderedImage, RenderedQueries, SamplerBackend, SamplerConfig,
-};
-use crate::gpu_tolerance::{
-    gpu_path, hardware_scene_tolerance, hardware_tolerance, render_scene_tolerance,
-    render_tolerance,
-};
-use crate::scene::{BACKGROUND, Scene};
-use crate::tolerance::NamedTolerance;
+use crate::gpu_backend::{GpuApi, GpuRenderEntry, cached_device};
 
 static DEVICE: OnceLock<Mutex<Result<GpuContext, String>>> = OnceLock::new();
-
-fn device() -> Result<GpuContext, String> {
-    let m = DEVICE.get_or_init(|| {
-        Mutex::new(
-            // The backend's error already says how to get lavapipe.
-            GpuContext::headless(&HeadlessOptions::default())
-                .map_err(|e| e.to_string())
-                .and_then(|ctx| crate::expect_adapter(&ctx.describe()).map(|()| ctx)),
-        )
-    });
-    m.lock()
-        .map_err(|_| "wgpu device lock poisoned".to_string())?
-        .clone()
-}
-
-fn paths() -> Vec<GpuPath> {
-    let mut v = vec![GpuPath::Exact];
-    v.extend(TexelFormat::ALL.map(GpuPath::Hardware));
-    v
-}
-
-fn configs_for(backend: &str) -> Vec<SamplerConfig> {
-    let Ok(ctx) = device() else {
-        return Vec::new();
-    };
-    paths()
-        .into_iter()
-        .filter_map(|path| {
-            let options = SamplerOptions {
-                path,
-                ..SamplerOptions::default()
-            };
-            // A format the device cannot filter is not offered (and says why in the log).
-            let caps = match WgpuSampler::capabilities_for(&ctx, options) {
-                Ok(c) => c,
-                Err(e) => {
-                    eprintln!("{backend}: {path:?} unavailable: {e}");
-                    return None;
-                }
-            };
-            Some(SamplerConfig {
-                info: SamplerInfo {
-                    backend: backend.into(),
-                    path: path.path(),
-                    format: path.format(),
-                    detail: format!("{} on {}", path_name(path), ctx.describe()),
-                },
-                capabilities: caps,
-            })
-        })
-        .collect()
-}
-
-fn path_name(path: GpuPath) -> String {
-    match path {
-        GpuPath::Exact => "f32 storage buffers".into(),
-        GpuPath::Hardware(f) => format!("{f} texture, default layout"),
-    }
-}
 
 /// The `wgpu` sampler entry: a compute pass over the suite's per-pixel queries.
 #[derive(Debug, Clone, Copy)]
 pub struct WgpuSamplers;
 
-impl SamplerBackend for WgpuSamplers {
-    fn name(&self) -> &'static str {
-        "wgpu"
-    }
-
-    fn probe(&self) -> Result<(), String> {
-        device().map(|_| ())
-    }
-
-    fn configs(&self) -> Vec<SamplerConfig> {
-        configs_for(self.name())
-    }
-
-    fn build<'a>(
-        &self,
-        config: &SamplerConfig,
-        chain: &'a Arc<MipChain>,
-        requirements: &Requirements,
-    ) -> Result<Box<dyn Sampler + 'a>, Error> {
-        let ctx = device().map_err(Error::Backend)?;
-        let options = SamplerOptions {
-            path: gpu_path(config, self.name())?,
-            // A scene that never minifies gets no mip data.
-            mips: requirements.mips,
-            ..SamplerOptions::default()
-        };
-        Ok(Box::new(WgpuSampler::new(&ctx, chain, options)?))
-    }
-
-    fn tolerance(&self, config: &SamplerConfig, filter: Filter) -> NamedTolerance {
-        hardware_tolerance(config, filter)
-    }
-
-    fn scene_tolerance(
-        &self,
-        config: &SamplerConfig,
-        filter: Filter,
-        scene: &Scene,
-    ) -> NamedTolerance {
-        hardware_scene_tolerance(config, filter, scene)
-    }
-
-    fn model_reference(
-        &self,
-        config: &SamplerConfig,
-    ) -> Option<crate::model_reference::ModelReference> {
-        hardware_model(config)
-    }
-}
-
-/// The texture-unit model of `config`'s hardware path on this device: the layout the
-/// backends build by default, and the filtering rule calibrated through the device's sampler
-/// (the render entry samples with the same texture unit).
-fn hardware_model(config: &SamplerConfig) -> Option<crate::model_reference::ModelReference> {
-    // The layout `build` uses (the default); the rule is calibrated on the device.
-    let hw = meshcolors_wgpu::HardwareOptions::default();
-    let ctx = device().ok()?;
-    let format = config.info.format?;
-    let mut sample = |chain: &MipChain, filter: Filter, qs: &[Query], out: &mut [Color]| {
-        let options = SamplerOptions {
-            path: GpuPath::Hardware(format),
-            mips: true,
-            hardware: hw,
-        };
-        WgpuSampler::new(&ctx, chain, options)?.sample(filter, qs, out)
-    };
-    crate::model_reference::for_gpu(
-        config,
-        hw.packing,
-        hw.placement,
-        hw.unorm,
-        &ctx.describe(),
-        &mut sample,
-    )
-}
-
-/// The `wgpu-render` entry: the scene drawn by [`Renderer`] into an offscreen `Rgba32Float`
+/// The `wgpu-render` entry: the scene drawn by [`meshcolors_wgpu::Renderer`] into an offscreen `Rgba32Float`
 /// target with a depth buffer.
 #[derive(Debug, Clone, Copy)]
 pub struct WgpuRender;
 
-impl RenderBackend for WgpuRender {
-    fn name(&self) -> &'static str {
-        "wgpu-render"
+impl GpuRenderEntry for WgpuRender {
+    type Api = WgpuSamplers;
+    const NAME: &'static str = "wgpu-render";
+}
+
+impl GpuApi for WgpuSamplers {
+    crate::gpu_backend::same_api!(meshcolors_wgpu, WgpuSampler);
+
+    const SAMPLER_ENTRY: &'static str = "wgpu";
+    const TEXTURE_NOUN: &'static str = "texture";
+
+    fn device() -> Result<GpuContext, String> {
+        cached_device(&DEVICE, "wgpu", || {
+            // The backend's error already says how to get lavapipe.
+            GpuContext::headless(&HeadlessOptions::default())
+                .map_err(|e| e.to_string())
+                .and_then(|ctx| crate::expect_adapter(&ctx.describe()).map(|()| ctx))
+        })
     }
 
-    /// Needs the device and an `Rgba32Float` render target (the comparison is against `f32`
-    /// references; wgpu's GL backend on llvmpipe offers none, so there this entry is
-    /// unavailable with that reason rather than failing every render run).
-    fn probe(&self) -> Result<(), String> {
-        let ctx = device()?;
+    fn describe(ctx: &GpuContext) -> String {
+        ctx.describe()
+    }
+
+    fn device_name(ctx: &GpuContext) -> String {
+        ctx.describe()
+    }
+
+    /// Needs an `Rgba32Float` render target (the comparison is against `f32` references;
+    /// wgpu's GL backend on llvmpipe offers none, so there this entry is unavailable with that
+    /// reason rather than failing every render run).
+    fn render_probe(ctx: &GpuContext) -> Result<(), String> {
         let target = meshcolors_wgpu::wgpu::TextureFormat::Rgba32Float;
         let usages = ctx.format_features(target).allowed_usages;
         if !usages.contains(meshcolors_wgpu::wgpu::TextureUsages::RENDER_ATTACHMENT) {
@@ -191,129 +66,5 @@ impl RenderBackend for WgpuRender {
             ));
         }
         Ok(())
-    }
-
-    fn configs(&self) -> Vec<SamplerConfig> {
-        configs_for(self.name())
-    }
-
-    fn render(
-        &mut self,
-        config: &SamplerConfig,
-        scene: &Scene,
-        filter: Filter,
-    ) -> Result<RenderedImage, Error> {
-        let ctx = device().map_err(Error::Backend)?;
-        let options = RenderOptions {
-            path: gpu_path(config, self.name())?,
-            filter,
-            mips: scene.requirements.mips,
-            ..RenderOptions::default()
-        };
-        let r = Renderer::new(&ctx, &scene.chain, &scene.mesh.positions, options)?;
-        let img = r.render_offscreen(
-            scene.camera.width,
-            scene.camera.height,
-            scene.camera.view_proj_f32(),
-            BACKGROUND,
-        )?;
-        Ok(RenderedImage {
-            width: img.width,
-            height: img.height,
-            pixels: img.pixels,
-        })
-    }
-
-    fn tolerance(&self, config: &SamplerConfig, filter: Filter) -> NamedTolerance {
-        render_tolerance(config, filter)
-    }
-
-    /// The hardware path's anisotropic mode ([`RenderOptions::anisotropic`]) and trilinear,
-    /// measured ([`crate::anisotropic::gpu_methods`]); the software path has none, nor a
-    /// device without anisotropic filtering (the reason is the backend's own check).
-    fn anisotropic(
-        &self,
-        config: &SamplerConfig,
-        scene: &Scene,
-        options: &meshcolors::anisotropic::AnisotropicOptions,
-    ) -> Result<Vec<crate::anisotropic::Method>, String> {
-        let path = gpu_path(config, self.name()).map_err(|e| e.to_string())?;
-        if path == GpuPath::Exact {
-            return Err(crate::anisotropic::NO_GPU_EXACT.into());
-        }
-        let ctx = device()?;
-        let n = options.max_anisotropy().floor() as u16;
-        let probe = RenderOptions {
-            path,
-            mips: scene.requirements.mips,
-            anisotropic: Some(n),
-            ..RenderOptions::default()
-        };
-        meshcolors_wgpu::check_anisotropic(&ctx, &probe).map_err(|e| e.to_string())?;
-        let render: crate::anisotropic::RenderFn = std::rc::Rc::new(move |scene, anisotropic| {
-            let ctx = device().map_err(Error::Backend)?;
-            let options = RenderOptions {
-                path,
-                mips: scene.requirements.mips,
-                anisotropic,
-                ..RenderOptions::default()
-            };
-            let r = Renderer::new(&ctx, &scene.chain, &scene.mesh.positions, options)?;
-            let t = std::time::Instant::now();
-            let img = r.render_offscreen(
-                scene.camera.width,
-                scene.camera.height,
-                scene.camera.view_proj_f32(),
-                BACKGROUND,
-            )?;
-            Ok((img.pixels, t.elapsed().as_secs_f64()))
-        });
-        Ok(crate::anisotropic::gpu_methods(options, render))
-    }
-
-    fn scene_tolerance(
-        &self,
-        config: &SamplerConfig,
-        filter: Filter,
-        scene: &Scene,
-    ) -> NamedTolerance {
-        render_scene_tolerance(config, filter, scene)
-    }
-
-    /// The exact path's queries ([`Renderer::render_queries_offscreen`]), the hardware path's
-    /// 4D coordinates ([`Renderer::render_coords_offscreen`]) with the device's model.
-    fn render_queries(
-        &mut self,
-        config: &SamplerConfig,
-        scene: &Scene,
-        filter: Filter,
-    ) -> Option<Result<RenderedQueries, Error>> {
-        let path = gpu_path(config, self.name()).ok()?;
-        let model = match path {
-            GpuPath::Exact => None,
-            GpuPath::Hardware(_) => Some(hardware_model(config)?),
-        };
-        Some((|| {
-            let ctx = device().map_err(Error::Backend)?;
-            let options = RenderOptions {
-                path,
-                filter,
-                mips: scene.requirements.mips,
-                ..RenderOptions::default()
-            };
-            let r = Renderer::new(&ctx, &scene.chain, &scene.mesh.positions, options)?;
-            let (w, h, vp) = (
-                scene.camera.width,
-                scene.camera.height,
-                scene.camera.view_proj_f32(),
-            );
-            Ok(match model {
-                None => RenderedQueries::Exact(r.render_queries_offscreen(w, h, vp)?.pixels),
-                Some(model) => RenderedQueries::Hardware {
-                    coords: r.render_coords_offscreen(w, h, vp)?.pixels,
-                    model,
-                },
-            })
-        })())
     }
 }
