@@ -92,7 +92,10 @@ pub use hardware::{HardwareOptions, check_filterable, filterable_formats};
 pub use memory::{Buffer, Image, ImageDesc, Location, Region, TextureSampler};
 pub use pipeline::{Bind, ComputePipeline, GraphicsPipeline, Resource, TargetDesc};
 pub use meshcolors_gpu::{CoordFrame, Frame, QueryFrame};
-pub use render::{ColorFormat, MAX_ANISOTROPY, RenderOptions, Renderer, check_anisotropic};
+pub use render::{
+    ColorFormat, Instance, MAX_ANISOTROPY, RenderOptions, RenderTarget, Renderer, View,
+    check_anisotropic,
+};
 pub use sampler::{GpuPath, SamplerOptions, VulkanSampler};
 pub use shader::compile_wgsl;
 pub use shading::{ExactShading, HardwareShading, ShadingOptions};

@@ -5,17 +5,19 @@
 //! # Recording into the caller's render pass
 //! - [`Renderer::set_render_pass`] builds the pipeline for subpass `subpass` of the caller's
 //!   `VkRenderPass` (or any render pass compatible with it): its color attachment 0 has
-//!   [`RenderOptions::sample_count`] samples (any format: the pipeline writes one `vec4<f32>`
+//!   [`RenderTarget::sample_count`] samples (any format: the pipeline writes one `vec4<f32>`
 //!   and the attachment converts it, sRGB encoding included); a depth attachment of that sample
-//!   count when [`RenderOptions::depth_format`] is set (the test and write of
-//!   [`RenderOptions::depth_compare`], [`RenderOptions::depth_write`]), none otherwise. Dynamic
+//!   count when [`RenderTarget::depth_format`] is set (the test and write of
+//!   [`RenderTarget::depth_compare`], [`RenderTarget::depth_write`]), none otherwise. Dynamic
 //!   rendering (`VK_KHR_dynamic_rendering`) is not supported: the pipeline needs a render pass.
-//! - [`Renderer::prepare`] takes the frame's cameras (views) and model matrices (instances):
-//!   one 64-byte uniform buffer and descriptor set per view and instance holding
-//!   `view_proj * transform`, multiplied on the CPU in `f32`.
+//! - [`Renderer::prepare`] takes the frame's cameras ([`View`]) and model matrices
+//!   ([`Instance`]): one 64-byte uniform buffer and descriptor set per view and instance
+//!   holding `view_proj * model`, multiplied on the CPU in `f32` (the built-in shaders take one
+//!   matrix). Made for a handful of views and instances.
 //! - [`Renderer::record`] binds the pipeline, set 0 and vertex binding 0, and draws every
 //!   instance as seen from one view. The viewport and scissor are dynamic state the caller
-//!   sets; the caller's bound pipeline, set 0 and vertex buffer 0 are replaced.
+//!   sets (a [`View`] with a viewport sets it); the caller's bound pipeline, set 0 and vertex
+//!   buffer 0 are replaced.
 //!
 //! # Design
 //! One graphics pipeline for the one path it was built for, from the shared WGSL: a
@@ -75,6 +77,119 @@ impl ColorFormat {
     }
 }
 
+/// The pass a [`Renderer`] draws into: what its pipelines fix (the wgpu backend's
+/// `RenderTarget`, in Vulkan's terms).
+#[derive(Debug, Clone, Copy)]
+pub struct RenderTarget {
+    /// The color format of offscreen renders ([`Renderer::render_offscreen`]); a recorded
+    /// draw writes whatever the caller's attachment is (sRGB formats encode the shader's linear
+    /// output, as for any Vulkan pipeline).
+    pub color_format: ColorFormat,
+    /// The depth attachment's format, `None` for a pass without one. Offscreen renders support
+    /// `D32_SFLOAT`; a recorded draw only needs the caller's subpass to have a depth
+    /// attachment (the format is the render pass's).
+    pub depth_format: Option<vk::Format>,
+    /// The depth test, with a depth attachment.
+    pub depth_compare: vk::CompareOp,
+    /// Whether fragments write depth, with a depth attachment.
+    pub depth_write: bool,
+    /// Samples per pixel of the caller's attachments ([`Renderer::set_render_pass`]): a
+    /// count the device supports for color (and depth) attachments. The fragment shader runs
+    /// once per pixel, so a pixel whose samples one face covers gets the single-sample bits.
+    /// Offscreen renders are single-sampled: [`Error::Unsupported`] for other counts.
+    pub sample_count: u32,
+    /// The color attachment's blend state, `None` to write the color as is.
+    pub blend: Option<vk::PipelineColorBlendAttachmentState>,
+}
+
+impl RenderTarget {
+    /// `color_format`, no depth, one sample, no blending.
+    pub fn new(color_format: ColorFormat) -> Self {
+        RenderTarget {
+            color_format,
+            depth_format: None,
+            depth_compare: vk::CompareOp::LESS,
+            depth_write: true,
+            sample_count: 1,
+            blend: None,
+        }
+    }
+
+    /// With a depth attachment of `format`: test `LESS`, writes on.
+    pub fn with_depth(mut self, format: vk::Format) -> Self {
+        self.depth_format = Some(format);
+        self.depth_compare = vk::CompareOp::LESS;
+        self.depth_write = true;
+        self
+    }
+
+    /// With `count` samples per pixel.
+    pub fn with_samples(mut self, count: u32) -> Self {
+        self.sample_count = count;
+        self
+    }
+
+    /// With `blend`.
+    pub fn with_blend(mut self, blend: vk::PipelineColorBlendAttachmentState) -> Self {
+        self.blend = Some(blend);
+        self
+    }
+}
+
+impl Default for RenderTarget {
+    /// `Rgba32Float` color (the tests' exact readback), `D32_SFLOAT` depth with `LESS` and
+    /// writes, one sample, no blending.
+    fn default() -> Self {
+        RenderTarget::new(ColorFormat::Rgba32Float).with_depth(vk::Format::D32_SFLOAT)
+    }
+}
+
+/// One camera of a frame ([`Renderer::prepare`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct View {
+    /// World to clip space, wgpu's conventions (y up, depth `0..1`).
+    pub view_proj: Mat4,
+    /// `[x, y, width, height]` in pixels, set by [`Renderer::record`] as the viewport (depth
+    /// `0..1`); `None` leaves the command buffer's viewport as it is. The scissor is always
+    /// the caller's.
+    pub viewport: Option<[f32; 4]>,
+}
+
+impl View {
+    /// A view through `view_proj`, in the caller's viewport.
+    pub fn new(view_proj: Mat4) -> Self {
+        View {
+            view_proj,
+            viewport: None,
+        }
+    }
+
+    /// With the viewport `[x, y, width, height]`.
+    pub fn with_viewport(mut self, x: f32, y: f32, width: f32, height: f32) -> Self {
+        self.viewport = Some([x, y, width, height]);
+        self
+    }
+}
+
+/// One copy of the mesh ([`Renderer::prepare`]): its model matrix.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Instance {
+    /// Object to world space.
+    pub model: Mat4,
+}
+
+impl Instance {
+    /// The mesh where it is.
+    pub const IDENTITY: Instance = Instance {
+        model: Mat4::IDENTITY,
+    };
+
+    /// The mesh moved by `model`.
+    pub fn new(model: Mat4) -> Self {
+        Instance { model }
+    }
+}
+
 /// How to build a [`Renderer`]. Field names follow the wgpu backend's `RenderOptions` where
 /// they mean the same.
 #[derive(Debug, Clone)]
@@ -86,26 +201,11 @@ pub struct RenderOptions {
     /// Upload the coarser levels. Without them every fragment reads its face's finest level,
     /// as a texture without mips would.
     pub mips: bool,
-    /// The color target's format of offscreen renders (a recorded draw writes whatever the
-    /// caller's attachment is).
-    pub color_format: ColorFormat,
-    /// The depth attachment's format, `None` for no depth test. Offscreen renders support
-    /// `D32_SFLOAT` (the default); a recorded draw only needs the caller's subpass to have a
-    /// depth attachment.
-    pub depth_format: Option<vk::Format>,
-    /// The depth test (`LESS` by default), with a depth attachment.
-    pub depth_compare: vk::CompareOp,
-    /// Whether fragments write depth (on by default), with a depth attachment.
-    pub depth_write: bool,
+    /// The attachments the pipeline draws into and its depth, sample and blend state.
+    pub target: RenderTarget,
     /// Faces to cull (counter-clockwise front faces, wgpu's convention); `NONE` by default,
     /// since an OBJ's winding is not known.
     pub cull_mode: vk::CullModeFlags,
-    /// Samples per pixel of the caller's attachments ([`Renderer::set_render_pass`]): 1 (the
-    /// default) or a count the device supports for color (and depth) attachments. Offscreen
-    /// renders are single-sampled: [`Error::Unsupported`] otherwise.
-    pub sample_count: u32,
-    /// The color attachment's blend state, `None` (the default) to write the color as is.
-    pub blend: Option<vk::PipelineColorBlendAttachmentState>,
     /// Layout choices of the hardware path (ignored by the software path).
     pub hardware: HardwareOptions,
     /// Hardware anisotropic filtering with this clamp (1 to 16 and at most the device's
@@ -165,13 +265,8 @@ impl Default for RenderOptions {
             path: GpuPath::Exact,
             filter: Filter::Trilinear,
             mips: true,
-            color_format: ColorFormat::Rgba32Float,
-            depth_format: Some(vk::Format::D32_SFLOAT),
-            depth_compare: vk::CompareOp::LESS,
-            depth_write: true,
+            target: RenderTarget::default(),
             cull_mode: vk::CullModeFlags::NONE,
-            sample_count: 1,
-            blend: None,
             hardware: HardwareOptions::default(),
             anisotropic: None,
         }
@@ -215,6 +310,8 @@ struct Recording {
     pipeline: GraphicsPipeline,
     /// `views * instances`, view-major.
     prepared: Vec<Prepared>,
+    /// Per view, the viewport to set.
+    viewports: Vec<Option<[f32; 4]>>,
     views: usize,
     instances: usize,
 }
@@ -241,22 +338,22 @@ pub struct Renderer {
 fn raster_state(options: &RenderOptions, samples: vk::SampleCountFlags) -> RasterState {
     RasterState {
         cull_mode: options.cull_mode,
-        depth_test: options.depth_format.is_some(),
-        depth_write: options.depth_write,
-        depth_compare: options.depth_compare,
-        blend: options.blend,
+        depth_test: options.target.depth_format.is_some(),
+        depth_write: options.target.depth_write,
+        depth_compare: options.target.depth_compare,
+        blend: options.target.blend,
         samples,
     }
 }
 
-/// The sample count flag of `options.sample_count`, [`Error::Unsupported`] unless the device
+/// The sample count flag of `options.target.sample_count`, [`Error::Unsupported`] unless the device
 /// has it for color attachments (and depth attachments, with depth).
 fn sample_flags(ctx: &GpuContext, options: &RenderOptions) -> Result<vk::SampleCountFlags, Error> {
-    let n = options.sample_count;
+    let n = options.target.sample_count;
     let flag = vk::SampleCountFlags::from_raw(n);
     let limits = ctx.limits();
     let mut have = limits.framebuffer_color_sample_counts;
-    if options.depth_format.is_some() {
+    if options.target.depth_format.is_some() {
         have &= limits.framebuffer_depth_sample_counts;
     }
     if !n.is_power_of_two() || !have.contains(flag) {
@@ -283,7 +380,7 @@ impl Renderer {
     ) -> Result<Self, Error> {
         check_anisotropic(ctx, &options)?;
         sample_flags(ctx, &options)?;
-        if let Some(f) = options.depth_format {
+        if let Some(f) = options.target.depth_format {
             let need = vk::FormatFeatureFlags::DEPTH_STENCIL_ATTACHMENT;
             if !ctx.format_features(f).contains(need) {
                 return Err(Error::Unsupported(format!(
@@ -306,7 +403,7 @@ impl Renderer {
                 index: i,
             });
         }
-        let color = options.color_format.vk();
+        let color = options.target.color_format.vk();
         let need = vk::FormatFeatureFlags::COLOR_ATTACHMENT;
         if !ctx.format_features(color).contains(need) {
             return Err(Error::Unsupported(format!(
@@ -405,7 +502,7 @@ impl Renderer {
         let fs = compile(src, entries.1, Stage::Fragment)?;
         let target = PassTarget::Offscreen {
             color,
-            depth: options.depth_format,
+            depth: options.target.depth_format,
         };
         let state = raster_state(&options, vk::SampleCountFlags::TYPE_1);
         let pipeline = GraphicsPipeline::with_state(ctx, (&vs, &fs), target, state, &[])?;
@@ -438,8 +535,8 @@ impl Renderer {
 
     /// Builds the pipeline that [`Renderer::record`] uses, for subpass `subpass` of
     /// `render_pass` (the caller's; any render pass compatible with it then works): color
-    /// attachment 0 and, with [`RenderOptions::depth_format`], a depth attachment, both of
-    /// [`RenderOptions::sample_count`] samples (see the module docs). Replaces an earlier
+    /// attachment 0 and, with [`RenderTarget::depth_format`], a depth attachment, both of
+    /// [`RenderTarget::sample_count`] samples (see the module docs). Replaces an earlier
     /// render pass's pipeline and forgets the prepared views and instances.
     ///
     /// # Safety
@@ -471,30 +568,40 @@ impl Renderer {
         self.recording = Some(Recording {
             pipeline,
             prepared: Vec::new(),
+            viewports: Vec::new(),
             views: 0,
             instances: 0,
         });
         Ok(())
     }
 
-    /// Sets the frame's views (`views[v]`: world to clip space, wgpu's conventions: y up,
-    /// depth `0..1`) and instances (`instances[i]`: model to world), for [`Renderer::record`]:
-    /// instance `i` seen from view `v` is drawn with `views[v] * instances[i]` (multiplied here
-    /// in `f32`; an identity transform gives the view's matrix bit for bit). The buffers and
-    /// sets are kept while the counts stay the same (the matrices are rewritten in place:
-    /// host-visible memory), and rebuilt when they change.
+    /// Sets the frame's views ([`View`]: a camera and an optional viewport) and instances
+    /// ([`Instance`]: a model matrix), for [`Renderer::record`]: instance `i` seen from view
+    /// `v` is drawn with `views[v].view_proj * instances[i].model` (multiplied here in `f32`;
+    /// an identity model gives the view's matrix bit for bit). The buffers and sets are kept
+    /// while the counts stay the same (the matrices are rewritten in place: host-visible
+    /// memory), and rebuilt when they change.
     ///
     /// # Safety
     /// No command buffer recorded by [`Renderer::record`] may still be pending: its matrices
     /// are overwritten (or its sets destroyed).
     ///
-    /// Errors: [`Error::NonFinite`] for a matrix with a non-finite entry (`index` counts views
-    /// then instances); [`Error::Unsupported`] before [`Renderer::set_render_pass`];
+    /// Errors: [`Error::NonFinite`] for a view or model matrix (or viewport) with a non-finite
+    /// entry (`index` the view's or the instance's); [`Error::Unsupported`] before [`Renderer::set_render_pass`];
     /// [`Error::Backend`] for device failures.
-    pub unsafe fn prepare(&mut self, views: &[Mat4], instances: &[Mat4]) -> Result<(), Error> {
-        if let Some(index) = views.iter().chain(instances).position(|m| !m.is_finite()) {
+    pub unsafe fn prepare(&mut self, views: &[View], instances: &[Instance]) -> Result<(), Error> {
+        let bad_view = |v: &View| {
+            !v.view_proj.is_finite() || v.viewport.is_some_and(|p| p.iter().any(|x| !x.is_finite()))
+        };
+        if let Some(index) = views.iter().position(bad_view) {
             return Err(Error::NonFinite {
-                what: "view or instance matrix",
+                what: "view",
+                index,
+            });
+        }
+        if let Some(index) = instances.iter().position(|i| !i.model.is_finite()) {
+            return Err(Error::NonFinite {
+                what: "instance model matrix",
                 index,
             });
         }
@@ -503,7 +610,7 @@ impl Renderer {
         })?;
         let matrices = views
             .iter()
-            .flat_map(|v| instances.iter().map(move |i| *v * *i));
+            .flat_map(|v| instances.iter().map(move |i| v.view_proj * i.model));
         let result = if recording.views == views.len() && recording.instances == instances.len() {
             matrices
                 .zip(&recording.prepared)
@@ -531,6 +638,7 @@ impl Renderer {
                     recording.instances = instances.len();
                 })
         };
+        recording.viewports = views.iter().map(|v| v.viewport).collect();
         self.recording = Some(recording);
         result
     }
@@ -563,6 +671,18 @@ impl Renderer {
             )));
         }
         let d = &self.ctx.shared.device;
+        if let Some([x, y, width, height]) = r.viewports[view] {
+            let viewport = vk::Viewport {
+                x,
+                y,
+                width,
+                height,
+                min_depth: 0.0,
+                max_depth: 1.0,
+            };
+            // SAFETY: the caller's contract for `cmd`.
+            unsafe { d.cmd_set_viewport(cmd, 0, &[viewport]) };
+        }
         for p in &r.prepared[view * r.instances..][..r.instances] {
             // SAFETY: the caller's contract for `cmd`; the sets and the vertex buffer live in
             // `self`, which outlives the execution.
@@ -590,7 +710,7 @@ impl Renderer {
     ) -> Result<Frame, Error> {
         self.offscreen(
             &self.pipeline,
-            self.options.color_format,
+            self.options.target.color_format,
             width,
             height,
             view_proj,
@@ -687,7 +807,7 @@ impl Renderer {
         let vs = compile(src, vs, Stage::Vertex)?;
         let target = PassTarget::Offscreen {
             color: format.vk(),
-            depth: self.options.depth_format,
+            depth: self.options.target.depth_format,
         };
         // The render's state but no blending: the queries are data.
         let state = RasterState {
@@ -719,14 +839,14 @@ impl Renderer {
                 index: 0,
             });
         }
-        if self.options.sample_count != 1 {
+        if self.options.target.sample_count != 1 {
             return Err(Error::Unsupported(format!(
                 "offscreen renders with {} samples (they are single-sampled; record into a \
                  multisampled render pass: Renderer::set_render_pass)",
-                self.options.sample_count
+                self.options.target.sample_count
             )));
         }
-        let depth_format = match self.options.depth_format {
+        let depth_format = match self.options.target.depth_format {
             None => None,
             Some(vk::Format::D32_SFLOAT) => Some(vk::Format::D32_SFLOAT),
             Some(f) => {

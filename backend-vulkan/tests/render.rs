@@ -10,7 +10,7 @@ use meshcolors::{Error, Filter, MeshColors, MipChain, Resolution, TexelFormat, T
 use meshcolors_cpu::TextureUnitSampler;
 use meshcolors_cpu::raster::rasterize;
 use meshcolors_cpu::render_split::{self, Split};
-use meshcolors_vulkan::{ColorFormat, GpuPath, RenderOptions, Renderer};
+use meshcolors_vulkan::{ColorFormat, GpuPath, RenderOptions, RenderTarget, Renderer};
 use scene::{Rng, colored_sphere};
 
 /// One triangle in the `z = 0.5` plane under an identity camera: every pixel's barycentrics
@@ -134,7 +134,10 @@ fn sphere_renders_and_bad_input_is_typed() {
         let proj = Mat4::perspective_rh(0.8, 1.0, 0.1, 10.0);
         let view = Mat4::look_at_rh(Vec3::new(0.0, 0.0, 3.0), Vec3::ZERO, Vec3::Y);
         let opts = RenderOptions {
-            color_format: ColorFormat::Rgba8Unorm,
+            target: RenderTarget {
+                color_format: ColorFormat::Rgba8Unorm,
+                ..RenderTarget::default()
+            },
             ..RenderOptions::default()
         };
         let rend = Renderer::new(ctx, &chain, &v, opts).unwrap();
@@ -181,7 +184,7 @@ fn rendered_colors_are_the_cpu_filter_of_the_renders_own_queries() {
             for f in Filter::ALL {
                 let o = RenderOptions {
                     filter: f,
-                    color_format: ColorFormat::Rgba32Float,
+                    target: RenderTarget::default(),
                     ..RenderOptions::default()
                 };
                 let r = Renderer::new(ctx, &chain, &TRI, o).unwrap();

@@ -9,7 +9,7 @@ use meshcolors::{Color, Error, MipChain};
 use super::common::with_context;
 use super::scene::colored_sphere;
 use crate::memory::Image;
-use crate::{ColorFormat, GpuContext, RenderOptions, Renderer};
+use crate::{GpuContext, Instance, RenderOptions, RenderTarget, Renderer, View};
 
 const W: u32 = 64;
 const H: u32 = 48;
@@ -60,22 +60,22 @@ fn render_pass(ctx: &GpuContext, samples: vk::SampleCountFlags) -> vk::RenderPas
     unsafe { ctx.device().create_render_pass(&info, None) }.expect("render pass")
 }
 
-fn cameras() -> [Mat4; 2] {
+fn cameras() -> [View; 2] {
     let proj = Mat4::perspective_rh(0.9, (W / 2) as f32 / H as f32, 0.1, 20.0);
     [
-        proj * Mat4::look_at_rh(Vec3::new(0.0, 0.0, 5.0), Vec3::ZERO, Vec3::Y),
-        proj * Mat4::look_at_rh(Vec3::new(0.8, 1.5, 4.5), Vec3::ZERO, Vec3::Y),
+        View::new(proj * Mat4::look_at_rh(Vec3::new(0.0, 0.0, 5.0), Vec3::ZERO, Vec3::Y)),
+        View::new(proj * Mat4::look_at_rh(Vec3::new(0.8, 1.5, 4.5), Vec3::ZERO, Vec3::Y)),
     ]
 }
 
-fn instances() -> [Mat4; 2] {
+fn instances() -> [Instance; 2] {
     [
-        Mat4::from_translation(Vec3::new(-1.1, 0.0, 0.0)),
-        Mat4::from_scale_rotation_translation(
+        Instance::new(Mat4::from_translation(Vec3::new(-1.1, 0.0, 0.0))),
+        Instance::new(Mat4::from_scale_rotation_translation(
             Vec3::splat(0.6),
             glam::Quat::from_rotation_z(0.7),
             Vec3::new(1.2, 0.1, -0.5),
-        ),
+        )),
     ]
 }
 
@@ -182,7 +182,6 @@ fn recorded_views_and_instances_are_the_offscreen_renders() {
         |ctx| {
             let (positions, chain) = sphere();
             let options = RenderOptions {
-                color_format: ColorFormat::Rgba32Float,
                 ..RenderOptions::default()
             };
             let mut renderer = Renderer::new(ctx, &chain, &positions, options).unwrap();
@@ -202,7 +201,7 @@ fn recorded_views_and_instances_are_the_offscreen_renders() {
                     .iter()
                     .map(|m| {
                         renderer
-                            .render_offscreen(W, H, *camera * *m, CLEAR)
+                            .render_offscreen(W, H, camera.view_proj * m.model, CLEAR)
                             .unwrap()
                     })
                     .collect();
@@ -258,7 +257,7 @@ fn recording_errors_are_typed() {
         // is valid.
         unsafe {
             let e = renderer
-                .prepare(&[Mat4::IDENTITY], &[Mat4::IDENTITY])
+                .prepare(&[View::new(Mat4::IDENTITY)], &[Instance::IDENTITY])
                 .unwrap_err();
             assert!(matches!(e, Error::Unsupported(_)), "{e}");
             let e = renderer.record(vk::CommandBuffer::null(), 0).unwrap_err();
@@ -266,26 +265,28 @@ fn recording_errors_are_typed() {
             let pass = render_pass(ctx, vk::SampleCountFlags::TYPE_1);
             renderer.set_render_pass(pass, 0).unwrap();
             let nan = Mat4::from_cols_array(&[f32::NAN; 16]);
-            let e = renderer.prepare(&[Mat4::IDENTITY], &[nan]).unwrap_err();
-            assert!(
-                matches!(e, Error::NonFinite { index: 1, .. }),
-                "{e}: the instance after the one view"
-            );
+            let e = renderer
+                .prepare(&[View::new(Mat4::IDENTITY)], &[Instance::new(nan)])
+                .unwrap_err();
+            assert!(matches!(e, Error::NonFinite { index: 0, .. }), "{e}");
+            let off = View::new(Mat4::IDENTITY).with_viewport(0.0, f32::NAN, 8.0, 8.0);
+            let e = renderer.prepare(&[View::new(Mat4::IDENTITY), off], &[Instance::IDENTITY]);
+            assert!(matches!(e, Err(Error::NonFinite { index: 1, .. })), "{e:?}");
             renderer
-                .prepare(&[Mat4::IDENTITY], &[Mat4::IDENTITY])
+                .prepare(&[View::new(Mat4::IDENTITY)], &[Instance::IDENTITY])
                 .unwrap();
             let e = renderer.record(vk::CommandBuffer::null(), 1).unwrap_err();
             assert!(matches!(e, Error::Backend(_)), "{e}");
             ctx.device().destroy_render_pass(pass, None);
         }
         let three = RenderOptions {
-            sample_count: 3,
+            target: RenderTarget::default().with_samples(3),
             ..RenderOptions::default()
         };
         let e = Renderer::new(ctx, &chain, &positions, three).unwrap_err();
         assert!(matches!(e, Error::Unsupported(_)), "{e}");
         let four = RenderOptions {
-            sample_count: 4,
+            target: RenderTarget::default().with_samples(4),
             ..RenderOptions::default()
         };
         // Four samples: every Vulkan device has them for color and depth attachments.

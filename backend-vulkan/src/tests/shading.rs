@@ -13,8 +13,8 @@ use crate::memory::{Buffer, Image, Location};
 use crate::pipeline::{Bind, GraphicsPipeline, PassTarget, RasterState, Resource};
 use crate::shader::{Spirv, Stage, compile};
 use crate::{
-    ColorFormat, ExactShading, GpuContext, GpuPath, HardwareOptions, HardwareShading,
-    RenderOptions, Renderer, ShadingOptions, compile_wgsl,
+    ExactShading, GpuContext, GpuPath, HardwareOptions, HardwareShading, RenderOptions, Renderer,
+    ShadingOptions, compile_wgsl,
 };
 
 const W: u32 = 96;
@@ -213,7 +213,6 @@ fn exact_library_in_a_callers_shader_is_fs_exact_and_the_cpu() {
                     &positions,
                     RenderOptions {
                         filter,
-                        color_format: ColorFormat::Rgba32Float,
                         ..RenderOptions::default()
                     },
                 )
@@ -280,7 +279,6 @@ fn hardware_library_in_a_callers_shader_is_fs_hw() {
                     path: GpuPath::Hardware(format),
                     filter,
                     hardware: hw,
-                    color_format: ColorFormat::Rgba32Float,
                     ..RenderOptions::default()
                 },
             )
