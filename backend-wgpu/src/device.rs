@@ -65,6 +65,92 @@ pub(crate) struct WgpuPipeline {
     layout: wgpu::BindGroupLayout,
 }
 
+/// The [`DeviceLimits`] of wgpu's `limits`.
+pub(crate) fn device_limits(l: &wgpu::Limits) -> DeviceLimits {
+    DeviceLimits {
+        max_storage_binding: l.max_storage_buffer_binding_size,
+        max_buffer: l.max_buffer_size,
+        max_workgroups: l.max_compute_workgroups_per_dimension,
+        max_texture_dimension: l.max_texture_dimension_2d,
+        max_texture_layers: l.max_texture_array_layers,
+    }
+}
+
+/// [`GpuDevice::texture`] on a bare device and queue (call inside an error scope): the texture
+/// of `desc`, each of `uploads` written from `layout` level by level (only one level's bytes
+/// are held at a time), and its view.
+pub(crate) fn layout_texture(
+    device: &wgpu::Device,
+    queue: &wgpu::Queue,
+    label: &str,
+    desc: &TextureDesc,
+    layout: &TextureLayout,
+    uploads: &[LevelUpload],
+) -> Result<WgpuTexture, Error> {
+    let [width, height] = desc.size;
+    // On GL a square array of a multiple of six layers is a cube map: one more, unused layer
+    // keeps it an array.
+    let cube_guess = desc.array
+        && device.adapter_info().backend == wgpu::Backend::Gl
+        && desc.layers.is_multiple_of(6)
+        && width == height;
+    let texture = device.create_texture(&wgpu::TextureDescriptor {
+        label: Some(label),
+        size: wgpu::Extent3d {
+            width,
+            height,
+            depth_or_array_layers: desc.layers + u32::from(cube_guess),
+        },
+        mip_level_count: desc.mips,
+        sample_count: 1,
+        dimension: wgpu::TextureDimension::D2,
+        format: wgpu_format(desc.format),
+        usage: wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_DST,
+        view_formats: &[],
+    });
+    for u in uploads {
+        let Some(data) = layout.level_bytes(u.page, u.level)? else {
+            continue;
+        };
+        queue.write_texture(
+            wgpu::TexelCopyTextureInfo {
+                texture: &texture,
+                mip_level: u.mip,
+                origin: wgpu::Origin3d {
+                    x: u.offset[0],
+                    y: u.offset[1],
+                    z: u.page,
+                },
+                aspect: wgpu::TextureAspect::All,
+            },
+            &data,
+            wgpu::TexelCopyBufferLayout {
+                offset: 0,
+                bytes_per_row: Some(u.extent[0] * desc.format.bytes_per_texel()),
+                rows_per_image: Some(u.extent[1]),
+            },
+            wgpu::Extent3d {
+                width: u.extent[0],
+                height: u.extent[1],
+                depth_or_array_layers: 1,
+            },
+        );
+    }
+    let view = texture.create_view(&wgpu::TextureViewDescriptor {
+        dimension: Some(if desc.array {
+            wgpu::TextureViewDimension::D2Array
+        } else {
+            wgpu::TextureViewDimension::D2
+        }),
+        array_layer_count: Some(desc.layers),
+        ..Default::default()
+    });
+    Ok(WgpuTexture {
+        _texture: texture,
+        view,
+    })
+}
+
 fn layout_entry(binding: u32, kind: BindingKind) -> wgpu::BindGroupLayoutEntry {
     use wgpu::BufferBindingType as B;
     let c = wgpu::ShaderStages::COMPUTE;
@@ -112,14 +198,7 @@ impl GpuDevice for WgpuDevice {
     }
 
     fn limits(&self) -> DeviceLimits {
-        let l = self.ctx.limits();
-        DeviceLimits {
-            max_storage_binding: l.max_storage_buffer_binding_size,
-            max_buffer: l.max_buffer_size,
-            max_workgroups: l.max_compute_workgroups_per_dimension,
-            max_texture_dimension: l.max_texture_dimension_2d,
-            max_texture_layers: l.max_texture_array_layers,
-        }
+        device_limits(self.ctx.limits())
     }
 
     fn filter_precision(&self) -> Option<FilterPrecision> {
@@ -207,75 +286,10 @@ impl GpuDevice for WgpuDevice {
         uploads: &[LevelUpload],
     ) -> Result<WgpuTexture, Error> {
         let ctx = &self.ctx;
-        let [width, height] = desc.size;
-        // On GL a square array of a multiple of six layers is a cube map: one more, unused
-        // layer keeps it an array.
-        let cube_guess = desc.array
-            && ctx.adapter_info().backend == wgpu::Backend::Gl
-            && desc.layers.is_multiple_of(6)
-            && width == height;
-        let layers = desc.layers + u32::from(cube_guess);
-        let texture = ctx
-            .scoped_async(label, || {
-                // Level by level: only one level's bytes are held at a time.
-                let texture = ctx.device().create_texture(&wgpu::TextureDescriptor {
-                    label: Some(label),
-                    size: wgpu::Extent3d {
-                        width,
-                        height,
-                        depth_or_array_layers: layers,
-                    },
-                    mip_level_count: desc.mips,
-                    sample_count: 1,
-                    dimension: wgpu::TextureDimension::D2,
-                    format: wgpu_format(desc.format),
-                    usage: wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_DST,
-                    view_formats: &[],
-                });
-                for u in uploads {
-                    let Some(data) = layout.level_bytes(u.page, u.level)? else {
-                        continue;
-                    };
-                    ctx.queue().write_texture(
-                        wgpu::TexelCopyTextureInfo {
-                            texture: &texture,
-                            mip_level: u.mip,
-                            origin: wgpu::Origin3d {
-                                x: u.offset[0],
-                                y: u.offset[1],
-                                z: u.page,
-                            },
-                            aspect: wgpu::TextureAspect::All,
-                        },
-                        &data,
-                        wgpu::TexelCopyBufferLayout {
-                            offset: 0,
-                            bytes_per_row: Some(u.extent[0] * desc.format.bytes_per_texel()),
-                            rows_per_image: Some(u.extent[1]),
-                        },
-                        wgpu::Extent3d {
-                            width: u.extent[0],
-                            height: u.extent[1],
-                            depth_or_array_layers: 1,
-                        },
-                    );
-                }
-                Ok::<_, Error>(texture)
-            })
-            .await??;
-        let view = texture.create_view(&wgpu::TextureViewDescriptor {
-            dimension: Some(if desc.array {
-                wgpu::TextureViewDimension::D2Array
-            } else {
-                wgpu::TextureViewDimension::D2
-            }),
-            array_layer_count: Some(desc.layers),
-            ..Default::default()
-        });
-        Ok(WgpuTexture {
-            _texture: texture,
-            view,
+        ctx.scoped_async(label, || {
+            layout_texture(ctx.device(), ctx.queue(), label, desc, layout, uploads)
         })
+        .await?
     }
 
     async fn sampler(&self, filter: SamplerFilter) -> Result<wgpu::Sampler, Error> {

@@ -14,17 +14,18 @@
 //! - Without mips only the levels that are some face's finest are uploaded (a texture of just
 //!   that rectangle when all faces share one resolution).
 //! - The upload (`HwData::upload`) takes a bare device and queue and its own error scopes, so
-//!   that [`crate::HardwareShading`] builds the same texture on a caller's device as the
-//!   sampler and renderer build on a [`GpuContext`].
+//!   that [`crate::HardwareShading`] and the renderer build on a caller's device the same
+//!   texture as the sampler ([`meshcolors_gpu::HardwareData`]): both start from the shared
+//!   [`HardwareLayout`] and write it with `device.rs`'s `layout_texture`.
 
 use meshcolors::layout::TextureLayout;
 use meshcolors::{Error, Filter, FilterPrecision, MipChain, TexelFormat};
-use meshcolors_gpu::{HardwarePlan, HwParams, LevelEntry, MAX_LEVELS};
+use meshcolors_gpu::{GpuDevice, HardwareLayout, HwParams, LevelEntry, MAX_LEVELS};
 
 use crate::GpuContext;
 use crate::context::{buffer_with_data, error_scoped};
+use crate::device::{WgpuDevice, device_limits, layout_texture};
 use crate::software::buffer_entry;
-use crate::{check_buffer_size, check_texture_size};
 
 /// How the hardware path lays the colors out; shared with the Vulkan backend.
 pub use meshcolors_gpu::HardwareOptions;
@@ -152,23 +153,20 @@ impl HwData {
             mips,
             anisotropy,
         } = req;
-        let limits = &device.limits();
-        let layout = options.build_layout(
+        let HardwareLayout {
+            layout,
+            plan,
+            texture: desc,
+            frame_bytes,
+        } = HardwareLayout::new(
+            &device_limits(&device.limits()),
+            WgpuDevice::NAMES.layers,
+            WgpuDevice::ONE_LAYER_AS_2D,
             chain,
             format,
-            limits.max_texture_dimension_2d,
-            limits.max_texture_array_layers,
-            "texture array layers (layout pages)",
-        )?;
-        let pages = layout.page_count();
-        let plan = HardwarePlan::new(
-            chain,
-            &layout,
+            options,
             mips,
-            options.pow2_extent,
-            limits.max_texture_dimension_2d,
-        );
-        let size = plan.size;
+        )?;
         if anisotropy > 1 && plan.mip_count != 1 {
             // The anisotropic sampler picks and blends hardware mips from the derivatives:
             // only a layout of one mip (tight levels) leaves the level to the shader.
@@ -178,63 +176,10 @@ impl HwData {
                 plan.mip_count
             )));
         }
-        check_texture_size(limits, "mesh-color layout texture", size[0], size[1])?;
-        let frame_bytes = std::mem::size_of_val(layout.frames()) as u64;
-        check_buffer_size(limits, "face frames (bytes)", frame_bytes, true)?;
-        // A one-page atlas is bound as a plain 2D texture (`shaders::hardware_single_page`):
-        // wgpu's GL backend makes a one-layer texture a `TEXTURE_2D`, which a 2D-array view
-        // cannot read. For the same reason, on GL a square array of a multiple of six layers
-        // (a cube map there) gets one more, unused layer.
-        let single_page = pages == 1;
-        let cube_guess = device.adapter_info().backend == wgpu::Backend::Gl
-            && pages % 6 == 0
-            && size[0] == size[1];
-        let layers = pages + u32::from(cube_guess);
         let (texture, frames, sampler) = error_scoped(device, "hardware layout upload", || {
-            // Level by level: only one level's bytes are held at a time.
-            let d = device;
-            let texture = d.create_texture(&wgpu::TextureDescriptor {
-                label: Some("meshcolors layout"),
-                size: wgpu::Extent3d {
-                    width: size[0],
-                    height: size[1],
-                    depth_or_array_layers: layers,
-                },
-                mip_level_count: plan.mip_count,
-                sample_count: 1,
-                dimension: wgpu::TextureDimension::D2,
-                format: wgpu_format(format),
-                usage: wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_DST,
-                view_formats: &[],
-            });
-            for u in plan.uploads(&layout) {
-                let Some(data) = layout.level_bytes(u.page, u.level)? else {
-                    continue;
-                };
-                queue.write_texture(
-                    wgpu::TexelCopyTextureInfo {
-                        texture: &texture,
-                        mip_level: u.mip,
-                        origin: wgpu::Origin3d {
-                            x: u.offset[0],
-                            y: u.offset[1],
-                            z: u.page,
-                        },
-                        aspect: wgpu::TextureAspect::All,
-                    },
-                    &data,
-                    wgpu::TexelCopyBufferLayout {
-                        offset: 0,
-                        bytes_per_row: Some(u.extent[0] * format.bytes_per_texel()),
-                        rows_per_image: Some(u.extent[1]),
-                    },
-                    wgpu::Extent3d {
-                        width: u.extent[0],
-                        height: u.extent[1],
-                        depth_or_array_layers: 1,
-                    },
-                );
-            }
+            let uploads = plan.uploads(&layout);
+            let texture =
+                layout_texture(device, queue, "meshcolors layout", &desc, &layout, &uploads)?;
             let frames = buffer_with_data(
                 device,
                 queue,
@@ -244,7 +189,7 @@ impl HwData {
             );
             // Anisotropic: wgpu requires every filter linear with a clamp above 1 (one
             // mip, so the mip filter changes nothing).
-            let sampler = d.create_sampler(&wgpu::SamplerDescriptor {
+            let sampler = device.create_sampler(&wgpu::SamplerDescriptor {
                 label: Some("meshcolors layout sampler"),
                 address_mode_u: wgpu::AddressMode::ClampToEdge,
                 address_mode_v: wgpu::AddressMode::ClampToEdge,
@@ -262,20 +207,15 @@ impl HwData {
             Ok::<_, Error>((texture, frames, sampler))
         })
         .await??;
-        let view = texture.create_view(&wgpu::TextureViewDescriptor {
-            dimension: Some(view_dimension(single_page)),
-            array_layer_count: Some(pages),
-            ..Default::default()
-        });
         Ok(HwData {
             layout,
-            _texture: texture,
-            view,
+            _texture: texture._texture,
+            view: texture.view,
             sampler,
             frames,
             levels: plan.levels,
             bytes: plan.texel_bytes + frame_bytes,
-            single_page,
+            single_page: !desc.array,
             mips,
         })
     }

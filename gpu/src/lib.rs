@@ -50,7 +50,7 @@ pub use device::{BlockingDevice, GpuDevice};
 pub use frame::{CoordFrame, Frame, QueryFrame, ReadbackFormat};
 pub use options::{GpuPath, HardwareOptions, SamplerOptions};
 pub use plan::{HardwarePlan, LevelUpload, check_levels, chunk_capacity, finite_lods};
-pub use sampler::{ExactData, GpuSampler, HardwareData, capabilities_for};
+pub use sampler::{ExactData, GpuSampler, HardwareData, HardwareLayout, capabilities_for};
 
 /// The core crate this one is built on, so a user names one version.
 pub use meshcolors;

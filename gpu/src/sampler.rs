@@ -115,28 +115,46 @@ pub struct HardwareData<D: GpuDevice> {
     pub options: HardwareOptions,
 }
 
-impl<D: GpuDevice> HardwareData<D> {
-    /// Lays `chain` out in `format` by `options` within the device's limits and uploads it
-    /// ([`HardwarePlan`]: all levels with `mips`, else each face's finest).
+/// What the hardware path puts on a device for a chain, planned within the device's limits
+/// before anything is created: the layout, its [`HardwarePlan`], the texture's description and
+/// the frame table's size. [`HardwareData::upload`] creates what it describes; a backend that
+/// uploads without a [`GpuDevice`] (wgpu on a caller's device) starts from it too.
+#[derive(Debug, Clone)]
+pub struct HardwareLayout {
+    /// The layout.
+    pub layout: TextureLayout,
+    /// Its upload plan.
+    pub plan: HardwarePlan,
+    /// The texture to create ([`TextureDesc::array`] false for a single page bound as 2D).
+    pub texture: TextureDesc,
+    /// Bytes of the face frames.
+    pub frame_bytes: u64,
+}
+
+impl HardwareLayout {
+    /// Lays `chain` out in `format` by `options` within `limits` (`layers_what` names the
+    /// layer limit in its error, [`DeviceNames::layers`](crate::device::DeviceNames)), with
+    /// all levels when `mips`, else each face's finest; a single page is bound as a plain 2D
+    /// texture when `one_layer_as_2d` ([`GpuDevice::ONE_LAYER_AS_2D`]). The format's
+    /// filterability is the caller's to check.
     ///
-    /// Errors: [`Error::Unsupported`] when the device cannot filter `format`,
-    /// [`Error::TooLarge`] past the texture or buffer limits, [`Error::Backend`] for device
-    /// failures.
-    pub async fn upload(
-        device: &D,
+    /// Errors: [`Error::TooLarge`] past the texture or buffer limits (and those of
+    /// [`HardwareOptions::build_layout`]).
+    pub fn new(
+        limits: &DeviceLimits,
+        layers_what: &'static str,
+        one_layer_as_2d: bool,
         chain: &MipChain,
         format: TexelFormat,
         options: HardwareOptions,
         mips: bool,
     ) -> Result<Self, Error> {
-        device.check_filterable(format)?;
-        let limits = device.limits();
         let layout = options.build_layout(
             chain,
             format,
             limits.max_texture_dimension,
             limits.max_texture_layers,
-            D::NAMES.layers,
+            layers_what,
         )?;
         let pages = layout.page_count();
         let plan = HardwarePlan::new(
@@ -150,14 +168,51 @@ impl<D: GpuDevice> HardwareData<D> {
         limits.check_texture("mesh-color layout texture", size[0], size[1])?;
         let frame_bytes = core::mem::size_of_val(layout.frames()) as u64;
         limits.check_buffer("face frames (bytes)", frame_bytes, true)?;
-        let single_page = D::ONE_LAYER_AS_2D && pages == 1;
-        let desc = TextureDesc {
+        let texture = TextureDesc {
             format,
             size,
             layers: pages,
             mips: plan.mip_count,
-            array: !single_page,
+            array: !(one_layer_as_2d && pages == 1),
         };
+        Ok(HardwareLayout {
+            layout,
+            plan,
+            texture,
+            frame_bytes,
+        })
+    }
+}
+
+impl<D: GpuDevice> HardwareData<D> {
+    /// Lays `chain` out in `format` by `options` within the device's limits
+    /// ([`HardwareLayout::new`]) and uploads it.
+    ///
+    /// Errors: [`Error::Unsupported`] when the device cannot filter `format`,
+    /// [`Error::TooLarge`] past the texture or buffer limits, [`Error::Backend`] for device
+    /// failures.
+    pub async fn upload(
+        device: &D,
+        chain: &MipChain,
+        format: TexelFormat,
+        options: HardwareOptions,
+        mips: bool,
+    ) -> Result<Self, Error> {
+        device.check_filterable(format)?;
+        let HardwareLayout {
+            layout,
+            plan,
+            texture: desc,
+            frame_bytes,
+        } = HardwareLayout::new(
+            &device.limits(),
+            D::NAMES.layers,
+            D::ONE_LAYER_AS_2D,
+            chain,
+            format,
+            options,
+            mips,
+        )?;
         let texture = device
             .texture("meshcolors layout", &desc, &layout, &plan.uploads(&layout))
             .await?;
@@ -175,9 +230,9 @@ impl<D: GpuDevice> HardwareData<D> {
             levels: plan.levels,
             bytes: plan.texel_bytes + frame_bytes,
             allocated: plan.allocated_bytes + frame_bytes,
-            size,
+            size: plan.size,
             mip_count: plan.mip_count,
-            single_page,
+            single_page: !desc.array,
             mips,
             format,
             options,
