@@ -597,7 +597,7 @@ impl GpuContext {
     /// Records commands with `record`, submits them and waits for completion. One submission
     /// at a time per context (the command pool and queue are behind one lock): `record` must
     /// not submit itself (it would wait on the lock it runs under).
-    pub fn submit<R>(
+    pub(crate) fn submit<R>(
         &self,
         record: impl FnOnce(vk::CommandBuffer) -> Result<R, Error>,
     ) -> Result<R, Error> {

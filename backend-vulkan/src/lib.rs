@@ -1,9 +1,20 @@
 //! Vulkan backend for mesh colors, on [`ash`].
 //!
-//! It creates its own headless instance and device ([`GpuContext::headless`]) or wraps the caller's
-//! ([`GpuContext::from_raw`]), and runs the workspace's one set of WGSL shaders, translated to
-//! SPIR-V by naga at run time ([`shader::compile`]), with descriptor layouts taken from the
-//! shaders' own `@group`/`@binding` declarations.
+//! It creates its own headless instance and device ([`GpuContext::headless`]) or wraps the
+//! caller's ([`GpuContext::from_raw`]), and runs the workspace's one set of WGSL shaders,
+//! translated to SPIR-V by naga at run time, with descriptor layouts taken from the shaders'
+//! own `@group`/`@binding` declarations.
+//!
+//! # Public API
+//! - The context: [`GpuContext`] ([`HeadlessOptions`], [`GpuContext::from_raw`] with
+//!   [`RawHandles`], [`GpuContext::describe`], validation: [`Validation`], [`ValidationLog`]).
+//! - The sampler: [`VulkanSampler`] ([`SamplerOptions`], [`GpuPath`], [`HardwareOptions`]).
+//! - The renderer: [`Renderer`] ([`RenderOptions`], [`RenderTarget`], [`View`],
+//!   [`Instance`]), recorded into the caller's command buffer or offscreen with readbacks
+//!   ([`Frame`], [`QueryFrame`], [`CoordFrame`], shared with the wgpu backend).
+//! - Mesh colors in the caller's own shaders: [`ExactShading`], [`HardwareShading`]
+//!   ([`ShadingOptions`]), whose WGSL [`compile_wgsl`] translates.
+//! - [`ash`], re-exported: the version this crate's handles belong to.
 //!
 //! # Usage
 //! ```no_run
@@ -50,14 +61,15 @@
 //!   format the device can filter (`SAMPLED_IMAGE_FILTER_LINEAR`; others are
 //!   [`Error::Unsupported`]). The hardware path reports `subTexelPrecisionBits` and
 //!   `mipmapPrecisionBits` in [`meshcolors::Capabilities::precision`].
-//! - [`Renderer`]: offscreen rendering of either path (`vs_exact`/`fs_exact`,
-//!   `vs_hw`/`fs_hw`) with readback ([`Frame`]).
-//! - Infrastructure for other kernels: [`Buffer`], [`Image`], [`TextureSampler`],
-//!   [`ComputePipeline`], [`GraphicsPipeline`], with layouts reflected from WGSL.
-//! - One allocation per buffer or image (no sub-allocator); every submission waits for
-//!   completion (no overlap of upload, dispatch and readback); one queue. The dense lattice
-//!   and the hardware level table are built here the same way the wgpu backend builds them
-//!   (the WGSL headers are the contract); they are not yet shared code.
+//! - [`Renderer`]: either path (`vs_exact`/`fs_exact`, `vs_hw`/`fs_hw`), recorded into the
+//!   caller's render pass ([`Renderer::record`]; several views and instances per frame, any
+//!   sample count the device has) or offscreen with readback (single-sampled).
+//! - [`ExactShading`] / [`HardwareShading`]: the filter libraries' descriptor sets at the
+//!   caller's set index, bit-equal to `fs_exact` / `fs_hw` in the caller's shader.
+//! - The device layer underneath (buffers, images, samplers, pipelines with layouts reflected
+//!   from WGSL) is private: one allocation per buffer or image (no sub-allocator); every
+//!   submission of this crate waits for completion; one queue. No dynamic rendering (the
+//!   renderer needs a `VkRenderPass`).
 //!
 //! [`Error::TooLarge`]: meshcolors::Error::TooLarge
 //! [`Error::Unsupported`]: meshcolors::Error::Unsupported
@@ -74,7 +86,7 @@ mod memory;
 mod pipeline;
 mod render;
 mod sampler;
-pub mod shader;
+mod shader;
 mod shading;
 #[cfg(test)]
 mod tests;
@@ -89,8 +101,6 @@ pub use context::{
     VALIDATION_LAYER, Validation, ValidationLog, ValidationMessage,
 };
 pub use hardware::{HardwareOptions, check_filterable, filterable_formats};
-pub use memory::{Buffer, Image, ImageDesc, Location, Region, TextureSampler};
-pub use pipeline::{Bind, ComputePipeline, GraphicsPipeline, Resource, TargetDesc};
 pub use meshcolors_gpu::{CoordFrame, Frame, QueryFrame};
 pub use render::{
     ColorFormat, Instance, MAX_ANISOTROPY, RenderOptions, RenderTarget, Renderer, View,
@@ -99,3 +109,7 @@ pub use render::{
 pub use sampler::{GpuPath, SamplerOptions, VulkanSampler};
 pub use shader::compile_wgsl;
 pub use shading::{ExactShading, HardwareShading, ShadingOptions};
+
+// The device layer, for the crate's own modules.
+pub(crate) use memory::{Buffer, Image, ImageDesc, Location, Region, TextureSampler};
+pub(crate) use pipeline::{Bind, ComputePipeline, GraphicsPipeline, Resource};

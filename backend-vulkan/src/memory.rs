@@ -18,7 +18,7 @@ use crate::conv::{vk_err, vk_result};
 
 /// Where a buffer's memory lives.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Location {
+pub(crate) enum Location {
     /// Host-visible and coherent: written and read by mapping.
     Host,
     /// Device-local when the device has such memory that is not host-visible; filled and read
@@ -87,7 +87,7 @@ fn allocate(
 
 /// A buffer and its memory, destroyed on drop.
 #[derive(Debug)]
-pub struct Buffer {
+pub(crate) struct Buffer {
     sh: Arc<Shared>,
     pub(crate) raw: vk::Buffer,
     memory: vk::DeviceMemory,
@@ -100,7 +100,7 @@ impl Buffer {
     /// A buffer of `size` bytes (at least 1) for `usage`. Errors: [`Error::TooLarge`] when the
     /// size exceeds the memory heap (or, for storage buffers, `maxStorageBufferRange`),
     /// [`Error::Backend`] when Vulkan fails (out of memory included).
-    pub fn new(
+    pub(crate) fn new(
         ctx: &GpuContext,
         size: u64,
         usage: vk::BufferUsageFlags,
@@ -176,7 +176,7 @@ impl Buffer {
     }
 
     /// A buffer holding `data`.
-    pub fn with_data(
+    pub(crate) fn with_data(
         ctx: &GpuContext,
         data: &[u8],
         usage: vk::BufferUsageFlags,
@@ -185,16 +185,6 @@ impl Buffer {
         let b = Buffer::new(ctx, data.len() as u64, usage, location)?;
         b.write(ctx, 0, data)?;
         Ok(b)
-    }
-
-    /// Its size in bytes.
-    pub fn size(&self) -> u64 {
-        self.size
-    }
-
-    /// The raw handle (owned by this object).
-    pub fn raw(&self) -> vk::Buffer {
-        self.raw
     }
 
     fn check_range(&self, offset: u64, len: usize) -> Result<(), Error> {
@@ -211,7 +201,7 @@ impl Buffer {
 
     /// Writes `data` at `offset`, through a staging buffer when the memory is not mappable.
     /// The caller must not have GPU work using the range in flight (every submit here waits).
-    pub fn write(&self, ctx: &GpuContext, offset: u64, data: &[u8]) -> Result<(), Error> {
+    pub(crate) fn write(&self, ctx: &GpuContext, offset: u64, data: &[u8]) -> Result<(), Error> {
         self.check_range(offset, data.len())?;
         if data.is_empty() {
             return Ok(());
@@ -250,7 +240,7 @@ impl Buffer {
     }
 
     /// Reads `out.len()` bytes from `offset`.
-    pub fn read(&self, ctx: &GpuContext, offset: u64, out: &mut [u8]) -> Result<(), Error> {
+    pub(crate) fn read(&self, ctx: &GpuContext, offset: u64, out: &mut [u8]) -> Result<(), Error> {
         self.check_range(offset, out.len())?;
         if out.is_empty() {
             return Ok(());
@@ -306,7 +296,7 @@ impl Drop for Buffer {
 /// A 2D image (one mip level, one layer, optimal tiling), its memory and a view; destroyed on
 /// drop. It is kept in `SHADER_READ_ONLY_OPTIMAL` (sampled images) or `GENERAL` between uses.
 #[derive(Debug)]
-pub struct Image {
+pub(crate) struct Image {
     sh: Arc<Shared>,
     pub(crate) raw: vk::Image,
     pub(crate) view: vk::ImageView,
@@ -322,36 +312,36 @@ pub struct Image {
 
 /// How to create an [`Image`] with layers or mip levels ([`Image::with_desc`]).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub struct ImageDesc {
+pub(crate) struct ImageDesc {
     /// Width of mip 0.
-    pub width: u32,
+    pub(crate) width: u32,
     /// Height of mip 0.
-    pub height: u32,
+    pub(crate) height: u32,
     /// Array layers.
-    pub layers: u32,
+    pub(crate) layers: u32,
     /// Mip levels.
-    pub mips: u32,
+    pub(crate) mips: u32,
     /// The format.
-    pub format: vk::Format,
+    pub(crate) format: vk::Format,
     /// The usage.
-    pub usage: vk::ImageUsageFlags,
+    pub(crate) usage: vk::ImageUsageFlags,
     /// View it as a 2D array (`texture_2d_array`) rather than a 2D image.
-    pub array_view: bool,
+    pub(crate) array_view: bool,
 }
 
 /// One rectangle to upload with [`Image::upload_regions`].
 #[derive(Debug, Clone, Copy)]
-pub struct Region<'a> {
+pub(crate) struct Region<'a> {
     /// The mip level.
-    pub mip: u32,
+    pub(crate) mip: u32,
     /// The array layer.
-    pub layer: u32,
+    pub(crate) layer: u32,
     /// Texel offset in the mip.
-    pub offset: [u32; 2],
+    pub(crate) offset: [u32; 2],
     /// Width and height.
-    pub extent: [u32; 2],
+    pub(crate) extent: [u32; 2],
     /// Tightly packed texels, `extent[0] * extent[1]` of them.
-    pub data: &'a [u8],
+    pub(crate) data: &'a [u8],
 }
 
 /// Bytes per texel of the formats this crate reads and writes.
@@ -368,7 +358,7 @@ impl Image {
     /// A `width x height` image of `format` for `usage`. Errors: [`Error::TooLarge`] past
     /// `maxImageDimension2D`, [`Error::Unsupported`] when the format lacks a feature `usage`
     /// needs, [`Error::Backend`] on Vulkan failure.
-    pub fn new(
+    pub(crate) fn new(
         ctx: &GpuContext,
         width: u32,
         height: u32,
@@ -391,7 +381,7 @@ impl Image {
 
     /// An image with layers and mips. Errors as [`Image::new`], plus [`Error::TooLarge`] past
     /// `maxImageArrayLayers` or more mips than the size has.
-    pub fn with_desc(ctx: &GpuContext, desc: &ImageDesc) -> Result<Image, Error> {
+    pub(crate) fn with_desc(ctx: &GpuContext, desc: &ImageDesc) -> Result<Image, Error> {
         let &ImageDesc {
             width,
             height,
@@ -529,16 +519,6 @@ impl Image {
         })
     }
 
-    /// Width and height.
-    pub fn extent(&self) -> (u32, u32) {
-        (self.extent.width, self.extent.height)
-    }
-
-    /// The format.
-    pub fn format(&self) -> vk::Format {
-        self.format
-    }
-
     fn byte_len(&self) -> Result<usize, Error> {
         if self.layers != 1 || self.mips != 1 {
             return Err(Error::Unsupported(
@@ -551,9 +531,10 @@ impl Image {
         Ok(self.extent.width as usize * self.extent.height as usize * bpt as usize)
     }
 
+    #[cfg(test)]
     /// Uploads tightly packed texels (row-major) of a one-layer, one-mip image and leaves it in
     /// `final_layout`.
-    pub fn upload(
+    pub(crate) fn upload(
         &self,
         ctx: &GpuContext,
         data: &[u8],
@@ -604,7 +585,7 @@ impl Image {
     /// image in `final_layout`. Zeroing first means texels no region covers hold 0, not
     /// whatever the memory held (which, in a float format, could be NaN and poison a filter
     /// weight of 0).
-    pub fn upload_regions(
+    pub(crate) fn upload_regions(
         &self,
         ctx: &GpuContext,
         regions: &[Region<'_>],
@@ -744,7 +725,7 @@ impl Image {
 
     /// Reads the texels of a one-layer, one-mip image back, tightly packed; `layout` is the
     /// layout the image is in now, and it is left in that layout.
-    pub fn read(&self, ctx: &GpuContext, layout: vk::ImageLayout) -> Result<Vec<u8>, Error> {
+    pub(crate) fn read(&self, ctx: &GpuContext, layout: vk::ImageLayout) -> Result<Vec<u8>, Error> {
         let n = self.byte_len()?;
         let staging = Buffer::new(ctx, n as u64, vk::BufferUsageFlags::empty(), Location::Host)?;
         let d = &self.sh.device;
@@ -829,7 +810,7 @@ impl Drop for Image {
 
 /// A `VkSampler`, destroyed on drop.
 #[derive(Debug)]
-pub struct TextureSampler {
+pub(crate) struct TextureSampler {
     sh: Arc<Shared>,
     pub(crate) raw: vk::Sampler,
 }
@@ -837,7 +818,7 @@ pub struct TextureSampler {
 impl TextureSampler {
     /// A sampler with `filter` for magnification and minification, nearest mip selection (the
     /// shaders name the mip explicitly), clamp to edge, normalised coordinates.
-    pub fn new(ctx: &GpuContext, filter: vk::Filter) -> Result<TextureSampler, Error> {
+    pub(crate) fn new(ctx: &GpuContext, filter: vk::Filter) -> Result<TextureSampler, Error> {
         let info = vk::SamplerCreateInfo::default()
             .mag_filter(filter)
             .min_filter(filter)
@@ -859,7 +840,10 @@ impl TextureSampler {
     /// An anisotropic sampler: linear magnification, minification and mip filters,
     /// anisotropy on with clamp `max_anisotropy`, clamp to edge. The device must have had
     /// `samplerAnisotropy` enabled ([`GpuContext::max_sampler_anisotropy`]).
-    pub fn anisotropic(ctx: &GpuContext, max_anisotropy: f32) -> Result<TextureSampler, Error> {
+    pub(crate) fn anisotropic(
+        ctx: &GpuContext,
+        max_anisotropy: f32,
+    ) -> Result<TextureSampler, Error> {
         let info = vk::SamplerCreateInfo::default()
             .mag_filter(vk::Filter::LINEAR)
             .min_filter(vk::Filter::LINEAR)

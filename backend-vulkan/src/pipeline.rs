@@ -20,7 +20,7 @@ use crate::shader::{BindingInfo, BindingKind, Spirv};
 
 /// A resource to bind at `(group, binding)`.
 #[derive(Debug, Clone, Copy)]
-pub enum Resource<'a> {
+pub(crate) enum Resource<'a> {
     /// A uniform or storage buffer (whole buffer).
     Buffer(&'a Buffer),
     /// A sampled image (in `SHADER_READ_ONLY_OPTIMAL`) or storage image (in `GENERAL`).
@@ -31,18 +31,18 @@ pub enum Resource<'a> {
 
 /// One binding: `@group(group) @binding(binding)` gets `resource`.
 #[derive(Debug, Clone, Copy)]
-pub struct Bind<'a> {
+pub(crate) struct Bind<'a> {
     /// `@group`.
-    pub group: u32,
+    pub(crate) group: u32,
     /// `@binding`.
-    pub binding: u32,
+    pub(crate) binding: u32,
     /// The resource.
-    pub resource: Resource<'a>,
+    pub(crate) resource: Resource<'a>,
 }
 
 impl<'a> Bind<'a> {
     /// A binding.
-    pub fn new(group: u32, binding: u32, resource: Resource<'a>) -> Self {
+    pub(crate) fn new(group: u32, binding: u32, resource: Resource<'a>) -> Self {
         Bind {
             group,
             binding,
@@ -366,7 +366,7 @@ impl Drop for DescriptorPool {
 }
 
 /// A compute pipeline, destroyed on drop.
-pub struct ComputePipeline {
+pub(crate) struct ComputePipeline {
     layout: Layout,
     raw: vk::Pipeline,
     workgroup_size: [u32; 3],
@@ -383,7 +383,7 @@ impl std::fmt::Debug for ComputePipeline {
 
 impl ComputePipeline {
     /// A pipeline for the compute entry point `spirv`, its layout derived from its bindings.
-    pub fn new(ctx: &GpuContext, spirv: &Spirv) -> Result<ComputePipeline, Error> {
+    pub(crate) fn new(ctx: &GpuContext, spirv: &Spirv) -> Result<ComputePipeline, Error> {
         let sh = &ctx.shared;
         let lim = &sh.props.limits;
         let wg = spirv.workgroup_size;
@@ -418,15 +418,10 @@ impl ComputePipeline {
         })
     }
 
-    /// `@workgroup_size`.
-    pub fn workgroup_size(&self) -> [u32; 3] {
-        self.workgroup_size
-    }
-
     /// Binds `binds`, dispatches `groups` workgroups and waits. Errors: [`Error::TooLarge`] past
     /// `maxComputeWorkGroupCount`, [`Error::Backend`] for a missing or mismatched binding or a
     /// Vulkan failure.
-    pub fn dispatch(
+    pub(crate) fn dispatch(
         &self,
         ctx: &GpuContext,
         binds: &[Bind<'_>],
@@ -570,15 +565,16 @@ impl Drop for Framebuffer {
     }
 }
 
+#[cfg(test)]
 /// What a [`GraphicsPipeline`] renders into.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub struct TargetDesc {
+pub(crate) struct TargetDesc {
     /// The color format.
-    pub color: vk::Format,
+    pub(crate) color: vk::Format,
     /// Whether there is a `D32_SFLOAT` depth buffer (test less, write on).
-    pub depth: bool,
+    pub(crate) depth: bool,
     /// Whether to cull back faces (counter-clockwise front faces, as in wgpu's default).
-    pub cull_back: bool,
+    pub(crate) cull_back: bool,
 }
 
 /// The render pass a [`GraphicsPipeline`] is built for.
@@ -611,6 +607,7 @@ pub(crate) struct RasterState {
     pub(crate) samples: vk::SampleCountFlags,
 }
 
+#[cfg(test)]
 impl RasterState {
     fn of(desc: TargetDesc) -> RasterState {
         RasterState {
@@ -633,7 +630,7 @@ impl RasterState {
 /// Vertex inputs come from one interleaved vertex buffer: the `@location`s in increasing order,
 /// tightly packed (stride = the sum of their sizes); a shader that pulls its vertices from
 /// storage buffers simply has none.
-pub struct GraphicsPipeline {
+pub(crate) struct GraphicsPipeline {
     layout: Layout,
     /// The offscreen pass (`None` for a pipeline of the caller's pass).
     pass: Option<RenderPass>,
@@ -652,8 +649,9 @@ impl std::fmt::Debug for GraphicsPipeline {
 }
 
 impl GraphicsPipeline {
+    #[cfg(test)]
     /// A pipeline from a vertex and a fragment entry point.
-    pub fn new(
+    pub(crate) fn new(
         ctx: &GpuContext,
         vertex: &Spirv,
         fragment: &Spirv,
@@ -836,7 +834,7 @@ impl GraphicsPipeline {
     /// Clears `color` (and `depth`) and draws `vertex_count` vertices into them; `color` ends
     /// in `TRANSFER_SRC_OPTIMAL`, ready for [`Image::read`].
     #[expect(clippy::too_many_arguments, reason = "one call draws one frame")]
-    pub fn draw(
+    pub(crate) fn draw(
         &self,
         ctx: &GpuContext,
         color: &Image,

@@ -12,7 +12,7 @@ use naga::valid::{Capabilities, ValidationFlags, Validator};
 
 /// The shader stage of an entry point.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Stage {
+pub(crate) enum Stage {
     /// `@compute`.
     Compute,
     /// `@vertex`.
@@ -41,7 +41,7 @@ impl Stage {
 
 /// The kind of a resource binding, as Vulkan needs it.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum BindingKind {
+pub(crate) enum BindingKind {
     /// `var<uniform>`.
     Uniform,
     /// `var<storage, read>`.
@@ -72,45 +72,45 @@ impl BindingKind {
 
 /// One resource an entry point uses.
 #[derive(Debug, Clone, PartialEq, Eq)]
-pub struct BindingInfo {
+pub(crate) struct BindingInfo {
     /// `@group`.
-    pub group: u32,
+    pub(crate) group: u32,
     /// `@binding`.
-    pub binding: u32,
+    pub(crate) binding: u32,
     /// Its kind.
-    pub kind: BindingKind,
+    pub(crate) kind: BindingKind,
     /// The WGSL variable name.
-    pub name: String,
+    pub(crate) name: String,
 }
 
 /// A vertex input of a vertex entry point.
 #[derive(Debug, Clone, PartialEq, Eq)]
-pub struct VertexInput {
+pub(crate) struct VertexInput {
     /// `@location`.
-    pub location: u32,
+    pub(crate) location: u32,
     /// The Vulkan format of the attribute.
-    pub format: vk::Format,
+    pub(crate) format: vk::Format,
     /// Its size in bytes.
-    pub size: u32,
+    pub(crate) size: u32,
 }
 
 /// SPIR-V for one entry point and what it binds.
 #[derive(Debug, Clone)]
-pub struct Spirv {
+pub(crate) struct Spirv {
     /// The SPIR-V words.
-    pub words: Vec<u32>,
+    pub(crate) words: Vec<u32>,
     /// The entry point name.
-    pub entry: String,
+    pub(crate) entry: String,
     /// The stage.
-    pub stage: Stage,
+    pub(crate) stage: Stage,
     /// Resources used, sorted by `(group, binding)`.
-    pub bindings: Vec<BindingInfo>,
+    pub(crate) bindings: Vec<BindingInfo>,
     /// `@workgroup_size` of a compute entry point.
-    pub workgroup_size: [u32; 3],
+    pub(crate) workgroup_size: [u32; 3],
     /// Vertex inputs of a vertex entry point, sorted by location.
-    pub vertex_inputs: Vec<VertexInput>,
+    pub(crate) vertex_inputs: Vec<VertexInput>,
     /// Number of color outputs of a fragment entry point.
-    pub color_outputs: u32,
+    pub(crate) color_outputs: u32,
 }
 
 fn io_format(module: &naga::Module, ty: naga::Handle<naga::Type>) -> Option<(vk::Format, u32)> {
@@ -239,7 +239,7 @@ pub fn compile_wgsl(source: &str) -> Result<Vec<u32>, Error> {
 /// Errors are [`Error::Backend`] with naga's message (a shader that does not parse or validate
 /// is a bug in this workspace, not something a caller can fix), or [`Error::Unsupported`] for
 /// a resource kind this backend does not bind (binding arrays, push constants).
-pub fn compile(source: &str, entry: &str, stage: Stage) -> Result<Spirv, Error> {
+pub(crate) fn compile(source: &str, entry: &str, stage: Stage) -> Result<Spirv, Error> {
     let (module, info) = parse(source)?;
     let (ep_index, ep) = module
         .entry_points

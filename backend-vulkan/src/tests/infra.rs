@@ -2,16 +2,16 @@
 //! pipelines from naga-translated WGSL, readback, limits and typed errors. Every test runs under
 //! the validation layer when it is installed, and any message fails it.
 
-mod common;
-
 use ash::vk;
-use common::with_context;
-use meshcolors::Error;
-use meshcolors_vulkan::shader::{BindingKind, Stage, compile};
-use meshcolors_vulkan::{
+
+use super::common::with_context;
+use crate::pipeline::TargetDesc;
+use crate::shader::{BindingKind, Stage, compile};
+use crate::{
     Bind, Buffer, ComputePipeline, DeviceSelector, GpuContext, GraphicsPipeline, HeadlessOptions,
-    Image, InitError, Location, Resource, TargetDesc, TextureSampler,
+    Image, InitError, Location, Resource, TextureSampler,
 };
+use meshcolors::Error;
 
 /// A kernel of this test only: `out[n] = a[n] * p.scale + b[n] + f32(n)`.
 const AXPY: &str = r#"
@@ -597,7 +597,7 @@ fn no_matching_device_and_no_loader_are_typed() {
     });
     match r {
         Err(InitError::NoDevice(m)) => eprintln!("{m}"),
-        Err(InitError::NoLoader(m)) => common::skipped(
+        Err(InitError::NoLoader(m)) => super::common::skipped(
             "no_matching_device_and_no_loader_are_typed",
             &format!("no loader: {m}"),
         ),
@@ -610,13 +610,16 @@ fn no_matching_device_and_no_loader_are_typed() {
 /// use. (The layer, enabled on the caller's instance without a messenger, prints any leak.)
 #[test]
 fn callers_device_is_borrowed_not_owned() {
-    let _guard = common::lock();
+    let _guard = super::common::lock();
     // SAFETY: loading the system loader; kept alive until the end of the test.
     let entry = match unsafe { ash::Entry::load() } {
         Ok(e) => e,
         Err(e) => {
-            assert!(!common::require_gpu(), "MESHCOLORS_REQUIRE_GPU=1 but {e}");
-            common::skipped(
+            assert!(
+                !super::common::require_gpu(),
+                "MESHCOLORS_REQUIRE_GPU=1 but {e}"
+            );
+            super::common::skipped(
                 "callers_device_is_borrowed_not_owned",
                 &format!("no loader: {e}"),
             );
@@ -624,12 +627,12 @@ fn callers_device_is_borrowed_not_owned() {
         }
     };
     let app = vk::ApplicationInfo::default().api_version(vk::API_VERSION_1_1);
-    let layers = [meshcolors_vulkan::VALIDATION_LAYER.as_ptr()];
+    let layers = [crate::VALIDATION_LAYER.as_ptr()];
     // SAFETY: plain query.
     let have_layer = unsafe { entry.enumerate_instance_layer_properties() }
         .unwrap_or_default()
         .iter()
-        .any(|l| l.layer_name_as_c_str() == Ok(meshcolors_vulkan::VALIDATION_LAYER));
+        .any(|l| l.layer_name_as_c_str() == Ok(crate::VALIDATION_LAYER));
     let mut info = vk::InstanceCreateInfo::default().application_info(&app);
     if have_layer {
         info = info.enabled_layer_names(&layers);
@@ -638,8 +641,11 @@ fn callers_device_is_borrowed_not_owned() {
     let instance = match unsafe { entry.create_instance(&info, None) } {
         Ok(i) => i,
         Err(e) => {
-            assert!(!common::require_gpu(), "MESHCOLORS_REQUIRE_GPU=1 but {e:?}");
-            common::skipped(
+            assert!(
+                !super::common::require_gpu(),
+                "MESHCOLORS_REQUIRE_GPU=1 but {e:?}"
+            );
+            super::common::skipped(
                 "callers_device_is_borrowed_not_owned",
                 &format!("no instance: {e:?}"),
             );
@@ -662,10 +668,10 @@ fn callers_device_is_borrowed_not_owned() {
         // SAFETY: nothing was created from the instance.
         unsafe { instance.destroy_instance(None) };
         assert!(
-            !common::require_gpu(),
+            !super::common::require_gpu(),
             "MESHCOLORS_REQUIRE_GPU=1 but no device"
         );
-        common::skipped("callers_device_is_borrowed_not_owned", "no device");
+        super::common::skipped("callers_device_is_borrowed_not_owned", "no device");
         return;
     };
     let prio = [1.0f32];
@@ -683,7 +689,7 @@ fn callers_device_is_borrowed_not_owned() {
     .expect("device");
     // SAFETY: queue 0 of `family` was requested.
     let queue = unsafe { device.get_device_queue(family, 0) };
-    let raw = meshcolors_vulkan::RawHandles {
+    let raw = crate::RawHandles {
         entry: entry.clone(),
         instance: instance.clone(),
         physical: pd,

@@ -8,5 +8,6 @@ mod common;
 #[path = "../../tests/common/scene.rs"]
 mod scene;
 
+mod infra;
 mod record;
 mod shading;
