@@ -41,17 +41,31 @@
 //! [`Renderer::render_offscreen_async`] (the same checks, errors and results). On native both
 //! exist, the blocking functions being the async ones run by `pollster::block_on`.
 //!
-//! Rendering: [`Renderer::new`] with the vertex positions and [`RenderOptions`], then
-//! [`Renderer::set_camera`] + [`Renderer::draw`] into your render pass, or
-//! [`Renderer::render_offscreen`] for an [`Image`]. Only what the options need is uploaded
-//! and compiled: one pipeline for the one path, and no mip data with `mips: false`.
+//! Rendering, as the ecosystem's renderers (glyphon, egui-wgpu) do: [`Renderer::from_device`]
+//! on your device and queue (no handler installed, never blocking) with [`RenderOptions`]: the
+//! path, the filter, and the [`RenderTarget`] of the pass it will draw into (color format,
+//! optional `wgpu::DepthStencilState`, `wgpu::MultisampleState` with 1 or 4 samples, optional
+//! blend state; sRGB color formats encode as any wgpu pipeline's). Each frame,
+//! [`Renderer::prepare`] writes the [`View`]s (a camera each, optionally a viewport) and the
+//! [`Instance`]s (model transforms), then [`Renderer::draw`] records one view's draw into your
+//! `&mut wgpu::RenderPass`: several draws in one pass or submission each see their own camera.
+//! [`Renderer::new`] (on a [`GpuContext`]) adds the adapter's format checks and
+//! [`Renderer::render_offscreen`] for a [`Frame`] (linear colors; [`Frame::to_rgba8`] encodes
+//! sRGB for PNGs). [`TargetTextures`] makes a target's attachments for your own offscreen pass,
+//! [`read_texture`] reads one back. Only what the options need is uploaded and compiled: one
+//! pipeline for the one path, and no mip data with `mips: false`.
 //!
-//! Your own shaders: [`ExactShading`] uploads a chain to your device for the bind group index
+//! Your own fragment shader in the renderer: [`RenderOptions::fragment`], a [`FragmentShader`]
+//! whose entry takes `McFragment` (barycentrics, face, world normal and position) and calls the
+//! library, which the renderer prepends ([`Renderer::fragment_prelude`]). The example crate
+//! `examples/wgpu-host` (outside the workspace, as a user's crate) draws its own Lambert shader
+//! that way, with 4x MSAA, two instances and two cameras in its own pass.
+//!
+//! Your own pipelines: [`ExactShading`] uploads a chain to your device for the bind group index
 //! you choose; prepend [`ExactShading::wgsl`] (`meshcolors_gpu::shaders::exact_library`) to your
 //! WGSL and call `mc_sample_exact(face, bary, mc_fragment_lod(face, bary))` in your fragment
 //! shader (the exact path's bits), with [`ExactShading::layout`] in your pipeline layout and
-//! [`ExactShading::bind_group`] set in your pass. Example `own_shader`: Lambert lighting, 4x
-//! MSAA, two instances and two cameras in one pass. The hardware path's counterpart is
+//! [`ExactShading::bind_group`] set in your pass. The hardware path's counterpart is
 //! [`HardwareShading`]: the texture layout of a [`meshcolors::TexelFormat`] on your device,
 //! [`HardwareShading::wgsl`] (`meshcolors_gpu::shaders::hardware_library`) to prepend, each
 //! corner's [`HardwareShading::corner_coords`] as a `Float32x4` vertex attribute, and
@@ -109,6 +123,7 @@ mod render_hardware;
 mod sampler;
 mod shading;
 mod software;
+mod target;
 
 /// The wgpu this crate is built against, so that a caller's types match its major version.
 pub use wgpu;
@@ -128,3 +143,4 @@ pub use render::{
 };
 pub use sampler::{GpuPath, SamplerOptions, WgpuSampler};
 pub use shading::{ExactShading, ShadingOptions};
+pub use target::TargetTextures;

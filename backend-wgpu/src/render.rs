@@ -41,6 +41,7 @@ use crate::context::{buffer_with_data, error_scoped};
 use crate::hardware::HardwareOptions;
 use crate::readback::{read_texture_async, readback_format};
 use crate::render_hardware::HardwareScene;
+use crate::target::TargetTextures;
 use crate::{ExactShading, GpuContext, GpuPath, ShadingOptions, check_buffer_size};
 
 // `Renderer::with_render_mesh`: a child module, so that it sets the vertex buffers.
@@ -1146,45 +1147,10 @@ impl Renderer {
                 ctx.describe()
             )));
         }
-        let size = wgpu::Extent3d {
-            width,
-            height,
-            depth_or_array_layers: 1,
-        };
-        let (enc, texture) = ctx
+        let (enc, textures) = ctx
             .scoped_async("offscreen render", || {
                 let d = ctx.device();
-                let texture = |label, samples, format, usage| {
-                    d.create_texture(&wgpu::TextureDescriptor {
-                        label: Some(label),
-                        size,
-                        mip_level_count: 1,
-                        sample_count: samples,
-                        dimension: wgpu::TextureDimension::D2,
-                        format,
-                        usage,
-                        view_formats: &[],
-                    })
-                };
-                let attach = wgpu::TextureUsages::RENDER_ATTACHMENT;
-                let resolved = texture(
-                    "meshcolors offscreen",
-                    1,
-                    format,
-                    attach | wgpu::TextureUsages::COPY_SRC,
-                );
-                let view = resolved.create_view(&Default::default());
-                let msaa = (samples > 1).then(|| {
-                    texture("meshcolors offscreen multisampled", samples, format, attach)
-                        .create_view(&Default::default())
-                });
-                let depth = target.depth_format().map(|df| {
-                    (
-                        texture("meshcolors offscreen depth", samples, df, attach)
-                            .create_view(&Default::default()),
-                        df.has_stencil_aspect(),
-                    )
-                });
+                let textures = TargetTextures::new(d, target, width, height);
                 let raw = [view_proj];
                 let camera = buffer_with_data(
                     d,
@@ -1195,47 +1161,21 @@ impl Renderer {
                 );
                 let view_group = self.view_group(&camera);
                 let mut enc = d.create_command_encoder(&Default::default());
+                let clear = wgpu::Color {
+                    r: f64::from(clear.x),
+                    g: f64::from(clear.y),
+                    b: f64::from(clear.z),
+                    a: f64::from(clear.w),
+                };
                 {
-                    let mut pass = enc.begin_render_pass(&wgpu::RenderPassDescriptor {
-                        label: Some("meshcolors offscreen"),
-                        color_attachments: &[Some(wgpu::RenderPassColorAttachment {
-                            view: msaa.as_ref().unwrap_or(&view),
-                            depth_slice: None,
-                            resolve_target: msaa.as_ref().map(|_| &view),
-                            ops: wgpu::Operations {
-                                load: wgpu::LoadOp::Clear(wgpu::Color {
-                                    r: f64::from(clear.x),
-                                    g: f64::from(clear.y),
-                                    b: f64::from(clear.z),
-                                    a: f64::from(clear.w),
-                                }),
-                                store: wgpu::StoreOp::Store,
-                            },
-                        })],
-                        depth_stencil_attachment: depth.as_ref().map(|(v, stencil)| {
-                            wgpu::RenderPassDepthStencilAttachment {
-                                view: v,
-                                depth_ops: Some(wgpu::Operations {
-                                    load: wgpu::LoadOp::Clear(1.0),
-                                    store: wgpu::StoreOp::Discard,
-                                }),
-                                stencil_ops: stencil.then_some(wgpu::Operations {
-                                    load: wgpu::LoadOp::Clear(0),
-                                    store: wgpu::StoreOp::Discard,
-                                }),
-                            }
-                        }),
-                        timestamp_writes: None,
-                        occlusion_query_set: None,
-                        multiview_mask: None,
-                    });
+                    let mut pass = textures.begin_pass(&mut enc, clear);
                     self.record(&mut pass, pipeline, (&view_group, 0), (&self.identity, 1));
                 }
-                (enc, resolved)
+                (enc, textures)
             })
             .await?;
         ctx.submit_and_wait_async("offscreen render", enc).await?;
-        read_texture_async(ctx, &texture).await
+        read_texture_async(ctx, textures.output()).await
     }
 }
 

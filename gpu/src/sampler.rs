@@ -739,3 +739,363 @@ macro_rules! backend_sampler {
         }
     };
 }
+
+#[cfg(test)]
+mod tests {
+    //! The shared sampler on a fake device that answers each query with the query itself
+    //! (`(face, b1, b2, lod)`), so that validation, chunking, parameters, bindings and decoding
+    //! are checked without a GPU.
+
+    use super::*;
+    use alloc::vec;
+    use core::cell::RefCell;
+    use core::pin::pin;
+    use core::task::{Context, Poll, Waker};
+
+    use meshcolors::{MeshColors, Resolution};
+
+    use crate::device::{Resource, TextureDesc};
+
+    type Bindings = Vec<(u32, BindingKind)>;
+
+    #[derive(Debug, Default)]
+    struct State {
+        buffers: Vec<Vec<u8>>,
+        textures: Vec<TextureDesc>,
+        /// Per dispatch: workgroups, the parameters' `count`, and the samplers bound.
+        dispatches: Vec<(u32, u32, Vec<SamplerFilter>)>,
+        /// Per pipeline: its WGSL, entry point and declared bindings.
+        pipelines: Vec<(String, String, Bindings)>,
+    }
+
+    #[derive(Debug)]
+    struct Fake {
+        limits: DeviceLimits,
+        refuse: Option<TexelFormat>,
+        /// Return fewer bytes than asked for.
+        short: bool,
+        state: RefCell<State>,
+    }
+
+    impl Fake {
+        fn new(max_workgroups: u32) -> Self {
+            Fake {
+                limits: DeviceLimits {
+                    max_storage_binding: 1 << 27,
+                    max_buffer: 1 << 28,
+                    max_workgroups,
+                    max_texture_dimension: 8192,
+                    max_texture_layers: 256,
+                },
+                refuse: None,
+                short: false,
+                state: RefCell::default(),
+            }
+        }
+
+        fn store(&self, data: Vec<u8>) -> usize {
+            let mut s = self.state.borrow_mut();
+            s.buffers.push(data);
+            s.buffers.len() - 1
+        }
+    }
+
+    impl GpuDevice for Fake {
+        type Buffer = usize;
+        type Texture = usize;
+        type Sampler = SamplerFilter;
+        type Pipeline = String;
+
+        const NAMES: crate::device::DeviceNames = crate::device::DeviceNames {
+            backend: "fake",
+            texture: "texture",
+            layers: "fake layers",
+        };
+        const ONE_LAYER_AS_2D: bool = true;
+
+        fn describe(&self) -> String {
+            "fake device".into()
+        }
+
+        fn limits(&self) -> DeviceLimits {
+            self.limits
+        }
+
+        fn filter_precision(&self) -> Option<meshcolors::FilterPrecision> {
+            None
+        }
+
+        fn check_filterable(&self, format: TexelFormat) -> Result<(), Error> {
+            match self.refuse {
+                Some(f) if f == format => Err(Error::Unsupported(format!("{format}: refused"))),
+                _ => Ok(()),
+            }
+        }
+
+        async fn buffer_with_data(
+            &self,
+            _: &str,
+            _: BufferUse,
+            data: &[u8],
+        ) -> Result<usize, Error> {
+            Ok(self.store(data.to_vec()))
+        }
+
+        async fn buffer(&self, _: &str, _: BufferUse, size: u64) -> Result<usize, Error> {
+            Ok(self.store(vec![0; size as usize]))
+        }
+
+        async fn write_buffer(&self, buffer: &usize, data: &[u8]) -> Result<(), Error> {
+            let mut s = self.state.borrow_mut();
+            let b = &mut s.buffers[*buffer];
+            if data.len() > b.len() {
+                return Err(Error::Backend("write past the end".into()));
+            }
+            b[..data.len()].copy_from_slice(data);
+            Ok(())
+        }
+
+        async fn texture(
+            &self,
+            _: &str,
+            desc: &TextureDesc,
+            _: &TextureLayout,
+            _: &[LevelUpload],
+        ) -> Result<usize, Error> {
+            let mut s = self.state.borrow_mut();
+            s.textures.push(*desc);
+            Ok(s.textures.len() - 1)
+        }
+
+        async fn sampler(&self, filter: SamplerFilter) -> Result<SamplerFilter, Error> {
+            Ok(filter)
+        }
+
+        async fn compute_pipeline(
+            &self,
+            _: &str,
+            wgsl: &str,
+            entry: &str,
+            bindings: &[(u32, BindingKind)],
+        ) -> Result<String, Error> {
+            self.state
+                .borrow_mut()
+                .pipelines
+                .push((wgsl.into(), entry.into(), bindings.to_vec()));
+            Ok(entry.into())
+        }
+
+        async fn dispatch(
+            &self,
+            pipeline: &String,
+            bindings: &[Binding<'_, Self>],
+            workgroups: u32,
+            output: &usize,
+            bytes: u64,
+        ) -> Result<Vec<u8>, Error> {
+            let (params_at, queries_at) = if pipeline == "cs_sample_exact" {
+                (EXACT_PARAMS_BINDING, 3)
+            } else {
+                (HARDWARE_PARAMS_BINDING, 4)
+            };
+            let buffer = |at: u32| {
+                bindings.iter().find_map(|b| match b.resource {
+                    Resource::Buffer(x) if b.binding == at => Some(*x),
+                    _ => None,
+                })
+            };
+            let samplers = bindings
+                .iter()
+                .filter_map(|b| match b.resource {
+                    Resource::Sampler(s) => Some(*s),
+                    _ => None,
+                })
+                .collect();
+            let mut s = self.state.borrow_mut();
+            let count: u32 =
+                bytemuck::pod_read_unaligned(&s.buffers[buffer(params_at).unwrap()][..4]);
+            let queries = s.buffers[buffer(queries_at).unwrap()].clone();
+            let out: Vec<u8> = queries
+                .chunks_exact(QUERY_BYTES as usize)
+                .take(count as usize)
+                .flat_map(|c| {
+                    let q: Query = bytemuck::pod_read_unaligned(c);
+                    let echo = [q.face as f32, q.bary[1], q.bary[2], q.lod];
+                    bytemuck::bytes_of(&echo).to_vec()
+                })
+                .collect();
+            s.buffers[*output][..out.len()].copy_from_slice(&out);
+            s.dispatches.push((workgroups, count, samplers));
+            let n = if self.short { bytes - 16 } else { bytes } as usize;
+            Ok(s.buffers[*output][..n].to_vec())
+        }
+    }
+
+    impl BlockingDevice for Fake {
+        fn block_on<F: core::future::Future>(future: F) -> F::Output {
+            let mut future = pin!(future);
+            match future
+                .as_mut()
+                .poll(&mut Context::from_waker(Waker::noop()))
+            {
+                Poll::Ready(v) => v,
+                Poll::Pending => panic!("the fake device's futures are ready at once"),
+            }
+        }
+    }
+
+    fn chain() -> MipChain {
+        let topo = Topology::from_triangles(&[[0, 1, 2], [0, 2, 3]], 4).unwrap();
+        let res = [Resolution::new(4).unwrap(), Resolution::new(2).unwrap()];
+        let c = MeshColors::from_fn(topo, &res, &[glam::Vec3::ZERO; 4], |s| {
+            glam::Vec4::new(s.bary.x, s.bary.y, s.bary.z, 1.0)
+        })
+        .unwrap();
+        MipChain::build(&c)
+    }
+
+    fn queries(n: u32) -> Vec<Query> {
+        (0..n)
+            .map(|i| {
+                let t = i as f32 / n as f32;
+                let lod = if i == 7 { f32::INFINITY } else { t * 3.0 };
+                Query::new(i % 2, [1.0 - t, t * 0.5, t * 0.5], lod)
+            })
+            .collect()
+    }
+
+    fn sample(s: &mut GpuSampler<Fake>, f: Filter, qs: &[Query]) -> Result<Vec<Color>, Error> {
+        let mut out = vec![Color::ZERO; qs.len()];
+        Sampler::sample(s, f, qs, &mut out)?;
+        Ok(out)
+    }
+
+    #[test]
+    fn batches_are_cut_into_dispatches_in_order_with_finite_lods() {
+        // Two workgroups a dispatch: 128 queries.
+        let mut s = Fake::block_on(GpuSampler::new(
+            Fake::new(2),
+            &chain(),
+            SamplerOptions::default(),
+        ))
+        .unwrap();
+        let qs = queries(300);
+        let out = sample(&mut s, Filter::Trilinear, &qs).unwrap();
+        for (q, o) in qs.iter().zip(&out) {
+            let lod = q.lod.clamp(-1.0e9, 1.0e9);
+            assert_eq!(o.to_array(), [q.face as f32, q.bary[1], q.bary[2], lod]);
+        }
+        let st = s.device().state.borrow();
+        let d: Vec<(u32, u32)> = st.dispatches.iter().map(|d| (d.0, d.1)).collect();
+        assert_eq!(d, [(2, 128), (2, 128), (1, 44)]);
+        // The exact kernel, its five bindings, and the dense lattice's bytes uploaded.
+        assert_eq!(st.pipelines.len(), 1);
+        assert_eq!(st.pipelines[0].0, shaders::EXACT);
+        assert_eq!(st.pipelines[0].2.len(), 5);
+        let lattice = DenseLattice::build(&chain(), true).unwrap();
+        assert_eq!(s.uploaded_bytes(), lattice.bytes());
+        assert_eq!(
+            st.buffers[0],
+            bytemuck::cast_slice::<_, u8>(&lattice.colors)
+        );
+    }
+
+    #[test]
+    fn bad_batches_fail_before_any_dispatch() {
+        let mut s = Fake::block_on(GpuSampler::new(
+            Fake::new(2),
+            &chain(),
+            SamplerOptions {
+                mips: false,
+                ..SamplerOptions::default()
+            },
+        ))
+        .unwrap();
+        let mut out = vec![Color::ZERO; 3];
+        assert_eq!(
+            Sampler::sample(&mut s, Filter::Linear, &queries(2), &mut out),
+            Err(Error::OutputLength {
+                expected: 2,
+                actual: 3
+            })
+        );
+        let bad = [Query::new(9, [1.0, 0.0, 0.0], 0.0)];
+        assert!(matches!(
+            sample(&mut s, Filter::Linear, &bad),
+            Err(Error::InvalidQuery { index: 0, .. })
+        ));
+        // No mips: a coarser read is refused.
+        let coarse = [Query::new(0, [1.0, 0.0, 0.0], 2.0)];
+        assert!(matches!(
+            sample(&mut s, Filter::Trilinear, &coarse),
+            Err(Error::Unsupported(_))
+        ));
+        assert_eq!(sample(&mut s, Filter::Linear, &[]), Ok(vec![]));
+        assert!(s.device().state.borrow().dispatches.is_empty());
+    }
+
+    #[test]
+    fn a_short_readback_is_a_backend_error() {
+        let mut fake = Fake::new(2);
+        fake.short = true;
+        let mut s =
+            Fake::block_on(GpuSampler::new(fake, &chain(), SamplerOptions::default())).unwrap();
+        assert!(matches!(
+            sample(&mut s, Filter::Linear, &queries(10)),
+            Err(Error::Backend(_))
+        ));
+    }
+
+    #[test]
+    fn hardware_path_binds_the_filters_sampler_and_a_single_page_as_2d() {
+        let options = SamplerOptions {
+            path: GpuPath::Hardware(TexelFormat::Rgba8Unorm),
+            ..SamplerOptions::default()
+        };
+        let mut s = Fake::block_on(GpuSampler::new(Fake::new(2), &chain(), options)).unwrap();
+        let layout = s.layout().unwrap().clone();
+        assert_eq!(layout.page_count(), 1);
+        let qs = queries(5);
+        for f in [Filter::Nearest, Filter::Linear] {
+            let out = sample(&mut s, f, &qs).unwrap();
+            assert_eq!(out[3].to_array()[0], 1.0);
+        }
+        let st = s.device().state.borrow();
+        assert_eq!(st.textures.len(), 1);
+        assert!(!st.textures[0].array);
+        assert_eq!(Some(st.textures[0].size), s.texture_size());
+        assert_eq!(st.pipelines[0].0, shaders::hardware_single_page());
+        assert!(st.pipelines[0].2.contains(&(
+            HARDWARE_ATLAS_BINDING,
+            BindingKind::Texture { array: false }
+        )));
+        let bound: Vec<_> = st.dispatches.iter().map(|d| d.2.clone()).collect();
+        assert_eq!(
+            bound,
+            [vec![SamplerFilter::Nearest], vec![SamplerFilter::Linear]]
+        );
+        let plan = HardwarePlan::new(&chain(), &layout, true, true, 8192);
+        let frames = core::mem::size_of_val(layout.frames()) as u64;
+        assert_eq!(s.uploaded_bytes(), plan.texel_bytes + frames);
+        assert_eq!(s.allocated_bytes(), plan.allocated_bytes + frames);
+        let what = HardwareOptions::default().describe(TexelFormat::Rgba8Unorm, "texture");
+        assert_eq!(s.info().detail, format!("{what} on fake device"));
+        assert_eq!(s.info().backend, "fake");
+    }
+
+    #[test]
+    fn an_unfilterable_format_is_refused_before_any_upload() {
+        let mut fake = Fake::new(2);
+        fake.refuse = Some(TexelFormat::Rgba32Float);
+        let options = SamplerOptions {
+            path: GpuPath::Hardware(TexelFormat::Rgba32Float),
+            ..SamplerOptions::default()
+        };
+        assert!(matches!(
+            capabilities_for(&fake, options),
+            Err(Error::Unsupported(_))
+        ));
+        let r = Fake::block_on(GpuSampler::new(fake, &chain(), options));
+        assert!(matches!(r, Err(Error::Unsupported(_))));
+    }
+}
