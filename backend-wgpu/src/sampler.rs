@@ -18,4 +18,3 @@ meshcolors_gpu::backend_sampler!(
     WgpuDevice,
     GpuContext
 );
-
