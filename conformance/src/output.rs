@@ -6,19 +6,11 @@ use glam::Vec4;
 
 use crate::HarnessError;
 
-/// Encodes a linear value in `[0, 1]` (clamped) with the sRGB transfer function, to 8 bits.
+/// Encodes a linear value in `[0, 1]` (clamped; NaN is 0) with the sRGB transfer function, to
+/// 8 bits: [`meshcolors::srgb::srgb_encode`], the curve every PNG of the project is written
+/// with (the CLI's, the GPU frames' `to_rgba8`).
 pub fn srgb8(linear: f32) -> u8 {
-    let x = if linear.is_nan() {
-        0.0
-    } else {
-        linear.clamp(0.0, 1.0)
-    };
-    let s = if x <= 0.003_130_8 {
-        12.92 * x
-    } else {
-        1.055 * x.powf(1.0 / 2.4) - 0.055
-    };
-    (s * 255.0 + 0.5) as u8
+    meshcolors::srgb::srgb_encode(linear)
 }
 
 /// An 8-bit RGBA picture for display.
