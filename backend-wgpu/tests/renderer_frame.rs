@@ -336,7 +336,8 @@ fn instances_are_drawn_with_their_own_transforms() {
     }
 }
 
-/// The caller's fragment shader: one that calls the library as `fs_exact` does gives its bits;
+/// The caller's fragment shader: one that calls the library as `fs_exact` (or `fs_hw`) does
+/// gives its bits;
 /// one that writes the normal it is handed writes the face's normal (the render's own query
 /// says which face), within the rounding of interpolating three equal unit vectors.
 #[test]
@@ -390,6 +391,30 @@ fn callers_fragment_shader_gets_the_library_and_the_normals() {
         checked += 1;
     }
     assert!(checked > (w * w / 8) as usize, "{checked}");
+    // The hardware path's library and inputs: `fs_hw`'s bits.
+    let hw = RenderOptions {
+        path: GpuPath::Hardware(TexelFormat::Rgba8Unorm),
+        ..RenderOptions::default()
+    };
+    let want = Renderer::new(ctx, &chain, &pos, hw.clone())
+        .unwrap()
+        .render_offscreen(w, w, tilted(), Color::ZERO)
+        .unwrap();
+    let sample = "@fragment fn fs(v: McHardwareFragment) -> @location(0) vec4<f32> {
+        return mc_sample_hardware(v.face, v.coord, mc_hardware_fragment_lod(v.face, v.coord)); }";
+    let own_hw = RenderOptions {
+        fragment: Some(FragmentShader::new(sample, "fs")),
+        ..hw
+    };
+    let got = Renderer::new(ctx, &chain, &pos, own_hw)
+        .unwrap()
+        .render_offscreen(w, w, tilted(), Color::ZERO)
+        .unwrap();
+    assert!(got.pixels.iter().filter(|c| c.w > 0.0).count() > (w * w / 8) as usize);
+    assert_eq!(
+        got.pixels.iter().map(|c| bits(*c)).collect::<Vec<_>>(),
+        want.pixels.iter().map(|c| bits(*c)).collect::<Vec<_>>()
+    );
     // A shader that does not compile is the device's validation error, typed.
     let broken = Renderer::new(ctx, &chain, &pos, own("@fragment fn fs() -> nonsense"));
     assert!(matches!(broken, Err(Error::Backend(_))), "{broken:?}");

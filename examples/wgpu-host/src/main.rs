@@ -1,5 +1,5 @@
 //! Mesh colors in a host's own wgpu pass: its Lambert shader (`lit.wgsl`), 4x MSAA, two
-//! instances, two cameras (a viewport each). Writes `wgpu-host.png` (sRGB) and checks it.
+//! instances, two cameras; writes a PNG (sRGB; default `wgpu-host.png`) and checks it.
 use meshcolors::glam::{EulerRot::YXZ, Mat4, Vec3, Vec4};
 use meshcolors::{Filter::Trilinear, MeshColors, MipChain, Query, Resolution, Topology, filter};
 use meshcolors::{shapes::icosphere, srgb::srgb_encode};
@@ -32,7 +32,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     drop(pass);
     ctx.submit_and_wait("host frame", enc)?;
     let px = read_texture(&ctx, textures.output())?.to_rgba8();
-    image::save_buffer("wgpu-host.png", &px, w, h, image::ColorType::Rgba8)?;
+    let out = std::env::args().nth(1).unwrap_or("wgpu-host.png".into());
+    image::save_buffer(&out, &px, w, h, image::ColorType::Rgba8)?;
     // Inside a face (covered, 3x3 equal bytes): the CPU exact color times a face's Lambert term,
     // sRGB-encoded, to one code (GPU sRGB encoding within 0.6 code, CPU rounding 0.5, f32 1e-6).
     let exact = filter::sample(&chain, Trilinear, &Query::new(0, [0.5, 0.25, 0.25], 0.0))?;
