@@ -49,13 +49,14 @@ fn fs(v: Out) -> @location(0) vec4<f32> {
 ";
 /// Allowed difference per channel, in sRGB codes. The GPU's linear value differs from the
 /// CPU's by the `f32` rounding of the normal's interpolation, normalisation and dot product,
-/// and, in the right half, of the barycentrics (the rasterizer rounds at other window
-/// coordinates than the offscreen query render's; the albedo is otherwise bit-equal: the
-/// library is the CPU exact filter bit for bit on lavapipe, and a resolve of four equal
-/// samples is that sample): a relative 1e-6, under 0.01 code even where the sRGB curve is
-/// steepest (12.92 x 255 per unit). Both sides round
-/// to the nearest code, so they differ by at most 1 code (plus the device's encoding error,
-/// which Vulkan bounds below one code).
+/// and by that of the barycentrics: the 4x rasterizer (and, in the right half, the viewport
+/// offset) interpolates them a few ULPs away from the single-sample query render (the albedo
+/// is otherwise bit-equal: the library is the CPU exact filter bit for bit on lavapipe, and a
+/// resolve of four equal samples is that sample). Bounded as in the crate's MSAA test
+/// (16 ULPs of the barycentrics, the filter's slope 2R per unit, R = 16): 3.2e-5 linear, so
+/// 0.11 code even where the sRGB curve is steepest (12.92 x 255 per unit). Both sides round to
+/// the nearest code, so they differ by at most 1 code (plus the device's encoding error, which
+/// Vulkan bounds below one code).
 const TOLERANCE_CODES: i32 = 1;
 
 fn main() {

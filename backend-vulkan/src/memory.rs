@@ -382,6 +382,36 @@ impl Image {
     /// An image with layers and mips. Errors as [`Image::new`], plus [`Error::TooLarge`] past
     /// `maxImageArrayLayers` or more mips than the size has.
     pub(crate) fn with_desc(ctx: &GpuContext, desc: &ImageDesc) -> Result<Image, Error> {
+        Image::create(ctx, desc, vk::SampleCountFlags::TYPE_1)
+    }
+
+    /// A one-layer, one-mip attachment of `samples` samples (a multisampled target the tests
+    /// render into; never sampled, copied or read back).
+    #[cfg(test)]
+    pub(crate) fn multisampled(
+        ctx: &GpuContext,
+        (width, height): (u32, u32),
+        format: vk::Format,
+        usage: vk::ImageUsageFlags,
+        samples: vk::SampleCountFlags,
+    ) -> Result<Image, Error> {
+        let desc = ImageDesc {
+            width,
+            height,
+            layers: 1,
+            mips: 1,
+            format,
+            usage,
+            array_view: false,
+        };
+        Image::create(ctx, &desc, samples)
+    }
+
+    fn create(
+        ctx: &GpuContext,
+        desc: &ImageDesc,
+        samples: vk::SampleCountFlags,
+    ) -> Result<Image, Error> {
         let &ImageDesc {
             width,
             height,
@@ -461,7 +491,7 @@ impl Image {
             })
             .mip_levels(mips)
             .array_layers(layers)
-            .samples(vk::SampleCountFlags::TYPE_1)
+            .samples(samples)
             .tiling(vk::ImageTiling::OPTIMAL)
             .usage(usage)
             .sharing_mode(vk::SharingMode::EXCLUSIVE)

@@ -297,3 +297,214 @@ fn recording_errors_are_typed() {
         assert!(matches!(e, Error::Unsupported(_)), "{e}");
     });
 }
+
+/// A 4x multisampled render pass resolving into a single-sample target: color and depth of
+/// four samples, the resolve left in `TRANSFER_SRC_OPTIMAL`.
+fn msaa_render_pass(ctx: &GpuContext) -> vk::RenderPass {
+    let four = vk::SampleCountFlags::TYPE_4;
+    let att = |format, samples, load, layout| {
+        vk::AttachmentDescription::default()
+            .format(format)
+            .samples(samples)
+            .load_op(load)
+            .store_op(vk::AttachmentStoreOp::STORE)
+            .initial_layout(vk::ImageLayout::UNDEFINED)
+            .final_layout(layout)
+    };
+    let clear = vk::AttachmentLoadOp::CLEAR;
+    let atts = [
+        att(
+            COLOR,
+            four,
+            clear,
+            vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL,
+        ),
+        att(
+            DEPTH,
+            four,
+            clear,
+            vk::ImageLayout::DEPTH_STENCIL_ATTACHMENT_OPTIMAL,
+        ),
+        att(
+            COLOR,
+            vk::SampleCountFlags::TYPE_1,
+            vk::AttachmentLoadOp::DONT_CARE,
+            vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
+        ),
+    ];
+    let r = |attachment, layout| [vk::AttachmentReference { attachment, layout }];
+    let color = r(0, vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL);
+    let depth = r(1, vk::ImageLayout::DEPTH_STENCIL_ATTACHMENT_OPTIMAL);
+    let resolve = r(2, vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL);
+    let sub = [vk::SubpassDescription::default()
+        .color_attachments(&color)
+        .depth_stencil_attachment(&depth[0])
+        .resolve_attachments(&resolve)];
+    let dep = [vk::SubpassDependency::default()
+        .src_subpass(0)
+        .dst_subpass(vk::SUBPASS_EXTERNAL)
+        .src_stage_mask(vk::PipelineStageFlags::COLOR_ATTACHMENT_OUTPUT)
+        .dst_stage_mask(vk::PipelineStageFlags::TRANSFER)
+        .src_access_mask(vk::AccessFlags::COLOR_ATTACHMENT_WRITE)
+        .dst_access_mask(vk::AccessFlags::TRANSFER_READ)];
+    let info = vk::RenderPassCreateInfo::default()
+        .attachments(&atts)
+        .subpasses(&sub)
+        .dependencies(&dep);
+    // SAFETY: a valid create info; destroyed by the test.
+    unsafe { ctx.device().create_render_pass(&info, None) }.expect("render pass")
+}
+
+/// Recorded at 4 samples into a caller's multisampled pass and resolved: a pixel whose 3x3
+/// neighbourhood's centres lie on one face (so, the face being convex, all its samples do)
+/// is the single-sample offscreen render's color (the fragment shader runs once per pixel, at
+/// its centre, and a resolve of four equal samples is that sample), up to the interpolation's
+/// rounding: lavapipe's 4x rasterizer evaluates the barycentrics a few ULPs away from its 1x
+/// one (measured: 12 of 610 interior pixels bit-equal, the worst channel 1.2e-6 off), which
+/// the bound [`msaa_tolerance`] covers; pixels on the silhouette are mixed with the background.
+/// The largest per-channel difference a barycentric (and lod) rounding of 16 ULPs (`2^-20`
+/// relative) makes in a color of the chain (channels in `[0, 1]`): the linear filter has slope
+/// at most `2 R` per unit of barycentric on the finest level `R`, the level blend at most 1
+/// per unit of lod, and a lod moves by the log2 of a relative derivative error (`/ ln 2`).
+fn msaa_tolerance(chain: &MipChain) -> f32 {
+    let r = (0..chain.topology().face_count())
+        .map(|f| chain.resolution(f).get())
+        .max()
+        .unwrap_or(1) as f32;
+    (2.0 * r + std::f32::consts::LOG2_E) * 2f32.powi(-20)
+}
+
+#[test]
+fn four_samples_recorded_are_the_single_sample_render_inside_faces() {
+    with_context(
+        "four_samples_recorded_are_the_single_sample_render_inside_faces",
+        |ctx| {
+            let (positions, chain) = sphere();
+            let four = vk::SampleCountFlags::TYPE_4;
+            let options = RenderOptions {
+                target: RenderTarget::default().with_samples(4),
+                ..RenderOptions::default()
+            };
+            let mut renderer = Renderer::new(ctx, &chain, &positions, options).unwrap();
+            let single = Renderer::new(ctx, &chain, &positions, RenderOptions::default()).unwrap();
+            let pass = msaa_render_pass(ctx);
+            let usage = vk::ImageUsageFlags::COLOR_ATTACHMENT;
+            let color = Image::multisampled(ctx, (W, H), COLOR, usage, four).unwrap();
+            let usage = vk::ImageUsageFlags::DEPTH_STENCIL_ATTACHMENT;
+            let depth = Image::multisampled(ctx, (W, H), DEPTH, usage, four).unwrap();
+            let resolved =
+                Image::new(ctx, W, H, COLOR, vk::ImageUsageFlags::COLOR_ATTACHMENT).unwrap();
+            let views = [color.view, depth.view, resolved.view];
+            let fb_info = vk::FramebufferCreateInfo::default()
+                .render_pass(pass)
+                .attachments(&views)
+                .width(W)
+                .height(H)
+                .layers(1);
+            let d = ctx.device();
+            // SAFETY: the views match the render pass; destroyed below.
+            let fb = unsafe { d.create_framebuffer(&fb_info, None) }.unwrap();
+            // Close enough for the sphere to fill most of the frame.
+            let proj = Mat4::perspective_rh(0.9, W as f32 / H as f32, 0.1, 20.0);
+            let eye = Mat4::look_at_rh(Vec3::new(0.3, 0.2, 2.4), Vec3::ZERO, Vec3::Y);
+            let view = View::new(proj * eye).with_viewport(0.0, 0.0, W as f32, H as f32);
+            // SAFETY: a valid render pass of this device; nothing recorded is pending.
+            unsafe {
+                renderer.set_render_pass(pass, 0).unwrap();
+                renderer.prepare(&[view], &[Instance::IDENTITY]).unwrap();
+            }
+            let clears = [
+                vk::ClearValue {
+                    color: vk::ClearColorValue {
+                        float32: CLEAR.to_array(),
+                    },
+                },
+                vk::ClearValue {
+                    depth_stencil: vk::ClearDepthStencilValue {
+                        depth: 1.0,
+                        stencil: 0,
+                    },
+                },
+                vk::ClearValue::default(),
+            ];
+            let area = vk::Rect2D {
+                offset: vk::Offset2D::default(),
+                extent: vk::Extent2D {
+                    width: W,
+                    height: H,
+                },
+            };
+            ctx.submit(|cmd| {
+                let begin = vk::RenderPassBeginInfo::default()
+                    .render_pass(pass)
+                    .framebuffer(fb)
+                    .render_area(area)
+                    .clear_values(&clears);
+                // SAFETY: `cmd` records inside the pass; the view sets the viewport, the
+                // scissor is set here; `submit` waits.
+                unsafe {
+                    d.cmd_begin_render_pass(cmd, &begin, vk::SubpassContents::INLINE);
+                    d.cmd_set_scissor(cmd, 0, &[area]);
+                    renderer.record(cmd, 0)?;
+                    d.cmd_end_render_pass(cmd);
+                }
+                Ok(())
+            })
+            .unwrap();
+            let raw = resolved
+                .read(ctx, vk::ImageLayout::TRANSFER_SRC_OPTIMAL)
+                .unwrap();
+            let got: Vec<Color> = bytemuck::cast_slice::<u8, [f32; 4]>(&raw)
+                .iter()
+                .map(|c| Color::from_array(*c))
+                .collect();
+            let one = single
+                .render_offscreen(W, H, view.view_proj, CLEAR)
+                .unwrap();
+            let faces = single
+                .render_queries_offscreen(W, H, view.view_proj)
+                .unwrap();
+            let tol = msaa_tolerance(&chain);
+            let (mut inside, mut equal, mut worst, mut mixed) = (0, 0, 0f32, 0);
+            for y in 1..H - 1 {
+                for x in 1..W - 1 {
+                    let n = (y * W + x) as usize;
+                    let face = faces.get(x, y).map(|q| q.face);
+                    let interior = face.is_some()
+                        && (0..9).all(|k| {
+                            faces.get(x + k % 3 - 1, y + k / 3 - 1).map(|q| q.face) == face
+                        });
+                    if interior {
+                        let d = (got[n] - one.pixels[n]).abs().max_element();
+                        assert!(
+                            d <= tol,
+                            "({x}, {y}): {} vs {}, {d} > {tol}",
+                            got[n],
+                            one.pixels[n]
+                        );
+                        worst = worst.max(d);
+                        equal += usize::from(bits(got[n]) == bits(one.pixels[n]));
+                        inside += 1;
+                    } else if face.is_some() != faces.get(x + 1, y).is_some() {
+                        // A silhouette edge: 4 samples mix face and background.
+                        mixed += usize::from(got[n].w > -1.0 && got[n].w < 1.0);
+                    }
+                }
+            }
+            assert!(inside > 300, "{inside} interior pixels");
+            assert!(
+                mixed > 10,
+                "{mixed} silhouette pixels mixed with the background"
+            );
+            eprintln!(
+                "4x: {inside} interior pixels within {tol:e} of 1x ({equal} bit-equal, worst \
+                 {worst:e}), {mixed} silhouette pixels mixed"
+            );
+            // SAFETY: the submission completed.
+            unsafe {
+                d.destroy_framebuffer(fb, None);
+                d.destroy_render_pass(pass, None);
+            }
+        },
+    );
+}
