@@ -27,23 +27,29 @@
 //!
 //! # When it pays (measured)
 //! Sorting makes the lattice reads coherent only as far as a chunk's queries share faces.
-//! On the bench's 20 000 faces of `R = 32` (239 MiB), one thread, Ptex's stream: the pipelined
-//! kernel fed a stream already sorted by face takes 15.6 ns a linear query against 22.5 ns
-//! random (trilinear 19.6 against 34-35 ns), and the same kernel on 128 faces (lattice in L2)
-//! takes 11-14.5 ns: memory is under half of a random linear query's time. Sorting in the
-//! sampler costs more than that share:
-//! - whole batches (2^20 queries, 52 a face): the permutation itself is random access over
-//!   buffers of 40 MiB (the copy into 20 000 buckets, the gather back), 1.56x the pipelined
-//!   kernel's time for linear, 1.18x for trilinear; even a stream already in face order,
-//!   whose permutation is the identity, pays 9 ns a query of sequential passes;
-//! - chunks that stay in cache (1024 to 16 384 queries): the sort is cheap (3 to 5 ns a
-//!   query), but a chunk holds under one query a face, so nothing is shared: 1.16-1.23x for
-//!   linear, 1.03-1.13x for trilinear.
+//! Measured with `examples/kernel_profile` (one thread, 2^20 queries of Ptex's stream on the
+//! bench's 20 000 faces of `R = 32`, 239 MiB; a shared 2-core machine):
+//! - what order is worth: the pipelined kernel takes 15.2 ns a linear query on the stream
+//!   sorted by face against 22-27 ns on the random one (trilinear 20.3 against 35.5), and
+//!   11-14.5 ns when the lattice fits L2 (128 faces): memory is a third to a half of a random
+//!   query's time;
+//! - chunks that stay in cache (1024 to 16 384 queries; this kernel): the sort costs 3 to
+//!   5 ns a query (an extra pass over the queries from memory, the copy and the gather in L2)
+//!   and gains nothing, as a chunk of 4096 holds 0.2 queries a face: 1.17x the pipelined
+//!   kernel's time for linear, 1.07x for trilinear, 1.29x for nearest. On 512 to 8192 faces
+//!   (1 to 8 queries a face a chunk, lattices of 6 to 98 MiB) still 1.22-1.34x for linear and
+//!   1.06-1.27x for trilinear;
+//! - whole batches (2^20 queries, 52 a face): the permutation is itself random access, over
+//!   buffers of 40 MiB (the copy into 20 000 buckets, the gather back): 1.56x for linear,
+//!   1.18x for trilinear; even a stream already in face order, whose permutation is the
+//!   identity, paid 9 ns a query for those passes over memory.
 //!
 //! So this kernel is not the default, and a caller who can produce queries in face order (a
-//! renderer's pass over faces) gains more by sending them so to the pipelined kernel. Sorting
-//! in the sampler pays only where a chunk's queries are dense in the faces they touch and
-//! those faces' blocks exceed the caches, which the bench's streams are not.
+//! renderer's pass over faces) gains more by sending them so to the pipelined kernel (a chunk
+//! already in order is filtered in place here, for 1.15x the pipelined kernel's time, the
+//! extra pass over the queries). Sorting in the sampler would pay only where a chunk's queries
+//! are dense in the faces they touch and those faces' blocks exceed the caches, as none of the
+//! streams measured are.
 //!
 //! # Exactness
 //! Each color is computed from its own query by the pipelined kernel, which gives the bits of
@@ -128,10 +134,10 @@ impl Lattice {
         // Validated queries have `face < faces`; the clamp keeps any other in range.
         let bucket = |q: &Query| ((q.face as usize) >> shift).min(buckets - 1);
         s.reserve(n, buckets);
-        // A chunk already in bucket order (a coherent stream) would sort to itself: it is
+        // A chunk already in face order (a coherent stream) would sort to itself: it is
         // filtered in place. (A separate pass, which a disordered chunk leaves at once: in the
         // histogram's, a run of one bucket would chain its increments through memory.)
-        if qs[..n].windows(2).all(|w| bucket(&w[0]) <= bucket(&w[1])) {
+        if qs[..n].windows(2).all(|w| w[0].face <= w[1].face) {
             return self.sample_f32_pipelined(filter, &qs[..n], &mut os[..n]);
         }
         // Counts at `b + 1`, so that the prefix sums leave bucket `b`'s first slot at `b`.
