@@ -146,6 +146,22 @@ impl HwData {
         chain: &MipChain,
         req: HwRequest,
     ) -> Result<Self, Error> {
+        error_scoped(device, "hardware layout upload", || {
+            Self::create(device, queue, chain, req)
+        })
+        .await?
+    }
+
+    /// [`HwData::upload`] without error scopes (the caller's, or the device's handler, see
+    /// what goes wrong in the device's calls): nothing awaited, for creation that must not
+    /// wait on the device (`Renderer::from_device`). The size checks and the layout's errors
+    /// are typed as in `upload`.
+    pub(crate) fn create(
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        chain: &MipChain,
+        req: HwRequest,
+    ) -> Result<Self, Error> {
         let HwRequest {
             format,
             options,
@@ -176,7 +192,7 @@ impl HwData {
                 plan.mip_count
             )));
         }
-        let (texture, frames, sampler) = error_scoped(device, "hardware layout upload", || {
+        let (texture, frames, sampler) = {
             let uploads = plan.uploads(&layout);
             let texture =
                 layout_texture(device, queue, "meshcolors layout", &desc, &layout, &uploads)?;
@@ -204,9 +220,8 @@ impl HwData {
                 anisotropy_clamp: anisotropy.max(1),
                 ..Default::default()
             });
-            Ok::<_, Error>((texture, frames, sampler))
-        })
-        .await??;
+            (texture, frames, sampler)
+        };
         Ok(HwData {
             layout,
             _texture: texture._texture,

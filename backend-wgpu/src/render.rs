@@ -37,7 +37,7 @@ use glam::{Mat3, Mat4, Vec3};
 use meshcolors::{Color, Error, Filter, MipChain};
 use meshcolors_gpu::{CoordFrame, Frame, QueryFrame};
 
-use crate::context::{buffer_with_data, error_scoped};
+use crate::context::buffer_with_data;
 use crate::hardware::HardwareOptions;
 use crate::readback::{read_texture_async, readback_format};
 use crate::render_hardware::HardwareScene;
@@ -564,25 +564,32 @@ impl Renderer {
         if let GpuPath::Hardware(format) = options.path {
             crate::check_filterable(ctx, format)?;
         }
-        ctx.check_health()?;
-        let mut r = Self::build(ctx.device(), ctx.queue(), chain, positions, options).await?;
-        ctx.check_health()?;
+        let (d, q) = (ctx.device(), ctx.queue());
+        // One set of error scopes around the whole creation (`scoped_async` checks the
+        // device's health before and after).
+        let mut r = ctx
+            .scoped_async("renderer", || Self::build(d, q, chain, positions, options))
+            .await??;
         r.ctx = Some(ctx.clone());
         Ok(r)
     }
 
     /// A renderer on the caller's device, for drawing into the caller's passes
-    /// ([`Renderer::prepare`], [`Renderer::draw`]). Installs nothing on the device; its own
-    /// creation runs inside error scopes it pushes and pops itself (so what goes wrong comes
-    /// back as its [`Error`] and the caller's scopes see nothing of it) and only awaits them:
-    /// it never blocks, in a browser the scopes resolve with the browser's promises.
+    /// ([`Renderer::prepare`], [`Renderer::draw`]), as glyphon's and egui-wgpu's are made:
+    /// synchronous, nothing awaited or blocked on (the same on native and in a browser), no
+    /// handler installed and no error scope pushed. The checks that need no device call come
+    /// back typed, as for [`Renderer::new`]; what goes wrong in the device's own calls (out of
+    /// memory, a fragment shader that does not compile, a format the device cannot render to
+    /// or multisample: its format support is not known without its adapter) is the device's
+    /// error, seen by the caller's error scopes around this call or by the device's
+    /// uncaptured-error handler, as for the caller's own creations. The offscreen renders need
+    /// a [`GpuContext`] ([`Renderer::new`]).
     ///
-    /// The device's format support is not known without its adapter: a color or depth format
-    /// the device cannot render to or multisample is the device's validation error,
-    /// [`Error::Backend`]. The offscreen renders need a [`GpuContext`] ([`Renderer::new`]).
-    ///
-    /// Errors: those of [`Renderer::new`].
-    pub async fn from_device(
+    /// Errors: [`Error::LengthMismatch`] / [`Error::NonFinite`] for bad positions,
+    /// [`Error::TooLarge`] over a device limit, [`Error::Unsupported`] for a texel format the
+    /// device's features do not make filterable, a sample count other than 1 and 4, and
+    /// anisotropic options the renderer cannot do.
+    pub fn from_device(
         device: &wgpu::Device,
         queue: &wgpu::Queue,
         chain: &MipChain,
@@ -592,12 +599,12 @@ impl Renderer {
         if let GpuPath::Hardware(format) = options.path {
             crate::hardware::check_filterable_on(device, format)?;
         }
-        Self::build(device, queue, chain, positions, options).await
+        Self::build(device, queue, chain, positions, options)
     }
 
     /// [`Renderer::from_device`] after the format checks (the adapter's, or the guaranteed
-    /// ones of the device's features).
-    async fn build(
+    /// ones of the device's features); error scopes are the caller's.
+    fn build(
         device: &wgpu::Device,
         queue: &wgpu::Queue,
         chain: &MipChain,
@@ -633,14 +640,11 @@ impl Renderer {
                     mips: options.mips,
                     visibility: wgpu::ShaderStages::FRAGMENT,
                 };
-                let shading = ExactShading::new_async(device, queue, chain, shading).await?;
-                let module = error_scoped(device, "exact render shader", || {
-                    device.create_shader_module(wgpu::ShaderModuleDescriptor {
-                        label: Some("meshcolors exact"),
-                        source: wgpu::ShaderSource::Wgsl(meshcolors_gpu::shaders::EXACT.into()),
-                    })
-                })
-                .await?;
+                let shading = ExactShading::create(device, queue, chain, shading)?;
+                let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+                    label: Some("meshcolors exact"),
+                    source: wgpu::ShaderSource::Wgsl(meshcolors_gpu::shaders::EXACT.into()),
+                });
                 let bary = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
                 let verts: Vec<ExactVertex> = (0..faces)
                     .flat_map(|f| {
@@ -656,7 +660,7 @@ impl Renderer {
                 (Scene::Exact { shading, module }, bytes)
             }
             GpuPath::Hardware(format) => {
-                let hw = HardwareScene::new(device, queue, chain, format, &options).await?;
+                let hw = HardwareScene::new(device, queue, chain, format, &options)?;
                 let mut verts = Vec::with_capacity(vertex_count as usize);
                 for f in 0..faces {
                     let coords = hw.data.layout.corner_coords(f)?;
@@ -678,7 +682,7 @@ impl Renderer {
         let normals = face_normals(&corners);
         // The dynamic offsets of the view slots must be multiples of this (256 on most devices).
         let view_stride = u64::from(limits.min_uniform_buffer_offset_alignment).max(64);
-        let built = error_scoped(device, "render pipeline", || {
+        let built = {
             let buffer =
                 |label, data: &[u8], usage| buffer_with_data(device, queue, label, data, usage);
             let vertices = buffer(
@@ -738,8 +742,7 @@ impl Renderer {
                 view_layout,
                 pipeline,
             )
-        })
-        .await?;
+        };
         let (vertices, normals, identity, vertex_module, view_layout, pipeline) = built;
         Ok(Renderer {
             device: device.clone(),

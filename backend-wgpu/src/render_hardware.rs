@@ -7,7 +7,7 @@
 use meshcolors::{Error, MipChain, TexelFormat};
 
 use crate::RenderOptions;
-use crate::context::{buffer_with_data, error_scoped};
+use crate::context::buffer_with_data;
 use crate::hardware::{HwData, HwRequest, layout_entries, sampler_mode, shader_source};
 
 /// The hardware path's render resources.
@@ -27,9 +27,10 @@ pub(crate) struct HardwareScene {
 
 impl HardwareScene {
     /// Lays `chain` out in `format` and uploads it, with the render's filter, mips,
-    /// anisotropy and layout choices, inside error scopes of its own. Filterability is the
-    /// caller's to check (with the adapter when it has one, else `check_filterable_on`).
-    pub(crate) async fn new(
+    /// anisotropy and layout choices, without error scopes (the renderer's caller has them, or
+    /// the device's handler). Filterability is the caller's to check (with the adapter when it
+    /// has one, else `check_filterable_on`).
+    pub(crate) fn new(
         device: &wgpu::Device,
         queue: &wgpu::Queue,
         chain: &MipChain,
@@ -44,7 +45,7 @@ impl HardwareScene {
             mips: options.mips,
             anisotropy,
         };
-        let data = HwData::upload(device, queue, chain, req).await?;
+        let data = HwData::create(device, queue, chain, req)?;
         let params = data
             .params(0, options.filter)
             .with_anisotropy(u32::from(anisotropy));
@@ -54,52 +55,50 @@ impl HardwareScene {
             "fs_hw"
         };
         let single_page = data.single_page;
-        let (bind_group, module, layout, params) =
-            error_scoped(device, "hardware render bind group", || {
-                let params = buffer_with_data(
-                    device,
-                    queue,
-                    "meshcolors hardware render params",
-                    bytemuck::bytes_of(&params),
-                    wgpu::BufferUsages::UNIFORM,
-                );
-                let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
-                    label: Some("meshcolors hardware"),
-                    source: wgpu::ShaderSource::Wgsl(shader_source(single_page)),
-                });
-                let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
-                    label: Some("meshcolors hardware render"),
-                    entries: &layout_entries(wgpu::ShaderStages::FRAGMENT, single_page),
-                });
-                use meshcolors_gpu::shaders::{
-                    HARDWARE_ATLAS_BINDING, HARDWARE_FRAMES_BINDING, HARDWARE_PARAMS_BINDING,
-                    HARDWARE_SAMPLER_BINDING,
-                };
-                let bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
-                    label: Some("meshcolors hardware render"),
-                    layout: &layout,
-                    entries: &[
-                        wgpu::BindGroupEntry {
-                            binding: HARDWARE_FRAMES_BINDING,
-                            resource: data.frames.as_entire_binding(),
-                        },
-                        wgpu::BindGroupEntry {
-                            binding: HARDWARE_ATLAS_BINDING,
-                            resource: wgpu::BindingResource::TextureView(&data.view),
-                        },
-                        wgpu::BindGroupEntry {
-                            binding: HARDWARE_SAMPLER_BINDING,
-                            resource: wgpu::BindingResource::Sampler(&data.sampler),
-                        },
-                        wgpu::BindGroupEntry {
-                            binding: HARDWARE_PARAMS_BINDING,
-                            resource: params.as_entire_binding(),
-                        },
-                    ],
-                });
-                (bind_group, module, layout, params)
-            })
-            .await?;
+        let (bind_group, module, layout, params) = {
+            let params = buffer_with_data(
+                device,
+                queue,
+                "meshcolors hardware render params",
+                bytemuck::bytes_of(&params),
+                wgpu::BufferUsages::UNIFORM,
+            );
+            let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+                label: Some("meshcolors hardware"),
+                source: wgpu::ShaderSource::Wgsl(shader_source(single_page)),
+            });
+            let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+                label: Some("meshcolors hardware render"),
+                entries: &layout_entries(wgpu::ShaderStages::FRAGMENT, single_page),
+            });
+            use meshcolors_gpu::shaders::{
+                HARDWARE_ATLAS_BINDING, HARDWARE_FRAMES_BINDING, HARDWARE_PARAMS_BINDING,
+                HARDWARE_SAMPLER_BINDING,
+            };
+            let bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
+                label: Some("meshcolors hardware render"),
+                layout: &layout,
+                entries: &[
+                    wgpu::BindGroupEntry {
+                        binding: HARDWARE_FRAMES_BINDING,
+                        resource: data.frames.as_entire_binding(),
+                    },
+                    wgpu::BindGroupEntry {
+                        binding: HARDWARE_ATLAS_BINDING,
+                        resource: wgpu::BindingResource::TextureView(&data.view),
+                    },
+                    wgpu::BindGroupEntry {
+                        binding: HARDWARE_SAMPLER_BINDING,
+                        resource: wgpu::BindingResource::Sampler(&data.sampler),
+                    },
+                    wgpu::BindGroupEntry {
+                        binding: HARDWARE_PARAMS_BINDING,
+                        resource: params.as_entire_binding(),
+                    },
+                ],
+            });
+            (bind_group, module, layout, params)
+        };
         Ok(HardwareScene {
             bind_group,
             module,

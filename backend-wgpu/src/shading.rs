@@ -124,6 +124,22 @@ impl ExactShading {
         chain: &MipChain,
         options: ShadingOptions,
     ) -> Result<Self, Error> {
+        error_scoped(device, "mesh-color shading bind group", || {
+            Self::create(device, queue, chain, options)
+        })
+        .await?
+    }
+
+    /// [`ExactShading::new_async`] without error scopes and without awaiting anything: what
+    /// goes wrong in the device's calls (out of memory, say) reaches the caller's error scopes
+    /// or the device's uncaptured-error handler, as the caller's own creations do. The checks
+    /// before any creation are the same, typed.
+    pub fn create(
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        chain: &MipChain,
+        options: ShadingOptions,
+    ) -> Result<Self, Error> {
         let limits = device.limits();
         if options.group >= limits.max_bind_groups {
             return Err(Error::Unsupported(format!(
@@ -138,42 +154,37 @@ impl ExactShading {
         check_buffer_size(&limits, "face table (bytes)", faces, true)?;
         let lattice = DenseLattice::build(chain, options.mips)?;
         let params = ExactParams::new(0, options.filter, face_count, options.mips);
-        let (layout, bind_group, params) =
-            error_scoped(device, "mesh-color shading bind group", || {
-                let buffer =
-                    |label, data: &[u8], usage| buffer_with_data(device, queue, label, data, usage);
-                let storage = wgpu::BufferUsages::STORAGE;
-                let colors = buffer(
-                    "meshcolors shading colors",
-                    bytemuck::cast_slice(&lattice.colors),
-                    storage,
-                );
-                let faces = buffer(
-                    "meshcolors shading faces",
-                    bytemuck::cast_slice(&lattice.faces),
-                    storage,
-                );
-                let params = buffer(
-                    "meshcolors shading params",
-                    bytemuck::bytes_of(&params),
-                    wgpu::BufferUsages::UNIFORM,
-                );
-                let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
-                    label: Some("meshcolors shading"),
-                    entries: &Self::layout_entries(options.visibility),
-                });
-                let bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
-                    label: Some("meshcolors shading"),
-                    layout: &layout,
-                    entries: &[
-                        entry(EXACT_COLORS_BINDING, &colors),
-                        entry(EXACT_FACES_BINDING, &faces),
-                        entry(EXACT_PARAMS_BINDING, &params),
-                    ],
-                });
-                (layout, bind_group, params)
-            })
-            .await?;
+        let buffer =
+            |label, data: &[u8], usage| buffer_with_data(device, queue, label, data, usage);
+        let storage = wgpu::BufferUsages::STORAGE;
+        let colors = buffer(
+            "meshcolors shading colors",
+            bytemuck::cast_slice(&lattice.colors),
+            storage,
+        );
+        let faces = buffer(
+            "meshcolors shading faces",
+            bytemuck::cast_slice(&lattice.faces),
+            storage,
+        );
+        let params = buffer(
+            "meshcolors shading params",
+            bytemuck::bytes_of(&params),
+            wgpu::BufferUsages::UNIFORM,
+        );
+        let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("meshcolors shading"),
+            entries: &Self::layout_entries(options.visibility),
+        });
+        let bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("meshcolors shading"),
+            layout: &layout,
+            entries: &[
+                entry(EXACT_COLORS_BINDING, &colors),
+                entry(EXACT_FACES_BINDING, &faces),
+                entry(EXACT_PARAMS_BINDING, &params),
+            ],
+        });
         Ok(ExactShading {
             options,
             layout,

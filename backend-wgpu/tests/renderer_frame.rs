@@ -167,14 +167,7 @@ fn two_views_in_one_pass_each_see_their_own_camera() {
                 .render_offscreen(2 * w, w, c, Color::ZERO)
                 .unwrap()
         });
-        let mut r = pollster::block_on(Renderer::from_device(
-            ctx.device(),
-            ctx.queue(),
-            &chain,
-            &pos,
-            o,
-        ))
-        .unwrap();
+        let mut r = Renderer::from_device(ctx.device(), ctx.queue(), &chain, &pos, o).unwrap();
         // Offscreen renders need the context the renderer was not given.
         assert!(matches!(
             r.render_offscreen(w, w, camera(), Color::ZERO),
@@ -415,9 +408,17 @@ fn callers_fragment_shader_gets_the_library_and_the_normals() {
         got.pixels.iter().map(|c| bits(*c)).collect::<Vec<_>>(),
         want.pixels.iter().map(|c| bits(*c)).collect::<Vec<_>>()
     );
-    // A shader that does not compile is the device's validation error, typed.
-    let broken = Renderer::new(ctx, &chain, &pos, own("@fragment fn fs() -> nonsense"));
-    assert!(matches!(broken, Err(Error::Backend(_))), "{broken:?}");
+    // A shader that does not compile: through a context, the renderer's own scopes make it a
+    // typed error; from a bare device, it is the device's error, in the caller's own scope.
+    let broken = own("@fragment fn fs() -> nonsense");
+    let e = Renderer::new(ctx, &chain, &pos, broken.clone());
+    assert!(matches!(e, Err(Error::Backend(_))), "{e:?}");
+    let scope = ctx.device().push_error_scope(wgpu::ErrorFilter::Validation);
+    let r = Renderer::from_device(ctx.device(), ctx.queue(), &chain, &pos, broken);
+    let caught = pollster::block_on(scope.pop());
+    assert!(r.is_ok(), "the device's error is the caller's to catch");
+    assert!(caught.is_some(), "the caller's scope saw no error");
+    drop(r);
     ctx.check_health().unwrap();
 }
 

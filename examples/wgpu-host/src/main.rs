@@ -16,7 +16,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let t = RenderTarget::new(wgpu::TextureFormat::Rgba8UnormSrgb).with_samples(4);
     o.target = t.with_depth(wgpu::TextureFormat::Depth32Float);
     o.fragment = Some(FragmentShader::new(include_str!("lit.wgsl"), "fs"));
-    let mut r = pollster::block_on(Renderer::from_device(d, q, &chain, &ico.positions, o))?;
+    let mut r = Renderer::from_device(d, q, &chain, &ico.positions, o)?;
     let turn = |x: f32| Mat4::from_translation(Vec3::X * x) * Mat4::from_euler(YXZ, x, 0.5, 0.0);
     let (models, s) = ([turn(-1.2), turn(1.2)], h as f32);
     let look =
