@@ -138,8 +138,8 @@ pub use meshcolors_gpu::frame::{CoordFrame, Frame, QueryFrame, ReadbackFormat};
 pub use readback::read_texture;
 pub use readback::{read_texture_async, readback_format};
 pub use render::{
-    FragmentShader, Instance, MAX_ANISOTROPY, RenderOptions, RenderTarget, Renderer, SHADING_GROUP,
-    View, check_anisotropic,
+    FIRST_USER_GROUP, FragmentShader, Instance, MAX_ANISOTROPY, RenderOptions, RenderTarget,
+    Renderer, SHADING_GROUP, View, check_anisotropic,
 };
 pub use sampler::{GpuPath, SamplerOptions, WgpuSampler};
 pub use shading::{ExactShading, ShadingOptions};

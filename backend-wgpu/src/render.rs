@@ -132,24 +132,44 @@ impl Default for RenderTarget {
 /// A caller's fragment shader for the [`Renderer`]: WGSL whose entry point `entry_point` takes
 /// `McFragment` (exact path) or `McHardwareFragment` (hardware path) and writes location 0.
 /// The renderer prepends [`Renderer::fragment_prelude`] (the mesh-colors library at
-/// [`SHADING_GROUP`] and the input structs), so the text declares neither.
+/// [`SHADING_GROUP`] and the input structs), so the text declares neither. The shader's own
+/// resources (lights, materials) are its bind groups from [`FIRST_USER_GROUP`] on, which the
+/// renderer sets in every draw (update them through the queue, as any uniform).
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct FragmentShader {
     /// The WGSL.
     pub wgsl: String,
     /// The `@fragment` entry point.
     pub entry_point: String,
+    /// The shader's bind groups with their layouts, at groups [`FIRST_USER_GROUP`],
+    /// `FIRST_USER_GROUP + 1`, ... (up to the device's `max_bind_groups`).
+    pub bind_groups: Vec<(wgpu::BindGroupLayout, wgpu::BindGroup)>,
 }
 
 impl FragmentShader {
-    /// `wgsl` with the entry point `entry_point`.
+    /// `wgsl` with the entry point `entry_point`, no bind groups of its own.
     pub fn new(wgsl: impl Into<String>, entry_point: impl Into<String>) -> Self {
         FragmentShader {
             wgsl: wgsl.into(),
             entry_point: entry_point.into(),
+            bind_groups: Vec::new(),
         }
     }
+
+    /// With `bind_group` (of `layout`) at the next group from [`FIRST_USER_GROUP`] on.
+    pub fn with_bind_group(
+        mut self,
+        layout: wgpu::BindGroupLayout,
+        bind_group: wgpu::BindGroup,
+    ) -> Self {
+        self.bind_groups.push((layout, bind_group));
+        self
+    }
 }
+
+/// The first bind group index of a [`FragmentShader`]'s own bind groups (after the mesh
+/// colors' at [`SHADING_GROUP`] and the renderer's per-view uniform).
+pub const FIRST_USER_GROUP: u32 = 2;
 
 /// How to build a [`Renderer`].
 #[derive(Debug, Clone, PartialEq)]
@@ -614,6 +634,14 @@ impl Renderer {
         check_positions(chain, positions)?;
         check_anisotropic_options(&options)?;
         check_sample_count_value(&options)?;
+        let user_groups = options.fragment.as_ref().map_or(0, |f| f.bind_groups.len());
+        let max_groups = device.limits().max_bind_groups;
+        if FIRST_USER_GROUP as usize + user_groups > max_groups as usize {
+            return Err(Error::Unsupported(format!(
+                "{user_groups} bind groups of the fragment shader from group {FIRST_USER_GROUP} \
+                 (the device has {max_groups})"
+            )));
+        }
         let topo = chain.topology();
         let faces = topo.face_count();
         let vertex_count = u64::from(faces) * 3;
@@ -724,9 +752,16 @@ impl Renderer {
                 Scene::Exact { .. } => "fs_exact",
                 Scene::Hardware(hw) => hw.fragment,
             };
+            let user: Vec<wgpu::BindGroupLayout> = options
+                .fragment
+                .iter()
+                .flat_map(|f| f.bind_groups.iter().map(|(l, _)| l.clone()))
+                .collect();
             let fragment = own
                 .as_ref()
-                .map_or((scene.module(), builtin), |(m, e)| (m, *e));
+                .map_or((scene.module(), builtin, &[][..]), |(m, e)| {
+                    (m, *e, &user[..])
+                });
             let pipeline = make_pipeline(
                 device,
                 (&vertex_module, &view_layout, &scene),
@@ -922,6 +957,12 @@ impl Renderer {
         pass.set_pipeline(pipeline);
         pass.set_bind_group(SHADING_GROUP, self.scene.bind_group(), &[]);
         pass.set_bind_group(VIEW_GROUP, view_group, &[offset]);
+        if std::ptr::eq(pipeline, &self.pipeline) {
+            let user = self.options.fragment.iter().flat_map(|f| &f.bind_groups);
+            for (k, (_, group)) in user.enumerate() {
+                pass.set_bind_group(FIRST_USER_GROUP + k as u32, group, &[]);
+            }
+        }
         pass.set_vertex_buffer(0, self.vertices.slice(..));
         pass.set_vertex_buffer(1, self.normals.slice(..));
         pass.set_vertex_buffer(2, instances.slice(..));
@@ -1098,7 +1139,7 @@ impl Renderer {
                     make_pipeline(
                         &self.device,
                         (&self.vertex_module, &self.view_layout, &self.scene),
-                        (self.scene.module(), fs),
+                        (self.scene.module(), fs, &[]),
                         &target,
                         self.options.cull_mode,
                     )
@@ -1187,13 +1228,18 @@ impl Renderer {
 fn make_pipeline(
     d: &wgpu::Device,
     (vertex_module, view_layout, scene): (&wgpu::ShaderModule, &wgpu::BindGroupLayout, &Scene),
-    (fragment_module, fs): (&wgpu::ShaderModule, &str),
+    (fragment_module, fs, user): (&wgpu::ShaderModule, &str, &[wgpu::BindGroupLayout]),
     target: &RenderTarget,
     cull_mode: Option<wgpu::Face>,
 ) -> wgpu::RenderPipeline {
+    let layouts: Vec<Option<&wgpu::BindGroupLayout>> = [scene.layout(), view_layout]
+        .into_iter()
+        .chain(user)
+        .map(Some)
+        .collect();
     let pl = d.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
         label: Some("meshcolors render"),
-        bind_group_layouts: &[Some(scene.layout()), Some(view_layout)],
+        bind_group_layouts: &layouts,
         immediate_size: 0,
     });
     let (vs, stride, attrs) = scene.vertex();

@@ -11,7 +11,7 @@
 mod common;
 
 use common::{gpu, pattern};
-use glam::{Mat4, Vec3};
+use glam::{Mat4, Vec3, Vec4};
 use meshcolors::srgb::srgb_encode;
 use meshcolors::{Color, Error, MeshColors, MipChain, Resolution, TexelFormat, Topology};
 use meshcolors_wgpu::{
@@ -489,4 +489,94 @@ fn srgb_targets_hold_the_srgb_encoding_of_the_linear_render() {
     }
     // The sRGB bytes differ from the linear ones where the colors are mid-tones.
     assert_ne!(linear.to_rgba8(), linear.to_rgba8_linear());
+}
+
+/// The caller's fragment shader with a bind group of its own (a tint uniform at group
+/// `FIRST_USER_GROUP`): the renderer sets it in its draws, and a queue write to it shows in the
+/// next render. Tints of powers of two scale each channel exactly, so the frames are the
+/// built-in render's times the tint, bit for bit.
+#[test]
+fn callers_fragment_shader_binds_its_own_groups() {
+    let test = "callers_fragment_shader_binds_its_own_groups";
+    let Some(g) = gpu(test) else {
+        return;
+    };
+    let ctx = g.as_ref().unwrap();
+    let (d, q) = (ctx.device(), ctx.queue());
+    let (pos, chain) = pyramid();
+    let w = 48u32;
+    let want = Renderer::new(ctx, &chain, &pos, RenderOptions::default())
+        .unwrap()
+        .render_offscreen(w, w, tilted(), Color::ZERO)
+        .unwrap();
+    let wgsl = "@group(2) @binding(0) var<uniform> tint: vec4<f32>;
+        @fragment fn fs(v: McFragment) -> @location(0) vec4<f32> {
+            return tint * mc_sample_exact(v.face, v.bary, mc_fragment_lod(v.face, v.bary)); }";
+    let uniform = |binding| wgpu::BindGroupLayoutEntry {
+        binding,
+        visibility: wgpu::ShaderStages::FRAGMENT,
+        ty: wgpu::BindingType::Buffer {
+            ty: wgpu::BufferBindingType::Uniform,
+            has_dynamic_offset: false,
+            min_binding_size: None,
+        },
+        count: None,
+    };
+    let layout = d.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+        label: Some("caller's tint"),
+        entries: &[uniform(0)],
+    });
+    let tint = d.create_buffer(&wgpu::BufferDescriptor {
+        label: Some("caller's tint"),
+        size: 16,
+        usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+        mapped_at_creation: false,
+    });
+    let group = d.create_bind_group(&wgpu::BindGroupDescriptor {
+        label: Some("caller's tint"),
+        layout: &layout,
+        entries: &[wgpu::BindGroupEntry {
+            binding: 0,
+            resource: tint.as_entire_binding(),
+        }],
+    });
+    let o = RenderOptions {
+        fragment: Some(FragmentShader::new(wgsl, "fs").with_bind_group(layout, group)),
+        ..RenderOptions::default()
+    };
+    let r = Renderer::new(ctx, &chain, &pos, o).unwrap();
+    for t in [
+        Vec4::new(0.5, 0.25, 1.0, 1.0),
+        Vec4::new(2.0, 1.0, 0.5, 1.0),
+    ] {
+        q.write_buffer(&tint, 0, bytemuck::bytes_of(&t));
+        let got = r.render_offscreen(w, w, tilted(), Color::ZERO).unwrap();
+        let drawn = want.pixels.iter().filter(|c| c.w > 0.0).count();
+        assert!(drawn > (w * w / 8) as usize, "{drawn}");
+        for (k, (a, b)) in got.pixels.iter().zip(&want.pixels).enumerate() {
+            assert_eq!(bits(*a), bits(*b * t), "tint {t}: pixel {k}");
+        }
+    }
+    // More groups than the device has are refused, typed.
+    let many = (0..ctx.limits().max_bind_groups).fold(FragmentShader::new(wgsl, "fs"), |f, _| {
+        let l = d.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: None,
+            entries: &[],
+        });
+        let b = d.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: None,
+            layout: &l,
+            entries: &[],
+        });
+        f.with_bind_group(l, b)
+    });
+    let o = RenderOptions {
+        fragment: Some(many),
+        ..RenderOptions::default()
+    };
+    assert!(matches!(
+        Renderer::new(ctx, &chain, &pos, o),
+        Err(Error::Unsupported(_))
+    ));
+    ctx.check_health().unwrap();
 }
