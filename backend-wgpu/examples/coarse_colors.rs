@@ -3,7 +3,7 @@
 //! its coarse mesh at resolution `R`, against the same detail stored on the render mesh
 //! itself (resolution `R / 2^k`, the same sample spacing). Prints the layout memory of both
 //! and the render cost of both, checks that the exact path is bit-equal to sampling the coarse
-//! mesh directly at each fragment's face and barycentrics, and writes a PNG. Without a GPU it
+//! mesh directly at each fragment's face and barycentrics, and writes an sRGB PNG. Without a GPU it
 //! draws with the CPU reference (`meshcolors_cpu::raster::rasterize_render_mesh`).
 //!
 //! ```text
@@ -24,7 +24,7 @@ use meshcolors::{
 };
 use meshcolors_cpu::raster::{Derivatives, rasterize_render_mesh};
 use meshcolors_cpu::{CpuSampler, Levels, Mode};
-use meshcolors_wgpu::{GpuContext, GpuPath, HeadlessOptions, RenderOptions, Renderer};
+use meshcolors_wgpu::{Frame, GpuContext, GpuPath, HeadlessOptions, RenderOptions, Renderer};
 
 fn color(p: Vec3) -> Color {
     let s = |x: f32| 0.5 + 0.5 * x.sin();
@@ -267,7 +267,7 @@ fn run() -> Result<(), String> {
                 tb * 1e3,
             );
             let (q, idx, c) = draw(&mesh, &coarse_chain, &mut sa).map_err(e)?;
-            let mut px = vec![0u8; (size * size * 4) as usize];
+            let mut pixels = vec![Color::ZERO; (size * size) as usize];
             for ((q, &i), c) in q.iter().zip(&idx).zip(&c) {
                 let direct = filter::sample(&coarse_chain, Filter::Trilinear, q).map_err(e)?;
                 if direct.to_array().map(f32::to_bits) != c.to_array().map(f32::to_bits) {
@@ -275,10 +275,15 @@ fn run() -> Result<(), String> {
                         "pixel differs from the coarse mesh sampled at {q:?}"
                     ));
                 }
-                for (n, v) in c.to_array().into_iter().enumerate() {
-                    px[i as usize * 4 + n] = (v.clamp(0.0, 1.0) * 255.0 + 0.5) as u8;
-                }
+                pixels[i as usize] = *c;
             }
+            // sRGB-encoded, as the GPU path's frame.
+            let px = Frame {
+                width: size,
+                height: size,
+                pixels,
+            }
+            .to_rgba8();
             println!(
                 "exact path: {} pixels, each bit-equal to the coarse mesh sampled at its face and barycentrics",
                 q.len()
