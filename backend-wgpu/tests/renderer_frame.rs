@@ -16,7 +16,7 @@ use meshcolors::srgb::srgb_encode;
 use meshcolors::{Color, Error, MeshColors, MipChain, Resolution, TexelFormat, Topology};
 use meshcolors_wgpu::{
     FragmentShader, Frame, GpuContext, GpuPath, Instance, RenderOptions, RenderTarget, Renderer,
-    View, read_texture, wgpu,
+    TargetTextures, View, read_texture, wgpu,
 };
 
 /// A 2 x 2 grid of quads over [-0.5, 0.5]^2 (positions multiples of 1/2) whose centre is lifted
@@ -578,5 +578,58 @@ fn callers_fragment_shader_binds_its_own_groups() {
         Renderer::new(ctx, &chain, &pos, o),
         Err(Error::Unsupported(_))
     ));
+    ctx.check_health().unwrap();
+}
+
+/// `read_texture` refuses, typed, what it cannot read: a multisampled texture, one without
+/// `COPY_SRC`, a format a `Frame` does not hold; `TargetTextures` of a 4x target give a
+/// single-sampled output it reads.
+#[test]
+fn read_texture_refuses_what_it_cannot_read() {
+    let test = "read_texture_refuses_what_it_cannot_read";
+    let Some(g) = gpu(test) else {
+        return;
+    };
+    let ctx = g.as_ref().unwrap();
+    let d = ctx.device();
+    let texture = |samples, format, usage| {
+        d.create_texture(&wgpu::TextureDescriptor {
+            label: None,
+            size: wgpu::Extent3d {
+                width: 8,
+                height: 8,
+                depth_or_array_layers: 1,
+            },
+            mip_level_count: 1,
+            sample_count: samples,
+            dimension: wgpu::TextureDimension::D2,
+            format,
+            usage: wgpu::TextureUsages::RENDER_ATTACHMENT | usage,
+            view_formats: &[],
+        })
+    };
+    let rgba8 = wgpu::TextureFormat::Rgba8Unorm;
+    let copy = wgpu::TextureUsages::COPY_SRC;
+    for t in [
+        texture(4, rgba8, wgpu::TextureUsages::empty()),
+        texture(1, rgba8, wgpu::TextureUsages::empty()),
+        texture(1, wgpu::TextureFormat::Rgb10a2Unorm, copy),
+    ] {
+        assert!(matches!(read_texture(ctx, &t), Err(Error::Unsupported(_))));
+    }
+    let target = RenderTarget::new(wgpu::TextureFormat::Rgba8UnormSrgb)
+        .with_depth(wgpu::TextureFormat::Depth32Float)
+        .with_samples(4);
+    let t = TargetTextures::new(d, &target, 8, 8);
+    assert_eq!(t.output().sample_count(), 1);
+    let mut enc = d.create_command_encoder(&Default::default());
+    drop(t.begin_pass(&mut enc, wgpu::Color::RED));
+    ctx.submit_and_wait("clear", enc).unwrap();
+    let f = read_texture(ctx, t.output()).unwrap();
+    assert!(
+        f.pixels
+            .iter()
+            .all(|c| *c == Color::new(1.0, 0.0, 0.0, 1.0))
+    );
     ctx.check_health().unwrap();
 }
