@@ -22,6 +22,11 @@
 //! backend contract: buffers, a texture from the hardware plan, samplers, compute pipelines,
 //! dispatch with readback); each GPU backend implements the trait.
 //!
+//! # Readbacks ([`frame`])
+//! [`Frame`] (linear RGBA; [`Frame::to_rgba8`] sRGB-encodes for PNGs), [`QueryFrame`] and
+//! [`CoordFrame`] (what the exact and hardware paths filtered per pixel), and the decoding of a
+//! color target's rows ([`ReadbackFormat`]): what both backends' renderers return.
+//!
 //! # Layers
 //! `meshcolors` (the core) holds the data model, the 2D texture layout and the filter math and
 //! knows nothing of GPUs; this crate holds what every GPU backend shares (the WGSL contract and
