@@ -169,6 +169,8 @@ pub(crate) struct Shared {
     pub(crate) props: vk::PhysicalDeviceProperties,
     pub(crate) memory: vk::PhysicalDeviceMemoryProperties,
     pub(crate) features: vk::PhysicalDeviceFeatures,
+    /// Whether the device has dynamic rendering enabled (pipelines without a render pass).
+    pub(crate) dynamic_rendering: bool,
     owns_device: bool,
     owns_instance: bool,
     messenger: Option<(ash::ext::debug_utils::Instance, vk::DebugUtilsMessengerEXT)>,
@@ -224,6 +226,10 @@ pub struct RawHandles {
     pub queue: vk::Queue,
     /// Its family.
     pub queue_family: u32,
+    /// Whether `device` was created with dynamic rendering enabled (Vulkan 1.3's
+    /// `dynamicRendering` feature, or `VK_KHR_dynamic_rendering` with its feature), which
+    /// [`crate::Renderer::set_dynamic_rendering`] needs.
+    pub dynamic_rendering: bool,
 }
 
 impl std::fmt::Debug for RawHandles {
@@ -373,9 +379,42 @@ impl GpuContext {
             .fragment_stores_and_atomics(supported.fragment_stores_and_atomics == vk::TRUE)
             // For the hardware render's opt-in anisotropic filtering.
             .sampler_anisotropy(supported.sampler_anisotropy == vk::TRUE);
-        let dinfo = vk::DeviceCreateInfo::default()
+        // Dynamic rendering through its extension (the instance asks for Vulkan 1.1), when
+        // the device has it and its two prerequisites.
+        let dynamic_exts = [
+            ash::khr::create_renderpass2::NAME,
+            ash::khr::depth_stencil_resolve::NAME,
+            ash::khr::dynamic_rendering::NAME,
+        ];
+        // SAFETY: `physical` came from this instance.
+        let available =
+            unsafe { instance.enumerate_device_extension_properties(physical) }.unwrap_or_default();
+        let has = |n: &std::ffi::CStr| {
+            available
+                .iter()
+                .any(|e| e.extension_name_as_c_str() == Ok(n))
+        };
+        let mut dynamic_query = vk::PhysicalDeviceDynamicRenderingFeaturesKHR::default();
+        let dynamic_rendering = dynamic_exts.iter().all(|n| has(n)) && {
+            let mut f2 = vk::PhysicalDeviceFeatures2::default().push_next(&mut dynamic_query);
+            // SAFETY: `physical` came from this instance (Vulkan 1.1: features2 is core).
+            unsafe { instance.get_physical_device_features2(physical, &mut f2) };
+            dynamic_query.dynamic_rendering == vk::TRUE
+        };
+        let ext_names: Vec<*const std::ffi::c_char> = if dynamic_rendering {
+            dynamic_exts.iter().map(|n| n.as_ptr()).collect()
+        } else {
+            Vec::new()
+        };
+        let mut dynamic_on =
+            vk::PhysicalDeviceDynamicRenderingFeaturesKHR::default().dynamic_rendering(true);
+        let mut dinfo = vk::DeviceCreateInfo::default()
             .queue_create_infos(&queue_info)
+            .enabled_extension_names(&ext_names)
             .enabled_features(&features);
+        if dynamic_rendering {
+            dinfo = dinfo.push_next(&mut dynamic_on);
+        }
         // SAFETY: `physical` belongs to `instance`; `dinfo` and its arrays outlive the call.
         let device = unsafe { instance.create_device(physical, &dinfo, None) }
             .map_err(|r| InitError::Failed(vk_err(r, "vkCreateDevice")))?;
@@ -384,7 +423,17 @@ impl GpuContext {
         let messenger = guard.messenger.take();
         guard.instance = None;
         Self::finish(
-            entry, instance, physical, device, queue, family, true, true, messenger, log, features,
+            entry,
+            instance,
+            physical,
+            device,
+            queue,
+            family,
+            true,
+            true,
+            messenger,
+            log,
+            (features, dynamic_rendering),
         )
         .map_err(InitError::Failed)
     }
@@ -411,7 +460,7 @@ impl GpuContext {
             false,
             None,
             Arc::new(ValidationLog::default()),
-            features,
+            (features, raw.dynamic_rendering),
         )
     }
 
@@ -430,7 +479,7 @@ impl GpuContext {
         owns_instance: bool,
         messenger: Option<(ash::ext::debug_utils::Instance, vk::DebugUtilsMessengerEXT)>,
         log: Arc<ValidationLog>,
-        features: vk::PhysicalDeviceFeatures,
+        (features, dynamic_rendering): (vk::PhysicalDeviceFeatures, bool),
     ) -> Result<GpuContext, Error> {
         // SAFETY: `physical` is a device of `instance`.
         let props = unsafe { instance.get_physical_device_properties(physical) };
@@ -471,6 +520,7 @@ impl GpuContext {
                 props,
                 memory,
                 features,
+                dynamic_rendering,
                 owns_device,
                 owns_instance,
                 messenger,
@@ -505,6 +555,13 @@ impl GpuContext {
     /// synchronises with those calls itself (Vulkan queues are externally synchronised).
     pub fn queue(&self) -> vk::Queue {
         self.shared.queue
+    }
+
+    /// Whether the device has dynamic rendering enabled: a headless context turns on
+    /// `VK_KHR_dynamic_rendering` where the device has it; a caller's says so in
+    /// [`RawHandles::dynamic_rendering`].
+    pub fn dynamic_rendering(&self) -> bool {
+        self.shared.dynamic_rendering
     }
 
     /// The family of [`GpuContext::queue`], for the caller's command pools.

@@ -593,6 +593,12 @@ pub(crate) enum PassTarget {
         render_pass: vk::RenderPass,
         subpass: u32,
     },
+    /// The caller's dynamic rendering (`vkCmdBeginRendering`): one color attachment of
+    /// `color`, a depth attachment of `depth` (none: `None`), of the state's sample count.
+    Dynamic {
+        color: vk::Format,
+        depth: Option<vk::Format>,
+    },
 }
 
 /// The fixed-function state of a [`GraphicsPipeline`].
@@ -691,7 +697,20 @@ impl GraphicsPipeline {
                 render_pass,
                 subpass,
             } => (None, render_pass, subpass),
+            PassTarget::Dynamic { .. } => (None, vk::RenderPass::null(), 0),
         };
+        let dynamic_colors = match target {
+            PassTarget::Dynamic { color, .. } => [color],
+            _ => [vk::Format::UNDEFINED],
+        };
+        let mut rendering = vk::PipelineRenderingCreateInfo::default()
+            .color_attachment_formats(&dynamic_colors)
+            .depth_attachment_format(match target {
+                PassTarget::Dynamic {
+                    depth: Some(depth), ..
+                } => depth,
+                _ => vk::Format::UNDEFINED,
+            });
         let vm = Module::new(sh, vertex)?;
         let fm = Module::new(sh, fragment)?;
         let vname = cstring(&vertex.entry)?;
@@ -773,6 +792,10 @@ impl GraphicsPipeline {
             .layout(layout.raw)
             .render_pass(render_pass)
             .subpass(subpass)];
+        let info = match target {
+            PassTarget::Dynamic { .. } => [info[0].push_next(&mut rendering)],
+            _ => info,
+        };
         // SAFETY: every state struct, module, name, layout and render pass is alive for the
         // call (the caller's render pass: its contract).
         let raw = unsafe {

@@ -9,7 +9,9 @@
 //!   and the attachment converts it, sRGB encoding included); a depth attachment of that sample
 //!   count when [`RenderTarget::depth_format`] is set (the test and write of
 //!   [`RenderTarget::depth_compare`], [`RenderTarget::depth_write`]), none otherwise. Dynamic
-//!   rendering (`VK_KHR_dynamic_rendering`) is not supported: the pipeline needs a render pass.
+//!   rendering instead: [`Renderer::set_dynamic_rendering`] (the device needs it enabled,
+//!   [`GpuContext::dynamic_rendering`]; a headless context enables `VK_KHR_dynamic_rendering`
+//!   where the device has it).
 //! - [`Renderer::prepare`] takes the frame's cameras ([`View`]) and model matrices
 //!   ([`Instance`]): one 64-byte uniform buffer and descriptor set per view and instance
 //!   holding `view_proj * model`, multiplied on the CPU in `f32` (the built-in shaders take one
@@ -552,19 +554,45 @@ impl Renderer {
         render_pass: vk::RenderPass,
         subpass: u32,
     ) -> Result<(), Error> {
+        self.set_target(PassTarget::External {
+            render_pass,
+            subpass,
+        })
+    }
+
+    /// [`Renderer::set_render_pass`] for the caller's dynamic rendering
+    /// (`vkCmdBeginRendering`, no render pass): [`Renderer::record`] then records between
+    /// the caller's begin and end of rendering with one color attachment of `color_format`
+    /// (view mask 0) and, with [`RenderTarget::depth_format`], a depth attachment of that
+    /// format, all of [`RenderTarget::sample_count`] samples.
+    ///
+    /// # Safety
+    /// No command buffer recorded by [`Renderer::record`] may still be pending: the old
+    /// pipeline and sets are destroyed.
+    ///
+    /// Errors: [`Error::Unsupported`] when the device has no dynamic rendering enabled
+    /// ([`GpuContext::dynamic_rendering`]) or lacks the sample count; [`Error::Backend`] when
+    /// pipeline creation fails.
+    pub unsafe fn set_dynamic_rendering(&mut self, color_format: vk::Format) -> Result<(), Error> {
+        if !self.ctx.dynamic_rendering() {
+            return Err(Error::Unsupported(format!(
+                "dynamic rendering on {} (not enabled on the device: a render pass is needed, \
+                 Renderer::set_render_pass)",
+                self.ctx.describe()
+            )));
+        }
+        self.set_target(PassTarget::Dynamic {
+            color: color_format,
+            depth: self.options.target.depth_format,
+        })
+    }
+
+    fn set_target(&mut self, target: PassTarget) -> Result<(), Error> {
         let samples = sample_flags(&self.ctx, &self.options)?;
         self.recording = None;
         let (vs, fs) = &*self.stages;
-        let pipeline = GraphicsPipeline::with_state(
-            &self.ctx,
-            (vs, fs),
-            PassTarget::External {
-                render_pass,
-                subpass,
-            },
-            raster_state(&self.options, samples),
-            &[],
-        )?;
+        let state = raster_state(&self.options, samples);
+        let pipeline = GraphicsPipeline::with_state(&self.ctx, (vs, fs), target, state, &[])?;
         self.recording = Some(Recording {
             pipeline,
             prepared: Vec::new(),
@@ -651,7 +679,8 @@ impl Renderer {
     /// # Safety
     /// `cmd` is a command buffer of this renderer's device in the recording state, inside
     /// subpass `subpass` of a render pass compatible with the one given to
-    /// [`Renderer::set_render_pass`], with viewport and scissor set. The renderer outlives the
+    /// [`Renderer::set_render_pass`] (or inside dynamic rendering with the attachments
+    /// [`Renderer::set_dynamic_rendering`] names), with viewport and scissor set. The renderer outlives the
     /// execution of `cmd`, and neither [`Renderer::prepare`] nor
     /// [`Renderer::set_render_pass`] is called before it completes.
     ///

@@ -696,6 +696,7 @@ fn callers_device_is_borrowed_not_owned() {
         device: device.clone(),
         queue,
         queue_family: family,
+        dynamic_rendering: false,
     };
     {
         // SAFETY: the handles belong together and outlive the context (dropped in this block).

@@ -508,3 +508,203 @@ fn four_samples_recorded_are_the_single_sample_render_inside_faces() {
         },
     );
 }
+
+/// A layout transition of a whole one-mip, one-layer `image`.
+fn transition(
+    d: &ash::Device,
+    cmd: vk::CommandBuffer,
+    image: &Image,
+    aspect: vk::ImageAspectFlags,
+    (old, new): (vk::ImageLayout, vk::ImageLayout),
+    (src, dst): (vk::PipelineStageFlags, vk::PipelineStageFlags),
+    (src_access, dst_access): (vk::AccessFlags, vk::AccessFlags),
+) {
+    let barrier = vk::ImageMemoryBarrier::default()
+        .old_layout(old)
+        .new_layout(new)
+        .src_access_mask(src_access)
+        .dst_access_mask(dst_access)
+        .src_queue_family_index(vk::QUEUE_FAMILY_IGNORED)
+        .dst_queue_family_index(vk::QUEUE_FAMILY_IGNORED)
+        .image(image.raw)
+        .subresource_range(vk::ImageSubresourceRange {
+            aspect_mask: aspect,
+            base_mip_level: 0,
+            level_count: 1,
+            base_array_layer: 0,
+            layer_count: 1,
+        });
+    // SAFETY: `cmd` is recording outside a render pass; the image is alive.
+    unsafe {
+        d.cmd_pipeline_barrier(
+            cmd,
+            src,
+            dst,
+            vk::DependencyFlags::empty(),
+            &[],
+            &[],
+            &[barrier],
+        );
+    }
+}
+
+/// Recorded inside the caller's dynamic rendering (`VK_KHR_dynamic_rendering`, which a headless
+/// context enables where the device has it: lavapipe does): two instances, bit-equal to the
+/// offscreen renders of the same matrices. Without dynamic rendering on the device,
+/// `set_dynamic_rendering` is `Unsupported`.
+#[test]
+fn recorded_in_dynamic_rendering_is_the_offscreen_render() {
+    with_context(
+        "recorded_in_dynamic_rendering_is_the_offscreen_render",
+        |ctx| {
+            let (positions, chain) = sphere();
+            let mut renderer =
+                Renderer::new(ctx, &chain, &positions, RenderOptions::default()).unwrap();
+            if !ctx.dynamic_rendering() {
+                assert!(
+                    !ctx.info().name.starts_with("llvmpipe"),
+                    "lavapipe has VK_KHR_dynamic_rendering"
+                );
+                // SAFETY: nothing is recorded.
+                let e = unsafe { renderer.set_dynamic_rendering(COLOR) }.unwrap_err();
+                assert!(matches!(e, Error::Unsupported(_)), "{e}");
+                return;
+            }
+            let view = cameras()[0];
+            let instances = instances();
+            // SAFETY: nothing recorded is pending.
+            unsafe {
+                renderer.set_dynamic_rendering(COLOR).unwrap();
+                renderer.prepare(&[view], &instances).unwrap();
+            }
+            let color =
+                Image::new(ctx, W, H, COLOR, vk::ImageUsageFlags::COLOR_ATTACHMENT).unwrap();
+            let usage = vk::ImageUsageFlags::DEPTH_STENCIL_ATTACHMENT;
+            let depth = Image::new(ctx, W, H, DEPTH, usage).unwrap();
+            let d = ctx.device();
+            let khr = ash::khr::dynamic_rendering::Device::new(ctx.instance(), d);
+            let area = vk::Rect2D {
+                offset: vk::Offset2D::default(),
+                extent: vk::Extent2D {
+                    width: W,
+                    height: H,
+                },
+            };
+            let color_att = [vk::RenderingAttachmentInfo::default()
+                .image_view(color.view)
+                .image_layout(vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL)
+                .load_op(vk::AttachmentLoadOp::CLEAR)
+                .store_op(vk::AttachmentStoreOp::STORE)
+                .clear_value(vk::ClearValue {
+                    color: vk::ClearColorValue {
+                        float32: CLEAR.to_array(),
+                    },
+                })];
+            let depth_att = vk::RenderingAttachmentInfo::default()
+                .image_view(depth.view)
+                .image_layout(vk::ImageLayout::DEPTH_STENCIL_ATTACHMENT_OPTIMAL)
+                .load_op(vk::AttachmentLoadOp::CLEAR)
+                .store_op(vk::AttachmentStoreOp::DONT_CARE)
+                .clear_value(vk::ClearValue {
+                    depth_stencil: vk::ClearDepthStencilValue {
+                        depth: 1.0,
+                        stencil: 0,
+                    },
+                });
+            let rendering = vk::RenderingInfo::default()
+                .render_area(area)
+                .layer_count(1)
+                .color_attachments(&color_att)
+                .depth_attachment(&depth_att);
+            let viewport = vk::Viewport {
+                x: 0.0,
+                y: 0.0,
+                width: W as f32,
+                height: H as f32,
+                min_depth: 0.0,
+                max_depth: 1.0,
+            };
+            let top = vk::PipelineStageFlags::TOP_OF_PIPE;
+            let color_out = vk::PipelineStageFlags::COLOR_ATTACHMENT_OUTPUT;
+            let tests = vk::PipelineStageFlags::EARLY_FRAGMENT_TESTS
+                | vk::PipelineStageFlags::LATE_FRAGMENT_TESTS;
+            let none = vk::AccessFlags::empty();
+            let undefined = vk::ImageLayout::UNDEFINED;
+            ctx.submit(|cmd| {
+                transition(
+                    d,
+                    cmd,
+                    &color,
+                    vk::ImageAspectFlags::COLOR,
+                    (undefined, vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL),
+                    (top, color_out),
+                    (none, vk::AccessFlags::COLOR_ATTACHMENT_WRITE),
+                );
+                transition(
+                    d,
+                    cmd,
+                    &depth,
+                    vk::ImageAspectFlags::DEPTH,
+                    (undefined, vk::ImageLayout::DEPTH_STENCIL_ATTACHMENT_OPTIMAL),
+                    (top, tests),
+                    (none, vk::AccessFlags::DEPTH_STENCIL_ATTACHMENT_WRITE),
+                );
+                // SAFETY: `cmd` records; the attachments are in the layouts named; the renderer
+                // outlives the submission, which `submit` waits for.
+                unsafe {
+                    khr.cmd_begin_rendering(cmd, &rendering);
+                    d.cmd_set_viewport(cmd, 0, &[viewport]);
+                    d.cmd_set_scissor(cmd, 0, &[area]);
+                    renderer.record(cmd, 0)?;
+                    khr.cmd_end_rendering(cmd);
+                }
+                transition(
+                    d,
+                    cmd,
+                    &color,
+                    vk::ImageAspectFlags::COLOR,
+                    (
+                        vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL,
+                        vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
+                    ),
+                    (color_out, vk::PipelineStageFlags::TRANSFER),
+                    (
+                        vk::AccessFlags::COLOR_ATTACHMENT_WRITE,
+                        vk::AccessFlags::TRANSFER_READ,
+                    ),
+                );
+                Ok(())
+            })
+            .unwrap();
+            let raw = color
+                .read(ctx, vk::ImageLayout::TRANSFER_SRC_OPTIMAL)
+                .unwrap();
+            let got: Vec<Color> = bytemuck::cast_slice::<u8, [f32; 4]>(&raw)
+                .iter()
+                .map(|c| Color::from_array(*c))
+                .collect();
+            let alone: Vec<_> = instances
+                .iter()
+                .map(|m| {
+                    renderer
+                        .render_offscreen(W, H, view.view_proj * m.model, CLEAR)
+                        .unwrap()
+                })
+                .collect();
+            let mut drawn = [0; 2];
+            for (n, g) in got.iter().enumerate() {
+                let (a, b) = (alone[0].pixels[n], alone[1].pixels[n]);
+                assert!(a.w < 0.0 || b.w < 0.0, "pixel {n}: the instances overlap");
+                let want = if a.w >= 0.0 { a } else { b };
+                assert_eq!(bits(*g), bits(want), "pixel {n}: {g} vs {want}");
+                drawn[0] += usize::from(a.w >= 0.0);
+                drawn[1] += usize::from(b.w >= 0.0);
+            }
+            assert!(
+                drawn.iter().all(|&n| n > 50),
+                "pixels per instance {drawn:?}"
+            );
+            eprintln!("dynamic rendering: {drawn:?} pixels per instance, bit-equal to offscreen");
+        },
+    );
+}
