@@ -62,14 +62,14 @@
 //!   [`Error::Unsupported`]). The hardware path reports `subTexelPrecisionBits` and
 //!   `mipmapPrecisionBits` in [`meshcolors::Capabilities::precision`].
 //! - [`Renderer`]: either path (`vs_exact`/`fs_exact`, `vs_hw`/`fs_hw`), recorded into the
-//!   caller's render pass ([`Renderer::record`]; several views and instances per frame, any
-//!   sample count the device has) or offscreen with readback (single-sampled).
+//!   caller's render pass or dynamic rendering ([`Renderer::record`]; several views and
+//!   instances per frame, any sample count the device has) or offscreen with readback
+//!   (single-sampled).
 //! - [`ExactShading`] / [`HardwareShading`]: the filter libraries' descriptor sets at the
 //!   caller's set index, bit-equal to `fs_exact` / `fs_hw` in the caller's shader.
 //! - The device layer underneath (buffers, images, samplers, pipelines with layouts reflected
 //!   from WGSL) is private: one allocation per buffer or image (no sub-allocator); every
-//!   submission of this crate waits for completion; one queue. No dynamic rendering (the
-//!   renderer needs a `VkRenderPass`).
+//!   submission of this crate waits for completion; one queue.
 //!
 //! [`Error::TooLarge`]: meshcolors::Error::TooLarge
 //! [`Error::Unsupported`]: meshcolors::Error::Unsupported
