@@ -957,6 +957,8 @@ impl Renderer {
         pass.set_pipeline(pipeline);
         pass.set_bind_group(SHADING_GROUP, self.scene.bind_group(), &[]);
         pass.set_bind_group(VIEW_GROUP, view_group, &[offset]);
+        // Only the main pipeline's layout has the caller's groups (the query pipelines run the
+        // built-in fragment entries).
         if std::ptr::eq(pipeline, &self.pipeline) {
             let user = self.options.fragment.iter().flat_map(|f| &f.bind_groups);
             for (k, (_, group)) in user.enumerate() {
