@@ -1,200 +1,77 @@
-//! Hardware anisotropic rendering ([`RenderOptions::anisotropic`]) on a grazing plane: it
-//! renders, its options are checked, and it is closer to the exact anisotropic path
-//! (`meshcolors::anisotropic`) than trilinear is.
+//! Hardware anisotropic rendering (`RenderOptions::anisotropic`) on a grazing plane through
+//! the Vulkan backend: the cases are `meshcolors_test_support::cases::anisotropic`, which the
+//! wgpu backend runs too.
 
 mod common;
 
 use common::with_context;
-use meshcolors::anisotropic::{self, AnisotropicOptions, FootprintQuery};
-use meshcolors::glam::{DVec4, Vec3, Vec4};
-use meshcolors::{Error, Filter, MeshColors, MipChain, Resolution, TexelFormat, Topology, shapes};
+use meshcolors::glam::{Vec3, Vec4};
+use meshcolors::{Error, MipChain, TexelFormat};
 use meshcolors_cpu::Camera;
-use meshcolors_cpu::raster::rasterize;
-use meshcolors_vulkan::{GpuPath, RenderOptions, Renderer, check_anisotropic};
+use meshcolors_test_support::cases::anisotropic::{self, RenderCase, SceneRenderer, hardware};
+use meshcolors_vulkan::{GpuContext, RenderOptions, Renderer, check_anisotropic};
 
-/// The conformance suite's `grazing-plane`: 16 x 16 unit quads at R = 16, smooth waves, seen
-/// from 0.5 above and 3 before the near edge (every pixel 80.5 degrees or more from the
-/// normal), 256 x 128.
-fn grazing() -> (MipChain, Vec<Vec3>, Vec<[u32; 3]>, Camera) {
-    let shape = shapes::grid(16);
-    let topo = Topology::from_triangles(&shape.faces, shape.positions.len() as u32).unwrap();
-    let rs = vec![Resolution::new(16).unwrap(); shape.faces.len()];
-    let colors = MeshColors::from_fn(topo, &rs, &shape.positions, |s| {
-        let p = s.position;
-        let w = |fx: f64, fy: f64, phase: f64| {
-            (0.5 + 0.4 * (std::f64::consts::TAU * (fx * p.x + fy * p.y) + phase).sin()) as f32
-        };
-        Vec4::new(w(1.3, 0.45, 0.0), w(0.35, 1.1, 1.0), w(0.9, -0.8, 2.0), 1.0)
-    })
-    .unwrap();
-    let camera = Camera {
-        eye: Vec3::new(8.0, -3.0, 0.5),
-        target: Vec3::new(8.0, 6.0, 0.0),
-        up: Vec3::Z,
-        fov_y_degrees: 16.0,
-        width: 256,
-        height: 128,
-        near: 0.05,
-        far: 40.0,
-    };
-    (
-        MipChain::build(&colors),
-        shape.positions,
-        shape.faces,
-        camera,
-    )
-}
+struct Vulkan<'a>(&'a GpuContext);
 
-/// Per pixel, the exact anisotropic gold of the CPU rasterizer's footprint, `None` for the
-/// background and for pixels within 1 px of it (the plane's outline, where another
-/// rasterizer may cover another set of pixels).
-fn gold(
-    chain: &MipChain,
-    positions: &[Vec3],
-    faces: &[[u32; 3]],
-    cam: &Camera,
-) -> Vec<Option<DVec4>> {
-    let g = rasterize(positions, faces, &cam.view_proj(), cam.width, cam.height).unwrap();
-    let (w, h) = (cam.width as i64, cam.height as i64);
-    let covered = |x: i64, y: i64| {
-        (0..w).contains(&x) && (0..h).contains(&y) && g.pixels[(y * w + x) as usize].is_some()
-    };
-    let opts = AnisotropicOptions::default();
-    (0..w * h)
-        .map(|n| {
-            let (x, y) = (n % w, n / w);
-            let inner = (-1..=1).all(|dy| (-1..=1).all(|dx| covered(x + dx, y + dy)));
-            let f = g.pixels[n as usize].filter(|_| inner)?;
-            let q = FootprintQuery::new(f.face, f.bary, f.db_dx, f.db_dy);
-            Some(anisotropic::sample_f64(chain, &q, &opts).unwrap())
-        })
-        .collect()
-}
-
-fn rms(gold: &[Option<DVec4>], img: &[Vec4]) -> (f64, usize) {
-    let (mut s, mut n) = (0.0, 0);
-    for (g, c) in gold.iter().zip(img) {
-        if let Some(g) = g {
-            let d = c.as_dvec4() - *g;
-            s += d.dot(d);
-            n += 1;
-        }
+impl SceneRenderer for Vulkan<'_> {
+    fn describe(&self) -> String {
+        self.0.info().name.clone()
     }
-    ((s / (4 * n.max(1)) as f64).sqrt(), n)
+
+    fn unsupported(&self) -> Option<String> {
+        let probe = options(hardware(TexelFormat::Rgba32Float, Some(16)));
+        check_anisotropic(self.0, &probe)
+            .err()
+            .map(|e| e.to_string())
+    }
+
+    fn render(
+        &self,
+        chain: &MipChain,
+        positions: &[Vec3],
+        cam: &Camera,
+        case: RenderCase,
+    ) -> Result<Vec<Vec4>, Error> {
+        let r = Renderer::new(self.0, chain, positions, options(case))?;
+        let frame = r.render_offscreen(cam.width, cam.height, cam.view_proj_f32(), Vec4::ZERO)?;
+        Ok(frame.pixels)
+    }
 }
 
-fn render(
-    ctx: &meshcolors_vulkan::GpuContext,
-    chain: &MipChain,
-    positions: &[Vec3],
-    cam: &Camera,
-    options: RenderOptions,
-) -> Result<Vec<Vec4>, Error> {
-    let r = Renderer::new(ctx, chain, positions, options)?;
-    Ok(
-        r.render_offscreen(cam.width, cam.height, cam.view_proj_f32(), Vec4::ZERO)?
-            .pixels,
-    )
-}
-
-fn hardware(format: TexelFormat, anisotropic: Option<u16>) -> RenderOptions {
+fn options(case: RenderCase) -> RenderOptions {
     RenderOptions {
-        path: GpuPath::Hardware(format),
-        anisotropic,
+        path: case.path,
+        filter: case.filter,
+        anisotropic: case.anisotropic,
+        hardware: case.hardware,
         ..RenderOptions::default()
     }
 }
 
-/// The anisotropic mode draws the same pixels as trilinear; with a clamp of 1 it is trilinear
-/// bit for bit (one probe; the layout has one mip, so the sampler's own level of detail picks
-/// nothing); with 16 it filters differently on most of the plane. Its error against the exact
-/// anisotropic path is printed, not asserted: the device's scheme is its own (measured in the
-/// conformance suite: SwiftShader as close as the CPU model's plain hardware, lavapipe 22.3
-/// farther than trilinear), so no direction holds on every device.
-#[test]
-fn anisotropic_rendering_draws_the_plane_and_a_clamp_of_1_is_trilinear() {
-    let name = "anisotropic_rendering_draws_the_plane_and_a_clamp_of_1_is_trilinear";
+/// Runs `case` on the device unless it has no GPU or cannot render the cases (then it skips,
+/// naming the reason).
+fn run(name: &str, case: fn(&dyn SceneRenderer)) {
     with_context(name, |ctx| {
-        let (chain, positions, faces, cam) = grazing();
-        let probe = hardware(TexelFormat::Rgba32Float, Some(16));
-        if let Err(e) = check_anisotropic(ctx, &probe) {
-            common::skipped(name, &e.to_string());
-            return;
-        }
-        let gold = gold(&chain, &positions, &faces, &cam);
-        for format in [TexelFormat::Rgba32Float, TexelFormat::Rgba8Unorm] {
-            let tri = render(ctx, &chain, &positions, &cam, hardware(format, None)).unwrap();
-            let one = render(ctx, &chain, &positions, &cam, hardware(format, Some(1))).unwrap();
-            let an = render(ctx, &chain, &positions, &cam, hardware(format, Some(16))).unwrap();
-            let bits = |c: &Vec4| c.to_array().map(f32::to_bits);
-            assert!(
-                tri.iter().zip(&one).all(|(a, b)| bits(a) == bits(b)),
-                "{format:?}: a clamp of 1 is not trilinear"
-            );
-            // Coverage: the background (zero alpha) is the same; the plane's alpha is 1.
-            assert!(
-                tri.iter()
-                    .zip(&an)
-                    .all(|(a, b)| (a.w == 0.0) == (b.w == 0.0))
-            );
-            let (mut covered, mut differ) = (0, 0);
-            for (g, (a, b)) in gold.iter().zip(tri.iter().zip(&an)) {
-                if g.is_some() {
-                    covered += 1;
-                    differ += usize::from((*a - *b).abs().max_element() > 1e-3);
-                }
-            }
-            assert!(covered > 10_000, "{covered} pixels");
-            // Footprints thinner than 1:2 everywhere but the nearest rows: anisotropic
-            // filtering reads other texels there.
-            assert!(
-                differ > covered / 2,
-                "{format:?}: {differ} of {covered} differ"
-            );
-            let (e_tri, _) = rms(&gold, &tri);
-            let (e_an, _) = rms(&gold, &an);
-            eprintln!(
-                "{} {format:?}: {covered} pixels, rms vs the exact anisotropic path: trilinear \
-                 {e_tri:.4e}, anisotropic {e_an:.4e}",
-                ctx.info().name
-            );
+        let b = Vulkan(ctx);
+        match b.unsupported() {
+            Some(why) => common::skipped(name, &why),
+            None => case(&b),
         }
     });
 }
 
-/// Bad anisotropic options are a typed error before anything is built.
+#[test]
+fn anisotropic_rendering_draws_the_plane_and_a_clamp_of_1_is_trilinear() {
+    run(
+        "anisotropic_rendering_draws_the_plane_and_a_clamp_of_1_is_trilinear",
+        anisotropic::anisotropic_rendering_draws_the_plane_and_a_clamp_of_1_is_trilinear,
+    );
+}
+
 #[test]
 fn anisotropic_options_the_renderer_cannot_do_are_unsupported() {
-    let name = "anisotropic_options_the_renderer_cannot_do_are_unsupported";
-    with_context(name, |ctx| {
-        let (chain, positions, _, cam) = grazing();
-        if let Err(e) = check_anisotropic(ctx, &hardware(TexelFormat::Rgba32Float, Some(16))) {
-            common::skipped(name, &e.to_string());
-            return;
-        }
-        let bad = [
-            RenderOptions {
-                path: GpuPath::Exact,
-                anisotropic: Some(16),
-                ..RenderOptions::default()
-            },
-            RenderOptions {
-                filter: Filter::Linear,
-                ..hardware(TexelFormat::Rgba32Float, Some(16))
-            },
-            hardware(TexelFormat::Rgba32Float, Some(0)),
-            hardware(TexelFormat::Rgba32Float, Some(17)),
-            RenderOptions {
-                hardware: meshcolors_vulkan::HardwareOptions {
-                    placement: meshcolors::LevelPlacement::Halving,
-                    ..Default::default()
-                },
-                ..hardware(TexelFormat::Rgba32Float, Some(16))
-            },
-        ];
-        for o in bad {
-            let got = render(ctx, &chain, &positions, &cam, o.clone());
-            assert!(matches!(got, Err(Error::Unsupported(_))), "{o:?}: {got:?}");
-        }
-    });
+    run(
+        "anisotropic_options_the_renderer_cannot_do_are_unsupported",
+        anisotropic::anisotropic_options_the_renderer_cannot_do_are_unsupported,
+    );
 }
