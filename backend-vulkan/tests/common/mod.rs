@@ -8,6 +8,7 @@ use meshcolors::{FilterPrecision, MipChain, Sampler, TexelFormat};
 use meshcolors_cpu::TextureUnitConfig;
 use meshcolors_test_support::cases::SamplerBackend;
 use meshcolors_test_support::cases::model::calibrated_config;
+use meshcolors_test_support::cases::render::{SceneDevice, SceneRenderer};
 use meshcolors_vulkan::{
     GpuContext, HardwareOptions, HeadlessOptions, InitError, SamplerOptions, Validation,
     ValidationMessage, VulkanSampler,
@@ -132,4 +133,48 @@ impl SamplerBackend for Vulkan<'_> {
     fn is_lavapipe(&self) -> bool {
         self.0.info().name.starts_with("llvmpipe")
     }
+}
+
+impl SceneDevice for Vulkan<'_> {
+    fn describe(&self) -> String {
+        self.0.describe()
+    }
+
+    /// Every Vulkan device renders the `Rgba32Float` targets the cases read.
+    fn unsupported(&self) -> Option<String> {
+        None
+    }
+
+    fn anisotropic_unsupported(&self) -> Option<String> {
+        let probe = meshcolors_vulkan::RenderOptions {
+            path: meshcolors_vulkan::GpuPath::Hardware(TexelFormat::Rgba32Float),
+            anisotropic: Some(16),
+            ..Default::default()
+        };
+        meshcolors_vulkan::check_anisotropic(self.0, &probe)
+            .err()
+            .map(|e| e.to_string())
+    }
+
+    fn calibrated_model(&self, format: TexelFormat, hw: HardwareOptions) -> TextureUnitConfig {
+        model_config(self.0, format, hw)
+    }
+}
+
+meshcolors_test_support::scene_renderer!(Vulkan, meshcolors_vulkan);
+
+/// Runs the shared render case `case` (`meshcolors_test_support::cases`) on a fresh device,
+/// unless there is none or it cannot render the cases (`anisotropic`: the anisotropic ones);
+/// a skip names the test and the reason.
+pub(crate) fn run_render_case(name: &str, anisotropic: bool, case: fn(&dyn SceneRenderer)) {
+    with_context(name, |ctx| {
+        let b = Vulkan(ctx);
+        let why = b
+            .unsupported()
+            .or_else(|| anisotropic.then(|| b.anisotropic_unsupported()).flatten());
+        match why {
+            Some(why) => skipped(name, &why),
+            None => case(&b),
+        }
+    });
 }

@@ -11,7 +11,10 @@ use meshcolors::{MeshColors, MipChain, Query, Resolution, Topology};
 use meshcolors_cpu::TextureUnitConfig;
 use meshcolors_test_support::cases::SamplerBackend;
 use meshcolors_test_support::cases::model::calibrated_config;
-use meshcolors_wgpu::{GpuContext, HardwareOptions, HeadlessOptions, SamplerOptions, WgpuSampler};
+use meshcolors_test_support::cases::render::{SceneDevice, SceneRenderer};
+use meshcolors_wgpu::{
+    GpuContext, GpuPath, HardwareOptions, HeadlessOptions, SamplerOptions, WgpuSampler,
+};
 
 static GPU: OnceLock<Mutex<Result<GpuContext, String>>> = OnceLock::new();
 
@@ -193,5 +196,60 @@ impl SamplerBackend for Wgpu<'_> {
     }
     fn is_lavapipe(&self) -> bool {
         self.0.adapter_info().driver == "llvmpipe"
+    }
+}
+
+impl SceneDevice for Wgpu<'_> {
+    fn describe(&self) -> String {
+        self.0.describe()
+    }
+
+    /// The render cases compare `f32` colors: wgpu's GL backend on llvmpipe has no
+    /// `Rgba32Float` target.
+    fn unsupported(&self) -> Option<String> {
+        let target = wgpu::TextureFormat::Rgba32Float;
+        let usages = self.0.format_features(target).allowed_usages;
+        (!usages.contains(wgpu::TextureUsages::RENDER_ATTACHMENT))
+            .then(|| format!("{target:?} is not a render target on {}", self.describe()))
+    }
+
+    fn anisotropic_unsupported(&self) -> Option<String> {
+        let probe = meshcolors_wgpu::RenderOptions {
+            path: GpuPath::Hardware(TexelFormat::Rgba32Float),
+            anisotropic: Some(16),
+            ..Default::default()
+        };
+        meshcolors_wgpu::check_anisotropic(self.0, &probe)
+            .err()
+            .map(|e| e.to_string())
+    }
+
+    fn calibrated_model(&self, format: TexelFormat, hw: HardwareOptions) -> TextureUnitConfig {
+        let options = SamplerOptions {
+            path: GpuPath::Hardware(format),
+            hardware: hw,
+            ..SamplerOptions::default()
+        };
+        let caps = WgpuSampler::capabilities_for(self.0, options).unwrap();
+        model_config(self.0, format, hw, caps.precision)
+    }
+}
+
+meshcolors_test_support::scene_renderer!(Wgpu, meshcolors_wgpu);
+
+/// Runs the shared render case `case` (`meshcolors_test_support::cases`) on the process's
+/// device, unless it has none or cannot render the cases (`anisotropic`: the anisotropic ones);
+/// a skip names the test and the reason.
+pub(crate) fn run_render_case(name: &str, anisotropic: bool, case: fn(&dyn SceneRenderer)) {
+    let Some(g) = gpu(name) else {
+        return;
+    };
+    let b = Wgpu(g.as_ref().unwrap());
+    let why = b
+        .unsupported()
+        .or_else(|| anisotropic.then(|| b.anisotropic_unsupported()).flatten());
+    match why {
+        Some(why) => skipped(name, &why),
+        None => case(&b),
     }
 }

@@ -10,45 +10,33 @@ use meshcolors_cpu::Camera;
 use meshcolors_cpu::raster::rasterize;
 use meshcolors_gpu::{GpuPath, HardwareOptions};
 
-/// What a render asks of the backend's renderer (each backend maps it onto its own options).
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct RenderCase {
-    /// The path.
-    pub path: GpuPath,
-    /// The filter.
-    pub filter: Filter,
-    /// The anisotropy clamp, `None` for plain trilinear.
-    pub anisotropic: Option<u16>,
-    /// The hardware layout options.
-    pub hardware: HardwareOptions,
-}
+use super::render::{Geometry, RenderCase, SceneRenderer};
 
 /// The hardware path with `format` and the anisotropy clamp `anisotropic`, trilinear.
 pub fn hardware(format: TexelFormat, anisotropic: Option<u16>) -> RenderCase {
     RenderCase {
-        path: GpuPath::Hardware(format),
-        filter: Filter::Trilinear,
         anisotropic,
-        hardware: HardwareOptions::default(),
+        ..RenderCase::hardware(format, Filter::Trilinear)
     }
 }
 
-/// What a GPU backend's renderer gives the shared render cases.
-pub trait SceneRenderer {
-    /// The device, in words.
-    fn describe(&self) -> String;
-    /// Why the device cannot run the anisotropic cases (no `Rgba32Float` target, no
-    /// anisotropic filtering), or `None`.
-    fn unsupported(&self) -> Option<String>;
-    /// The linear `f32` pixels of `chain` on `positions` seen by `cam` (background zero),
-    /// rendered offscreen with `case`.
-    fn render(
-        &self,
-        chain: &MipChain,
-        positions: &[Vec3],
-        cam: &Camera,
-        case: RenderCase,
-    ) -> Result<Vec<Vec4>, Error>;
+/// The linear pixels of the grazing plane rendered with `case`.
+fn render(
+    b: &dyn SceneRenderer,
+    chain: &MipChain,
+    positions: &[Vec3],
+    cam: &Camera,
+    case: RenderCase,
+) -> Result<Vec<Vec4>, Error> {
+    let size = (cam.width, cam.height);
+    let frame = b.render(
+        chain,
+        Geometry::Positions(positions),
+        case,
+        cam.view_proj_f32(),
+        size,
+    )?;
+    Ok(frame.pixels)
 }
 
 /// The conformance suite's `grazing-plane`: 16 x 16 unit quads at R = 16, smooth waves, seen
@@ -134,15 +122,9 @@ pub fn anisotropic_rendering_draws_the_plane_and_a_clamp_of_1_is_trilinear(b: &d
         let (chain, positions, faces, cam) = grazing();
         let gold = gold(&chain, &positions, &faces, &cam);
         for format in [TexelFormat::Rgba32Float, TexelFormat::Rgba8Unorm] {
-            let tri = b
-                .render(&chain, &positions, &cam, hardware(format, None))
-                .unwrap();
-            let one = b
-                .render(&chain, &positions, &cam, hardware(format, Some(1)))
-                .unwrap();
-            let an = b
-                .render(&chain, &positions, &cam, hardware(format, Some(16)))
-                .unwrap();
+            let tri = render(b, &chain, &positions, &cam, hardware(format, None)).unwrap();
+            let one = render(b, &chain, &positions, &cam, hardware(format, Some(1))).unwrap();
+            let an = render(b, &chain, &positions, &cam, hardware(format, Some(16))).unwrap();
             let bits = |c: &Vec4| c.to_array().map(f32::to_bits);
             assert!(
                 tri.iter().zip(&one).all(|(a, b)| bits(a) == bits(b)),
@@ -203,7 +185,7 @@ pub fn anisotropic_options_the_renderer_cannot_do_are_unsupported(b: &dyn SceneR
             },
         ];
         for o in bad {
-            let got = b.render(&chain, &positions, &cam, o);
+            let got = render(b, &chain, &positions, &cam, o);
             assert!(matches!(got, Err(Error::Unsupported(_))), "{o:?}: {got:?}");
         }
     }

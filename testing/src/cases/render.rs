@@ -1,0 +1,182 @@
+//! What a GPU backend's renderer gives the shared render cases ([`SceneRenderer`]), and the
+//! macro that writes the renderer half of it for a backend crate ([`crate::scene_renderer!`]):
+//! both backends' `Renderer`s have the same shape, so the mapping is written once.
+
+use meshcolors::glam::{Mat4, Vec3};
+use meshcolors::render_mesh::RenderMesh;
+use meshcolors::{Error, Filter, MipChain, TexelFormat};
+use meshcolors_cpu::TextureUnitConfig;
+use meshcolors_gpu::frame::{CoordFrame, Frame, QueryFrame};
+use meshcolors_gpu::{GpuPath, HardwareOptions};
+
+/// What a render asks of the backend's renderer (each backend maps it onto its own
+/// `RenderOptions`, the rest of which keep their defaults: an `Rgba32Float` target).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RenderCase {
+    /// The path.
+    pub path: GpuPath,
+    /// The filter.
+    pub filter: Filter,
+    /// The anisotropy clamp, `None` for plain trilinear.
+    pub anisotropic: Option<u16>,
+    /// The hardware layout options.
+    pub hardware: HardwareOptions,
+}
+
+impl RenderCase {
+    /// The exact path with `filter`.
+    pub fn exact(filter: Filter) -> RenderCase {
+        RenderCase {
+            path: GpuPath::Exact,
+            filter,
+            anisotropic: None,
+            hardware: HardwareOptions::default(),
+        }
+    }
+
+    /// The hardware path with `format` and `filter`.
+    pub fn hardware(format: TexelFormat, filter: Filter) -> RenderCase {
+        RenderCase {
+            path: GpuPath::Hardware(format),
+            ..RenderCase::exact(filter)
+        }
+    }
+}
+
+/// What is drawn: the color mesh itself, or a render mesh drawn with its colors.
+#[derive(Debug, Clone, Copy)]
+pub enum Geometry<'a> {
+    /// The color mesh at these vertex positions (`Renderer::new`).
+    Positions(&'a [Vec3]),
+    /// A render mesh (`Renderer::with_render_mesh`).
+    RenderMesh(&'a RenderMesh),
+}
+
+/// The device half of a backend under the render cases, written by hand per backend.
+pub trait SceneDevice {
+    /// The device, in words.
+    fn describe(&self) -> String;
+    /// Why the device cannot run the render cases (no `Rgba32Float` render target), or `None`.
+    fn unsupported(&self) -> Option<String>;
+    /// Why the device cannot run the anisotropic cases, or `None`.
+    fn anisotropic_unsupported(&self) -> Option<String>;
+    /// The texture-unit model of the hardware path with `format` and `hw`, calibrated on the
+    /// device.
+    fn calibrated_model(&self, format: TexelFormat, hw: HardwareOptions) -> TextureUnitConfig;
+}
+
+/// A backend under the render cases: its device half and its renderer's offscreen renders
+/// (written by [`crate::scene_renderer!`]).
+pub trait SceneRenderer: SceneDevice {
+    /// The linear colors of `geometry` drawn with `chain`'s colors by `view_proj`, `w x h`,
+    /// background zero.
+    fn render(
+        &self,
+        chain: &MipChain,
+        geometry: Geometry<'_>,
+        case: RenderCase,
+        view_proj: Mat4,
+        size: (u32, u32),
+    ) -> Result<Frame, Error>;
+    /// The queries the exact path filters for the same draw.
+    fn render_queries(
+        &self,
+        chain: &MipChain,
+        geometry: Geometry<'_>,
+        case: RenderCase,
+        view_proj: Mat4,
+        size: (u32, u32),
+    ) -> Result<QueryFrame, Error>;
+    /// The coordinates the hardware path filters for the same draw.
+    fn render_coords(
+        &self,
+        chain: &MipChain,
+        geometry: Geometry<'_>,
+        case: RenderCase,
+        view_proj: Mat4,
+        size: (u32, u32),
+    ) -> Result<CoordFrame, Error>;
+}
+
+/// Implements [`SceneRenderer`] for `$ty` (a tuple struct whose field 0 is the backend's
+/// `&GpuContext`, with [`SceneDevice`] implemented by hand) through the backend crate `$k`'s
+/// `Renderer` and `RenderOptions`, which both GPU backends shape alike.
+#[macro_export]
+macro_rules! scene_renderer {
+    ($ty:ident, $k:ident) => {
+        impl $ty<'_> {
+            fn renderer(
+                &self,
+                chain: &meshcolors::MipChain,
+                geometry: $crate::cases::render::Geometry<'_>,
+                case: $crate::cases::render::RenderCase,
+            ) -> Result<$k::Renderer, meshcolors::Error> {
+                let options = $k::RenderOptions {
+                    path: case.path,
+                    filter: case.filter,
+                    anisotropic: case.anisotropic,
+                    hardware: case.hardware,
+                    ..$k::RenderOptions::default()
+                };
+                match geometry {
+                    $crate::cases::render::Geometry::Positions(p) => {
+                        $k::Renderer::new(self.0, chain, p, options)
+                    }
+                    $crate::cases::render::Geometry::RenderMesh(m) => {
+                        $k::Renderer::with_render_mesh(self.0, chain, m, options)
+                    }
+                }
+            }
+        }
+
+        impl $crate::cases::render::SceneRenderer for $ty<'_> {
+            fn render(
+                &self,
+                chain: &meshcolors::MipChain,
+                geometry: $crate::cases::render::Geometry<'_>,
+                case: $crate::cases::render::RenderCase,
+                view_proj: meshcolors::glam::Mat4,
+                (w, h): (u32, u32),
+            ) -> Result<$k::Frame, meshcolors::Error> {
+                let clear = meshcolors::glam::Vec4::ZERO;
+                self.renderer(chain, geometry, case)?
+                    .render_offscreen(w, h, view_proj, clear)
+            }
+            fn render_queries(
+                &self,
+                chain: &meshcolors::MipChain,
+                geometry: $crate::cases::render::Geometry<'_>,
+                case: $crate::cases::render::RenderCase,
+                view_proj: meshcolors::glam::Mat4,
+                (w, h): (u32, u32),
+            ) -> Result<$k::QueryFrame, meshcolors::Error> {
+                self.renderer(chain, geometry, case)?
+                    .render_queries_offscreen(w, h, view_proj)
+            }
+            fn render_coords(
+                &self,
+                chain: &meshcolors::MipChain,
+                geometry: $crate::cases::render::Geometry<'_>,
+                case: $crate::cases::render::RenderCase,
+                view_proj: meshcolors::glam::Mat4,
+                (w, h): (u32, u32),
+            ) -> Result<$k::CoordFrame, meshcolors::Error> {
+                self.renderer(chain, geometry, case)?
+                    .render_coords_offscreen(w, h, view_proj)
+            }
+        }
+    };
+}
+
+/// Runs `case` with `b` unless the device cannot render the cases (then `skip` gets the
+/// reason).
+pub fn run_unless_unsupported(
+    b: &dyn SceneRenderer,
+    skip: impl FnOnce(&str),
+    case: fn(&dyn SceneRenderer),
+) {
+    match b.unsupported() {
+        Some(why) => skip(&why),
+        None => case(b),
+    }
+}
