@@ -9,9 +9,9 @@
 //!   batch by batch, with the median of the per-batch ratios), `all` (grouped, pipelined and
 //!   sorted alternated, each one's median and the medians of the per-round ratios),
 //!   `trilin` (trilinear against linear with each kernel, alternated, at the random lods of
-//!   `FILTER` `linear` or `trilinear`), `threads` (the pipelined and sorted kernels on one thread and on a pool of two,
-//!   alternated, in wall-clock time, with the cores the pool got), or `none` (builds
-//!   everything, filters nothing: the baseline a profile subtracts);
+//!   `FILTER` `linear` or `trilinear`), `threads` (the pipelined and sorted kernels on one
+//!   thread and on a pool of two, alternated, in wall-clock time, with the cores the pool
+//!   got), or `none` (builds everything, filters nothing: the baseline a profile subtracts);
 //! - `FACES` (default 20 000) faces at `R = 32` on a grid, as in the bench (128 faces, a 1.5
 //!   MiB lattice, fit L2: the kernel's arithmetic alone); `QUERIES` (default 2^20) queries of
 //!   Ptex's stream; `REPS` (default 5) batches, the median printed;

@@ -13,11 +13,14 @@
 //! is counting-sorted by face, stable, in one pass: a histogram of the faces, its prefix sums,
 //! then each query copied to its face's next slot, the slot noted in the query's place. The
 //! sorted queries are filtered by [`Lattice::sample_f32_pipelined`], and each output takes the
-//! color at its query's slot (a gather: random loads overlap, random stores would not). The histogram has a bucket for `2^shift` consecutive faces, `shift` the
-//! smallest that leaves at most one bucket a query, so that a chunk costs `O(chunk)` whatever
-//! the face count. A bucket of several faces keeps its queries in arrival order; it spans more
-//! than one face only when there are more faces than queries, when few queries share a bucket
-//! anyway. A chunk already in order (found by the histogram's pass) is filtered in place.
+//! color at its query's slot (a gather: random loads overlap, random stores would not). The
+//! histogram has a bucket for `2^shift` consecutive faces, `shift` the smallest that leaves
+//! at most one bucket a query, so that a chunk costs `O(chunk)` whatever the face count. A
+//! bucket of several faces keeps its queries in arrival order; it spans more than one face
+//! only when there are more faces than queries, when few queries share a bucket anyway. A
+//! chunk already in face order (found by a pass that a disordered chunk leaves at once) is
+//! filtered in place. Within a face queries keep their order: a chunk rarely holds two on
+//! one face (below), so ordering by level or row could not help.
 //!
 //! # Memory
 //! Per thread that ran this kernel, kept between batches (so that a warm batch allocates
@@ -41,13 +44,27 @@
 //!   1.06-1.27x for trilinear;
 //! - whole batches (2^20 queries, 52 a face): the permutation is itself random access, over
 //!   buffers of 40 MiB (the copy into 20 000 buckets, the gather back): 1.56x for linear,
-//!   1.18x for trilinear; even a stream already in face order, whose permutation is the
-//!   identity, paid 9 ns a query for those passes over memory.
+//!   1.18x for trilinear; with chunks of 2^16 (2.6 MiB of buffers, past L2) even a stream
+//!   already in face order, whose permutation is the identity, paid 9 ns a query for trilinear
+//!   (before the in-order check below).
+//!
+//! The `sampling` bench's paired rounds (bursts of 2^18 queries, three runs) agree: sorted over
+//! pipelined 1.32-1.57 for nearest, 1.19-1.38 for linear, 1.14-1.16 for trilinear on one
+//! thread (1.11-1.30 on two), while the pipelined kernel on the stream sorted by face takes
+//! 0.70-0.73 the time of the random one for linear, 0.68-0.71 for trilinear.
+//!
+//! Order also decides trilinear's cost against linear's (cachegrind, a 32 MiB last level, less
+//! the run that filters nothing, a query): random, linear misses the last level 1.68 times
+//! and trilinear 2.53 (1.51x; L1 misses 3.55 and 5.49), so that at one random line every 9.7
+//! ns (`kernel_profile prefetched`) trilinear takes 1.66-1.73x linear's time; in face order
+//! the coarse level's lines are shared, 1.42 against 1.83 misses (1.29x), and the ratio falls
+//! to 1.34-1.37x, between the lines' 1.29x and the arithmetic's 1.52x (112 instructions
+//! against 74; 1.25x the time with the lattice in L2).
 //!
 //! So this kernel is not the default, and a caller who can produce queries in face order (a
 //! renderer's pass over faces) gains more by sending them so to the pipelined kernel (a chunk
-//! already in order is filtered in place here, for 1.15x the pipelined kernel's time, the
-//! extra pass over the queries). Sorting in the sampler would pay only where a chunk's queries
+//! already in order is filtered in place here, for 1.08-1.16x the pipelined kernel's time:
+//! the extra pass over the queries). Sorting in the sampler would pay only where a chunk's queries
 //! are dense in the faces they touch and those faces' blocks exceed the caches, as none of the
 //! streams measured are.
 //!
