@@ -7,12 +7,10 @@
 //! a validation error, an allocation failure or a lost device comes back as
 //! [`Error::Backend`] naming the operation. Nothing blocks: the scopes, the submission and the
 //! readback are awaited (on native wgpu completes them by `Device::poll`, in a browser the
-//! WebGPU promises do); [`BlockingDevice`] (native only) runs them with `pollster`.
+//! WebGPU promises do); [`meshcolors_gpu::BlockingDevice`] (native only) runs them with `pollster`.
 //!
 //! An [`BufferUse::Output`] buffer carries a second, mappable buffer the dispatch copies into:
 //! WebGPU does not let a storage buffer be mapped.
-
-use std::future::Future;
 
 use meshcolors::layout::TextureLayout;
 use meshcolors::{Error, FilterPrecision, TexelFormat};
@@ -20,7 +18,7 @@ use meshcolors_gpu::device::{
     Binding, BindingKind, BufferUse, DeviceLimits, DeviceNames, Resource, SamplerFilter,
     TextureDesc,
 };
-use meshcolors_gpu::{BlockingDevice, GpuDevice, LevelUpload};
+use meshcolors_gpu::{GpuDevice, LevelUpload};
 
 use crate::GpuContext;
 use crate::hardware::{check_filterable, query_precision, wgpu_format};
@@ -404,8 +402,8 @@ impl GpuDevice for WgpuDevice {
 }
 
 #[cfg(not(target_arch = "wasm32"))]
-impl BlockingDevice for WgpuDevice {
-    fn block_on<F: Future>(future: F) -> F::Output {
+impl meshcolors_gpu::BlockingDevice for WgpuDevice {
+    fn block_on<F: std::future::Future>(future: F) -> F::Output {
         pollster::block_on(future)
     }
 }
