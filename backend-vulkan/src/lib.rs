@@ -102,9 +102,9 @@ pub use context::{
 };
 pub use hardware::{HardwareOptions, check_filterable, filterable_formats};
 pub use meshcolors_gpu::{CoordFrame, Frame, QueryFrame};
+pub use meshcolors_gpu::{Instance, View};
 pub use render::{
-    ColorFormat, Instance, MAX_ANISOTROPY, RenderOptions, RenderTarget, Renderer, View,
-    check_anisotropic,
+    ColorFormat, MAX_ANISOTROPY, RenderOptions, RenderTarget, Renderer, check_anisotropic,
 };
 pub use sampler::{GpuPath, SamplerOptions, VulkanSampler};
 pub use shader::compile_wgsl;

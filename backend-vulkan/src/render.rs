@@ -37,7 +37,8 @@
 use ash::vk;
 use glam::{Mat4, Vec3};
 use meshcolors::{Color, Error, Filter, MipChain};
-use meshcolors_gpu::{CoordFrame, Frame, QueryFrame, ReadbackFormat};
+use meshcolors_gpu::scene::{exact_vertices, hardware_vertices};
+use meshcolors_gpu::{CoordFrame, Frame, Instance, QueryFrame, ReadbackFormat, View};
 
 use crate::dense::{DenseBuffers, Params, filter_code};
 use crate::hardware::{HardwareOptions, HwData};
@@ -146,52 +147,6 @@ impl Default for RenderTarget {
     }
 }
 
-/// One camera of a frame ([`Renderer::prepare`]).
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct View {
-    /// World to clip space, wgpu's conventions (y up, depth `0..1`).
-    pub view_proj: Mat4,
-    /// `[x, y, width, height]` in pixels, set by [`Renderer::record`] as the viewport (depth
-    /// `0..1`); `None` leaves the command buffer's viewport as it is. The scissor is always
-    /// the caller's.
-    pub viewport: Option<[f32; 4]>,
-}
-
-impl View {
-    /// A view through `view_proj`, in the caller's viewport.
-    pub fn new(view_proj: Mat4) -> Self {
-        View {
-            view_proj,
-            viewport: None,
-        }
-    }
-
-    /// With the viewport `[x, y, width, height]`.
-    pub fn with_viewport(mut self, x: f32, y: f32, width: f32, height: f32) -> Self {
-        self.viewport = Some([x, y, width, height]);
-        self
-    }
-}
-
-/// One copy of the mesh ([`Renderer::prepare`]): its model matrix.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Instance {
-    /// Object to world space.
-    pub model: Mat4,
-}
-
-impl Instance {
-    /// The mesh where it is.
-    pub const IDENTITY: Instance = Instance {
-        model: Mat4::IDENTITY,
-    };
-
-    /// The mesh moved by `model`.
-    pub fn new(model: Mat4) -> Self {
-        Instance { model }
-    }
-}
-
 /// How to build a [`Renderer`]. Field names follow the wgpu backend's `RenderOptions` where
 /// they mean the same.
 #[derive(Debug, Clone)]
@@ -273,22 +228,6 @@ impl Default for RenderOptions {
             anisotropic: None,
         }
     }
-}
-
-#[repr(C)]
-#[derive(Debug, Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]
-struct ExactVertex {
-    position: [f32; 3],
-    bary: [f32; 3],
-    face: u32,
-}
-
-#[repr(C)]
-#[derive(Debug, Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]
-struct HwVertex {
-    position: [f32; 3],
-    coord: [f32; 4],
-    face: u32,
 }
 
 /// The data of one path.
@@ -426,18 +365,7 @@ impl Renderer {
         let (scene, vertices, params, src, entries) = match options.path {
             GpuPath::Exact => {
                 let dense = DenseBuffers::upload(ctx, chain, options.mips)?;
-                let bary = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
-                let verts: Vec<ExactVertex> = (0..faces)
-                    .flat_map(|f| {
-                        let v = topo.face(f);
-                        (0..3).map(move |c| (f, v[c], bary[c]))
-                    })
-                    .map(|(face, v, bary)| ExactVertex {
-                        position: positions[v as usize].to_array(),
-                        bary,
-                        face,
-                    })
-                    .collect();
+                let verts = exact_vertices(topo, positions);
                 let vertices =
                     Buffer::with_data(ctx, bytemuck::cast_slice(&verts), vb, Location::Device)?;
                 let params = Params {
@@ -466,17 +394,7 @@ impl Renderer {
                     options.mips,
                     options.anisotropic,
                 )?;
-                let mut verts = Vec::with_capacity(vertex_count as usize);
-                for f in 0..faces {
-                    let coords = data.layout.corner_coords(f)?;
-                    for (c, v) in topo.face(f).into_iter().enumerate() {
-                        verts.push(HwVertex {
-                            position: positions[v as usize].to_array(),
-                            coord: coords[c],
-                            face: f,
-                        });
-                    }
-                }
+                let verts = hardware_vertices(topo, positions, &data.layout)?;
                 let vertices =
                     Buffer::with_data(ctx, bytemuck::cast_slice(&verts), vb, Location::Device)?;
                 let params = data

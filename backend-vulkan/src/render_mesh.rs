@@ -14,7 +14,9 @@ use glam::Vec3;
 use meshcolors::render_mesh::RenderMesh;
 use meshcolors::{Error, MipChain};
 
-use super::{ExactVertex, HwVertex, RenderOptions, Renderer, Scene};
+use meshcolors_gpu::scene::{exact_mesh_vertices, hardware_mesh_vertices};
+
+use super::{RenderOptions, Renderer, Scene};
 use crate::{Buffer, GpuContext, Location};
 
 impl Renderer {
@@ -37,29 +39,9 @@ impl Renderer {
         let placeholder = vec![Vec3::ZERO; chain.topology().vertex_count() as usize];
         let mut renderer = Self::new(ctx, chain, &placeholder, options)?;
         let bytes: Vec<u8> = match &renderer.scene {
-            Scene::Exact(_) => {
-                let v: Vec<ExactVertex> = mesh
-                    .corners()
-                    .map(|c| ExactVertex {
-                        position: c.position.to_array(),
-                        bary: c.bary,
-                        face: c.face,
-                    })
-                    .collect();
-                bytemuck::cast_slice(&v).to_vec()
-            }
+            Scene::Exact(_) => bytemuck::cast_slice(&exact_mesh_vertices(mesh)).to_vec(),
             Scene::Hardware(hw) => {
-                let v = mesh
-                    .corners()
-                    .map(|c| {
-                        Ok(HwVertex {
-                            position: c.position.to_array(),
-                            coord: RenderMesh::hardware_coord(&hw.layout, &c)?,
-                            face: c.face,
-                        })
-                    })
-                    .collect::<Result<Vec<_>, Error>>()?;
-                bytemuck::cast_slice(&v).to_vec()
+                bytemuck::cast_slice(&hardware_mesh_vertices(mesh, &hw.layout)?).to_vec()
             }
         };
         let vb = vk::BufferUsageFlags::VERTEX_BUFFER;

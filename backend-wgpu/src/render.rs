@@ -35,7 +35,8 @@
 
 use glam::{Mat3, Mat4, Vec3};
 use meshcolors::{Color, Error, Filter, MipChain};
-use meshcolors_gpu::{CoordFrame, Frame, QueryFrame};
+use meshcolors_gpu::scene::{exact_vertices, hardware_vertices};
+use meshcolors_gpu::{CoordFrame, ExactVertex, Frame, HwVertex, Instance, QueryFrame, View};
 
 use crate::context::buffer_with_data;
 use crate::hardware::HardwareOptions;
@@ -217,61 +218,15 @@ impl Default for RenderOptions {
     }
 }
 
-/// One camera of a frame: [`Renderer::prepare`] gives each its own uniform slot.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct View {
-    /// World to clip space, wgpu's conventions (y up, depth `0..1`).
-    pub view_proj: Mat4,
-    /// `[x, y, width, height]` in pixels, set on the pass by [`Renderer::draw`] (depth
-    /// `0..1`); `None` leaves the pass's viewport as it is.
-    pub viewport: Option<[f32; 4]>,
-}
-
-impl View {
-    /// A view through `view_proj`, in the pass's viewport.
-    pub fn new(view_proj: Mat4) -> Self {
-        View {
-            view_proj,
-            viewport: None,
-        }
-    }
-
-    /// With the viewport `[x, y, width, height]`.
-    pub fn with_viewport(mut self, x: f32, y: f32, width: f32, height: f32) -> Self {
-        self.viewport = Some([x, y, width, height]);
-        self
-    }
-}
-
-/// One copy of the mesh: its model matrix (object to world space). Normals go through the
-/// inverse transpose of its upper 3x3, so a scaled instance is lit right.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Instance {
-    /// Object to world space.
-    pub model: Mat4,
-}
-
-impl Instance {
-    /// The mesh where it is.
-    pub const IDENTITY: Instance = Instance {
-        model: Mat4::IDENTITY,
-    };
-
-    /// The mesh moved by `model`.
-    pub fn new(model: Mat4) -> Self {
-        Instance { model }
-    }
-
-    /// The vertex-buffer form; `None` when the model or its normal matrix is not finite (a
-    /// singular model).
-    fn raw(&self) -> Option<InstanceRaw> {
-        let n = Mat3::from_mat4(self.model).inverse().transpose();
-        let ok = self.model.is_finite() && n.is_finite();
-        ok.then(|| InstanceRaw {
-            model: self.model.to_cols_array_2d(),
-            normal: [n.x_axis, n.y_axis, n.z_axis].map(|c| c.extend(0.0).to_array()),
-        })
-    }
+/// The vertex-buffer form of `instance`; `None` when the model or its normal matrix is not
+/// finite (a singular model).
+fn instance_raw(instance: &Instance) -> Option<InstanceRaw> {
+    let n = Mat3::from_mat4(instance.model).inverse().transpose();
+    let ok = instance.model.is_finite() && n.is_finite();
+    ok.then(|| InstanceRaw {
+        model: instance.model.to_cols_array_2d(),
+        normal: [n.x_axis, n.y_axis, n.z_axis].map(|c| c.extend(0.0).to_array()),
+    })
 }
 
 /// An [`Instance`] as `render_vertex.wgsl`'s `McInstance` reads it (locations 4 to 10).
@@ -356,24 +311,6 @@ pub fn check_anisotropic(ctx: &GpuContext, options: &RenderOptions) -> Result<()
         )));
     }
     Ok(())
-}
-
-/// The exact path's vertex (`mc_vs_exact`, slot 0).
-#[repr(C)]
-#[derive(Debug, Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]
-pub(crate) struct ExactVertex {
-    pub(crate) position: [f32; 3],
-    pub(crate) bary: [f32; 3],
-    pub(crate) face: u32,
-}
-
-/// The hardware path's vertex (`mc_vs_hardware`, slot 0).
-#[repr(C)]
-#[derive(Debug, Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]
-pub(crate) struct HwVertex {
-    pub(crate) position: [f32; 3],
-    pub(crate) coord: [f32; 4],
-    pub(crate) face: u32,
 }
 
 #[derive(Debug)]
@@ -673,33 +610,13 @@ impl Renderer {
                     label: Some("meshcolors exact"),
                     source: wgpu::ShaderSource::Wgsl(meshcolors_gpu::shaders::EXACT.into()),
                 });
-                let bary = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
-                let verts: Vec<ExactVertex> = (0..faces)
-                    .flat_map(|f| {
-                        let v = topo.face(f);
-                        (0..3).map(move |c| ExactVertex {
-                            position: positions[v[c] as usize].to_array(),
-                            bary: bary[c],
-                            face: f,
-                        })
-                    })
-                    .collect();
+                let verts = exact_vertices(topo, positions);
                 let bytes = bytemuck::cast_slice(&verts).to_vec();
                 (Scene::Exact { shading, module }, bytes)
             }
             GpuPath::Hardware(format) => {
                 let hw = HardwareScene::new(device, queue, chain, format, &options)?;
-                let mut verts = Vec::with_capacity(vertex_count as usize);
-                for f in 0..faces {
-                    let coords = hw.data.layout.corner_coords(f)?;
-                    for (c, v) in topo.face(f).into_iter().enumerate() {
-                        verts.push(HwVertex {
-                            position: positions[v as usize].to_array(),
-                            coord: coords[c],
-                            face: f,
-                        });
-                    }
-                }
+                let verts = hardware_vertices(topo, positions, &hw.data.layout)?;
                 let bytes = bytemuck::cast_slice(&verts).to_vec();
                 (Scene::Hardware(Box::new(hw)), bytes)
             }
@@ -724,9 +641,8 @@ impl Renderer {
                 wgpu::BufferUsages::VERTEX,
             );
             // The identity's normal matrix is the identity: `raw` is `Some`.
-            let raw = [Instance::IDENTITY
-                .raw()
-                .unwrap_or_else(bytemuck::Zeroable::zeroed)];
+            let raw =
+                [instance_raw(&Instance::IDENTITY).unwrap_or_else(bytemuck::Zeroable::zeroed)];
             let identity = buffer(
                 "meshcolors identity instance",
                 bytemuck::cast_slice(&raw),
@@ -859,7 +775,7 @@ impl Renderer {
             .iter()
             .enumerate()
             .map(|(i, inst)| {
-                inst.raw().ok_or(Error::NonFinite {
+                instance_raw(inst).ok_or(Error::NonFinite {
                     what: "instance model matrix",
                     index: i,
                 })
@@ -1335,7 +1251,7 @@ mod tests {
     #[test]
     fn instances_carry_the_normal_matrix_and_refuse_singular_models() {
         let m = Mat4::from_scale(Vec3::new(2.0, 1.0, 4.0));
-        let raw = Instance::new(m).raw().unwrap();
+        let raw = instance_raw(&Instance::new(m)).unwrap();
         assert_eq!(
             raw.normal,
             [
@@ -1345,12 +1261,8 @@ mod tests {
             ]
         );
         assert_eq!(raw.model, m.to_cols_array_2d());
-        assert!(
-            Instance::new(Mat4::from_scale(Vec3::new(1.0, 0.0, 1.0)))
-                .raw()
-                .is_none()
-        );
-        assert!(Instance::new(Mat4::NAN).raw().is_none());
+        assert!(instance_raw(&Instance::new(Mat4::from_scale(Vec3::new(1.0, 0.0, 1.0)))).is_none());
+        assert!(instance_raw(&Instance::new(Mat4::NAN)).is_none());
         let n = face_normals(&[Vec3::ZERO, Vec3::X, Vec3::Y, Vec3::ZERO, Vec3::X, Vec3::X]);
         assert_eq!(n[..3], [[0.0, 0.0, 1.0]; 3]);
         assert_eq!(n[3..], [[0.0; 3]; 3]);

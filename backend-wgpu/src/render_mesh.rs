@@ -13,7 +13,9 @@ use glam::Vec3;
 use meshcolors::render_mesh::RenderMesh;
 use meshcolors::{Error, MipChain};
 
-use super::{ExactVertex, HwVertex, RenderOptions, Renderer, Scene, face_normals};
+use meshcolors_gpu::scene::{exact_mesh_vertices, hardware_mesh_vertices};
+
+use super::{RenderOptions, Renderer, Scene, face_normals};
 use crate::GpuContext;
 use crate::context::buffer_with_data;
 
@@ -47,7 +49,7 @@ impl Renderer {
         mesh.check_colors(chain.topology())?;
         let corners = u64::from(mesh.triangle_count()) * 3;
         // The larger of the two vertex kinds (28 bytes exact, 32 hardware).
-        let stride = std::mem::size_of::<HwVertex>() as u64;
+        let stride = std::mem::size_of::<meshcolors_gpu::HwVertex>() as u64;
         ctx.check_buffer("vertex buffer (bytes)", corners * stride, false)?;
         if corners > u64::from(u32::MAX) {
             return Err(Error::TooLarge {
@@ -61,30 +63,9 @@ impl Renderer {
         let placeholder = vec![Vec3::ZERO; chain.topology().vertex_count() as usize];
         let mut renderer = Self::new_async(ctx, chain, &placeholder, options).await?;
         let bytes: Vec<u8> = match &renderer.scene {
-            Scene::Exact { .. } => {
-                let v: Vec<ExactVertex> = mesh
-                    .corners()
-                    .map(|c| ExactVertex {
-                        position: c.position.to_array(),
-                        bary: c.bary,
-                        face: c.face,
-                    })
-                    .collect();
-                bytemuck::cast_slice(&v).to_vec()
-            }
+            Scene::Exact { .. } => bytemuck::cast_slice(&exact_mesh_vertices(mesh)).to_vec(),
             Scene::Hardware(hw) => {
-                let layout = &hw.data.layout;
-                let v = mesh
-                    .corners()
-                    .map(|c| {
-                        Ok(HwVertex {
-                            position: c.position.to_array(),
-                            coord: RenderMesh::hardware_coord(layout, &c)?,
-                            face: c.face,
-                        })
-                    })
-                    .collect::<Result<Vec<_>, Error>>()?;
-                bytemuck::cast_slice(&v).to_vec()
+                bytemuck::cast_slice(&hardware_mesh_vertices(mesh, &hw.data.layout)?).to_vec()
             }
         };
         let positions: Vec<Vec3> = mesh.corners().map(|c| c.position).collect();
@@ -113,16 +94,5 @@ impl Renderer {
         renderer.normals = normals;
         renderer.vertex_count = corners as u32;
         Ok(renderer)
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn vertices_have_the_layout_of_the_vertex_stage() {
-        assert_eq!(std::mem::size_of::<HwVertex>(), 32);
-        assert_eq!(std::mem::size_of::<ExactVertex>(), 28);
     }
 }

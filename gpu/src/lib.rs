@@ -44,6 +44,7 @@ pub mod frame;
 mod options;
 mod plan;
 mod sampler;
+pub mod scene;
 pub mod shaders;
 #[cfg(test)]
 mod tests;
@@ -56,6 +57,7 @@ pub use frame::{CoordFrame, Frame, QueryFrame, ReadbackFormat};
 pub use options::{GpuPath, HardwareOptions, SamplerOptions};
 pub use plan::{HardwarePlan, LevelUpload, check_levels, chunk_capacity, finite_lods};
 pub use sampler::{ExactData, GpuSampler, HardwareData, HardwareLayout, capabilities_for};
+pub use scene::{ExactVertex, HwVertex, Instance, View};
 
 /// The core crate this one is built on, so a user names one version.
 pub use meshcolors;
