@@ -10,7 +10,7 @@
 
 mod common;
 
-use common::{gpu, pattern};
+use common::{f32_target_or_skip, gpu, pattern};
 use glam::{Mat4, Vec3, Vec4};
 use meshcolors::srgb::srgb_encode;
 use meshcolors::{Color, Error, MeshColors, MipChain, Resolution, TexelFormat, Topology};
@@ -147,6 +147,9 @@ fn two_views_in_one_pass_each_see_their_own_camera() {
         return;
     };
     let ctx = g.as_ref().unwrap();
+    if !f32_target_or_skip(ctx, test) {
+        return;
+    }
     let (pos, chain) = pyramid();
     let w = 48u32;
     // Clip x spans 2w pixels: half the y scale keeps the mesh square.
@@ -216,6 +219,9 @@ fn views_draw_into_their_viewports() {
         return;
     };
     let ctx = g.as_ref().unwrap();
+    if !f32_target_or_skip(ctx, test) {
+        return;
+    }
     let (pos, chain) = pyramid();
     let w = 48u32;
     for path in paths() {
@@ -276,6 +282,9 @@ fn instances_are_drawn_with_their_own_transforms() {
         return;
     };
     let ctx = g.as_ref().unwrap();
+    if !f32_target_or_skip(ctx, test) {
+        return;
+    }
     let (pos, chain) = pyramid();
     let w = 64u32;
     let steps = [-1.0f32, 1.0];
@@ -340,6 +349,9 @@ fn callers_fragment_shader_gets_the_library_and_the_normals() {
         return;
     };
     let ctx = g.as_ref().unwrap();
+    if !f32_target_or_skip(ctx, test) {
+        return;
+    }
     let (pos, chain) = pyramid();
     let w = 64u32;
     let own = |wgsl: &str| RenderOptions {
@@ -434,6 +446,9 @@ fn srgb_targets_hold_the_srgb_encoding_of_the_linear_render() {
         return;
     };
     let ctx = g.as_ref().unwrap();
+    if !f32_target_or_skip(ctx, test) {
+        return;
+    }
     let (pos, chain) = pyramid();
     let w = 64u32;
     let render = |format| {
@@ -502,6 +517,9 @@ fn callers_fragment_shader_binds_its_own_groups() {
         return;
     };
     let ctx = g.as_ref().unwrap();
+    if !f32_target_or_skip(ctx, test) {
+        return;
+    }
     let (d, q) = (ctx.device(), ctx.queue());
     let (pos, chain) = pyramid();
     let w = 48u32;

@@ -8,7 +8,7 @@ use meshcolors::{FilterPrecision, MipChain, Sampler, TexelFormat};
 use meshcolors_cpu::TextureUnitConfig;
 use meshcolors_test_support::cases::SamplerBackend;
 use meshcolors_test_support::cases::model::calibrated_config;
-use meshcolors_test_support::cases::render::{SceneDevice, SceneRenderer};
+use meshcolors_test_support::cases::render::{self, SceneDevice, SceneRenderer};
 use meshcolors_vulkan::{
     GpuContext, HardwareOptions, HeadlessOptions, InitError, SamplerOptions, Validation,
     ValidationMessage, VulkanSampler,
@@ -145,17 +145,6 @@ impl SceneDevice for Vulkan<'_> {
         None
     }
 
-    fn anisotropic_unsupported(&self) -> Option<String> {
-        let probe = meshcolors_vulkan::RenderOptions {
-            path: meshcolors_vulkan::GpuPath::Hardware(TexelFormat::Rgba32Float),
-            anisotropic: Some(16),
-            ..Default::default()
-        };
-        meshcolors_vulkan::check_anisotropic(self.0, &probe)
-            .err()
-            .map(|e| e.to_string())
-    }
-
     fn calibrated_model(&self, format: TexelFormat, hw: HardwareOptions) -> TextureUnitConfig {
         model_config(self.0, format, hw)
     }
@@ -168,13 +157,6 @@ meshcolors_test_support::scene_renderer!(Vulkan, meshcolors_vulkan);
 /// a skip names the test and the reason.
 pub(crate) fn run_render_case(name: &str, anisotropic: bool, case: fn(&dyn SceneRenderer)) {
     with_context(name, |ctx| {
-        let b = Vulkan(ctx);
-        let why = b
-            .unsupported()
-            .or_else(|| anisotropic.then(|| b.anisotropic_unsupported()).flatten());
-        match why {
-            Some(why) => skipped(name, &why),
-            None => case(&b),
-        }
+        render::run(&Vulkan(ctx), anisotropic, |why| skipped(name, why), case);
     });
 }

@@ -11,7 +11,7 @@ use meshcolors::{MeshColors, MipChain, Query, Resolution, Topology};
 use meshcolors_cpu::TextureUnitConfig;
 use meshcolors_test_support::cases::SamplerBackend;
 use meshcolors_test_support::cases::model::calibrated_config;
-use meshcolors_test_support::cases::render::{SceneDevice, SceneRenderer};
+use meshcolors_test_support::cases::render::{self, SceneDevice, SceneRenderer};
 use meshcolors_wgpu::{
     GpuContext, GpuPath, HardwareOptions, HeadlessOptions, SamplerOptions, WgpuSampler,
 };
@@ -204,24 +204,9 @@ impl SceneDevice for Wgpu<'_> {
         self.0.describe()
     }
 
-    /// The render cases compare `f32` colors: wgpu's GL backend on llvmpipe has no
-    /// `Rgba32Float` target.
+    /// The render cases compare `f32` colors.
     fn unsupported(&self) -> Option<String> {
-        let target = wgpu::TextureFormat::Rgba32Float;
-        let usages = self.0.format_features(target).allowed_usages;
-        (!usages.contains(wgpu::TextureUsages::RENDER_ATTACHMENT))
-            .then(|| format!("{target:?} is not a render target on {}", self.describe()))
-    }
-
-    fn anisotropic_unsupported(&self) -> Option<String> {
-        let probe = meshcolors_wgpu::RenderOptions {
-            path: GpuPath::Hardware(TexelFormat::Rgba32Float),
-            anisotropic: Some(16),
-            ..Default::default()
-        };
-        meshcolors_wgpu::check_anisotropic(self.0, &probe)
-            .err()
-            .map(|e| e.to_string())
+        no_f32_target(self.0)
     }
 
     fn calibrated_model(&self, format: TexelFormat, hw: HardwareOptions) -> TextureUnitConfig {
@@ -244,12 +229,29 @@ pub(crate) fn run_render_case(name: &str, anisotropic: bool, case: fn(&dyn Scene
     let Some(g) = gpu(name) else {
         return;
     };
-    let b = Wgpu(g.as_ref().unwrap());
-    let why = b
-        .unsupported()
-        .or_else(|| anisotropic.then(|| b.anisotropic_unsupported()).flatten());
-    match why {
-        Some(why) => skipped(name, &why),
-        None => case(&b),
+    render::run(
+        &Wgpu(g.as_ref().unwrap()),
+        anisotropic,
+        |why| skipped(name, why),
+        case,
+    );
+}
+
+/// Why `ctx` cannot run a test that reads `f32` renders back (wgpu's GL backend on llvmpipe
+/// has no `Rgba32Float` render target), or `None`.
+pub(crate) fn no_f32_target(ctx: &GpuContext) -> Option<String> {
+    let target = wgpu::TextureFormat::Rgba32Float;
+    let usages = ctx.format_features(target).allowed_usages;
+    (!usages.contains(wgpu::TextureUsages::RENDER_ATTACHMENT))
+        .then(|| format!("{target:?} is not a render target on {}", ctx.describe()))
+}
+
+/// `true` when `ctx` renders `Rgba32Float` targets; else logs `test` as skipped with the
+/// reason and returns `false`.
+pub(crate) fn f32_target_or_skip(ctx: &GpuContext, test: &str) -> bool {
+    let why = no_f32_target(ctx);
+    if let Some(why) = &why {
+        skipped(test, why);
     }
+    why.is_none()
 }

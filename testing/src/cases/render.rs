@@ -58,8 +58,6 @@ pub trait SceneDevice {
     fn describe(&self) -> String;
     /// Why the device cannot run the render cases (no `Rgba32Float` render target), or `None`.
     fn unsupported(&self) -> Option<String>;
-    /// Why the device cannot run the anisotropic cases, or `None`.
-    fn anisotropic_unsupported(&self) -> Option<String>;
     /// The texture-unit model of the hardware path with `format` and `hw`, calibrated on the
     /// device.
     fn calibrated_model(&self, format: TexelFormat, hw: HardwareOptions) -> TextureUnitConfig;
@@ -68,6 +66,9 @@ pub trait SceneDevice {
 /// A backend under the render cases: its device half and its renderer's offscreen renders
 /// (written by [`crate::scene_renderer!`]).
 pub trait SceneRenderer: SceneDevice {
+    /// Why the renderer cannot run the anisotropic cases (`check_anisotropic` of the hardware
+    /// path on `Rgba32Float` with a clamp of 16), or `None`.
+    fn anisotropic_unsupported(&self) -> Option<String>;
     /// The linear colors of `geometry` drawn with `chain`'s colors by `view_proj`, `w x h`,
     /// background zero.
     fn render(
@@ -130,6 +131,16 @@ macro_rules! scene_renderer {
         }
 
         impl $crate::cases::render::SceneRenderer for $ty<'_> {
+            fn anisotropic_unsupported(&self) -> Option<String> {
+                let probe = $k::RenderOptions {
+                    path: $k::GpuPath::Hardware(meshcolors::TexelFormat::Rgba32Float),
+                    anisotropic: Some(16),
+                    ..$k::RenderOptions::default()
+                };
+                $k::check_anisotropic(self.0, &probe)
+                    .err()
+                    .map(|e| e.to_string())
+            }
             fn render(
                 &self,
                 chain: &meshcolors::MipChain,
@@ -168,15 +179,53 @@ macro_rules! scene_renderer {
     };
 }
 
-/// Runs `case` with `b` unless the device cannot render the cases (then `skip` gets the
-/// reason).
-pub fn run_unless_unsupported(
+/// Runs the render case `case` with `b` unless the device cannot render the cases
+/// (`anisotropic`: the anisotropic ones); then `skip` gets the reason.
+pub fn run(
     b: &dyn SceneRenderer,
+    anisotropic: bool,
     skip: impl FnOnce(&str),
     case: fn(&dyn SceneRenderer),
 ) {
-    match b.unsupported() {
+    let why = b
+        .unsupported()
+        .or_else(|| anisotropic.then(|| b.anisotropic_unsupported()).flatten());
+    match why {
         Some(why) => skip(&why),
         None => case(b),
     }
+}
+
+/// Declares a backend's `#[test]` functions of the shared render cases, each calling
+/// `$run(name, anisotropic, case)` (the backend's device setup around [`run`]).
+#[macro_export]
+macro_rules! render_case_tests {
+    ($run:path) => {
+        #[test]
+        fn anisotropic_rendering_draws_the_plane_and_a_clamp_of_1_is_trilinear() {
+            $run(
+                "anisotropic_rendering_draws_the_plane_and_a_clamp_of_1_is_trilinear",
+                true,
+                $crate::cases::anisotropic::anisotropic_rendering_draws_the_plane_and_a_clamp_of_1_is_trilinear,
+            );
+        }
+
+        #[test]
+        fn anisotropic_options_the_renderer_cannot_do_are_unsupported() {
+            $run(
+                "anisotropic_options_the_renderer_cannot_do_are_unsupported",
+                true,
+                $crate::cases::anisotropic::anisotropic_options_the_renderer_cannot_do_are_unsupported,
+            );
+        }
+
+        #[test]
+        fn render_mesh_draws_the_coarse_colors_exact_and_hardware() {
+            $run(
+                "render_mesh_draws_the_coarse_colors_exact_and_hardware",
+                false,
+                $crate::cases::render_mesh::render_mesh_draws_the_coarse_colors_exact_and_hardware,
+            );
+        }
+    };
 }
