@@ -102,10 +102,8 @@ pub use context::{
 };
 pub use hardware::{HardwareOptions, check_filterable, filterable_formats};
 pub use meshcolors_gpu::{CoordFrame, Frame, QueryFrame};
-pub use meshcolors_gpu::{Instance, View};
-pub use render::{
-    ColorFormat, MAX_ANISOTROPY, RenderOptions, RenderTarget, Renderer, check_anisotropic,
-};
+pub use meshcolors_gpu::{Instance, MAX_ANISOTROPY, View};
+pub use render::{ColorFormat, RenderOptions, RenderTarget, Renderer, check_anisotropic};
 pub use sampler::{GpuPath, SamplerOptions, VulkanSampler};
 pub use shader::compile_wgsl;
 pub use shading::{ExactShading, HardwareShading, ShadingOptions};

@@ -37,6 +37,7 @@
 use ash::vk;
 use glam::{Mat4, Vec3};
 use meshcolors::{Color, Error, Filter, MipChain};
+use meshcolors_gpu::check_anisotropic_options;
 use meshcolors_gpu::scene::{exact_vertices, hardware_vertices};
 use meshcolors_gpu::{CoordFrame, Frame, Instance, QueryFrame, ReadbackFormat, View};
 
@@ -176,34 +177,14 @@ pub struct RenderOptions {
     pub anisotropic: Option<u16>,
 }
 
-/// The largest anisotropy clamp [`RenderOptions::anisotropic`] takes.
-pub const MAX_ANISOTROPY: u16 = 16;
-
 /// Whether `options` can render anisotropically on `ctx`: [`Error::Unsupported`] naming why
-/// not (no `samplerAnisotropy`, a clamp outside 1 to [`MAX_ANISOTROPY`] or above the device's,
-/// the software path, a filter other than trilinear). `Ok` for `anisotropic: None`.
+/// not (no `samplerAnisotropy`, a clamp above the device's, or what
+/// [`meshcolors_gpu::check_anisotropic_options`] refuses). `Ok` for `anisotropic: None`.
 pub fn check_anisotropic(ctx: &GpuContext, options: &RenderOptions) -> Result<(), Error> {
+    check_anisotropic_options(options.anisotropic, options.path, options.filter)?;
     let Some(n) = options.anisotropic else {
         return Ok(());
     };
-    if !(1..=MAX_ANISOTROPY).contains(&n) {
-        return Err(Error::Unsupported(format!(
-            "max anisotropy {n} (1 to {MAX_ANISOTROPY})"
-        )));
-    }
-    if !matches!(options.path, GpuPath::Hardware(_)) {
-        return Err(Error::Unsupported(
-            "anisotropic rendering on the software path: the exact anisotropic kernel \
-             (meshcolors::anisotropic, walking across edges) is CPU only"
-                .into(),
-        ));
-    }
-    if options.filter != Filter::Trilinear {
-        return Err(Error::Unsupported(format!(
-            "anisotropic rendering with {} filtering (it refines trilinear)",
-            options.filter.name()
-        )));
-    }
     match ctx.max_sampler_anisotropy() {
         None => Err(Error::Unsupported(format!(
             "{} has no samplerAnisotropy",

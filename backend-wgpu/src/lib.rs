@@ -134,13 +134,13 @@ pub use hardware::{HardwareOptions, check_filterable};
 pub use hardware_shading::HardwareShading;
 /// The CPU readbacks of renders, shared with the Vulkan backend.
 pub use meshcolors_gpu::frame::{CoordFrame, Frame, QueryFrame, ReadbackFormat};
-pub use meshcolors_gpu::{Instance, View};
+pub use meshcolors_gpu::{Instance, MAX_ANISOTROPY, View};
 #[cfg(not(target_arch = "wasm32"))]
 pub use readback::read_texture;
 pub use readback::{read_texture_async, readback_format};
 pub use render::{
-    FIRST_USER_GROUP, FragmentShader, MAX_ANISOTROPY, RenderOptions, RenderTarget, Renderer,
-    SHADING_GROUP, check_anisotropic,
+    FIRST_USER_GROUP, FragmentShader, RenderOptions, RenderTarget, Renderer, SHADING_GROUP,
+    check_anisotropic,
 };
 pub use sampler::{GpuPath, SamplerOptions, WgpuSampler};
 pub use shading::{ExactShading, ShadingOptions};

@@ -35,6 +35,7 @@
 
 use glam::{Mat3, Mat4, Vec3};
 use meshcolors::{Color, Error, Filter, MipChain};
+use meshcolors_gpu::check_anisotropic_options;
 use meshcolors_gpu::scene::{exact_vertices, hardware_vertices};
 use meshcolors_gpu::{CoordFrame, ExactVertex, Frame, HwVertex, Instance, QueryFrame, View};
 
@@ -265,41 +266,11 @@ fn check_sample_count(ctx: &GpuContext, options: &RenderOptions) -> Result<(), E
     Ok(())
 }
 
-/// The largest anisotropy clamp [`RenderOptions::anisotropic`] takes (what wgpu and Vulkan
-/// devices offer at most).
-pub const MAX_ANISOTROPY: u16 = 16;
-
-/// The checks of [`check_anisotropic`] that need no device.
-fn check_anisotropic_options(options: &RenderOptions) -> Result<(), Error> {
-    let Some(n) = options.anisotropic else {
-        return Ok(());
-    };
-    if !(1..=MAX_ANISOTROPY).contains(&n) {
-        return Err(Error::Unsupported(format!(
-            "max anisotropy {n} (1 to {MAX_ANISOTROPY})"
-        )));
-    }
-    if !matches!(options.path, GpuPath::Hardware(_)) {
-        return Err(Error::Unsupported(
-            "anisotropic rendering on the exact path: the exact anisotropic kernel \
-             (meshcolors::anisotropic, walking across edges) is CPU only"
-                .into(),
-        ));
-    }
-    if options.filter != Filter::Trilinear {
-        return Err(Error::Unsupported(format!(
-            "anisotropic rendering with {} filtering (it refines trilinear)",
-            options.filter.name()
-        )));
-    }
-    Ok(())
-}
-
 /// Whether `options` can render anisotropically on `ctx`: [`Error::Unsupported`] naming why
-/// not (no anisotropic filtering on the device, the exact path, a filter other than
-/// trilinear, a clamp outside 1 to [`MAX_ANISOTROPY`]). `Ok` for `anisotropic: None`.
+/// not (no anisotropic filtering on the device, or what
+/// [`meshcolors_gpu::check_anisotropic_options`] refuses). `Ok` for `anisotropic: None`.
 pub fn check_anisotropic(ctx: &GpuContext, options: &RenderOptions) -> Result<(), Error> {
-    check_anisotropic_options(options)?;
+    check_anisotropic_options(options.anisotropic, options.path, options.filter)?;
     if options.anisotropic.is_none() {
         return Ok(());
     }
@@ -569,7 +540,7 @@ impl Renderer {
         options: RenderOptions,
     ) -> Result<Self, Error> {
         check_positions(chain, positions)?;
-        check_anisotropic_options(&options)?;
+        check_anisotropic_options(options.anisotropic, options.path, options.filter)?;
         check_sample_count_value(&options)?;
         let user_groups = options.fragment.as_ref().map_or(0, |f| f.bind_groups.len());
         let max_groups = device.limits().max_bind_groups;

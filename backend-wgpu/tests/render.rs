@@ -200,7 +200,7 @@ fn hardware_renderer_matches_the_cpu_texture_unit_model() {
     let tilted = Mat4::perspective_rh(0.9, 1.0, 0.1, 10.0)
         * Mat4::look_at_rh(Vec3::new(0.3, -1.6, 1.4), Vec3::ZERO, Vec3::Z);
     for format in [TexelFormat::Rgba8Unorm, TexelFormat::Rgba32Float] {
-        let caps = WgpuSampler::capabilities_for(
+        let _caps = WgpuSampler::capabilities_for(
             ctx,
             SamplerOptions {
                 path: GpuPath::Hardware(format),
@@ -208,7 +208,7 @@ fn hardware_renderer_matches_the_cpu_texture_unit_model() {
             },
         )
         .unwrap();
-        let config = model_config(ctx, format, HardwareOptions::default(), caps.precision);
+        let config = model_config(ctx, format, HardwareOptions::default());
         let model = TextureUnitSampler::new(&chain, config).unwrap();
         for (cam, filters) in [
             (camera(), &[Filter::Linear][..]),

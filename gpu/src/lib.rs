@@ -54,7 +54,9 @@ pub use contract::*;
 pub use dense::{DenseLattice, dense_len};
 pub use device::{BlockingDevice, GpuDevice};
 pub use frame::{CoordFrame, Frame, QueryFrame, ReadbackFormat};
-pub use options::{GpuPath, HardwareOptions, SamplerOptions};
+pub use options::{
+    GpuPath, HardwareOptions, MAX_ANISOTROPY, SamplerOptions, check_anisotropic_options,
+};
 pub use plan::{HardwarePlan, LevelUpload, check_levels, chunk_capacity, finite_lods};
 pub use sampler::{ExactData, GpuSampler, HardwareData, HardwareLayout, capabilities_for};
 pub use scene::{ExactVertex, HwVertex, Instance, View};

@@ -4,7 +4,7 @@ use alloc::format;
 
 use meshcolors::TexelFormat;
 use meshcolors::layout::{LayoutOptions, LevelPlacement, Packing, TextureLayout, UnormStrategy};
-use meshcolors::{Error, MipChain, Path};
+use meshcolors::{Error, Filter, MipChain, Path};
 
 use crate::*;
 
@@ -138,4 +138,41 @@ impl Default for SamplerOptions {
             hardware: HardwareOptions::default(),
         }
     }
+}
+
+/// The largest anisotropy clamp a renderer's `RenderOptions::anisotropic` takes (what wgpu and
+/// Vulkan devices offer at most).
+pub const MAX_ANISOTROPY: u16 = 16;
+
+/// The checks of anisotropic rendering that need no device, the same in every backend
+/// (`check_anisotropic` adds the device's): [`Error::Unsupported`] for a clamp outside 1 to
+/// [`MAX_ANISOTROPY`], the exact path (the exact anisotropic kernel, walking across edges, is
+/// `meshcolors::anisotropic` on the CPU), or a filter other than trilinear. `Ok` for `None`.
+pub fn check_anisotropic_options(
+    anisotropic: Option<u16>,
+    path: GpuPath,
+    filter: Filter,
+) -> Result<(), Error> {
+    let Some(n) = anisotropic else {
+        return Ok(());
+    };
+    if !(1..=MAX_ANISOTROPY).contains(&n) {
+        return Err(Error::Unsupported(format!(
+            "max anisotropy {n} (1 to {MAX_ANISOTROPY})"
+        )));
+    }
+    if !matches!(path, GpuPath::Hardware(_)) {
+        return Err(Error::Unsupported(
+            "anisotropic rendering on the exact path: the exact anisotropic kernel \
+             (meshcolors::anisotropic, walking across edges) is CPU only"
+                .into(),
+        ));
+    }
+    if filter != Filter::Trilinear {
+        return Err(Error::Unsupported(format!(
+            "anisotropic rendering with {} filtering (it refines trilinear)",
+            filter.name()
+        )));
+    }
+    Ok(())
 }

@@ -4,14 +4,12 @@
 
 use std::sync::{Mutex, OnceLock};
 
-use meshcolors::{FilterPrecision, MipChain, Sampler, TexelFormat};
+use meshcolors::TexelFormat;
 use meshcolors_cpu::TextureUnitConfig;
-use meshcolors_test_support::cases::SamplerBackend;
-use meshcolors_test_support::cases::model::calibrated_config;
-use meshcolors_test_support::cases::render::{self, SceneDevice, SceneRenderer};
+use meshcolors_test_support::cases::render::{self, SceneRenderer};
+use meshcolors_test_support::cases::{DeviceFacts, SamplerBackend};
 use meshcolors_vulkan::{
-    GpuContext, HardwareOptions, HeadlessOptions, InitError, SamplerOptions, Validation,
-    ValidationMessage, VulkanSampler,
+    GpuContext, HardwareOptions, HeadlessOptions, InitError, Validation, ValidationMessage,
 };
 
 static LOCK: OnceLock<Mutex<()>> = OnceLock::new();
@@ -92,65 +90,35 @@ pub(crate) fn with_context<R>(name: &str, f: impl FnOnce(&GpuContext) -> R) -> O
 
 /// The CPU texture-unit model of a hardware-path sampler built with `format` and `hw` on
 /// `ctx`, calibrated on the device starting from the precision it reports
-/// (`meshcolors_test_support::cases::model`).
+/// (`meshcolors_test_support::cases::backend`).
 pub(crate) fn model_config(
     ctx: &GpuContext,
     format: TexelFormat,
     hw: HardwareOptions,
 ) -> TextureUnitConfig {
-    Vulkan(ctx).model_config(format, hw, Some(ctx.precision()))
+    Vulkan(ctx).model_config(format, hw)
 }
 
 /// The Vulkan backend under the shared test cases (`meshcolors_test_support::cases`).
 pub(crate) struct Vulkan<'a>(pub(crate) &'a GpuContext);
 
-impl SamplerBackend for Vulkan<'_> {
-    fn sampler<'a>(
-        &'a self,
-        chain: &MipChain,
-        options: SamplerOptions,
-    ) -> Result<Box<dyn Sampler + 'a>, meshcolors::Error> {
-        Ok(Box::new(VulkanSampler::new(self.0, chain, options)?))
+impl DeviceFacts for Vulkan<'_> {
+    fn describe(&self) -> String {
+        self.0.describe()
     }
-    fn check_filterable(&self, format: TexelFormat) -> Result<(), meshcolors::Error> {
-        meshcolors_vulkan::check_filterable(self.0, format)
-    }
-    fn model_config(
-        &self,
-        format: TexelFormat,
-        hw: HardwareOptions,
-        reported: Option<FilterPrecision>,
-    ) -> TextureUnitConfig {
-        calibrated_config(
-            &self.0.info().name,
-            self.0.limits().max_image_dimension2_d,
-            format,
-            hw,
-            reported,
-            |chain, options| self.sampler(chain, options),
-        )
+    fn max_texture_dimension(&self) -> u32 {
+        self.0.limits().max_image_dimension2_d
     }
     fn is_lavapipe(&self) -> bool {
         self.0.info().name.starts_with("llvmpipe")
     }
-}
-
-impl SceneDevice for Vulkan<'_> {
-    fn describe(&self) -> String {
-        self.0.describe()
-    }
-
     /// Every Vulkan device renders the `Rgba32Float` targets the cases read.
-    fn unsupported(&self) -> Option<String> {
+    fn render_unsupported(&self) -> Option<String> {
         None
     }
-
-    fn calibrated_model(&self, format: TexelFormat, hw: HardwareOptions) -> TextureUnitConfig {
-        model_config(self.0, format, hw)
-    }
 }
 
-meshcolors_test_support::scene_renderer!(Vulkan, meshcolors_vulkan);
+meshcolors_test_support::gpu_backend!(Vulkan, meshcolors_vulkan, VulkanSampler);
 
 /// Runs the shared render case `case` (`meshcolors_test_support::cases`) on a fresh device,
 /// unless there is none or it cannot render the cases (`anisotropic`: the anisotropic ones);

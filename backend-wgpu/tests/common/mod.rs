@@ -5,15 +5,13 @@
 use std::sync::{Mutex, MutexGuard, OnceLock};
 
 use glam::{Vec3, Vec4};
-use meshcolors::Sampler;
-use meshcolors::{FilterPrecision, TexelFormat};
+use meshcolors::TexelFormat;
 use meshcolors::{MeshColors, MipChain, Query, Resolution, Topology};
 use meshcolors_cpu::TextureUnitConfig;
-use meshcolors_test_support::cases::SamplerBackend;
-use meshcolors_test_support::cases::model::calibrated_config;
-use meshcolors_test_support::cases::render::{self, SceneDevice, SceneRenderer};
+use meshcolors_test_support::cases::render::{self, SceneRenderer};
+use meshcolors_test_support::cases::{DeviceFacts, SamplerBackend};
 use meshcolors_wgpu::{
-    GpuContext, GpuPath, HardwareOptions, HeadlessOptions, SamplerOptions, WgpuSampler,
+    GpuContext, HardwareOptions, HeadlessOptions,
 };
 
 static GPU: OnceLock<Mutex<Result<GpuContext, String>>> = OnceLock::new();
@@ -154,73 +152,34 @@ pub(crate) fn random_queries(rng: &mut Rng, faces: u32, n: usize) -> Vec<Query> 
 }
 
 /// The CPU texture-unit model of a hardware-path sampler built with `format` and `hw` on
-/// `ctx`, calibrated on the device (`meshcolors_test_support::cases::model`). `reported` is the
-/// precision the sampler reports (`None` on GL, which reports none).
+/// `ctx`, calibrated on the device (`meshcolors_test_support::cases::backend`).
 pub(crate) fn model_config(
     ctx: &GpuContext,
     format: TexelFormat,
     hw: HardwareOptions,
-    reported: Option<FilterPrecision>,
 ) -> TextureUnitConfig {
-    Wgpu(ctx).model_config(format, hw, reported)
+    Wgpu(ctx).model_config(format, hw)
 }
 
 /// The wgpu backend under the shared test cases (`meshcolors_test_support::cases`).
 pub(crate) struct Wgpu<'a>(pub(crate) &'a GpuContext);
 
-impl SamplerBackend for Wgpu<'_> {
-    fn sampler<'a>(
-        &'a self,
-        chain: &MipChain,
-        options: SamplerOptions,
-    ) -> Result<Box<dyn Sampler + 'a>, meshcolors::Error> {
-        Ok(Box::new(WgpuSampler::new(self.0, chain, options)?))
+impl DeviceFacts for Wgpu<'_> {
+    fn describe(&self) -> String {
+        self.0.describe()
     }
-    fn check_filterable(&self, format: TexelFormat) -> Result<(), meshcolors::Error> {
-        meshcolors_wgpu::check_filterable(self.0, format)
-    }
-    fn model_config(
-        &self,
-        format: TexelFormat,
-        hw: HardwareOptions,
-        reported: Option<FilterPrecision>,
-    ) -> TextureUnitConfig {
-        calibrated_config(
-            &self.0.describe(),
-            self.0.limits().max_texture_dimension_2d,
-            format,
-            hw,
-            reported,
-            |chain, options| self.sampler(chain, options),
-        )
+    fn max_texture_dimension(&self) -> u32 {
+        self.0.limits().max_texture_dimension_2d
     }
     fn is_lavapipe(&self) -> bool {
         self.0.adapter_info().driver == "llvmpipe"
     }
-}
-
-impl SceneDevice for Wgpu<'_> {
-    fn describe(&self) -> String {
-        self.0.describe()
-    }
-
-    /// The render cases compare `f32` colors.
-    fn unsupported(&self) -> Option<String> {
+    fn render_unsupported(&self) -> Option<String> {
         no_f32_target(self.0)
     }
-
-    fn calibrated_model(&self, format: TexelFormat, hw: HardwareOptions) -> TextureUnitConfig {
-        let options = SamplerOptions {
-            path: GpuPath::Hardware(format),
-            hardware: hw,
-            ..SamplerOptions::default()
-        };
-        let caps = WgpuSampler::capabilities_for(self.0, options).unwrap();
-        model_config(self.0, format, hw, caps.precision)
-    }
 }
 
-meshcolors_test_support::scene_renderer!(Wgpu, meshcolors_wgpu);
+meshcolors_test_support::gpu_backend!(Wgpu, meshcolors_wgpu, WgpuSampler);
 
 /// Runs the shared render case `case` (`meshcolors_test_support::cases`) on the process's
 /// device, unless it has none or cannot render the cases (`anisotropic`: the anisotropic ones);

@@ -6,39 +6,18 @@
 use meshcolors::glam::{Vec3, Vec4};
 use meshcolors::limits::MAX_COLOR;
 use meshcolors::{
-    Color, Error, Filter, MeshColors, MipChain, Query, Resolution, Sampler, TexelFormat, Topology,
+    Color, Filter, MeshColors, MipChain, Query, Resolution, Sampler, TexelFormat, Topology,
     filter,
 };
-use meshcolors_cpu::{TextureUnitConfig, TextureUnitSampler};
+use meshcolors_cpu::TextureUnitSampler;
 use meshcolors_gpu::{GpuPath, HardwareOptions, SamplerOptions};
 
+use super::backend::SamplerBackend;
 use crate::SplitMix64;
 
 /// The exact path's declared tolerance against the CPU `f32` path, relative to the result's
 /// magnitude: only fused multiply-adds may differ (a few ulps).
 pub const REL_TOL: f32 = 4.0e-7;
-
-/// What a GPU backend gives the shared cases.
-pub trait SamplerBackend {
-    /// A sampler of `chain` built with `options`.
-    fn sampler<'a>(
-        &'a self,
-        chain: &MipChain,
-        options: SamplerOptions,
-    ) -> Result<Box<dyn Sampler + 'a>, Error>;
-    /// `Ok` when the device filters `format` (else the reason to skip it).
-    fn check_filterable(&self, format: TexelFormat) -> Result<(), Error>;
-    /// The texture-unit model calibrated on this device for `format` and `hw`, given the
-    /// precision the sampler reports.
-    fn model_config(
-        &self,
-        format: TexelFormat,
-        hw: HardwareOptions,
-        reported: Option<meshcolors::FilterPrecision>,
-    ) -> TextureUnitConfig;
-    /// Whether the device is lavapipe, where the hardware path must equal the model bit for bit.
-    fn is_lavapipe(&self) -> bool;
-}
 
 /// One triangle at `R = 8` whose sample `(i, j)` has the color `(i, j, 0, 1)`.
 pub fn labelled() -> MipChain {
@@ -229,8 +208,7 @@ pub fn hardware_path_huge_weights_and_extreme_colors_match_the_model(
                 hardware: hw,
             };
             let mut gpu_s = b.sampler(&chain, opts).unwrap();
-            let precision = gpu_s.capabilities().precision;
-            let config = b.model_config(format, hw, precision);
+            let config = b.model_config(format, hw);
             let mut model = TextureUnitSampler::new(&chain, config).unwrap();
             for f in Filter::ALL {
                 let mut a = vec![Color::ZERO; qs.len()];

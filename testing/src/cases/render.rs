@@ -1,13 +1,13 @@
-//! What a GPU backend's renderer gives the shared render cases ([`SceneRenderer`]), and the
-//! macro that writes the renderer half of it for a backend crate ([`crate::scene_renderer!`]):
-//! both backends' `Renderer`s have the same shape, so the mapping is written once.
+//! What a GPU backend's renderer gives the shared render cases ([`SceneRenderer`], written for
+//! a backend crate by [`crate::gpu_backend!`]), and how a backend's tests run them.
 
 use meshcolors::glam::{Mat4, Vec3};
 use meshcolors::render_mesh::RenderMesh;
 use meshcolors::{Error, Filter, MipChain, TexelFormat};
-use meshcolors_cpu::TextureUnitConfig;
 use meshcolors_gpu::frame::{CoordFrame, Frame, QueryFrame};
 use meshcolors_gpu::{GpuPath, HardwareOptions};
+
+use super::backend::SamplerBackend;
 
 /// What a render asks of the backend's renderer (each backend maps it onto its own
 /// `RenderOptions`, the rest of which keep their defaults: an `Rgba32Float` target).
@@ -52,20 +52,9 @@ pub enum Geometry<'a> {
     RenderMesh(&'a RenderMesh),
 }
 
-/// The device half of a backend under the render cases, written by hand per backend.
-pub trait SceneDevice {
-    /// The device, in words.
-    fn describe(&self) -> String;
-    /// Why the device cannot run the render cases (no `Rgba32Float` render target), or `None`.
-    fn unsupported(&self) -> Option<String>;
-    /// The texture-unit model of the hardware path with `format` and `hw`, calibrated on the
-    /// device.
-    fn calibrated_model(&self, format: TexelFormat, hw: HardwareOptions) -> TextureUnitConfig;
-}
-
-/// A backend under the render cases: its device half and its renderer's offscreen renders
-/// (written by [`crate::scene_renderer!`]).
-pub trait SceneRenderer: SceneDevice {
+/// A backend under the render cases: its device facts, its sampler and its renderer's offscreen
+/// renders (written by [`crate::gpu_backend!`]).
+pub trait SceneRenderer: SamplerBackend {
     /// Why the renderer cannot run the anisotropic cases (`check_anisotropic` of the hardware
     /// path on `Rgba32Float` with a clamp of 16), or `None`.
     fn anisotropic_unsupported(&self) -> Option<String>;
@@ -99,9 +88,9 @@ pub trait SceneRenderer: SceneDevice {
     ) -> Result<CoordFrame, Error>;
 }
 
-/// Implements [`SceneRenderer`] for `$ty` (a tuple struct whose field 0 is the backend's
-/// `&GpuContext`, with [`SceneDevice`] implemented by hand) through the backend crate `$k`'s
-/// `Renderer` and `RenderOptions`, which both GPU backends shape alike.
+/// Implements [`SceneRenderer`] for `$ty` through the backend crate `$k`'s `Renderer` and
+/// `RenderOptions` (part of [`crate::gpu_backend!`], which documents the arguments).
+#[doc(hidden)]
 #[macro_export]
 macro_rules! scene_renderer {
     ($ty:ident, $k:ident) => {
@@ -188,7 +177,7 @@ pub fn run(
     case: fn(&dyn SceneRenderer),
 ) {
     let why = b
-        .unsupported()
+        .render_unsupported()
         .or_else(|| anisotropic.then(|| b.anisotropic_unsupported()).flatten());
     match why {
         Some(why) => skip(&why),

@@ -65,7 +65,7 @@ pub fn render_mesh_draws_the_coarse_colors_exact_and_hardware(b: &dyn SceneRende
     }
 
     let format = TexelFormat::Rgba8Unorm;
-    let config = b.calibrated_model(format, HardwareOptions::default());
+    let config = b.model_config(format, HardwareOptions::default());
     let model = TextureUnitSampler::new(&chain, config).unwrap();
     let case = RenderCase::hardware(format, Filter::Trilinear);
     let img = b.render(&chain, geometry, case, cam, (w, w)).unwrap();
