@@ -50,8 +50,7 @@ fn compare(
     let mut gpu_s = WgpuSampler::new(ctx, chain, opts).unwrap();
     // Reported on Vulkan; GL reports none (the calibration finds it either way).
     let _precision = gpu_s.capabilities().precision;
-    let mut cpu_s =
-        TextureUnitSampler::new(chain, model_config(ctx, format, hw)).unwrap();
+    let mut cpu_s = TextureUnitSampler::new(chain, model_config(ctx, format, hw)).unwrap();
     let mut a = vec![Color::ZERO; qs.len()];
     let mut b = vec![Color::ZERO; qs.len()];
     gpu_s.sample(filter, qs, &mut a).unwrap();

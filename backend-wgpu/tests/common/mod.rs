@@ -10,9 +10,7 @@ use meshcolors::{MeshColors, MipChain, Query, Resolution, Topology};
 use meshcolors_cpu::TextureUnitConfig;
 use meshcolors_test_support::cases::render::{self, SceneRenderer};
 use meshcolors_test_support::cases::{DeviceFacts, SamplerBackend};
-use meshcolors_wgpu::{
-    GpuContext, HardwareOptions, HeadlessOptions,
-};
+use meshcolors_wgpu::{GpuContext, HardwareOptions, HeadlessOptions};
 
 static GPU: OnceLock<Mutex<Result<GpuContext, String>>> = OnceLock::new();
 

@@ -6,8 +6,7 @@
 use meshcolors::glam::{Vec3, Vec4};
 use meshcolors::limits::MAX_COLOR;
 use meshcolors::{
-    Color, Filter, MeshColors, MipChain, Query, Resolution, Sampler, TexelFormat, Topology,
-    filter,
+    Color, Filter, MeshColors, MipChain, Query, Resolution, Sampler, TexelFormat, Topology, filter,
 };
 use meshcolors_cpu::TextureUnitSampler;
 use meshcolors_gpu::{GpuPath, HardwareOptions, SamplerOptions};
