@@ -311,20 +311,7 @@ impl Renderer {
             }
         }
         let topo = chain.topology();
-        let nv = topo.vertex_count() as usize;
-        if positions.len() != nv {
-            return Err(Error::LengthMismatch {
-                what: "vertex positions",
-                expected: nv,
-                actual: positions.len(),
-            });
-        }
-        if let Some(i) = positions.iter().position(|p| !p.is_finite()) {
-            return Err(Error::NonFinite {
-                what: "vertex position",
-                index: i,
-            });
-        }
+        meshcolors_gpu::scene::check_positions(topo, positions)?;
         let color = options.target.color_format.vk();
         let need = vk::FormatFeatureFlags::COLOR_ATTACHMENT;
         if !ctx.format_features(color).contains(need) {

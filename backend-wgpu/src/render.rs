@@ -397,21 +397,7 @@ pub struct Renderer {
 }
 
 fn check_positions(chain: &MipChain, positions: &[Vec3]) -> Result<(), Error> {
-    let nv = chain.topology().vertex_count() as usize;
-    if positions.len() != nv {
-        return Err(Error::LengthMismatch {
-            what: "vertex positions",
-            expected: nv,
-            actual: positions.len(),
-        });
-    }
-    if let Some(i) = positions.iter().position(|p| !p.is_finite()) {
-        return Err(Error::NonFinite {
-            what: "vertex position",
-            index: i,
-        });
-    }
-    Ok(())
+    meshcolors_gpu::scene::check_positions(chain.topology(), positions)
 }
 
 /// Per corner of a triangle list (three positions a face), the face's unit normal (zero for a

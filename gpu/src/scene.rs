@@ -84,6 +84,27 @@ pub struct HwVertex {
     pub face: u32,
 }
 
+/// `Ok` when `positions` has one finite position per vertex of `topology`, what a renderer
+/// checks before building anything: [`Error::LengthMismatch`] or [`Error::NonFinite`] (naming
+/// the first bad vertex) otherwise.
+pub fn check_positions(topology: &Topology, positions: &[Vec3]) -> Result<(), Error> {
+    let nv = topology.vertex_count() as usize;
+    if positions.len() != nv {
+        return Err(Error::LengthMismatch {
+            what: "vertex positions",
+            expected: nv,
+            actual: positions.len(),
+        });
+    }
+    if let Some(i) = positions.iter().position(|p| !p.is_finite()) {
+        return Err(Error::NonFinite {
+            what: "vertex position",
+            index: i,
+        });
+    }
+    Ok(())
+}
+
 /// The corner barycentrics of a face, in corner order.
 const CORNERS: [[f32; 3]; 3] = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
 
