@@ -6,8 +6,6 @@
 use meshcolors::{Error, MipChain};
 use meshcolors_gpu::{BlockingDevice, ExactData};
 
-pub(crate) use meshcolors_gpu::{ExactParams as Params, filter_code};
-
 use crate::device::VulkanDevice;
 use crate::{Buffer, GpuContext};
 

@@ -631,18 +631,36 @@ impl RasterState {
     }
 }
 
+/// One vertex buffer binding of a [`GraphicsPipeline`]: the `@location`s from `first_location`
+/// up to the next binding's first, in increasing order, tightly packed (stride = the sum of
+/// their sizes), advanced at `rate`.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct VertexBinding {
+    pub(crate) first_location: u32,
+    pub(crate) rate: vk::VertexInputRate,
+}
+
+#[cfg(test)]
+impl VertexBinding {
+    /// Every location in one per-vertex buffer.
+    pub(crate) const INTERLEAVED: [VertexBinding; 1] = [VertexBinding {
+        first_location: 0,
+        rate: vk::VertexInputRate::VERTEX,
+    }];
+}
+
 /// A graphics pipeline (triangle list, one color target, dynamic viewport), destroyed on drop.
 ///
-/// Vertex inputs come from one interleaved vertex buffer: the `@location`s in increasing order,
-/// tightly packed (stride = the sum of their sizes); a shader that pulls its vertices from
-/// storage buffers simply has none.
+/// Vertex inputs come from the buffers of its [`VertexBinding`]s (one interleaved per-vertex
+/// buffer by default); a shader that pulls its vertices from storage buffers simply has none.
 pub(crate) struct GraphicsPipeline {
     layout: Layout,
     /// The offscreen pass (`None` for a pipeline of the caller's pass).
     pass: Option<RenderPass>,
     raw: vk::Pipeline,
     target: PassTarget,
-    has_inputs: bool,
+    /// Vertex buffers a draw binds (0 for a shader without vertex inputs).
+    vertex_buffers: usize,
 }
 
 impl std::fmt::Debug for GraphicsPipeline {
@@ -671,13 +689,28 @@ impl GraphicsPipeline {
     }
 
     /// A pipeline for `target` with `state`, the groups of `external` taking those set layouts
-    /// (their sets bound by the caller of [`GraphicsPipeline::draw_with`] / `record`).
+    /// (their sets bound by the caller of [`GraphicsPipeline::draw_with`] / `record`), its
+    /// vertex inputs in one interleaved buffer.
+    #[cfg(test)]
     pub(crate) fn with_state(
+        ctx: &GpuContext,
+        stages: (&Spirv, &Spirv),
+        target: PassTarget,
+        state: RasterState,
+        external: &[(u32, vk::DescriptorSetLayout)],
+    ) -> Result<GraphicsPipeline, Error> {
+        let interleaved = &VertexBinding::INTERLEAVED;
+        Self::with_bindings(ctx, stages, target, state, external, interleaved)
+    }
+
+    /// [`GraphicsPipeline::with_state`] with the vertex inputs in the buffers of `bindings`.
+    pub(crate) fn with_bindings(
         ctx: &GpuContext,
         (vertex, fragment): (&Spirv, &Spirv),
         target: PassTarget,
         state: RasterState,
         external: &[(u32, vk::DescriptorSetLayout)],
+        bindings: &[VertexBinding],
     ) -> Result<GraphicsPipeline, Error> {
         let sh = &ctx.shared;
         if fragment.color_outputs != 1 {
@@ -725,31 +758,40 @@ impl GraphicsPipeline {
                 .module(fm.raw)
                 .name(&fname),
         ];
-        // One interleaved buffer: attributes in location order, tightly packed.
-        let mut offset = 0u32;
-        let va: Vec<_> = vertex
+        // Per binding, its attributes in location order, tightly packed.
+        let mut strides = vec![0u32; bindings.len()];
+        let va = vertex
             .vertex_inputs
             .iter()
             .map(|v| {
+                let binding = bindings
+                    .iter()
+                    .rposition(|b| b.first_location <= v.location)
+                    .ok_or_else(|| {
+                        Error::Backend(format!("no vertex binding for location {}", v.location))
+                    })?;
                 let a = vk::VertexInputAttributeDescription {
                     location: v.location,
-                    binding: 0,
+                    binding: binding as u32,
                     format: v.format,
-                    offset,
+                    offset: strides[binding],
                 };
-                offset += v.size;
-                a
+                strides[binding] += v.size;
+                Ok(a)
+            })
+            .collect::<Result<Vec<_>, Error>>()?;
+        // The bindings up to the last one with an attribute (none without vertex inputs).
+        let used = va.iter().map(|a| a.binding as usize + 1).max().unwrap_or(0);
+        let vb: Vec<_> = bindings[..used]
+            .iter()
+            .zip(&strides)
+            .enumerate()
+            .map(|(k, (b, stride))| vk::VertexInputBindingDescription {
+                binding: k as u32,
+                stride: *stride,
+                input_rate: b.rate,
             })
             .collect();
-        let vb: Vec<_> = if va.is_empty() {
-            Vec::new()
-        } else {
-            vec![vk::VertexInputBindingDescription {
-                binding: 0,
-                stride: offset,
-                input_rate: vk::VertexInputRate::VERTEX,
-            }]
-        };
         let vi = vk::PipelineVertexInputStateCreateInfo::default()
             .vertex_binding_descriptions(&vb)
             .vertex_attribute_descriptions(&va);
@@ -808,28 +850,45 @@ impl GraphicsPipeline {
             pass,
             raw,
             target,
-            has_inputs: !vertex.vertex_inputs.is_empty(),
+            vertex_buffers: used,
         })
     }
 
-    /// Descriptor sets for `binds` (the owned groups), kept as long as the caller keeps them.
-    pub(crate) fn descriptor_sets(&self, binds: &[Bind<'_>]) -> Result<DescriptorSets, Error> {
-        self.layout.descriptors(binds)
+    /// Descriptor sets for `binds` (the owned groups) with the sets of the groups given from
+    /// outside (`(group, set)`: every such group needs one), kept as long as the caller keeps
+    /// them.
+    pub(crate) fn descriptor_sets(
+        &self,
+        binds: &[Bind<'_>],
+        external: &[(u32, vk::DescriptorSet)],
+    ) -> Result<DescriptorSets, Error> {
+        let mut sets = self.layout.descriptors(binds)?;
+        for (g, owned) in self.layout.owned.iter().enumerate() {
+            if *owned {
+                continue;
+            }
+            let set = external
+                .iter()
+                .find(|e| e.0 as usize == g)
+                .ok_or_else(|| Error::Backend(format!("no descriptor set given for set {g}")))?;
+            sets.sets[g] = set.1;
+        }
+        Ok(sets)
     }
 
     /// Records into `cmd`, inside a render pass this pipeline is compatible with: binds the
-    /// pipeline, `sets` from set 0 and `vertices` at binding 0, and draws `vertex_count`
-    /// vertices. Viewport and scissor are the recorder's (dynamic state).
+    /// pipeline, `sets` from set 0 and `vertices` from binding 0, and draws `vertex_count`
+    /// vertices of one instance. Viewport and scissor are the recorder's (dynamic state).
     ///
     /// # Safety
     /// `cmd` is recording inside such a render pass; `sets` are valid sets of this layout and,
-    /// with `vertices`, outlive the command buffer's execution.
+    /// with `vertices` (one per vertex binding), outlive the command buffer's execution.
     pub(crate) unsafe fn record(
         &self,
         d: &ash::Device,
         cmd: vk::CommandBuffer,
         sets: &[vk::DescriptorSet],
-        vertices: Option<vk::Buffer>,
+        vertices: &[vk::Buffer],
         vertex_count: u32,
     ) {
         // SAFETY: the caller's contract.
@@ -845,8 +904,8 @@ impl GraphicsPipeline {
                     &[],
                 );
             }
-            if let Some(v) = vertices {
-                d.cmd_bind_vertex_buffers(cmd, 0, &[v], &[0]);
+            if !vertices.is_empty() {
+                d.cmd_bind_vertex_buffers(cmd, 0, vertices, &vec![0; vertices.len()]);
             }
             if vertex_count > 0 {
                 d.cmd_draw(cmd, vertex_count, 1, 0, 0);
@@ -856,6 +915,7 @@ impl GraphicsPipeline {
 
     /// Clears `color` (and `depth`) and draws `vertex_count` vertices into them; `color` ends
     /// in `TRANSFER_SRC_OPTIMAL`, ready for [`Image::read`].
+    #[cfg(test)]
     #[expect(clippy::too_many_arguments, reason = "one call draws one frame")]
     pub(crate) fn draw(
         &self,
@@ -879,13 +939,27 @@ impl GraphicsPipeline {
 
     /// [`GraphicsPipeline::draw`] with the sets of the groups given from outside
     /// (`(group, set)`: every such group needs one).
+    #[cfg(test)]
     pub(crate) fn draw_with(
         &self,
         ctx: &GpuContext,
-        (color, depth, clear): (&Image, Option<&Image>, [f32; 4]),
+        attachments: (&Image, Option<&Image>, [f32; 4]),
         binds: &[Bind<'_>],
         external: &[(u32, vk::DescriptorSet)],
         vertices: Option<&Buffer>,
+        vertex_count: u32,
+    ) -> Result<(), Error> {
+        let vertices = vertices.as_slice();
+        self.draw_buffers(ctx, attachments, (binds, external), vertices, vertex_count)
+    }
+
+    /// [`GraphicsPipeline::draw_with`] with one buffer per vertex binding.
+    pub(crate) fn draw_buffers(
+        &self,
+        ctx: &GpuContext,
+        (color, depth, clear): (&Image, Option<&Image>, [f32; 4]),
+        (binds, external): (&[Bind<'_>], &[(u32, vk::DescriptorSet)]),
+        vertices: &[&Buffer],
         vertex_count: u32,
     ) -> Result<(), Error> {
         let (
@@ -900,14 +974,16 @@ impl GraphicsPipeline {
                 "a pipeline of the caller's render pass is recorded, not drawn offscreen".into(),
             ));
         };
-        if vertices.is_some() != self.has_inputs {
+        if vertices.len() != self.vertex_buffers {
             return Err(Error::Backend(format!(
-                "the pipeline {} a vertex buffer",
-                if self.has_inputs { "needs" } else { "takes no" }
+                "the pipeline needs {} vertex buffers, not {}",
+                self.vertex_buffers,
+                vertices.len()
             )));
         }
-        if let Some(v) = vertices
-            && !v.usage.contains(vk::BufferUsageFlags::VERTEX_BUFFER)
+        if vertices
+            .iter()
+            .any(|v| !v.usage.contains(vk::BufferUsageFlags::VERTEX_BUFFER))
         {
             return Err(Error::Backend(
                 "vertex buffer created without VERTEX_BUFFER usage".into(),
@@ -944,17 +1020,7 @@ impl GraphicsPipeline {
             sh: sh.clone(),
             raw,
         };
-        let mut sets = self.layout.descriptors(binds)?;
-        for (g, owned) in self.layout.owned.iter().enumerate() {
-            if *owned {
-                continue;
-            }
-            let set = external
-                .iter()
-                .find(|e| e.0 as usize == g)
-                .ok_or_else(|| Error::Backend(format!("no descriptor set given for set {g}")))?;
-            sets.sets[g] = set.1;
-        }
+        let sets = self.descriptor_sets(binds, external)?;
         let clears = [
             vk::ClearValue {
                 color: vk::ClearColorValue { float32: clear },
@@ -983,7 +1049,7 @@ impl GraphicsPipeline {
             min_depth: 0.0,
             max_depth: 1.0,
         }];
-        let vb = vertices.map(|b| b.raw);
+        let vb: Vec<vk::Buffer> = vertices.iter().map(|b| b.raw).collect();
         ctx.submit(|cmd| {
             // SAFETY: `cmd` is recording; every object referenced lives until the submission
             // completes (framebuffer and pool are dropped after `submit` returns).
@@ -991,7 +1057,7 @@ impl GraphicsPipeline {
                 d.cmd_begin_render_pass(cmd, &begin, vk::SubpassContents::INLINE);
                 d.cmd_set_viewport(cmd, 0, &viewport);
                 d.cmd_set_scissor(cmd, 0, &[area]);
-                self.record(d, cmd, &sets.sets, vb, vertex_count);
+                self.record(d, cmd, &sets.sets, &vb, vertex_count);
                 d.cmd_end_render_pass(cmd);
             }
             Ok(())

@@ -13,22 +13,28 @@
 //!   [`GpuContext::dynamic_rendering`]; a headless context enables `VK_KHR_dynamic_rendering`
 //!   where the device has it).
 //! - [`Renderer::prepare`] takes the frame's cameras ([`View`]) and model matrices
-//!   ([`Instance`]): one 64-byte uniform buffer and descriptor set per view and instance
-//!   holding `view_proj * model`, multiplied on the CPU in `f32` (the built-in shaders take one
-//!   matrix). Made for a handful of views and instances.
-//! - [`Renderer::record`] binds the pipeline, set 0 and vertex binding 0, and draws every
-//!   instance as seen from one view. The viewport and scissor are dynamic state the caller
-//!   sets (a [`View`] with a viewport sets it); the caller's bound pipeline, set 0 and vertex
-//!   buffer 0 are replaced.
+//!   ([`Instance`]): one 64-byte uniform buffer and descriptor set (set 1) per view and
+//!   instance holding `view_proj * model`, multiplied on the CPU in `f32`. Made for a handful
+//!   of views and instances.
+//! - [`Renderer::record`] binds the pipeline, sets 0 and 1 and vertex bindings 0 and 1, and
+//!   draws every instance as seen from one view. The viewport and scissor are dynamic state
+//!   the caller sets (a [`View`] with a viewport sets it); the caller's bound pipeline, sets 0
+//!   and 1 and vertex buffers 0 and 1 are replaced.
 //!
 //! # Design
-//! One graphics pipeline for the one path it was built for, from the shared WGSL: a
-//! non-indexed, interleaved vertex buffer, 3 vertices per face, exactly as the shader headers
-//! document it.
-//! - Software (`vs_exact`/`fs_exact`): position, barycentrics `(1,0,0), (0,1,0), (0,0,1)`, face
-//!   id (flat).
-//! - Hardware (`vs_hw`/`fs_hw`): position, the corner's 4D layout coordinate
-//!   (`TextureLayout::corner_coords`), face id (flat).
+//! A convenience on top of the composable shading: the mesh-color data is an
+//! [`ExactShading`] or a [`HardwareShading`] at descriptor set 0, read by the built-in
+//! fragment entries of [`meshcolors_gpu::shaders::EXACT`] / [`meshcolors_gpu::shaders::HARDWARE`]
+//! (`fs_exact`, `fs_hw`, `fs_hw_aniso`, and the query entries), the text and entries the
+//! wgpu backend's renderer compiles. The vertex stage is both backends' too,
+//! [`meshcolors_gpu::shaders::RENDER_VERTEX`] (`mc_vs_exact` / `mc_vs_hardware`, the view
+//! uniform at set 1): binding 0 a non-indexed vertex buffer, 3 vertices per face
+//! ([`meshcolors_gpu::ExactVertex`]: position, barycentrics `(1,0,0), (0,1,0), (0,0,1)`, face;
+//! [`meshcolors_gpu::HwVertex`]: position, the corner's 4D layout coordinate, face); binding 1
+//! one per-instance element, a zero normal and the identity instance, since the model is
+//! already in the view's matrix and the built-in fragments read no normal. With the identity
+//! model the clip position is `view_proj * p` bit for bit, so the renders are those of the
+//! wgpu renderer on the same device.
 //!
 //! The fragment shader takes the level of detail from the screen derivatives of `(b1, b2)`
 //! times `R`, as [`meshcolors::filter::lod_from_footprint`]. Only that path's data is
@@ -41,11 +47,13 @@ use meshcolors_gpu::check_anisotropic_options;
 use meshcolors_gpu::scene::{exact_vertices, hardware_vertices};
 use meshcolors_gpu::{CoordFrame, Frame, Instance, QueryFrame, ReadbackFormat, View};
 
-use crate::dense::{DenseBuffers, Params, filter_code};
-use crate::hardware::{HardwareOptions, HwData};
-use crate::pipeline::{DescriptorSets, PassTarget, RasterState};
+use meshcolors_gpu::shaders::{EXACT, HARDWARE, RENDER_VERTEX};
+
+use crate::hardware::HardwareOptions;
+use crate::pipeline::{DescriptorSets, PassTarget, RasterState, VertexBinding};
 use crate::shader::{Spirv, Stage, compile};
-use crate::{Bind, Buffer, GpuContext, GpuPath, GraphicsPipeline, Image, Location, Resource};
+use crate::{Bind, Buffer, ExactShading, GpuContext, GpuPath, GraphicsPipeline, HardwareShading};
+use crate::{Image, Location, Resource, ShadingOptions};
 
 // `Renderer::with_render_mesh`: a child module, so that it sets the vertex buffer.
 #[path = "render_mesh.rs"]
@@ -211,11 +219,95 @@ impl Default for RenderOptions {
     }
 }
 
-/// The data of one path.
+/// The descriptor set of the mesh-color data: the shading's, the `@group(0)` of the built-in
+/// fragment shaders.
+const SHADING_SET: u32 = 0;
+
+/// The descriptor set of the view uniform (`RENDER_VERTEX`'s `mc_view`).
+const VIEW_SET: u32 = 1;
+
+/// The vertex buffers of `RENDER_VERTEX`: locations 0 to 2 per vertex, 3 to 10 (the normal
+/// and the instance) per instance.
+const VERTEX_BINDINGS: [VertexBinding; 2] = [
+    VertexBinding {
+        first_location: 0,
+        rate: vk::VertexInputRate::VERTEX,
+    },
+    VertexBinding {
+        first_location: 3,
+        rate: vk::VertexInputRate::INSTANCE,
+    },
+];
+
+/// Vertex binding 1's one element (locations 3 to 10): a zero normal, the identity model and
+/// the identity normal matrix, by column.
+fn identity_instance() -> [f32; 31] {
+    let mut e = [0.0; 31];
+    let model = Mat4::IDENTITY.to_cols_array();
+    e[3..19].copy_from_slice(&model);
+    for c in 0..3 {
+        e[19 + 4 * c + c] = 1.0;
+    }
+    e
+}
+
+/// The end of the built-in fragment shaders' input struct (`VsOut` of `EXACT` and `HARDWARE`).
+const VS_OUT_END: &str = "    @location(1) @interpolate(flat) face: u32,\n}";
+
+/// `src` (`EXACT` or `HARDWARE`) with the fragment input `VsOut` also declaring the outputs of
+/// `RENDER_VERTEX` that its entries do not read (location 2 the world normal, 3 the world
+/// position), so that the fragment stage consumes every vertex output: Vulkan's validation
+/// layer reports a vertex output no fragment input reads (`OutputNotConsumed`). The members
+/// are never read: the entries run the same operations, with the same bits.
+fn fragment_source(src: &str) -> Result<String, Error> {
+    if src.matches(VS_OUT_END).count() != 1 {
+        return Err(Error::Backend(
+            "the fragment shader's VsOut does not end with the face".into(),
+        ));
+    }
+    let with = "    @location(1) @interpolate(flat) face: u32,\n    \
+                @location(2) mc_normal: vec3<f32>,\n    @location(3) mc_world: vec3<f32>,\n}";
+    Ok(src.replace(VS_OUT_END, with))
+}
+
+/// The shading of one path: its data, set layout and set.
 #[derive(Debug)]
 enum Scene {
-    Exact(DenseBuffers),
-    Hardware(Box<HwData>),
+    Exact(ExactShading),
+    Hardware(Box<HardwareShading>),
+}
+
+impl Scene {
+    /// The shading's set layout at [`SHADING_SET`].
+    fn layout(&self) -> [(u32, vk::DescriptorSetLayout); 1] {
+        let layout = match self {
+            Scene::Exact(s) => s.set_layout(),
+            Scene::Hardware(s) => s.set_layout(),
+        };
+        [(SHADING_SET, layout)]
+    }
+
+    /// The shading's set at [`SHADING_SET`].
+    fn set(&self) -> [(u32, vk::DescriptorSet); 1] {
+        let set = match self {
+            Scene::Exact(s) => s.descriptor_set(),
+            Scene::Hardware(s) => s.descriptor_set(),
+        };
+        [(SHADING_SET, set)]
+    }
+
+    /// A pipeline of `stages` for `target` with `state`, on the shading's set layout and the
+    /// vertex bindings of `RENDER_VERTEX`.
+    fn pipeline(
+        &self,
+        ctx: &GpuContext,
+        stages: (&Spirv, &Spirv),
+        target: PassTarget,
+        state: RasterState,
+    ) -> Result<GraphicsPipeline, Error> {
+        let layout = self.layout();
+        GraphicsPipeline::with_bindings(ctx, stages, target, state, &layout, &VERTEX_BINDINGS)
+    }
 }
 
 /// One view and instance of [`Renderer::prepare`]: its matrix and the set that binds it.
@@ -250,9 +342,10 @@ pub struct Renderer {
     /// The vertex and fragment stages, for [`Renderer::set_render_pass`].
     stages: Box<(Spirv, Spirv)>,
     scene: Scene,
-    params: Buffer,
     camera: Buffer,
     vertices: Buffer,
+    /// Vertex binding 1: [`identity_instance`].
+    instance: Buffer,
     vertex_count: u32,
 }
 
@@ -328,72 +421,59 @@ impl Renderer {
                 limit: u64::from(u32::MAX),
             });
         }
-        let uniform = vk::BufferUsageFlags::UNIFORM_BUFFER;
         let vb = vk::BufferUsageFlags::VERTEX_BUFFER;
-        let (scene, vertices, params, src, entries) = match options.path {
+        let shading = ShadingOptions {
+            set: SHADING_SET,
+            filter: options.filter,
+            mips: options.mips,
+            stages: vk::ShaderStageFlags::FRAGMENT,
+        };
+        let (scene, vertices, src, entries) = match options.path {
             GpuPath::Exact => {
-                let dense = DenseBuffers::upload(ctx, chain, options.mips)?;
+                let shading = ExactShading::new(ctx, chain, shading)?;
                 let verts = exact_vertices(topo, positions);
                 let vertices =
                     Buffer::with_data(ctx, bytemuck::cast_slice(&verts), vb, Location::Device)?;
-                let params = Params {
-                    count: 0,
-                    filter: filter_code(options.filter),
-                    face_count: faces,
-                    mips: u32::from(options.mips),
-                };
-                let params =
-                    Buffer::with_data(ctx, bytemuck::bytes_of(&params), uniform, Location::Device)?;
-                let src = meshcolors_gpu::shaders::EXACT;
-                (
-                    Scene::Exact(dense),
-                    vertices,
-                    params,
-                    src,
-                    ("vs_exact", "fs_exact"),
-                )
+                let entries = ("mc_vs_exact", "fs_exact");
+                (Scene::Exact(shading), vertices, EXACT, entries)
             }
             GpuPath::Hardware(format) => {
-                let data = HwData::new(
+                let shading = HardwareShading::with_anisotropy(
                     ctx,
                     chain,
-                    format,
-                    options.hardware,
-                    options.mips,
+                    (format, options.hardware),
+                    shading,
                     options.anisotropic,
                 )?;
-                let verts = hardware_vertices(topo, positions, &data.layout)?;
+                let verts = hardware_vertices(topo, positions, shading.texture_layout())?;
                 let vertices =
                     Buffer::with_data(ctx, bytemuck::cast_slice(&verts), vb, Location::Device)?;
-                let params = data
-                    .params(0, options.filter)
-                    .with_anisotropy(u32::from(options.anisotropic.unwrap_or(1)));
-                let params =
-                    Buffer::with_data(ctx, bytemuck::bytes_of(&params), uniform, Location::Device)?;
-                let src = meshcolors_gpu::shaders::HARDWARE;
                 let fragment = if options.anisotropic.is_some() {
                     "fs_hw_aniso"
                 } else {
                     "fs_hw"
                 };
+                let entries = ("mc_vs_hardware", fragment);
                 (
-                    Scene::Hardware(Box::new(data)),
+                    Scene::Hardware(Box::new(shading)),
                     vertices,
-                    params,
-                    src,
-                    ("vs_hw", fragment),
+                    HARDWARE,
+                    entries,
                 )
             }
         };
+        let instance = bytemuck::cast_slice(&identity_instance()).to_vec();
+        let instance = Buffer::with_data(ctx, &instance, vb, Location::Device)?;
+        let uniform = vk::BufferUsageFlags::UNIFORM_BUFFER;
         let camera = Buffer::new(ctx, 64, uniform, Location::Host)?;
-        let vs = compile(src, entries.0, Stage::Vertex)?;
-        let fs = compile(src, entries.1, Stage::Fragment)?;
+        let vs = compile(RENDER_VERTEX, entries.0, Stage::Vertex)?;
+        let fs = compile(&fragment_source(src)?, entries.1, Stage::Fragment)?;
         let target = PassTarget::Offscreen {
             color,
             depth: options.target.depth_format,
         };
         let state = raster_state(&options, vk::SampleCountFlags::TYPE_1);
-        let pipeline = GraphicsPipeline::with_state(ctx, (&vs, &fs), target, state, &[])?;
+        let pipeline = scene.pipeline(ctx, (&vs, &fs), target, state)?;
         Ok(Renderer {
             recording: None,
             ctx: ctx.clone(),
@@ -401,9 +481,9 @@ impl Renderer {
             pipeline,
             stages: Box::new((vs, fs)),
             scene,
-            params,
             camera,
             vertices,
+            instance,
             vertex_count: vertex_count as u32,
         })
     }
@@ -416,8 +496,8 @@ impl Renderer {
     /// Bytes of mesh-color data uploaded (not counting vertices).
     pub fn uploaded_bytes(&self) -> u64 {
         match &self.scene {
-            Scene::Exact(d) => d.bytes,
-            Scene::Hardware(h) => h.bytes,
+            Scene::Exact(s) => s.uploaded_bytes(),
+            Scene::Hardware(s) => s.uploaded_bytes(),
         }
     }
 
@@ -478,7 +558,7 @@ impl Renderer {
         self.recording = None;
         let (vs, fs) = &*self.stages;
         let state = raster_state(&self.options, samples);
-        let pipeline = GraphicsPipeline::with_state(&self.ctx, (vs, fs), target, state, &[])?;
+        let pipeline = self.scene.pipeline(&self.ctx, (vs, fs), target, state)?;
         self.recording = Some(Recording {
             pipeline,
             prepared: Vec::new(),
@@ -542,7 +622,9 @@ impl Renderer {
                         uniform,
                         Location::Host,
                     )?;
-                    let sets = recording.pipeline.descriptor_sets(&self.binds(&camera))?;
+                    let sets = recording
+                        .pipeline
+                        .descriptor_sets(&self.binds(&camera), &self.scene.set())?;
                     Ok(Prepared { sets, camera })
                 })
                 .collect::<Result<Vec<_>, Error>>()
@@ -606,7 +688,7 @@ impl Renderer {
                     d,
                     cmd,
                     &p.sets.sets,
-                    Some(self.vertices.raw),
+                    &[self.vertices.raw, self.instance.raw],
                     self.vertex_count,
                 );
             }
@@ -656,8 +738,7 @@ impl Renderer {
             ));
         }
         let [q, f] = self.query_draws(
-            meshcolors_gpu::shaders::EXACT,
-            ("vs_exact", ["fs_exact_query", "fs_exact_face"]),
+            (EXACT, ["fs_exact_query", "fs_exact_face"]),
             width,
             height,
             view_proj,
@@ -691,8 +772,7 @@ impl Renderer {
             ));
         }
         let [q, f] = self.query_draws(
-            meshcolors_gpu::shaders::HARDWARE,
-            ("vs_hw", ["fs_hw_query", "fs_hw_face"]),
+            (HARDWARE, ["fs_hw_query", "fs_hw_face"]),
             width,
             height,
             view_proj,
@@ -700,13 +780,12 @@ impl Renderer {
         CoordFrame::from_readback(&q, &f, self.options.mips)
     }
 
-    /// Two draws of the mesh with the render's state but the fragment entries `fs` of `src`
-    /// into `R32G32B32A32_SFLOAT` targets cleared to `(0, 0, 0, -1)` (no fragment writes
-    /// `w = -1`).
+    /// Two draws of the mesh with the render's vertex stage and state but the fragment entries
+    /// `fs` of `src` into `R32G32B32A32_SFLOAT` targets cleared to `(0, 0, 0, -1)` (no
+    /// fragment writes `w = -1`).
     fn query_draws(
         &self,
-        src: &str,
-        (vs, fs): (&str, [&str; 2]),
+        (src, fs): (&str, [&str; 2]),
         width: u32,
         height: u32,
         view_proj: Mat4,
@@ -719,7 +798,7 @@ impl Renderer {
                 format.vk()
             )));
         }
-        let vs = compile(src, vs, Stage::Vertex)?;
+        let vs = &self.stages.0;
         let target = PassTarget::Offscreen {
             color: format.vk(),
             depth: self.options.target.depth_format,
@@ -731,8 +810,8 @@ impl Renderer {
         };
         let none = Color::new(0.0, 0.0, 0.0, -1.0);
         let draw = |fs: &str| -> Result<Frame, Error> {
-            let fs = compile(src, fs, Stage::Fragment)?;
-            let pipeline = GraphicsPipeline::with_state(&self.ctx, (&vs, &fs), target, state, &[])?;
+            let fs = compile(&fragment_source(src)?, fs, Stage::Fragment)?;
+            let pipeline = self.scene.pipeline(&self.ctx, (vs, &fs), target, state)?;
             self.offscreen(&pipeline, format, width, height, view_proj, none)
         };
         Ok([draw(fs[0])?, draw(fs[1])?])
@@ -791,14 +870,11 @@ impl Renderer {
             })
             .transpose()?;
         self.camera.write(ctx, 0, bytemuck::bytes_of(&view_proj))?;
-        let binds = self.binds(&self.camera);
-        pipeline.draw(
+        pipeline.draw_buffers(
             ctx,
-            &target,
-            depth.as_ref(),
-            clear.to_array(),
-            &binds,
-            Some(&self.vertices),
+            (&target, depth.as_ref(), clear.to_array()),
+            (&self.binds(&self.camera), &self.scene.set()),
+            &[&self.vertices, &self.instance],
             self.vertex_count,
         )?;
         let raw = target.read(ctx, vk::ImageLayout::TRANSFER_SRC_OPTIMAL)?;
@@ -806,22 +882,8 @@ impl Renderer {
         Frame::from_rows(width, height, color_format.readback(), &raw, row)
     }
 
-    /// The bindings of set 0 with `camera` as the camera uniform.
-    fn binds<'a>(&'a self, camera: &'a Buffer) -> Vec<Bind<'a>> {
-        match &self.scene {
-            Scene::Exact(dense) => vec![
-                Bind::new(0, 0, Resource::Buffer(&dense.colors)),
-                Bind::new(0, 1, Resource::Buffer(&dense.faces)),
-                Bind::new(0, 2, Resource::Buffer(&self.params)),
-                Bind::new(0, 5, Resource::Buffer(camera)),
-            ],
-            Scene::Hardware(hw) => vec![
-                Bind::new(0, 0, Resource::Buffer(&hw.frames)),
-                Bind::new(0, 1, Resource::Image(&hw.image)),
-                Bind::new(0, 2, Resource::Sampler(hw.sampler(self.options.filter))),
-                Bind::new(0, 3, Resource::Buffer(&self.params)),
-                Bind::new(0, 6, Resource::Buffer(camera)),
-            ],
-        }
+    /// The bindings of the renderer's own set: `camera` as the view uniform.
+    fn binds<'a>(&'a self, camera: &'a Buffer) -> [Bind<'a>; 1] {
+        [Bind::new(VIEW_SET, 0, Resource::Buffer(camera))]
     }
 }

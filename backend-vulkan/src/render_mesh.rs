@@ -4,8 +4,8 @@
 //!
 //! Only the vertex buffer differs from [`Renderer::new`]: the shaders, the uploads and the
 //! pipeline are the color mesh's. Per render corner, the exact path's vertex carries the
-//! corner's color barycentrics and color face (`vs_exact`), the hardware path's the layout's
-//! 4D coordinate at those barycentrics ([`RenderMesh::hardware_coord`], `vs_hw`); both are
+//! corner's color barycentrics and color face (`mc_vs_exact`), the hardware path's the layout's
+//! 4D coordinate at those barycentrics ([`RenderMesh::hardware_coord`], `mc_vs_hardware`); both are
 //! affine over a color face, so the fragment shaders interpolate what they would on the
 //! color mesh and take the level of detail from its derivatives, unchanged.
 
@@ -41,7 +41,7 @@ impl Renderer {
         let bytes: Vec<u8> = match &renderer.scene {
             Scene::Exact(_) => bytemuck::cast_slice(&exact_mesh_vertices(mesh)).to_vec(),
             Scene::Hardware(hw) => {
-                bytemuck::cast_slice(&hardware_mesh_vertices(mesh, &hw.layout)?).to_vec()
+                bytemuck::cast_slice(&hardware_mesh_vertices(mesh, hw.texture_layout())?).to_vec()
             }
         };
         let vb = vk::BufferUsageFlags::VERTEX_BUFFER;

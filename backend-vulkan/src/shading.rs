@@ -413,11 +413,26 @@ impl HardwareShading {
         hardware: HardwareOptions,
         options: ShadingOptions,
     ) -> Result<Self, Error> {
+        Self::with_anisotropy(ctx, chain, (format, hardware), options, None)
+    }
+
+    /// [`HardwareShading::new`] for the built-in renderer's anisotropic mode too: with
+    /// `anisotropic`, the anisotropic sampler and the uniform's clamp (`fs_hw_aniso`).
+    pub(crate) fn with_anisotropy(
+        ctx: &GpuContext,
+        chain: &MipChain,
+        (format, hardware): (TexelFormat, HardwareOptions),
+        options: ShadingOptions,
+        anisotropic: Option<u16>,
+    ) -> Result<Self, Error> {
         check_set(ctx, options.set)?;
-        let data = HwData::new(ctx, chain, format, hardware, options.mips, None)?;
+        let data = HwData::new(ctx, chain, format, hardware, options.mips, anisotropic)?;
+        let params = data
+            .params(0, options.filter)
+            .with_anisotropy(u32::from(anisotropic.unwrap_or(1)));
         let params = Buffer::with_data(
             ctx,
-            bytemuck::bytes_of(&data.params(0, options.filter)),
+            bytemuck::bytes_of(&params),
             vk::BufferUsageFlags::UNIFORM_BUFFER,
             Location::Device,
         )?;

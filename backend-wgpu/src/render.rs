@@ -51,7 +51,7 @@ use crate::{ExactShading, GpuContext, GpuPath, ShadingOptions, check_buffer_size
 mod render_mesh;
 
 /// The renderer's vertex stage (`mc_vs_exact`, `mc_vs_hardware`).
-const VERTEX_WGSL: &str = include_str!("render_vertex.wgsl");
+const VERTEX_WGSL: &str = meshcolors_gpu::shaders::RENDER_VERTEX;
 
 /// The bind group index of the mesh-color data in the renderer's pipelines, the `@group` of the
 /// library [`Renderer::fragment_prelude`] declares.

@@ -59,6 +59,28 @@ fn single_page(text: &str) -> alloc::string::String {
         )
 }
 
+/// The vertex stage of both backends' built-in renderers (entry points `mc_vs_exact` and
+/// `mc_vs_hardware`), a module of its own beside the fragment stage's (`fs_exact`, `fs_hw`
+/// and their query entries of [`EXACT`] / [`HARDWARE`], or a caller's shader after a
+/// library), so that the two backends run the same vertex text.
+///
+/// # Contract
+/// - Binding: `@group(1) @binding(0)` a uniform of one `mat4x4<f32>` (64 bytes), the view's
+///   view-projection (world to clip space, wgpu's conventions); group 0 is left to the
+///   fragment stage's mesh-color data.
+/// - Vertex inputs: location 0 the position (`vec3<f32>`), 1 the barycentrics (`vec3<f32>`,
+///   `mc_vs_exact`: [`crate::ExactVertex`]) or the 4D layout coordinate (`vec4<f32>`,
+///   `mc_vs_hardware`: [`crate::HwVertex`]), 2 the face (`u32`), 3 the face's normal
+///   (`vec3<f32>`, unit or zero), 4 to 7 the instance's model matrix by column and 8 to 10
+///   its normal matrix by column (`vec4<f32>` each, `xyz` read).
+/// - Outputs: the structs `McFragment` / `McHardwareFragment` between the file's
+///   `MC_FRAGMENT_INPUTS_BEGIN` / `_END` markers: the clip position, location 0 the
+///   interpolated barycentrics or 4D coordinate, 1 the face (flat), 2 the world normal,
+///   3 the world position. Locations 0 and 1 are those of the built-in fragment entries.
+/// - With the identity model the clip position is `view_proj * p` bit for bit, that of
+///   [`EXACT`]'s `vs_exact` and [`HARDWARE`]'s `vs_hw`.
+pub const RENDER_VERTEX: &str = include_str!("render_vertex.wgsl");
+
 /// Benchmark baseline: a plain mipmapped 2D texture sampled by the same kind of compute
 /// kernel (entry point `cs_sample_plain`), for throughput ratios.
 pub const PLAIN: &str = include_str!("plain.wgsl");

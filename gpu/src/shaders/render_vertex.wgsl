@@ -1,20 +1,29 @@
-// The vertex stage of the wgpu `Renderer` (every pipeline it builds: the built-in fragment
-// shaders of `meshcolors_gpu::shaders::EXACT` / `HARDWARE`, their query entries, and a caller's
+// The vertex stage of the built-in renderers of both backends (`meshcolors_gpu::shaders::
+// RENDER_VERTEX`): every pipeline they build (the built-in fragment shaders of
+// `meshcolors_gpu::shaders::EXACT` / `HARDWARE`, their query entries, and on wgpu a caller's
 // own fragment shader). A module of its own: the fragment stage comes from another module, and
 // the two meet at the locations of `McFragment` / `McHardwareFragment`, whose first two
 // (location 0: the barycentrics or the 4D coordinate, location 1: the face, flat) are those
 // of the built-in fragment shaders' `VsOut`.
 //
 // # Bindings
-//   group 1, binding 0  mc_view  uniform McView, a dynamic offset per view (Renderer::draw)
-// Group 0 is the fragment stage's mesh-color data (the exact or hardware library's bindings).
+//   group 1, binding 0  mc_view  uniform McView (64 bytes: the view-projection matrix)
+// Group 0 is the fragment stage's mesh-color data (the exact or hardware library's bindings,
+// or the whole EXACT / HARDWARE text's). On Vulkan a group is a descriptor set.
 //
-// # Vertex buffers
-//   slot 0  per vertex    location 0 position (vec3<f32>), location 1 barycentrics (vec3<f32>)
-//                         or 4D coordinate (vec4<f32>), location 2 face (u32)
-//   slot 1  per vertex    location 3 the face's normal (vec3<f32>, object space, unit or zero)
-//   slot 2  per instance  locations 4..7 the model matrix's columns, 8..10 the normal matrix's
-//                         (the inverse transpose of the model's upper 3x3; xyz of each vec4)
+// # Vertex inputs
+//   location 0     position (vec3<f32>, object space)
+//   location 1     barycentrics (vec3<f32>, mc_vs_exact) or 4D coordinate (vec4<f32>,
+//                  mc_vs_hardware)
+//   location 2     face (u32)
+//   location 3     the face's normal (vec3<f32>, object space, unit or zero)
+//   locations 4..7 the instance's model matrix, by column (vec4<f32> each)
+//   locations 8..10 the instance's normal matrix (the inverse transpose of the model's upper
+//                  3x3), by column, xyz of each vec4<f32>
+// The buffers are the renderer's: wgpu's puts locations 0..2 in slot 0 per vertex, 3 in slot 1
+// per vertex, 4..10 in slot 2 per instance; Vulkan's 0..2 in binding 0 per vertex and 3..10
+// in binding 1 per instance (a zero normal and the identity instance: it multiplies the model
+// into the view on the CPU and reads neither output).
 //
 // # Exactness
 // The clip position is `view_proj * (model * p)`: with the identity model `model * p` is `p`
