@@ -61,7 +61,8 @@
 //!   format the device can filter (`SAMPLED_IMAGE_FILTER_LINEAR`; others are
 //!   [`Error::Unsupported`]). The hardware path reports `subTexelPrecisionBits` and
 //!   `mipmapPrecisionBits` in [`meshcolors::Capabilities::precision`].
-//! - [`Renderer`]: either path (`vs_exact`/`fs_exact`, `vs_hw`/`fs_hw`), recorded into the
+//! - [`Renderer`]: either path (`mc_vs_exact`/`fs_exact`, `mc_vs_hardware`/`fs_hw`, on the
+//!   shading of [`ExactShading`] / [`HardwareShading`]), recorded into the
 //!   caller's render pass or dynamic rendering ([`Renderer::record`]; several views and
 //!   instances per frame, any sample count the device has) or offscreen with readback
 //!   (single-sampled).

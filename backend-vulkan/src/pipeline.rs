@@ -240,10 +240,7 @@ impl Layout {
                 false => vk::DescriptorSet::null(),
             })
             .collect();
-        // Two passes: first the info structs (whose addresses the writes keep), then the writes.
-        let mut buffer_infos = Vec::new();
-        let mut image_infos = Vec::new();
-        let mut targets = Vec::new();
+        let mut writes = Vec::new();
         for (b, _) in &self.bindings {
             let given = binds
                 .iter()
@@ -254,86 +251,98 @@ impl Layout {
                         b.group, b.binding, b.name
                     ))
                 })?;
-            match (b.kind, given.resource) {
-                (
-                    BindingKind::Uniform | BindingKind::StorageRead | BindingKind::StorageReadWrite,
-                    Resource::Buffer(buf),
-                ) => {
-                    let need = if b.kind == BindingKind::Uniform {
-                        vk::BufferUsageFlags::UNIFORM_BUFFER
-                    } else {
-                        vk::BufferUsageFlags::STORAGE_BUFFER
-                    };
-                    if !buf.usage.contains(need) {
-                        return Err(Error::Backend(format!(
-                            "@group({}) @binding({}) ({}) needs a buffer created with {need:?}",
-                            b.group, b.binding, b.name
-                        )));
-                    }
-                    buffer_infos.push(vk::DescriptorBufferInfo {
-                        buffer: buf.raw,
-                        offset: 0,
-                        range: vk::WHOLE_SIZE,
-                    });
-                    targets.push((b, true, buffer_infos.len() - 1));
+            let ty = b.kind.descriptor_type();
+            let usable = match (b.kind, given.resource) {
+                (BindingKind::Uniform, Resource::Buffer(x)) => {
+                    x.usage.contains(vk::BufferUsageFlags::UNIFORM_BUFFER)
                 }
-                (BindingKind::SampledImage | BindingKind::StorageImage, Resource::Image(img)) => {
-                    let (layout, need) = if b.kind == BindingKind::StorageImage {
-                        (vk::ImageLayout::GENERAL, vk::ImageUsageFlags::STORAGE)
-                    } else {
-                        (
-                            vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL,
-                            vk::ImageUsageFlags::SAMPLED,
-                        )
-                    };
-                    if !img.usage.contains(need) {
-                        return Err(Error::Backend(format!(
-                            "@group({}) @binding({}) ({}) needs an image created with {need:?}",
-                            b.group, b.binding, b.name
-                        )));
-                    }
-                    image_infos.push(vk::DescriptorImageInfo {
-                        sampler: vk::Sampler::null(),
-                        image_view: img.view,
-                        image_layout: layout,
-                    });
-                    targets.push((b, false, image_infos.len() - 1));
+                (BindingKind::StorageRead | BindingKind::StorageReadWrite, Resource::Buffer(x)) => {
+                    x.usage.contains(vk::BufferUsageFlags::STORAGE_BUFFER)
                 }
-                (BindingKind::Sampler, Resource::Sampler(s)) => {
-                    image_infos.push(vk::DescriptorImageInfo {
-                        sampler: s.raw,
-                        image_view: vk::ImageView::null(),
-                        image_layout: vk::ImageLayout::UNDEFINED,
-                    });
-                    targets.push((b, false, image_infos.len() - 1));
+                (BindingKind::SampledImage, Resource::Image(x)) => {
+                    x.usage.contains(vk::ImageUsageFlags::SAMPLED)
                 }
-                (kind, _) => {
-                    return Err(Error::Backend(format!(
-                        "@group({}) @binding({}) ({}) needs a {kind:?} resource",
-                        b.group, b.binding, b.name
-                    )));
+                (BindingKind::StorageImage, Resource::Image(x)) => {
+                    x.usage.contains(vk::ImageUsageFlags::STORAGE)
                 }
+                (BindingKind::Sampler, Resource::Sampler(_)) => true,
+                _ => false,
+            };
+            if !usable {
+                return Err(Error::Backend(format!(
+                    "@group({}) @binding({}) ({}) needs a {ty:?} resource (a buffer or image \
+                     created with that usage, or a sampler)",
+                    b.group, b.binding, b.name
+                )));
             }
+            writes.push((sets[b.group as usize], b.binding, ty, given.resource));
         }
-        let writes: Vec<_> = targets
-            .iter()
-            .map(|(b, is_buf, n)| {
-                let w = vk::WriteDescriptorSet::default()
-                    .dst_set(sets[b.group as usize])
-                    .dst_binding(b.binding)
-                    .descriptor_type(b.kind.descriptor_type());
-                if *is_buf {
-                    w.buffer_info(std::slice::from_ref(&buffer_infos[*n]))
-                } else {
-                    w.image_info(std::slice::from_ref(&image_infos[*n]))
-                }
-            })
-            .collect();
         // SAFETY: every set, buffer, view and sampler referenced is alive; the set layouts
         // match the descriptor types written.
-        unsafe { d.update_descriptor_sets(&writes, &[]) };
+        unsafe { write_descriptors(d, &writes) };
         Ok(DescriptorSets { _pool: pool, sets })
     }
+}
+
+/// Writes each `(set, binding, type, resource)`: a buffer whole, an image in
+/// `SHADER_READ_ONLY_OPTIMAL` (sampled) or `GENERAL` (storage), a sampler.
+///
+/// # Safety
+/// The sets and resources are alive and each type is its binding's in the set's layout.
+pub(crate) unsafe fn write_descriptors(
+    d: &ash::Device,
+    writes: &[(vk::DescriptorSet, u32, vk::DescriptorType, Resource<'_>)],
+) {
+    // The info structs first (the writes keep their addresses), then the writes.
+    let infos: Vec<_> = writes
+        .iter()
+        .map(|(_, _, ty, r)| match r {
+            Resource::Buffer(b) => (
+                vec![vk::DescriptorBufferInfo {
+                    buffer: b.raw,
+                    offset: 0,
+                    range: vk::WHOLE_SIZE,
+                }],
+                Vec::new(),
+            ),
+            Resource::Image(i) => {
+                let image_layout = match *ty {
+                    vk::DescriptorType::STORAGE_IMAGE => vk::ImageLayout::GENERAL,
+                    _ => vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL,
+                };
+                let info = vk::DescriptorImageInfo {
+                    sampler: vk::Sampler::null(),
+                    image_view: i.view,
+                    image_layout,
+                };
+                (Vec::new(), vec![info])
+            }
+            Resource::Sampler(s) => {
+                let info = vk::DescriptorImageInfo {
+                    sampler: s.raw,
+                    image_view: vk::ImageView::null(),
+                    image_layout: vk::ImageLayout::UNDEFINED,
+                };
+                (Vec::new(), vec![info])
+            }
+        })
+        .collect();
+    let writes: Vec<_> = writes
+        .iter()
+        .zip(&infos)
+        .map(|((set, binding, ty, _), (buffers, images))| {
+            let w = vk::WriteDescriptorSet::default()
+                .dst_set(*set)
+                .dst_binding(*binding)
+                .descriptor_type(*ty);
+            match buffers.is_empty() {
+                false => w.buffer_info(buffers),
+                true => w.image_info(images),
+            }
+        })
+        .collect();
+    // SAFETY: the caller's contract.
+    unsafe { d.update_descriptor_sets(&writes, &[]) };
 }
 
 impl Drop for Layout {
@@ -631,28 +640,12 @@ impl RasterState {
     }
 }
 
-/// One vertex buffer binding of a [`GraphicsPipeline`]: the `@location`s from `first_location`
-/// up to the next binding's first, in increasing order, tightly packed (stride = the sum of
-/// their sizes), advanced at `rate`.
-#[derive(Debug, Clone, Copy)]
-pub(crate) struct VertexBinding {
-    pub(crate) first_location: u32,
-    pub(crate) rate: vk::VertexInputRate,
-}
-
-#[cfg(test)]
-impl VertexBinding {
-    /// Every location in one per-vertex buffer.
-    pub(crate) const INTERLEAVED: [VertexBinding; 1] = [VertexBinding {
-        first_location: 0,
-        rate: vk::VertexInputRate::VERTEX,
-    }];
-}
-
 /// A graphics pipeline (triangle list, one color target, dynamic viewport), destroyed on drop.
 ///
-/// Vertex inputs come from the buffers of its [`VertexBinding`]s (one interleaved per-vertex
-/// buffer by default); a shader that pulls its vertices from storage buffers simply has none.
+/// Vertex inputs come from one interleaved per-vertex buffer (binding 0: the `@location`s in
+/// increasing order, tightly packed, stride = the sum of their sizes), or two with a
+/// per-instance buffer (binding 1) from a given location on; a shader that pulls its vertices
+/// from storage buffers simply has none.
 pub(crate) struct GraphicsPipeline {
     layout: Layout,
     /// The offscreen pass (`None` for a pipeline of the caller's pass).
@@ -699,18 +692,18 @@ impl GraphicsPipeline {
         state: RasterState,
         external: &[(u32, vk::DescriptorSetLayout)],
     ) -> Result<GraphicsPipeline, Error> {
-        let interleaved = &VertexBinding::INTERLEAVED;
-        Self::with_bindings(ctx, stages, target, state, external, interleaved)
+        Self::with_bindings(ctx, stages, target, state, external, None)
     }
 
-    /// [`GraphicsPipeline::with_state`] with the vertex inputs in the buffers of `bindings`.
+    /// [`GraphicsPipeline::with_state`] with the vertex inputs from location `instanced` on
+    /// (if any) in a second buffer, advanced per instance.
     pub(crate) fn with_bindings(
         ctx: &GpuContext,
         (vertex, fragment): (&Spirv, &Spirv),
         target: PassTarget,
         state: RasterState,
         external: &[(u32, vk::DescriptorSetLayout)],
-        bindings: &[VertexBinding],
+        instanced: Option<u32>,
     ) -> Result<GraphicsPipeline, Error> {
         let sh = &ctx.shared;
         if fragment.color_outputs != 1 {
@@ -759,17 +752,12 @@ impl GraphicsPipeline {
                 .name(&fname),
         ];
         // Per binding, its attributes in location order, tightly packed.
-        let mut strides = vec![0u32; bindings.len()];
-        let va = vertex
+        let mut strides = [0u32; 2];
+        let va: Vec<_> = vertex
             .vertex_inputs
             .iter()
             .map(|v| {
-                let binding = bindings
-                    .iter()
-                    .rposition(|b| b.first_location <= v.location)
-                    .ok_or_else(|| {
-                        Error::Backend(format!("no vertex binding for location {}", v.location))
-                    })?;
+                let binding = usize::from(instanced.is_some_and(|l| v.location >= l));
                 let a = vk::VertexInputAttributeDescription {
                     location: v.location,
                     binding: binding as u32,
@@ -777,19 +765,17 @@ impl GraphicsPipeline {
                     offset: strides[binding],
                 };
                 strides[binding] += v.size;
-                Ok(a)
+                a
             })
-            .collect::<Result<Vec<_>, Error>>()?;
+            .collect();
         // The bindings up to the last one with an attribute (none without vertex inputs).
         let used = va.iter().map(|a| a.binding as usize + 1).max().unwrap_or(0);
-        let vb: Vec<_> = bindings[..used]
-            .iter()
-            .zip(&strides)
-            .enumerate()
-            .map(|(k, (b, stride))| vk::VertexInputBindingDescription {
+        let rates = [vk::VertexInputRate::VERTEX, vk::VertexInputRate::INSTANCE];
+        let vb: Vec<_> = (0..used)
+            .map(|k| vk::VertexInputBindingDescription {
                 binding: k as u32,
-                stride: *stride,
-                input_rate: b.rate,
+                stride: strides[k],
+                input_rate: rates[k],
             })
             .collect();
         let vi = vk::PipelineVertexInputStateCreateInfo::default()

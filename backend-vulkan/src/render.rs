@@ -50,7 +50,7 @@ use meshcolors_gpu::{CoordFrame, Frame, Instance, QueryFrame, ReadbackFormat, Vi
 use meshcolors_gpu::shaders::{EXACT, HARDWARE, RENDER_VERTEX};
 
 use crate::hardware::HardwareOptions;
-use crate::pipeline::{DescriptorSets, PassTarget, RasterState, VertexBinding};
+use crate::pipeline::{DescriptorSets, PassTarget, RasterState};
 use crate::shader::{Spirv, Stage, compile};
 use crate::{Bind, Buffer, ExactShading, GpuContext, GpuPath, GraphicsPipeline, HardwareShading};
 use crate::{Image, Location, Resource, ShadingOptions};
@@ -226,18 +226,9 @@ const SHADING_SET: u32 = 0;
 /// The descriptor set of the view uniform (`RENDER_VERTEX`'s `mc_view`).
 const VIEW_SET: u32 = 1;
 
-/// The vertex buffers of `RENDER_VERTEX`: locations 0 to 2 per vertex, 3 to 10 (the normal
-/// and the instance) per instance.
-const VERTEX_BINDINGS: [VertexBinding; 2] = [
-    VertexBinding {
-        first_location: 0,
-        rate: vk::VertexInputRate::VERTEX,
-    },
-    VertexBinding {
-        first_location: 3,
-        rate: vk::VertexInputRate::INSTANCE,
-    },
-];
+/// The first location of `RENDER_VERTEX`'s vertex binding 1, per instance (the normal and
+/// the instance; locations 0 to 2 are binding 0's, per vertex).
+const INSTANCED: u32 = 3;
 
 /// Vertex binding 1's one element (locations 3 to 10): a zero normal, the identity model and
 /// the identity normal matrix, by column.
@@ -278,22 +269,17 @@ enum Scene {
 }
 
 impl Scene {
-    /// The shading's set layout at [`SHADING_SET`].
-    fn layout(&self) -> [(u32, vk::DescriptorSetLayout); 1] {
-        let layout = match self {
-            Scene::Exact(s) => s.set_layout(),
-            Scene::Hardware(s) => s.set_layout(),
-        };
-        [(SHADING_SET, layout)]
+    /// The shading's set layout and set (at [`SHADING_SET`]).
+    fn shading(&self) -> (vk::DescriptorSetLayout, vk::DescriptorSet) {
+        match self {
+            Scene::Exact(s) => (s.set_layout(), s.descriptor_set()),
+            Scene::Hardware(s) => (s.set_layout(), s.descriptor_set()),
+        }
     }
 
-    /// The shading's set at [`SHADING_SET`].
+    /// The shading's set, as the pipelines take the sets given from outside.
     fn set(&self) -> [(u32, vk::DescriptorSet); 1] {
-        let set = match self {
-            Scene::Exact(s) => s.descriptor_set(),
-            Scene::Hardware(s) => s.descriptor_set(),
-        };
-        [(SHADING_SET, set)]
+        [(SHADING_SET, self.shading().1)]
     }
 
     /// A pipeline of `stages` for `target` with `state`, on the shading's set layout and the
@@ -305,8 +291,8 @@ impl Scene {
         target: PassTarget,
         state: RasterState,
     ) -> Result<GraphicsPipeline, Error> {
-        let layout = self.layout();
-        GraphicsPipeline::with_bindings(ctx, stages, target, state, &layout, &VERTEX_BINDINGS)
+        let layout = [(SHADING_SET, self.shading().0)];
+        GraphicsPipeline::with_bindings(ctx, stages, target, state, &layout, Some(INSTANCED))
     }
 }
 
@@ -640,8 +626,8 @@ impl Renderer {
     }
 
     /// Records into `cmd` the draws of every instance of [`Renderer::prepare`] seen from view
-    /// `view`: binds the pipeline, descriptor set 0 and vertex binding 0 (replacing the
-    /// caller's) and draws the mesh once per instance. Viewport and scissor are the caller's
+    /// `view`: binds the pipeline, descriptor sets 0 and 1 and vertex bindings 0 and 1
+    /// (replacing the caller's) and draws the mesh once per instance. Viewport and scissor are the caller's
     /// (dynamic state).
     ///
     /// # Safety

@@ -47,7 +47,7 @@ use crate::conv::vk_err;
 use crate::dense::DenseBuffers;
 use crate::hardware::HwData;
 use crate::memory::{Buffer, Location};
-use crate::pipeline::Resource;
+use crate::pipeline::{Resource, write_descriptors};
 
 /// How to build an [`ExactShading`] or a [`HardwareShading`].
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -134,57 +134,14 @@ impl SetObjects {
         // SAFETY: the pool was sized for this one layout.
         objects.set = unsafe { d.allocate_descriptor_sets(&alloc) }
             .map_err(|r| vk_err(r, "vkAllocateDescriptorSets"))?[0];
-        // The info structs first (the writes keep their addresses), then the writes.
-        let infos: Vec<(
-            Option<vk::DescriptorBufferInfo>,
-            Option<vk::DescriptorImageInfo>,
-        )> = resources
+        let writes: Vec<_> = bindings
             .iter()
-            .map(|r| match r {
-                Resource::Buffer(b) => (
-                    Some(vk::DescriptorBufferInfo {
-                        buffer: b.raw,
-                        offset: 0,
-                        range: vk::WHOLE_SIZE,
-                    }),
-                    None,
-                ),
-                Resource::Image(i) => (
-                    None,
-                    Some(vk::DescriptorImageInfo {
-                        sampler: vk::Sampler::null(),
-                        image_view: i.view,
-                        image_layout: vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL,
-                    }),
-                ),
-                Resource::Sampler(s) => (
-                    None,
-                    Some(vk::DescriptorImageInfo {
-                        sampler: s.raw,
-                        image_view: vk::ImageView::null(),
-                        image_layout: vk::ImageLayout::UNDEFINED,
-                    }),
-                ),
-            })
-            .collect();
-        let writes: Vec<vk::WriteDescriptorSet<'_>> = bindings
-            .iter()
-            .zip(&infos)
-            .map(|(b, (buf, img))| {
-                let w = vk::WriteDescriptorSet::default()
-                    .dst_set(objects.set)
-                    .dst_binding(b.binding)
-                    .descriptor_type(b.descriptor_type);
-                match (buf, img) {
-                    (Some(buf), _) => w.buffer_info(std::slice::from_ref(buf)),
-                    (None, Some(img)) => w.image_info(std::slice::from_ref(img)),
-                    (None, None) => w,
-                }
-            })
+            .zip(resources)
+            .map(|(b, r)| (objects.set, b.binding, b.descriptor_type, *r))
             .collect();
         // SAFETY: the set, buffers, views and samplers are alive; each write's descriptor type
         // is its binding's in the layout.
-        unsafe { d.update_descriptor_sets(&writes, &[]) };
+        unsafe { write_descriptors(d, &writes) };
         Ok(objects)
     }
 }
