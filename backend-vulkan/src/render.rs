@@ -44,6 +44,7 @@ use ash::vk;
 use glam::{Mat4, Vec3};
 use meshcolors::{Color, Error, Filter, MipChain};
 use meshcolors_gpu::check_anisotropic_options;
+use meshcolors_gpu::frame::{Filtered, check_readback};
 use meshcolors_gpu::scene::{exact_vertices, hardware_vertices};
 use meshcolors_gpu::{CoordFrame, Frame, Instance, QueryFrame, ReadbackFormat, View};
 
@@ -716,13 +717,7 @@ impl Renderer {
         height: u32,
         view_proj: Mat4,
     ) -> Result<QueryFrame, Error> {
-        if !matches!(self.scene, Scene::Exact(_)) {
-            return Err(Error::Unsupported(
-                "barycentric queries of a hardware-path render (it filters a 4D texture \
-                 coordinate: Renderer::render_coords_offscreen)"
-                    .into(),
-            ));
-        }
+        check_readback(self.options.path, Filtered::Queries)?;
         let [q, f] = self.query_draws(
             (EXACT, ["fs_exact_query", "fs_exact_face"]),
             width,
@@ -750,13 +745,7 @@ impl Renderer {
         height: u32,
         view_proj: Mat4,
     ) -> Result<CoordFrame, Error> {
-        if !matches!(self.scene, Scene::Hardware(_)) {
-            return Err(Error::Unsupported(
-                "4D coordinates of an exact-path render (it filters barycentrics: \
-                 Renderer::render_queries_offscreen)"
-                    .into(),
-            ));
-        }
+        check_readback(self.options.path, Filtered::Coords)?;
         let [q, f] = self.query_draws(
             (HARDWARE, ["fs_hw_query", "fs_hw_face"]),
             width,

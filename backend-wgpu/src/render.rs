@@ -36,6 +36,7 @@
 use glam::{Mat3, Mat4, Vec3};
 use meshcolors::{Color, Error, Filter, MipChain};
 use meshcolors_gpu::check_anisotropic_options;
+use meshcolors_gpu::frame::{Filtered, check_readback};
 use meshcolors_gpu::scene::{exact_vertices, hardware_vertices};
 use meshcolors_gpu::{CoordFrame, ExactVertex, Frame, HwVertex, Instance, QueryFrame, View};
 
@@ -936,13 +937,7 @@ impl Renderer {
         height: u32,
         view_proj: Mat4,
     ) -> Result<QueryFrame, Error> {
-        if !matches!(self.scene, Scene::Exact { .. }) {
-            return Err(Error::Unsupported(
-                "barycentric queries of a hardware-path render (it filters a 4D texture \
-                 coordinate: Renderer::render_coords_offscreen)"
-                    .into(),
-            ));
-        }
+        check_readback(self.options.path, Filtered::Queries)?;
         let entries = ["fs_exact_query", "fs_exact_face"];
         let [q, f] = self.query_draws(entries, width, height, view_proj).await?;
         QueryFrame::from_readback(&q, &f)
@@ -977,13 +972,7 @@ impl Renderer {
         height: u32,
         view_proj: Mat4,
     ) -> Result<CoordFrame, Error> {
-        if !matches!(self.scene, Scene::Hardware(_)) {
-            return Err(Error::Unsupported(
-                "4D coordinates of an exact-path render (it filters barycentrics: \
-                 Renderer::render_queries_offscreen)"
-                    .into(),
-            ));
-        }
+        check_readback(self.options.path, Filtered::Coords)?;
         let entries = ["fs_hw_query", "fs_hw_face"];
         let [q, f] = self.query_draws(entries, width, height, view_proj).await?;
         CoordFrame::from_readback(&q, &f, self.options.mips)

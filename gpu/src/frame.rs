@@ -11,6 +11,7 @@
 
 use alloc::vec::Vec;
 
+use crate::GpuPath;
 use meshcolors::srgb::srgb_encode;
 use meshcolors::{Color, CoordQuery, Error, Query};
 
@@ -167,6 +168,36 @@ impl ReadbackFormat {
     }
 }
 
+/// Whether a render of `path` can read back what it filters as `what`: an exact-path render
+/// filters barycentric queries ([`QueryFrame`]), a hardware-path render a 4D coordinate
+/// ([`CoordFrame`]); asking a render for the other is [`Error::Unsupported`] naming the right
+/// call, in every backend's `Renderer::render_queries_offscreen` /
+/// `render_coords_offscreen`.
+pub fn check_readback(path: GpuPath, what: Filtered) -> Result<(), Error> {
+    match (path, what) {
+        (GpuPath::Exact, Filtered::Queries) | (GpuPath::Hardware(_), Filtered::Coords) => Ok(()),
+        (GpuPath::Hardware(_), Filtered::Queries) => Err(Error::Unsupported(
+            "barycentric queries of a hardware-path render (it filters a 4D texture \
+             coordinate: Renderer::render_coords_offscreen)"
+                .into(),
+        )),
+        (GpuPath::Exact, Filtered::Coords) => Err(Error::Unsupported(
+            "4D coordinates of an exact-path render (it filters barycentrics: \
+             Renderer::render_queries_offscreen)"
+                .into(),
+        )),
+    }
+}
+
+/// What a render's fragments filter, read back by [`check_readback`]'s caller.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Filtered {
+    /// Barycentric queries ([`QueryFrame`]).
+    Queries,
+    /// 4D texture coordinates ([`CoordFrame`]).
+    Coords,
+}
+
 /// Per pixel, the query the exact path filtered there, or `None` where no face was drawn
 /// (a renderer's `render_queries_offscreen`).
 #[derive(Debug, Clone, PartialEq)]
@@ -266,6 +297,22 @@ fn same_size(a: &Frame, b: &Frame) -> Result<(), Error> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn each_path_reads_back_what_it_filters() {
+        let hw = GpuPath::Hardware(meshcolors::TexelFormat::Rgba8Unorm);
+        assert!(check_readback(GpuPath::Exact, Filtered::Queries).is_ok());
+        assert!(check_readback(hw, Filtered::Coords).is_ok());
+        for (path, what, names) in [
+            (hw, Filtered::Queries, "render_coords_offscreen"),
+            (GpuPath::Exact, Filtered::Coords, "render_queries_offscreen"),
+        ] {
+            match check_readback(path, what) {
+                Err(Error::Unsupported(m)) => assert!(m.contains(names), "{m}"),
+                other => panic!("{path:?} {what:?}: {other:?}"),
+            }
+        }
+    }
     use alloc::vec;
 
     fn frame(pixels: Vec<Color>) -> Frame {
