@@ -8,10 +8,11 @@ use meshcolors_wgpu::{Renderer, TargetTextures, View, read_texture};
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let ctx = GpuContext::headless(&Default::default())?;
     let (d, q, (w, h)) = (ctx.device(), ctx.queue(), (384u32, 192u32));
-    let (ico, rgba) = (icosphere(0), Vec4::new(0.9, 0.6, 0.3, 1.0));
+    let (ico, res) = (icosphere(0), [Resolution::new(8)?; 20]);
     let topo = Topology::from_triangles(&ico.faces, 12)?;
-    let mc = MeshColors::from_vertex_colors(topo, &[Resolution::new(8)?; 20], &[rgba; 12]);
-    let chain = MipChain::build(&mc?);
+    let rgb = |f: f32| Vec4::new(0.3 + f / 32.0, 0.9 - f / 40.0, 0.5, 1.0); // face f's interior
+    let mc = MeshColors::from_fn(topo, &res, &ico.positions, |s| rgb(s.face as f32))?;
+    let chain = MipChain::build(&mc);
     let mut o = RenderOptions::default();
     let t = RenderTarget::new(wgpu::TextureFormat::Rgba8UnormSrgb).with_samples(4);
     o.target = t.with_depth(wgpu::TextureFormat::Depth32Float);
@@ -34,13 +35,13 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let px = read_texture(&ctx, textures.output())?.to_rgba8();
     let out = std::env::args().nth(1).unwrap_or("wgpu-host.png".into());
     image::save_buffer(&out, &px, w, h, image::ColorType::Rgba8)?;
-    // Inside a face (covered, 3x3 equal bytes): the CPU exact color times a face's Lambert term,
-    // sRGB-encoded, to one code (GPU sRGB encoding within 0.6 code, CPU rounding 0.5, f32 1e-6).
-    let exact = filter::sample(&chain, Trilinear, &Query::new(0, [0.5, 0.25, 0.25], 0.0))?;
+    // Face interiors (3x3 equal): CPU exact color x Lambert, sRGB, to 1 code (GPU 0.6 + CPU 0.5).
+    let exact = |f| filter::sample(&chain, Trilinear, &Query::new(f, [1.0 / 3.0; 3], 0.0));
+    let centre = (0..20).map(exact).collect::<Result<Vec<_>, _>>()?;
     let p = |t: &[u32; 3], c: usize| ico.positions[t[c] as usize];
     let normal = |m: &Mat4, t| m.transform_vector3((p(t, 1) - p(t, 0)).cross(p(t, 2) - p(t, 0)));
     let light = Vec3::new(3.0, 4.0, 12.0) / 13.0;
-    let lit = |m, t| exact.truncate() * (0.2 + 0.8 * normal(m, t).normalize().dot(light).max(0.0));
+    let lambert = |m, t| 0.2 + 0.8 * normal(m, t).normalize().dot(light).max(0.0);
     let at = |x: u32, y: u32| &px[((y * w + x) * 4) as usize..][..4];
     let mut seen = [0u32; 4]; // per view and instance, a bit per face (5 face a camera at least)
     for (x, y) in (1..w - 1).flat_map(|x| (1..h - 1).map(move |y| (x, y))) {
@@ -48,12 +49,12 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         if px[3] == 255 && (0..9).all(|k| at(x + k % 3 - 1, y + k / 3 - 1) == px) {
             let m = &models[usize::from(x % h >= h / 2)];
             let same = |c: Vec3| (0..3).all(|i| srgb_encode(c[i]).abs_diff(px[i]) <= 1);
-            let f = ico.faces.iter().position(|t| same(lit(m, t)));
+            let f = (0..20).position(|f| same(centre[f].truncate() * lambert(m, &ico.faces[f])));
             seen[(2 * x / h) as usize] |= 1 << f.ok_or(format!("{x},{y}: {px:?} wrong"))?;
         }
     }
-    let counts = seen.map(u32::count_ones);
-    println!("faces right per view and instance: {counts:?}");
-    assert!(counts.iter().all(|&n| n >= 5), "a view misses an instance");
+    let n = seen.map(u32::count_ones);
+    println!("faces right per view and instance: {n:?}");
+    assert!(n.iter().all(|&k| k >= 5), "a view misses an instance");
     Ok(())
 }
