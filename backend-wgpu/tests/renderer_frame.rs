@@ -10,7 +10,7 @@
 
 mod common;
 
-use common::{f32_target_or_skip, gpu, pattern};
+use common::{Readback, gpu, pattern, readback};
 use glam::{Mat4, Vec3, Vec4};
 use meshcolors::srgb::srgb_encode;
 use meshcolors::{Color, Error, MeshColors, MipChain, Resolution, TexelFormat, Topology};
@@ -63,11 +63,12 @@ fn bits(c: Color) -> [u32; 4] {
     c.to_array().map(f32::to_bits)
 }
 
-/// A caller's frame: a `width x height` `Rgba32Float` target and its depth, cleared, the
-/// renderer's draws of the views `draws` recorded into one pass, submitted once, read back;
-/// and what each draw returned.
+/// A caller's frame: a `width x height` target of the readback format `rb` and its depth,
+/// cleared, the renderer's draws of the views `draws` recorded into one pass, submitted once,
+/// read back; and what each draw returned.
 fn caller_frame(
     ctx: &GpuContext,
+    rb: Readback,
     r: &Renderer,
     (width, height): (u32, u32),
     draws: &[usize],
@@ -90,10 +91,7 @@ fn caller_frame(
             view_formats: &[],
         })
     };
-    let color = texture(
-        wgpu::TextureFormat::Rgba32Float,
-        wgpu::TextureUsages::COPY_SRC,
-    );
+    let color = texture(rb.format, wgpu::TextureUsages::COPY_SRC);
     let depth = texture(
         wgpu::TextureFormat::Depth32Float,
         wgpu::TextureUsages::empty(),
@@ -147,9 +145,7 @@ fn two_views_in_one_pass_each_see_their_own_camera() {
         return;
     };
     let ctx = g.as_ref().unwrap();
-    if !f32_target_or_skip(ctx, test) {
-        return;
-    }
+    let rb = readback(ctx);
     let (pos, chain) = pyramid();
     let w = 48u32;
     // Clip x spans 2w pixels: half the y scale keeps the mesh square.
@@ -162,6 +158,7 @@ fn two_views_in_one_pass_each_see_their_own_camera() {
     for path in paths() {
         let o = RenderOptions {
             path,
+            target: rb.target(),
             ..RenderOptions::default()
         };
         let reference = Renderer::new(ctx, &chain, &pos, o.clone()).unwrap();
@@ -178,12 +175,12 @@ fn two_views_in_one_pass_each_see_their_own_camera() {
         ));
         // Drawing before preparing is refused, typed (nothing recorded), and so is a view past
         // those prepared.
-        let (_, res) = caller_frame(ctx, &r, (2 * w, w), &[0]);
+        let (_, res) = caller_frame(ctx, rb, &r, (2 * w, w), &[0]);
         assert!(matches!(res[..], [Err(Error::TooLarge { .. })]), "{res:?}");
         r.prepare(ctx.queue(), &cams.map(View::new), &[Instance::IDENTITY])
             .unwrap();
         assert_eq!(r.view_count(), 2);
-        let (got, res) = caller_frame(ctx, &r, (2 * w, w), &[0, 1, 2]);
+        let (got, res) = caller_frame(ctx, rb, &r, (2 * w, w), &[0, 1, 2]);
         let past = Err(Error::TooLarge {
             what: "view index (views prepared)",
             size: 2,
@@ -210,8 +207,12 @@ fn two_views_in_one_pass_each_see_their_own_camera() {
 /// the framebuffer positions the rasterizer interpolates from (rounded at 72 pixels instead
 /// of 24, an ulp of 2^-17 instead of 2^-19 pixels), which moves the barycentrics by under
 /// 1e-6 and a color (at most R = 8 steps of at most 1 per unit of barycentrics) by under 1e-5;
-/// 1e-4 bounds that with the level of detail's own change. Compared where the pixel and its
-/// 8 neighbours are all drawn or all not in the reference (a silhouette pixel can flip).
+/// 1e-4 bounds that with the level of detail's own change. Both renders are then rounded to
+/// the readback format ([`Readback::rounding`]): each stored value is within its rounding of
+/// the shader's, so the stored ones differ by at most 1e-4 plus both roundings (nothing for
+/// `Rgba32Float`; for `Rgba16Float`, 2^-11 of each value, under 2^-11 = 4.9e-4 for colors in
+/// [0, 1]). Compared where the pixel and its 8 neighbours are all drawn or all not in the
+/// reference (a silhouette pixel can flip).
 #[test]
 fn views_draw_into_their_viewports() {
     let test = "views_draw_into_their_viewports";
@@ -219,14 +220,13 @@ fn views_draw_into_their_viewports() {
         return;
     };
     let ctx = g.as_ref().unwrap();
-    if !f32_target_or_skip(ctx, test) {
-        return;
-    }
+    let rb = readback(ctx);
     let (pos, chain) = pyramid();
     let w = 48u32;
     for path in paths() {
         let o = RenderOptions {
             path,
+            target: rb.target(),
             ..RenderOptions::default()
         };
         let mut r = Renderer::new(ctx, &chain, &pos, o).unwrap();
@@ -237,7 +237,7 @@ fn views_draw_into_their_viewports() {
         ];
         r.prepare(ctx.queue(), &views, &[Instance::IDENTITY])
             .unwrap();
-        let (got, res) = caller_frame(ctx, &r, (2 * w, w), &[0, 1]);
+        let (got, res) = caller_frame(ctx, rb, &r, (2 * w, w), &[0, 1]);
         assert!(res.iter().all(Result::is_ok), "{res:?}");
         let mut compared = [0; 2];
         for (v, want) in want.iter().enumerate() {
@@ -258,8 +258,13 @@ fn views_draw_into_their_viewports() {
                         got.get(x + v as u32 * w, y).unwrap(),
                         want.get(x, y).unwrap(),
                     );
-                    let diff = (a - b).abs().max_element();
-                    assert!(diff <= 1e-4, "{path:?} view {v} ({x}, {y}): {a} vs {b}");
+                    for (a, b) in a.to_array().into_iter().zip(b.to_array()) {
+                        let bound = 1e-4 + rb.rounding(a) + rb.rounding(b);
+                        assert!(
+                            (a - b).abs() <= bound,
+                            "{path:?} view {v} ({x}, {y}): {a} vs {b} (bound {bound:e})"
+                        );
+                    }
                     compared[v] += usize::from(d);
                 }
             }
@@ -282,15 +287,14 @@ fn instances_are_drawn_with_their_own_transforms() {
         return;
     };
     let ctx = g.as_ref().unwrap();
-    if !f32_target_or_skip(ctx, test) {
-        return;
-    }
+    let rb = readback(ctx);
     let (pos, chain) = pyramid();
     let w = 64u32;
     let steps = [-1.0f32, 1.0];
     for path in paths() {
         let o = RenderOptions {
             path,
+            target: rb.target(),
             ..RenderOptions::default()
         };
         let want = steps.map(|dx| {
@@ -319,7 +323,7 @@ fn instances_are_drawn_with_their_own_transforms() {
         let instances = steps.map(|dx| Instance::new(Mat4::from_translation(Vec3::X * dx)));
         r.prepare(ctx.queue(), &[View::new(camera_scaled(0.6))], &instances)
             .unwrap();
-        let (got, res) = caller_frame(ctx, &r, (w, w), &[0]);
+        let (got, res) = caller_frame(ctx, rb, &r, (w, w), &[0]);
         assert!(res.iter().all(Result::is_ok), "{res:?}");
         let mut drawn = [0; 2];
         for (k, c) in got.pixels.iter().enumerate() {
@@ -340,8 +344,9 @@ fn instances_are_drawn_with_their_own_transforms() {
 
 /// The caller's fragment shader: one that calls the library as `fs_exact` (or `fs_hw`) does
 /// gives its bits;
-/// one that writes the normal it is handed writes the face's normal (the render's own query
-/// says which face), within the rounding of interpolating three equal unit vectors.
+/// one that writes the normal it is handed writes the face's normal (the fragment's own face,
+/// written with it), within the rounding of interpolating three equal unit vectors and of the
+/// readback format.
 #[test]
 fn callers_fragment_shader_gets_the_library_and_the_normals() {
     let test = "callers_fragment_shader_gets_the_library_and_the_normals";
@@ -349,16 +354,19 @@ fn callers_fragment_shader_gets_the_library_and_the_normals() {
         return;
     };
     let ctx = g.as_ref().unwrap();
-    if !f32_target_or_skip(ctx, test) {
-        return;
-    }
+    let rb = readback(ctx);
     let (pos, chain) = pyramid();
     let w = 64u32;
     let own = |wgsl: &str| RenderOptions {
         fragment: Some(FragmentShader::new(wgsl, "fs")),
+        target: rb.target(),
         ..RenderOptions::default()
     };
-    let builtin = Renderer::new(ctx, &chain, &pos, RenderOptions::default()).unwrap();
+    let builtin_options = RenderOptions {
+        target: rb.target(),
+        ..RenderOptions::default()
+    };
+    let builtin = Renderer::new(ctx, &chain, &pos, builtin_options).unwrap();
     let want = builtin
         .render_offscreen(w, w, tilted(), Color::ZERO)
         .unwrap();
@@ -371,34 +379,45 @@ fn callers_fragment_shader_gets_the_library_and_the_normals() {
         got.pixels.iter().map(|c| bits(*c)).collect::<Vec<_>>(),
         want.pixels.iter().map(|c| bits(*c)).collect::<Vec<_>>()
     );
+    // The face in alpha, plus one (0 is the clear): face indices below 8 are exact in any
+    // float format.
     let normal = "@fragment fn fs(v: McFragment) -> @location(0) vec4<f32> {
-        return vec4<f32>(v.normal, 1.0); }";
+        return vec4<f32>(v.normal, f32(v.face + 1u)); }";
     let r = Renderer::new(ctx, &chain, &pos, own(normal)).unwrap();
     let got = r.render_offscreen(w, w, tilted(), Color::ZERO).unwrap();
-    let queries = builtin.render_queries_offscreen(w, w, tilted()).unwrap();
     let topo = chain.topology();
     let mut checked = 0;
-    for (q, c) in queries.pixels.iter().zip(&got.pixels) {
-        let Some(q) = q else {
+    for c in &got.pixels {
+        if c.w == 0.0 {
             assert_eq!(*c, Color::ZERO);
             continue;
-        };
-        let [a, b, cc] = topo.face(q.face).map(|v| pos[v as usize]);
+        }
+        let id = c.w as u32;
+        assert!(
+            c.w.fract() == 0.0 && (1..=topo.face_count()).contains(&id),
+            "{c}"
+        );
+        let face = id - 1;
+        let [a, b, cc] = topo.face(face).map(|v| pos[v as usize]);
         let n = (b - a).cross(cc - a).normalize();
         // Three equal values interpolated with weights summing to 1 within f32 rounding: a few
-        // ulps of a unit vector's components.
-        let d = (c.truncate() - n).abs().max_element();
-        assert!(
-            d <= 4.0 * f32::EPSILON,
-            "face {}: {c} vs {n} ({d:e})",
-            q.face
-        );
+        // ulps of a unit vector's components; then the readback format's rounding of the
+        // stored component (`Readback::rounding`: none for `Rgba32Float`, 2^-11 of it, at most
+        // 2^-11, for `Rgba16Float`).
+        for (g, n) in c.truncate().to_array().into_iter().zip(n.to_array()) {
+            let bound = 4.0 * f32::EPSILON + rb.rounding(g);
+            assert!(
+                (g - n).abs() <= bound,
+                "face {face}: {c} vs {n} (bound {bound:e})"
+            );
+        }
         checked += 1;
     }
     assert!(checked > (w * w / 8) as usize, "{checked}");
     // The hardware path's library and inputs: `fs_hw`'s bits.
     let hw = RenderOptions {
         path: GpuPath::Hardware(TexelFormat::Rgba8Unorm),
+        target: rb.target(),
         ..RenderOptions::default()
     };
     let want = Renderer::new(ctx, &chain, &pos, hw.clone())
@@ -435,10 +454,17 @@ fn callers_fragment_shader_gets_the_library_and_the_normals() {
 }
 
 /// sRGB targets: the bytes of an `Rgba8UnormSrgb` / `Bgra8UnormSrgb` render (the frame decodes
-/// them; `to_rgba8` encodes them back exactly) are the sRGB encoding of the linear `f32` render
-/// within one 8-bit step (the device encodes to within 0.6 of a step, as Vulkan and D3D
-/// require of sRGB conversion, the CPU's `srgb_encode` to within 0.5: the codes differ by at
-/// most 1), alpha exactly; plain `Rgba8Unorm` renders round linearly, within one step too.
+/// them; `to_rgba8` encodes them back exactly) are the sRGB encoding of the linear render in
+/// the readback format within one 8-bit step, alpha exactly; plain `Rgba8Unorm` renders round
+/// linearly, within one step too. The device encodes the shader's value to within 0.6 of a
+/// step, as Vulkan and D3D require of sRGB conversion, the CPU's `srgb_encode` the stored
+/// linear value to within 0.5. An `Rgba32Float` value is the shader's; an `Rgba16Float` one
+/// is within 2^-11 of it, relative (`Readback::rounding`), which moves its sRGB encoding
+/// `1.055 v^(1/2.4) - 0.055` by at most `v s'(v) 2^-11 = 1.055 / 2.4 v^(1/2.4) 2^-11`, under
+/// 0.44 * 2^-11 * 255 = 0.055 of a step for v <= 1 (the linear segment below 0.0031308, 12.92
+/// v, moves less; the absolute 2^-25 near zero by 12.92 * 255 * 2^-25, nothing), and its
+/// linear code by 255 * 2^-11 = 0.125 of a step. So the codes differ by at most
+/// 0.6 + 0.5 + 0.125 < 2 steps: by at most 1.
 #[test]
 fn srgb_targets_hold_the_srgb_encoding_of_the_linear_render() {
     let test = "srgb_targets_hold_the_srgb_encoding_of_the_linear_render";
@@ -446,14 +472,15 @@ fn srgb_targets_hold_the_srgb_encoding_of_the_linear_render() {
         return;
     };
     let ctx = g.as_ref().unwrap();
-    if !f32_target_or_skip(ctx, test) {
-        return;
-    }
+    let rb = readback(ctx);
     let (pos, chain) = pyramid();
     let w = 64u32;
     let render = |format| {
         let o = RenderOptions {
-            target: RenderTarget::new(format).with_depth(wgpu::TextureFormat::Depth32Float),
+            target: RenderTarget {
+                color_format: format,
+                ..rb.target()
+            },
             ..RenderOptions::default()
         };
         Renderer::new(ctx, &chain, &pos, o)
@@ -461,7 +488,7 @@ fn srgb_targets_hold_the_srgb_encoding_of_the_linear_render() {
             .render_offscreen(w, w, tilted(), Color::ZERO)
             .unwrap()
     };
-    let linear = render(wgpu::TextureFormat::Rgba32Float);
+    let linear = render(rb.format);
     let unorm8 = |v: f32| (v.clamp(0.0, 1.0) * 255.0 + 0.5) as u8;
     let want_srgb: Vec<u8> = linear
         .pixels
@@ -509,7 +536,12 @@ fn srgb_targets_hold_the_srgb_encoding_of_the_linear_render() {
 /// The caller's fragment shader with a bind group of its own (a tint uniform at group
 /// `FIRST_USER_GROUP`): the renderer sets it in its draws, and a queue write to it shows in the
 /// next render. Tints of powers of two scale each channel exactly, so the frames are the
-/// built-in render's times the tint, bit for bit.
+/// built-in render's times the tint, bit for bit, where the readback format's rounding
+/// commutes with the scale: always in `Rgba32Float`, where both the built-in channel and its
+/// scaled value are normal numbers (`Readback::min_normal`) in `Rgba16Float`. Elsewhere (a
+/// channel within a few `f16` subnormal steps of 0) the frame is within both roundings
+/// (`Readback::rounding`) of it: `|got - t w| <= |got - t v| + t |v - w|` for the shader's
+/// unscaled value `v` and the built-in render's stored `w`.
 #[test]
 fn callers_fragment_shader_binds_its_own_groups() {
     let test = "callers_fragment_shader_binds_its_own_groups";
@@ -517,13 +549,15 @@ fn callers_fragment_shader_binds_its_own_groups() {
         return;
     };
     let ctx = g.as_ref().unwrap();
-    if !f32_target_or_skip(ctx, test) {
-        return;
-    }
+    let rb = readback(ctx);
     let (d, q) = (ctx.device(), ctx.queue());
     let (pos, chain) = pyramid();
     let w = 48u32;
-    let want = Renderer::new(ctx, &chain, &pos, RenderOptions::default())
+    let builtin = RenderOptions {
+        target: rb.target(),
+        ..RenderOptions::default()
+    };
+    let want = Renderer::new(ctx, &chain, &pos, builtin)
         .unwrap()
         .render_offscreen(w, w, tilted(), Color::ZERO)
         .unwrap();
@@ -560,6 +594,7 @@ fn callers_fragment_shader_binds_its_own_groups() {
     });
     let o = RenderOptions {
         fragment: Some(FragmentShader::new(wgsl, "fs").with_bind_group(layout, group)),
+        target: rb.target(),
         ..RenderOptions::default()
     };
     let r = Renderer::new(ctx, &chain, &pos, o).unwrap();
@@ -571,9 +606,24 @@ fn callers_fragment_shader_binds_its_own_groups() {
         let got = r.render_offscreen(w, w, tilted(), Color::ZERO).unwrap();
         let drawn = want.pixels.iter().filter(|c| c.w > 0.0).count();
         assert!(drawn > (w * w / 8) as usize, "{drawn}");
+        let mut inexact = 0;
         for (k, (a, b)) in got.pixels.iter().zip(&want.pixels).enumerate() {
-            assert_eq!(bits(*a), bits(*b * t), "tint {t}: pixel {k}");
+            let channels = a.to_array().into_iter().zip(b.to_array()).zip(t.to_array());
+            for (c, ((a, b), t)) in channels.enumerate() {
+                let normal = |x: f32| x.abs() > rb.min_normal();
+                if rb.exact() || (normal(b) && normal(b * t)) {
+                    assert_eq!(a.to_bits(), (b * t).to_bits(), "tint {t}: pixel {k}.{c}");
+                } else {
+                    let bound = rb.rounding(a) + t * rb.rounding(b);
+                    assert!(
+                        (a - b * t).abs() <= bound,
+                        "tint {t}: pixel {k}.{c}: {a} vs {b} * {t} (bound {bound:e})"
+                    );
+                    inexact += usize::from(b != 0.0);
+                }
+            }
         }
+        eprintln!("tint {t}: nonzero channels compared within the rounding: {inexact}");
     }
     // More groups than the device has are refused, typed.
     let many = (0..ctx.limits().max_bind_groups).fold(FragmentShader::new(wgsl, "fs"), |f, _| {

@@ -10,7 +10,7 @@ use meshcolors::{MeshColors, MipChain, Query, Resolution, Topology};
 use meshcolors_cpu::TextureUnitConfig;
 use meshcolors_test_support::cases::render::{self, SceneRenderer};
 use meshcolors_test_support::cases::{DeviceFacts, SamplerBackend};
-use meshcolors_wgpu::{GpuContext, HardwareOptions, HeadlessOptions};
+use meshcolors_wgpu::{GpuContext, HardwareOptions, HeadlessOptions, RenderTarget};
 
 static GPU: OnceLock<Mutex<Result<GpuContext, String>>> = OnceLock::new();
 
@@ -201,6 +201,69 @@ pub(crate) fn no_f32_target(ctx: &GpuContext) -> Option<String> {
     let usages = ctx.format_features(target).allowed_usages;
     (!usages.contains(wgpu::TextureUsages::RENDER_ATTACHMENT))
         .then(|| format!("{target:?} is not a render target on {}", ctx.describe()))
+}
+
+/// The color format the renderer tests render into and read back on a device: `Rgba32Float`
+/// where it is a render target (every `f32` a fragment shader writes is stored as is), else
+/// `Rgba16Float` (wgpu's GL backend on llvmpipe), a render target on every WebGPU device, as
+/// the CLI falls back (cli/src/render.rs). Both sides of a comparison render into the same
+/// format, so a bit-equality of `f32` renders is one of the same renders rounded to `f16`;
+/// [`Readback::rounding`] bounds what the rounding moves where a comparison crosses formats
+/// or has a tolerance.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) struct Readback {
+    pub(crate) format: wgpu::TextureFormat,
+}
+
+/// [`Readback`] for `ctx`.
+pub(crate) fn readback(ctx: &GpuContext) -> Readback {
+    let format = match no_f32_target(ctx) {
+        None => wgpu::TextureFormat::Rgba32Float,
+        Some(_) => wgpu::TextureFormat::Rgba16Float,
+    };
+    eprintln!("readback format {format:?}");
+    Readback { format }
+}
+
+impl Readback {
+    /// [`RenderTarget::default`] (depth `Depth32Float`, one sample, no blending) in this format.
+    pub(crate) fn target(&self) -> RenderTarget {
+        RenderTarget {
+            color_format: self.format,
+            ..RenderTarget::default()
+        }
+    }
+
+    /// Whether the format stores every `f32` exactly (`Rgba32Float`).
+    pub(crate) fn exact(&self) -> bool {
+        self.format == wgpu::TextureFormat::Rgba32Float
+    }
+
+    /// The smallest positive normal number of the format: above it (and below its largest
+    /// finite value, far above the renders' colors) the format's grid in each binade is the
+    /// grid of any other binade scaled by a power of two, so rounding to the format commutes
+    /// with a power-of-two scale; below it the step is fixed (`f16`: 2^-24).
+    pub(crate) fn min_normal(&self) -> f32 {
+        if self.exact() {
+            f32::MIN_POSITIVE
+        } else {
+            2f32.powi(-14)
+        }
+    }
+
+    /// A bound on `|v - stored|` for the `f32` value `v` a fragment shader wrote where the
+    /// target holds `stored`: 0 for `Rgba32Float`. For `Rgba16Float` (11 significant bits,
+    /// rounded to nearest): `v` is within half a step of `stored`, the step at a normal
+    /// `stored` being at most 2^-10 |stored| (`stored = m 2^(e-10)` with `m >= 2^10`; at a power
+    /// of two the step below is half the one above), so at most 2^-11 |stored|; at a subnormal
+    /// one or zero, half the fixed step 2^-24: 2^-25.
+    pub(crate) fn rounding(&self, stored: f32) -> f32 {
+        if self.exact() {
+            0.0
+        } else {
+            (2f32.powi(-11) * stored.abs()).max(2f32.powi(-25))
+        }
+    }
 }
 
 /// `true` when `ctx` renders `Rgba32Float` targets; else logs `test` as skipped with the
