@@ -1,6 +1,6 @@
 //! What a renderer draws, the same for every GPU backend: the views (cameras) and instances of
-//! a frame, and the vertex streams of the built-in vertex stages (`vs_exact`, `vs_hw` in
-//! [`crate::shaders`]) for the color mesh or for a render mesh drawn with its colors.
+//! a frame, and the vertex streams of the built-in vertex stage (`mc_vs_exact`, `mc_vs_hardware` of
+//! [`crate::shaders::RENDER_VERTEX`]) for the color mesh or for a render mesh drawn with its colors.
 
 use alloc::vec::Vec;
 
@@ -58,7 +58,7 @@ impl Instance {
     }
 }
 
-/// The exact path's vertex (`vs_exact` / `mc_vs_exact`, slot 0): a corner's position, its
+/// The exact path's vertex (`mc_vs_exact`, slot 0): a corner's position, its
 /// color barycentrics and its color face.
 #[repr(C)]
 #[derive(Debug, Clone, Copy, PartialEq, Pod, Zeroable)]
@@ -71,7 +71,7 @@ pub struct ExactVertex {
     pub face: u32,
 }
 
-/// The hardware path's vertex (`vs_hw` / `mc_vs_hardware`, slot 0): a corner's position, the
+/// The hardware path's vertex (`mc_vs_hardware`, slot 0): a corner's position, the
 /// layout's 4D coordinate there and its color face.
 #[repr(C)]
 #[derive(Debug, Clone, Copy, PartialEq, Pod, Zeroable)]
@@ -180,7 +180,7 @@ mod tests {
     use super::*;
     use core::mem::{offset_of, size_of};
 
-    /// The vertex stages read these byte offsets (`@location(0..2)` of `vs_exact` / `vs_hw`,
+    /// The vertex stages read these byte offsets (`@location(0..2)` of `mc_vs_exact` / `mc_vs_hardware`,
     /// the backends' vertex-buffer layouts).
     #[test]
     fn vertices_have_the_layout_of_the_vertex_stage() {

@@ -117,14 +117,22 @@ fn shared_shaders_translate_and_validate() {
             "cs_sample_exact",
             Stage::Compute,
         ),
-        (meshcolors_gpu::shaders::EXACT, "vs_exact", Stage::Vertex),
+        (
+            meshcolors_gpu::shaders::RENDER_VERTEX,
+            "mc_vs_exact",
+            Stage::Vertex,
+        ),
         (meshcolors_gpu::shaders::EXACT, "fs_exact", Stage::Fragment),
         (
             meshcolors_gpu::shaders::HARDWARE,
             "cs_sample_hw",
             Stage::Compute,
         ),
-        (meshcolors_gpu::shaders::HARDWARE, "vs_hw", Stage::Vertex),
+        (
+            meshcolors_gpu::shaders::RENDER_VERTEX,
+            "mc_vs_hardware",
+            Stage::Vertex,
+        ),
         (meshcolors_gpu::shaders::HARDWARE, "fs_hw", Stage::Fragment),
     ];
     let spirv_val = std::process::Command::new("spirv-val")

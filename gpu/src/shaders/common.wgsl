@@ -10,10 +10,6 @@ struct Query {
     lod: f32,
 }
 
-struct Camera {
-    view_proj: mat4x4<f32>,
-}
-
 fn clamp0(v: f32) -> f32 {
     // `if v > 0 { v } else { 0 }`, not max(): max(-0, 0) may give -0.
     return select(0.0, v, v > 0.0);

@@ -18,14 +18,11 @@
 //   binding 2  params   uniform               Params                all entry points
 //   binding 3  queries  storage, read         array<Query>          cs_sample_exact only
 //   binding 4  out      storage, read_write   array<vec4<f32>>      cs_sample_exact only
-//   binding 5  camera   uniform               Camera                vs_exact only
 //
 // # Entry points
 //   cs_sample_exact  compute, workgroup_size(64): out[n] = filter(queries[n]) for n < count.
-//   vs_exact         vertex: non-indexed, 3 vertices per face; location 0 position (vec3<f32>),
-//                    location 1 barycentrics (vec3<f32>: (1,0,0), (0,1,0), (0,0,1)),
-//                    location 2 face id (u32, flat).
-//   fs_exact         fragment: lod from the screen derivatives of (b1, b2) times R, as
+//   fs_exact         fragment (its input `VsOut` is what `RENDER_VERTEX`'s `mc_vs_exact`
+//                    writes: location 0 barycentrics, location 1 face, flat): lod from the screen derivatives of (b1, b2) times R, as
 //                    `filter::lod_from_footprint`, then the same filter; writes location 0.
 //   fs_exact_query   fragment: the query fs_exact filters, (b0, b1, b2, lod), to location 0.
 //   fs_exact_face    fragment: the face as f32 (exact below 2^24), to location 0.
@@ -240,25 +237,10 @@ fn cs_sample_exact(@builtin(global_invocation_id) gid: vec3<u32>) {
 
 // ---- render ----
 
-@group(0) @binding(5) var<uniform> camera: Camera;
-
 struct VsOut {
     @builtin(position) clip: vec4<f32>,
     @location(0) bary: vec3<f32>,
     @location(1) @interpolate(flat) face: u32,
-}
-
-@vertex
-fn vs_exact(
-    @location(0) position: vec3<f32>,
-    @location(1) bary: vec3<f32>,
-    @location(2) face: u32,
-) -> VsOut {
-    var o: VsOut;
-    o.clip = camera.view_proj * vec4<f32>(position, 1.0);
-    o.bary = bary;
-    o.face = face;
-    return o;
 }
 
 // The level of detail of a fragment, `filter::lod_from_footprint` of the 2x2-quad derivatives.

@@ -28,14 +28,11 @@
 //   binding 3  params    uniform HwParams
 //   binding 4  queries   storage, read        array<Query>        cs_sample_hw only
 //   binding 5  out       storage, read_write  array<vec4<f32>>    cs_sample_hw only
-//   binding 6  camera    uniform Camera                           vs_hw only
 //
 // # Entry points
 //   cs_sample_hw  compute, workgroup_size(64).
-//   vs_hw         vertex: location 0 position (vec3<f32>), location 1 the corner's 4D coordinate
-//                 (u0.xy, delta.xy: vec4<f32>, `TextureLayout::corner_coords`), location 2 face id
-//                 (u32, flat). Non-indexed, 3 vertices per face.
-//   fs_hw         fragment: lod from the screen derivatives of u0 (texels of level 0 per level
+//   fs_hw         fragment (its input `VsOut` is what `RENDER_VERTEX`'s `mc_vs_hardware`
+//                 writes: location 0 the 4D coordinate, location 1 face, flat): lod from the screen derivatives of u0 (texels of level 0 per level
 //                 step; |d u0| = |d(b1, b2)| because the axes are perpendicular unit steps) times R,
 //                 as `filter::lod_from_footprint`; level l read at 2^l u0 + delta + offset.
 //
@@ -201,25 +198,10 @@ fn cs_sample_hw(@builtin(global_invocation_id) gid: vec3<u32>) {
     out[n] = sample_bary(q.face, vec3<f32>(q.b0, q.b1, q.b2), q.lod, params.mode);
 }
 
-@group(0) @binding(6) var<uniform> camera: Camera;
-
 struct VsOut {
     @builtin(position) clip: vec4<f32>,
     @location(0) coord: vec4<f32>,
     @location(1) @interpolate(flat) face: u32,
-}
-
-@vertex
-fn vs_hw(
-    @location(0) position: vec3<f32>,
-    @location(1) coord: vec4<f32>,
-    @location(2) face: u32,
-) -> VsOut {
-    var o: VsOut;
-    o.clip = camera.view_proj * vec4<f32>(position, 1.0);
-    o.coord = coord;
-    o.face = face;
-    return o;
 }
 
 @fragment

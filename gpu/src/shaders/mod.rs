@@ -1,9 +1,10 @@
 //! WGSL sources of the GPU backends, shared so that every backend runs the same shader text
 //! (the wgpu backend compiles it directly; the Vulkan backend translates it to SPIR-V with naga).
 //!
-//! Each file opens with its bindings and entry points; `common.wgsl` (the `Query` and `Camera`
-//! structs, `clamp0`, `select_levels`) is prepended to the exact and hardware shaders. Only plain WGSL is used: storage
-//! buffers, uniforms, textures and samplers, no extensions and no override constants.
+//! Each file opens with its bindings and entry points; `common.wgsl` (the `Query` struct,
+//! `clamp0`, `select_levels`) is prepended to the exact and hardware shaders, whose renders
+//! take their vertex stage from [`RENDER_VERTEX`]. Only plain WGSL is used: storage buffers,
+//! uniforms, textures and samplers, no extensions and no override constants.
 
 mod library;
 
@@ -14,15 +15,16 @@ pub use library::{
 };
 
 /// Exact filtering (the software path): the dense per-face per-level lattice in storage
-/// buffers; entry points `cs_sample_exact` (compute, a batch of [`meshcolors::Query`]s), `vs_exact`
-/// and `fs_exact` (rendering; `fs_exact_query` and `fs_exact_face` write the query it filters,
-/// for checking a render's rasterization apart from its sampling). A port of
+/// buffers; entry points `cs_sample_exact` (compute, a batch of [`meshcolors::Query`]s) and
+/// `fs_exact` (rendering, after [`RENDER_VERTEX`]'s `mc_vs_exact`; `fs_exact_query` and
+/// `fs_exact_face` write the query it filters, for checking a render's rasterization apart
+/// from its sampling). A port of
 /// [`meshcolors::filter::sample`].
 pub const EXACT: &str = concat!(include_str!("common.wgsl"), include_str!("exact.wgsl"));
 
 /// Hardware filtering (the hardware path): the 2D texture layout of [`meshcolors::layout`] in a 2D
-/// array texture; entry points `cs_sample_hw` (compute), `vs_hw` and `fs_hw` (rendering;
-/// `fs_hw_aniso` for hardware anisotropic filtering;
+/// array texture; entry points `cs_sample_hw` (compute) and `fs_hw` (rendering, after
+/// [`RENDER_VERTEX`]'s `mc_vs_hardware`; `fs_hw_aniso` for hardware anisotropic filtering;
 /// `fs_hw_query` and `fs_hw_face` write the [`meshcolors::layout::CoordQuery`] it filters). Its
 /// filter functions are also [`hardware_library`], for a caller's own shaders.
 pub const HARDWARE: &str = concat!(include_str!("common.wgsl"), include_str!("hardware.wgsl"));
@@ -77,8 +79,7 @@ fn single_page(text: &str) -> alloc::string::String {
 ///   `MC_FRAGMENT_INPUTS_BEGIN` / `_END` markers: the clip position, location 0 the
 ///   interpolated barycentrics or 4D coordinate, 1 the face (flat), 2 the world normal,
 ///   3 the world position. Locations 0 and 1 are those of the built-in fragment entries.
-/// - With the identity model the clip position is `view_proj * p` bit for bit, that of
-///   [`EXACT`]'s `vs_exact` and [`HARDWARE`]'s `vs_hw`.
+/// - With the identity model the clip position is `view_proj * p` bit for bit.
 pub const RENDER_VERTEX: &str = include_str!("render_vertex.wgsl");
 
 /// Benchmark baseline: a plain mipmapped 2D texture sampled by the same kind of compute

@@ -27,8 +27,8 @@
 //
 // # Exactness
 // The clip position is `view_proj * (model * p)`: with the identity model `model * p` is `p`
-// bit for bit (products by 1 and 0, sums with 0), so the clip position is the one of the
-// built-in shaders' `camera.view_proj * p`, and so are every fragment's interpolants.
+// bit for bit (products by 1 and 0, sums with 0), so the clip position is `view_proj * p`, on
+// both backends, and so are every fragment's interpolants.
 
 struct McView {
     view_proj: mat4x4<f32>,
