@@ -424,22 +424,7 @@ pub fn check_buffer_size(
     size: u64,
     storage: bool,
 ) -> Result<(), Error> {
-    if size > limits.max_buffer_size {
-        return Err(Error::TooLarge {
-            what,
-            size,
-            limit: limits.max_buffer_size,
-        });
-    }
-    let binding = limits.max_storage_buffer_binding_size;
-    if storage && size > binding {
-        return Err(Error::TooLarge {
-            what,
-            size,
-            limit: binding,
-        });
-    }
-    Ok(())
+    crate::device::device_limits(limits).check_buffer(what, size, storage)
 }
 
 /// [`GpuContext::check_texture`] against explicit `limits`.

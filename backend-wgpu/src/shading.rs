@@ -22,10 +22,10 @@ use meshcolors::{Error, Filter, MipChain};
 use meshcolors_gpu::shaders::{
     EXACT_COLORS_BINDING, EXACT_FACES_BINDING, EXACT_PARAMS_BINDING, exact_library,
 };
-use meshcolors_gpu::{COLOR_BYTES, DenseLattice, ExactParams, dense_len};
+use meshcolors_gpu::{DenseLattice, ExactParams};
 
-use crate::check_buffer_size;
 use crate::context::{buffer_with_data, error_scoped};
+use crate::device::device_limits;
 use crate::software::buffer_entry;
 
 /// How to build an [`ExactShading`] or a [`crate::HardwareShading`].
@@ -147,12 +147,8 @@ impl ExactShading {
                 options.group, limits.max_bind_groups
             )));
         }
-        let colors = dense_len(chain, options.mips) * COLOR_BYTES;
-        check_buffer_size(&limits, "dense mesh-color buffer (bytes)", colors, true)?;
         let face_count = chain.topology().face_count();
-        let faces = u64::from(face_count) * COLOR_BYTES;
-        check_buffer_size(&limits, "face table (bytes)", faces, true)?;
-        let lattice = DenseLattice::build(chain, options.mips)?;
+        let lattice = DenseLattice::build_within(chain, options.mips, &device_limits(&limits))?;
         let params = ExactParams::new(0, options.filter, face_count, options.mips);
         let buffer =
             |label, data: &[u8], usage| buffer_with_data(device, queue, label, data, usage);

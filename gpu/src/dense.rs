@@ -34,13 +34,33 @@ pub struct DenseLattice {
 }
 
 impl DenseLattice {
+    /// [`DenseLattice::build`] after checking the two buffers' sizes against a device's
+    /// `limits` (each bound whole as a storage buffer), before building anything: what every
+    /// GPU upload of the exact path does.
+    ///
+    /// Errors: [`Error::TooLarge`] naming the buffer over a limit, and those of
+    /// [`DenseLattice::build`].
+    pub fn build_within(
+        chain: &MipChain,
+        mips: bool,
+        limits: &crate::device::DeviceLimits,
+    ) -> Result<Self, Error> {
+        let color_bytes = dense_len(chain, mips).saturating_mul(COLOR_BYTES);
+        limits.check_buffer("dense mesh-color buffer (bytes)", color_bytes, true)?;
+        let face_bytes = u64::from(chain.topology().face_count()) * COLOR_BYTES;
+        limits.check_buffer("face table (bytes)", face_bytes, true)?;
+        // Indices are u32 in the shader; the binding limit (at most 4 GiB) keeps n * 16 in
+        // range, but a device could report a larger one: `build` refuses more than u32::MAX.
+        DenseLattice::build(chain, mips)
+    }
+
     /// Builds the dense layout of `chain`: all levels when `mips`, else each face's finest.
     ///
     /// Errors: [`Error::TooLarge`] when the colors do not fit the shader's `u32` indices, or
     /// their bytes (16 per color and per face) exceed the topology's
     /// [`Limits`](meshcolors::Limits), both checked before allocating; [`Error::Backend`] when the
-    /// allocator refuses memory under the limit. Check [`dense_len`] against the device's
-    /// limits before calling this.
+    /// allocator refuses memory under the limit. A GPU upload calls
+    /// [`DenseLattice::build_within`], which checks the device's limits first.
     pub fn build(chain: &MipChain, mips: bool) -> Result<Self, Error> {
         let n = dense_len(chain, mips);
         if n > u64::from(u32::MAX) {

@@ -53,15 +53,7 @@ impl<D: GpuDevice> ExactData<D> {
     /// Errors: [`Error::TooLarge`] over a buffer limit (or [`DenseLattice::build`]'s),
     /// [`Error::Backend`] for device failures.
     pub async fn upload(device: &D, chain: &MipChain, mips: bool) -> Result<Self, Error> {
-        let limits = device.limits();
-        let n = dense_len(chain, mips);
-        let color_bytes = n.saturating_mul(COLOR_BYTES);
-        limits.check_buffer("dense mesh-color buffer (bytes)", color_bytes, true)?;
-        let face_bytes = u64::from(chain.topology().face_count()) * COLOR_BYTES;
-        limits.check_buffer("face table (bytes)", face_bytes, true)?;
-        // Indices are u32 in the shader; the binding limit (at most 4 GiB) keeps n * 16 in
-        // range, but a device could report a larger one: `build` refuses more than u32::MAX.
-        let lattice = DenseLattice::build(chain, mips)?;
+        let lattice = DenseLattice::build_within(chain, mips, &device.limits())?;
         let colors = device
             .buffer_with_data(
                 "meshcolors dense colors",
