@@ -23,20 +23,15 @@ pub(crate) fn read<T>(p: *const T) {
 }
 
 /// Asks for the cache line holding `p` to be brought into L2 (and the last level), not L1:
-/// `prefetcht1` on `x86_64`, nothing elsewhere. A core keeps many more L2 requests in flight
+/// `prefetcht1` (`x86_64`). A core keeps many more L2 requests in flight
 /// than L1 fill buffers (measured here: one random line every 9.2 ns with `prefetcht1` far
 /// enough ahead, against 13 ns with `prefetcht0`), and a load that then hits L2 waits about
 /// 15 cycles, which the out-of-order core hides. `p` need not be valid, as for [`read`].
+/// Only the AVX2 kernel uses it, so it exists on `x86_64` only.
+#[cfg(target_arch = "x86_64")]
 #[inline(always)]
 pub(crate) fn read_l2<T>(p: *const T) {
-    #[cfg(target_arch = "x86_64")]
-    {
-        use core::arch::x86_64::{_MM_HINT_T1, _mm_prefetch};
-        // SAFETY: as for `read`: a hint that never faults.
-        unsafe { _mm_prefetch::<_MM_HINT_T1>(p.cast::<i8>()) }
-    }
-    #[cfg(not(target_arch = "x86_64"))]
-    {
-        let _ = p;
-    }
+    use core::arch::x86_64::{_MM_HINT_T1, _mm_prefetch};
+    // SAFETY: as for `read`: a hint that never faults.
+    unsafe { _mm_prefetch::<_MM_HINT_T1>(p.cast::<i8>()) }
 }

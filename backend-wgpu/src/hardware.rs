@@ -138,6 +138,49 @@ pub(crate) struct HwRequest {
 }
 
 impl HwData {
+    /// The bind group layout and bind group of the hardware library's bindings (frames,
+    /// atlas, sampler, `params`), visible to `visibility`: what the renderer's group 0 and
+    /// [`crate::HardwareShading`] bind.
+    pub(crate) fn bind_group(
+        &self,
+        device: &wgpu::Device,
+        label: &str,
+        visibility: wgpu::ShaderStages,
+        params: &wgpu::Buffer,
+    ) -> (wgpu::BindGroupLayout, wgpu::BindGroup) {
+        use meshcolors_gpu::shaders::{
+            HARDWARE_ATLAS_BINDING, HARDWARE_FRAMES_BINDING, HARDWARE_PARAMS_BINDING,
+            HARDWARE_SAMPLER_BINDING,
+        };
+        let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some(label),
+            entries: &layout_entries(visibility, self.single_page),
+        });
+        let group = device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some(label),
+            layout: &layout,
+            entries: &[
+                wgpu::BindGroupEntry {
+                    binding: HARDWARE_FRAMES_BINDING,
+                    resource: self.frames.as_entire_binding(),
+                },
+                wgpu::BindGroupEntry {
+                    binding: HARDWARE_ATLAS_BINDING,
+                    resource: wgpu::BindingResource::TextureView(&self.view),
+                },
+                wgpu::BindGroupEntry {
+                    binding: HARDWARE_SAMPLER_BINDING,
+                    resource: wgpu::BindingResource::Sampler(&self.sampler),
+                },
+                wgpu::BindGroupEntry {
+                    binding: HARDWARE_PARAMS_BINDING,
+                    resource: params.as_entire_binding(),
+                },
+            ],
+        });
+        (layout, group)
+    }
+
     /// Lays `chain` out and uploads it to `device` through `queue`, inside error scopes of its
     /// own (installs nothing on the device). Filterability is the caller's to check.
     pub(crate) async fn upload(

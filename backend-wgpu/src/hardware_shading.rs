@@ -14,10 +14,7 @@
 use meshcolors::layout::TextureLayout;
 use meshcolors::{Error, MipChain, TexelFormat};
 use meshcolors_gpu::HardwareOptions;
-use meshcolors_gpu::shaders::{
-    HARDWARE_ATLAS_BINDING, HARDWARE_FRAMES_BINDING, HARDWARE_PARAMS_BINDING,
-    HARDWARE_SAMPLER_BINDING, hardware_library,
-};
+use meshcolors_gpu::shaders::hardware_library;
 
 use crate::ShadingOptions;
 use crate::context::{buffer_with_data, error_scoped};
@@ -120,32 +117,12 @@ impl HardwareShading {
                     bytemuck::bytes_of(&params),
                     wgpu::BufferUsages::UNIFORM,
                 );
-                let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
-                    label: Some("meshcolors hardware shading"),
-                    entries: &layout_entries(options.visibility, data.single_page),
-                });
-                let bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
-                    label: Some("meshcolors hardware shading"),
-                    layout: &layout,
-                    entries: &[
-                        wgpu::BindGroupEntry {
-                            binding: HARDWARE_FRAMES_BINDING,
-                            resource: data.frames.as_entire_binding(),
-                        },
-                        wgpu::BindGroupEntry {
-                            binding: HARDWARE_ATLAS_BINDING,
-                            resource: wgpu::BindingResource::TextureView(&data.view),
-                        },
-                        wgpu::BindGroupEntry {
-                            binding: HARDWARE_SAMPLER_BINDING,
-                            resource: wgpu::BindingResource::Sampler(&data.sampler),
-                        },
-                        wgpu::BindGroupEntry {
-                            binding: HARDWARE_PARAMS_BINDING,
-                            resource: params.as_entire_binding(),
-                        },
-                    ],
-                });
+                let (layout, bind_group) = data.bind_group(
+                    device,
+                    "meshcolors hardware shading",
+                    options.visibility,
+                    &params,
+                );
                 (layout, bind_group, params)
             })
             .await?;

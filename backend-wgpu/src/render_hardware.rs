@@ -8,7 +8,7 @@ use meshcolors::{Error, MipChain, TexelFormat};
 
 use crate::RenderOptions;
 use crate::context::buffer_with_data;
-use crate::hardware::{HwData, HwRequest, layout_entries, sampler_mode, shader_source};
+use crate::hardware::{HwData, HwRequest, sampler_mode, shader_source};
 
 /// The hardware path's render resources.
 #[derive(Debug)]
@@ -67,36 +67,12 @@ impl HardwareScene {
                 label: Some("meshcolors hardware"),
                 source: wgpu::ShaderSource::Wgsl(shader_source(single_page)),
             });
-            let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
-                label: Some("meshcolors hardware render"),
-                entries: &layout_entries(wgpu::ShaderStages::FRAGMENT, single_page),
-            });
-            use meshcolors_gpu::shaders::{
-                HARDWARE_ATLAS_BINDING, HARDWARE_FRAMES_BINDING, HARDWARE_PARAMS_BINDING,
-                HARDWARE_SAMPLER_BINDING,
-            };
-            let bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
-                label: Some("meshcolors hardware render"),
-                layout: &layout,
-                entries: &[
-                    wgpu::BindGroupEntry {
-                        binding: HARDWARE_FRAMES_BINDING,
-                        resource: data.frames.as_entire_binding(),
-                    },
-                    wgpu::BindGroupEntry {
-                        binding: HARDWARE_ATLAS_BINDING,
-                        resource: wgpu::BindingResource::TextureView(&data.view),
-                    },
-                    wgpu::BindGroupEntry {
-                        binding: HARDWARE_SAMPLER_BINDING,
-                        resource: wgpu::BindingResource::Sampler(&data.sampler),
-                    },
-                    wgpu::BindGroupEntry {
-                        binding: HARDWARE_PARAMS_BINDING,
-                        resource: params.as_entire_binding(),
-                    },
-                ],
-            });
+            let (layout, bind_group) = data.bind_group(
+                device,
+                "meshcolors hardware render",
+                wgpu::ShaderStages::FRAGMENT,
+                &params,
+            );
             (bind_group, module, layout, params)
         };
         Ok(HardwareScene {
