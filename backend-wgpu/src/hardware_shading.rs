@@ -44,9 +44,10 @@ pub struct HardwareShading {
 }
 
 impl HardwareShading {
-    /// The bind group layout entries of the library: frames, atlas, sampler, params at
-    /// [`HARDWARE_FRAMES_BINDING`], [`HARDWARE_ATLAS_BINDING`], [`HARDWARE_SAMPLER_BINDING`],
-    /// [`HARDWARE_PARAMS_BINDING`], read by `visibility`; the atlas a 2D view for a
+    /// The bind group layout entries of the library: frames, atlas, sampler, params at the
+    /// bindings [`meshcolors_gpu::shaders`] names (`HARDWARE_FRAMES_BINDING`,
+    /// `HARDWARE_ATLAS_BINDING`, `HARDWARE_SAMPLER_BINDING`, `HARDWARE_PARAMS_BINDING`), read
+    /// by `visibility`; the atlas a 2D view for a
     /// `single_page` layout, else a 2D array.
     pub fn layout_entries(
         visibility: wgpu::ShaderStages,
