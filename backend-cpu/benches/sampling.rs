@@ -624,8 +624,12 @@ fn median(mut v: Vec<f64>) -> f64 {
     v[v.len() / 2]
 }
 
-const BURST: usize = 1 << 18;
-const ROUNDS: usize = 21;
+/// Queries a paired round filters: the whole stream, as criterion's runs do. Shorter bursts
+/// repeat their first queries round after round, so that their lines are still cached from
+/// the round before (measured here with 2^18: two threads 1.51-1.65x one on linear and
+/// trilinear, against 1.85-1.97x in criterion's runs of the whole stream).
+const BURST: usize = QUERIES;
+const ROUNDS: usize = 9;
 
 /// Nanoseconds per query of one burst.
 fn time(f: &mut dyn FnMut(&mut [Vec4]), out: &mut [Vec4]) -> f64 {

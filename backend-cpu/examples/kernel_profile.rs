@@ -11,7 +11,11 @@
 //!   `trilin` (trilinear against linear with each kernel, alternated, at the random lods of
 //!   `FILTER` `linear` or `trilinear`), `threads` (the pipelined and sorted kernels on one
 //!   thread and on a pool of two, alternated, in wall-clock time, with the cores the pool
-//!   got), or `none` (builds everything, filters nothing: the baseline a profile subtracts);
+//!   got), `floor` (the memory floor of the stream: each query's distinct lattice lines,
+//!   from `CpuSampler::read_offsets`, loaded in stream order with prefetches and no
+//!   arithmetic, alternated with the pipelined and grouped kernels; with `trilinear`, linear
+//!   too, so that the floors' ratio bounds trilinear over linear), or `none` (builds
+//!   everything, filters nothing: the baseline a profile subtracts);
 //! - `FACES` (default 20 000) faces at `R = 32` on a grid, as in the bench (128 faces, a 1.5
 //!   MiB lattice, fit L2: the kernel's arithmetic alone); `QUERIES` (default 2^20) queries of
 //!   Ptex's stream; `REPS` (default 5) batches, the median printed;
@@ -177,15 +181,13 @@ fn chase(bytes: usize, chains: usize) {
     );
 }
 
-/// Random lines of a `bytes` buffer read through a software prefetch `ahead` lines before
-/// each load (`hint`: 0 for `prefetcht0`, 1 for `prefetcht1`, 2 for `prefetcht2`, 3 for
-/// `prefetchnta`): the most lines a second one core fetches when the addresses are known
-/// early, as the pipelined kernel's are.
-fn prefetched(bytes: usize, ahead: usize, hint: usize, buddy: bool) {
-    let lines = bytes / 64;
-    let mut buf: Vec<Vec4> = Vec::with_capacity(lines * 4);
+/// `len` colors (all ones) in an allocation advised for huge pages, as the sampler's lattice
+/// is.
+fn huge_colors(len: usize) -> Vec<Vec4> {
+    let mut buf: Vec<Vec4> = Vec::with_capacity(len);
     #[cfg(target_os = "linux")]
     {
+        let bytes = len * size_of::<Vec4>();
         let start = (buf.as_ptr() as usize).next_multiple_of(2 << 20);
         let end = (buf.as_ptr() as usize + bytes) / (2 << 20) * (2 << 20);
         if end > start {
@@ -193,7 +195,17 @@ fn prefetched(bytes: usize, ahead: usize, hint: usize, buddy: bool) {
             unsafe { libc::madvise(start as *mut libc::c_void, end - start, libc::MADV_HUGEPAGE) };
         }
     }
-    buf.resize(lines * 4, Vec4::ONE);
+    buf.resize(len, Vec4::ONE);
+    buf
+}
+
+/// Random lines of a `bytes` buffer read through a software prefetch `ahead` lines before
+/// each load (`hint`: 0 for `prefetcht0`, 1 for `prefetcht1`, 2 for `prefetcht2`, 3 for
+/// `prefetchnta`): the most lines a second one core fetches when the addresses are known
+/// early, as the pipelined kernel's are.
+fn prefetched(bytes: usize, ahead: usize, hint: usize, buddy: bool) {
+    let lines = bytes / 64;
+    let buf = huge_colors(lines * 4);
     let mut rng = Rng(9);
     let n = 1 << 22;
     let idx: Vec<u32> = (0..n)
@@ -236,6 +248,126 @@ fn prefetched(bytes: usize, ahead: usize, hint: usize, buddy: bool) {
     );
 }
 
+/// The memory floor of `qs`: each query's distinct cache lines (from
+/// [`CpuSampler::read_offsets`]) loaded in stream order from a buffer laid out as the lattice
+/// (same size, same offsets, huge pages advised), every line prefetched into L2 a number of
+/// queries before it is loaded (each of [`FLOOR_AHEAD`]; the fastest is the floor), and
+/// nothing computed but a sum. What the pipelined kernel would take if its arithmetic cost
+/// nothing; alternated, round by round, with the kernels on the same queries. With `Trilinear`, linear runs on the same queries too: the ratio of
+/// their floors bounds the ratio of their times for any kernel that reads these lines.
+fn floor(sampler: &mut CpuSampler, filter: Filter, qs: &[Query], out: &mut [Vec4], reps: usize) {
+    let filters: &[Filter] = if filter == Filter::Trilinear {
+        &[Filter::Trilinear, Filter::Linear]
+    } else {
+        &[filter]
+    };
+    let buf = huge_colors((sampler.lattice_bytes() as usize).div_ceil(size_of::<Vec4>()));
+    // Per filter: the first color of each distinct line, query by query, and where each
+    // query's lines end.
+    let traces: Vec<(Vec<u32>, Vec<usize>)> = filters
+        .iter()
+        .map(|&f| {
+            let (mut lines, mut ends, mut pages) = (Vec::new(), Vec::new(), 0);
+            for q in qs {
+                let off = sampler.read_offsets(f, q).expect("valid query");
+                let distinct = |shift: u32| {
+                    let mut v: Vec<u64> = off.iter().map(|o| o >> shift).collect();
+                    v.sort_unstable();
+                    v.dedup();
+                    v
+                };
+                lines.extend(distinct(6).iter().map(|&l| (l * 4) as u32));
+                pages += distinct(12).len();
+                ends.push(lines.len());
+            }
+            println!(
+                "{f:?}: {:.3} distinct lines and {:.3} distinct 4 KiB pages a query",
+                lines.len() as f64 / qs.len() as f64,
+                pages as f64 / qs.len() as f64
+            );
+            (lines, ends)
+        })
+        .collect();
+    let replay = |(lines, ends): &(Vec<u32>, Vec<usize>), ahead: usize| -> f64 {
+        let t = cpu_time();
+        // Four sums, so that the adds are no chain to wait on.
+        let mut acc = [Vec4::ZERO; 4];
+        let mut start = 0;
+        for n in 0..ends.len() {
+            #[cfg(target_arch = "x86_64")]
+            if n + ahead < ends.len() {
+                use core::arch::x86_64::*;
+                for &l in &lines[ends[n + ahead - 1]..ends[n + ahead]] {
+                    let p = buf.as_ptr().wrapping_add(l as usize).cast::<i8>();
+                    // SAFETY: prefetches never fault.
+                    unsafe { _mm_prefetch::<_MM_HINT_T1>(p) };
+                }
+            }
+            for (k, &l) in lines[start..ends[n]].iter().enumerate() {
+                acc[k & 3] += buf[l as usize];
+            }
+            start = ends[n];
+        }
+        black_box(acc);
+        (cpu_time() - t) * 1e9 / ends.len() as f64
+    };
+    let mut kernel = |k: Kernel, f: Filter, out: &mut [Vec4]| {
+        sampler.set_kernel(k);
+        let t = cpu_time();
+        sampler.sample(f, qs, out).expect("valid batch");
+        black_box(&mut *out);
+        (cpu_time() - t) * 1e9 / qs.len() as f64
+    };
+    // Per filter: pipelined, grouped, then a replay for each distance.
+    const RUNS: usize = 2 + FLOOR_AHEAD.len();
+    let mut times = vec![[const { Vec::new() }; RUNS]; filters.len()];
+    for _ in 0..reps {
+        for (n, &f) in filters.iter().enumerate() {
+            times[n][0].push(kernel(Kernel::Pipelined, f, out));
+            times[n][1].push(kernel(Kernel::Grouped, f, out));
+            for (k, &ahead) in FLOOR_AHEAD.iter().enumerate() {
+                times[n][2 + k].push(replay(&traces[n], ahead));
+            }
+        }
+    }
+    let m: Vec<[f64; 3]> = times
+        .into_iter()
+        .zip(filters)
+        .map(|(t, f)| {
+            let t = t.map(median);
+            println!(
+                "{f:?}: replays {:.2?} ns a query, prefetched {FLOOR_AHEAD:?} queries ahead",
+                &t[2..]
+            );
+            let best = t[2..].iter().copied().fold(f64::INFINITY, f64::min);
+            [best, t[0], t[1]]
+        })
+        .collect();
+    for (n, f) in filters.iter().enumerate() {
+        let [fl, p, g] = m[n];
+        println!(
+            "{f:?}: memory floor {fl:.2} ns, pipelined {p:.2} ns ({:.2}x the floor), grouped \
+             {g:.2} ns a query; a 3x speed-up needs {:.2} ns, {:.2}x the floor (medians of \
+             {reps})",
+            p / fl,
+            g / 3.0,
+            g / 3.0 / fl
+        );
+    }
+    if filters.len() == 2 {
+        println!(
+            "trilinear over linear: floors {:.2}, pipelined {:.2}, grouped {:.2}",
+            m[0][0] / m[1][0],
+            m[0][1] / m[1][1],
+            m[0][2] / m[1][2]
+        );
+    }
+}
+
+/// How many queries ahead the floor's replays prefetch: the pipelined kernel's 48 (6 blocks
+/// of 8), and shorter and longer distances.
+const FLOOR_AHEAD: [usize; 4] = [8, 24, 48, 128];
+
 fn main() {
     let args: Vec<String> = std::env::args().skip(1).collect();
     let arg = |n: usize, d: usize| args.get(n).map_or(d, |s| s.parse().expect("a number"));
@@ -257,8 +389,10 @@ fn main() {
         Some("pipelined") => Some(Kernel::Pipelined),
         Some("sorted") => Some(Kernel::Sorted),
         Some("none") => None,
-        Some("paired" | "all" | "trilin" | "threads") => Some(Kernel::Grouped),
-        _ => panic!("KERNEL: grouped, pipelined, sorted, paired, all, trilin, threads or none"),
+        Some("paired" | "all" | "trilin" | "threads" | "floor") => Some(Kernel::Grouped),
+        _ => panic!(
+            "KERNEL: grouped, pipelined, sorted, paired, all, trilin, threads, floor or none"
+        ),
     };
     let coherent = match args.get(5).map(String::as_str) {
         None | Some("ptex") => false,
@@ -308,6 +442,9 @@ fn main() {
         println!("{faces} faces, {queries} queries: built, nothing filtered");
         return;
     };
+    if args.get(1).map(String::as_str) == Some("floor") {
+        return floor(&mut sampler, filter, &qs, &mut out, reps);
+    }
     if args.get(1).map(String::as_str) == Some("threads") {
         // Each kernel on one thread and on a pool of two, alternated: wall-clock speed-up,
         // and the cores the pool ran on (process CPU time over wall time).

@@ -299,6 +299,16 @@ impl Lattice {
         a + (c - a) * t.t
     }
 
+    /// The indices in `colors` that filtering the validated `q` reads, whatever the kernel:
+    /// the fine level's taps `a`, `b`, `c`, then the coarse level's. A point's three are its
+    /// one color, and a query that reads one level (`t = 0`) repeats its fine taps.
+    pub(crate) fn read_indices(&self, filter: Filter, q: &Query) -> [usize; 6] {
+        let taps = self.taps(filter, q);
+        let three = |t: &Tap| if t.point { [t.a; 3] } else { [t.a, t.b, t.c] };
+        let ([a, b, c], [d, e, f]) = (three(&taps.fine), three(&taps.coarse));
+        [a, b, c, d, e, f]
+    }
+
     /// Filters validated `queries` into `out` (same length) in `f32`.
     ///
     /// Queries go in groups of [`GROUP`]: first every address of the group, then every load.

@@ -465,6 +465,47 @@ mod tests {
         }
     }
 
+    /// `read_indices` names exactly the colors a query's filtering reads: with every other
+    /// color NaN the result keeps its bits, and with any one of them NaN it is NaN (a NaN
+    /// color reaches the result even through a zero weight).
+    #[test]
+    fn read_indices_are_exactly_the_colors_read() {
+        let (lattice, qs) = lattice_and_queries(&[0, 1, 3, 5, 6, 2, 5, 4, 10], true, 3001);
+        let mut poisoned = lattice.clone();
+        poisoned.colors.fill(Vec4::NAN);
+        let mut one_nan = lattice.clone();
+        let one = |l: &Lattice, filter: Filter, q: &Query| {
+            let mut c = [Vec4::ZERO];
+            l.sample_f32(filter, core::slice::from_ref(q), &mut c);
+            c[0].to_array().map(f32::to_bits)
+        };
+        let mut reads = 0;
+        for filter in Filter::ALL {
+            for q in &qs {
+                let want = one(&lattice, filter, q);
+                let idx = lattice.read_indices(filter, q);
+                for &n in &idx {
+                    poisoned.colors[n] = lattice.colors[n];
+                }
+                assert_eq!(one(&poisoned, filter, q), want, "{filter:?} {q:?}: {idx:?}");
+                for &n in &idx {
+                    poisoned.colors[n] = Vec4::NAN;
+                }
+                for &n in &idx {
+                    one_nan.colors[n] = Vec4::NAN;
+                    let got = one(&one_nan, filter, q);
+                    assert!(
+                        got.iter().any(|&b| f32::from_bits(b).is_nan()),
+                        "{filter:?} {q:?}: index {n} of {idx:?} not read"
+                    );
+                    one_nan.colors[n] = lattice.colors[n];
+                    reads += 1;
+                }
+            }
+        }
+        assert!(reads > 3 * qs.len());
+    }
+
     #[test]
     fn the_avx2_validation_is_plainly_valid() {
         #[cfg(target_arch = "x86_64")]

@@ -249,6 +249,22 @@ impl CpuSampler {
         self.lattice.bytes()
     }
 
+    /// Where the exact kernels read to filter `q` with `filter`: the byte offsets, in the
+    /// expanded lattice, of the 16-byte colors of the fine level's three taps and then the
+    /// coarse level's. A point's three taps are its one color, and a query that reads one
+    /// level repeats its fine taps. Every [`Kernel`] reads these and nothing else of the
+    /// lattice for `q`, so a profiler can replay them to tell the memory traffic of a stream
+    /// from a kernel's arithmetic (`examples/kernel_profile.rs`, mode `floor`).
+    ///
+    /// Errors: as [`Sampler::sample`] of `q` alone.
+    pub fn read_offsets(&self, filter: Filter, q: &Query) -> Result<[u64; 6], Error> {
+        self.check(filter, core::slice::from_ref(q), 1, None)?;
+        Ok(self
+            .lattice
+            .read_indices(filter, q)
+            .map(|n| (n * size_of::<Color>()) as u64))
+    }
+
     /// Filters `queries` in `f64` (the gold reference, whatever the [`Mode`]): `out[n]` is the
     /// same bits as [`meshcolors::filter::sample_f64`] of `queries[n]`.
     ///

@@ -366,3 +366,38 @@ fn every_kernel_reports_the_same_first_error_and_writes_nothing() {
             )));
     }
 }
+
+#[test]
+fn read_offsets_are_colors_inside_the_lattice_and_bad_queries_are_refused() {
+    let colors = strip(6, &[1, 8, 32], 51);
+    let chain = MipChain::build(&colors);
+    let faces = chain.topology().face_count();
+    let s = CpuSampler::new(&chain, Levels::All, Mode::Exact).unwrap();
+    let colors_bytes = s.lattice_bytes() - 8 * u64::from(faces);
+    for filter in Filter::ALL {
+        for q in adversarial(faces, 500, 52, true) {
+            let off = s.read_offsets(filter, &q).unwrap();
+            assert!(
+                off.iter().all(|&o| o % 16 == 0 && o < colors_bytes),
+                "{filter:?} {q:?}: {off:?} outside {colors_bytes} bytes of colors"
+            );
+            // A query that reads one level repeats its fine taps.
+            if filter != Filter::Trilinear {
+                assert_eq!(off[..3], off[3..], "{filter:?} {q:?}");
+            }
+        }
+    }
+    for bad in [
+        Query::new(faces, [1.0, 0.0, 0.0], 0.0),
+        Query::new(0, [f32::NAN, 1.0, 0.0], 0.0),
+        Query::new(0, [1.0, 0.0, 0.0], f32::NAN),
+    ] {
+        assert!(
+            matches!(
+                s.read_offsets(Filter::Linear, &bad),
+                Err(meshcolors::Error::InvalidQuery { .. })
+            ),
+            "{bad:?}"
+        );
+    }
+}
