@@ -625,9 +625,9 @@ fn median(mut v: Vec<f64>) -> f64 {
 }
 
 /// Queries a paired round filters: the whole stream, as criterion's runs do. Shorter bursts
-/// repeat their first queries round after round, so that their lines are still cached from
-/// the round before (measured here with 2^18: two threads 1.51-1.65x one on linear and
-/// trilinear, against 1.85-1.97x in criterion's runs of the whole stream).
+/// filter the same first queries round after round, which is not the stream criterion times
+/// (measured with 2^18: two threads 1.51-1.65x one for linear and trilinear, where
+/// criterion's runs of the whole stream gave 1.85-1.97x).
 const BURST: usize = QUERIES;
 const ROUNDS: usize = 9;
 
