@@ -16,7 +16,7 @@ case "$pass" in
     export VK_ICD_FILENAMES=/nonexistent
     export WGPU_BACKEND=gl
     export MESHCOLORS_EXPECT_ADAPTER=Gl
-    # No Vulkan here; wgpu-render needs an Rgba32Float target, which GL lacks.
+    # No Vulkan here (wgpu-render reads f32 bits back through Rgba32Uint targets).
     export MESHCOLORS_REQUIRE_GPU=wgpu
     ;;
   swiftshader)

@@ -7,8 +7,10 @@ use meshcolors_gpu::{Frame, ReadbackFormat};
 use crate::GpuContext;
 
 /// The [`ReadbackFormat`] of a wgpu color format, [`Error::Unsupported`] for the formats a
-/// [`Frame`] cannot hold (anything but 8-bit RGBA / BGRA, unorm or sRGB, `Rgba16Float` and
-/// `Rgba32Float`).
+/// [`Frame`] cannot hold (anything but 8-bit RGBA / BGRA, unorm or sRGB, `Rgba16Float`,
+/// `Rgba32Float`, and `Rgba32Uint`, read as the bit patterns of `f32` colors:
+/// [`ReadbackFormat::Rgba32FloatBits`], what the renderer's built-in fragment shaders write
+/// into an `Rgba32Uint` target).
 pub fn readback_format(format: wgpu::TextureFormat) -> Result<ReadbackFormat, Error> {
     use wgpu::TextureFormat as F;
     Ok(match format {
@@ -18,10 +20,11 @@ pub fn readback_format(format: wgpu::TextureFormat) -> Result<ReadbackFormat, Er
         F::Bgra8UnormSrgb => ReadbackFormat::Bgra8UnormSrgb,
         F::Rgba16Float => ReadbackFormat::Rgba16Float,
         F::Rgba32Float => ReadbackFormat::Rgba32Float,
+        F::Rgba32Uint => ReadbackFormat::Rgba32FloatBits,
         other => {
             return Err(Error::Unsupported(format!(
-                "reading back {other:?} (8-bit RGBA or BGRA, unorm or sRGB, Rgba16Float or \
-                 Rgba32Float)"
+                "reading back {other:?} (8-bit RGBA or BGRA, unorm or sRGB, Rgba16Float, \
+                 Rgba32Float, or Rgba32Uint holding f32 bits)"
             )));
         }
     })

@@ -65,7 +65,11 @@ const VIEW_GROUP: u32 = 1;
 #[derive(Debug, Clone, PartialEq)]
 pub struct RenderTarget {
     /// The color target's format. sRGB formats (`Rgba8UnormSrgb`, `Bgra8UnormSrgb`) encode
-    /// the shader's linear output, as for any wgpu pipeline.
+    /// the shader's linear output, as for any wgpu pipeline. With `Rgba32Uint` the built-in
+    /// fragment shaders write the bit patterns of their `f32` colors (the shaders' `_bits`
+    /// entries), which [`read_texture`](crate::read_texture) and the offscreen renders read
+    /// back as those colors: every bit, where `Rgba32Float` is no render target
+    /// ([`RenderTarget::exact`]); a caller's own fragment shader then writes `vec4<u32>`.
     pub color_format: wgpu::TextureFormat,
     /// The depth (and stencil) state, `None` for a pass without a depth attachment.
     pub depth_stencil: Option<wgpu::DepthStencilState>,
@@ -120,6 +124,41 @@ impl RenderTarget {
     /// The depth attachment's format, if any.
     pub fn depth_format(&self) -> Option<wgpu::TextureFormat> {
         self.depth_stencil.as_ref().map(|d| d.format)
+    }
+
+    /// [`RenderTarget::default`] with the color format that keeps every bit of the built-in
+    /// fragment shaders' `f32` colors on `ctx`'s device: `Rgba32Float` where it is a render
+    /// target, else `Rgba32Uint` holding their bit patterns (wgpu's GL backend on llvmpipe
+    /// has no `Rgba32Float` target; every GL ES 3.0 device renders to `Rgba32Uint`). What a
+    /// comparison with the CPU reference renders into.
+    pub fn exact(ctx: &GpuContext) -> Self {
+        RenderTarget {
+            color_format: exact_color_format(ctx),
+            ..RenderTarget::default()
+        }
+    }
+}
+
+/// `Rgba32Float` where `ctx` renders to it, else `Rgba32Uint` (see [`RenderTarget::exact`]).
+fn exact_color_format(ctx: &GpuContext) -> wgpu::TextureFormat {
+    let f32_target = ctx
+        .format_features(wgpu::TextureFormat::Rgba32Float)
+        .allowed_usages
+        .contains(wgpu::TextureUsages::RENDER_ATTACHMENT);
+    if f32_target {
+        wgpu::TextureFormat::Rgba32Float
+    } else {
+        wgpu::TextureFormat::Rgba32Uint
+    }
+}
+
+/// The built-in fragment entry `entry` for a target of `format`: its `_bits` twin for
+/// `Rgba32Uint` (see [`RenderTarget::color_format`]).
+fn builtin_entry(entry: &str, format: wgpu::TextureFormat) -> String {
+    if format == wgpu::TextureFormat::Rgba32Uint {
+        format!("{entry}_bits")
+    } else {
+        entry.to_owned()
     }
 }
 
@@ -622,10 +661,13 @@ impl Renderer {
                 });
                 (module, f.entry_point.as_str())
             });
-            let builtin = match &scene {
-                Scene::Exact { .. } => "fs_exact",
-                Scene::Hardware(hw) => hw.fragment,
-            };
+            let builtin = builtin_entry(
+                match &scene {
+                    Scene::Exact { .. } => "fs_exact",
+                    Scene::Hardware(hw) => hw.fragment,
+                },
+                options.target.color_format,
+            );
             let user: Vec<wgpu::BindGroupLayout> = options
                 .fragment
                 .iter()
@@ -633,7 +675,7 @@ impl Renderer {
                 .collect();
             let fragment = own
                 .as_ref()
-                .map_or((scene.module(), builtin, &[][..]), |(m, e)| {
+                .map_or((scene.module(), builtin.as_str(), &[][..]), |(m, e)| {
                     (m, *e, &user[..])
                 });
             let pipeline = make_pipeline(
@@ -979,7 +1021,8 @@ impl Renderer {
     }
 
     /// Two draws of the mesh with the render's state but the built-in fragment entries `fs`
-    /// into `Rgba32Float` targets cleared to `(0, 0, 0, -1)` (no fragment writes `w = -1`).
+    /// into targets of [`RenderTarget::exact`]'s format cleared to `(0, 0, 0, -1)` (no
+    /// fragment writes `w = -1`).
     async fn query_draws(
         &self,
         fs: [&str; 2],
@@ -988,7 +1031,7 @@ impl Renderer {
         view_proj: Mat4,
     ) -> Result<[Frame; 2], Error> {
         let ctx = self.ctx()?;
-        let format = wgpu::TextureFormat::Rgba32Float;
+        let format = exact_color_format(ctx);
         color_target_check(ctx, format)?;
         // Single-sample and unblended: a query is a pixel's own fragment, not a mix.
         let target = RenderTarget {
@@ -1003,7 +1046,7 @@ impl Renderer {
                     make_pipeline(
                         &self.device,
                         (&self.vertex_module, &self.view_layout, &self.scene),
-                        (self.scene.module(), fs, &[]),
+                        (self.scene.module(), &builtin_entry(fs, format), &[]),
                         &target,
                         self.options.cull_mode,
                     )
@@ -1069,11 +1112,19 @@ impl Renderer {
                 );
                 let view_group = self.view_group(&camera);
                 let mut enc = d.create_command_encoder(&Default::default());
+                // An `Rgba32Uint` target holds `f32` bits: it is cleared to their patterns.
+                let value = |c: f32| {
+                    if format == wgpu::TextureFormat::Rgba32Uint {
+                        f64::from(c.to_bits())
+                    } else {
+                        f64::from(c)
+                    }
+                };
                 let clear = wgpu::Color {
-                    r: f64::from(clear.x),
-                    g: f64::from(clear.y),
-                    b: f64::from(clear.z),
-                    a: f64::from(clear.w),
+                    r: value(clear.x),
+                    g: value(clear.y),
+                    b: value(clear.z),
+                    a: value(clear.w),
                 };
                 {
                     let mut pass = textures.begin_pass(&mut enc, clear);

@@ -6,7 +6,7 @@
 
 mod common;
 
-use common::{gpu, grid_mesh, model_config};
+use common::{exact_options, gpu, grid_mesh, model_config};
 use glam::{Mat4, Vec3};
 use meshcolors::TexelFormat;
 use meshcolors::{Color, Error, Filter, MipChain, Query};
@@ -57,23 +57,6 @@ fn exact_split(
     (s, qs.pixels)
 }
 
-/// Whether the device renders to the `Rgba32Float` target these tests compare with `f32`
-/// references; prints `skipped: <test>: <reason>` when not (wgpu's GL backend on llvmpipe).
-/// Not a failure even with `MESHCOLORS_REQUIRE_GPU`: the device is there, and says what it
-/// cannot do.
-fn renders_f32(ctx: &GpuContext, test: &str) -> bool {
-    let target = wgpu::TextureFormat::Rgba32Float;
-    let ok = ctx
-        .format_features(target)
-        .allowed_usages
-        .contains(wgpu::TextureUsages::RENDER_ATTACHMENT);
-    if !ok {
-        let reason = format!("{target:?} is not a render target on {}", ctx.describe());
-        common::skipped(test, &reason);
-    }
-    ok
-}
-
 #[test]
 fn software_renderer_matches_cpu_sampling_magnified_and_minified() {
     let test = "software_renderer_matches_cpu_sampling_magnified_and_minified";
@@ -81,7 +64,7 @@ fn software_renderer_matches_cpu_sampling_magnified_and_minified() {
         return;
     };
     let ctx = g.as_ref().unwrap();
-    if !renders_f32(ctx, test) {
+    if !common::f32_target_or_skip(ctx, test) {
         return;
     }
     let (pos, tris, chain) = grid_mesh(&[4, 8, 16, 32]);
@@ -91,7 +74,7 @@ fn software_renderer_matches_cpu_sampling_magnified_and_minified() {
         for f in Filter::ALL {
             let o = RenderOptions {
                 filter: f,
-                ..Default::default()
+                ..exact_options(ctx)
             };
             let (s, qs) = exact_split(ctx, &chain, (&pos, &tris), o, camera(), w);
             assert!(s.drawn > (w * w / 3) as usize, "{} drawn", s.drawn);
@@ -112,14 +95,14 @@ fn renderer_without_mips_uploads_only_the_finest_level() {
         return;
     };
     let ctx = g.as_ref().unwrap();
-    if !renders_f32(ctx, "renderer_without_mips_uploads_only_the_finest_level") {
+    if !common::f32_target_or_skip(ctx, "renderer_without_mips_uploads_only_the_finest_level") {
         return;
     }
     let (pos, tris, chain) = grid_mesh(&[8]);
     let o = RenderOptions {
         mips: false,
         filter: Filter::Linear,
-        ..Default::default()
+        ..exact_options(ctx)
     };
     let r = Renderer::new(ctx, &chain, &pos, o.clone()).unwrap();
     // 45 colors per face at R = 8, and the 16-byte face entry.
@@ -135,11 +118,11 @@ fn renderer_errors_are_typed() {
         return;
     };
     let ctx = g.as_ref().unwrap();
-    if !renders_f32(ctx, "renderer_errors_are_typed") {
+    if !common::f32_target_or_skip(ctx, "renderer_errors_are_typed") {
         return;
     }
     let (mut pos, _, chain) = grid_mesh(&[4]);
-    let o = RenderOptions::default();
+    let o = exact_options(ctx);
     assert!(matches!(
         Renderer::new(ctx, &chain, &pos[1..], o.clone()),
         Err(Error::LengthMismatch { .. })
@@ -170,7 +153,7 @@ fn renderer_errors_are_typed() {
     ));
     pos[3].x = f32::NAN;
     assert_eq!(
-        Renderer::new(ctx, &chain, &pos, RenderOptions::default()).err(),
+        Renderer::new(ctx, &chain, &pos, exact_options(ctx)).err(),
         Some(Error::NonFinite {
             what: "vertex position",
             index: 3
@@ -191,7 +174,7 @@ fn hardware_renderer_matches_the_cpu_texture_unit_model() {
         return;
     };
     let ctx = g.as_ref().unwrap();
-    if !renders_f32(ctx, test) {
+    if !common::f32_target_or_skip(ctx, test) {
         return;
     }
     let (pos, tris, chain) = grid_mesh(&[4, 8, 16, 32]);
@@ -200,6 +183,12 @@ fn hardware_renderer_matches_the_cpu_texture_unit_model() {
     let tilted = Mat4::perspective_rh(0.9, 1.0, 0.1, 10.0)
         * Mat4::look_at_rh(Vec3::new(0.3, -1.6, 1.4), Vec3::ZERO, Vec3::Z);
     for format in [TexelFormat::Rgba8Unorm, TexelFormat::Rgba32Float] {
+        // Rgba8Unorm filters everywhere; Rgba32Float needs FLOAT32_FILTERABLE (not on GL).
+        if let Err(e) = meshcolors_wgpu::check_filterable(ctx, format) {
+            assert_ne!(format, TexelFormat::Rgba8Unorm, "{e}");
+            eprintln!("skipped format {format}: {e}");
+            continue;
+        }
         let _caps = WgpuSampler::capabilities_for(
             ctx,
             SamplerOptions {
@@ -218,7 +207,7 @@ fn hardware_renderer_matches_the_cpu_texture_unit_model() {
                 let o = RenderOptions {
                     path: GpuPath::Hardware(format),
                     filter: f,
-                    ..RenderOptions::default()
+                    ..exact_options(ctx)
                 };
                 let r = Renderer::new(ctx, &chain, &pos, o).unwrap();
                 let img = r.render_offscreen(w, w, cam, Color::ZERO).unwrap();
@@ -250,7 +239,7 @@ fn rendered_colors_are_the_cpu_filter_of_the_renders_own_queries() {
         return;
     };
     let ctx = g.as_ref().unwrap();
-    if !renders_f32(
+    if !common::f32_target_or_skip(
         ctx,
         "rendered_colors_are_the_cpu_filter_of_the_renders_own_queries",
     ) {
@@ -264,7 +253,7 @@ fn rendered_colors_are_the_cpu_filter_of_the_renders_own_queries() {
     for f in Filter::ALL {
         let o = RenderOptions {
             filter: f,
-            ..RenderOptions::default()
+            ..exact_options(ctx)
         };
         let (s, _) = exact_split(ctx, &chain, (&pos, &tris), o, cam, w);
         assert!(s.drawn > (w * w / 4) as usize, "{} pixels drawn", s.drawn);
@@ -272,7 +261,7 @@ fn rendered_colors_are_the_cpu_filter_of_the_renders_own_queries() {
     // The hardware path filters a 4D coordinate, not barycentrics: refused, typed.
     let o = RenderOptions {
         path: GpuPath::Hardware(TexelFormat::Rgba16Float),
-        ..RenderOptions::default()
+        ..exact_options(ctx)
     };
     let r = Renderer::new(ctx, &chain, &pos, o).unwrap();
     assert!(matches!(
@@ -280,7 +269,7 @@ fn rendered_colors_are_the_cpu_filter_of_the_renders_own_queries() {
         Err(Error::Unsupported(_))
     ));
     // And the exact path has no 4D coordinates.
-    let r = Renderer::new(ctx, &chain, &pos, RenderOptions::default()).unwrap();
+    let r = Renderer::new(ctx, &chain, &pos, exact_options(ctx)).unwrap();
     assert!(matches!(
         r.render_coords_offscreen(8, 8, camera()),
         Err(Error::Unsupported(_))

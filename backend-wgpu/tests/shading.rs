@@ -6,7 +6,7 @@
 
 mod common;
 
-use common::{Rng, gpu, grid_mesh, random_queries, skipped};
+use common::{Rng, f32_target_or_skip, gpu, grid_mesh, random_queries};
 use glam::{Mat4, Vec3};
 use meshcolors::{Color, Error, Filter, MipChain, Query, Sampler, TexelFormat, filter};
 use meshcolors_gpu::{filter_code, finite_lods};
@@ -341,9 +341,18 @@ fn vs(@location(0) p: vec3<f32>, @location(1) bary: vec3<f32>, @location(2) face
     return Out(view_proj * vec4<f32>(p, 1.0), bary, face);
 }
 
+fn color(v: Out) -> vec4<f32> {
+    return mc_sample_exact(v.face, v.bary, mc_fragment_lod(v.face, v.bary));
+}
+
 @fragment
 fn fs(v: Out) -> @location(0) vec4<f32> {
-    return mc_sample_exact(v.face, v.bary, mc_fragment_lod(v.face, v.bary));
+    return color(v);
+}
+
+@fragment
+fn fs_bits(v: Out) -> @location(0) vec4<u32> {
+    return bitcast<vec4<u32>>(color(v));
 }
 ";
 
@@ -357,14 +366,7 @@ fn shading_library_fragments_equal_fs_exact() {
         return;
     };
     let ctx = g.as_ref().unwrap();
-    let format = wgpu::TextureFormat::Rgba32Float;
-    if !ctx
-        .format_features(format)
-        .allowed_usages
-        .contains(wgpu::TextureUsages::RENDER_ATTACHMENT)
-    {
-        let reason = format!("{format:?} is not a render target on {}", ctx.describe());
-        skipped(name, &reason);
+    if !f32_target_or_skip(ctx, name) {
         return;
     }
     let (pos, _, chain) = grid_mesh(&[1, 4, 16, 32]);
@@ -372,7 +374,7 @@ fn shading_library_fragments_equal_fs_exact() {
     for f in Filter::ALL {
         let render = RenderOptions {
             filter: f,
-            target: RenderTarget::new(wgpu::TextureFormat::Rgba32Float),
+            target: RenderTarget::exact(ctx),
             ..RenderOptions::default()
         };
         let renderer = Renderer::new(ctx, &chain, &pos, render).unwrap();
@@ -410,7 +412,7 @@ fn shading_library_fragments_equal_fs_exact() {
 }
 
 /// Draws `chain`'s faces with [`RENDER`], the vertices as the built-in renderer's, into a
-/// cleared `Rgba32Float` target and reads it back (rows top first).
+/// cleared target of [`RenderTarget::exact`]'s format and reads it back (rows top first).
 fn own_render(
     ctx: &GpuContext,
     shading: &ExactShading,
@@ -469,9 +471,10 @@ struct Mesh<'a> {
     count: u32,
 }
 
-/// Draws `mesh` with `shader` (entry points `vs`, `fs`; the camera at group 0 binding 0) and
-/// `library` prepended, into a cleared `Rgba32Float` target, and reads it back (rows top
-/// first).
+/// Draws `mesh` with `shader` (entry points `vs` and `fs`, or `fs_bits` where the device's
+/// [`RenderTarget::exact`] is `Rgba32Uint`; the camera at group 0 binding 0) and `library`
+/// prepended, into a cleared target of that format, and reads it back (rows top first): the
+/// same bytes either way.
 fn draw(
     ctx: &GpuContext,
     library: &Library,
@@ -484,7 +487,11 @@ fn draw(
         library.group, 1,
         "the pipeline layout puts the library at 1"
     );
-    let format = wgpu::TextureFormat::Rgba32Float;
+    let format = RenderTarget::exact(ctx).color_format;
+    let fs = match format {
+        wgpu::TextureFormat::Rgba32Uint => "fs_bits",
+        _ => "fs",
+    };
     let row = (w * 16).next_multiple_of(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT);
     let size = wgpu::Extent3d {
         width: w,
@@ -541,7 +548,7 @@ fn draw(
                 multisample: wgpu::MultisampleState::default(),
                 fragment: Some(wgpu::FragmentState {
                     module: &module,
-                    entry_point: Some("fs"),
+                    entry_point: Some(fs),
                     compilation_options: Default::default(),
                     targets: &[Some(format.into())],
                 }),
@@ -639,9 +646,18 @@ fn vs(@location(0) p: vec3<f32>, @location(1) coord: vec4<f32>, @location(2) fac
     return Out(view_proj * vec4<f32>(p, 1.0), coord, face);
 }
 
+fn color(v: Out) -> vec4<f32> {
+    return mc_sample_hardware(v.face, v.coord, mc_hardware_fragment_lod(v.face, v.coord));
+}
+
 @fragment
 fn fs(v: Out) -> @location(0) vec4<f32> {
-    return mc_sample_hardware(v.face, v.coord, mc_hardware_fragment_lod(v.face, v.coord));
+    return color(v);
+}
+
+@fragment
+fn fs_bits(v: Out) -> @location(0) vec4<u32> {
+    return bitcast<vec4<u32>>(color(v));
 }
 ";
 
@@ -656,14 +672,7 @@ fn hardware_shading_library_fragments_equal_fs_hw() {
         return;
     };
     let ctx = g.as_ref().unwrap();
-    let target = wgpu::TextureFormat::Rgba32Float;
-    if !ctx
-        .format_features(target)
-        .allowed_usages
-        .contains(wgpu::TextureUsages::RENDER_ATTACHMENT)
-    {
-        let reason = format!("{target:?} is not a render target on {}", ctx.describe());
-        skipped(name, &reason);
+    if !f32_target_or_skip(ctx, name) {
         return;
     }
     #[repr(C)]
@@ -678,19 +687,30 @@ fn hardware_shading_library_fragments_equal_fs_hw() {
     let (w, h) = (64, 56);
     // The test device's layout fits one page (the atlas a 2D texture); a second device of the
     // same adapter with 2D textures of at most 64 texels (the image's width) has several (a
-    // 2D array).
-    let small = small_textures(ctx, 64);
+    // 2D array). Not on wgpu's GL backend: there every device of an adapter shares its one GL
+    // context, a device binds its own vertex array when it opens and deletes it when it is
+    // dropped (wgpu-hal 30.0.2, gles/adapter.rs and gles/mod.rs), so after a second device
+    // the process's shared device draws nothing (measured: 0 pixels in the next test).
+    let gl = ctx.adapter_info().backend == wgpu::Backend::Gl;
+    let small = (!gl).then(|| small_textures(ctx, 64));
+    if gl {
+        eprintln!(
+            "{name}: the several-page layout on a second device skipped: wgpu's GL backend \
+             unbinds the shared device's vertex array when a second device drops"
+        );
+    }
     let mut pages_seen = Vec::new();
-    for (ctx, format) in [
-        (ctx, TexelFormat::Rgba8Unorm),
-        (ctx, TexelFormat::Rgba16Float),
-        (&small, TexelFormat::Rgba8Unorm),
-    ] {
+    let runs = [
+        Some((ctx, TexelFormat::Rgba8Unorm)),
+        Some((ctx, TexelFormat::Rgba16Float)),
+        small.as_ref().map(|s| (s, TexelFormat::Rgba8Unorm)),
+    ];
+    for (ctx, format) in runs.into_iter().flatten() {
         for f in Filter::ALL {
             let render = RenderOptions {
                 path: GpuPath::Hardware(format),
                 filter: f,
-                target: RenderTarget::new(wgpu::TextureFormat::Rgba32Float),
+                target: RenderTarget::exact(ctx),
                 ..RenderOptions::default()
             };
             let renderer = Renderer::new(ctx, &chain, &pos, render.clone()).unwrap();
@@ -758,7 +778,7 @@ fn hardware_shading_library_fragments_equal_fs_hw() {
         }
     }
     assert!(
-        pages_seen.contains(&1) && pages_seen.iter().any(|&p| p > 1),
+        pages_seen.contains(&1) && (gl || pages_seen.iter().any(|&p| p > 1)),
         "{pages_seen:?}"
     );
 }
@@ -837,8 +857,15 @@ fn shading_errors_are_typed_and_the_callers_error_handling_stays() {
         Err(Error::Backend(m)) => assert!(m.contains("uncaptured"), "{m}"),
         other => panic!("the caller's handler saw nothing: {other:?}"),
     }
-    let (plain, plain_queue) =
-        pollster::block_on(ctx.adapter().request_device(&Default::default())).unwrap();
+    // A device without FLOAT32_FILTERABLE: a second one of the adapter asking for no
+    // features, or on wgpu's GL backend the shared one, which has none there (a second device
+    // there unbinds the shared one's vertex array when it drops: see
+    // `hardware_shading_library_fragments_equal_fs_hw`).
+    let (plain, plain_queue) = if ctx.adapter_info().backend == wgpu::Backend::Gl {
+        (ctx.device().clone(), ctx.queue().clone())
+    } else {
+        pollster::block_on(ctx.adapter().request_device(&Default::default())).unwrap()
+    };
     assert!(
         !plain
             .features()

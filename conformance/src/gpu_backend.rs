@@ -111,7 +111,9 @@ pub(crate) fn cached_device<C: Clone>(
 /// The part of a [`GpuApi`] implementation that reads the same for both backends, whose
 /// crates name their items alike (`GpuContext`, `Renderer`, `RenderOptions`,
 /// `check_anisotropic`) but are different types: expanded inside `impl GpuApi for ...` with
-/// the backend's crate and its sampler type.
+/// the backend's crate and its sampler type. The module that expands it defines
+/// `exact_render_options(&GpuContext) -> RenderOptions`: the default options with a color
+/// target that keeps every `f32` bit on the device.
 macro_rules! same_api {
     ($backend:ident, $sampler:ident) => {
         type Context = $backend::GpuContext;
@@ -139,7 +141,8 @@ macro_rules! same_api {
             filter: Option<meshcolors::Filter>,
             anisotropic: Option<u16>,
         ) -> Result<Self::Renderer, meshcolors::Error> {
-            let d = $backend::RenderOptions::default();
+            // The backend module's options whose target keeps every f32 bit on `ctx`.
+            let d = exact_render_options(ctx);
             let options = $backend::RenderOptions {
                 path,
                 filter: filter.unwrap_or(d.filter),

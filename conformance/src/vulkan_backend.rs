@@ -62,3 +62,9 @@ impl GpuApi for VulkanSamplers {
         Some(ctx.limits().sub_pixel_precision_bits)
     }
 }
+
+/// The default options: their `Rgba32Float` target keeps every `f32` bit on every Vulkan
+/// device (see `same_api!`).
+fn exact_render_options(_ctx: &GpuContext) -> meshcolors_vulkan::RenderOptions {
+    meshcolors_vulkan::RenderOptions::default()
+}

@@ -10,7 +10,7 @@
 
 use std::sync::{Mutex, OnceLock};
 
-use meshcolors_wgpu::{GpuContext, HeadlessOptions};
+use meshcolors_wgpu::{GpuContext, HeadlessOptions, RenderOptions, RenderTarget};
 
 use crate::gpu_backend::{GpuApi, GpuRenderEntry, cached_device};
 
@@ -20,8 +20,9 @@ static DEVICE: OnceLock<Mutex<Result<GpuContext, String>>> = OnceLock::new();
 #[derive(Debug, Clone, Copy)]
 pub struct WgpuSamplers;
 
-/// The `wgpu-render` entry: the scene drawn by [`meshcolors_wgpu::Renderer`] into an offscreen `Rgba32Float`
-/// target with a depth buffer.
+/// The `wgpu-render` entry: the scene drawn by [`meshcolors_wgpu::Renderer`] into an offscreen
+/// target of [`RenderTarget::exact`]'s format (`Rgba32Float`, or `Rgba32Uint` holding the
+/// `f32` bits on wgpu's GL backend) with a depth buffer.
 #[derive(Debug, Clone, Copy)]
 pub struct WgpuRender;
 
@@ -53,11 +54,10 @@ impl GpuApi for WgpuSamplers {
         ctx.describe()
     }
 
-    /// Needs an `Rgba32Float` render target (the comparison is against `f32` references;
-    /// wgpu's GL backend on llvmpipe offers none, so there this entry is unavailable with that
-    /// reason rather than failing every render run).
+    /// Needs a render target that keeps the `f32` bits (the comparison is against `f32`
+    /// references): [`RenderTarget::exact`]'s `Rgba32Float` or `Rgba32Uint`.
     fn render_probe(ctx: &GpuContext) -> Result<(), String> {
-        let target = meshcolors_wgpu::wgpu::TextureFormat::Rgba32Float;
+        let target = RenderTarget::exact(ctx).color_format;
         let usages = ctx.format_features(target).allowed_usages;
         if !usages.contains(meshcolors_wgpu::wgpu::TextureUsages::RENDER_ATTACHMENT) {
             return Err(format!(
@@ -66,5 +66,13 @@ impl GpuApi for WgpuSamplers {
             ));
         }
         Ok(())
+    }
+}
+
+/// [`RenderOptions::default`] with [`RenderTarget::exact`] (see `same_api!`).
+fn exact_render_options(ctx: &GpuContext) -> RenderOptions {
+    RenderOptions {
+        target: RenderTarget::exact(ctx),
+        ..RenderOptions::default()
     }
 }

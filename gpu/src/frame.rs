@@ -132,6 +132,10 @@ pub enum ReadbackFormat {
     Rgba16Float,
     /// `f32` RGBA, little-endian.
     Rgba32Float,
+    /// `u32` RGBA, little-endian, each the bit pattern of an `f32` (decoded as
+    /// [`ReadbackFormat::Rgba32Float`]): what the shaders' `_bits` fragment entries write into
+    /// an `Rgba32Uint` target where `Rgba32Float` is no render target.
+    Rgba32FloatBits,
 }
 
 impl ReadbackFormat {
@@ -140,7 +144,7 @@ impl ReadbackFormat {
         match self {
             Self::Rgba8Unorm | Self::Rgba8UnormSrgb | Self::Bgra8Unorm | Self::Bgra8UnormSrgb => 4,
             Self::Rgba16Float => 8,
-            Self::Rgba32Float => 16,
+            Self::Rgba32Float | Self::Rgba32FloatBits => 16,
         }
     }
 
@@ -161,9 +165,11 @@ impl ReadbackFormat {
             Self::Rgba16Float => Color::from_array(core::array::from_fn(|c| {
                 meshcolors::layout::f16_bits_to_f32(u16::from_le_bytes([px[2 * c], px[2 * c + 1]]))
             })),
-            Self::Rgba32Float => Color::from_array(core::array::from_fn(|c| {
-                f32::from_le_bytes([px[4 * c], px[4 * c + 1], px[4 * c + 2], px[4 * c + 3]])
-            })),
+            Self::Rgba32Float | Self::Rgba32FloatBits => {
+                Color::from_array(core::array::from_fn(|c| {
+                    f32::from_le_bytes([px[4 * c], px[4 * c + 1], px[4 * c + 2], px[4 * c + 3]])
+                }))
+            }
         }
     }
 }

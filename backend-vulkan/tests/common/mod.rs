@@ -118,6 +118,14 @@ impl DeviceFacts for Vulkan<'_> {
     }
 }
 
+impl Vulkan<'_> {
+    /// The render cases' options: the defaults, whose `Rgba32Float` target every Vulkan
+    /// device renders to.
+    fn exact_options(&self) -> meshcolors_vulkan::RenderOptions {
+        meshcolors_vulkan::RenderOptions::default()
+    }
+}
+
 meshcolors_test_support::gpu_backend!(Vulkan, meshcolors_vulkan, VulkanSampler);
 
 /// Runs the shared render case `case` (`meshcolors_test_support::cases`) on a fresh device,

@@ -10,7 +10,7 @@ use meshcolors::{MeshColors, MipChain, Query, Resolution, Topology};
 use meshcolors_cpu::TextureUnitConfig;
 use meshcolors_test_support::cases::render::{self, SceneRenderer};
 use meshcolors_test_support::cases::{DeviceFacts, SamplerBackend};
-use meshcolors_wgpu::{GpuContext, HardwareOptions, HeadlessOptions, RenderTarget};
+use meshcolors_wgpu::{GpuContext, HardwareOptions, HeadlessOptions, RenderOptions, RenderTarget};
 
 static GPU: OnceLock<Mutex<Result<GpuContext, String>>> = OnceLock::new();
 
@@ -194,10 +194,27 @@ pub(crate) fn run_render_case(name: &str, anisotropic: bool, case: fn(&dyn Scene
     );
 }
 
-/// Why `ctx` cannot run a test that reads `f32` renders back (wgpu's GL backend on llvmpipe
-/// has no `Rgba32Float` render target), or `None`.
+impl Wgpu<'_> {
+    /// The render cases' options: the defaults with [`RenderTarget::exact`].
+    fn exact_options(&self) -> RenderOptions {
+        exact_options(self.0)
+    }
+}
+
+/// [`RenderOptions::default`] with [`RenderTarget::exact`]: `Rgba32Float`, or `Rgba32Uint`
+/// holding the `f32` bits where `Rgba32Float` is no render target (wgpu's GL backend on
+/// llvmpipe).
+pub(crate) fn exact_options(ctx: &GpuContext) -> RenderOptions {
+    RenderOptions {
+        target: RenderTarget::exact(ctx),
+        ..RenderOptions::default()
+    }
+}
+
+/// Why `ctx` cannot run a test that reads `f32` renders back (neither `Rgba32Float` nor
+/// `Rgba32Uint`, [`RenderTarget::exact`]'s formats, is a render target), or `None`.
 pub(crate) fn no_f32_target(ctx: &GpuContext) -> Option<String> {
-    let target = wgpu::TextureFormat::Rgba32Float;
+    let target = RenderTarget::exact(ctx).color_format;
     let usages = ctx.format_features(target).allowed_usages;
     (!usages.contains(wgpu::TextureUsages::RENDER_ATTACHMENT))
         .then(|| format!("{target:?} is not a render target on {}", ctx.describe()))
@@ -217,9 +234,11 @@ pub(crate) struct Readback {
 
 /// [`Readback`] for `ctx`.
 pub(crate) fn readback(ctx: &GpuContext) -> Readback {
-    let format = match no_f32_target(ctx) {
-        None => wgpu::TextureFormat::Rgba32Float,
-        Some(_) => wgpu::TextureFormat::Rgba16Float,
+    // Not `RenderTarget::exact`: these tests blend, multisample and run callers' shaders,
+    // which an `Rgba32Uint` target of `f32` bits cannot.
+    let format = match RenderTarget::exact(ctx).color_format {
+        wgpu::TextureFormat::Rgba32Float => wgpu::TextureFormat::Rgba32Float,
+        _ => wgpu::TextureFormat::Rgba16Float,
     };
     eprintln!("readback format {format:?}");
     Readback { format }
@@ -266,8 +285,11 @@ impl Readback {
     }
 }
 
-/// `true` when `ctx` renders `Rgba32Float` targets; else logs `test` as skipped with the
-/// reason and returns `false`.
+/// `true` when `ctx` renders a target that keeps the `f32` bits the tests compare with `f32`
+/// references ([`RenderTarget::exact`]: `Rgba32Float`, or `Rgba32Uint` holding the bits, as
+/// on wgpu's GL backend); else logs `test` as skipped with the reason and returns `false`.
+/// Not a failure even with `MESHCOLORS_REQUIRE_GPU`: the device is there, and says what it
+/// cannot do.
 pub(crate) fn f32_target_or_skip(ctx: &GpuContext, test: &str) -> bool {
     let why = no_f32_target(ctx);
     if let Some(why) = &why {

@@ -249,11 +249,26 @@ fn fragment_lod(v: VsOut, face: u32) -> f32 {
     return footprint_lod(face, dpdxFine(v.bary.yz), dpdyFine(v.bary.yz));
 }
 
-@fragment
-fn fs_exact(v: VsOut) -> @location(0) vec4<f32> {
+// The bodies of the fragment entries below, each written once for its two entries.
+fn exact_color(v: VsOut) -> vec4<f32> {
     let face = min(v.face, params.face_count - 1u);
     let lod = fragment_lod(v, face);
     return sample_exact(face, v.bary, lod, params.mode);
+}
+
+fn exact_query(v: VsOut) -> vec4<f32> {
+    let face = min(v.face, params.face_count - 1u);
+    let lod = fragment_lod(v, face);
+    return vec4<f32>(v.bary, lod);
+}
+
+fn exact_face(v: VsOut) -> vec4<f32> {
+    return vec4<f32>(f32(min(v.face, params.face_count - 1u)), 0.0, 0.0, 1.0);
+}
+
+@fragment
+fn fs_exact(v: VsOut) -> @location(0) vec4<f32> {
+    return exact_color(v);
 }
 
 // The query `fs_exact` filters at a fragment, so that a render can be checked for its
@@ -262,12 +277,28 @@ fn fs_exact(v: VsOut) -> @location(0) vec4<f32> {
 // `f32` (exact below 2^24 faces).
 @fragment
 fn fs_exact_query(v: VsOut) -> @location(0) vec4<f32> {
-    let face = min(v.face, params.face_count - 1u);
-    let lod = fragment_lod(v, face);
-    return vec4<f32>(v.bary, lod);
+    return exact_query(v);
 }
 
 @fragment
 fn fs_exact_face(v: VsOut) -> @location(0) vec4<f32> {
-    return vec4<f32>(f32(min(v.face, params.face_count - 1u)), 0.0, 0.0, 1.0);
+    return exact_face(v);
+}
+
+// The same three as the bit patterns of their `f32` values, for an `Rgba32Uint` target where
+// `Rgba32Float` is no render target (wgpu's GL backend on llvmpipe): a readback that casts
+// them back gets every bit the `f32` entries write.
+@fragment
+fn fs_exact_bits(v: VsOut) -> @location(0) vec4<u32> {
+    return bitcast<vec4<u32>>(exact_color(v));
+}
+
+@fragment
+fn fs_exact_query_bits(v: VsOut) -> @location(0) vec4<u32> {
+    return bitcast<vec4<u32>>(exact_query(v));
+}
+
+@fragment
+fn fs_exact_face_bits(v: VsOut) -> @location(0) vec4<u32> {
+    return bitcast<vec4<u32>>(exact_face(v));
 }

@@ -204,10 +204,14 @@ struct VsOut {
     @location(1) @interpolate(flat) face: u32,
 }
 
-@fragment
-fn fs_hw(v: VsOut) -> @location(0) vec4<f32> {
+fn hw_color(v: VsOut) -> vec4<f32> {
     let face = min(v.face, params.face_count - 1u);
     return sample_coord(face, v.coord, fragment_lod(face, v.coord), params.mode);
+}
+
+@fragment
+fn fs_hw(v: VsOut) -> @location(0) vec4<f32> {
+    return hw_color(v);
 }
 
 // One anisotropic lookup at level l: the texel coordinate clamped as `lookup` clamps it, and
@@ -235,8 +239,7 @@ fn aniso_lookup(f: FaceFrame, l: u32, uv: vec2<f32>, du: vec2<f32>, dv: vec2<f32
 // measured against the exact anisotropic path, not bit-compared with the model. Measured on
 // the conformance suite's grazing plane: SwiftShader is as close to the exact path as the
 // model's plain hardware; lavapipe (Mesa 22.3) is farther from it than trilinear.
-@fragment
-fn fs_hw_aniso(v: VsOut) -> @location(0) vec4<f32> {
+fn hw_aniso_color(v: VsOut) -> vec4<f32> {
     let face = min(v.face, params.face_count - 1u);
     let f = frames[face];
     let dx = dpdxFine(v.coord.xy);
@@ -264,6 +267,16 @@ fn fs_hw_aniso(v: VsOut) -> @location(0) vec4<f32> {
     return decode(a + (c - a) * blend.t);
 }
 
+@fragment
+fn fs_hw_aniso(v: VsOut) -> @location(0) vec4<f32> {
+    return hw_aniso_color(v);
+}
+
+fn hw_face(v: VsOut) -> vec4<f32> {
+    let face = min(v.face, params.face_count - 1u);
+    return vec4<f32>(f32(face), fragment_lod(face, v.coord), 0.0, 1.0);
+}
+
 // What `fs_hw` filters at a fragment, so that a hardware render can be checked for its
 // rasterization apart from its sampling: the interpolated 4D coordinate (`fs_hw_query`) and,
 // from a second draw with the same state (so the same fragments), the face as an `f32` (exact
@@ -276,6 +289,27 @@ fn fs_hw_query(v: VsOut) -> @location(0) vec4<f32> {
 
 @fragment
 fn fs_hw_face(v: VsOut) -> @location(0) vec4<f32> {
-    let face = min(v.face, params.face_count - 1u);
-    return vec4<f32>(f32(face), fragment_lod(face, v.coord), 0.0, 1.0);
+    return hw_face(v);
+}
+
+// The same four as the bit patterns of their `f32` values, for an `Rgba32Uint` target (see
+// `fs_exact_bits`).
+@fragment
+fn fs_hw_bits(v: VsOut) -> @location(0) vec4<u32> {
+    return bitcast<vec4<u32>>(hw_color(v));
+}
+
+@fragment
+fn fs_hw_aniso_bits(v: VsOut) -> @location(0) vec4<u32> {
+    return bitcast<vec4<u32>>(hw_aniso_color(v));
+}
+
+@fragment
+fn fs_hw_query_bits(v: VsOut) -> @location(0) vec4<u32> {
+    return bitcast<vec4<u32>>(v.coord);
+}
+
+@fragment
+fn fs_hw_face_bits(v: VsOut) -> @location(0) vec4<u32> {
+    return bitcast<vec4<u32>>(hw_face(v));
 }

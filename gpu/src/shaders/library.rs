@@ -511,15 +511,27 @@ mod tests {
                 "{f} differs"
             );
         }
-        // The entry points filter through those functions (one copy of the math).
+        // The entry points filter through those functions (one copy of the math), each
+        // fragment entry and its `_bits` twin through one body.
         for (entry, call) in [
             ("fn cs_sample_hw(", "sample_bary(q.face"),
             (
-                "fn fs_hw(",
+                "fn hw_color(",
                 "sample_coord(face, v.coord, fragment_lod(face, v.coord)",
             ),
-            ("fn fs_hw_face(", "fragment_lod(face, v.coord)"),
-            ("fn fs_hw_aniso(", "coord_lod(face, dx, dy)"),
+            ("fn hw_face(", "fragment_lod(face, v.coord)"),
+            ("fn hw_aniso_color(", "coord_lod(face, dx, dy)"),
+            ("fn fs_hw(", "return hw_color(v);"),
+            ("fn fs_hw_bits(", "bitcast<vec4<u32>>(hw_color(v))"),
+            ("fn fs_hw_face(", "return hw_face(v);"),
+            ("fn fs_hw_face_bits(", "bitcast<vec4<u32>>(hw_face(v))"),
+            ("fn fs_hw_aniso(", "return hw_aniso_color(v);"),
+            (
+                "fn fs_hw_aniso_bits(",
+                "bitcast<vec4<u32>>(hw_aniso_color(v))",
+            ),
+            ("fn fs_hw_query(", "return v.coord;"),
+            ("fn fs_hw_query_bits(", "bitcast<vec4<u32>>(v.coord)"),
         ] {
             let at = hw.find(entry).unwrap();
             let body = &hw[at..at + hw[at..].find("\n}\n").unwrap()];

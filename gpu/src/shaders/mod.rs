@@ -18,14 +18,17 @@ pub use library::{
 /// buffers; entry points `cs_sample_exact` (compute, a batch of [`meshcolors::Query`]s) and
 /// `fs_exact` (rendering, after [`RENDER_VERTEX`]'s `mc_vs_exact`; `fs_exact_query` and
 /// `fs_exact_face` write the query it filters, for checking a render's rasterization apart
-/// from its sampling). A port of
+/// from its sampling; `fs_exact_bits`, `fs_exact_query_bits` and `fs_exact_face_bits` write
+/// the same `f32` values' bit patterns, for an `Rgba32Uint` target where `Rgba32Float` is no
+/// render target, read back as [`crate::ReadbackFormat::Rgba32FloatBits`]). A port of
 /// [`meshcolors::filter::sample`].
 pub const EXACT: &str = concat!(include_str!("common.wgsl"), include_str!("exact.wgsl"));
 
 /// Hardware filtering (the hardware path): the 2D texture layout of [`meshcolors::layout`] in a 2D
 /// array texture; entry points `cs_sample_hw` (compute) and `fs_hw` (rendering, after
 /// [`RENDER_VERTEX`]'s `mc_vs_hardware`; `fs_hw_aniso` for hardware anisotropic filtering;
-/// `fs_hw_query` and `fs_hw_face` write the [`meshcolors::layout::CoordQuery`] it filters). Its
+/// `fs_hw_query` and `fs_hw_face` write the [`meshcolors::layout::CoordQuery`] it filters;
+/// each has a `_bits` twin, as [`EXACT`]'s entries do). Its
 /// filter functions are also [`hardware_library`], for a caller's own shaders.
 pub const HARDWARE: &str = concat!(include_str!("common.wgsl"), include_str!("hardware.wgsl"));
 

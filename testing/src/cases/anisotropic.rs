@@ -122,6 +122,12 @@ pub fn anisotropic_rendering_draws_the_plane_and_a_clamp_of_1_is_trilinear(b: &d
         let (chain, positions, faces, cam) = grazing();
         let gold = gold(&chain, &positions, &faces, &cam);
         for format in [TexelFormat::Rgba32Float, TexelFormat::Rgba8Unorm] {
+            // Rgba8Unorm filters everywhere; Rgba32Float needs FLOAT32_FILTERABLE (not on GL).
+            if let Err(e) = b.check_filterable(format) {
+                assert_ne!(format, TexelFormat::Rgba8Unorm, "{e}");
+                eprintln!("skipped format {format}: {e}");
+                continue;
+            }
             let tri = render(b, &chain, &positions, &cam, hardware(format, None)).unwrap();
             let one = render(b, &chain, &positions, &cam, hardware(format, Some(1))).unwrap();
             let an = render(b, &chain, &positions, &cam, hardware(format, Some(16))).unwrap();
@@ -161,27 +167,36 @@ pub fn anisotropic_rendering_draws_the_plane_and_a_clamp_of_1_is_trilinear(b: &d
     }
 }
 
-/// Bad anisotropic options are a typed error before anything is built.
+/// Bad anisotropic options are a typed error before anything is built. On `Rgba8Unorm`, which
+/// every device filters, so that nothing else refuses them.
 pub fn anisotropic_options_the_renderer_cannot_do_are_unsupported(b: &dyn SceneRenderer) {
     {
         let (chain, positions, _, cam) = grazing();
+        let good = render(
+            b,
+            &chain,
+            &positions,
+            &cam,
+            hardware(TexelFormat::Rgba8Unorm, Some(16)),
+        );
+        assert!(good.is_ok(), "{good:?}");
         let bad = [
             RenderCase {
                 path: GpuPath::Exact,
-                ..hardware(TexelFormat::Rgba32Float, Some(16))
+                ..hardware(TexelFormat::Rgba8Unorm, Some(16))
             },
             RenderCase {
                 filter: Filter::Linear,
-                ..hardware(TexelFormat::Rgba32Float, Some(16))
+                ..hardware(TexelFormat::Rgba8Unorm, Some(16))
             },
-            hardware(TexelFormat::Rgba32Float, Some(0)),
-            hardware(TexelFormat::Rgba32Float, Some(17)),
+            hardware(TexelFormat::Rgba8Unorm, Some(0)),
+            hardware(TexelFormat::Rgba8Unorm, Some(17)),
             RenderCase {
                 hardware: HardwareOptions {
                     placement: meshcolors::LevelPlacement::Halving,
                     ..Default::default()
                 },
-                ..hardware(TexelFormat::Rgba32Float, Some(16))
+                ..hardware(TexelFormat::Rgba8Unorm, Some(16))
             },
         ];
         for o in bad {

@@ -62,7 +62,9 @@ pub trait SamplerBackend: DeviceFacts {
 /// Implements [`SamplerBackend`] and [`super::render::SceneRenderer`] for `$ty` (a tuple
 /// struct whose field 0 is the backend's `&GpuContext`, with [`DeviceFacts`] written by hand)
 /// through the backend crate `$k`: its sampler type `$sampler`, `Renderer`, `RenderOptions`,
-/// `check_filterable` and `check_anisotropic`, which both GPU backends shape alike.
+/// `check_filterable` and `check_anisotropic`, which both GPU backends shape alike. `$ty` also
+/// has, written by hand, `fn exact_options(&self) -> $k::RenderOptions`: the options the
+/// render cases start from, whose color target keeps every `f32` bit on the device.
 #[macro_export]
 macro_rules! gpu_backend {
     ($ty:ident, $k:ident, $sampler:ident) => {

@@ -106,7 +106,7 @@ macro_rules! scene_renderer {
                     filter: case.filter,
                     anisotropic: case.anisotropic,
                     hardware: case.hardware,
-                    ..$k::RenderOptions::default()
+                    ..self.exact_options()
                 };
                 match geometry {
                     $crate::cases::render::Geometry::Positions(p) => {
