@@ -243,25 +243,6 @@ fn identity_instance() -> [f32; 31] {
     e
 }
 
-/// The end of the built-in fragment shaders' input struct (`VsOut` of `EXACT` and `HARDWARE`).
-const VS_OUT_END: &str = "    @location(1) @interpolate(flat) face: u32,\n}";
-
-/// `src` (`EXACT` or `HARDWARE`) with the fragment input `VsOut` also declaring the outputs of
-/// `RENDER_VERTEX` that its entries do not read (location 2 the world normal, 3 the world
-/// position), so that the fragment stage consumes every vertex output: Vulkan's validation
-/// layer reports a vertex output no fragment input reads (`OutputNotConsumed`). The members
-/// are never read: the entries run the same operations, with the same bits.
-fn fragment_source(src: &str) -> Result<String, Error> {
-    if src.matches(VS_OUT_END).count() != 1 {
-        return Err(Error::Backend(
-            "the fragment shader's VsOut does not end with the face".into(),
-        ));
-    }
-    let with = "    @location(1) @interpolate(flat) face: u32,\n    \
-                @location(2) mc_normal: vec3<f32>,\n    @location(3) mc_world: vec3<f32>,\n}";
-    Ok(src.replace(VS_OUT_END, with))
-}
-
 /// The shading of one path: its data, set layout and set.
 #[derive(Debug)]
 enum Scene {
@@ -454,7 +435,7 @@ impl Renderer {
         let uniform = vk::BufferUsageFlags::UNIFORM_BUFFER;
         let camera = Buffer::new(ctx, 64, uniform, Location::Host)?;
         let vs = compile(RENDER_VERTEX, entries.0, Stage::Vertex)?;
-        let fs = compile(&fragment_source(src)?, entries.1, Stage::Fragment)?;
+        let fs = compile(src, entries.1, Stage::Fragment)?;
         let target = PassTarget::Offscreen {
             color,
             depth: options.target.depth_format,
@@ -785,7 +766,7 @@ impl Renderer {
         };
         let none = Color::new(0.0, 0.0, 0.0, -1.0);
         let draw = |fs: &str| -> Result<Frame, Error> {
-            let fs = compile(&fragment_source(src)?, fs, Stage::Fragment)?;
+            let fs = compile(src, fs, Stage::Fragment)?;
             let pipeline = self.scene.pipeline(&self.ctx, (vs, &fs), target, state)?;
             self.offscreen(&pipeline, format, width, height, view_proj, none)
         };

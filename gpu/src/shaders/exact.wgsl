@@ -237,10 +237,16 @@ fn cs_sample_exact(@builtin(global_invocation_id) gid: vec3<u32>) {
 
 // ---- render ----
 
+// The fragment input: what `RENDER_VERTEX` writes. Its world normal and position (locations 2
+// and 3) are for callers' shaders and unread here, but declared, so that the fragment stage
+// consumes every vertex output (Vulkan's validation layer reports one it does not:
+// `OutputNotConsumed`).
 struct VsOut {
     @builtin(position) clip: vec4<f32>,
     @location(0) bary: vec3<f32>,
     @location(1) @interpolate(flat) face: u32,
+    @location(2) normal: vec3<f32>,
+    @location(3) world: vec3<f32>,
 }
 
 // The level of detail of a fragment, `filter::lod_from_footprint` of the 2x2-quad derivatives.
