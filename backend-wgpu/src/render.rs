@@ -244,6 +244,17 @@ pub struct RenderOptions {
     pub fragment: Option<FragmentShader>,
 }
 
+impl RenderOptions {
+    /// [`RenderOptions::default`] with [`RenderTarget::exact`]: the options whose renders keep
+    /// every `f32` bit on `ctx`'s device, for comparing them with the CPU reference.
+    pub fn exact(ctx: &GpuContext) -> Self {
+        RenderOptions {
+            target: RenderTarget::exact(ctx),
+            ..RenderOptions::default()
+        }
+    }
+}
+
 impl Default for RenderOptions {
     fn default() -> Self {
         RenderOptions {

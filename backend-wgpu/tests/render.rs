@@ -6,7 +6,7 @@
 
 mod common;
 
-use common::{exact_options, gpu, grid_mesh, model_config};
+use common::{gpu, grid_mesh, model_config};
 use glam::{Mat4, Vec3};
 use meshcolors::TexelFormat;
 use meshcolors::{Color, Error, Filter, MipChain, Query};
@@ -74,7 +74,7 @@ fn software_renderer_matches_cpu_sampling_magnified_and_minified() {
         for f in Filter::ALL {
             let o = RenderOptions {
                 filter: f,
-                ..exact_options(ctx)
+                ..RenderOptions::exact(ctx)
             };
             let (s, qs) = exact_split(ctx, &chain, (&pos, &tris), o, camera(), w);
             assert!(s.drawn > (w * w / 3) as usize, "{} drawn", s.drawn);
@@ -102,7 +102,7 @@ fn renderer_without_mips_uploads_only_the_finest_level() {
     let o = RenderOptions {
         mips: false,
         filter: Filter::Linear,
-        ..exact_options(ctx)
+        ..RenderOptions::exact(ctx)
     };
     let r = Renderer::new(ctx, &chain, &pos, o.clone()).unwrap();
     // 45 colors per face at R = 8, and the 16-byte face entry.
@@ -122,7 +122,7 @@ fn renderer_errors_are_typed() {
         return;
     }
     let (mut pos, _, chain) = grid_mesh(&[4]);
-    let o = exact_options(ctx);
+    let o = RenderOptions::exact(ctx);
     assert!(matches!(
         Renderer::new(ctx, &chain, &pos[1..], o.clone()),
         Err(Error::LengthMismatch { .. })
@@ -153,7 +153,7 @@ fn renderer_errors_are_typed() {
     ));
     pos[3].x = f32::NAN;
     assert_eq!(
-        Renderer::new(ctx, &chain, &pos, exact_options(ctx)).err(),
+        Renderer::new(ctx, &chain, &pos, RenderOptions::exact(ctx)).err(),
         Some(Error::NonFinite {
             what: "vertex position",
             index: 3
@@ -207,7 +207,7 @@ fn hardware_renderer_matches_the_cpu_texture_unit_model() {
                 let o = RenderOptions {
                     path: GpuPath::Hardware(format),
                     filter: f,
-                    ..exact_options(ctx)
+                    ..RenderOptions::exact(ctx)
                 };
                 let r = Renderer::new(ctx, &chain, &pos, o).unwrap();
                 let img = r.render_offscreen(w, w, cam, Color::ZERO).unwrap();
@@ -253,7 +253,7 @@ fn rendered_colors_are_the_cpu_filter_of_the_renders_own_queries() {
     for f in Filter::ALL {
         let o = RenderOptions {
             filter: f,
-            ..exact_options(ctx)
+            ..RenderOptions::exact(ctx)
         };
         let (s, _) = exact_split(ctx, &chain, (&pos, &tris), o, cam, w);
         assert!(s.drawn > (w * w / 4) as usize, "{} pixels drawn", s.drawn);
@@ -261,7 +261,7 @@ fn rendered_colors_are_the_cpu_filter_of_the_renders_own_queries() {
     // The hardware path filters a 4D coordinate, not barycentrics: refused, typed.
     let o = RenderOptions {
         path: GpuPath::Hardware(TexelFormat::Rgba16Float),
-        ..exact_options(ctx)
+        ..RenderOptions::exact(ctx)
     };
     let r = Renderer::new(ctx, &chain, &pos, o).unwrap();
     assert!(matches!(
@@ -269,7 +269,7 @@ fn rendered_colors_are_the_cpu_filter_of_the_renders_own_queries() {
         Err(Error::Unsupported(_))
     ));
     // And the exact path has no 4D coordinates.
-    let r = Renderer::new(ctx, &chain, &pos, exact_options(ctx)).unwrap();
+    let r = Renderer::new(ctx, &chain, &pos, RenderOptions::exact(ctx)).unwrap();
     assert!(matches!(
         r.render_coords_offscreen(8, 8, camera()),
         Err(Error::Unsupported(_))

@@ -69,10 +69,7 @@ impl GpuApi for WgpuSamplers {
     }
 }
 
-/// [`RenderOptions::default`] with [`RenderTarget::exact`] (see `same_api!`).
+/// [`RenderOptions::exact`] (see `same_api!`).
 fn exact_render_options(ctx: &GpuContext) -> RenderOptions {
-    RenderOptions {
-        target: RenderTarget::exact(ctx),
-        ..RenderOptions::default()
-    }
+    RenderOptions::exact(ctx)
 }

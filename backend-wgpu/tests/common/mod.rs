@@ -195,19 +195,9 @@ pub(crate) fn run_render_case(name: &str, anisotropic: bool, case: fn(&dyn Scene
 }
 
 impl Wgpu<'_> {
-    /// The render cases' options: the defaults with [`RenderTarget::exact`].
+    /// The render cases' options: [`RenderOptions::exact`].
     fn exact_options(&self) -> RenderOptions {
-        exact_options(self.0)
-    }
-}
-
-/// [`RenderOptions::default`] with [`RenderTarget::exact`]: `Rgba32Float`, or `Rgba32Uint`
-/// holding the `f32` bits where `Rgba32Float` is no render target (wgpu's GL backend on
-/// llvmpipe).
-pub(crate) fn exact_options(ctx: &GpuContext) -> RenderOptions {
-    RenderOptions {
-        target: RenderTarget::exact(ctx),
-        ..RenderOptions::default()
+        RenderOptions::exact(self.0)
     }
 }
 
