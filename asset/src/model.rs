@@ -119,15 +119,30 @@ pub struct ImportSummary {
 }
 
 /// How to import.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct ImportOptions {
     /// Merge positions closer than this (absolute, in the file's units after transforms);
     /// `None` merges only bit-identical positions (glTF files repeat positions per primitive
     /// and per seam; OBJ files index shared positions already). Negative or non-finite is an
     /// error.
     pub weld_epsilon: Option<f32>,
-    /// Size limits for everything the import allocates.
+    /// Size limits for everything the import allocates, and for every file it reads (each is
+    /// read through a cap of `max_bytes`, counted as the bytes arrive).
     pub limits: meshcolors::Limits,
+    /// Which files the asset may make the import read: by default its own folder only (see
+    /// [`FileAccess`](crate::import::FileAccess) and the [policy](crate::import::access)).
+    pub access: crate::import::FileAccess,
+    /// The most texels an image may declare (width times height), checked from its header
+    /// before it is decoded; more is [`ImportErrorKind::Limit`](crate::import::ImportErrorKind::Limit).
+    /// Default [`ImportOptions::DEFAULT_MAX_IMAGE_TEXELS`].
+    pub max_image_texels: u64,
+}
+
+impl ImportOptions {
+    /// 2^26 texels (8192 x 8192, or 16384 x 4096): 256 MiB as the RGBA8 an image is stored
+    /// in. A decoder holds up to 8 bytes a texel on top (16-bit RGBA), so one image stays
+    /// under 1 GiB; a larger one is refused before a byte of it is decoded.
+    pub const DEFAULT_MAX_IMAGE_TEXELS: u64 = 1 << 26;
 }
 
 impl Default for ImportOptions {
@@ -135,6 +150,8 @@ impl Default for ImportOptions {
         ImportOptions {
             weld_epsilon: None,
             limits: meshcolors::Limits::DEFAULT,
+            access: crate::import::FileAccess::default(),
+            max_image_texels: ImportOptions::DEFAULT_MAX_IMAGE_TEXELS,
         }
     }
 }

@@ -2,6 +2,8 @@
 
 use meshcolors::Error;
 
+use super::access::AccessError;
+
 /// An import that failed: the file, where in it ([`ImportError::location`]) and what is wrong
 /// ([`ImportError::kind`]).
 ///
@@ -60,6 +62,11 @@ pub enum ImportErrorKind {
     /// The file could not be read.
     #[error("cannot read: {0}")]
     Read(String),
+    /// A file the asset refers to (or the file itself, when it is not a regular file) that the
+    /// [file-access policy](super::access) refuses: the reference, what it resolved to and
+    /// the rule it broke.
+    #[error("{0}")]
+    Access(Box<AccessError>),
     /// The file name's extension is not one the importer knows (or its support is not
     /// compiled in).
     #[error("unknown file type {extension:?}: expected .obj, .gltf or .glb{}", if *.compiled { "" } else { " (not compiled in)" })]

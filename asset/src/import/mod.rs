@@ -24,8 +24,18 @@
 //! # Limits
 //! Everything an import allocates is checked against [`ImportOptions::limits`] first
 //! (`Limits::max_bytes` per array, as in the core) and grown with `try_reserve`: a file that
-//! would need more is [`ImportErrorKind::Limit`], never an abort.
+//! would need more is [`ImportErrorKind::Limit`], never an abort. Every file is read through
+//! a cap of the same `max_bytes`, counted as the bytes arrive (not the length the file system
+//! reports, which is 0 for `/proc` files and devices), and every image's declared size is
+//! checked against [`ImportOptions::max_image_texels`] before it is decoded.
+//!
+//! # Files an asset names
+//! Every file an asset refers to (MTL libraries, textures, glTF buffers and images) is read
+//! through the [file-access policy](access): by default it must resolve, after `..`,
+//! percent-decoding and symlinks, to a regular file inside the asset's own folder.
+//! [`ImportOptions::access`] widens it ([`FileAccess::allow`]).
 
+pub mod access;
 mod error;
 #[cfg(feature = "gltf")]
 pub mod gltf;
@@ -37,6 +47,7 @@ pub mod obj;
 mod texture;
 pub mod weld;
 
+pub use access::{AccessError, AccessRule, FileAccess};
 pub use error::{ImportError, ImportErrorKind};
 
 use std::path::Path;
@@ -131,15 +142,11 @@ pub(crate) fn push<T>(
 }
 
 #[cfg(any(feature = "obj", feature = "gltf"))]
-/// The bytes of the file at `path`, after checking its size against `limits` (as `what`).
-pub(crate) fn read_file(
-    path: &Path,
-    what: &'static str,
-    limits: &Limits,
-) -> Result<Vec<u8>, ImportErrorKind> {
-    let len = std::fs::metadata(path)
-        .map_err(|e| ImportErrorKind::Read(e.to_string()))?
-        .len();
-    limits.check(what, len, 1).map_err(ImportErrorKind::Limit)?;
-    std::fs::read(path).map_err(|e| ImportErrorKind::Read(e.to_string()))
+/// The folder the files referenced by the asset at `path` are resolved from: its parent (`.`
+/// for a bare file name).
+pub(crate) fn folder_of(path: &Path) -> &Path {
+    match path.parent() {
+        Some(p) if !p.as_os_str().is_empty() => p,
+        _ => Path::new("."),
+    }
 }

@@ -65,14 +65,16 @@
 //! abort. A mesh may have at most `u32::MAX` vertices (the core's index type).
 
 use std::borrow::Cow;
-use std::collections::HashMap;
+use std::collections::{HashMap, HashSet};
 use std::path::{Path, PathBuf};
 
 use glam::{Vec2, Vec3, Vec4};
 use meshcolors::{Error, Limits};
 
 use super::mtl::{self, MapKd, MtlMaterial};
-use super::{ImportError, ImportErrorKind, push, read_file, texture, weld};
+use super::access::{Files, read_start};
+use super::texture::{self, DecodeError};
+use super::{ImportError, ImportErrorKind, folder_of, push, weld};
 use crate::{Asset, Image, ImportOptions, ImportSummary, Material, TextureRef, Wrap};
 
 /// No index (a face without texture coordinates, a face of the default material).
@@ -602,18 +604,28 @@ struct Resolved {
 }
 
 /// The materials of `used` (names and the line of their first `usemtl`) from the `mtllib`
-/// statements, read relative to `base_dir`. The first definition of a name wins.
+/// statements, read through the file-access policy `files` (relative to the asset's folder).
+/// The first definition of a name wins; a library named twice (or by two spellings of one
+/// path) is read once.
+///
+/// Errors: a reference the policy refuses ([`ImportErrorKind::Access`]), a file or image over
+/// the limits ([`ImportErrorKind::Limit`]), an MTL statement that cannot be read. A library or
+/// texture that is not there, or cannot be decoded, is a note.
 fn resolve_materials(
     file: &str,
     mtllibs: &[(String, usize)],
     used: &[(String, usize)],
-    base_dir: Option<&Path>,
-    limits: &Limits,
+    files: &Files,
+    options: &ImportOptions,
     notes: &mut Vec<String>,
 ) -> Result<Resolved, ImportError> {
+    let limits = &options.limits;
+    let at = |line: usize, kind| ImportError::new(file, Some(format!("line {line}")), kind);
     let mut libraries = Vec::new();
+    let mut read_libraries: HashSet<PathBuf> = HashSet::new();
+    let mut repeated = 0usize;
     for (names, line) in mtllibs {
-        let Some(base) = base_dir else {
+        let Some(base) = files.folder() else {
             notes.push(format!(
                 "{file}:line {line}: mtllib {names} not read (the OBJ was parsed without a \
                  folder to find it in): its materials use the default"
@@ -621,33 +633,49 @@ fn resolve_materials(
             continue;
         };
         // A name with spaces is one file if it exists as such; else the names are split.
-        let whole = base.join(names.replace('\\', "/"));
-        let files: Vec<String> = if whole.is_file() {
-            vec![names.clone()]
+        let whole = names.replace('\\', "/");
+        let files_named: Vec<String> = if files.resolve(&whole, base, "mtllib").is_ok() {
+            vec![whole]
         } else {
-            names.split_ascii_whitespace().map(str::to_string).collect()
+            names
+                .split_ascii_whitespace()
+                .map(|n| n.replace('\\', "/"))
+                .collect()
         };
-        for name in files {
-            let path = base.join(name.replace('\\', "/"));
-            let shown = path.display().to_string();
-            let bytes = match read_file(&path, "MTL file", limits) {
-                Ok(b) => b,
-                Err(e) => {
+        for name in files_named {
+            let read = match files.resolve(&name, base, "mtllib") {
+                Ok(path) if read_libraries.contains(&path) => {
+                    repeated += 1;
+                    continue;
+                }
+                Ok(_) => files.read(&name, base, "mtllib"),
+                Err(e) => Err(e),
+            };
+            let read = match read {
+                Ok(r) => r,
+                Err(e @ ImportErrorKind::Read(_)) => {
                     notes.push(format!(
-                        "{file}:line {line}: mtllib {name}: {shown}: {e}; its materials use \
-                         the default"
+                        "{file}:line {line}: mtllib {name}: {e}; its materials use the default"
                     ));
                     continue;
                 }
+                Err(kind) => return Err(at(*line, kind)),
             };
-            let lib = mtl::parse(&shown, &String::from_utf8_lossy(&bytes), limits)?;
+            let shown = read.path.display().to_string();
+            let lib = mtl::parse(&shown, &String::from_utf8_lossy(&read.bytes), limits)?;
             notes.extend(lib.notes);
+            read_libraries.insert(read.path.clone());
             libraries.push(LoadedLibrary {
                 file: shown,
-                dir: path.parent().map(Path::to_path_buf).unwrap_or_default(),
+                dir: read.path.parent().map(Path::to_path_buf).unwrap_or_default(),
                 materials: lib.materials,
             });
         }
+    }
+    if repeated > 0 {
+        notes.push(format!(
+            "{file}: {repeated} mtllib references to libraries already read (each read once)"
+        ));
     }
     let mut by_name: HashMap<&str, (&LoadedLibrary, &MtlMaterial)> = HashMap::new();
     for lib in &libraries {
@@ -676,32 +704,55 @@ fn resolve_materials(
             base_color_texture: None,
         };
         if let Some(map) = &m.map_kd {
-            let path = lib.dir.join(&map.file);
-            let image = match image_of_path.get(&path) {
-                Some(&i) => i,
-                None => {
-                    let shown = path.display().to_string();
-                    let decoded = read_file(&path, "texture file", limits)
-                        .map_err(|e| e.to_string())
-                        .and_then(|bytes| texture::decode(&bytes, shown.clone(), limits));
-                    let i = match decoded {
-                        Ok(img) => {
-                            push(&mut images, img, "OBJ images", limits)
-                                .map_err(|e| limit(file, e))?;
-                            Some(images.len() as u32 - 1)
-                        }
-                        Err(e) => {
-                            notes.push(format!(
-                                "{}: material {name:?}: map_Kd {}: {shown}: {e}; the material \
-                                 uses its Kd",
-                                lib.file, map.file
-                            ));
-                            None
-                        }
-                    };
-                    image_of_path.insert(path, i);
-                    i
+            let in_mtl = |kind| ImportError::new(&lib.file, None, kind);
+            let missing = |e: &dyn std::fmt::Display| {
+                format!(
+                    "{}: material {name:?}: map_Kd {}: {e}; the material uses its Kd",
+                    lib.file, map.file
+                )
+            };
+            let image = match files.resolve(&map.file, &lib.dir, "map_Kd") {
+                Ok(path) => match image_of_path.get(&path) {
+                    Some(&i) => i,
+                    None => {
+                        let i = match files.read(&map.file, &lib.dir, "map_Kd") {
+                            Ok(read) => {
+                                let shown = read.path.display().to_string();
+                                match texture::decode(
+                                    &read.bytes,
+                                    shown,
+                                    options.max_image_texels,
+                                    limits,
+                                ) {
+                                    Ok(img) => {
+                                        push(&mut images, img, "OBJ images", limits)
+                                            .map_err(|e| limit(file, e))?;
+                                        Some(images.len() as u32 - 1)
+                                    }
+                                    Err(DecodeError::TooLarge(e)) => {
+                                        return Err(in_mtl(ImportErrorKind::Limit(e)));
+                                    }
+                                    Err(DecodeError::Invalid(e)) => {
+                                        notes.push(missing(&e));
+                                        None
+                                    }
+                                }
+                            }
+                            Err(e @ ImportErrorKind::Read(_)) => {
+                                notes.push(missing(&e));
+                                None
+                            }
+                            Err(kind) => return Err(in_mtl(kind)),
+                        };
+                        image_of_path.insert(path, i);
+                        i
+                    }
+                },
+                Err(e @ ImportErrorKind::Read(_)) => {
+                    notes.push(missing(&e));
+                    None
                 }
+                Err(kind) => return Err(in_mtl(kind)),
             };
             material.base_color_texture = image.map(|image| TextureRef {
                 image,
@@ -753,6 +804,7 @@ pub fn parse(
 ) -> Result<Asset, ImportError> {
     let limits = &options.limits;
     let whole = |kind| ImportError::new(file, None, kind);
+    let files = Files::new(base_dir, &options.access, limits).map_err(whole)?;
     let text = text(bytes, limits).map_err(|e| whole(ImportErrorKind::Limit(e)))?;
     let mut p = Parser {
         file,
@@ -822,8 +874,8 @@ pub fn parse(
         file,
         &p.mtllibs,
         &p.material_names,
-        base_dir,
-        limits,
+        &files,
+        options,
         &mut summary.notes,
     )?;
     let face_material = if !p.any_mat {
@@ -897,11 +949,7 @@ pub fn parse(
 /// [`ImportErrorKind::Limit`] when it is larger than the limit (checked before reading it).
 pub fn load(path: &Path, options: &ImportOptions) -> Result<Asset, ImportError> {
     let file = path.display().to_string();
-    let bytes = read_file(path, "OBJ file", &options.limits)
+    let bytes = read_start(path, "OBJ file", &options.limits)
         .map_err(|kind| ImportError::new(file.clone(), None, kind))?;
-    let base = match path.parent() {
-        Some(p) if !p.as_os_str().is_empty() => p,
-        _ => Path::new("."),
-    };
-    parse(&file, &bytes, Some(base), options)
+    parse(&file, &bytes, Some(folder_of(path)), options)
 }

@@ -6,42 +6,46 @@
 //! accessor's values when there are fewer than its indices. Here each of those is an
 //! [`ImportErrorKind::BadAccessor`] naming the accessor.
 
-use std::path::Path;
-
 use gltf::Document;
 use gltf::accessor::{DataType, Dimensions};
 use gltf::buffer::{Source, View};
 use meshcolors::Limits;
 
 use super::uri::{self, Uri};
-use crate::import::{ImportError, ImportErrorKind, read_file};
+use crate::import::access::{AccessError, AccessRule, Files};
+use crate::import::{ImportError, ImportErrorKind};
 
 /// The buffers of a document, read when first needed (a buffer only an animation uses is
 /// never read).
 pub(super) struct Buffers<'d> {
     doc: &'d Document,
     file: &'d str,
-    base_dir: Option<&'d Path>,
+    files: &'d Files,
     limits: &'d Limits,
     /// The GLB `BIN` chunk, until a buffer takes it.
     blob: Option<Vec<u8>>,
+    /// The bytes of the glTF file (JSON and binary chunk): the most elements an accessor
+    /// without a buffer view may have (it describes them with no bytes of its own).
+    described: u64,
     data: Vec<Option<Vec<u8>>>,
 }
 
 impl<'d> Buffers<'d> {
     pub(super) fn new(
         doc: &'d Document,
+        described: u64,
         blob: Option<Vec<u8>>,
         file: &'d str,
-        base_dir: Option<&'d Path>,
+        files: &'d Files,
         limits: &'d Limits,
     ) -> Self {
         Buffers {
             doc,
             file,
-            base_dir,
+            files,
             limits,
             blob,
+            described,
             data: doc.buffers().map(|_| None).collect(),
         }
     }
@@ -76,12 +80,22 @@ impl<'d> Buffers<'d> {
                     };
                     let bytes = match uri::parse(u) {
                         Ok(Uri::Data(b)) => Ok(b),
-                        Ok(Uri::Relative(path)) => match self.base_dir {
-                            Some(base) => read_file(&base.join(path), "glTF buffer", self.limits)
-                                .map_err(|e| e.to_string()),
+                        Ok(Uri::Relative(path)) => match self.files.folder() {
+                            Some(base) => match self.files.read(&path, base, "buffer URI") {
+                                Ok(read) => Ok(read.bytes),
+                                Err(e @ ImportErrorKind::Read(_)) => Err(e.to_string()),
+                                // A refusal or a limit is the error itself, not a reason.
+                                Err(kind) => return Err(self.error(location, kind)),
+                            },
                             None => Err("not read: the glTF was parsed without a folder".into()),
                         },
-                        Err(e) => Err(e),
+                        Err(uri::Refused::Scheme(scheme)) => {
+                            return Err(self.error(
+                                location,
+                                scheme_refused("buffer URI", u, scheme, self.files),
+                            ));
+                        }
+                        Err(uri::Refused::Malformed(e)) => Err(e),
                     };
                     (shown, bytes)
                 }
@@ -118,12 +132,15 @@ impl<'d> Buffers<'d> {
     pub(super) fn view(&mut self, view: &View<'_>) -> Result<&[u8], ImportError> {
         let (offset, length) = (view.offset() as u64, view.length() as u64);
         let declared = view.buffer().length() as u64;
-        let end = offset + length;
+        // `byteOffset + byteLength` may pass u64::MAX in a hostile file: saturated, it is past
+        // any buffer.
+        let end = offset.saturating_add(length);
         if end > declared {
             return Err(self.error(
                 format!("buffer view {}", view.index()),
                 ImportErrorKind::BadAccessor(format!(
-                    "bytes {offset}..{end} are past the {declared} bytes of buffer {}",
+                    "byteOffset {offset} + byteLength {length} is past the {declared} bytes of \
+                     buffer {}",
                     view.buffer().index()
                 )),
             ));
@@ -180,20 +197,36 @@ fn strided<T>(
     if count == 0 {
         return Ok(());
     }
-    let end = offset as u64 + stride as u64 * (count as u64 - 1) + element as u64;
-    if end > bytes.len() as u64 {
-        return Err(format!(
-            "{count} elements of {element} bytes every {stride} from byte {offset} need {end} \
-             bytes, but the buffer view has {}",
-            bytes.len()
-        ));
-    }
+    check_span(bytes.len(), offset, stride, count, element)?;
     for i in 0..count {
         let start = offset + i * stride;
         for c in 0..n {
             let at = start + c * size;
             out.push(conv(component(&bytes[at..at + size], ct)));
         }
+    }
+    Ok(())
+}
+
+/// Checks that `count` elements of `element` bytes, every `stride` bytes from `offset`, lie
+/// within `len` bytes. Computed in `u128`, where no `u64` offset, stride or count can
+/// overflow: a `byteOffset` near 2^64 is past the view, not a wrapped small number.
+fn check_span(
+    len: usize,
+    offset: usize,
+    stride: usize,
+    count: usize,
+    element: usize,
+) -> Result<(), String> {
+    if count == 0 {
+        return Ok(());
+    }
+    let end = offset as u128 + stride as u128 * (count as u128 - 1) + element as u128;
+    if end > len as u128 {
+        return Err(format!(
+            "{count} elements of {element} bytes every {stride} from byte {offset} need {end} \
+             bytes, but the buffer view has {len}"
+        ));
     }
     Ok(())
 }
@@ -224,6 +257,24 @@ fn read<T: Copy>(
     let ct = accessor.data_type();
     let count = accessor.count();
     let total = (count as u64).saturating_mul(n as u64);
+    // The count is checked against the bytes that hold the elements before anything of its
+    // size is allocated: a count of 2^60 in a small file is an error, not an allocation.
+    match accessor.view() {
+        Some(view) => {
+            let stride = view.stride().unwrap_or(n * ct.size());
+            let len = buffers.view(&view)?.len();
+            check_span(len, accessor.offset(), stride.max(n * ct.size()), count, n * ct.size())
+                .map_err(&bad)?;
+        }
+        None if count as u64 > buffers.described => {
+            return Err(bad(format!(
+                "{count} elements without a bufferView (all zero but for sparse ones), more \
+                 than the {} bytes of the glTF and its binary chunk describe",
+                buffers.described
+            )));
+        }
+        None => {}
+    }
     let mut out = buffers
         .limits()
         .vec_with_capacity::<T>("glTF accessor", total)
@@ -393,4 +444,20 @@ pub(super) fn indices(
     }
     // Unsigned integers of at most 32 bits: exact in f64 and in u32.
     read(buffers, accessor, location, |raw| raw as u32)
+}
+
+/// A URI whose scheme the importer refuses (`file:`, `http:`, ...), as a policy refusal.
+pub(super) fn scheme_refused(
+    what: &'static str,
+    uri: &str,
+    scheme: String,
+    files: &Files,
+) -> ImportErrorKind {
+    ImportErrorKind::Access(Box::new(AccessError {
+        what,
+        reference: uri.chars().take(200).collect(),
+        resolved: None,
+        rule: AccessRule::Scheme(scheme),
+        allowed: files.allowed().to_vec(),
+    }))
 }

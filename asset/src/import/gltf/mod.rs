@@ -55,6 +55,9 @@ mod uri;
 use std::collections::HashMap;
 use std::path::Path;
 
+use super::access::{Files, read_start};
+use super::texture::DecodeError;
+
 use glam::{DMat4, DQuat, DVec3, Vec2, Vec4};
 use gltf::Document;
 use gltf::mesh::{Mode, Semantic};
@@ -62,7 +65,7 @@ use gltf::scene::Transform;
 use gltf::texture::WrappingMode;
 
 use self::accessor::{Buffers, Storage};
-use super::{ImportError, ImportErrorKind, push, read_file, texture, weld};
+use super::{ImportError, ImportErrorKind, folder_of, push, texture, weld};
 use crate::{Asset, ImportOptions, ImportSummary, Material, TextureRef, Wrap};
 
 /// The extensions this importer interprets (others in `extensionsRequired` are an error).
@@ -73,13 +76,9 @@ const INTERPRETED: &[&str] = &["KHR_texture_transform"];
 /// read, [`ImportErrorKind::Limit`] when it is larger than the limit (checked before reading).
 pub fn load(path: &Path, options: &ImportOptions) -> Result<Asset, ImportError> {
     let file = path.display().to_string();
-    let bytes = read_file(path, "glTF file", &options.limits)
+    let bytes = read_start(path, "glTF file", &options.limits)
         .map_err(|kind| ImportError::new(file.clone(), None, kind))?;
-    let base = match path.parent() {
-        Some(p) if !p.as_os_str().is_empty() => p,
-        _ => Path::new("."),
-    };
-    parse(&file, &bytes, Some(base), options)
+    parse(&file, &bytes, Some(folder_of(path)), options)
 }
 
 /// The `gltf` crate's error as a message (validation errors listed, at most 8).
@@ -295,7 +294,8 @@ fn wrap(mode: WrappingMode) -> Wrap {
 struct Builder<'d> {
     doc: &'d Document,
     file: &'d str,
-    base_dir: Option<&'d Path>,
+    files: &'d Files,
+    max_image_texels: u64,
     buffers: Buffers<'d>,
     asset: Asset,
     /// Per-face UVs and colors, for every face (turned into `None` at the end if no face has
@@ -347,27 +347,49 @@ impl Builder<'_> {
                     Ok(uri::Uri::Data(b)) => (format!("<embedded {index}>"), Ok(b)),
                     Ok(uri::Uri::Relative(path)) => (
                         path.clone(),
-                        match self.base_dir {
-                            Some(base) => read_file(&base.join(&path), "texture file", &limits)
-                                .map_err(|e| e.to_string()),
+                        match self.files.folder() {
+                            Some(base) => match self.files.read(&path, base, "image URI") {
+                                Ok(read) => Ok(read.bytes),
+                                Err(e @ ImportErrorKind::Read(_)) => Err(e.to_string()),
+                                // A refusal or a limit is an error, not a note.
+                                Err(kind) => {
+                                    return Err(ImportError::new(
+                                        self.file,
+                                        Some(format!("image {index}")),
+                                        kind,
+                                    ));
+                                }
+                            },
                             None => Err("not read: the glTF was parsed without a folder".into()),
                         },
                     ),
-                    Err(e) => (u.chars().take(64).collect(), Err(e)),
+                    Err(uri::Refused::Scheme(scheme)) => {
+                        return Err(ImportError::new(
+                            self.file,
+                            Some(format!("image {index}")),
+                            accessor::scheme_refused("image URI", u, scheme, self.files),
+                        ));
+                    }
+                    Err(uri::Refused::Malformed(e)) => (u.chars().take(64).collect(), Err(e)),
                 },
                 (None, None) => (
                     format!("<image {index}>"),
                     Err("the image has neither a uri nor a bufferView".into()),
                 ),
             };
-        let decoded = bytes.and_then(|b| texture::decode(&b, name.clone(), &limits));
+        let decoded = bytes.map_err(DecodeError::Invalid).and_then(|b| {
+            texture::decode(&b, name.clone(), self.max_image_texels, &limits)
+        });
         let result = match decoded {
             Ok(img) => {
                 push(&mut self.asset.images, img, "glTF images", &limits)
                     .map_err(|e| self.limit(Some(format!("image {index}")), e))?;
                 Some(self.asset.images.len() as u32 - 1)
             }
-            Err(e) => {
+            Err(DecodeError::TooLarge(e)) => {
+                return Err(self.limit(Some(format!("image {index} ({name})")), e));
+            }
+            Err(DecodeError::Invalid(e)) => {
                 self.note(format!(
                     "{}:image {index} ({name}): {e}; material {material} uses its base color \
                      factor",
@@ -766,11 +788,13 @@ pub fn parse(
         ));
     }
     let limits = options.limits;
+    let files = Files::new(base_dir, &options.access, &limits).map_err(whole)?;
     let mut b = Builder {
         doc: &doc,
         file,
-        base_dir,
-        buffers: Buffers::new(&doc, blob, file, base_dir, &limits),
+        files: &files,
+        max_image_texels: options.max_image_texels,
+        buffers: Buffers::new(&doc, bytes.len() as u64, blob, file, &files, &limits),
         asset: Asset {
             source: file.to_string(),
             positions: Vec::new(),

@@ -12,15 +12,23 @@ pub(super) enum Uri {
     Relative(String),
 }
 
-/// Decodes `uri`. Errors: a message for a `data:` URI that is not base64, a percent-encoding
-/// that is malformed or not UTF-8, and any other scheme (`http:`, `file:`, ...: the importer
-/// reads local files next to the glTF file, and fetches nothing).
-pub(super) fn parse(uri: &str) -> Result<Uri, String> {
+/// Why a URI is not read.
+#[derive(Debug, PartialEq, Eq)]
+pub(super) enum Refused {
+    /// A scheme other than `data:` (`http:`, `file:`, ...: the importer reads local files in
+    /// the asset's folder, and fetches nothing): a policy refusal.
+    Scheme(String),
+    /// A `data:` URI that is not base64, a percent-encoding that is malformed or not UTF-8.
+    Malformed(String),
+}
+
+/// Decodes `uri`. Errors: [`Refused`].
+pub(super) fn parse(uri: &str) -> Result<Uri, Refused> {
     if let Some(rest) = uri.strip_prefix("data:") {
         let Some((_, data)) = rest.split_once(";base64,") else {
-            return Err("a data: URI that is not base64".into());
+            return Err(Refused::Malformed("a data: URI that is not base64".into()));
         };
-        return base64(data).map(Uri::Data);
+        return base64(data).map(Uri::Data).map_err(Refused::Malformed);
     }
     // A scheme is letters, digits, `+`, `-`, `.` before the first `:`, before any `/`.
     if let Some(colon) = uri.find(':') {
@@ -31,10 +39,12 @@ pub(super) fn parse(uri: &str) -> Result<Uri, String> {
                 .chars()
                 .all(|c| c.is_ascii_alphanumeric() || matches!(c, '+' | '-' | '.'))
         {
-            return Err(format!("the URI scheme {scheme:?} is not supported"));
+            return Err(Refused::Scheme(scheme.to_string()));
         }
     }
-    percent_decode(uri).map(Uri::Relative)
+    percent_decode(uri)
+        .map(Uri::Relative)
+        .map_err(Refused::Malformed)
 }
 
 /// `%XX` sequences decoded; the result must be UTF-8.
@@ -138,10 +148,25 @@ mod tests {
             parse("sub/dir:x.bin").unwrap(),
             Uri::Relative("sub/dir:x.bin".into())
         );
-        assert!(parse("%FF.bin").unwrap_err().contains("not UTF-8"));
-        assert!(parse("a%2").unwrap_err().contains("percent"));
-        assert!(parse("http://example.com/a.bin").is_err());
-        assert!(parse("file:///etc/passwd").is_err());
-        assert!(parse("data:text/plain,hello").is_err());
+        let malformed = |u| match parse(u) {
+            Err(Refused::Malformed(m)) => m,
+            other => panic!("{u}: {other:?}"),
+        };
+        assert!(malformed("%FF.bin").contains("not UTF-8"));
+        assert!(malformed("a%2").contains("percent"));
+        assert_eq!(
+            parse("http://example.com/a.bin"),
+            Err(Refused::Scheme("http".into()))
+        );
+        assert_eq!(
+            parse("file:///etc/passwd"),
+            Err(Refused::Scheme("file".into()))
+        );
+        assert!(malformed("data:text/plain,hello").contains("base64"));
+        // Percent-encoded `..` and `/` decode to a path the file-access policy then refuses.
+        assert_eq!(
+            parse("..%2F..%2Fetc%2Fpasswd").unwrap(),
+            Uri::Relative("../../etc/passwd".into())
+        );
     }
 }
