@@ -193,7 +193,11 @@ fn open_regular(path: &Path) -> Result<File, Result<&'static str, std::io::Error
 
 /// Reads `file` through the cap of `limits`: at most `max_bytes` bytes, counted as read. The
 /// length the file system reports only sizes the first reservation (never past the cap).
-fn read_capped(mut file: File, what: &'static str, limits: &Limits) -> Result<Vec<u8>, ImportErrorKind> {
+fn read_capped(
+    mut file: File,
+    what: &'static str,
+    limits: &Limits,
+) -> Result<Vec<u8>, ImportErrorKind> {
     let cap = limits.max_bytes.min(isize::MAX as u64 - 1);
     let hint = file.metadata().map(|m| m.len()).unwrap_or(0).min(cap);
     limits

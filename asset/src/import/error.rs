@@ -195,6 +195,12 @@ pub enum ImportErrorKind {
     /// as the `gltf` crate or this importer's own checks found.
     #[error("invalid glTF: {0}")]
     Gltf(String),
+    /// glTF: a file of another version than 2.0 (`asset.version` of the JSON, or a GLB header's
+    /// version): glTF 1.0 has another schema, which this importer does not read.
+    #[error(
+        "glTF {0} is not supported: only glTF 2.0 is (convert the file, e.g. with gltf-pipeline)"
+    )]
+    GltfVersion(String),
     /// glTF: the file requires an extension this importer does not implement (e.g.
     /// `KHR_draco_mesh_compression`).
     #[error("requires the unsupported extension {0}")]

@@ -71,8 +71,8 @@ use std::path::{Path, PathBuf};
 use glam::{Vec2, Vec3, Vec4};
 use meshcolors::{Error, Limits};
 
-use super::mtl::{self, MapKd, MtlMaterial};
 use super::access::{Files, read_start};
+use super::mtl::{self, MapKd, MtlMaterial};
 use super::texture::{self, DecodeError};
 use super::{ImportError, ImportErrorKind, folder_of, push, weld};
 use crate::{Asset, Image, ImportOptions, ImportSummary, Material, TextureRef, Wrap};
@@ -667,7 +667,11 @@ fn resolve_materials(
             read_libraries.insert(read.path.clone());
             libraries.push(LoadedLibrary {
                 file: shown,
-                dir: read.path.parent().map(Path::to_path_buf).unwrap_or_default(),
+                dir: read
+                    .path
+                    .parent()
+                    .map(Path::to_path_buf)
+                    .unwrap_or_default(),
                 materials: lib.materials,
             });
         }

@@ -263,8 +263,14 @@ fn read<T: Copy>(
         Some(view) => {
             let stride = view.stride().unwrap_or(n * ct.size());
             let len = buffers.view(&view)?.len();
-            check_span(len, accessor.offset(), stride.max(n * ct.size()), count, n * ct.size())
-                .map_err(&bad)?;
+            check_span(
+                len,
+                accessor.offset(),
+                stride.max(n * ct.size()),
+                count,
+                n * ct.size(),
+            )
+            .map_err(&bad)?;
         }
         None if count as u64 > buffers.described => {
             return Err(bad(format!(

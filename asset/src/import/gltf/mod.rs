@@ -99,25 +99,80 @@ fn gltf_message(e: &gltf::Error) -> String {
     }
 }
 
-/// Checks what gltf 1.4.1's GLB reader would compute unchecked: a header that claims fewer
-/// bytes than itself.
-fn check_glb_header(bytes: &[u8]) -> Result<(), String> {
+/// Checks a GLB's framing before the `gltf` crate reads it (gltf 1.4.1 computes
+/// `length - 12` unchecked, which overflows for a header that claims fewer than 12 bytes, and
+/// ignores a header length that disagrees with the chunks): the 12-byte header, version 2, the
+/// header's `length` equal to the bytes given, and the chunks (an 8-byte header each, the first
+/// `JSON`) filling exactly that length. Bytes that do not start with `glTF` are not a GLB and
+/// pass.
+fn check_glb_header(bytes: &[u8]) -> Result<(), ImportErrorKind> {
     if !bytes.starts_with(b"glTF") {
         return Ok(());
     }
+    let bad = |m: String| Err(ImportErrorKind::Gltf(m));
     let Some(header) = bytes.get(..12) else {
-        return Err(format!(
-            "a GLB of {} bytes, shorter than its header",
+        return bad(format!(
+            "a GLB of {} bytes, shorter than its 12-byte header",
             bytes.len()
         ));
     };
-    let length = u32::from_le_bytes([header[8], header[9], header[10], header[11]]);
+    let word = |b: &[u8], at: usize| u32::from_le_bytes([b[at], b[at + 1], b[at + 2], b[at + 3]]);
+    let version = word(header, 4);
+    if version != 2 {
+        return Err(ImportErrorKind::GltfVersion(format!("{version} (binary)")));
+    }
+    let length = word(header, 8);
     if length < 12 {
-        return Err(format!(
+        return bad(format!(
             "the GLB header claims {length} bytes, fewer than the 12-byte header"
         ));
     }
+    if u64::from(length) != bytes.len() as u64 {
+        return bad(format!(
+            "the GLB header claims {length} bytes, but the file has {}",
+            bytes.len()
+        ));
+    }
+    let mut at = 12usize;
+    let mut chunk = 0;
+    while at < bytes.len() {
+        let Some(head) = bytes.get(at..at + 8) else {
+            return bad(format!(
+                "chunk {chunk} at byte {at}: {} bytes left, fewer than a chunk header",
+                bytes.len() - at
+            ));
+        };
+        let (len, kind) = (word(head, 0) as usize, word(head, 4));
+        if chunk == 0 && kind != 0x4E4F_534A {
+            return bad(format!(
+                "the first chunk is of type {kind:#010x}, not JSON (0x4e4f534a)"
+            ));
+        }
+        let Some(end) = (at + 8).checked_add(len).filter(|&e| e <= bytes.len()) else {
+            return bad(format!(
+                "chunk {chunk} at byte {at} claims {len} bytes, past the {} bytes of the file",
+                bytes.len()
+            ));
+        };
+        at = end;
+        chunk += 1;
+    }
+    if chunk == 0 {
+        return bad("a GLB without a JSON chunk".into());
+    }
     Ok(())
+}
+
+/// The version a glTF JSON document that the `gltf` crate refused declares, when it is not
+/// 2.x (glTF 1.0 files fail its schema with a serde message that does not say why).
+fn declared_version(bytes: &[u8]) -> Option<String> {
+    let json: serde_json::Value = serde_json::from_slice(bytes).ok()?;
+    let version = json.get("asset")?.get("version")?;
+    let shown: String = match version {
+        serde_json::Value::String(v) => v.chars().take(32).collect(),
+        v => v.to_string().chars().take(32).collect(),
+    };
+    (!shown.starts_with("2.") && shown != "2").then_some(shown)
 }
 
 /// The validated document of `root`. The spec's requirement that a `POSITION` accessor has
@@ -377,9 +432,9 @@ impl Builder<'_> {
                     Err("the image has neither a uri nor a bufferView".into()),
                 ),
             };
-        let decoded = bytes.map_err(DecodeError::Invalid).and_then(|b| {
-            texture::decode(&b, name.clone(), self.max_image_texels, &limits)
-        });
+        let decoded = bytes
+            .map_err(DecodeError::Invalid)
+            .and_then(|b| texture::decode(&b, name.clone(), self.max_image_texels, &limits));
         let result = match decoded {
             Ok(img) => {
                 push(&mut self.asset.images, img, "glTF images", &limits)
@@ -756,9 +811,13 @@ pub fn parse(
     options: &ImportOptions,
 ) -> Result<Asset, ImportError> {
     let whole = |kind| ImportError::new(file, None, kind);
-    check_glb_header(bytes).map_err(|e| whole(ImportErrorKind::Gltf(e)))?;
-    let gltf = gltf::Gltf::from_slice_without_validation(bytes)
-        .map_err(|e| whole(ImportErrorKind::Gltf(gltf_message(&e))))?;
+    check_glb_header(bytes).map_err(whole)?;
+    let gltf = gltf::Gltf::from_slice_without_validation(bytes).map_err(|e| {
+        whole(match declared_version(bytes) {
+            Some(v) => ImportErrorKind::GltfVersion(v),
+            None => ImportErrorKind::Gltf(gltf_message(&e)),
+        })
+    })?;
     let gltf::Gltf { document, blob } = gltf;
     if let Some(ext) = document
         .extensions_required()
