@@ -404,7 +404,7 @@ fn every_offset_length_stride_and_count_field_at_the_extremes_is_a_typed_error()
 /// `json` as a GLB of one JSON chunk, its header claiming `claimed` bytes (`None`: the truth).
 fn glb(json: &str, claimed: Option<u32>) -> Vec<u8> {
     let mut j = json.as_bytes().to_vec();
-    while j.len() % 4 != 0 {
+    while !j.len().is_multiple_of(4) {
         j.push(b' ');
     }
     let total = 12 + 8 + j.len();
