@@ -6,7 +6,7 @@
 //! folder is not enough: joining an absolute path discards the folder, `..` climbs out of it,
 //! a symlink inside it can point anywhere, and `/dev/zero`, a FIFO or a `/proc` file reports a
 //! length of 0 and then never ends (or never starts). Every referenced file therefore goes
-//! through [`Files::read`], the one place where the rules are applied:
+//! through one reader (`Files::read`, crate-private), the one place where the rules are applied:
 //!
 //! 1. The reference must be relative. An absolute path (`/etc/passwd`, `C:\...` on Windows) is
 //!    refused unless it lies in a root the user allowed ([`FileAccess::allow`]). URI schemes

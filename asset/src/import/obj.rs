@@ -23,8 +23,13 @@
 //!   face, and the UVs are kept per face corner. Polygons are triangulated as a fan from their
 //!   first corner (exact for convex polygons; a concave one gets overlapping triangles).
 //! - `usemtl NAME` and `mtllib FILE...`: materials from MTL files next to the OBJ (see
-//!   [MTL](#mtl) for what of a material is read). A library or texture that cannot be read is
-//!   a note in the summary, and its materials keep their `Kd`; a `usemtl` naming no material
+//!   [MTL](#mtl) for what of a material is read), read through the
+//!   [file-access policy](super::access): a library or texture outside the OBJ's folder (an
+//!   absolute path, `..` out of it, a symlink leading out), or one that is not a regular file,
+//!   is an [`ImportErrorKind::Access`] error; a library named again (by any spelling) is read
+//!   once. A library or texture that is not there or cannot be decoded is a note in the
+//!   summary, and its materials keep their `Kd`; an image that declares more texels than
+//!   [`ImportOptions::max_image_texels`](crate::ImportOptions::max_image_texels) is an error; a `usemtl` naming no material
 //!   gives its faces the default material (`None`), with a note. Only the materials some face
 //!   uses are in the asset (and only their textures are decoded).
 //! - `o` and `g` start a new part ([`ImportSummary::parts`](crate::ImportSummary::parts):

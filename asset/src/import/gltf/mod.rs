@@ -22,8 +22,15 @@
 //!   with a note).
 //! - **Materials.** `pbrMetallicRoughness.baseColorFactor` (linear RGBA) and
 //!   `baseColorTexture`, its image decoded (PNG or JPEG, from a file, a `data:` URI or a buffer
-//!   view) and its sampler's wrap modes. An image that cannot be read or decoded is a note; its
-//!   material keeps its factor.
+//!   view) and its sampler's wrap modes. An image that is not there or cannot be decoded is a
+//!   note; its material keeps its factor. An image whose header declares more texels than
+//!   [`ImportOptions::max_image_texels`](crate::ImportOptions::max_image_texels) is an error.
+//! - **Files.** Buffer and image URIs are percent-decoded, then read through the
+//!   [file-access policy](super::access): a URI with a scheme (`file:`, `http:`), an absolute
+//!   path, one that resolves outside the glTF's folder, or anything but a regular file is an
+//!   [`ImportErrorKind::Access`] error. A GLB's header length must equal the file's and its
+//!   chunks fill it exactly; a file that declares glTF 1.0 is
+//!   [`ImportErrorKind::GltfVersion`].
 //!
 //! `KHR_texture_transform` follows the ratified extension with the rotation's sign as
 //! implementations and the sample model use it (glTF issue 1563: the listing's matrix rotates
