@@ -26,7 +26,7 @@ const MEGABYTE: f64 = 1e6;
 /// Runs `bake`.
 pub(crate) fn run(a: &BakeArgs, v: Verbosity) -> Result<(), Failure> {
     let options = bake_options(a)?;
-    let mut out = Output::create(&a.output)?;
+    let mut out = Output::create(&a.output, &[&a.asset])?;
     let asset = import(&a.asset, a.weld, v)?;
     let start = Instant::now();
     let baked = bake(&a.asset, &asset, &options, v)?;

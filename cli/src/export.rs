@@ -14,7 +14,9 @@ use crate::progress::Verbosity;
 /// Runs `export-texture`.
 pub(crate) fn run(a: &ExportArgs, v: Verbosity) -> Result<(), Failure> {
     check_weld(a.weld)?;
-    let out = Output::create(&a.output)?;
+    let mut inputs = vec![a.file.as_path()];
+    inputs.extend(a.uv_from.as_deref());
+    let out = Output::create(&a.output, &inputs)?;
     let file = input::load_file(&a.file)?;
     let topo = file.colors.topology();
     let uvs: Vec<Option<[Vec2; 3]>> = match &a.uv_from {

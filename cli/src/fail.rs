@@ -17,7 +17,8 @@ pub(crate) enum Exit {
     /// 3: the requested backend is unavailable (compiled out, no adapter or device) or cannot
     /// do what was asked (a texel format it cannot filter, a device failure).
     Backend,
-    /// 4: an output file cannot be written.
+    /// 4: an output file cannot be written, or `-o` names what must not be replaced (anything
+    /// but a regular file or a new path, or the command's own input).
     Output,
 }
 
@@ -47,7 +48,8 @@ Exit codes:
   2  usage error: unknown command, option or value
   3  backend unavailable: compiled without it, no GPU adapter or Vulkan device, or the
      device cannot do what was asked (a texel format it cannot filter, a device failure)
-  4  an output file cannot be written
+  4  an output file cannot be written, or -o is refused: it names anything but a regular
+     file or a new path (a directory, symbolic link, FIFO, device), or the command's input
 
 Errors are printed on one line: `meshcolors: <file>: <cause>`.";
 
@@ -67,8 +69,8 @@ impl Failure {
     pub(crate) fn new(exit: Exit, subject: impl Into<String>, cause: impl fmt::Display) -> Self {
         Failure {
             exit,
-            subject: subject.into(),
-            cause: one_line(&cause.to_string()),
+            subject: printable(&subject.into()),
+            cause: printable(&one_line(&cause.to_string())),
         }
     }
 
@@ -109,6 +111,31 @@ pub(crate) fn one_line(s: &str) -> String {
         .join("; ")
 }
 
+/// `s` safe to print on a terminal: every control character (C0, DEL, C1: ESC, NUL, a
+/// carriage return, ...) and every bidirectional-text control becomes a visible escape,
+/// `\xNN` (below U+0080) or `\u{NNNN}`; everything else, other non-ASCII text included, is
+/// kept. For what a file or a path provides: a section name, a cause quoting a file.
+pub(crate) fn printable(s: &str) -> String {
+    use std::fmt::Write as _;
+    let mut out = String::with_capacity(s.len());
+    for c in s.chars() {
+        // The marks, embeddings, overrides and isolates that reorder what follows them.
+        let bidi = matches!(c, '\u{200e}'..='\u{200f}' | '\u{202a}'..='\u{202e}')
+            || matches!(c, '\u{2066}'..='\u{2069}');
+        if c.is_control() || bidi {
+            let n = u32::from(c);
+            let _ = if n < 0x80 {
+                write!(out, "\\x{n:02x}")
+            } else {
+                write!(out, "\\u{{{n:04x}}}")
+            };
+        } else {
+            out.push(c);
+        }
+    }
+    out
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -119,6 +146,18 @@ mod tests {
         let f = Failure::input(Path::new("x.obj"), "line 3:\nbad face");
         assert_eq!(f.to_string(), "meshcolors: x.obj: line 3:; bad face");
         assert_eq!(f.exit.code(), 1);
+    }
+
+    #[test]
+    fn control_characters_are_escaped() {
+        assert_eq!(printable("a\u{1b}[2Jb\0c\u{7f}"), "a\\x1b[2Jb\\x00c\\x7f");
+        assert_eq!(printable("\u{9b}x\u{202e}y"), "\\u{009b}x\\u{202e}y");
+        assert_eq!(printable("é ü 漢 \\ \""), "é ü 漢 \\ \"");
+        let f = Failure::input(Path::new("e\u{1b}.obj"), "line 1: bad \r\u{7}");
+        assert_eq!(
+            f.to_string(),
+            "meshcolors: e\\x1b.obj: line 1: bad \\x0d\\x07"
+        );
     }
 
     #[test]

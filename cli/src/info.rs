@@ -9,7 +9,7 @@ use meshcolors::file::{MeshFile, Positions, SampleEncoding};
 use serde::Serialize;
 
 use crate::args::InfoArgs;
-use crate::fail::Failure;
+use crate::fail::{Failure, printable};
 use crate::input;
 
 /// Bytes of one color in memory (`MeshColors`, `MipChain`: four `f32`).
@@ -244,7 +244,9 @@ pub(crate) fn bounds(colors: &MeshColors) -> Bounds {
     Bounds { min, max }
 }
 
-/// The human-readable report.
+/// The human-readable report. What the file or the command line provided (the path, the
+/// skipped sections' kinds) is printed with its control characters escaped ([`printable`]),
+/// as the JSON escapes them.
 pub(crate) fn text(i: &Info) -> String {
     let mut s = String::new();
     let mut line = |label: &str, value: String| {
@@ -252,7 +254,12 @@ pub(crate) fn text(i: &Info) -> String {
     };
     line(
         "file:",
-        format!("{} ({} bytes, version {})", i.file, i.file_bytes, i.version),
+        format!(
+            "{} ({} bytes, version {})",
+            printable(&i.file),
+            i.file_bytes,
+            i.version
+        ),
     );
     line(
         "encoding:",
@@ -310,7 +317,12 @@ pub(crate) fn text(i: &Info) -> String {
         if i.skipped_sections.is_empty() {
             "none".into()
         } else {
-            i.skipped_sections.join(", ")
+            // Four bytes from the file, anything but ASCII letters when hostile.
+            i.skipped_sections
+                .iter()
+                .map(|k| printable(k))
+                .collect::<Vec<_>>()
+                .join(", ")
         },
     );
     s

@@ -3,7 +3,9 @@
 //!
 //! Every failure is one line on stderr, `meshcolors: <file>: <cause>`, and a documented exit
 //! code ([`fail::Exit`]): 0 success, 1 bad input, 2 usage error, 3 backend unavailable, 4 an
-//! output cannot be written. Progress bars appear only when stderr is a terminal.
+//! output cannot be written or `-o` is refused (see [`output`]); SIGINT, SIGTERM and SIGHUP
+//! remove the temporary output files, then end the command as the signal would. Progress bars
+//! appear only when stderr is a terminal.
 
 mod args;
 mod bake;

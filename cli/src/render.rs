@@ -98,7 +98,7 @@ pub(crate) fn run(a: &RenderArgs, v: Verbosity) -> Result<(), Failure> {
     backend_available(a.backend)?;
     let (w, h) = a.size;
     check_image_memory(w, h)?;
-    let out = Output::create(&a.output)?;
+    let out = Output::create(&a.output, &[&a.input])?;
     let model = load_model(&a.input, v)?;
     let (lo, hi) = crate::camera::bounds(&model.positions);
     let cam = crate::camera::camera(lo, hi, a.eye, a.target, a.fov, w, h)?;

@@ -39,6 +39,7 @@
 //! (16 bytes per stored sample). The writer holds a 64 KiB buffer and encodes every section
 //! twice (once for its checksum, once to write it) instead of holding it.
 
+mod atomic;
 mod crc32;
 mod read;
 mod write;
@@ -49,6 +50,7 @@ use glam::{DVec3, Vec2, Vec3};
 
 use crate::{Error, FileProblem, Limits, MeshColors, MipChain};
 
+pub use atomic::{AtomicFile, AtomicFileError, TargetKind};
 pub use crc32::crc32;
 pub use read::{read, read_with_len};
 // The curve lives outside this feature (`crate::srgb`); read and write reach it as `super::srgb`.
@@ -210,18 +212,27 @@ impl MeshFile {
     }
 }
 
-/// Writes `colors` to the file at `path` (created or truncated) through a buffer; returns the
-/// bytes written. Errors: those of [`write()`], and [`Error::File`] with [`FileProblem::Io`]
-/// when the file cannot be created.
+/// Writes `colors` to the file at `path` through a buffer, atomically ([`AtomicFile`]): to a
+/// new temporary file in the same folder, synced and renamed over `path` when complete, so that
+/// a failure leaves no partial file and an existing file untouched; an existing file's
+/// permissions are kept. Returns the bytes written.
+///
+/// Errors: those of [`write()`], and [`Error::File`] with [`FileProblem::Io`] when the file
+/// cannot be created, written, synced or renamed, or when `path` names something other than a
+/// regular file or a new path (a directory, a symbolic link, a FIFO, a device: refused, not
+/// replaced).
 pub fn save(
     path: impl AsRef<Path>,
     colors: &MeshColors,
     options: &WriteOptions<'_>,
 ) -> Result<u64, Error> {
-    let f = std::fs::File::create(path.as_ref()).map_err(|e| io_error("header", 0, &e))?;
+    let f = AtomicFile::create(path.as_ref()).map_err(|e| io_error("header", 0, &e.into()))?;
     let mut w = std::io::BufWriter::new(f);
     let n = write(colors, options, &mut w)?;
-    std::io::Write::flush(&mut w).map_err(|e| io_error("header", n, &e))?;
+    let f = w
+        .into_inner()
+        .map_err(|e| io_error("header", n, e.error()))?;
+    f.commit().map_err(|e| io_error("header", n, &e.into()))?;
     Ok(n)
 }
 
