@@ -276,32 +276,41 @@ fn reads_are_capped_by_the_bytes_read_and_a_repeated_mtllib_is_read_once() {
     );
 }
 
-/// A triangle document (data-URI buffer of 44 bytes) with `field` of element `path` set to the
-/// literal `value`, e.g. `("bufferViews", 0, "byteOffset")`.
-fn with_field(path: (&str, usize, &str), value: &str) -> String {
-    let data = {
-        const A: &[u8; 64] = b"ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
-        let b = triangle_bin();
-        let mut s = String::new();
-        for c in b.chunks(3) {
-            let n = (u32::from(c[0]) << 16)
-                | (u32::from(*c.get(1).unwrap_or(&0)) << 8)
-                | u32::from(*c.get(2).unwrap_or(&0));
-            for k in 0..4 {
-                s.push(if k <= c.len() {
-                    char::from(A[(n >> (18 - 6 * k)) as usize & 63])
-                } else {
-                    '='
-                });
-            }
+/// The triangle document with its buffer as a data URI (44 bytes), and a sparse accessor 0
+/// (one substitution: index 0 of view 1, the value of vertex 0 from view 0, so it changes
+/// nothing) so that the sparse fields are reached too.
+fn embedded_triangle() -> serde_json::Value {
+    const A: &[u8; 64] = b"ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
+    let mut s = String::new();
+    for c in triangle_bin().chunks(3) {
+        let n = (u32::from(c[0]) << 16)
+            | (u32::from(*c.get(1).unwrap_or(&0)) << 8)
+            | u32::from(*c.get(2).unwrap_or(&0));
+        for k in 0..4 {
+            s.push(if k <= c.len() {
+                char::from(A[(n >> (18 - 6 * k)) as usize & 63])
+            } else {
+                '='
+            });
         }
-        format!("data:application/octet-stream;base64,{s}")
-    };
-    let text = gltf_text(&data, "");
+    }
+    let text = gltf_text(&format!("data:application/octet-stream;base64,{s}"), "");
     let mut root: serde_json::Value = serde_json::from_str(&text).unwrap();
-    let (array, index, field) = path;
+    root["accessors"][0]["sparse"] = serde_json::json!({
+        "count": 1,
+        "indices": {"bufferView": 1, "componentType": 5123},
+        "values": {"bufferView": 0}
+    });
+    root
+}
+
+/// [`embedded_triangle`] with the field at JSON `pointer` set to the literal `value` (added
+/// when absent), as text.
+fn with_field(pointer: &str, value: &str) -> String {
+    let mut root = embedded_triangle();
+    let (parent, key) = pointer.rsplit_once('/').unwrap();
     let literal: serde_json::Value = serde_json::from_str(value).unwrap();
-    root[array][index][field] = literal;
+    root.pointer_mut(parent).unwrap()[key] = literal;
     root.to_string()
 }
 
@@ -314,17 +323,32 @@ fn every_offset_length_stride_and_count_field_at_the_extremes_is_a_typed_error()
         "18446744073709551600",
         "9223372036854775807",
     ];
-    let fields: [(&str, usize, &str); 8] = [
-        ("bufferViews", 0, "byteOffset"),
-        ("bufferViews", 0, "byteLength"),
-        ("bufferViews", 1, "byteOffset"),
-        ("bufferViews", 0, "byteStride"),
-        ("accessors", 0, "byteOffset"),
-        ("accessors", 0, "count"),
-        ("accessors", 1, "count"),
-        ("buffers", 0, "byteLength"),
+    let fields = [
+        "/bufferViews/0/byteOffset",
+        "/bufferViews/0/byteLength",
+        "/bufferViews/1/byteOffset",
+        "/bufferViews/1/byteLength",
+        "/bufferViews/0/byteStride",
+        "/accessors/0/byteOffset",
+        "/accessors/0/count",
+        "/accessors/1/byteOffset",
+        "/accessors/1/count",
+        "/accessors/0/sparse/count",
+        "/accessors/0/sparse/indices/byteOffset",
+        "/accessors/0/sparse/indices/bufferView",
+        "/accessors/0/sparse/values/byteOffset",
+        "/buffers/0/byteLength",
+        "/meshes/0/primitives/0/indices",
     ];
     let o = ImportOptions::default();
+    // The base document imports (the sparse substitution changes nothing).
+    let base = gltf::parse(
+        "t.gltf",
+        embedded_triangle().to_string().as_bytes(),
+        None,
+        &o,
+    );
+    assert_eq!(base.unwrap().faces.len(), 1);
     let mut refused = 0;
     for field in fields {
         for value in ["0", "1", "3", "7"].iter().chain(HUGE.iter()) {
@@ -343,46 +367,39 @@ fn every_offset_length_stride_and_count_field_at_the_extremes_is_a_typed_error()
                                 | ImportErrorKind::NoFaces
                                 | ImportErrorKind::AllDegenerate { .. }
                         ),
-                        "{field:?} = {value}: {e}"
+                        "{field} = {value}: {e}"
                     );
                     refused += 1;
                 }
                 (Ok(a), false) => assert!(!a.faces.is_empty()),
-                (Ok(_), true) => panic!("{field:?} = {value} imported"),
+                (Ok(_), true) => panic!("{field} = {value} imported"),
             }
         }
     }
     assert!(refused >= fields.len() * HUGE.len());
-    // The three reported panics (unchecked u64 adds), by name.
+    // The three reported panics (unchecked u64 adds), by what their errors name.
     let cases = [
         (
-            ("bufferViews", 0, "byteOffset"),
+            "/bufferViews/0/byteOffset",
             "18446744073709551600",
             "byteOffset",
         ),
+        ("/accessors/0/byteOffset", "18446744073709551615", "need"),
         (
-            ("accessors", 0, "byteOffset"),
-            "18446744073709551615",
-            "need",
+            "/accessors/0/sparse/indices/byteOffset",
+            "18446744073709551600",
+            "sparse indices",
         ),
     ];
     for (field, value, says) in cases {
         let e = gltf::parse("t.gltf", with_field(field, value).as_bytes(), None, &o).unwrap_err();
-        assert!(e.to_string().contains(says), "{field:?}: {e}");
+        assert!(
+            matches!(e.kind, ImportErrorKind::BadAccessor(_)),
+            "{field}: {e}"
+        );
+        assert!(e.to_string().contains(says), "{field}: {e}");
     }
-    // Sparse indices at an offset near 2^64.
-    let mut root: serde_json::Value =
-        serde_json::from_str(&with_field(("accessors", 0, "count"), "3")).unwrap();
-    root["accessors"][0]["sparse"] = serde_json::json!({
-        "count": 1,
-        "indices": {"bufferView": 1, "byteOffset": 18446744073709551600u64, "componentType": 5123},
-        "values": {"bufferView": 0, "byteOffset": 0}
-    });
-    let e = gltf::parse("t.gltf", root.to_string().as_bytes(), None, &o).unwrap_err();
-    assert!(
-        matches!(e.kind, ImportErrorKind::BadAccessor(_)) && e.to_string().contains("sparse"),
-        "{e}"
-    );
+    let mut root = embedded_triangle();
     // A count without a buffer view (zeros but for the sparse elements) larger than the file
     // describes.
     root["accessors"][0] = serde_json::json!({
@@ -420,7 +437,7 @@ fn glb(json: &str, claimed: Option<u32>) -> Vec<u8> {
 #[test]
 fn glb_framing_and_gltf_1_are_typed_errors() {
     let o = ImportOptions::default();
-    let text = with_field(("accessors", 0, "count"), "3");
+    let text = embedded_triangle().to_string();
     let good = glb(&text, None);
     assert!(gltf::parse("t.glb", &good, None, &o).is_ok());
     let n = good.len() as u32;
@@ -432,11 +449,30 @@ fn glb_framing_and_gltf_1_are_typed_errors() {
             "{claimed}: {e}"
         );
     }
-    // A chunk that claims more than the file holds.
-    let mut long = good.clone();
-    long[12..16].copy_from_slice(&(n).to_le_bytes());
-    let e = gltf::parse("t.glb", &long, None, &o).unwrap_err();
-    assert!(e.to_string().contains("chunk 0"), "{e}");
+    // The JSON chunk's length at every value but the true one: past the file, short of it
+    // (the rest is no whole chunk header), zero.
+    let true_len = u32::from_le_bytes([good[12], good[13], good[14], good[15]]);
+    for len in [
+        0,
+        1,
+        3,
+        7,
+        true_len - 4,
+        true_len + 1,
+        n,
+        u32::MAX - 7,
+        u32::MAX,
+    ] {
+        let mut bad = good.clone();
+        bad[12..16].copy_from_slice(&len.to_le_bytes());
+        let e = gltf::parse("t.glb", &bad, None, &o).unwrap_err();
+        assert!(matches!(e.kind, ImportErrorKind::Gltf(_)), "{len}: {e}");
+    }
+    // A first chunk that is not JSON.
+    let mut bin_first = good.clone();
+    bin_first[16..20].copy_from_slice(b"BIN\0");
+    let e = gltf::parse("t.glb", &bin_first, None, &o).unwrap_err();
+    assert!(e.to_string().contains("not JSON"), "{e}");
     // glTF 1.0, JSON and binary.
     let v1 = r#"{"asset":{"version":"1.0"},"meshes":{"m":{"primitives":[]}}}"#;
     let e = gltf::parse("old.gltf", v1.as_bytes(), None, &o).unwrap_err();

@@ -170,10 +170,70 @@ fn check_glb_header(bytes: &[u8]) -> Result<(), ImportErrorKind> {
     Ok(())
 }
 
+/// The JSON of a glTF file: the whole of a `.gltf`, the first chunk of a GLB (whose framing
+/// [`check_glb_header`] has checked).
+fn json_text(bytes: &[u8]) -> &[u8] {
+    if !bytes.starts_with(b"glTF") || bytes.len() < 20 {
+        return bytes;
+    }
+    let len = u32::from_le_bytes([bytes[12], bytes[13], bytes[14], bytes[15]]) as usize;
+    bytes.get(20..20 + len).unwrap_or_default()
+}
+
+/// The first integer past `u32::MAX` where the `gltf` crate reads a `u32`: its `Index` (every
+/// reference to a buffer, view, accessor, node, ...) and its enums take `value as u32`
+/// (gltf-json 1.4.1, `root.rs`), so that `"bufferView": 4294967296` would silently be view 0.
+/// Only `byteOffset`, `byteLength` and `count` are 64-bit in the schema; `extras` are the
+/// application's own and not read.
+fn truncated_integer(v: &serde_json::Value, path: &mut String) -> Option<String> {
+    use serde_json::Value;
+    match v {
+        Value::Number(n) => n
+            .as_u64()
+            .filter(|&x| x > u64::from(u32::MAX))
+            .map(|x| format!("{path}: {x} does not fit the 32 bits glTF indices and enums have")),
+        Value::Array(items) => items.iter().enumerate().find_map(|(i, item)| {
+            let len = path.len();
+            path.push_str(&format!("[{i}]"));
+            let found = truncated_integer(item, path);
+            path.truncate(len);
+            found
+        }),
+        Value::Object(fields) => fields.iter().find_map(|(key, item)| {
+            if matches!(
+                key.as_str(),
+                "byteOffset" | "byteLength" | "count" | "extras"
+            ) {
+                return None;
+            }
+            let len = path.len();
+            path.push('.');
+            path.push_str(key);
+            let found = truncated_integer(item, path);
+            path.truncate(len);
+            found
+        }),
+        _ => None,
+    }
+}
+
+/// Checks what the `gltf` crate would read wrongly rather than refuse: integers it truncates
+/// to 32 bits ([`truncated_integer`]). JSON that does not parse passes (the `gltf` crate
+/// names its syntax error).
+fn check_integers(bytes: &[u8]) -> Result<(), ImportErrorKind> {
+    let Ok(json) = serde_json::from_slice::<serde_json::Value>(json_text(bytes)) else {
+        return Ok(());
+    };
+    match truncated_integer(&json, &mut String::new()) {
+        Some(m) => Err(ImportErrorKind::Gltf(m.trim_start_matches('.').to_string())),
+        None => Ok(()),
+    }
+}
+
 /// The version a glTF JSON document that the `gltf` crate refused declares, when it is not
 /// 2.x (glTF 1.0 files fail its schema with a serde message that does not say why).
 fn declared_version(bytes: &[u8]) -> Option<String> {
-    let json: serde_json::Value = serde_json::from_slice(bytes).ok()?;
+    let json: serde_json::Value = serde_json::from_slice(json_text(bytes)).ok()?;
     let version = json.get("asset")?.get("version")?;
     let shown: String = match version {
         serde_json::Value::String(v) => v.chars().take(32).collect(),
@@ -819,6 +879,7 @@ pub fn parse(
 ) -> Result<Asset, ImportError> {
     let whole = |kind| ImportError::new(file, None, kind);
     check_glb_header(bytes).map_err(whole)?;
+    check_integers(bytes).map_err(whole)?;
     let gltf = gltf::Gltf::from_slice_without_validation(bytes).map_err(|e| {
         whole(match declared_version(bytes) {
             Some(v) => ImportErrorKind::GltfVersion(v),
