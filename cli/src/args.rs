@@ -84,6 +84,19 @@ pub(crate) struct BakeArgs {
     /// How the file stores the samples.
     #[arg(long, value_enum, default_value_t = Encoding::F32)]
     pub(crate) encoding: Encoding,
+    /// Which files the asset may name.
+    #[command(flatten)]
+    pub(crate) access: AccessArgs,
+}
+
+/// The file-access policy of an import (`--allow-read`).
+#[derive(Debug, Args)]
+pub(crate) struct AccessArgs {
+    /// Also let the asset read files under DIR (repeatable). By default an asset may only
+    /// name files inside its own folder: absolute paths, `..` out of the folder, symlinks
+    /// leading out of it, and anything but regular files are refused (exit 1).
+    #[arg(long, value_name = "DIR")]
+    pub(crate) allow_read: Vec<PathBuf>,
 }
 
 /// `--density`.
@@ -148,6 +161,9 @@ pub(crate) struct RenderArgs {
     /// Who renders: the CPU reference rasterizer, or a GPU through wgpu or Vulkan.
     #[arg(long, value_enum, default_value_t = Backend::Cpu)]
     pub(crate) backend: Backend,
+    /// Which files an asset input may name.
+    #[command(flatten)]
+    pub(crate) access: AccessArgs,
     /// The filtering path: exact (the mesh colors filter in f32) or hardware (the 2D texture
     /// layout filtered by a texture unit; on the CPU its model).
     #[arg(long, value_enum, default_value_t = PathArg::Exact)]
@@ -262,6 +278,9 @@ pub(crate) struct ExportArgs {
     /// file's faces.
     #[arg(long, value_name = "EPS", requires = "uv_from")]
     pub(crate) weld: Option<f32>,
+    /// Which files the `--uv-from` asset may name.
+    #[command(flatten)]
+    pub(crate) access: AccessArgs,
     /// Texture width and height in texels.
     #[arg(long, value_name = "N", value_parser = clap::value_parser!(u32).range(1..=16384))]
     pub(crate) size: u32,

@@ -10,10 +10,10 @@ use meshcolors::{Error, FileProblem, Limits};
 use meshcolors_asset::bake::{
     BakeError, BakeOptions, BakeSource, BakeStats, Baked, ResolutionChoice,
 };
-use meshcolors_asset::import::{ImportError, ImportErrorKind};
+use meshcolors_asset::import::{AccessRule, FileAccess, ImportError, ImportErrorKind};
 use meshcolors_asset::{Asset, ImportOptions, ImportSummary};
 
-use crate::args::{BakeArgs, Density, Source};
+use crate::args::{AccessArgs, BakeArgs, Density, Source};
 use crate::fail::{Exit, Failure};
 use crate::info::encoding_name;
 use crate::output::Output;
@@ -27,7 +27,7 @@ const MEGABYTE: f64 = 1e6;
 pub(crate) fn run(a: &BakeArgs, v: Verbosity) -> Result<(), Failure> {
     let options = bake_options(a)?;
     let mut out = Output::create(&a.output, &[&a.asset])?;
-    let asset = import(&a.asset, a.weld, v)?;
+    let asset = import(&a.asset, a.weld, &a.access, v)?;
     let start = Instant::now();
     let baked = bake(&a.asset, &asset, &options, v)?;
     let seconds = start.elapsed().as_secs_f64();
@@ -137,13 +137,24 @@ fn corner_uvs(asset: &Asset) -> Option<Vec<[Vec2; 3]>> {
     asset.face_uvs.as_ref()?.iter().copied().collect()
 }
 
-/// Imports `path` (merging positions within `weld`, when given) and prints its summary.
+/// Imports `path` (merging positions within `weld`, when given; reading what it names under
+/// the file-access policy widened by `access`) and prints its summary.
 /// Fails (exit 1) with the importer's error naming the file and where in it (exit 2 for an
 /// option the importer refuses).
-pub(crate) fn import(path: &Path, weld: Option<f32>, v: Verbosity) -> Result<Asset, Failure> {
+pub(crate) fn import(
+    path: &Path,
+    weld: Option<f32>,
+    access: &AccessArgs,
+    v: Verbosity,
+) -> Result<Asset, Failure> {
     let options = ImportOptions {
         weld_epsilon: weld,
         limits: Limits::DEFAULT,
+        access: access
+            .allow_read
+            .iter()
+            .fold(FileAccess::asset_folder_only(), |a, root| a.allow(root)),
+        max_image_texels: ImportOptions::DEFAULT_MAX_IMAGE_TEXELS,
     };
     let asset = {
         let _spin = v.spinner("importing");
@@ -162,9 +173,15 @@ fn import_failure(e: ImportError) -> Failure {
         ImportErrorKind::BadOption(_) => Exit::Usage,
         _ => Exit::BadInput,
     };
+    let hint = match e.kind {
+        ImportErrorKind::Access(ref a) if !matches!(a.rule, AccessRule::NotRegular(_)) => {
+            " (--allow-read DIR lets an asset read files under DIR)"
+        }
+        _ => "",
+    };
     let cause = match &e.location {
-        Some(l) => format!("{l}: {}", e.kind),
-        None => e.kind.to_string(),
+        Some(l) => format!("{l}: {}{hint}", e.kind),
+        None => format!("{}{hint}", e.kind),
     };
     Failure::new(exit, e.file, cause)
 }
@@ -187,8 +204,12 @@ fn bake(path: &Path, asset: &Asset, options: &BakeOptions, v: Verbosity) -> Resu
 
 /// The colors and positions of the asset at `path`, imported and baked with the default
 /// options (for `render`).
-pub(crate) fn bake_for_render(path: &Path, v: Verbosity) -> Result<Model, Failure> {
-    let asset = import(path, None, v)?;
+pub(crate) fn bake_for_render(
+    path: &Path,
+    access: &AccessArgs,
+    v: Verbosity,
+) -> Result<Model, Failure> {
+    let asset = import(path, None, access, v)?;
     let baked = bake(path, &asset, &BakeOptions::default(), v)?;
     Ok(Model {
         colors: baked.colors,

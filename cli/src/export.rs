@@ -21,7 +21,7 @@ pub(crate) fn run(a: &ExportArgs, v: Verbosity) -> Result<(), Failure> {
     let topo = file.colors.topology();
     let uvs: Vec<Option<[Vec2; 3]>> = match &a.uv_from {
         Some(asset_path) => {
-            let asset = import(asset_path, a.weld, v)?;
+            let asset = import(asset_path, a.weld, &a.access, v)?;
             // The UVs are per face: they only mean something on the faces they came with.
             if asset.faces != topo.faces() || asset.positions.len() != topo.vertex_count() as usize
             {

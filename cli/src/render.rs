@@ -99,7 +99,7 @@ pub(crate) fn run(a: &RenderArgs, v: Verbosity) -> Result<(), Failure> {
     let (w, h) = a.size;
     check_image_memory(w, h)?;
     let out = Output::create(&a.output, &[&a.input])?;
-    let model = load_model(&a.input, v)?;
+    let model = load_model(&a.input, &a.access, v)?;
     let (lo, hi) = crate::camera::bounds(&model.positions);
     let cam = crate::camera::camera(lo, hi, a.eye, a.target, a.fov, w, h)?;
     let chain = MipChain::try_build(&model.colors).map_err(|e| Failure::input(&a.input, e))?;
@@ -183,7 +183,11 @@ fn backend_available(backend: Backend) -> Result<(), Failure> {
 
 /// The colors and positions of `path`: a `.meshcolors` file with positions, or an asset
 /// baked with the default options.
-pub(crate) fn load_model(path: &Path, v: Verbosity) -> Result<Model, Failure> {
+pub(crate) fn load_model(
+    path: &Path,
+    access: &crate::args::AccessArgs,
+    v: Verbosity,
+) -> Result<Model, Failure> {
     match input::sniff(path)? {
         Kind::MeshColors => {
             let file = input::load_file(path)?;
@@ -209,7 +213,7 @@ pub(crate) fn load_model(path: &Path, v: Verbosity) -> Result<Model, Failure> {
                 positions,
             })
         }
-        Kind::Asset => crate::bake::bake_for_render(path, v),
+        Kind::Asset => crate::bake::bake_for_render(path, access, v),
     }
 }
 
