@@ -70,7 +70,7 @@ pub(crate) fn run(a: &BakeArgs, v: Verbosity) -> Result<(), Failure> {
     if !v.quiet {
         println!(
             "wrote {}: {} faces, {} samples, {bytes} bytes ({}), baked in {seconds:.2} s",
-            a.output.display(),
+            crate::fail::printable(&a.output.display().to_string()),
             baked.colors.topology().face_count(),
             baked.colors.stored_samples(),
             encoding_name(write.encoding),

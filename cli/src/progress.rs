@@ -20,10 +20,11 @@ impl Verbosity {
         !self.quiet && std::io::stderr().is_terminal()
     }
 
-    /// Prints an informational line to stderr unless quiet.
+    /// Prints an informational line to stderr unless quiet, its control characters escaped
+    /// (import notes carry names from the file: material names, URIs, paths).
     pub(crate) fn note(self, line: impl std::fmt::Display) {
         if !self.quiet {
-            eprintln!("{line}");
+            eprintln!("{}", crate::fail::printable(&line.to_string()));
         }
     }
 

@@ -129,3 +129,33 @@ fn a_reference_outside_the_folder_exits_1_naming_it_and_allow_read_widens() {
     assert_eq!(o.status.code(), Some(1));
     assert!(String::from_utf8_lossy(&o.stderr).contains("a character device"));
 }
+
+#[test]
+fn import_notes_escape_the_control_characters_a_file_holds() {
+    let d = dir("notes");
+    // A file name with ESC and a bell (the summary names the file), and a material name with
+    // them (the note that no library defines it names it).
+    let obj = d.join("e\u{1b}[2J\u{7}.obj");
+    std::fs::write(
+        &obj,
+        "v 0 0 0\nv 1 0 0\nv 0 1 0\nusemtl \u{1b}[2J\u{7}x\nf 1 2 3\n",
+    )
+    .unwrap();
+    let out = d.join("m.meshcolors");
+    let o = run(&[
+        "bake",
+        obj.to_str().unwrap(),
+        "-o",
+        out.to_str().unwrap(),
+        "--resolution",
+        "1",
+    ]);
+    assert_eq!(o.status.code(), Some(0));
+    let e = String::from_utf8_lossy(&o.stderr).into_owned();
+    assert!(e.contains(r"e\x1b[2J\x07.obj"), "{e}");
+    assert!(e.contains("no material of that name"), "{e}");
+    assert!(
+        !o.stderr.contains(&0x1b) && !o.stderr.contains(&0x07),
+        "{e:?}"
+    );
+}
