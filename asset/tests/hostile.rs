@@ -576,3 +576,33 @@ fn images_that_claim_too_many_texels_are_refused_before_decoding() {
     let a = import_gltf(&d, &text, &at(8)).unwrap();
     assert_eq!((a.images[0].width, a.images[0].height), (4, 2));
 }
+
+#[test]
+fn instancing_a_mesh_past_the_limits_is_refused_before_reading_it() {
+    // One triangle instanced by many nodes: each node is a dozen bytes of JSON, each instance
+    // 12 bytes of faces and 36 of positions in the asset. Under a 64 KiB limit, 64 instances
+    // import; 6000 (72 KB of faces) are refused from the counts alone, before a primitive is
+    // read, with the error naming the instances (not an array that grew to the limit).
+    let nodes = |n: usize| {
+        let mut root = embedded_triangle();
+        root["accessors"][0]
+            .as_object_mut()
+            .unwrap()
+            .remove("sparse");
+        root["nodes"] = (0..n).map(|_| serde_json::json!({"mesh": 0})).collect();
+        root["scenes"][0]["nodes"] = (0..n).collect();
+        root.to_string()
+    };
+    let o = ImportOptions {
+        limits: Limits { max_bytes: 1 << 16 },
+        ..ImportOptions::default()
+    };
+    let a = gltf::parse("t.gltf", nodes(64).as_bytes(), None, &o).unwrap();
+    assert_eq!(a.faces.len(), 64);
+    let e = gltf::parse("t.gltf", nodes(6000).as_bytes(), None, &o).unwrap_err();
+    let ImportErrorKind::Limit(meshcolors::Error::TooLarge { what, size, .. }) = e.kind else {
+        panic!("{e}");
+    };
+    assert!(what.contains("every mesh instance"), "{what}");
+    assert_eq!(size, 6000 * 12, "{what}");
+}

@@ -298,6 +298,57 @@ fn validate(
     Ok(Document::from_json_without_validation(root))
 }
 
+/// Checks, before any primitive is read, that the triangles and positions of every mesh
+/// instance together fit `limits` (12 bytes a triangle, 12 a position: the asset's own
+/// arrays). A mesh is stored once in the file but imported once per node that instances it,
+/// so a small file can declare far more than it holds; this refuses it from the accessor
+/// counts alone, instead of growing the arrays to the limit first. Counts are upper bounds
+/// (a strip's or fan's triangles counted as its vertices).
+fn check_instanced_size(
+    doc: &Document,
+    instances: &[Instance],
+    described: u64,
+    limits: &meshcolors::Limits,
+) -> Result<(), ImportErrorKind> {
+    let held = |a: gltf::Accessor<'_>| held(&a, described);
+    let (mut triangles, mut positions) = (0u64, 0u64);
+    for inst in instances {
+        let Some(mesh) = doc.meshes().nth(inst.mesh) else {
+            continue;
+        };
+        for prim in mesh.primitives() {
+            let vertices = prim.get(&Semantic::Positions).map_or(0, held);
+            let corners = prim.indices().map_or(vertices, held);
+            let t = match prim.mode() {
+                Mode::Triangles => corners / 3,
+                Mode::TriangleStrip | Mode::TriangleFan => corners,
+                _ => 0,
+            };
+            triangles = triangles.saturating_add(t);
+            positions = positions.saturating_add(vertices);
+        }
+    }
+    limits
+        .check("glTF triangles of every mesh instance", triangles, 12)
+        .and_then(|()| limits.check("glTF positions of every mesh instance", positions, 12))
+        .map_err(ImportErrorKind::Limit)
+}
+
+/// The count of accessor `a` when its buffer view can hold that many elements (without a
+/// view: when it is at most `described`, the file's bytes), else 0: the accessor reader
+/// refuses it, naming the accessor, a better error than a size limit.
+fn held(a: &gltf::Accessor<'_>, described: u64) -> u64 {
+    let count = a.count() as u64;
+    let Some(view) = a.view() else {
+        return if count <= described { count } else { 0 };
+    };
+    let element = (a.size() as u64).max(1);
+    let stride = view.stride().map_or(element, |s| s as u64).max(1);
+    let room = (view.length() as u64).saturating_sub(a.offset() as u64);
+    let fits = count == 0 || room >= element && (room - element) / stride >= count - 1;
+    if fits { count } else { 0 }
+}
+
 /// A mesh instance: the node, its mesh and its world transform.
 struct Instance {
     node: usize,
@@ -904,6 +955,7 @@ pub fn parse(
         ));
     }
     let instances = instances(&doc, file, &mut notes)?;
+    check_instanced_size(&doc, &instances, bytes.len() as u64, &options.limits).map_err(whole)?;
     let mut instanced = vec![false; doc.meshes().len()];
     for i in &instances {
         instanced[i.mesh] = true;
