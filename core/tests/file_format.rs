@@ -898,7 +898,7 @@ fn values_the_model_refuses_are_typed_errors_at_their_offset() {
 fn sizes_are_checked_against_the_limits_and_the_file_before_allocating() {
     let (_, b) = small();
     // Limits below the topology section's bytes: refused before reading it.
-    let tiny = Limits { max_bytes: 32 };
+    let tiny = Limits { max_bytes: 31 };
     let r = file::read(&b[..], &tiny);
     let (sec, _, p) = file_err(r);
     assert_eq!(sec, "topology");
@@ -929,11 +929,20 @@ fn sizes_are_checked_against_the_limits_and_the_file_before_allocating() {
         matches!(p, FileProblem::Truncated { needed, .. } if needed == claimed),
         "{p:?}"
     );
-    // A topology of u32::MAX vertices: the topology's own size check refuses it.
+    // A topology of u32::MAX vertices: the positions section's length contradicts it, and is
+    // checked before the topology is built.
     let b = edited(kind::TOPOLOGY, |p| {
         p[..4].copy_from_slice(&u32::MAX.to_le_bytes())
     });
-    assert!(matches!(invalid(&b, "topology").1, Error::TooLarge { .. }));
+    inconsistent(&b, "positions", "4294967295 vertices make");
+    // Without positions, the topology's own size check refuses it (32 GiB of vertex tables).
+    let mut s = small_sections();
+    s.truncate(3);
+    s[0].1[..4].copy_from_slice(&u32::MAX.to_le_bytes());
+    assert!(matches!(
+        invalid(&assemble(1, 0, &s), "topology").1,
+        Error::TooLarge { .. }
+    ));
 }
 
 #[test]

@@ -28,16 +28,67 @@
 //! or a foreign file is an [`Error::File`] naming the section and the byte offset, never a
 //! panic.
 //!
+//! A file whose checksums hold may still state counts its sections contradict. Every count
+//! that sizes an allocation is cross-checked against the section table before anything
+//! proportional to it is allocated, and refused as [`FileProblem::Inconsistent`] at the
+//! contradicting section's offset:
+//! - the face count `F` against the topology section's length (`8 + 12 F`);
+//! - once the topology's counts are read, and before the topology is built, the table's
+//!   lengths of the resolutions (`4 + F`), the positions (`8 + 12 V` or `8 + 24 V`: so a
+//!   vertex count `V` is paid for by the file when it has positions), the UVs (`4 + 24 F`)
+//!   and the samples (at least their 16-byte header);
+//! - before the colors are allocated, the samples the topology and the resolution exponents
+//!   store ([`MeshColors::stored_samples`], counted without allocating) against the samples
+//!   section's length (`16 + 16, 8 or 4` bytes a sample): every exponent at 13 in a small file
+//!   is refused there, not after allocating gigabytes;
+//! - every count a section repeats (resolutions, samples, positions, UVs) against the count it
+//!   repeats.
+//!
+//! And nothing is built from a count until every critical section's bytes have been read and
+//! their checksums checked, so a stream whose table promises sections it does not hold
+//! allocates nothing for them: it ends [`FileProblem::Truncated`].
+//!
 //! # Mip levels
 //! A file holds the finest samples only; the mip chain is a deterministic function of them
 //! ([`MipChain::try_build`], the same bits on every platform), rebuilt on load by
 //! [`MeshFile::mips`]. Version 1 defines no mip section (see the specification for why).
 //!
 //! # Memory
-//! The reader holds one section's bytes at a time besides what it builds: at most the largest
-//! section (the samples: 16, 8 or 4 bytes per stored sample) on top of the [`MeshColors`]
-//! (16 bytes per stored sample). The writer holds a 64 KiB buffer and encodes every section
-//! twice (once for its checksum, once to write it) instead of holding it.
+//! For an input of `N` bytes (those actually read, when the size is not known) whose topology
+//! declares `V` vertices, the reader never holds more heap than
+//!
+//! ```text
+//! peak <= 15 N + 13 V' + 68 KiB     V' = 0 when the file has a positions section, else V
+//! ```
+//!
+//! the [`MeshFile`] it returns included ([`load`] adds its 8 KiB read buffer). With
+//! positions, `V` is paid for by the file (12 or 24 bytes a vertex, which `15 N` covers); the
+//! format allows vertices no face uses, and without positions nothing in the file pays for
+//! them: they cost the data model 13 bytes each (4 in the [`Topology`](crate::Topology), 9
+//! in the [`MeshColors`]), bounded only by the [`Limits`] (which bound every structure on top
+//! of this). The derivation, with `T = 8 + 12 F` the topology section's length and
+//! `E <= 3 F` edges:
+//! - the critical sections' payloads are held until each is decoded: at most `N` (exactly
+//!   their lengths with the size known; up to twice, growing by doubling, without);
+//! - building the topology: the index buffer copied out (`12 F`) and the build
+//!   ([`Topology::with_limits`](crate::Topology::with_limits): at most `168 F + 8 V + 8`),
+//!   beside the other payloads: at most `N + 14 T + 8 V`, the largest term (`180 F = 15 T -
+//!   120`), hence the `15`;
+//! - then the topology held (`60 F + 20 E + 4 V + 8 <= 10 T + 4 V`), the colors (9 bytes a
+//!   vertex, edge and face, `<= 3 T + 9 V`, and 16 bytes a sample: at most 4 times the
+//!   samples section, whose length the count was checked against), the positions and UVs
+//!   (each as long as its section, beside it while decoded): at most `13 T + 6 x samples +
+//!   2 x (positions + UVs + resolutions) + 13 V`;
+//! - `68 KiB`: the 64 KiB chunk an ancillary section is checked through, and the section
+//!   table.
+//!
+//! `core/tests/file_hostile.rs` measures the bound with a counting allocator. The mip chain
+//! is not built by the reader: [`MeshFile::mips`] allocates at most 14 times the colors'
+//! samples (a vertex keeps its every level, 14 at most; an edge's levels take at most twice
+//! its finest, a face interior's three times) plus 9 bytes an element.
+//!
+//! The writer holds a 64 KiB buffer and encodes every section twice (once for its checksum,
+//! once to write it) instead of holding it.
 
 mod atomic;
 mod crc32;

@@ -1,7 +1,12 @@
-//! The reader: the header and section table first (fixed size, bounded by
-//! [`MAX_SECTIONS`]), then each section, its length checked against what the earlier sections
-//! imply, the file size (when known) and the [`Limits`] before its bytes are allocated, and its
-//! checksum before it is parsed.
+//! The reader, in two passes. First the header and section table (fixed size, bounded by
+//! [`MAX_SECTIONS`]), then every section's payload, its length checked against what the table
+//! and the earlier sections imply, the file size (when known) and the [`Limits`] before its
+//! bytes are allocated, and its checksum; the topology's counts are read as soon as its payload
+//! is, and every later section's length in the table is checked against them. Then, with every
+//! byte present and checked, the structures are built section by section, each payload dropped
+//! once decoded; the colors only after the samples they store (counted without allocating) have
+//! been checked against the samples section's length. See the module docs of [`super`] for the
+//! memory bound this gives.
 
 use std::io::Read;
 use std::sync::Arc;
@@ -13,6 +18,7 @@ use super::{
     ENTRY_BYTES, HEADER_BYTES, MAGIC, MAX_SECTIONS, MeshFile, Positions, SampleEncoding,
     VERSION_MAJOR, is_ancillary, kind, section_name, srgb,
 };
+use crate::lattice::{edge_level_len, face_level_len};
 use crate::layout::f16_bits_to_f32;
 use crate::limits::check_color;
 use crate::{Color, Error, FileProblem, Limits, MeshColors, Resolution, Topology};
@@ -194,6 +200,8 @@ struct Entry {
     kind: [u8; 4],
     crc: u32,
     len: u64,
+    /// Where its payload starts in the file.
+    at: u64,
 }
 
 /// The `nv` positions of a `POSN` payload `b`: 8 header bytes, then `stride` bytes a vertex
@@ -322,25 +330,29 @@ fn read_input<R: Read>(mut inp: Input<R>, limits: &Limits) -> Result<MeshFile, E
             FileProblem::Checksum { stored, computed },
         ));
     }
+    // Each entry with the offset its payload starts at (saturating: a total past `u64::MAX`
+    // is refused below, or runs out of input).
+    let mut at = inp.offset;
     let entries: Vec<Entry> = table
         .chunks_exact(ENTRY_BYTES as usize)
         .map(|e| {
             let mut f = Fields { bytes: e, at: 4 };
-            Entry {
+            let (crc, len) = (f.u32(), f.u64());
+            let entry = Entry {
                 kind: [e[0], e[1], e[2], e[3]],
-                crc: f.u32(),
-                len: f.u64(),
-            }
+                crc,
+                len,
+                at,
+            };
+            at = at.saturating_add(len);
+            entry
         })
         .collect();
     check_order(&entries)?;
 
     // The declared total against the input's size, before any section is read.
     let payload_start = inp.offset;
-    let mut total = payload_start;
-    for e in &entries {
-        total = total.saturating_add(e.len);
-    }
+    let total = at;
     if let Some(len) = inp.len {
         if total > len {
             return Err(err(
@@ -361,20 +373,34 @@ fn read_input<R: Read>(mut inp: Input<R>, limits: &Limits) -> Result<MeshFile, E
         }
     }
 
-    let mut state = State::default();
+    // Every payload is read (and its checksum checked) before anything is built from it:
+    // a count can only make the reader allocate once the bytes that must back it are here,
+    // which matters when the input's size is not known and the table may promise bytes the
+    // input does not hold.
+    let mut payloads = Payloads::default();
     let mut skipped = Vec::new();
     for e in &entries {
         let name = section_name(e.kind);
-        let at = inp.offset;
         if is_ancillary(e.kind) {
             inp.section(name, e.len, e.crc, false, limits)?;
             skipped.push(e.kind);
             continue;
         }
-        // Lengths the earlier sections imply are checked before the bytes are allocated.
-        state.check_len(e, at)?;
+        if e.kind == kind::TOPOLOGY && (e.len < 8 || !(e.len - 8).is_multiple_of(12)) {
+            return Err(inconsistent(
+                name,
+                e.at,
+                format!("section length {}, not 8 + 12 n for n faces", e.len),
+            ));
+        }
         let bytes = inp.section(name, e.len, e.crc, true, limits)?;
-        state.parse(e.kind, &bytes, at, limits)?;
+        if e.kind == kind::TOPOLOGY {
+            // The counts, against this section's length and every later section's.
+            let counts = Counts::read(&bytes, e.at)?;
+            counts.check_table(&entries)?;
+            payloads.counts = Some(counts);
+        }
+        payloads.put(e.kind, Payload { at: e.at, bytes });
     }
     // Nothing may follow the last section.
     let mut probe = [0u8; 1];
@@ -392,19 +418,12 @@ fn read_input<R: Read>(mut inp: Input<R>, limits: &Limits) -> Result<MeshFile, E
             Err(e) => return Err(super::io_error("end of file", inp.offset, &e)),
         }
     }
-    let (Some(colors), Some(encoding)) = (state.colors, state.encoding) else {
-        // `check_order` demands topology, resolutions and samples.
-        return Err(inconsistent(
-            "section table",
-            HEADER_BYTES,
-            "no samples section".into(),
-        ));
-    };
+    let built = payloads.build(limits)?;
     Ok(MeshFile {
-        colors,
-        encoding,
-        positions: state.positions,
-        uvs: state.uvs,
+        colors: built.colors,
+        encoding: built.encoding,
+        positions: built.positions,
+        uvs: built.uvs,
         version: (major, minor),
         skipped,
     })
@@ -471,272 +490,368 @@ fn check_order(entries: &[Entry]) -> Result<(), Error> {
     Ok(())
 }
 
-/// What the critical sections read so far gave.
-#[derive(Default)]
-struct State {
-    topology: Option<Arc<Topology>>,
-    colors: Option<MeshColors>,
-    encoding: Option<SampleEncoding>,
-    positions: Option<Positions>,
-    uvs: Option<Vec<[Vec2; 3]>>,
+/// The counts in the topology section's first 8 bytes: what every later section's length and
+/// every structure the reader builds follow from.
+#[derive(Clone, Copy)]
+struct Counts {
+    vertices: u32,
+    faces: u32,
 }
 
-impl State {
-    fn faces(&self) -> u64 {
-        self.topology.as_ref().map_or(0, |t| t.face_count().into())
+impl Counts {
+    /// The counts of the topology payload `b` at `at` (its length already checked to be
+    /// `8 + 12 n`), the face count against that length.
+    fn read(b: &[u8], at: u64) -> Result<Counts, Error> {
+        let mut f = Fields { bytes: b, at: 0 };
+        let (vertices, faces) = (f.u32(), f.u32());
+        let expected = 8 + 12 * u64::from(faces);
+        expect_len(
+            "topology",
+            at,
+            b.len() as u64,
+            expected,
+            &format!("{faces} faces"),
+        )?;
+        Ok(Counts { vertices, faces })
     }
 
-    fn vertices(&self) -> u64 {
-        self.topology
-            .as_ref()
-            .map_or(0, |t| t.vertex_count().into())
-    }
-
-    /// The section's length against what the sections before it imply (`check_order` put
-    /// topology first, so the counts are known for every later section).
-    fn check_len(&self, e: &Entry, at: u64) -> Result<(), Error> {
-        let name = section_name(e.kind);
-        let nf = self.faces();
-        match e.kind {
-            kind::TOPOLOGY => {
-                if e.len < 8 || !(e.len - 8).is_multiple_of(12) {
-                    return Err(inconsistent(
-                        name,
-                        at,
-                        format!("section length {}, not 8 + 12 n for n faces", e.len),
-                    ));
+    /// Every later section's length in the table against these counts, before anything
+    /// proportional to them is allocated: the resolutions `4 + F`, the positions
+    /// `8 + (12 or 24) V`, the UVs `4 + 24 F`, the samples at least their 16-byte header.
+    fn check_table(self, entries: &[Entry]) -> Result<(), Error> {
+        let (nv, nf) = (u64::from(self.vertices), u64::from(self.faces));
+        for e in entries {
+            let name = section_name(e.kind);
+            match e.kind {
+                kind::RESOLUTIONS => {
+                    expect_len(name, e.at, e.len, 4 + nf, &format!("{nf} faces"))?;
                 }
-                Ok(())
-            }
-            kind::RESOLUTIONS => expect_len(name, at, e.len, 4 + nf, &format!("{nf} faces")),
-            kind::SAMPLES => {
-                let n = self.colors.as_ref().map_or(0, |c| c.stored_samples());
-                let ok = SampleEncoding::ALL.iter().any(|enc| {
-                    n.checked_mul(enc.sample_bytes())
-                        .and_then(|b| b.checked_add(16))
-                        == Some(e.len)
-                });
-                if !ok {
+                kind::UVS => expect_len(name, e.at, e.len, 4 + 24 * nf, &format!("{nf} faces"))?,
+                kind::POSITIONS if e.len != 8 + 12 * nv && e.len != 8 + 24 * nv => {
                     return Err(inconsistent(
                         name,
-                        at,
-                        format!(
-                            "section length {}, but {n} stored samples make 16 + {n} x (16, 8 or 4) bytes",
-                            e.len
-                        ),
-                    ));
-                }
-                Ok(())
-            }
-            kind::POSITIONS => {
-                let nv = self.vertices();
-                if e.len != 8 + 12 * nv && e.len != 8 + 24 * nv {
-                    return Err(inconsistent(
-                        name,
-                        at,
+                        e.at,
                         format!(
                             "section length {}, but {nv} vertices make 8 + {nv} x (12 or 24) bytes",
                             e.len
                         ),
                     ));
                 }
-                Ok(())
-            }
-            kind::UVS => expect_len(name, at, e.len, 4 + 24 * nf, &format!("{nf} faces")),
-            _ => Ok(()),
-        }
-    }
-
-    fn parse(&mut self, k: [u8; 4], b: &[u8], at: u64, limits: &Limits) -> Result<(), Error> {
-        let name = section_name(k);
-        let mut f = Fields { bytes: b, at: 0 };
-        match k {
-            kind::TOPOLOGY => {
-                let nv = f.u32();
-                let nf = f.u32();
-                let expected = 8 + 12 * u64::from(nf);
-                expect_len(name, at, b.len() as u64, expected, &format!("{nf} faces"))?;
-                let mut faces = limits
-                    .vec_with_capacity::<[u32; 3]>("topology (bytes)", nf.into())
-                    .map_err(|e| invalid(name, at, e))?;
-                faces.extend(b[8..].chunks_exact(12).map(|t| {
-                    let mut g = Fields { bytes: t, at: 0 };
-                    [g.u32(), g.u32(), g.u32()]
-                }));
-                let topo = Topology::with_limits(&faces, nv, *limits).map_err(|e| {
-                    // A face's error points at the face's indices.
-                    let face_at = match e {
-                        Error::VertexOutOfRange { face, .. }
-                        | Error::RepeatedVertex { face, .. } => at + 8 + 12 * u64::from(face),
-                        _ => at,
-                    };
-                    invalid(name, face_at, e)
-                })?;
-                self.topology = Some(Arc::new(topo));
-            }
-            kind::RESOLUTIONS => {
-                let n = f.u32();
-                let nf = self.faces();
-                if u64::from(n) != nf {
+                kind::SAMPLES if e.len < 16 => {
                     return Err(inconsistent(
                         name,
-                        at,
-                        format!("{n} resolutions for {nf} faces"),
+                        e.at,
+                        format!("section length {}, shorter than its 16-byte header", e.len),
                     ));
                 }
-                let mut res = limits
-                    .vec_with_capacity::<Resolution>("face resolutions (bytes)", nf)
-                    .map_err(|e| invalid(name, at, e))?;
-                for (face, &k) in b[4..].iter().enumerate() {
-                    let r = Resolution::from_log2(k)
-                        .map_err(|e| invalid(name, at + 4 + face as u64, e))?;
-                    res.push(r);
-                }
-                let topo = self
-                    .topology
-                    .clone()
-                    .ok_or_else(|| inconsistent(name, at, "resolutions before topology".into()))?;
-                let mc = MeshColors::with_shared(topo, &res).map_err(|e| invalid(name, at, e))?;
-                self.colors = Some(mc);
+                _ => {}
             }
-            kind::SAMPLES => {
-                let code = f.u32();
-                let reserved = f.u32();
-                let count = f.u64();
-                let Some(enc) = SampleEncoding::from_code(code) else {
-                    return Err(inconsistent(
-                        name,
-                        at,
-                        format!(
-                            "unknown sample encoding {code} (0 = f32, 1 = f16, 2 = sRGB 8-bit)"
-                        ),
-                    ));
-                };
-                if reserved != 0 {
-                    return Err(inconsistent(
-                        name,
-                        at + 4,
-                        format!("reserved field is {reserved}, must be 0"),
-                    ));
-                }
-                let Some(mc) = self.colors.as_mut() else {
-                    return Err(inconsistent(name, at, "samples before resolutions".into()));
-                };
-                let n = mc.stored_samples();
-                if count != n {
-                    return Err(inconsistent(
-                        name,
-                        at + 8,
-                        format!("{count} samples declared, the topology and resolutions store {n}"),
-                    ));
-                }
-                let bps = enc.sample_bytes();
-                expect_len(
-                    name,
-                    at,
-                    b.len() as u64,
-                    16 + n * bps,
-                    &format!("{n} samples of encoding {code}"),
-                )?;
-                let table = match enc {
-                    SampleEncoding::Srgb8 => srgb::decode_table(),
-                    _ => [0.0; 256],
-                };
-                let st = &mut mc.store;
-                let samples = st
-                    .vertices
-                    .iter_mut()
-                    .chain(st.edges.iter_mut())
-                    .chain(st.faces.iter_mut());
-                for (s, (slot, raw)) in samples.zip(b[16..].chunks_exact(bps as usize)).enumerate()
-                {
-                    let c = decode_sample(enc, raw, &table);
-                    check_color("sample", s as u64, c)
-                        .map_err(|e| invalid(name, at + 16 + s as u64 * bps, e))?;
-                    *slot = c;
-                }
-                self.encoding = Some(enc);
-            }
-            kind::POSITIONS => {
-                let precision = f.u32();
-                let n = f.u32();
-                let nv = self.vertices();
-                if u64::from(n) != nv {
-                    return Err(inconsistent(
-                        name,
-                        at + 4,
-                        format!("{n} positions for {nv} vertices"),
-                    ));
-                }
-                let p = match precision {
-                    0 => Positions::F32(read_positions(
-                        name,
-                        at,
-                        b,
-                        nv,
-                        limits,
-                        (12, "f32 positions"),
-                        |c| {
-                            let x = Vec3::new(f32_at(c, 0), f32_at(c, 4), f32_at(c, 8));
-                            x.is_finite().then_some(x)
-                        },
-                    )?),
-                    1 => Positions::F64(read_positions(
-                        name,
-                        at,
-                        b,
-                        nv,
-                        limits,
-                        (24, "f64 positions"),
-                        |c| {
-                            let x = DVec3::new(f64_at(c, 0), f64_at(c, 8), f64_at(c, 16));
-                            x.is_finite().then_some(x)
-                        },
-                    )?),
-                    other => {
-                        return Err(inconsistent(
-                            name,
-                            at,
-                            format!("unknown position precision {other} (0 = f32, 1 = f64)"),
-                        ));
-                    }
-                };
-                self.positions = Some(p);
-            }
-            kind::UVS => {
-                let n = f.u32();
-                let nf = self.faces();
-                if u64::from(n) != nf {
-                    return Err(inconsistent(
-                        name,
-                        at,
-                        format!("{n} UV triples for {nf} faces"),
-                    ));
-                }
-                let mut uvs = limits
-                    .vec_with_capacity::<[Vec2; 3]>("face-corner UVs (bytes)", nf)
-                    .map_err(|e| invalid(name, at, e))?;
-                for (face, c) in b[4..].chunks_exact(24).enumerate() {
-                    let t: [Vec2; 3] =
-                        core::array::from_fn(|k| Vec2::new(f32_at(c, 8 * k), f32_at(c, 8 * k + 4)));
-                    if !t.iter().all(|uv| uv.is_finite()) {
-                        return Err(invalid(
-                            name,
-                            at + 4 + 24 * face as u64,
-                            Error::NonFinite {
-                                what: "face-corner UVs of face",
-                                index: face,
-                            },
-                        ));
-                    }
-                    uvs.push(t);
-                }
-                self.uvs = Some(uvs);
-            }
-            _ => {}
         }
         Ok(())
     }
+}
+
+/// A critical section's payload, its checksum checked, and where it starts.
+struct Payload {
+    at: u64,
+    bytes: Vec<u8>,
+}
+
+/// The critical sections' payloads, read, and the topology's counts.
+#[derive(Default)]
+struct Payloads {
+    counts: Option<Counts>,
+    topology: Option<Payload>,
+    resolutions: Option<Payload>,
+    samples: Option<Payload>,
+    positions: Option<Payload>,
+    uvs: Option<Payload>,
+}
+
+/// What the reader builds from the payloads.
+struct Built {
+    colors: MeshColors,
+    encoding: SampleEncoding,
+    positions: Option<Positions>,
+    uvs: Option<Vec<[Vec2; 3]>>,
+}
+
+/// The samples that [`MeshColors::with_shared`] of `topo` at `res` stores (each used vertex
+/// once, each edge at the smallest level of its faces, each face interior at its own),
+/// counted without allocating: the samples section's length is checked against it before the
+/// colors are allocated.
+fn stored_samples(topo: &Topology, res: &[Resolution]) -> u64 {
+    let level = |f: u32| res[f as usize].log2();
+    let vertices = (0..topo.vertex_count())
+        .filter(|&v| !topo.vertex_edges(v).is_empty())
+        .count() as u64;
+    let edges: u64 = (0..topo.edge_count())
+        .map(|e| {
+            let k = topo.edge_faces(e).iter().map(|&(f, _)| level(f)).min();
+            k.map_or(0, edge_level_len)
+        })
+        .sum();
+    let faces: u64 = res.iter().map(|r| face_level_len(r.log2())).sum();
+    vertices + edges + faces
+}
+
+impl Payloads {
+    fn put(&mut self, k: [u8; 4], p: Payload) {
+        let slot = match k {
+            kind::TOPOLOGY => &mut self.topology,
+            kind::RESOLUTIONS => &mut self.resolutions,
+            kind::SAMPLES => &mut self.samples,
+            kind::POSITIONS => &mut self.positions,
+            kind::UVS => &mut self.uvs,
+            _ => return,
+        };
+        *slot = Some(p);
+    }
+
+    /// The colors, positions and UVs, each section's payload dropped once it is decoded.
+    fn build(self, limits: &Limits) -> Result<Built, Error> {
+        // `check_order` demands topology, resolutions and samples.
+        let (Some(counts), Some(topo_p), Some(res_p), Some(smpl_p)) =
+            (self.counts, self.topology, self.resolutions, self.samples)
+        else {
+            return Err(inconsistent(
+                "section table",
+                HEADER_BYTES,
+                "no topology, resolutions or samples section".into(),
+            ));
+        };
+        let topo = Arc::new(topology(topo_p, counts, limits)?);
+        let res = resolutions(res_p.at, &res_p.bytes, counts, limits)?;
+        drop(res_p.bytes);
+        // The samples the colors will hold, against the samples section's length, before
+        // the colors are allocated.
+        let n = stored_samples(&topo, &res);
+        let len = smpl_p.bytes.len() as u64;
+        let ok = SampleEncoding::ALL.iter().any(|enc| {
+            n.checked_mul(enc.sample_bytes())
+                .and_then(|b| b.checked_add(16))
+                == Some(len)
+        });
+        if !ok {
+            return Err(inconsistent(
+                "samples",
+                smpl_p.at,
+                format!(
+                    "section length {len}, but the topology and resolutions store {n} samples, which make 16 + {n} x (16, 8 or 4) bytes"
+                ),
+            ));
+        }
+        let mut colors =
+            MeshColors::with_shared(topo, &res).map_err(|e| invalid("resolutions", res_p.at, e))?;
+        drop(res);
+        let encoding = samples(smpl_p.at, &smpl_p.bytes, &mut colors)?;
+        drop(smpl_p.bytes);
+        let nv = u64::from(counts.vertices);
+        let positions = self
+            .positions
+            .map(|p| positions(p.at, &p.bytes, nv, limits))
+            .transpose()?;
+        let nf = u64::from(counts.faces);
+        let uvs = self
+            .uvs
+            .map(|p| uvs(p.at, &p.bytes, nf, limits))
+            .transpose()?;
+        Ok(Built {
+            colors,
+            encoding,
+            positions,
+            uvs,
+        })
+    }
+}
+
+/// The topology of payload `p` (its counts read): the index buffer copied out, the payload
+/// dropped, then the connectivity built.
+fn topology(p: Payload, counts: Counts, limits: &Limits) -> Result<Topology, Error> {
+    let name = "topology";
+    let at = p.at;
+    let mut faces = limits
+        .vec_with_capacity::<[u32; 3]>("topology (bytes)", counts.faces.into())
+        .map_err(|e| invalid(name, at, e))?;
+    faces.extend(p.bytes[8..].chunks_exact(12).map(|t| {
+        let mut g = Fields { bytes: t, at: 0 };
+        [g.u32(), g.u32(), g.u32()]
+    }));
+    drop(p.bytes);
+    Topology::with_limits(&faces, counts.vertices, *limits).map_err(|e| {
+        // A face's error points at the face's indices.
+        let face_at = match e {
+            Error::VertexOutOfRange { face, .. } | Error::RepeatedVertex { face, .. } => {
+                at + 8 + 12 * u64::from(face)
+            }
+            _ => at,
+        };
+        invalid(name, face_at, e)
+    })
+}
+
+/// The per-face resolutions of payload `b` at `at` (its length `4 + F` checked).
+fn resolutions(
+    at: u64,
+    b: &[u8],
+    counts: Counts,
+    limits: &Limits,
+) -> Result<Vec<Resolution>, Error> {
+    let name = "resolutions";
+    let n = Fields { bytes: b, at: 0 }.u32();
+    let nf = counts.faces;
+    if n != nf {
+        return Err(inconsistent(
+            name,
+            at,
+            format!("{n} resolutions for {nf} faces"),
+        ));
+    }
+    let mut res = limits
+        .vec_with_capacity::<Resolution>("face resolutions (bytes)", nf.into())
+        .map_err(|e| invalid(name, at, e))?;
+    for (face, &k) in b[4..].iter().enumerate() {
+        let r = Resolution::from_log2(k).map_err(|e| invalid(name, at + 4 + face as u64, e))?;
+        res.push(r);
+    }
+    Ok(res)
+}
+
+/// Decodes the samples payload `b` at `at` into `mc` (whose stored samples its length was
+/// checked against); returns the encoding.
+fn samples(at: u64, b: &[u8], mc: &mut MeshColors) -> Result<SampleEncoding, Error> {
+    let name = "samples";
+    let mut f = Fields { bytes: b, at: 0 };
+    let code = f.u32();
+    let reserved = f.u32();
+    let count = f.u64();
+    let Some(enc) = SampleEncoding::from_code(code) else {
+        return Err(inconsistent(
+            name,
+            at,
+            format!("unknown sample encoding {code} (0 = f32, 1 = f16, 2 = sRGB 8-bit)"),
+        ));
+    };
+    if reserved != 0 {
+        return Err(inconsistent(
+            name,
+            at + 4,
+            format!("reserved field is {reserved}, must be 0"),
+        ));
+    }
+    let n = mc.stored_samples();
+    if count != n {
+        return Err(inconsistent(
+            name,
+            at + 8,
+            format!("{count} samples declared, the topology and resolutions store {n}"),
+        ));
+    }
+    let bps = enc.sample_bytes();
+    expect_len(
+        name,
+        at,
+        b.len() as u64,
+        16 + n * bps,
+        &format!("{n} samples of encoding {code}"),
+    )?;
+    let table = match enc {
+        SampleEncoding::Srgb8 => srgb::decode_table(),
+        _ => [0.0; 256],
+    };
+    let st = &mut mc.store;
+    let slots = st
+        .vertices
+        .iter_mut()
+        .chain(st.edges.iter_mut())
+        .chain(st.faces.iter_mut());
+    for (s, (slot, raw)) in slots.zip(b[16..].chunks_exact(bps as usize)).enumerate() {
+        let c = decode_sample(enc, raw, &table);
+        check_color("sample", s as u64, c)
+            .map_err(|e| invalid(name, at + 16 + s as u64 * bps, e))?;
+        *slot = c;
+    }
+    Ok(enc)
+}
+
+/// The vertex positions of payload `b` at `at` (its length `8 + (12 or 24) V` checked).
+fn positions(at: u64, b: &[u8], nv: u64, limits: &Limits) -> Result<Positions, Error> {
+    let name = "positions";
+    let mut f = Fields { bytes: b, at: 0 };
+    let precision = f.u32();
+    let n = f.u32();
+    if u64::from(n) != nv {
+        return Err(inconsistent(
+            name,
+            at + 4,
+            format!("{n} positions for {nv} vertices"),
+        ));
+    }
+    Ok(match precision {
+        0 => Positions::F32(read_positions(
+            name,
+            at,
+            b,
+            nv,
+            limits,
+            (12, "f32 positions"),
+            |c| {
+                let x = Vec3::new(f32_at(c, 0), f32_at(c, 4), f32_at(c, 8));
+                x.is_finite().then_some(x)
+            },
+        )?),
+        1 => Positions::F64(read_positions(
+            name,
+            at,
+            b,
+            nv,
+            limits,
+            (24, "f64 positions"),
+            |c| {
+                let x = DVec3::new(f64_at(c, 0), f64_at(c, 8), f64_at(c, 16));
+                x.is_finite().then_some(x)
+            },
+        )?),
+        other => {
+            return Err(inconsistent(
+                name,
+                at,
+                format!("unknown position precision {other} (0 = f32, 1 = f64)"),
+            ));
+        }
+    })
+}
+
+/// The per-corner UVs of payload `b` at `at` (its length `4 + 24 F` checked).
+fn uvs(at: u64, b: &[u8], nf: u64, limits: &Limits) -> Result<Vec<[Vec2; 3]>, Error> {
+    let name = "uvs";
+    let n = Fields { bytes: b, at: 0 }.u32();
+    if u64::from(n) != nf {
+        return Err(inconsistent(
+            name,
+            at,
+            format!("{n} UV triples for {nf} faces"),
+        ));
+    }
+    let mut uvs = limits
+        .vec_with_capacity::<[Vec2; 3]>("face-corner UVs (bytes)", nf)
+        .map_err(|e| invalid(name, at, e))?;
+    for (face, c) in b[4..].chunks_exact(24).enumerate() {
+        let t: [Vec2; 3] =
+            core::array::from_fn(|k| Vec2::new(f32_at(c, 8 * k), f32_at(c, 8 * k + 4)));
+        if !t.iter().all(|uv| uv.is_finite()) {
+            return Err(invalid(
+                name,
+                at + 4 + 24 * face as u64,
+                Error::NonFinite {
+                    what: "face-corner UVs of face",
+                    index: face,
+                },
+            ));
+        }
+        uvs.push(t);
+    }
+    Ok(uvs)
 }
 
 /// One sample's bytes (`enc.sample_bytes()` of them) as a color.
