@@ -99,8 +99,8 @@ fn obj_mesh(asset: Asset) -> ObjMesh {
 
 fn options(limits: &Limits) -> ImportOptions {
     ImportOptions {
-        weld_epsilon: None,
         limits: *limits,
+        ..ImportOptions::default()
     }
 }
 
