@@ -10,6 +10,7 @@
 # Prints one Markdown row per case: class | case | exit | seconds | max RSS MB | message.
 set -euo pipefail
 cd "$(dirname "$0")/.."
+root=$(pwd)
 bin="${1:-target/release/meshcolors}"
 [ -x "$bin" ] || cargo build --release -q -p meshcolors-cli
 bin=$(realpath "$bin")
@@ -122,7 +123,14 @@ row devices "mtllib FIFO" bake mtllib-fifo.obj -o "$out"
 row devices "map_Kd -> /dev/zero" bake mapkd-zero.obj -o "$out"
 row devices "OBJ -> /dev/zero" bake zero.obj -o "$out"
 row devices "mtllib big.mtl x 20000" bake bigrepeat.obj -o "$out" --resolution 1
-for f in "$work"/reader/*.meshcolors; do
-  [ -e "$f" ] && row "file reader" "$(basename "$f")" info "$f"
+mkfifo out.fifo
+ln -s "$work/victim" out.link
+echo victim >"$work/victim"
+row outputs "-o FIFO" bake mtllib-abs.obj -o out.fifo
+row outputs "-o /dev/null" bake mtllib-abs.obj -o /dev/null
+row outputs "-o symlink to a file" bake mtllib-abs.obj -o out.link
+row outputs "-o the input itself" bake mtllib-abs.obj -o ./mtllib-abs.obj
+for f in "$root"/fuzz/regressions/file_reader/issue19-*; do
+  row "file reader" "$(basename "$f")" info "$f"
 done
 exit 0
