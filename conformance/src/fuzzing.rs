@@ -22,15 +22,39 @@
 //!   [`meshcolors::Error`], whose message renders); both `Ok` give the same file; a version
 //!   1.0 file without ancillary sections is canonical: writing what was read gives the input's
 //!   bytes back; its mip chain builds or is a typed error.
+//! - [`gltf_import`]: bytes split into a glTF or GLB file and up to two side files
+//!   ([`GltfCase`], whose docs give the framing), written into a scratch folder and imported
+//!   with [`meshcolors_asset::import::load`], with [`meshcolors_asset::import::gltf::parse`]
+//!   (with the folder, and without one) and [`import_options`]. Contracts: `Ok` or an
+//!   [`ImportError`] naming the file; `load` and `parse` agree; an `Ok` asset keeps the
+//!   [`Asset`] contract ([`check_asset`]); and no `Ok` import read a file outside the scratch
+//!   folder (`/etc/passwd`, `../../x`, `file:` URIs): an import that is `Ok` with such a
+//!   buffer or image URI must give the same asset with every string of the JSON that names
+//!   a path outside pointing nowhere ([`escapes`]).
+//! - [`image_import`]: bytes as an image file (`image.jpg` when they start with the JPEG
+//!   marker `FF D8`, else `image.png`) that a fixed OBJ + MTL (`map_Kd`) and a fixed glTF
+//!   refer to, both imported with [`import_options`]. Contracts: no panic, no abort; both
+//!   imports are `Ok` (an image that cannot be decoded is a note) or both a limit error (an
+//!   image that declares more texels than the options allow); an image that decodes is in
+//!   both assets, the same, `width * height` texels within the limits; one that does not is
+//!   named in a note.
 //!
-//! The memory limit of a case is at most [`MAX_FUZZ_BYTES`] per structure, so a fuzzer's
+//! The memory limit of a case is at most [`MAX_FUZZ_BYTES`] per structure (an import's:
+//! [`MAX_IMPORT_BYTES`] per array and file, [`MAX_FUZZ_TEXELS`] per image), so a fuzzer's
 //! memory limit (libFuzzer: 2 GiB) is only reached when a size check is missing.
+
+use std::cell::RefCell;
+use std::collections::HashMap;
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicUsize, Ordering};
 
 use arbitrary::{Arbitrary, Unstructured};
 use meshcolors::{
     Color, Filter, FilterSet, Limits, MeshColors, MipChain, Query, Requirements, Resolution,
     Sampler, TexelFormat, Topology, filter,
 };
+use meshcolors_asset::import::{ImportError, ImportErrorKind};
+use meshcolors_asset::{Asset, ImportOptions};
 use meshcolors_cpu::{CpuSampler, Levels, Mode, TextureUnitConfig, TextureUnitSampler};
 
 /// The largest [`Limits::max_bytes`] a case asks for: 16 MiB per structure.
@@ -418,4 +442,694 @@ fn read_file_case(data: &[u8]) {
     if let Err(e) = f.mips() {
         drop(e.to_string());
     }
+}
+
+// ---------------------------------------------------------------------------------------------
+// glTF / GLB and image import.
+
+/// The [`Limits::max_bytes`] of [`import_options`]: 8 MiB per array and per file read (an
+/// import holds several arrays at once, each up to this, and the sanitizer's quarantine keeps
+/// freed memory for a while: the run stays well under a 512 MiB `-rss_limit_mb`).
+pub const MAX_IMPORT_BYTES: u64 = 8 << 20;
+
+/// The most texels an image may declare in [`import_options`]: 2^20 (1024 x 1024, 4 MiB as
+/// RGBA8; its decode, up to 8 bytes a texel, fits [`MAX_IMPORT_BYTES`]).
+pub const MAX_FUZZ_TEXELS: u64 = 1 << 20;
+
+/// The options of [`gltf_import`] and [`image_import`]: [`ImportOptions::default`] (the
+/// default file-access policy: the asset's folder only) with every array an import allocates,
+/// every file it reads and the image decoder's allocations limited to [`MAX_IMPORT_BYTES`], and
+/// images to [`MAX_FUZZ_TEXELS`] ([`ImportOptions::max_image_texels`]), so that no input can
+/// legitimately exhaust a fuzzer's memory.
+pub fn import_options() -> ImportOptions {
+    ImportOptions {
+        limits: Limits {
+            max_bytes: MAX_IMPORT_BYTES,
+        },
+        max_image_texels: MAX_FUZZ_TEXELS,
+        ..ImportOptions::default()
+    }
+}
+
+/// One input of [`gltf_import`]: the main file and the side files written next to it.
+///
+/// # Framing
+/// - byte 0, flags: bit 0 set: the main file is `model.glb` (else `model.gltf`; the content
+///   decides how it is parsed, the name only which importer `load` picks); bit 1 set: a
+///   `buffer.bin` chunk follows; bit 2 set: an image chunk follows; bit 3 set: the image is
+///   `image.jpg` (else `image.png`). Other bits are ignored.
+/// - For each chunk bit 1 and bit 2 announce, in that order: its length `n` as a little-endian
+///   `u32`, then `n` bytes (fewer when the input ends first: what remains; no length at all
+///   when fewer than 4 bytes remain: an empty file).
+/// - Then the main file: every remaining byte.
+///
+/// An empty input is no case. [`GltfCase::encode`] writes the framing back.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct GltfCase {
+    /// The main file is `model.glb` (else `model.gltf`).
+    pub glb: bool,
+    /// `buffer.bin`, if written.
+    pub buffer: Option<Vec<u8>>,
+    /// The image file, if written.
+    pub image: Option<Vec<u8>>,
+    /// The image is `image.jpg` (else `image.png`).
+    pub jpeg_name: bool,
+    /// The main file.
+    pub main: Vec<u8>,
+}
+
+impl GltfCase {
+    /// Splits `data` (see the [framing](GltfCase#framing)); `None` for an empty input.
+    pub fn decode(data: &[u8]) -> Option<GltfCase> {
+        let (&flags, mut rest) = data.split_first()?;
+        let mut chunk = |present: bool| -> Option<Vec<u8>> {
+            if !present {
+                return None;
+            }
+            let Some((len, after)) = rest.split_first_chunk::<4>() else {
+                rest = &[];
+                return Some(Vec::new());
+            };
+            let n = (u32::from_le_bytes(*len) as usize).min(after.len());
+            let (bytes, after) = after.split_at(n);
+            rest = after;
+            Some(bytes.to_vec())
+        };
+        let buffer = chunk(flags & 2 != 0);
+        let image = chunk(flags & 4 != 0);
+        Some(GltfCase {
+            glb: flags & 1 != 0,
+            buffer,
+            image,
+            jpeg_name: flags & 8 != 0,
+            main: rest.to_vec(),
+        })
+    }
+
+    /// The framed bytes of this case ([`GltfCase::decode`] gives it back).
+    pub fn encode(&self) -> Vec<u8> {
+        let flags = u8::from(self.glb)
+            | u8::from(self.buffer.is_some()) << 1
+            | u8::from(self.image.is_some()) << 2
+            | u8::from(self.jpeg_name) << 3;
+        let mut out = vec![flags];
+        for chunk in [&self.buffer, &self.image].into_iter().flatten() {
+            out.extend_from_slice(&(chunk.len() as u32).to_le_bytes());
+            out.extend_from_slice(chunk);
+        }
+        out.extend_from_slice(&self.main);
+        out
+    }
+
+    /// The main file's name.
+    pub fn main_name(&self) -> &'static str {
+        if self.glb { "model.glb" } else { "model.gltf" }
+    }
+
+    /// The image file's name.
+    pub fn image_name(&self) -> &'static str {
+        if self.jpeg_name {
+            "image.jpg"
+        } else {
+            "image.png"
+        }
+    }
+}
+
+/// A scratch folder of this thread, removed when the thread ends.
+struct Scratch(PathBuf);
+
+impl Drop for Scratch {
+    fn drop(&mut self) {
+        let _ = std::fs::remove_dir_all(&self.0);
+    }
+}
+
+thread_local! {
+    static SCRATCH: RefCell<HashMap<&'static str, Scratch>> = RefCell::new(HashMap::new());
+}
+
+/// Runs `f` with this thread's scratch folder for `tag`: made on first use (and `fresh`
+/// called on it) under [`std::env::temp_dir`], `meshcolors-fuzz-<pid>-<tag>-<n>`, canonical
+/// (so that a path outside it is told apart by its prefix), reused by later calls (one fuzzer
+/// process runs millions of inputs), removed when the thread ends (a fuzzer's main thread
+/// does not end: its folder stays until the temporary folder is cleaned).
+fn with_scratch<R>(tag: &'static str, fresh: fn(&Path), f: impl FnOnce(&Path) -> R) -> R {
+    static COUNTER: AtomicUsize = AtomicUsize::new(0);
+    SCRATCH.with(|cell| {
+        let mut map = cell.borrow_mut();
+        let scratch = map.entry(tag).or_insert_with(|| {
+            let n = COUNTER.fetch_add(1, Ordering::Relaxed);
+            let dir = std::env::temp_dir()
+                .join(format!("meshcolors-fuzz-{}-{tag}-{n}", std::process::id()));
+            let _ = std::fs::remove_dir_all(&dir);
+            std::fs::create_dir_all(&dir)
+                .unwrap_or_else(|e| panic!("scratch folder {}: {e}", dir.display()));
+            let dir = dir
+                .canonicalize()
+                .unwrap_or_else(|e| panic!("scratch folder {}: {e}", dir.display()));
+            fresh(&dir);
+            Scratch(dir)
+        });
+        f(&scratch.0)
+    })
+}
+
+/// Removes everything in `dir`.
+fn empty_dir(dir: &Path) {
+    let entries = std::fs::read_dir(dir).unwrap_or_else(|e| panic!("{}: {e}", dir.display()));
+    for e in entries.flatten() {
+        let p = e.path();
+        let removed = if p.is_dir() && !p.is_symlink() {
+            std::fs::remove_dir_all(&p)
+        } else {
+            std::fs::remove_file(&p)
+        };
+        removed.unwrap_or_else(|e| panic!("{}: {e}", p.display()));
+    }
+}
+
+fn write(path: &Path, bytes: &[u8]) {
+    std::fs::write(path, bytes).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+}
+
+/// An [`ImportError`] names the file it is about and says so first.
+fn check_error(file: &str, e: &ImportError) {
+    assert_eq!(e.file, file, "an error naming another file: {e}");
+    let shown = e.to_string();
+    assert!(shown.starts_with(file), "{shown}");
+}
+
+/// What a result is, briefly (an asset's `Debug` is too long for a message).
+fn describe(r: &Result<Asset, ImportError>) -> String {
+    match r {
+        Ok(a) => format!(
+            "Ok ({} positions, {} faces, {} images)",
+            a.positions.len(),
+            a.faces.len(),
+            a.images.len()
+        ),
+        Err(e) => format!("Err ({e})"),
+    }
+}
+
+/// Asserts the [`Asset`] contract: faces index positions and repeat no vertex, every position
+/// is used and finite, per-face arrays have one entry per face, UVs and colors are finite,
+/// materials and images are in range, each image holds `width * height` texels (within
+/// the options' `max_image_texels` and limits), the summary counts the triangles, and the
+/// core builds a [`Topology`] of it (or says it is over the options' limits).
+pub fn check_asset(a: &Asset, options: &ImportOptions) {
+    let limits = &options.limits;
+    let n = a.positions.len();
+    let name = &a.source;
+    assert!(!a.faces.is_empty(), "{name}: Ok without faces");
+    if let Some(p) = a.positions.iter().find(|p| !p.is_finite()) {
+        panic!("{name}: non-finite position {p}");
+    }
+    let mut used = vec![false; n];
+    for (f, t) in a.faces.iter().enumerate() {
+        assert!(
+            t.iter().all(|&v| (v as usize) < n),
+            "{name}: face {f} {t:?} out of range of {n} positions"
+        );
+        assert!(
+            t[0] != t[1] && t[1] != t[2] && t[2] != t[0],
+            "{name}: face {f} {t:?} repeats a vertex"
+        );
+        t.iter().for_each(|&v| used[v as usize] = true);
+    }
+    assert!(
+        used.iter().all(|&u| u),
+        "{name}: an unused position was kept"
+    );
+    let nf = a.faces.len();
+    assert_eq!(a.summary.triangles, nf, "{name}: summary.triangles");
+    assert_eq!(a.face_material.len(), nf, "{name}: face_material");
+    for m in a.face_material.iter().flatten() {
+        assert!(
+            (*m as usize) < a.materials.len(),
+            "{name}: material {m} of {}",
+            a.materials.len()
+        );
+    }
+    if let Some(uvs) = &a.face_uvs {
+        assert_eq!(uvs.len(), nf, "{name}: face_uvs");
+        assert!(
+            uvs.iter().any(Option::is_some),
+            "{name}: face_uvs without any UV"
+        );
+        assert!(
+            uvs.iter().flatten().flatten().all(|uv| uv.is_finite()),
+            "{name}: non-finite UV"
+        );
+        assert_eq!(
+            a.summary.faces_without_uvs,
+            uvs.iter().filter(|u| u.is_none()).count(),
+            "{name}: summary.faces_without_uvs"
+        );
+    }
+    if let Some(colors) = &a.face_colors {
+        assert_eq!(colors.len(), nf, "{name}: face_colors");
+        assert!(
+            colors.iter().any(Option::is_some),
+            "{name}: face_colors without any color"
+        );
+        assert!(
+            colors.iter().flatten().flatten().all(|c| c.is_finite()),
+            "{name}: non-finite vertex color"
+        );
+    }
+    for m in &a.materials {
+        assert!(
+            m.base_color.is_finite(),
+            "{name}: material {:?}: base color {}",
+            m.name,
+            m.base_color
+        );
+        if let Some(t) = m.base_color_texture {
+            assert!(
+                (t.image as usize) < a.images.len(),
+                "{name}: material {:?}: image {} of {}",
+                m.name,
+                t.image,
+                a.images.len()
+            );
+        }
+    }
+    for img in &a.images {
+        let texels = u64::from(img.width) * u64::from(img.height);
+        assert!(
+            img.width > 0 && img.height > 0,
+            "{name}: image {}: {}x{}",
+            img.name,
+            img.width,
+            img.height
+        );
+        assert_eq!(
+            img.texels.len() as u64,
+            texels,
+            "{name}: image {}: {}x{} with {} texels",
+            img.name,
+            img.width,
+            img.height,
+            img.texels.len()
+        );
+        assert!(
+            texels <= options.max_image_texels && texels * 4 <= limits.max_bytes,
+            "{name}: image {}: {}x{} texels are over the limits ({} texels, {} bytes)",
+            img.name,
+            img.width,
+            img.height,
+            options.max_image_texels,
+            limits.max_bytes
+        );
+    }
+    match meshcolors_asset::import::to_topology_with(a, *limits) {
+        Ok(topo) => assert_eq!(topo.vertex_count() as usize, n, "{name}: topology"),
+        Err(e @ meshcolors::Error::TooLarge { .. }) => drop(e.to_string()),
+        Err(e) => panic!("{name}: the core refuses the import: {e}"),
+    }
+}
+
+/// The JSON of a glTF main file: all of it, or a GLB's first chunk (the `gltf` crate reads
+/// any content starting with `glTF` as GLB, whatever the file's name). `None` when a GLB's
+/// first chunk does not fit.
+fn gltf_json(main: &[u8]) -> Option<&[u8]> {
+    if !main.starts_with(b"glTF") {
+        return Some(main);
+    }
+    let len = u32::from_le_bytes(*main.get(12..)?.first_chunk::<4>()?) as usize;
+    main.get(20..)?.get(..len)
+}
+
+/// `main` with its JSON replaced by `json`. For a GLB: the first chunk is replaced, padded
+/// with spaces to the old length modulo 4 (so that later chunks stay aligned as they were),
+/// and the header's length and the chunk's length are moved by as many bytes as the chunk
+/// grew (so that a length that matched still matches, and one that did not is as wrong as it
+/// was); all else is kept.
+fn with_gltf_json(main: &[u8], json: &[u8]) -> Vec<u8> {
+    if !main.starts_with(b"glTF") {
+        return json.to_vec();
+    }
+    let old = gltf_json(main).map_or(0, <[u8]>::len);
+    let mut chunk = json.to_vec();
+    while chunk.len() % 4 != old % 4 {
+        chunk.push(b' ');
+    }
+    let grown = (chunk.len() as u32).wrapping_sub(old as u32);
+    let length = u32::from_le_bytes(main[8..12].try_into().expect("4 bytes"));
+    let mut out = main[..8].to_vec();
+    out.extend_from_slice(&length.wrapping_add(grown).to_le_bytes());
+    out.extend_from_slice(&(chunk.len() as u32).to_le_bytes());
+    out.extend_from_slice(&main[16..20]);
+    out.extend_from_slice(&chunk);
+    out.extend_from_slice(&main[20 + old..]);
+    out
+}
+
+/// `%XX` sequences decoded (lossily: a reader that cannot decode them reads nothing).
+fn percent_decoded(s: &str) -> String {
+    let b = s.as_bytes();
+    let mut out = Vec::with_capacity(b.len());
+    let mut i = 0;
+    while i < b.len() {
+        let hex = b
+            .get(i + 1..i + 3)
+            .and_then(|h| std::str::from_utf8(h).ok())
+            .and_then(|h| u8::from_str_radix(h, 16).ok());
+        match (b[i], hex) {
+            (b'%', Some(x)) => {
+                out.push(x);
+                i += 3;
+            }
+            (c, _) => {
+                out.push(c);
+                i += 1;
+            }
+        }
+    }
+    String::from_utf8_lossy(&out).into_owned()
+}
+
+/// Whether the buffer or image URI `uri`, taken by a reader of the canonical folder `dir` in
+/// any of the ways a reader could take it (as written, percent-decoded, a `file:` URI's path,
+/// `\` as `/`), names a file or folder that exists outside `dir`.
+pub fn escapes(dir: &Path, uri: &str) -> bool {
+    if uri.starts_with("data:") {
+        return false;
+    }
+    let mut ways = vec![uri.to_string(), percent_decoded(uri)];
+    for i in 0..ways.len() {
+        let w = ways[i].clone();
+        if let Some(path) = w
+            .strip_prefix("file://")
+            .or_else(|| w.strip_prefix("file:"))
+        {
+            ways.push(path.to_string());
+        }
+    }
+    for i in 0..ways.len() {
+        let w = ways[i].replace('\\', "/");
+        ways.push(w);
+    }
+    ways.iter().any(|w| {
+        dir.join(w)
+            .canonicalize()
+            .is_ok_and(|p| !p.starts_with(dir))
+    })
+}
+
+/// The asset without what names files or strings of the JSON: its notes (which name the
+/// files and why they were not read), material and image names.
+fn without_names(a: &Asset) -> Asset {
+    let mut a = a.clone();
+    a.summary.notes.clear();
+    a.materials.iter_mut().for_each(|m| m.name.clear());
+    a.images.iter_mut().for_each(|i| i.name.clear());
+    a
+}
+
+/// The value of the JSON string literal whose text (between the quotes) is `text`; `None` for
+/// an escape a JSON reader would refuse, or text that is not UTF-8.
+fn json_string(text: &[u8]) -> Option<String> {
+    let text = std::str::from_utf8(text).ok()?;
+    let mut out = String::with_capacity(text.len());
+    let mut chars = text.chars();
+    let hex = |chars: &mut std::str::Chars<'_>| -> Option<u32> {
+        let h: String = chars.by_ref().take(4).collect();
+        if h.len() != 4 {
+            return None;
+        }
+        u32::from_str_radix(&h, 16).ok()
+    };
+    while let Some(c) = chars.next() {
+        if c != '\\' {
+            out.push(c);
+            continue;
+        }
+        let e = match chars.next()? {
+            '"' => '"',
+            '\\' => '\\',
+            '/' => '/',
+            'b' => '\u{8}',
+            'f' => '\u{c}',
+            'n' => '\n',
+            'r' => '\r',
+            't' => '\t',
+            'u' => {
+                let hi = hex(&mut chars)?;
+                let code = if (0xD800..0xDC00).contains(&hi) {
+                    if chars.next()? != '\\' || chars.next()? != 'u' {
+                        return None;
+                    }
+                    let lo = hex(&mut chars)?;
+                    if !(0xDC00..0xE000).contains(&lo) {
+                        return None;
+                    }
+                    0x10000 + ((hi - 0xD800) << 10) + (lo - 0xDC00)
+                } else {
+                    hi
+                };
+                char::from_u32(code)?
+            }
+            _ => return None,
+        };
+        out.push(e);
+    }
+    Some(out)
+}
+
+/// `json` (text a JSON reader accepted) with every string literal whose value [`escapes`]
+/// `dir` replaced by `"not-here/<n>.missing"` (a path that does not exist), and the values
+/// replaced. Every string is looked at, not only the `uri` of buffers and images: the text
+/// is not parsed into a tree (no JSON value type reads exactly what the `gltf` crate's
+/// reader does: invalid UTF-8 or out-of-range numbers in fields it skips), and another string
+/// that happens to name a path outside (a name, an unknown field) changes nothing
+/// [`without_names`] compares.
+fn redirect_escapes(dir: &Path, json: &[u8]) -> (Vec<u8>, Vec<String>) {
+    let mut out = Vec::with_capacity(json.len());
+    let mut escaped = Vec::new();
+    let mut i = 0;
+    while i < json.len() {
+        if json[i] != b'"' {
+            out.push(json[i]);
+            i += 1;
+            continue;
+        }
+        let mut end = i + 1;
+        while end < json.len() && json[end] != b'"' {
+            end += if json[end] == b'\\' { 2 } else { 1 };
+        }
+        let end = end.min(json.len());
+        let text = &json[i + 1..end];
+        // Only a value with a separator, an escape, a percent sign or `..` can name a path
+        // outside (the folder holds plain files only): the rest skips the file system.
+        let maybe = text.iter().any(|&b| matches!(b, b'/' | b'\\' | b'%'))
+            || text.windows(2).any(|w| w == b"..");
+        match json_string(text) {
+            Some(value) if maybe && escapes(dir, &value) => {
+                out.extend_from_slice(format!("\"not-here/{}.missing\"", escaped.len()).as_bytes());
+                escaped.push(value);
+            }
+            _ => out.extend_from_slice(&json[i..(end + 1).min(json.len())]),
+        }
+        i = end + 1;
+    }
+    (out, escaped)
+}
+
+/// For an `Ok` import `asset` of `main` (parsed as `file` in `dir`): every string of its JSON
+/// that [`escapes`] `dir` (a buffer or image URI among them) is pointed at a file that does
+/// not exist, and the import must give the same asset ([`without_names`]). If it does not,
+/// the first import read a file outside the folder (a buffer it needed, or an image it
+/// decoded).
+fn check_no_escape(dir: &Path, file: &str, main: &[u8], asset: &Asset, options: &ImportOptions) {
+    let Some(json) = gltf_json(main) else {
+        panic!("{file}: Ok, but the GLB's JSON chunk does not fit");
+    };
+    let (json, escaped) = redirect_escapes(dir, json);
+    if escaped.is_empty() {
+        return;
+    }
+    let redirected = meshcolors_asset::import::gltf::parse(
+        file,
+        &with_gltf_json(main, &json),
+        Some(dir),
+        options,
+    );
+    let same = redirected
+        .as_ref()
+        .is_ok_and(|b| without_names(b) == without_names(asset));
+    assert!(
+        same,
+        "{file}: the import read outside its folder {}: Ok with the strings {escaped:?}; with \
+         them pointing nowhere: {}",
+        dir.display(),
+        describe(&redirected)
+    );
+}
+
+/// Runs one [`GltfCase`] decoded from `data` (see the [module docs](self)). Panics only on a
+/// broken contract.
+pub fn gltf_import(data: &[u8]) {
+    use meshcolors_asset::import::{self, gltf};
+    let Some(case) = GltfCase::decode(data) else {
+        return;
+    };
+    let options = import_options();
+    with_scratch(
+        "gltf",
+        |_| {},
+        |dir| {
+            empty_dir(dir);
+            let path = dir.join(case.main_name());
+            write(&path, &case.main);
+            if let Some(b) = &case.buffer {
+                write(&dir.join("buffer.bin"), b);
+            }
+            if let Some(b) = &case.image {
+                write(&dir.join(case.image_name()), b);
+            }
+            let file = path.display().to_string();
+            let loaded = import::load(&path, &options);
+            let parsed = gltf::parse(&file, &case.main, Some(dir), &options);
+            match (&loaded, &parsed) {
+                (Ok(a), Ok(b)) => assert!(a == b, "{file}: load and parse give different assets"),
+                (Err(a), Err(b)) => {
+                    check_error(&file, a);
+                    check_error(&file, b);
+                }
+                _ => panic!(
+                    "{file}: load gives {}, parse {}",
+                    describe(&loaded),
+                    describe(&parsed)
+                ),
+            }
+            if let Ok(a) = &loaded {
+                check_asset(a, &options);
+                check_no_escape(dir, &file, &case.main, a, &options);
+            }
+            match gltf::parse("fuzz.gltf", &case.main, None, &options) {
+                Ok(a) => check_asset(&a, &options),
+                Err(e) => check_error("fuzz.gltf", &e),
+            }
+        },
+    );
+}
+
+/// The OBJ of [`image_import`]: a unit quad, one triangle with material `png` (`map_Kd
+/// image.png`), one with `jpg` (`map_Kd image.jpg`).
+pub const IMAGE_OBJ: &str = "mtllib model.mtl
+v 0 0 0
+v 1 0 0
+v 1 1 0
+v 0 1 0
+vt 0 0
+vt 1 0
+vt 1 1
+vt 0 1
+usemtl png
+f 1/1 2/2 3/3
+usemtl jpg
+f 1/1 3/3 4/4
+";
+
+/// The MTL of [`IMAGE_OBJ`].
+pub const IMAGE_MTL: &str = "newmtl png
+Kd 1 1 1
+map_Kd image.png
+newmtl jpg
+Kd 1 1 1
+map_Kd image.jpg
+";
+
+/// The glTF of [`image_import`]: the quad of [`IMAGE_OBJ`] (positions, `TEXCOORD_0` and two
+/// index accessors in a `data:` buffer), one primitive per triangle, with materials `png`
+/// (image `image.png`) and `jpg` (`image.jpg`).
+pub const IMAGE_GLTF: &str = r#"{"asset":{"version":"2.0"},
+"buffers":[{"byteLength":94,"uri":"data:application/octet-stream;base64,AAAAAAAAAAAAAAAAAACAPwAAAAAAAAAAAACAPwAAgD8AAAAAAAAAAAAAgD8AAAAAAAAAAAAAAAAAAIA/AAAAAAAAgD8AAIA/AAAAAAAAgD8AAAEAAgAAAAAAAgADAA=="}],
+"bufferViews":[{"buffer":0,"byteOffset":0,"byteLength":48},{"buffer":0,"byteOffset":48,"byteLength":32},
+ {"buffer":0,"byteOffset":80,"byteLength":6},{"buffer":0,"byteOffset":88,"byteLength":6}],
+"accessors":[{"bufferView":0,"componentType":5126,"count":4,"type":"VEC3","min":[0,0,0],"max":[1,1,0]},
+ {"bufferView":1,"componentType":5126,"count":4,"type":"VEC2"},
+ {"bufferView":2,"componentType":5123,"count":3,"type":"SCALAR"},
+ {"bufferView":3,"componentType":5123,"count":3,"type":"SCALAR"}],
+"meshes":[{"primitives":[{"attributes":{"POSITION":0,"TEXCOORD_0":1},"indices":2,"material":0},
+ {"attributes":{"POSITION":0,"TEXCOORD_0":1},"indices":3,"material":1}]}],
+"nodes":[{"mesh":0}],"scenes":[{"nodes":[0]}],"scene":0,
+"materials":[{"name":"png","pbrMetallicRoughness":{"baseColorTexture":{"index":0}}},
+ {"name":"jpg","pbrMetallicRoughness":{"baseColorTexture":{"index":1}}}],
+"textures":[{"source":0},{"source":1}],
+"images":[{"uri":"image.png"},{"uri":"image.jpg"}]}"#;
+
+/// Runs the image decoding of the importers on `data` (see the [module docs](self)). Panics
+/// only on a broken contract.
+pub fn image_import(data: &[u8]) {
+    let jpeg = data.starts_with(&[0xFF, 0xD8]);
+    let (name, kind) = if jpeg {
+        ("image.jpg", "jpg")
+    } else {
+        ("image.png", "png")
+    };
+    let options = import_options();
+    let fresh = |dir: &Path| {
+        write(&dir.join("model.obj"), IMAGE_OBJ.as_bytes());
+        write(&dir.join("model.mtl"), IMAGE_MTL.as_bytes());
+        write(&dir.join("model.gltf"), IMAGE_GLTF.as_bytes());
+    };
+    with_scratch("image", fresh, |dir| {
+        for old in ["image.png", "image.jpg"] {
+            match std::fs::remove_file(dir.join(old)) {
+                Err(e) if e.kind() != std::io::ErrorKind::NotFound => {
+                    panic!("{}: {e}", dir.join(old).display())
+                }
+                _ => {}
+            }
+        }
+        write(&dir.join(name), data);
+        let mut decoded = Vec::new();
+        for model in ["model.obj", "model.gltf"] {
+            let path = dir.join(model);
+            let a = match meshcolors_asset::import::load(&path, &options) {
+                Ok(a) => a,
+                // An image declaring more texels than the options allow (or needing more
+                // memory to decode than the limits) fails the import; no other error may.
+                Err(e) if matches!(e.kind, ImportErrorKind::Limit(_)) => {
+                    decoded.push(Err(()));
+                    continue;
+                }
+                Err(e) => panic!(
+                    "{model}: an image that does not decode must be a note (or, too large, a \
+                     limit error), not: {e}"
+                ),
+            };
+            check_asset(&a, &options);
+            assert_eq!(a.faces.len(), 2, "{model}: faces");
+            assert!(a.images.len() <= 1, "{model}: {} images", a.images.len());
+            for m in &a.materials {
+                assert!(
+                    m.base_color_texture.is_none() || m.name == kind,
+                    "{model}: material {:?} has a texture, but only {name} exists",
+                    m.name
+                );
+            }
+            if a.images.is_empty() {
+                assert!(
+                    a.summary.notes.iter().any(|n| n.contains(name)),
+                    "{model}: {name} was not decoded, and no note says so: {:?}",
+                    a.summary.notes
+                );
+            }
+            decoded.push(Ok(a
+                .images
+                .first()
+                .map(|i| (i.width, i.height, i.texels.clone()))));
+        }
+        assert!(
+            decoded[0] == decoded[1],
+            "the OBJ and the glTF importer decode {name} differently: {:?} vs {:?}",
+            decoded[0].as_ref().map(|d| d.as_ref().map(|d| (d.0, d.1))),
+            decoded[1].as_ref().map(|d| d.as_ref().map(|d| (d.0, d.1)))
+        );
+    });
 }

@@ -54,3 +54,71 @@ fn obj_loader_regressions_hold() {
 fn file_reader_regressions_hold() {
     replay("file_reader", fuzzing::file_reader);
 }
+
+#[test]
+fn gltf_import_regressions_hold() {
+    replay("gltf_import", fuzzing::gltf_import);
+}
+
+#[test]
+fn image_import_regressions_hold() {
+    replay("image_import", fuzzing::image_import);
+}
+
+/// The framing of `gltf_import` inputs: written and read back; a chunk cut short by the end
+/// of the input is what remains, and the main file is then empty.
+#[test]
+fn gltf_import_framing_round_trips() {
+    let case = fuzzing::GltfCase {
+        glb: true,
+        buffer: Some(vec![1, 2, 3]),
+        image: Some(b"png".to_vec()),
+        jpeg_name: false,
+        main: b"glTF...".to_vec(),
+    };
+    let bytes = case.encode();
+    assert_eq!(&bytes[..5], &[0b0111, 3, 0, 0, 0]);
+    assert_eq!(fuzzing::GltfCase::decode(&bytes), Some(case));
+    let cut = fuzzing::GltfCase::decode(&[0b0110, 9, 0, 0, 0, 7, 7]).unwrap();
+    assert_eq!(cut.buffer.as_deref(), Some(&[7u8, 7][..]));
+    assert_eq!(cut.image.as_deref(), Some(&[][..]));
+    assert!(cut.main.is_empty() && !cut.glb && cut.main_name() == "model.gltf");
+    assert_eq!(fuzzing::GltfCase::decode(&[]), None);
+    let plain = fuzzing::GltfCase::decode(b"\x00{}").unwrap();
+    assert_eq!(
+        (plain.buffer, plain.image, plain.main),
+        (None, None, b"{}".to_vec())
+    );
+}
+
+/// What `gltf_import` counts as a URI naming a file outside the scratch folder.
+#[test]
+#[cfg(unix)]
+fn escapes_tells_paths_outside_the_folder() {
+    let dir = std::env::temp_dir().canonicalize().unwrap();
+    let inside = dir.join("meshcolors-escapes-test");
+    std::fs::create_dir_all(&inside).unwrap();
+    std::fs::write(inside.join("buffer.bin"), b"x").unwrap();
+    for uri in [
+        "/",
+        "..",
+        "../../../../../../../../..",
+        "..%2F..%2F..%2F..%2F..%2F..%2F..%2F..",
+        "file:///",
+        "%2F",
+        "..\\..",
+    ] {
+        assert!(fuzzing::escapes(&inside, uri), "{uri}");
+    }
+    for uri in [
+        "buffer.bin",
+        "./buffer.bin",
+        "missing.bin",
+        "../meshcolors-escapes-test/buffer.bin",
+        "data:application/octet-stream;base64,AAAA",
+        "",
+    ] {
+        assert!(!fuzzing::escapes(&inside, uri), "{uri}");
+    }
+    std::fs::remove_dir_all(&inside).unwrap();
+}
