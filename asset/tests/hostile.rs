@@ -10,6 +10,7 @@ use std::time::Duration;
 use meshcolors::Limits;
 use meshcolors_asset::import::{self, AccessRule, FileAccess, ImportError, ImportErrorKind, gltf};
 use meshcolors_asset::{Asset, ImportOptions};
+use meshcolors_test_support::hostile::{triangle_bin, triangle_gltf};
 
 /// A fresh folder for files of test `name`.
 fn dir(name: &str) -> PathBuf {
@@ -19,40 +20,6 @@ fn dir(name: &str) -> PathBuf {
     let _ = std::fs::remove_dir_all(&d);
     std::fs::create_dir_all(&d).unwrap();
     d
-}
-
-/// One triangle's positions (3 x VEC3 f32) and indices (3 x u16, padded): 44 bytes.
-fn triangle_bin() -> Vec<u8> {
-    let mut b: Vec<u8> = [0.0f32, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0, 0.0]
-        .iter()
-        .flat_map(|x| x.to_le_bytes())
-        .collect();
-    b.extend([0u16, 1, 2, 0].iter().flat_map(|x| x.to_le_bytes()));
-    b
-}
-
-/// A glTF of one triangle whose buffer is `uri`, with `images` (a JSON array or empty) and a
-/// material using image 0 when there is one.
-fn gltf_text(uri: &str, images: &str) -> String {
-    let material = if images.is_empty() {
-        String::new()
-    } else {
-        format!(
-            r#","images":{images},"textures":[{{"source":0}}],"materials":[{{"pbrMetallicRoughness":{{"baseColorTexture":{{"index":0}}}}}}]"#
-        )
-    };
-    let mat_ref = if images.is_empty() {
-        ""
-    } else {
-        r#","material":0"#
-    };
-    format!(
-        r#"{{"asset":{{"version":"2.0"}},"buffers":[{{"byteLength":44,"uri":{uri:?}}}],
-"bufferViews":[{{"buffer":0,"byteOffset":0,"byteLength":36}},{{"buffer":0,"byteOffset":36,"byteLength":6}}],
-"accessors":[{{"bufferView":0,"componentType":5126,"count":3,"type":"VEC3"}},{{"bufferView":1,"componentType":5123,"count":3,"type":"SCALAR"}}],
-"meshes":[{{"primitives":[{{"attributes":{{"POSITION":0}},"indices":1{mat_ref}}}]}}],
-"nodes":[{{"mesh":0}}],"scenes":[{{"nodes":[0]}}],"scene":0{material}}}"#
-    )
 }
 
 /// Writes `model.gltf` (and `tri.bin`) into `d` and imports it.
@@ -90,7 +57,7 @@ fn buffer_and_image_uris_outside_the_folder_are_refused() {
     let d = dir("uris");
     let o = ImportOptions::default();
     // The good case: the same document with its own buffer imports.
-    let a = import_gltf(&d, &gltf_text("tri.bin", ""), &o).unwrap();
+    let a = import_gltf(&d, &triangle_gltf("tri.bin", None), &o).unwrap();
     assert_eq!(a.faces.len(), 1);
     for (uri, rule) in [
         ("/etc/passwd", AccessRule::Absolute),
@@ -100,11 +67,11 @@ fn buffer_and_image_uris_outside_the_folder_are_refused() {
         ("sub/../../tri.bin", AccessRule::Outside),
     ] {
         let shown = uri.replace("%2F", "/");
-        let got = refusal(import_gltf(&d, &gltf_text(uri, ""), &o), &shown);
+        let got = refusal(import_gltf(&d, &triangle_gltf(uri, None), &o), &shown);
         assert_eq!(got, rule, "{uri}");
     }
     for uri in ["file:///etc/passwd", "http://example.com/tri.bin"] {
-        let got = refusal(import_gltf(&d, &gltf_text(uri, ""), &o), uri);
+        let got = refusal(import_gltf(&d, &triangle_gltf(uri, None), &o), uri);
         assert!(matches!(got, AccessRule::Scheme(_)), "{uri}: {got:?}");
     }
     // A symlink inside the folder that points outside it: refused once resolved, and the
@@ -112,12 +79,12 @@ fn buffer_and_image_uris_outside_the_folder_are_refused() {
     let outside = dir("uris-outside");
     std::fs::write(outside.join("tri.bin"), triangle_bin()).unwrap();
     std::os::unix::fs::symlink(outside.join("tri.bin"), d.join("link.bin")).unwrap();
-    let e = import_gltf(&d, &gltf_text("link.bin", ""), &o).unwrap_err();
+    let e = import_gltf(&d, &triangle_gltf("link.bin", None), &o).unwrap_err();
     assert!(e.to_string().contains("uris-outside"), "{e}");
     assert_eq!(refusal(Err(e), "link.bin"), AccessRule::Outside);
     // Images: the geometry is fine, the image URI is not; an error, not a note.
     for uri in ["/etc/passwd", "../uris-outside/tri.bin"] {
-        let text = gltf_text("tri.bin", &format!(r#"[{{"uri":{uri:?}}}]"#));
+        let text = triangle_gltf("tri.bin", Some(uri));
         let r = import_gltf(&d, &text, &o);
         refusal(r, uri);
     }
@@ -168,7 +135,7 @@ fn an_allowed_root_widens_the_policy_to_exactly_that_root() {
     let d = dir("widen");
     let shared = dir("widen-shared");
     std::fs::write(shared.join("tri.bin"), triangle_bin()).unwrap();
-    let text = gltf_text("../widen-shared/tri.bin", "");
+    let text = triangle_gltf("../widen-shared/tri.bin", None);
     // Refused by default...
     let r = import_gltf(&d, &text, &ImportOptions::default());
     assert_eq!(refusal(r, "../widen-shared/tri.bin"), AccessRule::Outside);
@@ -178,19 +145,29 @@ fn an_allowed_root_widens_the_policy_to_exactly_that_root() {
         ..ImportOptions::default()
     };
     assert_eq!(import_gltf(&d, &text, &widened).unwrap().faces.len(), 1);
-    let absolute = gltf_text(shared.join("tri.bin").to_str().unwrap(), "");
+    let absolute = triangle_gltf(shared.join("tri.bin").to_str().unwrap(), None);
     assert_eq!(import_gltf(&d, &absolute, &widened).unwrap().faces.len(), 1);
     // The widening is that root only: /etc stays out, climbing or absolute.
-    let r = import_gltf(&d, &gltf_text("/etc/passwd", ""), &widened);
+    let r = import_gltf(&d, &triangle_gltf("/etc/passwd", None), &widened);
     assert_eq!(refusal(r, "/etc/passwd"), AccessRule::Absolute);
-    let r = import_gltf(&d, &gltf_text("../../../../../etc/passwd", ""), &widened);
+    let r = import_gltf(
+        &d,
+        &triangle_gltf("../../../../../etc/passwd", None),
+        &widened,
+    );
     assert_eq!(refusal(r, "../../../../../etc/passwd"), AccessRule::Outside);
+    // A reference out of every allowed folder is refused whether or not its target exists:
+    // the refusal tells nothing about what is outside.
+    for o in [&ImportOptions::default(), &widened] {
+        let r = import_gltf(&d, &triangle_gltf("../no-such-folder/x.bin", None), o);
+        assert_eq!(refusal(r, "../no-such-folder/x.bin"), AccessRule::Outside);
+    }
     // An allowed root that does not exist is a bad option.
     let bad = ImportOptions {
         access: FileAccess::default().allow(d.join("no-such-folder")),
         ..ImportOptions::default()
     };
-    let e = import_gltf(&d, &gltf_text("tri.bin", ""), &bad).unwrap_err();
+    let e = import_gltf(&d, &triangle_gltf("tri.bin", None), &bad).unwrap_err();
     assert!(matches!(e.kind, ImportErrorKind::BadOption(_)), "{e}");
 }
 
@@ -204,17 +181,21 @@ fn devices_fifos_and_folders_are_refused_without_being_read() {
         ..ImportOptions::default()
     };
     std::os::unix::fs::symlink("/dev/zero", d.join("zero.bin")).unwrap();
-    let r = import_gltf(&d, &gltf_text("zero.bin", ""), &dev);
+    let r = import_gltf(&d, &triangle_gltf("zero.bin", None), &dev);
     assert_eq!(
         refusal(r, "zero.bin"),
         AccessRule::NotRegular("a character device")
     );
     // Without it, the same symlink leads outside the folder.
-    let r = import_gltf(&d, &gltf_text("zero.bin", ""), &ImportOptions::default());
+    let r = import_gltf(
+        &d,
+        &triangle_gltf("zero.bin", None),
+        &ImportOptions::default(),
+    );
     assert_eq!(refusal(r, "zero.bin"), AccessRule::Outside);
     // A folder named as a buffer.
     std::fs::create_dir_all(d.join("sub")).unwrap();
-    let r = import_gltf(&d, &gltf_text("sub", ""), &ImportOptions::default());
+    let r = import_gltf(&d, &triangle_gltf("sub", None), &ImportOptions::default());
     assert_eq!(refusal(r, "sub"), AccessRule::NotRegular("a directory"));
     // A FIFO named in mtllib: refused at once (opening it would block for a writer).
     let fifo = d.join("pipe.mtl");
@@ -243,7 +224,7 @@ fn devices_fifos_and_folders_are_refused_without_being_read() {
 fn reads_are_capped_by_the_bytes_read_and_a_repeated_mtllib_is_read_once() {
     let d = dir("caps");
     std::fs::write(d.join("tri.bin"), triangle_bin()).unwrap();
-    std::fs::write(d.join("model.gltf"), gltf_text("tri.bin", "")).unwrap();
+    std::fs::write(d.join("model.gltf"), triangle_gltf("tri.bin", None)).unwrap();
     // A limit below the glTF's own size: the cap refuses it (a Limit error, not a read).
     let size = std::fs::metadata(d.join("model.gltf")).unwrap().len();
     let tight = ImportOptions {
@@ -294,7 +275,7 @@ fn embedded_triangle() -> serde_json::Value {
             });
         }
     }
-    let text = gltf_text(&format!("data:application/octet-stream;base64,{s}"), "");
+    let text = triangle_gltf(&format!("data:application/octet-stream;base64,{s}"), None);
     let mut root: serde_json::Value = serde_json::from_str(&text).unwrap();
     root["accessors"][0]["sparse"] = serde_json::json!({
         "count": 1,
@@ -529,7 +510,7 @@ fn images_that_claim_too_many_texels_are_refused_before_decoding() {
     ] {
         std::fs::write(d.join(name), &bytes).unwrap();
         // Through a glTF image URI.
-        let text = gltf_text("tri.bin", &format!(r#"[{{"uri":"{name}"}}]"#));
+        let text = triangle_gltf("tri.bin", Some(name));
         let e = import_gltf(&d, &text, &o).unwrap_err();
         let ImportErrorKind::Limit(meshcolors::Error::TooLarge { size, limit, .. }) = e.kind else {
             panic!("{name}: {e}");
@@ -551,7 +532,7 @@ fn images_that_claim_too_many_texels_are_refused_before_decoding() {
     }
     // The limit is the option: 64 texels pass at 64 and fail at 63, on the header's claim.
     std::fs::write(d.join("small.png"), png_claiming(8, 8)).unwrap();
-    let text = gltf_text("tri.bin", r#"[{"uri":"small.png"}]"#);
+    let text = triangle_gltf("tri.bin", Some("small.png"));
     let at = |max_image_texels| ImportOptions {
         max_image_texels,
         ..ImportOptions::default()

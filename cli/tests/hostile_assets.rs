@@ -5,6 +5,8 @@
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
+use meshcolors_test_support::hostile::{triangle_bin, triangle_gltf};
+
 /// A fresh directory for one test.
 fn dir(test: &str) -> PathBuf {
     let d = Path::new(env!("CARGO_TARGET_TMPDIR"))
@@ -29,27 +31,6 @@ fn run(args: &[&str]) -> Output {
     out
 }
 
-/// One triangle's positions and indices: the 44 bytes of `tri.bin`.
-fn triangle_bin() -> Vec<u8> {
-    let mut b: Vec<u8> = [0.0f32, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0, 0.0]
-        .iter()
-        .flat_map(|x| x.to_le_bytes())
-        .collect();
-    b.extend([0u16, 1, 2, 0].iter().flat_map(|x| x.to_le_bytes()));
-    b
-}
-
-/// A glTF of one triangle whose buffer is `uri`.
-fn gltf(uri: &str) -> String {
-    format!(
-        r#"{{"asset":{{"version":"2.0"}},"buffers":[{{"byteLength":44,"uri":{uri:?}}}],
-"bufferViews":[{{"buffer":0,"byteOffset":0,"byteLength":36}},{{"buffer":0,"byteOffset":36,"byteLength":6}}],
-"accessors":[{{"bufferView":0,"componentType":5126,"count":3,"type":"VEC3"}},{{"bufferView":1,"componentType":5123,"count":3,"type":"SCALAR"}}],
-"meshes":[{{"primitives":[{{"attributes":{{"POSITION":0}},"indices":1}}]}}],
-"nodes":[{{"mesh":0}}],"scenes":[{{"nodes":[0]}}],"scene":0}}"#
-    )
-}
-
 #[test]
 fn a_reference_outside_the_folder_exits_1_naming_it_and_allow_read_widens() {
     let d = dir("outside");
@@ -69,7 +50,7 @@ fn a_reference_outside_the_folder_exits_1_naming_it_and_allow_read_widens() {
             "outside the folders",
         ),
     ] {
-        std::fs::write(d.join(name), gltf(uri)).unwrap();
+        std::fs::write(d.join(name), triangle_gltf(uri, None)).unwrap();
         let o = run(&[
             "-q",
             "bake",

@@ -10,12 +10,14 @@
 //! - [`SplitMix64`]: the deterministic generator the tests draw their inputs from.
 //!
 //! - [`cases`]: the test bodies both GPU backends run, written once.
+//! - [`hostile`]: the one-triangle glTF documents the hostile-input tests take apart.
 //!
 //! Not published: a dev-dependency of the workspace's crates only.
 
 use std::io::Write as _;
 
 pub mod cases;
+pub mod hostile;
 
 /// Whether `MESHCOLORS_REQUIRE_GPU` requires `backend`: `1` (every backend) or a
 /// comma-separated list naming it (as the conformance suite reads it).

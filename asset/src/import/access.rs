@@ -13,9 +13,10 @@
 //!    (`file:`, `http:`) are refused by the glTF URI parser before this.
 //! 2. Resolved against the referring file's folder, and then canonicalized (every `..` and
 //!    every symlink resolved), it must lie inside the asset's folder (the folder of the file
-//!    the import was started on, canonicalized) or inside an allowed root. A reference whose
-//!    `..` climb out of the folder is refused before the file system is asked whether the
-//!    target exists, so a refusal says nothing about what exists outside.
+//!    the import was started on, canonicalized) or inside an allowed root. A reference that
+//!    lies outside them already when its `..` are resolved lexically is refused before the
+//!    file system is asked whether the target exists, so such a refusal says nothing about
+//!    what exists outside.
 //! 3. It must be a regular file: directories, FIFOs, sockets and devices are refused before
 //!    they are opened (opening a FIFO blocks until a writer comes). On Unix the file is then
 //!    opened with `O_NONBLOCK | O_NOFOLLOW` and checked again through the open handle, so a
@@ -269,8 +270,8 @@ pub(crate) struct Files {
     folder: Option<PathBuf>,
     /// The asset's folder, then the allowed roots, canonical.
     allowed: Vec<PathBuf>,
-    /// Whether roots besides the asset's folder were allowed (then a reference may climb out
-    /// of the folder, into one of them).
+    /// Whether roots besides the asset's folder were allowed (then an absolute reference may
+    /// name a file in one of them).
     widened: bool,
     limits: Limits,
 }
@@ -395,14 +396,20 @@ impl Files {
         if reference.is_empty() {
             return Err(self.refuse(what, reference, None, AccessRule::Empty));
         }
-        if relative.has_root() || relative.is_absolute() || has_prefix(relative) {
-            if !self.widened {
-                return Err(self.refuse(what, reference, None, AccessRule::Absolute));
-            }
-        } else if !self.widened && climbs_out(from, relative, &self.allowed) {
-            return Err(self.refuse(what, reference, None, AccessRule::Outside));
+        let absolute = relative.has_root() || relative.is_absolute() || has_prefix(relative);
+        if absolute && !self.widened {
+            return Err(self.refuse(what, reference, None, AccessRule::Absolute));
         }
+        // Lexically first, so that a refusal does not depend on what exists outside.
         let joined = from.join(relative);
+        if !lexically_inside(&joined, &self.allowed) {
+            let rule = if absolute {
+                AccessRule::Absolute
+            } else {
+                AccessRule::Outside
+            };
+            return Err(self.refuse(what, reference, None, rule));
+        }
         let canonical =
             std::fs::canonicalize(&joined).map_err(|e| ImportErrorKind::Read(e.to_string()))?;
         if !self.allows(&canonical) {
@@ -432,28 +439,21 @@ fn has_prefix(p: &Path) -> bool {
     matches!(p.components().next(), Some(Component::Prefix(_)))
 }
 
-/// Whether `relative`, read lexically from `from` (canonical, or a folder under an allowed
-/// root), climbs out of every allowed folder with its `..`: checked before the file system
-/// is asked, so that a refusal does not depend on what exists outside.
-fn climbs_out(from: &Path, relative: &Path, allowed: &[PathBuf]) -> bool {
-    let Ok(from) = std::fs::canonicalize(from) else {
-        return true;
-    };
-    let mut at = from;
-    for c in relative.components() {
+/// Whether `path` (absolute: a canonical folder joined with a reference), with its `.` and
+/// `..` resolved lexically, lies inside one of the `allowed` folders (canonical). Checked
+/// before the file system is asked, so that a refusal does not depend on what exists outside;
+/// the canonical path decides afterwards (a symlink inside can still lead out).
+fn lexically_inside(path: &Path, allowed: &[PathBuf]) -> bool {
+    let mut at = PathBuf::new();
+    for c in path.components() {
         match c {
             Component::ParentDir => {
-                if !at.pop() {
-                    return true;
-                }
-                if !allowed.iter().any(|root| at.starts_with(root)) {
-                    return true;
-                }
+                // `..` at the root stays at the root, as the file system has it.
+                at.pop();
             }
-            Component::Normal(n) => at.push(n),
             Component::CurDir => {}
-            Component::RootDir | Component::Prefix(_) => return true,
+            c => at.push(c),
         }
     }
-    false
+    allowed.iter().any(|root| at.starts_with(root))
 }
