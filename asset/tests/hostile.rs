@@ -8,6 +8,7 @@ use std::sync::mpsc;
 use std::time::Duration;
 
 use meshcolors::Limits;
+use meshcolors::file::TargetKind;
 use meshcolors_asset::import::{self, AccessRule, FileAccess, ImportError, ImportErrorKind, gltf};
 use meshcolors_asset::{Asset, ImportOptions};
 use meshcolors_test_support::hostile::{triangle_bin, triangle_gltf};
@@ -184,7 +185,7 @@ fn devices_fifos_and_folders_are_refused_without_being_read() {
     let r = import_gltf(&d, &triangle_gltf("zero.bin", None), &dev);
     assert_eq!(
         refusal(r, "zero.bin"),
-        AccessRule::NotRegular("a character device")
+        AccessRule::NotRegular(TargetKind::CharDevice)
     );
     // Without it, the same symlink leads outside the folder.
     let r = import_gltf(
@@ -196,7 +197,10 @@ fn devices_fifos_and_folders_are_refused_without_being_read() {
     // A folder named as a buffer.
     std::fs::create_dir_all(d.join("sub")).unwrap();
     let r = import_gltf(&d, &triangle_gltf("sub", None), &ImportOptions::default());
-    assert_eq!(refusal(r, "sub"), AccessRule::NotRegular("a directory"));
+    assert_eq!(
+        refusal(r, "sub"),
+        AccessRule::NotRegular(TargetKind::Directory)
+    );
     // A FIFO named in mtllib: refused at once (opening it would block for a writer).
     let fifo = d.join("pipe.mtl");
     let made = std::process::Command::new("mkfifo")
@@ -211,13 +215,16 @@ fn devices_fifos_and_folders_are_refused_without_being_read() {
     .unwrap();
     let obj = d.join("m.obj");
     let r = within(10, move || import::load(&obj, &ImportOptions::default()));
-    assert_eq!(refusal(r, "pipe.mtl"), AccessRule::NotRegular("a FIFO"));
+    assert_eq!(
+        refusal(r, "pipe.mtl"),
+        AccessRule::NotRegular(TargetKind::Fifo)
+    );
     // The file the import starts on: an OBJ that is a symlink to /dev/zero.
     std::os::unix::fs::symlink("/dev/zero", d.join("zero.obj")).unwrap();
     let zero = d.join("zero.obj");
     let r = within(10, move || import::load(&zero, &ImportOptions::default()));
     let rule = refusal(r, &d.join("zero.obj").display().to_string());
-    assert_eq!(rule, AccessRule::NotRegular("a character device"));
+    assert_eq!(rule, AccessRule::NotRegular(TargetKind::CharDevice));
 }
 
 #[test]

@@ -41,6 +41,7 @@ use std::io::Read;
 use std::path::{Component, Path, PathBuf};
 
 use meshcolors::Limits;
+use meshcolors::file::TargetKind;
 
 use super::ImportErrorKind;
 
@@ -88,9 +89,8 @@ pub enum AccessRule {
     /// The reference resolves (after `..`, percent-decoding and symlinks) outside the asset's
     /// folder and every allowed root.
     Outside,
-    /// Not a regular file (what it is: `"a directory"`, `"a FIFO"`, `"a character device"`,
-    /// ...).
-    NotRegular(&'static str),
+    /// Not a regular file: a directory, a FIFO, a device, a socket.
+    NotRegular(TargetKind),
     /// The reference is empty or names the asset's folder itself.
     Empty,
 }
@@ -101,6 +101,7 @@ impl fmt::Display for AccessRule {
             AccessRule::Absolute => f.write_str("an absolute path"),
             AccessRule::Scheme(s) => write!(f, "a URI with the scheme {s:?}"),
             AccessRule::Outside => f.write_str("outside the folders an import may read"),
+            AccessRule::NotRegular(TargetKind::Other) => f.write_str("not a regular file"),
             AccessRule::NotRegular(kind) => write!(f, "{kind}, not a regular file"),
             AccessRule::Empty => f.write_str("an empty reference"),
         }
@@ -143,40 +144,16 @@ impl fmt::Display for AccessError {
     }
 }
 
-/// What a file is, when it is not a regular file.
-fn not_regular(t: std::fs::FileType) -> Option<&'static str> {
-    if t.is_file() {
-        return None;
-    }
-    if t.is_dir() {
-        return Some("a directory");
-    }
-    if t.is_symlink() {
-        return Some("a symlink");
-    }
-    #[cfg(unix)]
-    {
-        use std::os::unix::fs::FileTypeExt;
-        if t.is_fifo() {
-            return Some("a FIFO");
-        }
-        if t.is_char_device() {
-            return Some("a character device");
-        }
-        if t.is_block_device() {
-            return Some("a block device");
-        }
-        if t.is_socket() {
-            return Some("a socket");
-        }
-    }
-    Some("not a regular file")
+/// What a file is, when it is not a regular file (the core's classification, which its
+/// atomic writer refuses by too).
+fn not_regular(t: std::fs::FileType) -> Option<TargetKind> {
+    TargetKind::of(t)
 }
 
 /// Opens `path` for reading without blocking on a FIFO and without following a final symlink
 /// (the caller passes a canonical path, which has none), then checks the open handle is a
 /// regular file.
-fn open_regular(path: &Path) -> Result<File, Result<&'static str, std::io::Error>> {
+fn open_regular(path: &Path) -> Result<File, Result<TargetKind, std::io::Error>> {
     let mut options = std::fs::OpenOptions::new();
     options.read(true);
     #[cfg(unix)]

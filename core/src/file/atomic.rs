@@ -50,9 +50,10 @@ pub enum TargetKind {
 }
 
 impl TargetKind {
-    /// What `meta` (from `symlink_metadata`) is, or `None` for a regular file.
-    fn of(meta: &Metadata) -> Option<TargetKind> {
-        let t = meta.file_type();
+    /// What a file of type `t` is, or `None` for a regular file (`t` from
+    /// `symlink_metadata` says [`TargetKind::Symlink`] for a link; from `metadata`, what it
+    /// leads to).
+    pub fn of(t: std::fs::FileType) -> Option<TargetKind> {
         if t.is_file() {
             return None;
         }
@@ -81,8 +82,8 @@ impl TargetKind {
         Some(TargetKind::Other)
     }
 
-    /// `"a FIFO"`, ...
-    fn name(self) -> &'static str {
+    /// What it is, in words: `"a directory"`, `"a FIFO"`, `"a character device"`, ...
+    pub fn name(self) -> &'static str {
         match self {
             TargetKind::Directory => "a directory",
             TargetKind::Symlink => "a symbolic link",
@@ -108,6 +109,12 @@ pub enum AtomicFileError {
     /// Creating, writing, syncing or renaming the temporary file failed (the folder does not
     /// exist or cannot be written, the disk is full, ...).
     Io(io::Error),
+}
+
+impl fmt::Display for TargetKind {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.name())
+    }
 }
 
 impl fmt::Display for AtomicFileError {
@@ -328,7 +335,7 @@ impl Drop for AtomicFile {
 /// the refusal. A symbolic link is not followed.
 fn target(path: &Path) -> Result<Option<Metadata>, AtomicFileError> {
     match std::fs::symlink_metadata(path) {
-        Ok(meta) => match TargetKind::of(&meta) {
+        Ok(meta) => match TargetKind::of(meta.file_type()) {
             None => Ok(Some(meta)),
             Some(kind) => Err(AtomicFileError::NotRegular(kind)),
         },
