@@ -169,22 +169,24 @@ fn open_regular(path: &Path) -> Result<File, Result<TargetKind, std::io::Error>>
     }
 }
 
-/// Reads `file` through the cap of `limits`: at most `max_bytes` bytes, counted as read. The
-/// length the file system reports only sizes the first reservation (never past the cap).
+/// Reads `file` through the cap of `limits`: at most `max_bytes` bytes, counted as read. A
+/// length the file system reports past the cap is refused before a byte is read (the error
+/// gives that length); a reported length only sizes the first reservation, so a file that
+/// reports less than it holds (0 for `/proc` files) is still stopped at the cap.
 fn read_capped(
     mut file: File,
     what: &'static str,
     limits: &Limits,
 ) -> Result<Vec<u8>, ImportErrorKind> {
     let cap = limits.max_bytes.min(isize::MAX as u64 - 1);
-    let hint = file.metadata().map(|m| m.len()).unwrap_or(0).min(cap);
+    let reported = file.metadata().map(|m| m.len()).unwrap_or(0);
     limits
-        .check(what, hint, 1)
+        .check(what, reported, 1)
         .map_err(ImportErrorKind::Limit)?;
     let mut bytes = Vec::new();
-    bytes
-        .try_reserve_exact(hint as usize)
-        .map_err(|_| ImportErrorKind::Read(format!("out of memory: {what} needs {hint} bytes")))?;
+    bytes.try_reserve_exact(reported as usize).map_err(|_| {
+        ImportErrorKind::Read(format!("out of memory: {what} needs {reported} bytes"))
+    })?;
     (&mut file)
         .take(cap + 1)
         .read_to_end(&mut bytes)
