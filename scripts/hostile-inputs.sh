@@ -5,15 +5,19 @@
 # asset/tests/hostile.rs, cli/tests/hostile_assets.rs, cli/tests/outputs.rs and
 # core/tests/file_hostile.rs. Needs /usr/bin/time, python3 and mkfifo.
 #
-#   bash scripts/hostile-inputs.sh [path/to/meshcolors]
+#   bash scripts/hostile-inputs.sh [path/to/meshcolors]   (default: this checkout's, built)
 #
 # Prints one Markdown row per case: class | case | exit | seconds | max RSS MB | message.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 root=$(pwd)
-bin="${1:-target/release/meshcolors}"
-[ -x "$bin" ] || cargo build --release -q -p meshcolors-cli
-bin=$(realpath "$bin")
+if [ $# -ge 1 ]; then
+  bin=$(realpath "$1")
+else
+  # Built (or brought up to date) here, so that the table is of the code checked out.
+  cargo build --release -q -p meshcolors-cli
+  bin=$(realpath target/release/meshcolors)
+fi
 work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
 mkdir -p "$work/a" "$work/shared"
