@@ -144,26 +144,23 @@ impl fmt::Display for AccessError {
     }
 }
 
-/// What a file is, when it is not a regular file (the core's classification, which its
-/// atomic writer refuses by too).
-fn not_regular(t: std::fs::FileType) -> Option<TargetKind> {
-    TargetKind::of(t)
-}
-
-/// Opens `path` for reading without blocking on a FIFO and without following a final symlink
-/// (the caller passes a canonical path, which has none), then checks the open handle is a
-/// regular file.
-fn open_regular(path: &Path) -> Result<File, Result<TargetKind, std::io::Error>> {
+/// Opens `path` for reading without blocking on a FIFO (and, unless `follow`, without
+/// following a final symlink: a canonical path has none, so one there was swapped in), then
+/// checks the open handle is a regular file. Errors: what it is instead, or the open's error.
+fn open_regular(path: &Path, follow: bool) -> Result<File, Result<TargetKind, std::io::Error>> {
     let mut options = std::fs::OpenOptions::new();
     options.read(true);
     #[cfg(unix)]
     {
         use std::os::unix::fs::OpenOptionsExt;
-        options.custom_flags(libc::O_NONBLOCK | libc::O_NOFOLLOW);
+        let nofollow = if follow { 0 } else { libc::O_NOFOLLOW };
+        options.custom_flags(libc::O_NONBLOCK | nofollow);
     }
+    #[cfg(not(unix))]
+    let _ = follow;
     let file = options.open(path).map_err(Err)?;
     let meta = file.metadata().map_err(Err)?;
-    match not_regular(meta.file_type()) {
+    match TargetKind::of(meta.file_type()) {
         Some(kind) => Err(Ok(kind)),
         None => Ok(file),
     }
@@ -217,26 +214,15 @@ pub(crate) fn read_start(
             allowed: Vec::new(),
         }))
     };
+    // Checked before opening: opening a FIFO would block until a writer comes.
     let meta = std::fs::metadata(path).map_err(|e| ImportErrorKind::Read(e.to_string()))?;
-    if let Some(kind) = not_regular(meta.file_type()) {
+    if let Some(kind) = TargetKind::of(meta.file_type()) {
         return Err(refused(AccessRule::NotRegular(kind)));
     }
-    let mut options = std::fs::OpenOptions::new();
-    options.read(true);
-    #[cfg(unix)]
-    {
-        use std::os::unix::fs::OpenOptionsExt;
-        options.custom_flags(libc::O_NONBLOCK);
-    }
-    let file = options
-        .open(path)
-        .map_err(|e| ImportErrorKind::Read(e.to_string()))?;
-    let meta = file
-        .metadata()
-        .map_err(|e| ImportErrorKind::Read(e.to_string()))?;
-    if let Some(kind) = not_regular(meta.file_type()) {
-        return Err(refused(AccessRule::NotRegular(kind)));
-    }
+    let file = open_regular(path, true).map_err(|e| match e {
+        Ok(kind) => refused(AccessRule::NotRegular(kind)),
+        Err(e) => ImportErrorKind::Read(e.to_string()),
+    })?;
     read_capped(file, what, limits)
 }
 
@@ -345,7 +331,7 @@ impl Files {
         what: &'static str,
     ) -> Result<Loaded, ImportErrorKind> {
         let path = self.resolve(reference, from, what)?;
-        let file = open_regular(&path).map_err(|e| match e {
+        let file = open_regular(&path, false).map_err(|e| match e {
             Ok(kind) => self.refuse(
                 what,
                 reference,
@@ -401,7 +387,7 @@ impl Files {
         }
         let meta =
             std::fs::metadata(&canonical).map_err(|e| ImportErrorKind::Read(e.to_string()))?;
-        if let Some(kind) = not_regular(meta.file_type()) {
+        if let Some(kind) = TargetKind::of(meta.file_type()) {
             return Err(self.refuse(
                 what,
                 reference,
