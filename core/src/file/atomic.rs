@@ -443,7 +443,9 @@ mod tests {
         let a = AtomicFile::create(&p).unwrap();
         let b = AtomicFile::create(&p).unwrap();
         assert_ne!(a.temp_path(), b.temp_path());
-        assert_ne!(random_suffix(0), random_suffix(0));
+        // Two names drawn in a row for the same try differ (the counter and the time go in).
+        let (first, second) = (random_suffix(0), random_suffix(0));
+        assert_ne!(first, second);
         let long = "é".repeat(200);
         let t = temp_name(OsStr::new(&long), "0123456789abcdef");
         assert!(t.len() <= 1 + NAME_BYTES + 21, "{}", t.len());
