@@ -35,6 +35,127 @@ pub struct Asset {
     pub summary: ImportSummary,
 }
 
+impl Asset {
+    /// Checks the [contract](Asset#contract) every import's result keeps: at least one face;
+    /// faces index positions and repeat no vertex; every position is used and finite; the
+    /// per-face arrays (`face_material`, `face_uvs`, `face_colors`) have one entry per face,
+    /// hold some value when present, and are finite and in range; the summary counts the
+    /// triangles and the faces without UVs; materials are finite and their textures name
+    /// images; each image holds `width * height` sRGB texels. For an asset built or edited by
+    /// hand, before baking it; the importers' tests and fuzz harnesses assert it.
+    ///
+    /// Errors: the first broken rule, in words (naming [`Asset::source`]).
+    pub fn check_contract(&self) -> Result<(), String> {
+        let name = &self.source;
+        let fail = |what: String| Err(format!("{name}: {what}"));
+        let n = self.positions.len();
+        if self.faces.is_empty() {
+            return fail("no faces".into());
+        }
+        if let Some(p) = self.positions.iter().position(|p| !p.is_finite()) {
+            return fail(format!("position {p} is not finite: {}", self.positions[p]));
+        }
+        let mut used = vec![false; n];
+        for (f, t) in self.faces.iter().enumerate() {
+            if !t.iter().all(|&v| (v as usize) < n) {
+                return fail(format!("face {f} {t:?} is out of range of {n} positions"));
+            }
+            if t[0] == t[1] || t[1] == t[2] || t[2] == t[0] {
+                return fail(format!("face {f} {t:?} repeats a vertex"));
+            }
+            t.iter().for_each(|&v| used[v as usize] = true);
+        }
+        if let Some(v) = used.iter().position(|&u| !u) {
+            return fail(format!("position {v} is used by no face"));
+        }
+        let nf = self.faces.len();
+        if self.summary.triangles != nf {
+            return fail(format!(
+                "summary.triangles is {}, for {nf} faces",
+                self.summary.triangles
+            ));
+        }
+        if self.face_material.len() != nf {
+            return fail(format!(
+                "{} face materials for {nf} faces",
+                self.face_material.len()
+            ));
+        }
+        if let Some(m) = self
+            .face_material
+            .iter()
+            .flatten()
+            .find(|&&m| m as usize >= self.materials.len())
+        {
+            return fail(format!("material {m} of {}", self.materials.len()));
+        }
+        if let Some(uvs) = &self.face_uvs {
+            if uvs.len() != nf || !uvs.iter().any(Option::is_some) {
+                return fail(format!(
+                    "{} face UVs for {nf} faces, or none set",
+                    uvs.len()
+                ));
+            }
+            if !uvs.iter().flatten().flatten().all(|uv| uv.is_finite()) {
+                return fail("a UV is not finite".into());
+            }
+            let without = uvs.iter().filter(|u| u.is_none()).count();
+            if self.summary.faces_without_uvs != without {
+                return fail(format!(
+                    "summary.faces_without_uvs is {}, but {without} faces have none",
+                    self.summary.faces_without_uvs
+                ));
+            }
+        }
+        if let Some(colors) = &self.face_colors {
+            if colors.len() != nf || !colors.iter().any(Option::is_some) {
+                return fail(format!(
+                    "{} face colors for {nf} faces, or none set",
+                    colors.len()
+                ));
+            }
+            if !colors.iter().flatten().flatten().all(|c| c.is_finite()) {
+                return fail("a vertex color is not finite".into());
+            }
+        }
+        for m in &self.materials {
+            if !m.base_color.is_finite() {
+                return fail(format!(
+                    "material {:?}: base color {}",
+                    m.name, m.base_color
+                ));
+            }
+            if let Some(t) = m
+                .base_color_texture
+                .filter(|t| t.image as usize >= self.images.len())
+            {
+                return fail(format!(
+                    "material {:?}: image {} of {}",
+                    m.name,
+                    t.image,
+                    self.images.len()
+                ));
+            }
+        }
+        for img in &self.images {
+            let texels = u64::from(img.width) * u64::from(img.height);
+            if img.width == 0 || img.height == 0 || img.texels.len() as u64 != texels {
+                return fail(format!(
+                    "image {}: {}x{} with {} texels",
+                    img.name,
+                    img.width,
+                    img.height,
+                    img.texels.len()
+                ));
+            }
+            if !img.srgb {
+                return fail(format!("image {}: base color images are sRGB", img.name));
+            }
+        }
+        Ok(())
+    }
+}
+
 /// The part of a material baking uses: the base color.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Material {
@@ -152,6 +273,70 @@ impl Default for ImportOptions {
             limits: meshcolors::Limits::DEFAULT,
             access: crate::import::FileAccess::default(),
             max_image_texels: ImportOptions::DEFAULT_MAX_IMAGE_TEXELS,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// One triangle with a UV per corner, a material and a 1x1 image, as an import gives it.
+    fn triangle() -> Asset {
+        Asset {
+            source: "t".into(),
+            positions: vec![Vec3::ZERO, Vec3::X, Vec3::Y],
+            faces: vec![[0, 1, 2]],
+            face_uvs: Some(vec![Some([Vec2::ZERO, Vec2::X, Vec2::Y])]),
+            face_colors: None,
+            face_material: vec![Some(0)],
+            materials: vec![Material {
+                name: "m".into(),
+                base_color: Vec4::ONE,
+                base_color_texture: Some(TextureRef {
+                    image: 0,
+                    wrap: [Wrap::Repeat; 2],
+                }),
+            }],
+            images: vec![Image {
+                name: "i".into(),
+                width: 1,
+                height: 1,
+                texels: vec![[1, 2, 3, 4]],
+                srgb: true,
+            }],
+            summary: ImportSummary {
+                triangles: 1,
+                ..ImportSummary::default()
+            },
+        }
+    }
+
+    #[test]
+    fn the_contract_check_finds_every_broken_rule() {
+        assert_eq!(triangle().check_contract(), Ok(()));
+        type Breaking = fn(&mut Asset);
+        let broken: [(&str, Breaking); 10] = [
+            ("no faces", |a| a.faces.clear()),
+            ("not finite", |a| a.positions[1].x = f32::NAN),
+            ("out of range", |a| a.faces[0][2] = 3),
+            ("repeats a vertex", |a| a.faces[0][2] = 1),
+            ("used by no face", |a| a.positions.push(Vec3::ONE)),
+            ("summary.triangles", |a| a.summary.triangles = 2),
+            ("material 1 of 1", |a| a.face_material[0] = Some(1)),
+            ("UV is not finite", |a| {
+                a.face_uvs = Some(vec![Some([Vec2::NAN, Vec2::X, Vec2::Y])])
+            }),
+            ("image 1 of 1", |a| {
+                a.materials[0].base_color_texture.as_mut().unwrap().image = 1
+            }),
+            ("1x1 with 2 texels", |a| a.images[0].texels.push([0; 4])),
+        ];
+        for (says, breaking) in broken {
+            let mut a = triangle();
+            breaking(&mut a);
+            let e = a.check_contract().unwrap_err();
+            assert!(e.contains(says), "{says}: {e}");
         }
     }
 }

@@ -642,98 +642,9 @@ pub fn check_asset(a: &Asset, options: &ImportOptions) {
     let limits = &options.limits;
     let n = a.positions.len();
     let name = &a.source;
-    assert!(!a.faces.is_empty(), "{name}: Ok without faces");
-    if let Some(p) = a.positions.iter().find(|p| !p.is_finite()) {
-        panic!("{name}: non-finite position {p}");
-    }
-    let mut used = vec![false; n];
-    for (f, t) in a.faces.iter().enumerate() {
-        assert!(
-            t.iter().all(|&v| (v as usize) < n),
-            "{name}: face {f} {t:?} out of range of {n} positions"
-        );
-        assert!(
-            t[0] != t[1] && t[1] != t[2] && t[2] != t[0],
-            "{name}: face {f} {t:?} repeats a vertex"
-        );
-        t.iter().for_each(|&v| used[v as usize] = true);
-    }
-    assert!(
-        used.iter().all(|&u| u),
-        "{name}: an unused position was kept"
-    );
-    let nf = a.faces.len();
-    assert_eq!(a.summary.triangles, nf, "{name}: summary.triangles");
-    assert_eq!(a.face_material.len(), nf, "{name}: face_material");
-    for m in a.face_material.iter().flatten() {
-        assert!(
-            (*m as usize) < a.materials.len(),
-            "{name}: material {m} of {}",
-            a.materials.len()
-        );
-    }
-    if let Some(uvs) = &a.face_uvs {
-        assert_eq!(uvs.len(), nf, "{name}: face_uvs");
-        assert!(
-            uvs.iter().any(Option::is_some),
-            "{name}: face_uvs without any UV"
-        );
-        assert!(
-            uvs.iter().flatten().flatten().all(|uv| uv.is_finite()),
-            "{name}: non-finite UV"
-        );
-        assert_eq!(
-            a.summary.faces_without_uvs,
-            uvs.iter().filter(|u| u.is_none()).count(),
-            "{name}: summary.faces_without_uvs"
-        );
-    }
-    if let Some(colors) = &a.face_colors {
-        assert_eq!(colors.len(), nf, "{name}: face_colors");
-        assert!(
-            colors.iter().any(Option::is_some),
-            "{name}: face_colors without any color"
-        );
-        assert!(
-            colors.iter().flatten().flatten().all(|c| c.is_finite()),
-            "{name}: non-finite vertex color"
-        );
-    }
-    for m in &a.materials {
-        assert!(
-            m.base_color.is_finite(),
-            "{name}: material {:?}: base color {}",
-            m.name,
-            m.base_color
-        );
-        if let Some(t) = m.base_color_texture {
-            assert!(
-                (t.image as usize) < a.images.len(),
-                "{name}: material {:?}: image {} of {}",
-                m.name,
-                t.image,
-                a.images.len()
-            );
-        }
-    }
+    a.check_contract().unwrap_or_else(|e| panic!("{e}"));
     for img in &a.images {
         let texels = u64::from(img.width) * u64::from(img.height);
-        assert!(
-            img.width > 0 && img.height > 0,
-            "{name}: image {}: {}x{}",
-            img.name,
-            img.width,
-            img.height
-        );
-        assert_eq!(
-            img.texels.len() as u64,
-            texels,
-            "{name}: image {}: {}x{} with {} texels",
-            img.name,
-            img.width,
-            img.height,
-            img.texels.len()
-        );
         assert!(
             texels <= options.max_image_texels && texels * 4 <= limits.max_bytes,
             "{name}: image {}: {}x{} texels are over the limits ({} texels, {} bytes)",

@@ -85,77 +85,7 @@ pub fn relative(dir: &Path, path: &Path) -> String {
 pub fn check_contract(a: &meshcolors_asset::Asset) {
     let n = a.positions.len();
     let name = &a.source;
-    assert!(!a.faces.is_empty(), "{name}: no faces");
-    assert!(
-        a.positions.iter().all(|p| p.is_finite()),
-        "{name}: non-finite position"
-    );
-    let mut used = vec![false; n];
-    for (f, t) in a.faces.iter().enumerate() {
-        assert!(
-            t.iter().all(|&v| (v as usize) < n),
-            "{name}: face {f} {t:?}"
-        );
-        assert!(
-            t[0] != t[1] && t[1] != t[2] && t[2] != t[0],
-            "{name}: face {f} {t:?} repeats a vertex"
-        );
-        t.iter().for_each(|&v| used[v as usize] = true);
-    }
-    assert!(
-        used.iter().all(|&u| u),
-        "{name}: an unused position was kept"
-    );
-    let nf = a.faces.len();
-    assert_eq!(a.summary.triangles, nf, "{name}");
-    assert_eq!(a.face_material.len(), nf, "{name}");
-    for m in a.face_material.iter().flatten() {
-        assert!((*m as usize) < a.materials.len(), "{name}: material {m}");
-    }
-    if let Some(uvs) = &a.face_uvs {
-        assert_eq!(uvs.len(), nf, "{name}");
-        assert!(
-            uvs.iter().any(Option::is_some),
-            "{name}: face_uvs without any UV"
-        );
-        assert!(
-            uvs.iter().flatten().flatten().all(|uv| uv.is_finite()),
-            "{name}: non-finite UV"
-        );
-        assert_eq!(
-            a.summary.faces_without_uvs,
-            uvs.iter().filter(|u| u.is_none()).count(),
-            "{name}"
-        );
-    }
-    if let Some(colors) = &a.face_colors {
-        assert_eq!(colors.len(), nf, "{name}");
-        assert!(colors.iter().any(Option::is_some), "{name}");
-        assert!(
-            colors.iter().flatten().flatten().all(|c| c.is_finite()),
-            "{name}: non-finite color"
-        );
-    }
-    for m in &a.materials {
-        assert!(m.base_color.is_finite(), "{name}: material {:?}", m.name);
-        if let Some(t) = m.base_color_texture {
-            assert!(
-                (t.image as usize) < a.images.len(),
-                "{name}: image {}",
-                t.image
-            );
-        }
-    }
-    for img in &a.images {
-        assert!(img.width > 0 && img.height > 0, "{name}: {}", img.name);
-        assert_eq!(
-            img.texels.len() as u64,
-            u64::from(img.width) * u64::from(img.height),
-            "{name}: {}",
-            img.name
-        );
-        assert!(img.srgb, "{name}: {}: base color images are sRGB", img.name);
-    }
+    a.check_contract().unwrap_or_else(|e| panic!("{e}"));
     let topo = meshcolors_asset::import::to_topology(a)
         .unwrap_or_else(|e| panic!("{name}: the core refuses the import: {e}"));
     assert_eq!(topo.vertex_count() as usize, n);
