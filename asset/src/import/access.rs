@@ -331,6 +331,17 @@ impl Files {
         what: &'static str,
     ) -> Result<Loaded, ImportErrorKind> {
         let path = self.resolve(reference, from, what)?;
+        self.read_resolved(path, reference, what)
+    }
+
+    /// Reads `path`, which [`Files::resolve`] gave for `reference` (for a caller that needed
+    /// the path first, e.g. to read a file named twice once), with the open-time checks.
+    pub(crate) fn read_resolved(
+        &self,
+        path: PathBuf,
+        reference: &str,
+        what: &'static str,
+    ) -> Result<Loaded, ImportErrorKind> {
         let file = open_regular(&path, false).map_err(|e| match e {
             Ok(kind) => self.refuse(
                 what,

@@ -653,7 +653,7 @@ fn resolve_materials(
                     repeated += 1;
                     continue;
                 }
-                Ok(_) => files.read(&name, base, "mtllib"),
+                Ok(path) => files.read_resolved(path, &name, "mtllib"),
                 Err(e) => Err(e),
             };
             let read = match read {
@@ -724,7 +724,7 @@ fn resolve_materials(
                 Ok(path) => match image_of_path.get(&path) {
                     Some(&i) => i,
                     None => {
-                        let i = match files.read(&map.file, &lib.dir, "map_Kd") {
+                        let i = match files.read_resolved(path.clone(), &map.file, "map_Kd") {
                             Ok(read) => {
                                 let shown = read.path.display().to_string();
                                 match texture::decode(
